@@ -1,0 +1,128 @@
+"""Command-line interface: parse arguments, call the pipeline's stages, write files.
+
+Exit status: 0 success, 1 design rejected, 2 usage or configuration error.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from functools import wraps
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+from . import __version__, analysis, config, design, pipeline, verify
+from .errors import AmbError
+from .files import write_file, write_tree
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+CONFIG_ARG = click.argument(
+    "config_file", metavar="[CONFIG]", required=False, type=click.Path(dir_okay=False)
+)
+
+
+def _errors(fn: F) -> F:
+    """Turn the project's exceptions into one ``error:`` line and their exit status."""
+
+    @wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except AmbError as exc:
+            click.echo(f"error: {exc}", err=True)
+            sys.exit(exc.exit_code)
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _dumps(obj: object) -> str:
+    return json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n"
+
+
+def _reject(run: pipeline.DesignRun) -> None:
+    """Print why the design is refused and exit 1."""
+    for m in run.verification.modes.values():
+        if not m.passed:
+            click.echo(f"error: {run.cfg.source}: design rejected: {m.message}", err=True)
+    sys.exit(1)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="amb-codegen")
+def main() -> None:
+    """Design, verify and emit gain-scheduled AMB controllers for the TI TMS320F28335."""
+
+
+@main.command("analyze")
+@CONFIG_ARG
+@click.option("--json", "as_json", is_flag=True, help="Print JSON (CONTRACT section 2).")
+@_errors
+def analyze_cmd(config_file: str | None, as_json: bool) -> None:
+    """Reachability and observability of every mode over the speed range."""
+    cfg = config.load(config_file)
+    an = analysis.analyze(cfg)
+    click.echo(_dumps(analysis.to_json(an)) if as_json else analysis.to_text(an), nl=not as_json)
+
+
+@main.command("design")
+@CONFIG_ARG
+@click.option("--json", "json_file", metavar="FILE", help="Write the schedules as JSON ('-': stdout).")
+@_errors
+def design_cmd(config_file: str | None, json_file: str | None) -> None:
+    """Design the gain schedules and verify the implemented loop."""
+    cfg = config.load(config_file)
+    run = pipeline.run_design(cfg)
+    if json_file is not None:
+        doc = design.to_json(run.design)
+        doc["verification"] = verify.to_json(run.verification)
+        text = _dumps(doc)
+        if json_file == "-":
+            click.echo(text, nl=False)
+        else:
+            write_file(Path(json_file), text.encode())
+    if json_file != "-":
+        click.echo(design.to_text(run.design))
+        click.echo(verify.to_text(run.verification))
+    if not run.verification.passed:
+        _reject(run)
+
+
+@main.command("build")
+@CONFIG_ARG
+@click.option(
+    "-o", "--output", "out_dir", default="build/amb", show_default=True,
+    type=click.Path(file_okay=False), help="Output folder (replaced atomically).",
+)
+@_errors
+def build_cmd(config_file: str | None, out_dir: str) -> None:
+    """Design, verify and write the controller sources to the output folder."""
+    cfg = config.load(config_file)
+    run = pipeline.run_design(cfg)
+    click.echo(verify.to_text(run.verification))
+    if not run.verification.passed:
+        _reject(run)
+    doc = design.to_json(run.design)
+    doc["verification"] = verify.to_json(run.verification)
+    write_tree(Path(out_dir), {"design.json": _dumps(doc).encode()})
+    click.echo(f"wrote {out_dir}/design.json")
+
+
+@main.command("init")
+@click.argument("file", required=False, type=click.Path(dir_okay=False))
+@click.option("--force", is_flag=True, help="Overwrite an existing FILE.")
+@_errors
+def init_cmd(file: str | None, force: bool) -> None:
+    """Write the default configuration, commented, to FILE (default: stdout)."""
+    text = config.default_text()
+    if file is None or file == "-":
+        click.echo(text, nl=False)
+        return
+    path = Path(file)
+    if path.exists() and not force:
+        raise config.ConfigError(file, "", "exists; use --force to overwrite")
+    write_file(path, text.encode())
+    click.echo(f"wrote {file}")

@@ -1,0 +1,151 @@
+"""Model stage: the linearized radial rotor-bearing system (2020 paper, eqs. 4-10, 26-27).
+
+Coordinates follow the paper: COG state ``x = [beta, x_s, alpha, y_s]``, sensor outputs
+``y = [x_seA, x_seB, y_seA, y_seB]``, currents ``i = [i_xA, i_xB, i_yA, i_yB]``. The continuous
+plant of every mode is ``z' = A(Omega) z + B_u u`` with ``z = [x, x']`` and ``y = C_s z``; a
+mode keeps the columns of the currents whose actuator works, and a dead actuator keeps its
+negative stiffness (hybrid/bias-flux bearings, paper Sec. V).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from .config import Config
+
+Array = NDArray[np.float64]
+
+#: The three operating modes, in the order the firmware numbers them (0, 1, 2).
+MODE_NAMES: tuple[str, ...] = ("normal", "fault_A", "fault_B")
+
+
+@dataclass(frozen=True)
+class ModeSpec:
+    """Which actuators a mode drives and which sensors its integrators act on.
+
+    Attributes
+    ----------
+    name : str
+        ``normal``, ``fault_A`` (actuator A dead, B alone) or ``fault_B``.
+    working : str
+        ``"AB"``, ``"B"`` or ``"A"``.
+    actuators : tuple of int
+        Indices into ``i = [i_xA, i_xB, i_yA, i_yB]`` of the driven currents (x before y).
+    integrator_sensors : tuple of int
+        Indices into ``y`` of the signals the integral action acts on.
+    """
+
+    name: str
+    working: str
+    actuators: tuple[int, ...]
+    integrator_sensors: tuple[int, ...]
+
+
+MODES: dict[str, ModeSpec] = {
+    "normal": ModeSpec("normal", "AB", (0, 1, 2, 3), (0, 1, 2, 3)),
+    "fault_A": ModeSpec("fault_A", "B", (1, 3), (1, 3)),
+    "fault_B": ModeSpec("fault_B", "A", (0, 2), (0, 2)),
+}
+
+
+@dataclass(frozen=True)
+class RotorMatrices:
+    """The matrices of eq. (9): ``M x'' + G(Omega) x' - B K_x B^T x = B K_i i``, ``y = C x``.
+
+    ``G1`` is ``G(Omega) / Omega`` so that ``G(Omega) = Omega * G1``.
+    """
+
+    M: Array
+    G1: Array
+    B: Array
+    Kx: Array
+    Ki: Array
+    C: Array
+
+    def G(self, omega: float) -> Array:
+        """Gyroscopic matrix G(Omega) of eq. (5)."""
+        return omega * self.G1
+
+
+def rotor_matrices(cfg: Config) -> RotorMatrices:
+    """Build M, G/Omega, B, K_x (per direction), K_i and C from the configuration (eqs. 5-10)."""
+    r, A, Bb = cfg.rotor, cfg.bearing_a, cfg.bearing_b
+    a, b, c, d = A.position, Bb.position, cfg.sensor_a, cfg.sensor_b
+    M = np.diag([r.Ie, r.mass, r.Ie, r.mass])
+    G1 = np.zeros((4, 4))
+    G1[0, 2] = r.Ip
+    G1[2, 0] = -r.Ip
+    B = np.array([[a, b, 0, 0], [1, 1, 0, 0], [0, 0, a, b], [0, 0, 1, 1]], dtype=float)
+    Kx = np.diag([A.kx[0], Bb.kx[0], A.kx[1], Bb.kx[1]])
+    Ki = np.diag([A.ki, Bb.ki, A.ki, Bb.ki])
+    C = np.array([[c, 1, 0, 0], [d, 1, 0, 0], [0, 0, c, 1], [0, 0, d, 1]], dtype=float)
+    return RotorMatrices(M=M, G1=G1, B=B, Kx=Kx, Ki=Ki, C=C)
+
+
+@dataclass(frozen=True)
+class ContinuousPlant:
+    """``z' = A z + B u``, ``y = C z`` with ``z = [x, x']`` (8 states) for one mode."""
+
+    A0: Array
+    A1: Array
+    B: Array
+    C: Array
+    mode: ModeSpec
+
+    def A(self, omega: float) -> Array:
+        """Dynamic matrix at speed ``omega``: ``A0 + omega * A1`` (affine in Omega)."""
+        return self.A0 + omega * self.A1
+
+
+def continuous_plant(cfg: Config, mode: str) -> ContinuousPlant:
+    """Continuous state space of ``mode`` (eqs. 9 and 26-27), affine in the speed."""
+    spec = MODES[mode]
+    rm = rotor_matrices(cfg)
+    Minv = np.linalg.inv(rm.M)
+    Z = np.zeros((4, 4))
+    A0 = np.block([[Z, np.eye(4)], [Minv @ rm.B @ rm.Kx @ rm.B.T, Z]])
+    A1 = np.block([[Z, Z], [Z, -Minv @ rm.G1]])
+    Bfull = np.vstack([Z, Minv @ rm.B @ rm.Ki])
+    Bu = Bfull[:, list(spec.actuators)]
+    Cs = np.hstack([rm.C, Z])
+    return ContinuousPlant(A0=A0, A1=A1, B=Bu, C=Cs, mode=spec)
+
+
+@dataclass(frozen=True)
+class DiscretePlants:
+    """Zero-order-hold discretizations at period ``Ts`` for a vector of speeds.
+
+    ``Phi[k]``, ``Gamma[k]`` belong to ``speeds[k]``; ``C`` is speed-independent.
+    """
+
+    speeds: Array
+    Phi: Array
+    Gamma: Array
+    C: Array
+    Ts: float
+    mode: ModeSpec
+
+
+def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlants:
+    """ZOH discretization of ``plant`` at every speed, batched in one ``scipy.linalg.expm``.
+
+    Uses the augmented-matrix identity ``expm([[A, B], [0, 0]] Ts) = [[Phi, Gamma], [0, I]]``.
+    """
+    speeds = np.asarray(speeds, dtype=float).reshape(-1)
+    n, m = plant.B.shape
+    aug = np.zeros((speeds.size, n + m, n + m))
+    aug[:, :n, :n] = plant.A0[None] + speeds[:, None, None] * plant.A1[None]
+    aug[:, :n, n:] = plant.B[None]
+    E = scipy.linalg.expm(aug * Ts)
+    return DiscretePlants(
+        speeds=speeds,
+        Phi=np.ascontiguousarray(E[:, :n, :n]),
+        Gamma=np.ascontiguousarray(E[:, :n, n:]),
+        C=plant.C,
+        Ts=Ts,
+        mode=plant.mode,
+    )

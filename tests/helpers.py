@@ -1,0 +1,23 @@
+"""Configurations used across the tests, built as TOML text so they exercise the loader."""
+
+from __future__ import annotations
+
+from amb_codegen import config
+
+#: The paper's Table I rotor, isotropic (2020, Table I; 30.500 N/m read as 30 500 N/m).
+TABLE_I = config.default_text().replace("kx = [36600.0, 30500.0]", "kx = 30500.0")
+
+
+def table_i(**replace: str) -> config.Config:
+    """Table I rotor with ``old=new`` textual replacements applied (keys are ignored)."""
+    text = TABLE_I
+    for pair in replace.values():
+        old, new = pair.split("=>")
+        assert old in text, old
+        text = text.replace(old, new)
+    return config.parse(text, "table_i.toml")
+
+
+def from_text(text: str, name: str = "test.toml") -> config.Config:
+    """Parse a configuration text."""
+    return config.parse(text, name)

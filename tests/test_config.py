@@ -1,0 +1,187 @@
+"""Configuration stage: defaults, the contract's keys, and every error path."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import pytest
+
+from amb_codegen import config
+from amb_codegen.errors import ConfigError
+
+from .helpers import TABLE_I
+
+MINIMAL = """
+[rotor]
+mass = 4.5
+Ip = 0.00878
+Ie = 0.0239
+[bearing.A]
+position = -0.099
+ki = 26.0
+kx = 30500.0
+[bearing.B]
+position = -0.02
+ki = 50.0
+kx = 67000.0
+[sensor.A]
+position = -0.119
+[sensor.B]
+position = 0.0024
+[speed]
+max = 1047.2
+[sampling]
+Ts = 100e-6
+"""
+
+
+def test_default_is_table_i_with_anisotropic_bearing_a() -> None:
+    cfg = config.load(None)
+    assert cfg.source == "<default>"
+    assert cfg.rotor.mass == 4.5 and cfg.rotor.Ip == 0.00878 and cfg.rotor.Ie == 0.0239
+    assert cfg.bearing_a.kx == (36600.0, 30500.0)
+    # 20 % higher in x than in y
+    assert math.isclose(cfg.bearing_a.kx[0] / cfg.bearing_a.kx[1], 1.2, rel_tol=1e-3)
+    assert cfg.bearing_b.kx == (67000.0, 67000.0)
+    assert (cfg.bearing_a.position, cfg.bearing_b.position) == (-0.099, -0.02)
+    assert (cfg.sensor_a, cfg.sensor_b) == (-0.119, 0.0024)
+    # 10 000 r/min
+    assert math.isclose(cfg.speed_max, 10000 * 2 * math.pi / 60, rel_tol=1e-4)
+    assert cfg.Ts == 100e-6
+
+
+def test_minimal_file_takes_documented_defaults() -> None:
+    cfg = config.parse(MINIMAL, "m.toml")
+    default = config.load(None)
+    assert cfg.schedule == default.schedule
+    assert cfg.fault_design == default.fault_design
+    assert cfg.verify == default.verify
+    assert cfg.fault_design.q == (1000.0,) * 4 + (1.0,) * 4 + (0.001,) * 2  # eq. 47
+    assert cfg.fault_design.r == (0.1, 0.1)
+    assert cfg.fault_design.radius == 0.9998
+    assert cfg.bearing_a.kx == (30500.0, 30500.0)
+
+
+def test_every_default_key_is_written_by_the_default_file() -> None:
+    """The commented default documents every key of the schema."""
+    text = config.default_text()
+    for section, keys in config.SCHEMA.items():
+        assert f"[{section}]" in text, section
+        for key in keys:
+            assert re.search(rf"^{re.escape(key)} = ", text, re.M), f"{section}.{key}"
+
+
+def test_digest_ignores_comments_and_changes_with_values() -> None:
+    a = config.parse(MINIMAL, "a.toml")
+    b = config.parse("# comment\n" + MINIMAL, "b.toml")
+    c = config.parse(MINIMAL.replace("mass = 4.5", "mass = 4.6"), "c.toml")
+    assert a.digest == b.digest
+    assert a.digest != c.digest
+
+
+def test_load_reads_file(tmp_path: pytest.TempPathFactory) -> None:
+    p = tmp_path / "x.toml"  # type: ignore[operator]
+    p.write_text(TABLE_I)
+    cfg = config.load(p)
+    assert cfg.source == str(p)
+    assert cfg.bearing_a.kx == (30500.0, 30500.0)
+
+
+def _err(text: str) -> ConfigError:
+    with pytest.raises(ConfigError) as info:
+        config.parse(text, "bad.toml")
+    return info.value
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "why"),
+    [
+        ("mass = 4.5", "mass = 0.0", "rotor.mass", "> 0"),
+        ("mass = 4.5", "mass = -1.0", "rotor.mass", "> 0"),
+        ("mass = 4.5", 'mass = "heavy"', "rotor.mass", "number"),
+        ("mass = 4.5", "mass = true", "rotor.mass", "number"),
+        ("mass = 4.5", "mass = nan", "rotor.mass", "finite"),
+        ("mass = 4.5", "mass = inf", "rotor.mass", "finite"),
+        ("Ip = 0.00878", "Ip = 0", "rotor.Ip", "> 0"),
+        ("Ie = 0.0239", "Ie = -0.1", "rotor.Ie", "> 0"),
+        ("ki = 26.0", "ki = 0.0", "bearing.A.ki", "> 0"),
+        ("kx = 30500.0", "kx = -1.0", "bearing.A.kx", ">= 0"),
+        ("kx = 30500.0", "kx = [1.0, 2.0, 3.0]", "bearing.A.kx", "pair"),
+        ("kx = 30500.0", "kx = [1.0, -2.0]", "bearing.A.kx", ">= 0"),
+        ("kx = 30500.0", 'kx = "x"', "bearing.A.kx", "number"),
+        ("Ts = 100e-6", "Ts = 0.0", "sampling.Ts", "> 0"),
+        ("max = 1047.2", "max = 0", "speed.max", "> 0"),
+        ("position = -0.02", "position = -0.099", "bearing.B.position", "a = b"),
+        ("position = 0.0024", "position = -0.119", "sensor.B.position", "singular"),
+        ("[sampling]\nTs = 100e-6", "", "sampling.Ts", "missing"),
+    ],
+)
+def test_value_errors_name_file_and_key(old: str, new: str, key: str, why: str) -> None:
+    assert old in MINIMAL
+    err = _err(MINIMAL.replace(old, new, 1))
+    assert err.file == "bad.toml"
+    assert err.key == key
+    assert why in err.why
+    assert str(err).startswith(f"bad.toml: {key}: ")
+    assert "\n" not in str(err)
+
+
+@pytest.mark.parametrize(
+    ("extra", "key"),
+    [
+        ("[rotor.extra]\nx = 1\n", "rotor.extra"),
+        ("[bearing.C]\nposition = 0.1\n", "bearing.C"),
+        ("[schedule]\npointz = 3\n", "schedule.pointz"),
+        ("[whatever]\nx = 1\n", "whatever"),
+        ("[design.fault]\nQ = 1\n", "design.fault.Q"),
+        ("[design]\nweights = 1\n", "design.weights"),
+    ],
+)
+def test_unknown_keys_are_rejected_by_name(extra: str, key: str) -> None:
+    err = _err(MINIMAL + extra)
+    assert err.key == key
+    assert "unknown key" in err.why
+
+
+def test_unknown_key_inside_known_section() -> None:
+    err = _err(MINIMAL.replace("mass = 4.5", "mass = 4.5\ncolour = 1"))
+    assert (err.key, err.why) == ("rotor.colour", "unknown key")
+
+
+@pytest.mark.parametrize(
+    ("extra", "key"),
+    [
+        ("[schedule]\npoints = 1\n", "schedule.points"),
+        ("[schedule]\npoints = 2.5\n", "schedule.points"),
+        ('[schedule]\nmethod = "cubic"\n', "schedule.method"),
+        ("[schedule]\nhysteresis = 0.5\n", "schedule.hysteresis"),
+        ("[design.fault]\nq = [1.0, 2.0]\n", "design.fault.q"),
+        ("[design.fault]\nr = [0.1, 0.0]\n", "design.fault.r"),
+        ("[design.fault]\nradius = 1.5\n", "design.fault.radius"),
+        ("[design.normal]\nc_att = 2.0\n", "design.normal.c_att"),
+        ("[verify]\ngrid_factor = 5\n", "verify.grid_factor"),
+        ("[verify]\ndelay_periods = 2\n", "verify.delay_periods"),
+        ("[limits]\ncurrent_max = 0\n", "limits.current_max"),
+        ("[fault]\nresidual_periods = 0\n", "fault.residual_periods"),
+    ],
+)
+def test_project_keys_are_validated(extra: str, key: str) -> None:
+    assert _err(MINIMAL + extra).key == key
+
+
+def test_syntax_error_names_the_file() -> None:
+    err = _err(MINIMAL + "[rotor\n")
+    assert err.file == "bad.toml" and "TOML syntax" in err.why
+
+
+def test_section_that_is_not_a_table() -> None:
+    err = _err("rotor = 3\n" + MINIMAL.split("[bearing.A]", 1)[1])
+    assert err.key == "rotor"
+
+
+def test_missing_file() -> None:
+    with pytest.raises(ConfigError) as info:
+        config.load("/nonexistent/amb.toml")
+    assert info.value.file == "/nonexistent/amb.toml"
+    assert "cannot read" in info.value.why

@@ -1,0 +1,142 @@
+"""Verification stage: the implemented loop, its verdicts and its messages."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from amb_codegen import config, design, model, pipeline, verify
+from amb_codegen.schedule import Scheduler, fine_grid
+
+from . import reference
+from .helpers import table_i
+
+#: Step-by-step simulation vs powers of the closed-loop matrix: same arithmetic, other order.
+SIM_RTOL = 1e-9
+
+
+def _simulate(
+    Phi: np.ndarray, Gam: np.ndarray, C: np.ndarray, P: np.ndarray, D: np.ndarray,
+    I: np.ndarray, sensors: tuple[int, ...], Ts: float, delay: int, z0: np.ndarray, n: int,
+) -> np.ndarray:
+    """The firmware's law written as a loop (no matrices): returns the plant states."""
+    z = z0.copy()
+    y_prev = C @ z
+    s = np.zeros(P.shape[0])
+    u_prev = np.zeros(P.shape[0])
+    out = [z.copy()]
+    for _ in range(n):
+        y = C @ z
+        u = -(P @ y + D @ (y - y_prev) / Ts + s)
+        s = s + I @ (-y[list(sensors)])
+        applied = u if delay == 0 else u_prev
+        z = Phi @ z + Gam @ applied
+        y_prev, u_prev = y, u
+        out.append(z.copy())
+    return np.asarray(out)
+
+
+@pytest.mark.parametrize("mode", model.MODE_NAMES)
+@pytest.mark.parametrize("delay", [0, 1])
+def test_closed_loop_matrix_is_the_firmware_law(mode: str, delay: int) -> None:
+    cfg = config.load(None)
+    ms = design.design(cfg).modes[mode]
+    k = 11
+    p = model.discretize(model.continuous_plant(cfg, mode), ms.speeds[k : k + 1], cfg.Ts)
+    A = verify.closed_loop(
+        p.Phi, p.Gamma, p.C, ms.P[k : k + 1], ms.D[k : k + 1], ms.I[k : k + 1],
+        ms.mode.integrator_sensors, cfg.Ts, delay,
+    )[0]
+    rng = np.random.default_rng(7)
+    z0 = np.concatenate([rng.normal(size=4) * 1e-5, np.zeros(4)])
+    traj = _simulate(p.Phi[0], p.Gamma[0], p.C, ms.P[k], ms.D[k], ms.I[k],
+                     ms.mode.integrator_sensors, cfg.Ts, delay, z0, 50)
+    x = np.concatenate([z0, p.C @ z0, np.zeros(A.shape[0] - 12)])
+    for step in range(50):
+        x = A @ x
+        assert np.allclose(x[:8], traj[step + 1], rtol=SIM_RTOL, atol=SIM_RTOL * 1e-5)
+
+
+def test_default_design_passes_with_eq47_integrator_slowest() -> None:
+    cfg = config.load(None)
+    run = pipeline.run_design(cfg)
+    ver = run.verification
+    assert ver.passed, verify.to_text(ver)
+    assert ver.delays == (0, 1)
+    for name in ("fault_A", "fault_B"):
+        m = ver.modes[name]
+        # slowest pole real (the integrator), decaying at a few 1/s: eq. 47's weak I part
+        assert m.worst.freq_rad_s < 1.0
+        assert cfg.verify.decay_rate_min <= m.worst.decay_rate < 10.0
+        assert m.n_speeds >= cfg.verify.grid_factor * (cfg.schedule.points - 1) + 1
+
+
+def test_isotropic_table_i_is_refused_in_fault_a_near_611() -> None:
+    cfg = table_i()
+    run = pipeline.run_design(cfg)
+    fa = run.verification.modes["fault_A"]
+    assert not fa.passed
+    assert run.verification.modes["normal"].passed
+    assert run.verification.modes["fault_B"].passed
+    w_uc = reference.eq29(cfg)
+    assert any(lo - 1.0 <= w_uc <= hi + 1.0 for lo, hi in fa.bands), fa.bands
+    assert "fault_A" in fa.message and "worst pole" in fa.message
+    assert "611" in fa.message and "remedy" in fa.message
+    # the worst mode is the 163 rad/s whirl the analysis names
+    assert abs(fa.worst.freq_rad_s - 163.6) < 10.0
+
+
+def test_unreachable_speed_is_on_the_grid_even_off_the_fine_grid() -> None:
+    speeds = np.linspace(0.0, 100.0, 5)
+    g = fine_grid(speeds, 10, (33.333, 150.0))
+    assert g[0] == 0.0 and g[-1] == 100.0
+    assert 33.333 in g and 150.0 not in g
+    assert g.size == 41 + 1
+
+
+def test_scheduler_candidates_follow_hysteresis() -> None:
+    s = Scheduler(np.linspace(0.0, 100.0, 11), "nearest", 0.25)
+    assert s.candidates(0.0) == [0]
+    # hold band of each index: +-(0.5 + 0.25) * 10 = 7.5 rad/s
+    assert s.candidates(12.0) == [1]
+    assert s.candidates(13.0) == [1, 2]
+    assert s.candidates(15.0) == [1, 2]  # midpoint: both neighbours can hold
+    assert s.candidates(17.0) == [1, 2]
+    assert s.candidates(18.0) == [2]
+    assert s.hold(1, 17.4) == 1 and s.hold(1, 17.6) == 2
+    assert s.hold(2, 12.6) == 2 and s.hold(2, 12.4) == 1
+    assert s.candidates(-5.0) == [0] and s.candidates(500.0) == [10]
+
+
+def test_scheduler_interpolation_is_linear() -> None:
+    s = Scheduler(np.linspace(0.0, 100.0, 11), "interpolate", 0.0)
+    table = np.arange(11.0)[:, None] * np.array([[1.0, -2.0]])
+    (g,) = s.gains_at(table, 23.0)
+    assert np.allclose(g, [2.3, -4.6])
+    (g,) = s.gains_at(table, 100.0)
+    assert np.allclose(g, [10.0, -20.0])
+
+
+def test_interpolating_scheduler_verifies_the_interpolated_gains() -> None:
+    text = config.default_text().replace('method = "nearest"', 'method = "interpolate"')
+    cfg = config.parse(text, "interp.toml")
+    ver = pipeline.run_design(cfg).verification
+    assert ver.passed
+    assert ver.modes["fault_A"].n_loops == 2 * ver.modes["fault_A"].n_speeds
+
+
+def test_too_coarse_table_is_refused_with_a_remedy() -> None:
+    """Two table points for the whole range cannot hold the rotor in the fault modes."""
+    text = config.default_text().replace("points = 32", "points = 2")
+    cfg = config.parse(text, "coarse.toml")
+    ver = pipeline.run_design(cfg).verification
+    failed = [m for m in ver.modes.values() if not m.passed]
+    assert failed
+    assert all("schedule.points" in m.message for m in failed)
+
+
+def test_margins_are_configurable() -> None:
+    strict = config.default_text().replace("decay_rate_min = 1.0", "decay_rate_min = 50.0")
+    ver = pipeline.run_design(config.parse(strict, "strict.toml")).verification
+    assert not ver.modes["fault_A"].passed
+    assert "decay" in ver.modes["fault_A"].message
