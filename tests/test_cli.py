@@ -1,0 +1,146 @@
+"""Command line: the contract's commands, JSON shapes, exit codes and error lines."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from amb_codegen import __version__, config
+from amb_codegen.cli import main
+
+from .helpers import TABLE_I
+
+
+@pytest.fixture()
+def runner() -> CliRunner:
+    return CliRunner()
+
+
+def test_version_and_help(runner: CliRunner) -> None:
+    res = runner.invoke(main, ["--version"])
+    assert res.exit_code == 0 and __version__ in res.output
+    for cmd in ("build", "analyze", "design", "init"):
+        res = runner.invoke(main, [cmd, "--help"])
+        assert res.exit_code == 0, cmd
+        assert "Usage:" in res.output
+
+
+def test_python_dash_m_runs_the_cli() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "amb_codegen", "--version"],
+        check=True, capture_output=True, text=True,
+    )
+    assert __version__ in out.stdout
+
+
+def test_analyze_json_matches_contract(runner: CliRunner, tmp_path: Path) -> None:
+    cfg = tmp_path / "iso.toml"
+    cfg.write_text(TABLE_I)
+    res = runner.invoke(main, ["analyze", str(cfg), "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    fa = doc["modes"]["fault_A"]
+    assert fa["working_bearing"] == "B"
+    (u,) = fa["unreachable"]
+    assert abs(u["speed_rad_s"] - 611.44) < 0.1
+    assert abs(u["mode_rad_s"] - 163.62) < 0.01
+    assert doc["modes"]["fault_B"]["working_bearing"] == "A"
+    assert doc["modes"]["fault_B"]["unreachable"] == []
+    assert doc["modes"]["normal"]["unreachable"] == []
+
+
+def test_analyze_text_default(runner: CliRunner) -> None:
+    res = runner.invoke(main, ["analyze"])
+    assert res.exit_code == 0, res.output
+    assert "fault_A" in res.output and "fault_B" in res.output
+
+
+def test_design_json_to_file_and_stdout(runner: CliRunner, tmp_path: Path) -> None:
+    out = tmp_path / "d.json"
+    res = runner.invoke(main, ["design", "--json", str(out)])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(out.read_text())
+    assert doc["Ts"] == 1e-4
+    assert len(doc["modes"]["fault_A"]["K"][0]) == 2
+    assert len(doc["modes"]["fault_A"]["K"][0][0]) == 10
+    assert doc["verification"]["passed"] is True
+    res = runner.invoke(main, ["design", "--json", "-"])
+    assert res.exit_code == 0
+    assert json.loads(res.output)["modes"].keys() == doc["modes"].keys()
+
+
+def test_design_rejected_exits_1_and_still_writes_json(runner: CliRunner, tmp_path: Path) -> None:
+    cfg = tmp_path / "iso.toml"
+    cfg.write_text(TABLE_I)
+    out = tmp_path / "d.json"
+    res = runner.invoke(main, ["design", str(cfg), "--json", str(out)])
+    assert res.exit_code == 1
+    assert "error:" in res.stderr and "fault_A" in res.stderr and "rad/s" in res.stderr
+    assert "Traceback" not in res.output + res.stderr
+    doc = json.loads(out.read_text())
+    assert doc["verification"]["modes"]["fault_A"]["passed"] is False
+
+
+def test_build_rejected_leaves_output_as_it_was(runner: CliRunner, tmp_path: Path) -> None:
+    cfg = tmp_path / "iso.toml"
+    cfg.write_text(TABLE_I)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("old")
+    res = runner.invoke(main, ["build", str(cfg), "-o", str(out)])
+    assert res.exit_code == 1
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+    assert (out / "keep.txt").read_text() == "old"
+
+
+@pytest.mark.parametrize("cmd", ["build", "analyze", "design"])
+def test_config_error_is_one_line_exit_2(runner: CliRunner, tmp_path: Path, cmd: str) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TABLE_I.replace("mass = 4.5", "mass = -4.5"))
+    out = tmp_path / "out"
+    args = [cmd, str(bad)] + (["-o", str(out)] if cmd == "build" else [])
+    res = runner.invoke(main, args)
+    assert res.exit_code == 2
+    first = res.stderr.splitlines()[0]
+    assert first == f"error: {bad}: rotor.mass: must be > 0, got -4.5"
+    assert "Traceback" not in res.stderr
+    assert not out.exists()
+
+
+def test_unknown_key_and_missing_file(runner: CliRunner, tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TABLE_I.replace("current_max = 4.0", "curent_max = 3.0"))
+    res = runner.invoke(main, ["analyze", str(bad)])
+    assert res.exit_code == 2
+    assert res.stderr.startswith(f"error: {bad}: limits.curent_max: unknown key")
+    res = runner.invoke(main, ["analyze", str(tmp_path / "nope.toml")])
+    assert res.exit_code == 2 and "cannot read" in res.stderr
+
+
+def test_usage_error_exit_2(runner: CliRunner) -> None:
+    assert runner.invoke(main, ["frobnicate"]).exit_code == 2
+    assert runner.invoke(main, ["build", "--bogus"]).exit_code == 2
+
+
+def test_init_writes_commented_default_and_refuses_overwrite(
+    runner: CliRunner, tmp_path: Path
+) -> None:
+    target = tmp_path / "amb.toml"
+    res = runner.invoke(main, ["init", str(target)])
+    assert res.exit_code == 0
+    text = target.read_text()
+    assert text == config.default_text()
+    assert config.parse(text, "x").digest == config.load(None).digest
+    assert "# " in text
+    target.write_text("mine")
+    res = runner.invoke(main, ["init", str(target)])
+    assert res.exit_code == 2 and "exists" in res.stderr
+    assert target.read_text() == "mine"
+    assert runner.invoke(main, ["init", str(target), "--force"]).exit_code == 0
+    res = runner.invoke(main, ["init"])
+    assert res.output == config.default_text()
