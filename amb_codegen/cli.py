@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 import click
 
 from . import __version__, analysis, config, design, pipeline, verify
-from .errors import AmbError
+from .errors import AmbError, ConfigError
 from .files import write_file, write_tree
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -70,7 +70,9 @@ def analyze_cmd(config_file: str | None, as_json: bool) -> None:
 
 @main.command("design")
 @CONFIG_ARG
-@click.option("--json", "json_file", metavar="FILE", help="Write the schedules as JSON ('-': stdout).")
+@click.option(
+    "--json", "json_file", metavar="FILE", help="Write the schedules as JSON ('-': stdout)."
+)
 @_errors
 def design_cmd(config_file: str | None, json_file: str | None) -> None:
     """Design the gain schedules and verify the implemented loop."""
@@ -94,8 +96,13 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
 @main.command("build")
 @CONFIG_ARG
 @click.option(
-    "-o", "--output", "out_dir", default="build/amb", show_default=True,
-    type=click.Path(file_okay=False), help="Output folder (replaced atomically).",
+    "-o",
+    "--output",
+    "out_dir",
+    default="build/amb",
+    show_default=True,
+    type=click.Path(file_okay=False),
+    help="Output folder (replaced atomically).",
 )
 @_errors
 def build_cmd(config_file: str | None, out_dir: str) -> None:
@@ -123,6 +130,6 @@ def init_cmd(file: str | None, force: bool) -> None:
         return
     path = Path(file)
     if path.exists() and not force:
-        raise config.ConfigError(file, "", "exists; use --force to overwrite")
+        raise ConfigError(file, "", "exists; use --force to overwrite")
     write_file(path, text.encode())
     click.echo(f"wrote {file}")

@@ -236,9 +236,11 @@ def to_json(d: Design) -> dict[str, object]:
     """
 
     def clean(a: Array) -> object:
-        return [None if not np.isfinite(x) else float(x) for x in a.ravel()] if a.ndim == 1 else [
-            clean(x) for x in a
-        ]
+        return (
+            [None if not np.isfinite(x) else float(x) for x in a.ravel()]
+            if a.ndim == 1
+            else [clean(x) for x in a]
+        )
 
     out: dict[str, object] = {}
     for name, ms in d.modes.items():

@@ -186,8 +186,12 @@ def verify_mode(
     grid = fine_grid(sched.speeds, v.grid_factor, tuple(c.speed_rad_s for c in critical))
     plants = discretize(continuous_plant(cfg, sched.name), grid, cfg.Ts)
     gains = np.concatenate(
-        [sched.P.reshape(sched.P.shape[0], -1), sched.D.reshape(sched.D.shape[0], -1),
-         sched.I.reshape(sched.I.shape[0], -1)], axis=1,
+        [
+            sched.P.reshape(sched.P.shape[0], -1),
+            sched.D.reshape(sched.D.shape[0], -1),
+            sched.I.reshape(sched.I.shape[0], -1),
+        ],
+        axis=1,
     )
     rows: list[int] = []
     sets: list[Array] = []
@@ -210,34 +214,54 @@ def verify_mode(
     bad[idx[~finite]] = True
     for delay in delays:
         A = closed_loop(
-            plants.Phi[idx], plants.Gamma[idx], plants.C[:, :8] @ np.eye(8), P, D, I,
-            sched.mode.integrator_sensors, cfg.Ts, delay,
+            plants.Phi[idx],
+            plants.Gamma[idx],
+            plants.C[:, :8] @ np.eye(8),
+            P,
+            D,
+            I,
+            sched.mode.integrator_sensors,
+            cfg.Ts,
+            delay,
         )
         A[~finite] = 0.0
-        z = np.linalg.eigvals(A)
+        z = np.linalg.eigvals(A).astype(np.complex128)
         decay, damping, freq = pole_metrics(z, cfg.Ts)
         fails = (decay < v.decay_rate_min) | (damping < v.damping_min)
         fails &= finite[:, None]
         np.logical_or.at(bad, idx, fails.any(axis=1))
         mag = np.where(finite[:, None], np.abs(z), np.inf)
         r, c = np.unravel_index(int(np.argmax(mag)), mag.shape)
-        cand = Pole(float(grid[idx[r]]), delay, complex(z[r, c]), float(decay[r, c]),
-                    float(damping[r, c]), float(freq[r, c]))
+        cand = Pole(
+            float(grid[idx[r]]),
+            delay,
+            complex(z[r, c]),
+            float(decay[r, c]),
+            float(damping[r, c]),
+            float(freq[r, c]),
+        )
         if worst is None or cand.abs_z > worst.abs_z:
             worst = cand
         osc = np.where((freq >= REAL_POLE) & finite[:, None], damping, np.inf)
         if np.isfinite(osc).any():
             r, c = np.unravel_index(int(np.argmin(osc)), osc.shape)
-            cand = Pole(float(grid[idx[r]]), delay, complex(z[r, c]), float(decay[r, c]),
-                        float(damping[r, c]), float(freq[r, c]))
+            cand = Pole(
+                float(grid[idx[r]]),
+                delay,
+                complex(z[r, c]),
+                float(decay[r, c]),
+                float(damping[r, c]),
+                float(freq[r, c]),
+            )
             if least is None or cand.damping < least.damping:
                 least = cand
     assert worst is not None
     bands = _bands(grid, bad)
     passed = not bad.any()
     msg = "" if passed else _explain(cfg, sched, worst, least, bands, critical, ~finite.all())
-    return ModeVerification(sched.name, passed, int(grid.size), int(idx.size) * len(delays),
-                            worst, least, bands, msg)
+    return ModeVerification(
+        sched.name, passed, int(grid.size), int(idx.size) * len(delays), worst, least, bands, msg
+    )
 
 
 def _explain(
@@ -250,8 +274,9 @@ def _explain(
     unstabilizable: bool,
 ) -> str:
     v = cfg.verify
-    where = ", ".join(f"{lo:.1f}-{hi:.1f} rad/s" if hi > lo else f"{lo:.1f} rad/s"
-                      for lo, hi in bands)
+    where = ", ".join(
+        f"{lo:.1f}-{hi:.1f} rad/s" if hi > lo else f"{lo:.1f} rad/s" for lo, hi in bands
+    )
     parts = [f"{sched.name}: the implemented loop misses its margins at {where}"]
     parts.append(
         f"worst pole |z| = {worst.abs_z:.7f} at {worst.speed_rad_s:.2f} rad/s (delay "
@@ -267,12 +292,14 @@ def _explain(
     if hits:
         parts.extend(c.explanation for c in hits)
     elif unstabilizable:
-        parts.append("no stabilizing LQR exists at some table speed: the plant is not "
-                     "stabilizable there; see `amb-codegen analyze`")
+        parts.append(
+            "no stabilizing LQR exists at some table speed: the plant is not "
+            "stabilizable there; see `amb-codegen analyze`"
+        )
     else:
         parts.append(
             "remedy: add table points (schedule.points) or use schedule.method = "
-            "\"interpolate\" if the loop fails between table speeds; otherwise raise the state "
+            '"interpolate" if the loop fails between table speeds; otherwise raise the state '
             "weights (design.*) or relax verify.decay_rate_min / verify.damping_min"
         )
     return "; ".join(parts)
@@ -298,9 +325,14 @@ def to_json(ver: Verification) -> dict[str, object]:
     def pole(p: Pole | None) -> object:
         if p is None:
             return None
-        return {"speed_rad_s": round(p.speed_rad_s, 3), "delay": p.delay,
-                "abs_z": p.abs_z, "decay_rate": p.decay_rate, "damping": p.damping,
-                "freq_rad_s": p.freq_rad_s}
+        return {
+            "speed_rad_s": round(p.speed_rad_s, 3),
+            "delay": p.delay,
+            "abs_z": p.abs_z,
+            "decay_rate": p.decay_rate,
+            "damping": p.damping,
+            "freq_rad_s": p.freq_rad_s,
+        }
 
     return {
         "passed": ver.passed,
@@ -308,9 +340,15 @@ def to_json(ver: Verification) -> dict[str, object]:
         "damping_min": ver.damping_min,
         "delays": list(ver.delays),
         "modes": {
-            n: {"passed": m.passed, "speeds": m.n_speeds, "loops": m.n_loops,
-                "worst": pole(m.worst), "least_damped": pole(m.least_damped),
-                "failing_bands_rad_s": [list(b) for b in m.bands], "message": m.message}
+            n: {
+                "passed": m.passed,
+                "speeds": m.n_speeds,
+                "loops": m.n_loops,
+                "worst": pole(m.worst),
+                "least_damped": pole(m.least_damped),
+                "failing_bands_rad_s": [list(b) for b in m.bands],
+                "message": m.message,
+            }
             for n, m in ver.modes.items()
         },
     }

@@ -46,33 +46,41 @@ def plain_loop(cfg: config.Config, mode: str, speeds: np.ndarray) -> np.ndarray:
     return np.asarray(out)
 
 
+def run_ours(cfg: config.Config, speeds: np.ndarray, out: dict[str, np.ndarray]) -> None:
+    """Both fault modes with the package's batched design."""
+    for mode in ("fault_A", "fault_B"):
+        out[mode] = design.design_fault_mode(cfg, mode, speeds)[0].K
+
+
+def run_plain(cfg: config.Config, speeds: np.ndarray, out: dict[str, np.ndarray]) -> None:
+    """Both fault modes with the plain per-point loop."""
+    for mode in ("fault_A", "fault_B"):
+        out[mode] = plain_loop(cfg, mode, speeds)
+
+
 def main() -> None:
     """Print the figures."""
     cfg = config.load(None)
     t = best_of(lambda: pipeline.run_design(cfg))
-    print(f"design + verification of the default ({cfg.schedule.points} points, 3 modes): "
-          f"{t:.3f} s (target < 2 s)")
+    print(
+        f"design + verification of the default ({cfg.schedule.points} points, 3 modes): "
+        f"{t:.3f} s (target < 2 s)"
+    )
     print()
     print(f"{'points':>6} {'ours [s]':>9} {'plain [s]':>10} {'ratio':>6} {'max rel dK':>11}")
     for n in (64, 256, 1024):
         speeds = np.linspace(0.0, cfg.speed_max, n)
         ours: dict[str, np.ndarray] = {}
-
-        def run_ours() -> None:
-            for mode in ("fault_A", "fault_B"):
-                ours[mode] = design.design_fault_mode(cfg, mode, speeds)[0].K
-
         plain: dict[str, np.ndarray] = {}
-
-        def run_plain() -> None:
-            for mode in ("fault_A", "fault_B"):
-                plain[mode] = plain_loop(cfg, mode, speeds)
-
-        t_ours = best_of(run_ours)
-        t_plain = best_of(run_plain, 1)
+        t_ours = best_of(lambda o=ours, s=speeds: run_ours(cfg, s, o))
+        t_plain = best_of(lambda p=plain, s=speeds: run_plain(cfg, s, p), 1)
         err = max(
-            float(np.max(np.abs(ours[m] - plain[m]) / np.max(np.abs(plain[m]), axis=(1, 2),
-                                                             keepdims=True)))
+            float(
+                np.max(
+                    np.abs(ours[m] - plain[m])
+                    / np.max(np.abs(plain[m]), axis=(1, 2), keepdims=True)
+                )
+            )
             for m in ours
         )
         print(f"{n:>6} {t_ours:>9.3f} {t_plain:>10.3f} {t_plain / t_ours:>6.1f} {err:>11.2e}")

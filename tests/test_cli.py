@@ -33,7 +33,9 @@ def test_version_and_help(runner: CliRunner) -> None:
 def test_python_dash_m_runs_the_cli() -> None:
     out = subprocess.run(
         [sys.executable, "-m", "amb_codegen", "--version"],
-        check=True, capture_output=True, text=True,
+        check=True,
+        capture_output=True,
+        text=True,
     )
     assert __version__ in out.stdout
 

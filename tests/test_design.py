@@ -96,7 +96,7 @@ def test_normal_axis_loop_meets_its_physical_target() -> None:
 
 @pytest.mark.parametrize("omega", [0.0, 500.0, 1047.2])
 def test_normal_law_decouples_the_rotor(omega: float) -> None:
-    """With the normal gains, M x'' = -K_p x - K_d x' - (1 - C_att) G x' (eqs. 12-15, 2014 eq. 6)."""
+    """Normal gains give M x'' = -K_p x - K_d x' - (1 - C_att) G x' (eqs. 12-15; 2014 eq. 6)."""
     cfg = config.load(None)
     ms = design.design_normal_mode(cfg)
     rm = model.rotor_matrices(cfg)
@@ -182,15 +182,15 @@ def test_warm_started_sequence_equals_direct_solver() -> None:
 
 
 def test_unstabilizable_point_is_flagged_not_raised() -> None:
-    """Exactly at Omega_uc of the isotropic rotor (r < 1) no stabilizing LQR exists."""
+    """Exactly at eq. 29's Omega_uc of the isotropic rotor (r < 1) the 163 rad/s whirl is
+    unreachable and marginal, so no LQR places it inside |z| < r: the point is flagged and
+    its gains are NaN; next to it the gains explode as reachability fades."""
     cfg = table_i()
     w = reference.eq29(cfg)
-    ms, _, _ = design.design_fault_mode(cfg, "fault_A", np.array([0.0, w]))
-    assert ms.ok[0]
-    # At the unreachable speed either no solution or one that does not respect the radius.
-    if ms.ok[1]:
-        _, Pe, Ge = reference.fault_lqr(cfg, 0.0, "fault_A")
-        assert np.isfinite(ms.K[1]).all()
+    ms, _, _ = design.design_fault_mode(cfg, "fault_A", np.array([0.0, w, w - 0.04, w - 4.0]))
+    assert ms.ok.tolist() == [True, False, True, True]
+    assert np.isnan(ms.K[1]).all()
+    assert np.abs(ms.K[2]).max() > 20 * np.abs(ms.K[3]).max()
 
 
 def test_design_json_layout() -> None:

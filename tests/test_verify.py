@@ -16,8 +16,17 @@ SIM_RTOL = 1e-9
 
 
 def _simulate(
-    Phi: np.ndarray, Gam: np.ndarray, C: np.ndarray, P: np.ndarray, D: np.ndarray,
-    I: np.ndarray, sensors: tuple[int, ...], Ts: float, delay: int, z0: np.ndarray, n: int,
+    Phi: np.ndarray,
+    Gam: np.ndarray,
+    C: np.ndarray,
+    P: np.ndarray,
+    D: np.ndarray,
+    I: np.ndarray,
+    sensors: tuple[int, ...],
+    Ts: float,
+    delay: int,
+    z0: np.ndarray,
+    n: int,
 ) -> np.ndarray:
     """The firmware's law written as a loop (no matrices): returns the plant states."""
     z = z0.copy()
@@ -44,13 +53,31 @@ def test_closed_loop_matrix_is_the_firmware_law(mode: str, delay: int) -> None:
     k = 11
     p = model.discretize(model.continuous_plant(cfg, mode), ms.speeds[k : k + 1], cfg.Ts)
     A = verify.closed_loop(
-        p.Phi, p.Gamma, p.C, ms.P[k : k + 1], ms.D[k : k + 1], ms.I[k : k + 1],
-        ms.mode.integrator_sensors, cfg.Ts, delay,
+        p.Phi,
+        p.Gamma,
+        p.C,
+        ms.P[k : k + 1],
+        ms.D[k : k + 1],
+        ms.I[k : k + 1],
+        ms.mode.integrator_sensors,
+        cfg.Ts,
+        delay,
     )[0]
     rng = np.random.default_rng(7)
     z0 = np.concatenate([rng.normal(size=4) * 1e-5, np.zeros(4)])
-    traj = _simulate(p.Phi[0], p.Gamma[0], p.C, ms.P[k], ms.D[k], ms.I[k],
-                     ms.mode.integrator_sensors, cfg.Ts, delay, z0, 50)
+    traj = _simulate(
+        p.Phi[0],
+        p.Gamma[0],
+        p.C,
+        ms.P[k],
+        ms.D[k],
+        ms.I[k],
+        ms.mode.integrator_sensors,
+        cfg.Ts,
+        delay,
+        z0,
+        50,
+    )
     x = np.concatenate([z0, p.C @ z0, np.zeros(A.shape[0] - 12)])
     for step in range(50):
         x = A @ x
