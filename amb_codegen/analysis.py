@@ -51,9 +51,10 @@ Kind = Literal["reach", "obs"]
 #: well between the two (the refinement uses the exact SVD, resolving ~1e-15).
 RANK_TOL = 1e-8
 
-#: Grid points over [0, speed.max] for the scan (both ends included). The margin dips around a
-#: rank drop over several rad/s, far wider than the ~0.5 rad/s spacing of the default.
-GRID_POINTS = 2000
+#: Grid points over [0, speed.max] for the scan (both ends included). The scaled A(Omega) moves
+#: by ~(Ip/Ie)/w0 ~ 2e-3 per rad/s, so a dip of the margin from its background (~0.1) down to a
+#: rank drop is ~50 rad/s wide or more: far wider than the ~1 rad/s spacing of the default.
+GRID_POINTS = 1000
 
 #: Points of the local re-scan used to test a remedy (anisotropy) around an unreachable speed.
 REMEDY_GRID_POINTS = 201
@@ -69,10 +70,24 @@ COG_GRID_POINTS = 500
 #: restores reachability.
 ANISOTROPY_STEP = 0.05
 
-#: Absolute tolerance of the refinement, relative to speed.max. Near a rank drop the margin
-#: grows like ~1e-3 per rad/s, so the refined point must be within ~1e-6 rad/s to push the margin
-#: below RANK_TOL; 1e-9 * 1047 rad/s ~ 1e-6 rad/s (float64 resolves ~1e-13 rad/s there).
-REFINE_XATOL_REL = 1e-9
+#: The refinement locates a minimum to within REFINE_FRACTION * RANK_TOL / slope, the slope of
+#: the margin estimated from the grid: near a rank drop (slope ~1e-3 per rad/s) that is ~1e-8
+#: rad/s, so the refined margin of a true drop ends far below RANK_TOL; at a smooth minimum the
+#: tolerance is capped at REFINE_FRACTION grid spacings.
+REFINE_FRACTION = 1e-3
+
+#: Grid margins (Gram matrix, resolution ~sqrt(eps) ~ 1e-8) below this are re-evaluated with the
+#: exact SVD, to tell a band of lost reachability from an isolated drop.
+SUSPECT_LEVEL = 1e-6
+
+#: Scaled eigenvalues smaller than this are exactly zero. A rigid-body mode without stiffness
+#: (a bearing with kx = 0) is a defective zero eigenvalue, computed with an error ~sqrt(eps); at
+#: the exact 0 its PBH test is exact instead of noise at the level of RANK_TOL.
+ZERO_EIG = 1e-7
+
+#: Remedy trials (three re-scans each) are run for at most this many unreachable entries of a
+#: mode; later entries refer to them.
+MAX_TRIAL_ENTRIES = 4
 
 #: Most grid minima refined per scan (the lowest first); a smooth margin has a handful.
 MAX_CANDIDATES = 64
@@ -171,7 +186,10 @@ class Unreachable:
     remedy_bearings : tuple of str
         Bearings whose anisotropy (ANISOTROPY_STEP in x) restores reachability.
     trials : tuple of RemedyTrial
-        The trial changes behind ``remedy``.
+        The trial changes behind ``remedy`` (empty when ``remedy`` refers to an earlier entry).
+    until_rad_s : float or None
+        For a band of lost reachability (a degenerate rotor, e.g. a dead bearing without
+        negative stiffness): its upper end; ``speed_rad_s`` is then the lower end.
     """
 
     speed_rad_s: float
@@ -187,6 +205,7 @@ class Unreachable:
     stabilizable: bool = False
     remedy_bearings: tuple[str, ...] = ()
     trials: tuple[RemedyTrial, ...] = ()
+    until_rad_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -256,7 +275,10 @@ class ClosedForm:
     eq29_in_range : bool
         ``eq29_speed_rad_s`` lies within [0, speed.max].
     eq34_mode_rad_s : float or None
-        ``|Im lambda|`` of eq. (34) (0 when lambda is real); None when not applicable.
+        ``|Im lambda|`` of eq. (34) (0 when lambda is real); None when not applicable or when
+        eq. (29) has no root (eq. 34 describes the unreachable mode only).
+    eq34_eigenvalue : complex or None
+        The eigenvalue of eq. (34) with Im >= 0 and Re >= 0 (its partner is its negative).
     """
 
     applies: bool
@@ -264,6 +286,7 @@ class ClosedForm:
     eq29_speed_rad_s: float | None
     eq29_in_range: bool
     eq34_mode_rad_s: float | None
+    eq34_eigenvalue: complex | None = None
 
 
 @dataclass(frozen=True)
@@ -345,6 +368,13 @@ class Analysis:
 # ---------------------------------------------------------------------------------------------
 # Scaled PBH problem
 # ---------------------------------------------------------------------------------------------
+def _eigvals(A: Array) -> CArray:
+    """Eigenvalues of stacked matrices, complex, with |lambda| < ZERO_EIG set to exactly 0."""
+    lam: CArray = np.linalg.eigvals(A).astype(np.complex128)
+    lam[np.abs(lam) < ZERO_EIG] = 0.0
+    return lam
+
+
 @dataclass(frozen=True)
 class _Problem:
     """A scaled PBH test: ``A_s(Omega) = As0 + Omega As1`` and the normalized B_s or C_s."""
@@ -355,47 +385,68 @@ class _Problem:
     kind: Kind
     w0: float
 
-    def A(self, speeds: Array) -> Array:
-        return self.As0[None] + speeds[:, None, None] * self.As1[None]
-
-    def gram_margins(self, A: Array, lam: CArray) -> tuple[Array, CArray]:
-        """Grid margins via the Gram matrix (one Hermitian 8x8 eigenproblem per eigenvalue).
-
-        Resolution ~sqrt(eps), enough to locate minima; conjugate eigenvalues share a margin
-        (A and X are real), so only Im(lambda) >= 0 is evaluated.
-        """
+    def exact_many(self, speeds: Array) -> tuple[Array, CArray]:
+        """Exact (SVD) margin of every eigenvalue at each speed, and the (scaled) eigenvalues."""
+        A = self.As0[None] + speeds[:, None, None] * self.As1[None]
         n = A.shape[-1]
-        si, ei = np.nonzero(lam.imag >= 0.0)
-        Ak = A[si]
-        lk = lam[si, ei][:, None, None]
-        eye = np.eye(n)
-        if self.kind == "reach":
-            # (A - l I)(A - l I)^H + X X^T
-            base = Ak @ np.swapaxes(Ak, -1, -2) + self.X @ self.X.T
-            gram = base - np.conj(lk) * Ak - lk * np.swapaxes(Ak, -1, -2)
-        else:
-            # (A - l I)^H (A - l I) + X^T X
-            base = np.swapaxes(Ak, -1, -2) @ Ak + self.X.T @ self.X
-            gram = base - lk * np.swapaxes(Ak, -1, -2) - np.conj(lk) * Ak
-        gram = gram + (np.abs(lk) ** 2) * eye
-        low = np.linalg.eigvalsh(gram)[:, 0]
-        per = np.full(lam.shape, np.inf)
-        per[si, ei] = np.sqrt(np.maximum(low, 0.0))
-        k = np.argmin(per, axis=1)
-        rows = np.arange(lam.shape[0])
-        return per[rows, k], lam[rows, k]
+        lam = _eigvals(A)
+        P = A[:, None] - lam[:, :, None, None] * np.eye(n)
+        Xb = np.broadcast_to(self.X, (*lam.shape, *self.X.shape))
+        M = np.concatenate([P, Xb], axis=-1 if self.kind == "reach" else -2)
+        sv: Array = np.linalg.svd(M, compute_uv=False)[..., -1]
+        return sv, lam
+
+    def exact_all(self, speed: float) -> tuple[Array, CArray]:
+        """Exact (SVD) margin of every eigenvalue at one speed, and the (scaled) eigenvalues."""
+        sv, lam = self.exact_many(np.array([speed]))
+        return sv[0], lam[0]
 
     def exact(self, speed: float) -> tuple[float, complex]:
-        """Exact (SVD) margin and its eigenvalue (scaled) at one speed."""
-        A = self.As0 + speed * self.As1
-        n = A.shape[0]
-        lam = np.linalg.eigvals(A)
-        P = A[None] - lam[:, None, None] * np.eye(n)[None]
-        Xb = np.broadcast_to(self.X, (lam.size, *self.X.shape))
-        M = np.concatenate([P, Xb], axis=2 if self.kind == "reach" else 1)
-        sv = np.linalg.svd(M, compute_uv=False)[:, -1]
+        """Exact (SVD) margin at one speed and the (scaled) eigenvalue where it occurs."""
+        sv, lam = self.exact_all(speed)
         k = int(np.argmin(sv))
         return float(sv[k]), complex(lam[k])
+
+
+class _Spectrum:
+    """Eigenvalues of the scaled ``A_s(Omega)`` on a speed grid, shared by every mode.
+
+    The grid margins use the Gram matrices ``(A - l I)(A - l I)^H + X X^T`` (reachability) and
+    ``(A - l I)^H (A - l I) + X^T X`` (observability), whose smallest eigenvalue is the squared
+    PBH margin. Their resolution is ~sqrt(eps), enough to locate the minima that the exact SVD
+    then refines. Conjugate eigenvalues share a margin (A and X are real), so only
+    ``Im(lambda) >= 0`` is evaluated. The ``(A - l I)``-part of the Gram matrix does not depend
+    on the mode and is computed once.
+    """
+
+    def __init__(self, As0: Array, As1: Array, speeds: Array) -> None:
+        self.speeds = speeds
+        self.A = As0[None] + speeds[:, None, None] * As1[None]
+        self.lam = _eigvals(self.A)
+        self.si, self.ei = np.nonzero(self.lam.imag >= 0.0)
+        self._base: dict[Kind, CArray] = {}
+
+    def _gram_base(self, kind: Kind) -> CArray:
+        if kind not in self._base:
+            Ak = self.A[self.si]
+            At = np.swapaxes(Ak, -1, -2)
+            lk = self.lam[self.si, self.ei][:, None, None]
+            if kind == "reach":
+                base = Ak @ At - np.conj(lk) * Ak - lk * At
+            else:
+                base = At @ Ak - lk * At - np.conj(lk) * Ak
+            self._base[kind] = base + (np.abs(lk) ** 2) * np.eye(Ak.shape[-1])
+        return self._base[kind]
+
+    def margins(self, prob: _Problem) -> Array:
+        """Grid margin (minimum over the eigenvalues) at every speed."""
+        X = prob.X
+        extra = X @ X.T if prob.kind == "reach" else X.T @ X
+        low = np.linalg.eigvalsh(self._gram_base(prob.kind) + extra)[:, 0]
+        per = np.full(self.lam.shape, np.inf)
+        per[self.si, self.ei] = np.sqrt(np.maximum(low, 0.0))
+        result: Array = np.min(per, axis=1)
+        return result
 
 
 def _scales(cfg: Config) -> tuple[float, float]:
@@ -438,57 +489,146 @@ def _grid(lo: float, hi: float, n: int) -> Array:
     return np.linspace(lo, hi, n) if hi > lo else np.array([lo])
 
 
-def _search(prob: _Problem, speeds: Array, speed_max: float) -> list[_Point]:
-    """Refined local minima of the margin over ``speeds`` (ends included), ascending speed."""
-    A = prob.A(speeds)
-    lam = np.linalg.eigvals(A)
-    m, _ = prob.gram_margins(A, lam)
+@dataclass(frozen=True)
+class _Band:
+    """A speed interval over which the exact margin stays below RANK_TOL."""
+
+    lo: float
+    hi: float
+    worst: _Point
+
+
+@dataclass(frozen=True)
+class _Scan:
+    """Refined isolated minima and bands of lost rank of one scan."""
+
+    points: tuple[_Point, ...]
+    bands: tuple[_Band, ...]
+
+    def minimum(self) -> _Point:
+        return min([*self.points, *(b.worst for b in self.bands)], key=lambda p: p.margin)
+
+    def drops(self) -> list[_Point | _Band]:
+        """Bands and isolated points below RANK_TOL (merged within MERGE_RAD_S), ascending."""
+        low = sorted((p for p in self.points if p.margin < RANK_TOL), key=lambda p: p.speed)
+        merged: list[_Point] = []
+        for p in low:
+            if any(b.lo - MERGE_RAD_S <= p.speed <= b.hi + MERGE_RAD_S for b in self.bands):
+                continue
+            if merged and p.speed - merged[-1].speed < MERGE_RAD_S:
+                if p.margin < merged[-1].margin:
+                    merged[-1] = p
+            else:
+                merged.append(p)
+        out: list[_Point | _Band] = [*merged, *self.bands]
+        return sorted(out, key=lambda d: d.speed if isinstance(d, _Point) else d.lo)
+
+
+def _point(prob: _Problem, speed: float) -> _Point:
+    val, mu = prob.exact(speed)
+    return _Point(speed, val, mu * prob.w0)
+
+
+def _refine(prob: _Problem, c: float, lo: float, hi: float, xatol: float) -> _Point:
+    """Minimize the exact margin over [lo, hi] around the grid point c.
+
+    The bounded Brent search stops at ``sqrt(eps) |t| + xatol / 3`` in its variable t, so it
+    runs on the offset t from a centre that is moved to each result (the bracket shrinking),
+    until the relative part no longer dominates ``xatol``.
+    """
+    best = _point(prob, c)  # the grid point itself (covers the ends, e.g. Omega = 0)
+    centre, a, b = c, lo - c, hi - c
+    sqrt_eps = math.sqrt(np.finfo(float).eps)
+    for _ in range(4):
+        if b <= a:
+            break
+
+        def f(t: float, centre: float = centre) -> float:
+            return prob.exact(centre + t)[0]
+
+        res: Any = minimize_scalar(f, bounds=(a, b), method="bounded", options={"xatol": xatol})
+        if float(res.fun) < best.margin:
+            best = _point(prob, centre + float(res.x))
+        rel = sqrt_eps * max(abs(a), abs(b))
+        if rel <= xatol:
+            break
+        centre = best.speed
+        half = 3.0 * (rel + xatol)
+        a, b = max(-half, lo - centre), min(half, hi - centre)
+    return best
+
+
+def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """(first, last) index of every run of True of length >= 2."""
+    out: list[tuple[int, int]] = []
+    i, n = 0, mask.size
+    while i < n:
+        if mask[i]:
+            j = i
+            while j + 1 < n and mask[j + 1]:
+                j += 1
+            if j > i:
+                out.append((i, j))
+            i = j + 1
+        else:
+            i += 1
+    return out
+
+
+def _edge(prob: _Problem, inside: float, outside: float) -> float:
+    """Bisect to 0.01 rad/s the edge of a band between an inside and an outside speed."""
+    while abs(outside - inside) > 0.01:
+        mid = 0.5 * (inside + outside)
+        if prob.exact(mid)[0] < RANK_TOL:
+            inside = mid
+        else:
+            outside = mid
+    return inside
+
+
+def _search(prob: _Problem, spec: _Spectrum) -> _Scan:
+    """Bands of lost rank and refined local minima of the margin over the grid (ends incl.)."""
+    speeds = spec.speeds
+    m = spec.margins(prob)
     n = m.size
     if n == 1:
-        val, mu = prob.exact(float(speeds[0]))
-        return [_Point(float(speeds[0]), val, mu * prob.w0)]
+        return _Scan((_point(prob, float(speeds[0])),), ())
+    # exact margins where the grid margin is near its resolution: bands of lost rank
+    low = np.zeros(n, dtype=bool)
+    sus = np.nonzero(m < SUSPECT_LEVEL)[0]
+    if sus.size:
+        sv, _ = prob.exact_many(speeds[sus])
+        low[sus] = np.min(sv, axis=1) < RANK_TOL
+    bands: list[_Band] = []
+    in_band = np.zeros(n, dtype=bool)
+    for i, j in _runs(low):
+        in_band[max(i - 1, 0) : j + 2] = True
+        lo = float(speeds[i]) if i == 0 else _edge(prob, float(speeds[i]), float(speeds[i - 1]))
+        hi = float(speeds[j]) if j == n - 1 else _edge(prob, float(speeds[j]), float(speeds[j + 1]))
+        k = i + int(np.argmin(m[i : j + 1]))
+        bands.append(_Band(lo, hi, _point(prob, float(speeds[k]))))
     left = np.concatenate([[np.inf], m[:-1]])
     right = np.concatenate([m[1:], [np.inf]])
-    idx = np.nonzero((m <= left) & (m <= right))[0]
+    idx = np.nonzero((m <= left) & (m <= right) & ~in_band)[0]
     idx = idx[np.argsort(m[idx])][:MAX_CANDIDATES]
-    xatol = REFINE_XATOL_REL * max(speed_max, 1.0)
     points: list[_Point] = []
     for i in sorted(int(j) for j in idx):
         c = float(speeds[i])
         lo = float(speeds[max(i - 1, 0)])
         hi = float(speeds[min(i + 1, n - 1)])
-        val, mu = prob.exact(c)  # the grid point itself (covers the ends, e.g. Omega = 0)
-        best = _Point(c, val, mu * prob.w0)
-
-        def f(t: float, c: float = c) -> float:
-            return prob.exact(c + t)[0]
-
-        res: Any = minimize_scalar(
-            f, bounds=(lo - c, hi - c), method="bounded", options={"xatol": xatol}
+        h = hi - lo
+        rise = max(
+            m[i - 1] - m[i] if i > 0 else 0.0,
+            m[i + 1] - m[i] if i < n - 1 else 0.0,
         )
-        t = float(res.x)
-        if float(res.fun) < best.margin:
-            val, mu = prob.exact(c + t)
-            best = _Point(c + t, val, mu * prob.w0)
-        points.append(best)
-    return points
-
-
-def _min_point(points: list[_Point]) -> _Point:
-    return min(points, key=lambda p: p.margin)
-
-
-def _drops(points: list[_Point]) -> list[_Point]:
-    """Points below RANK_TOL, merged within MERGE_RAD_S."""
-    low = sorted((p for p in points if p.margin < RANK_TOL), key=lambda p: p.speed)
-    merged: list[_Point] = []
-    for p in low:
-        if merged and p.speed - merged[-1].speed < MERGE_RAD_S:
-            if p.margin < merged[-1].margin:
-                merged[-1] = p
-        else:
-            merged.append(p)
-    return merged
+        slope = 2.0 * float(rise) / h if h > 0.0 else 0.0
+        cap = REFINE_FRACTION * h
+        xatol = min(REFINE_FRACTION * RANK_TOL / slope, cap) if slope > 0.0 else cap
+        xatol = max(xatol, 1e-14 * max(abs(c), 1.0))
+        points.append(_refine(prob, c, lo, hi, xatol))
+    if not points and not bands:  # a flat margin: the whole grid is one plateau
+        points.append(_point(prob, float(speeds[int(np.argmin(m))])))
+    return _Scan(tuple(points), tuple(bands))
 
 
 def _margin(p: _Point) -> Margin:
@@ -544,8 +684,8 @@ def _closed_form(cfg: Config, mode: str) -> ClosedForm | None:
     w, d, kd, dead = _positions(cfg, mode)
     kx = cfg.bearing_a.kx if dead == "A" else cfg.bearing_b.kx
     between = w * (d - w) > 0.0
-    if kx[0] != kx[1] or w == 0.0:
-        return ClosedForm(False, between, None, False, None)
+    if kx[0] != kx[1] or w == 0.0 or kd == 0.0:
+        return ClosedForm(False, between, None, False, None, None)
     m, Ie, Ip = cfg.rotor.mass, cfg.rotor.Ie, cfg.rotor.Ip
     rad29 = w * kd * m * (d - w)
     speed: float | None = None
@@ -553,10 +693,12 @@ def _closed_form(cfg: Config, mode: str) -> ClosedForm | None:
         speed = 0.0
     elif rad29 > 0.0:
         speed = abs((Ie + w * m * d) * math.sqrt(rad29) / (Ip * w * m))
+    if speed is None:  # eq. 34 describes the unreachable mode only: none without eq. 29
+        return ClosedForm(True, between, None, False, None, None)
     rad34 = -w * m * kd * (d - w)
-    eq34 = math.sqrt(-rad34) / abs(w * m) if rad34 < 0.0 else 0.0
-    in_range = speed is not None and speed <= cfg.speed_max
-    return ClosedForm(True, between, speed, in_range, eq34)
+    root = math.sqrt(abs(rad34)) / abs(w * m)
+    lam34 = complex(0.0, root) if rad34 < 0.0 else complex(root, 0.0)
+    return ClosedForm(True, between, speed, speed <= cfg.speed_max, lam34.imag, lam34)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -579,11 +721,17 @@ def _node(cfg: Config, mode: str, p: _Point) -> float | None:
     return z0.real
 
 
-def _kx_step(cfg: Config, which: str) -> Config:
+def _kx_step(cfg: Config, which: str) -> tuple[Config, float]:
+    """Bearing ``which`` made anisotropic: its x stiffness raised by ANISOTROPY_STEP.
+
+    The step is relative to the bearing's own stiffness (to the other's when it has none).
+    Returns the changed configuration and the step [N/m].
+    """
     brg = cfg.bearing_a if which == "A" else cfg.bearing_b
     ref = max(brg.kx) or max(*cfg.bearing_a.kx, *cfg.bearing_b.kx) or 1.0
-    new = replace(brg, kx=(brg.kx[0] + ANISOTROPY_STEP * ref, brg.kx[1]))
-    return replace(cfg, bearing_a=new) if which == "A" else replace(cfg, bearing_b=new)
+    step = ANISOTROPY_STEP * ref
+    new = replace(brg, kx=(brg.kx[0] + step, brg.kx[1]))
+    return (replace(cfg, bearing_a=new) if which == "A" else replace(cfg, bearing_b=new)), step
 
 
 def _cog_between(cfg: Config) -> tuple[Config, float]:
@@ -604,24 +752,25 @@ def _cog_between(cfg: Config) -> tuple[Config, float]:
 def _window_min(cfg: Config, mode: str, lo: float, hi: float, n: int) -> _Point:
     L, w0 = _scales(cfg)
     prob = _problem(cfg, mode, "reach", L, w0)
-    return _min_point(_search(prob, _grid(lo, hi, n), cfg.speed_max))
+    spec = _Spectrum(prob.As0, prob.As1, _grid(lo, hi, n))
+    return _search(prob, spec).minimum()
 
 
 def _fmt_kx(kx: tuple[float, float]) -> str:
     return f"[{kx[0]:.0f}, {kx[1]:.0f}] N/m"
 
 
-def _trials(cfg: Config, mode: str, speed: float) -> tuple[RemedyTrial, ...]:
+def _trials(cfg: Config, mode: str, start: float, end: float) -> tuple[RemedyTrial, ...]:
     half = REMEDY_WINDOW * cfg.speed_max
-    lo, hi = max(0.0, speed - half), min(cfg.speed_max, speed + half)
+    lo, hi = max(0.0, start - half), min(cfg.speed_max, end + half)
     out: list[RemedyTrial] = []
     for which in ("A", "B"):
-        c2 = _kx_step(cfg, which)
+        c2, step = _kx_step(cfg, which)
         kx = c2.bearing_a.kx if which == "A" else c2.bearing_b.kx
         p = _window_min(c2, mode, lo, hi, REMEDY_GRID_POINTS)
         desc = (
-            f"kx_{which} = {_fmt_kx(kx)} (x raised by {100 * ANISOTROPY_STEP:.0f} %), "
-            f"smallest margin within {lo:.1f} ... {hi:.1f} rad/s"
+            f"kx_{which} = {_fmt_kx(kx)} (x raised by {step:.0f} N/m, "
+            f"{100 * ANISOTROPY_STEP:.0f} %), smallest margin within {lo:.1f} ... {hi:.1f} rad/s"
         )
         out.append(RemedyTrial(f"anisotropy_{which}", desc, _margin(p), p.margin >= RANK_TOL))
     c3, shift = _cog_between(cfg)
@@ -635,75 +784,121 @@ def _trials(cfg: Config, mode: str, speed: float) -> tuple[RemedyTrial, ...]:
     return tuple(out)
 
 
+def _describe(lam: complex) -> str:
+    """'163.62 rad/s (26.04 Hz) whirl mode' or 'real mode (lambda = +-311.1 1/s)'."""
+    freq = abs(lam.imag)
+    if freq > 1e-6 * max(abs(lam), 1.0):
+        return f"{freq:.2f} rad/s ({freq / (2 * math.pi):.2f} Hz) whirl mode"
+    return f"real mode (lambda = {lam.real:+.1f} 1/s)"
+
+
+def _cause(
+    cfg: Config,
+    mode: str,
+    p: _Point,
+    node: float | None,
+    at_working: bool,
+    start: float,
+    until: float | None,
+) -> str:
+    working = MODES[mode].working
+    what = _describe(p.lam)
+    where = f"at {p.speed:.2f} rad/s" if until is None else f"from {start:.2f} to {until:.2f} rad/s"
+    if mode == "normal":
+        return f"The {what} {where} is orthogonal to every actuator direction."
+    dead = "A" if working == "B" else "B"
+    wpos = cfg.bearing_b.position if working == "B" else cfg.bearing_a.position
+    kx_dead = cfg.bearing_a.kx if dead == "A" else cfg.bearing_b.kx
+    if until is not None:
+        lead = f"{where[0].upper()}{where[1:]} the {what} has a shape"
+    elif p.speed < MERGE_RAD_S:
+        lead = f"At standstill the {what} has a shape"
+    else:
+        lead = f"At {p.speed:.2f} rad/s the gyroscopic coupling gives the {what} a shape"
+    if node is None:
+        return f"{lead} that is orthogonal to bearing {working}'s force directions."
+    if not at_working:
+        return (
+            f"{lead} (node at z = {1e3 * node:.2f} mm) that is orthogonal to bearing "
+            f"{working}'s force directions."
+        )
+    head = (
+        f"{lead} whose node lies at z = {1e3 * node:.2f} mm, at the working bearing {working} "
+        f"(z = {1e3 * wpos:.2f} mm). Bearing {working}'s forces act at the node: they do no "
+        f"work on the mode and cannot move it."
+    )
+    if p.lam == 0 and min(kx_dead) == 0.0:
+        return (
+            f"{head} The dead bearing {dead} has no stiffness in one direction "
+            f"(kx_{dead} = {_fmt_kx(kx_dead)}), so the tilt about bearing {working} is a free "
+            f"rigid-body motion (lambda = 0) at every speed."
+        )
+    sets = "frequency" if abs(p.lam.imag) > 1e-6 * max(abs(p.lam), 1.0) else "rate"
+    return (
+        f"{lead} whose node lies at z = {1e3 * node:.2f} mm, at the working bearing {working} "
+        f"(z = {1e3 * wpos:.2f} mm). Bearing {working}'s forces act at the node: they do no "
+        f"work on the mode and cannot move it. Its own stiffness acts at the node too, so the "
+        f"mode is a free motion of the rotor on the dead bearing {dead}'s negative stiffness "
+        f"(kx_{dead} = {_fmt_kx(kx_dead)}), which sets its {sets}."
+    )
+
+
 def _unreachable(
-    cfg: Config, mode: str, p: _Point, L: float, cf: ClosedForm | None
+    cfg: Config,
+    mode: str,
+    prob: _Problem,
+    drop: _Point | _Band,
+    L: float,
+    cf: ClosedForm | None,
+    earlier: Unreachable | None,
 ) -> Unreachable:
-    spec = MODES[mode]
-    working = spec.working
-    wpos = {"A": cfg.bearing_a.position, "B": cfg.bearing_b.position}
+    """Describe one drop; ``earlier`` (an entry with trials) saves re-running the trials."""
+    working = MODES[mode].working
+    if isinstance(drop, _Band):
+        p, start, until = drop.worst, drop.lo, drop.hi
+    else:
+        p, start, until = drop, drop.speed, None
+    # every eigenvalue that is unreachable at this speed (a conjugate pair, or +-lambda at rest)
+    sv, mu = prob.exact_all(p.speed)
+    lost = mu[sv < RANK_TOL] * prob.w0 if np.any(sv < RANK_TOL) else np.array([p.lam])
+    stabilizable = bool(np.all(lost.real < -1e-9 * np.maximum(np.abs(lost), 1.0)))
+    # report the member with Im >= 0 and the largest real part (the unstable one, if any)
+    lam = complex(max(lost, key=lambda z: (z.imag >= -1e-12 * max(abs(z), 1.0), z.real)))
+    p = _Point(p.speed, p.margin, lam)
     node = _node(cfg, mode, p) if mode != "normal" else None
+    wpos = {"A": cfg.bearing_a.position, "B": cfg.bearing_b.position}
     at_working = (
         node is not None
         and len(working) == 1
         and abs(node - wpos[working]) <= NODE_RTOL * max(L, 1e-12)
     )
-    freq = abs(p.lam.imag)
-    kind = f"{freq:.2f} rad/s ({freq / (2 * math.pi):.2f} Hz) whirl" if freq > 1e-6 else "real"
-    cause_parts: list[str] = []
     if mode == "normal":
-        cause_parts.append(
-            f"the {kind} mode at {p.speed:.2f} rad/s is orthogonal to every actuator direction"
-        )
+        trials: tuple[RemedyTrial, ...] = ()
+        bearings: tuple[str, ...] = ()
+        remedy = _remedy_text(cfg, mode, trials, bearings, cf)
+    elif earlier is None:
+        trials = _trials(cfg, mode, start, p.speed if until is None else until)
+        bearings = tuple(t.change[-1] for t in trials if t.change[:5] == "aniso" and t.restores)
+        remedy = _remedy_text(cfg, mode, trials, bearings, cf)
     else:
-        dead = "A" if working == "B" else "B"
-        kx_dead = cfg.bearing_a.kx if dead == "A" else cfg.bearing_b.kx
-        if p.speed < MERGE_RAD_S:
-            lead = f"At standstill the {kind} mode has a shape"
-        else:
-            lead = f"At {p.speed:.2f} rad/s the gyroscopic coupling gives the {kind} mode a shape"
-        if at_working and node is not None:
-            cause_parts.append(
-                f"{lead} whose node lies at z = {1e3 * node:.2f} mm, at the working "
-                f"bearing {working} (z = {1e3 * wpos[working]:.2f} mm). Bearing {working}'s "
-                f"forces act at the node: they do no work on the mode and cannot move it. Its "
-                f"own stiffness acts at the node too, so the mode is a free whirl of the rotor on "
-                f"the dead bearing {dead}'s negative stiffness (kx_{dead} = {_fmt_kx(kx_dead)}), "
-                f"which sets its frequency"
-            )
-        elif node is not None:
-            cause_parts.append(
-                f"{lead} (node at z = {1e3 * node:.2f} mm) that is orthogonal to bearing "
-                f"{working}'s force directions"
-            )
-        else:
-            cause_parts.append(f"{lead} that is orthogonal to bearing {working}'s force directions")
-    if cf is not None and cf.applies:
-        checks = []
-        if cf.eq29_speed_rad_s is not None:
-            checks.append(f"eq. 29 gives {cf.eq29_speed_rad_s:.2f} rad/s")
-        if cf.eq34_mode_rad_s is not None:
-            checks.append(f"eq. 34 gives {cf.eq34_mode_rad_s:.2f} rad/s")
-        if checks:
-            cause_parts.append("(" + ", ".join(checks) + ")")
-    cause = " ".join(cause_parts) + "."
-
-    trials = _trials(cfg, mode, p.speed) if mode != "normal" else ()
-    bearings = tuple(t.change[-1] for t in trials if t.change.startswith("aniso") and t.restores)
-    remedy = _remedy_text(cfg, mode, trials, bearings, cf)
+        trials, bearings = (), earlier.remedy_bearings
+        remedy = f"As at {earlier.speed_rad_s:.2f} rad/s: {earlier.remedy}"
+    applies = cf is not None and cf.applies
     return Unreachable(
-        speed_rad_s=p.speed,
-        mode_rad_s=freq,
+        speed_rad_s=start,
+        mode_rad_s=abs(lam.imag),
         node_position_m=node,
-        cause=cause,
+        cause=_cause(cfg, mode, p, node, at_working, start, until),
         remedy=remedy,
-        eq29_speed_rad_s=cf.eq29_speed_rad_s if cf is not None and cf.applies else None,
-        eq34_mode_rad_s=cf.eq34_mode_rad_s if cf is not None and cf.applies else None,
+        eq29_speed_rad_s=cf.eq29_speed_rad_s if cf is not None and applies else None,
+        eq34_mode_rad_s=cf.eq34_mode_rad_s if cf is not None and applies else None,
         margin=p.margin,
-        eigenvalue=p.lam,
+        eigenvalue=lam,
         node_at_working_bearing=at_working,
-        stabilizable=p.lam.real < -1e-9 * max(abs(p.lam), 1.0),
+        stabilizable=stabilizable,
         remedy_bearings=bearings,
         trials=trials,
+        until_rad_s=until,
     )
 
 
@@ -720,102 +915,134 @@ def _remedy_text(
     dead = "A" if working == "B" else "B"
     by = {t.change: t for t in trials}
     parts: list[str] = []
-    for which in bearings:
+    for which in (dead, working):
         t = by[f"anisotropy_{which}"]
         role = "dead" if which == dead else "working"
-        parts.append(
-            f"Make the {role} bearing {which} anisotropic: with {t.description} rises to "
-            f"{t.margin.value:.2g} (reachable)."
-        )
-    for which in ("A", "B"):
-        t = by[f"anisotropy_{which}"]
         if t.restores:
-            continue
-        role = "dead" if which == dead else "working"
-        why = (
-            f", because bearing {which} acts at the node" if which == working else ""
-        )
-        parts.append(
-            f"Anisotropy of the {role} bearing {which} does not help: with {t.description} "
-            f"stays {t.margin.value:.2g} (unreachable at {t.margin.speed_rad_s:.2f} rad/s){why}."
-        )
+            parts.append(
+                f"Make the {role} bearing {which} anisotropic: with {t.description} rises to "
+                f"{t.margin.value:.2g} (reachable)."
+            )
+        else:
+            why = f", because bearing {which} acts at the node" if which == working else ""
+            parts.append(
+                f"Anisotropy of the {role} bearing {which} does not help: with {t.description} "
+                f"stays {t.margin.value:.2g} (unreachable at {t.margin.speed_rad_s:.2f} rad/s)"
+                f"{why}."
+            )
     t = by["cog_between"]
     if t.restores:
+        lead = "Or move" if bearings else "Move"
         parts.append(
-            f"Or move the COG between the bearings: with the {t.description} is "
+            f"{lead} the COG between the bearings: with the {t.description} is "
             f"{t.margin.value:.2g} (reachable everywhere)."
         )
     else:
         parts.append(
-            f"Moving the COG between the bearings alone does not help: with the "
-            f"{t.description} is {t.margin.value:.2g} at {t.margin.speed_rad_s:.2f} rad/s."
+            f"Moving the COG between the bearings does not help: with the {t.description} is "
+            f"{t.margin.value:.2g} at {t.margin.speed_rad_s:.2f} rad/s."
         )
-    if cf is not None and cf.applies and cf.working_between:
-        w, d, _, _ = _positions(cfg, mode)
+    w, d, _, _ = _positions(cfg, mode)
+    wn, dn = working.lower(), dead.lower()
+    if cf is not None and cf.applies and cf.working_between and cf.eq29_speed_rad_s:
         parts.append(
             f"(Eq. 29 has a real root only while the working bearing {working} lies between the "
-            f"COG and the dead bearing {dead}: here {working.lower()} = {1e3 * w:.2f} mm, "
-            f"{dead.lower()} = {1e3 * d:.2f} mm.)"
+            f"COG and the dead bearing {dead}: here {wn} = {1e3 * w:.2f} mm, "
+            f"{dn} = {1e3 * d:.2f} mm.)"
         )
-    if not bearings and not t.restores:
+    if w != 0.0 and _close(d, -cfg.rotor.Ie / (w * cfg.rotor.mass), EQ20_RTOL):
         parts.append(
-            "Change the geometry: eq. 20 (a = -Ie/(b m)) or the node condition must no longer "
-            "hold."
+            f"At standstill eq. 20 holds ({dn} = -Ie/({wn} m) = {1e3 * d:.2f} mm): any change of "
+            f"a, b, m or Ie that breaks the equality restores reachability at rest; anisotropy "
+            f"cannot, because the x-z and y-z planes are decoupled at rest."
         )
+    elif not bearings and not t.restores:
+        kx_dead = cfg.bearing_a.kx if dead == "A" else cfg.bearing_b.kx
+        if min(kx_dead) == 0.0:
+            parts.append(
+                f"The dead bearing {dead} needs a negative stiffness (bias flux) in both "
+                f"directions (kx_{dead} = {_fmt_kx(kx_dead)} now): without it the tilt about "
+                f"bearing {working} cannot be reached at any speed."
+            )
+        else:
+            parts.append("Change the bearing geometry: none of these trials restores reachability.")
     return " ".join(parts)
 
 
 # ---------------------------------------------------------------------------------------------
 # Public API
 # ---------------------------------------------------------------------------------------------
-def analyze(cfg: Config) -> Analysis:
+def analyze(
+    cfg: Config,
+    *,
+    modes: tuple[str, ...] = MODE_NAMES,
+    grid_points: int = GRID_POINTS,
+) -> Analysis:
     """Reachability and observability of every mode over [0, speed.max].
 
     Parameters
     ----------
     cfg : Config
         The validated configuration.
+    modes : tuple of str, optional
+        The modes to analyse (default: all three, in firmware order).
+    grid_points : int, optional
+        Points of the speed scan over [0, speed.max], both ends included.
 
     Returns
     -------
     Analysis
-        One :class:`ModeAnalysis` per mode (``normal``, ``fault_A``, ``fault_B``).
+        One :class:`ModeAnalysis` per requested mode (``normal``, ``fault_A``, ``fault_B``).
     """
+    for mode in modes:
+        if mode not in MODES:
+            raise ValueError(f"unknown mode {mode!r}")
     L, w0 = _scales(cfg)
-    speeds = _grid(0.0, cfg.speed_max, GRID_POINTS)
-    obs_cache: dict[bytes, list[_Point]] = {}
-    modes: dict[str, ModeAnalysis] = {}
-    for mode in MODE_NAMES:
+    speeds = _grid(0.0, cfg.speed_max, max(grid_points, 2))
+    spectrum: _Spectrum | None = None
+    obs_cache: dict[bytes, _Scan] = {}
+    result: dict[str, ModeAnalysis] = {}
+    for mode in modes:
         spec = MODES[mode]
         reach = _problem(cfg, mode, "reach", L, w0)
         obs = _problem(cfg, mode, "obs", L, w0)
-        rpts = _search(reach, speeds, cfg.speed_max)
+        if spectrum is None:  # A(Omega) and its scaling are the same in every mode
+            spectrum = _Spectrum(reach.As0, reach.As1, speeds)
+        rscan = _search(reach, spectrum)
         key = obs.X.tobytes()
         if key not in obs_cache:  # C is the same in every mode (all four sensors)
-            obs_cache[key] = _search(obs, speeds, cfg.speed_max)
-        opts = obs_cache[key]
+            obs_cache[key] = _search(obs, spectrum)
+        oscan = obs_cache[key]
         cf = _closed_form(cfg, mode)
-        unreachable = tuple(_unreachable(cfg, mode, p, L, cf) for p in _drops(rpts))
+        entries: list[Unreachable] = []
+        for k, drop in enumerate(rscan.drops()):
+            # beyond MAX_TRIAL_ENTRIES, refer to the last entry with trials (the nearest below)
+            earlier = entries[MAX_TRIAL_ENTRIES - 1] if k >= MAX_TRIAL_ENTRIES else None
+            entries.append(_unreachable(cfg, mode, reach, drop, L, cf, earlier))
+        unreachable = tuple(entries)
         r0, _ = reach.exact(0.0)
         o0, _ = obs.exact(0.0)
-        modes[mode] = ModeAnalysis(
+        result[mode] = ModeAnalysis(
             mode=mode,
             working_bearing=spec.working,
             dead_bearing=None if mode == "normal" else ("A" if spec.working == "B" else "B"),
             unreachable=unreachable,
-            observable=not _drops(opts),
-            min_reachability=_margin(_min_point(rpts)),
-            min_observability=_margin(_min_point(opts)),
-            unobservable_speeds_rad_s=tuple(p.speed for p in _drops(opts)),
+            observable=not oscan.drops(),
+            min_reachability=_margin(rscan.minimum()),
+            min_observability=_margin(oscan.minimum()),
+            unobservable_speeds_rad_s=tuple(
+                d.speed if isinstance(d, _Point) else d.lo for d in oscan.drops()
+            ),
             standstill=_standstill(cfg, mode, r0, o0),
             closed_form=cf,
         )
     return Analysis(
-        modes=modes,
+        modes=result,
         speed_max_rad_s=cfg.speed_max,
         source=cfg.source,
         length_scale_m=L,
         frequency_scale_rad_s=w0,
+        grid_points=speeds.size,
     )
 
 
@@ -858,6 +1085,7 @@ def to_json(an: Analysis) -> dict[str, Any]:
                 {
                     "speed_rad_s": round(u.speed_rad_s, 2),
                     "mode_rad_s": round(u.mode_rad_s, 2),
+                    "until_rad_s": _r(u.until_rad_s, 2),
                     "eigenvalue": [round(u.eigenvalue.real, 4), round(u.eigenvalue.imag, 4)],
                     "margin": _sig(u.margin),
                     "node_position_m": _r(u.node_position_m, 6),
@@ -906,6 +1134,9 @@ def to_json(an: Analysis) -> dict[str, Any]:
                 "eq29_speed_rad_s": _r(cf.eq29_speed_rad_s, 2),
                 "eq29_in_range": cf.eq29_in_range,
                 "eq34_mode_rad_s": _r(cf.eq34_mode_rad_s, 2),
+                "eq34_eigenvalue": None
+                if cf.eq34_eigenvalue is None
+                else [round(cf.eq34_eigenvalue.real, 4), round(cf.eq34_eigenvalue.imag, 4)],
             }
         modes[name] = entry
     return {
@@ -953,7 +1184,7 @@ def to_text(an: Analysis) -> str:
                 f"{mr.speed_rad_s:.2f} rad/s, mode {mr.mode_rad_s:.2f} rad/s)"
             )
         else:
-            speeds = ", ".join(f"{u.speed_rad_s:.2f}" for u in ma.unreachable)
+            speeds = ", ".join(_span(u) for u in ma.unreachable)
             lines.append(f"  NOT reachable at {speeds} rad/s")
         mo = ma.min_observability
         if ma.observable:
@@ -966,17 +1197,26 @@ def to_text(an: Analysis) -> str:
             lines.append(f"  NOT observable at {speeds} rad/s")
         for u in ma.unreachable:
             lines.append(
-                f"  - {u.speed_rad_s:.2f} rad/s: unreachable mode lambda = "
+                f"  - {_span(u)} rad/s: unreachable mode lambda = "
                 f"{u.eigenvalue.real:.3g} {u.eigenvalue.imag:+.2f}j 1/s, |Im| = "
                 f"{u.mode_rad_s:.2f} rad/s (margin {u.margin:.2g})"
                 + ("" if u.stabilizable else ", not stabilizable")
             )
-            if u.eq29_speed_rad_s is not None or u.eq34_mode_rad_s is not None:
-                e29 = "-" if u.eq29_speed_rad_s is None else f"{u.eq29_speed_rad_s:.2f} rad/s"
-                e34 = "-" if u.eq34_mode_rad_s is None else f"{u.eq34_mode_rad_s:.2f} rad/s"
+            cf = ma.closed_form
+            if cf is not None and cf.applies:
+                e29 = (
+                    "imaginary"
+                    if cf.eq29_speed_rad_s is None
+                    else (f"{cf.eq29_speed_rad_s:.2f} rad/s")
+                )
+                lam34 = cf.eq34_eigenvalue or 0j
+                if lam34.imag > 0.0:
+                    e34 = f"mode {lam34.imag:.2f} rad/s (numeric {u.mode_rad_s:.2f})"
+                else:
+                    e34 = f"lambda = +-{lam34.real:.2f} 1/s (numeric {abs(u.eigenvalue):.2f})"
                 lines.append(
                     f"    cross-check: eq. 29 speed {e29} (numeric {u.speed_rad_s:.2f}), "
-                    f"eq. 34 mode {e34} (numeric {u.mode_rad_s:.2f})"
+                    f"eq. 34 {e34}"
                 )
             if u.node_position_m is not None:
                 lines.append(f"    node of the mode shape at z = {1e3 * u.node_position_m:.2f} mm")
@@ -1020,6 +1260,12 @@ def to_text(an: Analysis) -> str:
             f"(margin {st.obs_margin:.2g})"
         )
     return "\n".join(lines) + "\n"
+
+
+def _span(u: Unreachable) -> str:
+    if u.until_rad_s is None:
+        return f"{u.speed_rad_s:.2f}"
+    return f"{u.speed_rad_s:.2f} ... {u.until_rad_s:.2f}"
 
 
 def _yn(flag: bool | None) -> str:
