@@ -149,7 +149,9 @@ def timing(cfg: Config) -> Timing:
     f = cfg.fault
     lam, w = growth_rate(cfg)
     ratio = f.touchdown_clearance / f.initial_offset
-    if lam <= 0.0 or ratio <= 1.0:
+    if ratio <= 1.0:
+        t_td = 0.0
+    elif lam <= 0.0:
         t_td = math.inf
     else:
         t_td = math.log(ratio) / lam

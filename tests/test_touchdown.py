@@ -91,9 +91,7 @@ def test_detection_and_switch_budget() -> None:
     assert t.detection_time_s == pytest.approx((N + touchdown.DECLARE_PERIODS) * Ts)
     assert t.flag_detection_time_s == pytest.approx((1 + touchdown.DECLARE_PERIODS) * Ts)
     assert t.switch_time_s == pytest.approx(cfg.verify.delay_periods * Ts)
-    assert t.margin == pytest.approx(
-        t.time_to_touchdown_s / (t.detection_time_s + t.switch_time_s)
-    )
+    assert t.margin == pytest.approx(t.time_to_touchdown_s / (t.detection_time_s + t.switch_time_s))
     assert t.ok
     assert f"{t.time_to_touchdown_s * 1e3:.2f} ms" in t.text
     assert f"{t.detection_time_s * 1e3:.2f} ms" in t.text
@@ -110,14 +108,14 @@ def test_too_slow_detection_is_not_ok() -> None:
 def test_offset_beyond_clearance_gives_zero_time() -> None:
     cfg = helpers.table_i(n="initial_offset = 10e-6=>initial_offset = 300e-6")
     t = touchdown.timing(cfg)
-    assert t.time_to_touchdown_s == pytest.approx(math.log(250.0 / 300.0) / t.growth_rate)
+    assert t.time_to_touchdown_s == 0.0
     assert not t.ok
 
 
 def test_stable_rotor_never_touches_down() -> None:
-    cfg = helpers.table_i(
-        a="kx = 30500.0=>kx = 0.0", b="kx = 67000.0               #=>kx = 0.0 #"
-    )
+    cfg = helpers.table_i(a="kx = 30500.0=>kx = 0.0", b="kx = 67000.0               #=>kx = 0.0 #")
     t = touchdown.timing(cfg)
-    assert math.isinf(t.time_to_touchdown_s)
+    # rigid-body double poles at 0: only round-off growth, touchdown practically never
+    assert t.growth_rate < 1e-3
+    assert t.time_to_touchdown_s > 1e3
     assert t.ok
