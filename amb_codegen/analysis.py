@@ -57,17 +57,17 @@ RANK_TOL = 1e-8
 GRID_POINTS = 1000
 
 #: Points of the local re-scan used to test a remedy (anisotropy) around an unreachable speed.
-REMEDY_GRID_POINTS = 201
+REMEDY_GRID_POINTS = 101
 
 #: Half-width of that re-scan as a fraction of speed.max: the perturbed minimum moves by a few
 #: rad/s for a few per cent of anisotropy (the default's 20 % moves it by ~30 rad/s).
 REMEDY_WINDOW = 0.1
 
 #: Grid points of the full-range re-scan of the "COG between the bearings" remedy.
-COG_GRID_POINTS = 500
+COG_GRID_POINTS = 250
 
-#: Relative anisotropy applied to one bearing (x direction) to test which bearing's anisotropy
-#: restores reachability.
+#: Relative anisotropy applied to one bearing (its stiffer direction, x when isotropic) to test
+#: which bearing's anisotropy restores reachability.
 ANISOTROPY_STEP = 0.05
 
 #: The refinement locates a minimum to within REFINE_FRACTION * RANK_TOL / slope, the slope of
@@ -88,6 +88,10 @@ ZERO_EIG = 1e-7
 #: Remedy trials (three re-scans each) are run for at most this many unreachable entries of a
 #: mode; later entries refer to them.
 MAX_TRIAL_ENTRIES = 4
+
+#: A grid minimum is refined when its margin is below DIP_FACTOR times the rise to its higher
+#: neighbour: a dip through zero has at most 1/2 of it, so 2 leaves a factor 4 for curvature.
+DIP_FACTOR = 2.0
 
 #: Most grid minima refined per scan (the lowest first); a smooth margin has a handful.
 MAX_CANDIDATES = 64
@@ -184,7 +188,8 @@ class Unreachable:
         The unreachable eigenvalue lies strictly in the left half plane (it never does for the
         undamped model: the unreachable whirl is marginally stable, eq. 33).
     remedy_bearings : tuple of str
-        Bearings whose anisotropy (ANISOTROPY_STEP in x) restores reachability.
+        Bearings whose anisotropy (ANISOTROPY_STEP more in one direction) restores
+        reachability.
     trials : tuple of RemedyTrial
         The trial changes behind ``remedy`` (empty when ``remedy`` refers to an earlier entry).
     until_rad_s : float or None
@@ -611,6 +616,7 @@ def _search(prob: _Problem, spec: _Spectrum) -> _Scan:
     right = np.concatenate([m[1:], [np.inf]])
     idx = np.nonzero((m <= left) & (m <= right) & ~in_band)[0]
     idx = idx[np.argsort(m[idx])][:MAX_CANDIDATES]
+    lowest = int(idx[0]) if idx.size else -1
     points: list[_Point] = []
     for i in sorted(int(j) for j in idx):
         c = float(speeds[i])
@@ -621,6 +627,11 @@ def _search(prob: _Problem, spec: _Spectrum) -> _Scan:
             m[i - 1] - m[i] if i > 0 else 0.0,
             m[i + 1] - m[i] if i < n - 1 else 0.0,
         )
+        # A V-shaped dip that reaches zero between the neighbours has m[i] <= rise / 2; a smooth
+        # minimum (or a crossing of two eigenvalues' margins) far above zero has m[i] >> rise.
+        # Only the former, and the lowest minimum (for min_reachability), need the refinement.
+        if i != lowest and m[i] > DIP_FACTOR * rise:
+            continue
         slope = 2.0 * float(rise) / h if h > 0.0 else 0.0
         cap = REFINE_FRACTION * h
         xatol = min(REFINE_FRACTION * RANK_TOL / slope, cap) if slope > 0.0 else cap
@@ -721,17 +732,23 @@ def _node(cfg: Config, mode: str, p: _Point) -> float | None:
     return z0.real
 
 
-def _kx_step(cfg: Config, which: str) -> tuple[Config, float]:
-    """Bearing ``which`` made anisotropic: its x stiffness raised by ANISOTROPY_STEP.
+def _kx_step(cfg: Config, which: str) -> tuple[Config, float, str]:
+    """Bearing ``which`` made (more) anisotropic by ANISOTROPY_STEP.
 
-    The step is relative to the bearing's own stiffness (to the other's when it has none).
-    Returns the changed configuration and the step [N/m].
+    The stiffer direction (x when isotropic) is raised, so that an anisotropic bearing never
+    becomes isotropic; the step is relative to the bearing's own stiffness (to the other
+    bearing's when it has none). Returns the changed configuration, the step [N/m] and the
+    raised direction.
     """
     brg = cfg.bearing_a if which == "A" else cfg.bearing_b
     ref = max(brg.kx) or max(*cfg.bearing_a.kx, *cfg.bearing_b.kx) or 1.0
     step = ANISOTROPY_STEP * ref
-    new = replace(brg, kx=(brg.kx[0] + step, brg.kx[1]))
-    return (replace(cfg, bearing_a=new) if which == "A" else replace(cfg, bearing_b=new)), step
+    if brg.kx[0] >= brg.kx[1]:
+        new, axis = replace(brg, kx=(brg.kx[0] + step, brg.kx[1])), "x"
+    else:
+        new, axis = replace(brg, kx=(brg.kx[0], brg.kx[1] + step)), "y"
+    changed = replace(cfg, bearing_a=new) if which == "A" else replace(cfg, bearing_b=new)
+    return changed, step, axis
 
 
 def _cog_between(cfg: Config) -> tuple[Config, float]:
@@ -765,11 +782,11 @@ def _trials(cfg: Config, mode: str, start: float, end: float) -> tuple[RemedyTri
     lo, hi = max(0.0, start - half), min(cfg.speed_max, end + half)
     out: list[RemedyTrial] = []
     for which in ("A", "B"):
-        c2, step = _kx_step(cfg, which)
+        c2, step, axis = _kx_step(cfg, which)
         kx = c2.bearing_a.kx if which == "A" else c2.bearing_b.kx
         p = _window_min(c2, mode, lo, hi, REMEDY_GRID_POINTS)
         desc = (
-            f"kx_{which} = {_fmt_kx(kx)} (x raised by {step:.0f} N/m, "
+            f"kx_{which} = {_fmt_kx(kx)} ({axis} raised by {step:.0f} N/m, "
             f"{100 * ANISOTROPY_STEP:.0f} %), smallest margin within {lo:.1f} ... {hi:.1f} rad/s"
         )
         out.append(RemedyTrial(f"anisotropy_{which}", desc, _margin(p), p.margin >= RANK_TOL))
