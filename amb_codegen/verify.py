@@ -164,6 +164,22 @@ def _bands(speeds: Array, bad: NDArray[np.bool_]) -> tuple[tuple[float, float], 
     return tuple(out)
 
 
+def _pole(
+    speeds: Array, delay: int, metrics: tuple[CArray, Array, Array, Array], flat: int
+) -> Pole:
+    """The pole at flat index ``flat`` of the (loops x eigenvalues) arrays ``metrics``."""
+    z, decay, damping, freq = metrics
+    r, c = divmod(flat, z.shape[1])
+    return Pole(
+        float(speeds[r]),
+        delay,
+        complex(z[r, c]),
+        float(decay[r, c]),
+        float(damping[r, c]),
+        float(freq[r, c]),
+    )
+
+
 def verify_mode(
     cfg: Config,
     sched: ModeSchedule,
@@ -230,29 +246,16 @@ def verify_mode(
         fails = (decay < v.decay_rate_min) | (damping < v.damping_min)
         fails &= finite[:, None]
         np.logical_or.at(bad, idx, fails.any(axis=1))
-        mag = np.where(finite[:, None], np.abs(z), np.inf)
-        r, c = np.unravel_index(int(np.argmax(mag)), mag.shape)
-        cand = Pole(
-            float(grid[idx[r]]),
-            delay,
-            complex(z[r, c]),
-            float(decay[r, c]),
-            float(damping[r, c]),
-            float(freq[r, c]),
-        )
+
+        # rows without finite gains (no LQR there) are already failures; rank them last
+        mag = np.where(finite[:, None], np.abs(z), -1.0)
+        metrics = (z, decay, damping, freq)
+        cand = _pole(grid[idx], delay, metrics, int(np.argmax(mag)))
         if worst is None or cand.abs_z > worst.abs_z:
             worst = cand
         osc = np.where((freq >= REAL_POLE) & finite[:, None], damping, np.inf)
         if np.isfinite(osc).any():
-            r, c = np.unravel_index(int(np.argmin(osc)), osc.shape)
-            cand = Pole(
-                float(grid[idx[r]]),
-                delay,
-                complex(z[r, c]),
-                float(decay[r, c]),
-                float(damping[r, c]),
-                float(freq[r, c]),
-            )
+            cand = _pole(grid[idx], delay, metrics, int(np.argmin(osc)))
             if least is None or cand.damping < least.damping:
                 least = cand
     assert worst is not None
