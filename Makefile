@@ -26,6 +26,7 @@ test: $(STAMP)
 ## bench: design/verification timing and the generated C's cost (prints figures)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_design.py
+	$(BIN)/python bench/bench_c.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check amb_codegen tests bench

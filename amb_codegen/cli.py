@@ -108,14 +108,10 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
 def build_cmd(config_file: str | None, out_dir: str) -> None:
     """Design, verify and write the controller sources to the output folder."""
     cfg = config.load(config_file)
-    run = pipeline.run_design(cfg)
-    click.echo(verify.to_text(run.verification))
-    if not run.verification.passed:
-        _reject(run)
-    doc = design.to_json(run.design)
-    doc["verification"] = verify.to_json(run.verification)
-    write_tree(Path(out_dir), {"design.json": _dumps(doc).encode()})
-    click.echo(f"wrote {out_dir}/design.json")
+    run = pipeline.build(cfg)
+    click.echo(run.summary)
+    write_tree(Path(out_dir), run.files)
+    click.echo(f"wrote {len(run.files)} files to {out_dir}: {', '.join(sorted(run.files))}")
 
 
 @main.command("init")

@@ -101,6 +101,7 @@ class FaultConfig:
     residual_periods: int
     touchdown_clearance: float
     initial_offset: float
+    transfer_time: float
 
 
 @dataclass(frozen=True)
@@ -262,6 +263,7 @@ SCHEMA: dict[str, dict[str, tuple[bool, Any, Check]]] = {
         "residual_periods": (False, 20, _integer(1, 10000)),
         "touchdown_clearance": (False, 250e-6, _POS),
         "initial_offset": (False, 10e-6, _POS),
+        "transfer_time": (False, 1e-3, _number(lambda x: 0.0 <= x <= 1.0, "in [0, 1] s")),
     },
 }
 
@@ -416,6 +418,7 @@ def _build(v: dict[str, dict[str, Any]], name: str) -> Config:
             residual_periods=int(flt["residual_periods"]),
             touchdown_clearance=float(flt["touchdown_clearance"]),
             initial_offset=float(flt["initial_offset"]),
+            transfer_time=float(flt["transfer_time"]),
         ),
         source=name,
     )

@@ -7,8 +7,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from . import analysis, design, verify
+from . import __version__, analysis, cost, design, quantize, render, touchdown, verify
 from .config import Config
+from .errors import DesignRejected
 
 
 @dataclass(frozen=True)
@@ -45,3 +46,131 @@ def run_design(cfg: Config) -> DesignRun:
     des = design.design(cfg)
     ver = verify.verify(cfg, des, critical_speeds(an))
     return DesignRun(cfg=cfg, analysis=an, design=des, verification=ver)
+
+
+# ---------------------------------------------------------------------------------------------
+# Build: design -> quantize -> re-verify -> timing -> render
+# ---------------------------------------------------------------------------------------------
+#: Budget of the const tables in 16-bit words (the issue: <= 8K words; one 8K block of flash or
+#: two SARAM blocks L0-L1 of the F28335).
+TABLE_WORDS_MAX = 8192
+
+
+@dataclass(frozen=True)
+class BuildRun:
+    """Artifacts of ``build``: the design, its quantized form and verdicts, the output files."""
+
+    run: DesignRun
+    quantized: quantize.Quantized
+    verification: verify.Verification
+    timing: touchdown.Timing
+    costs: tuple[cost.ModeCost, ...]
+    files: dict[str, bytes]
+
+    @property
+    def summary(self) -> str:
+        """The text ``amb-codegen build`` prints."""
+        return build_summary(self)
+
+
+def _rejected(cfg: Config, why: str) -> DesignRejected:
+    return DesignRejected(f"{cfg.source}: design rejected: {why}")
+
+
+def verify_quantized(run: DesignRun, qz: quantize.Quantized) -> verify.Verification:
+    """Verify the gains the integer tables implement (read back from them) like the design."""
+    crit = critical_speeds(run.analysis)
+    modes = {
+        name: verify.verify_mode(
+            run.cfg, quantize.dequantize(qz.modes[name], ms, qz.Ts), crit.get(name, ())
+        )
+        for name, ms in run.design.modes.items()
+    }
+    v = run.verification
+    return verify.Verification(modes, v.decay_rate_min, v.damping_min, v.delays)
+
+
+def build(cfg: Config) -> BuildRun:
+    """Design, verify, quantize, re-verify, check the fault timing and render ``cfg``.
+
+    Raises
+    ------
+    DesignRejected
+        A mode misses its margins (with the floating-point or the quantized gains), a number
+        does not fit its fixed-point format, detection is slower than the touchdown budget, or
+        the tables exceed :data:`TABLE_WORDS_MAX`.
+    """
+    run = run_design(cfg)
+    if not run.verification.passed:
+        raise _rejected(
+            cfg, "; ".join(m.message for m in run.verification.modes.values() if not m.passed)
+        )
+    timing = touchdown.timing(cfg)
+    if not timing.ok:
+        raise _rejected(cfg, timing.text)
+    try:
+        qz = quantize.quantize(cfg, run.design)
+    except DesignRejected as exc:
+        raise _rejected(cfg, str(exc)) from None
+    if qz.table_words > TABLE_WORDS_MAX:
+        raise _rejected(
+            cfg,
+            f"the tables need {qz.table_words} 16-bit words, more than {TABLE_WORDS_MAX}; "
+            "lower schedule.points",
+        )
+    qver = verify_quantized(run, qz)
+    if not qver.passed:
+        raise _rejected(
+            cfg,
+            "with the quantized gains: "
+            + "; ".join(m.message for m in qver.modes.values() if not m.passed),
+        )
+    files = render.render(cfg, qz)
+    return BuildRun(run, qz, qver, timing, tuple(cost.mode_costs(qz)), files)
+
+
+def build_summary(b: BuildRun) -> str:
+    """Modes, table sizes, Q formats, memory, worst-case operations and cycles, timing."""
+    cfg, qz = b.run.cfg, b.quantized
+    lim = qz.limits
+    f = lim.frac_bits
+    lines = [
+        f"amb-codegen {__version__}: {cfg.source} (configuration sha256 {cfg.digest[:16]})",
+        verify.to_text(b.run.verification),
+        "quantized gains re-verified: "
+        + ", ".join(
+            f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {m.worst.abs_z:.7f})"
+            for n, m in b.verification.modes.items()
+        ),
+        b.timing.text,
+        "modes: NORMAL 0, FAULT_A 1, FAULT_B 2, OFF 3 (every reference 0)",
+    ]
+    for t in sorted(qz.modes.values(), key=lambda t: t.code):
+        words = 2 * len(t.sets) * t.stride
+        lines.append(
+            f"  {t.name:8s} {t.rows} currents x (P 4 + D 4 + I {t.n_int}): {len(t.sets)} sets x "
+            f"{t.stride} int32 = {words} words; "
+            + ", ".join(f"{x.name.split('.')[1]} Q{x.frac_bits}" for x in (t.p, t.d, t.i))
+            + f"; relative gain error <= "
+            f"{max(x.rel_error for x in (t.p, t.d, t.i)):.1e}"
+        )
+    lines += [
+        f"fixed point: int32 signals (pos nm, cur uA, omega mrad/s), int64 products and sums; "
+        f"law and integrators in uA Q{f} (|s| <= {lim.s_max}); {len(qz.bounds)} bounds proven, "
+        f"largest bounded value {max(x.value for x in qz.bounds):.3g} < 2^62",
+        f"scheduler: {qz.sched.method}, {qz.sched.points} points, every {lim.divider} periods"
+        + (f", {qz.sched.search_steps}-step search" if qz.sched.method == "nearest" else ""),
+        f"memory: tables {qz.table_words} words (gains {qz.gain_words}, scheduler "
+        f"{qz.sched.words}; budget {TABLE_WORDS_MAX}), state {cost.state_words(qz)} words RAM",
+        "worst-case operations per amb_step (by construction) and C28x cycle estimate "
+        f"(target {cost.CYCLE_TARGET}, period {cost.CYCLES_PER_PERIOD_10KHZ}):",
+    ]
+    for mc in b.costs:
+        ops = ", ".join(f"{k} {mc.ops[k]}" for k in cost.OP_CYCLES if mc.ops[k])
+        lines.append(
+            f"  {mc.mode:8s} {ops}: ~{mc.cycles} cycles (switch period ~{mc.switch_cycles})"
+        )
+    lines.append(
+        "  cycle costs: " + "; ".join(f"{k} {c.cycles}" for k, c in cost.OP_CYCLES.items())
+    )
+    return "\n".join(lines)

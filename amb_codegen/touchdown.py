@@ -23,6 +23,13 @@ Assumptions (documented in the build summary):
 * The uncontrolled rotor is the reference case because the surviving bearing keeps running the
   normal-mode law until the switch; the closed-loop simulations (``tests/test_c_closed_loop``)
   check that the rotor indeed stays inside the clearance in that interval.
+* ``detection_time_s`` starts when the dead coil's residual exceeds ``fault.residual_threshold``
+  (a coil whose reference is below the threshold cannot be told from a healthy one by its
+  current). A coil that dies while carrying less is declared only once the drifting rotor has
+  driven its reference above the threshold; in the closed-loop simulations of the default that
+  happens at 40-55 um of displacement, 2-50 ms after the failure (the surviving bearing's
+  normal-mode law slows the drift far below ``growth_rate``). The amplifier flag has no such
+  blind spot.
 """
 
 from __future__ import annotations

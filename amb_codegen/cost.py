@@ -1,0 +1,200 @@
+"""Worst-case cost of one ``amb_step``: operations counted by construction, C28x cycles, RAM.
+
+The counts follow the generated C statement by statement (``templates/amb_controller.c.j2``,
+``amb_fault.c.j2``, ``amb_scheduler.c.j2``, ``amb_fixed.h.j2``), for the worst path: every
+conditional branch taken, the scheduler updating and searching in the same period (or, for
+``interpolate``, filling the whole shadow set), both detectors running; functions declared
+``static inline`` are counted inline, every other function as a call; loops are not unrolled.
+Each operation class has one documented C28x cost (:data:`OP_CYCLES`); their sum is an
+*estimate* for cl2000 ``-O2``, to be confirmed on the target with a CPU-timer measurement
+around ``amb_step``.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+from .capi import MODES
+from .quantize import ModeTable, Quantized
+
+#: CPU cycles per period at 150 MHz and 10 kHz (C28X.md).
+CYCLES_PER_PERIOD_10KHZ = 15_000
+#: The issue's performance target for the worst mode.
+CYCLE_TARGET = 1500
+
+
+@dataclass(frozen=True)
+class OpCost:
+    """C28x cycles of one operation class and where the figure comes from."""
+
+    cycles: int
+    why: str
+
+
+#: Cycle cost per operation class (TMS320C28x CPU and Instruction Set Reference, SPRU430).
+OP_CYCLES: dict[str, OpCost] = {
+    "mul": OpCost(
+        4,
+        "32x32->64 product: MOVL XT + IMPYL P + QMPYL ACC (1 cycle each) + 1 "
+        "for the operand address",
+    ),
+    "add64": OpCost(3, "64-bit add/subtract/negate: ADDUL P + ADDCL ACC + a MOVL of the pair"),
+    "shift64": OpCost(2, "64-bit shift by a count: MOV T + ASR64/LSL64 ACC:P,T"),
+    "alu": OpCost(1, "16/32-bit add, subtract, or, and, shift (ADDL, SUBL, OR, LSL: 1 cycle)"),
+    "select": OpCost(
+        3, "compare and conditional move or MINL/MAXL (the ?: saturations), 64-bit compare included"
+    ),
+    "branch": OpCost(7, "conditional branch or loop test, counted as taken (7; 4 when not)"),
+    "move": OpCost(1, "16/32-bit load or store (MOV/MOVL)"),
+    "call": OpCost(12, "call and return: LCR 4 + LRETR 4 + register save/restore ~4"),
+}
+
+
+def _ops(**counts: int) -> Counter[str]:
+    return Counter(counts)
+
+
+def _n(c: Counter[str], k: int) -> Counter[str]:
+    return Counter({key: v * k for key, v in c.items()})
+
+
+CLAMP = _ops(select=3, alu=1, move=2)  # amb_clamp32 / amb_sat64: two ?:, the flag, load/store
+RSHR = _ops(add64=1, shift64=3)  # amb_rshr64: (1 << n) >> 1, add, shift
+RSHR_CONST = _ops(add64=1, shift64=1)  # amb_rshr64 with a constant n (the law): add, shift
+DOT4 = _ops(mul=4, add64=3, move=8)  # amb_dot4
+LOOP = _ops(branch=1, alu=1)  # one iteration's test and increment
+
+
+def _inputs() -> Counter[str]:
+    omega = _ops(select=3, alu=1, move=2)  # two ?: and the flag
+    per = _n(CLAMP, 2) + _ops(move=5, select=1, alu=1) + LOOP  # pos, cur, ref, y_prev, dy
+    return omega + _n(per, 4)
+
+
+def _fault(live: int) -> Counter[str]:
+    coil = _ops(alu=4, select=4, move=5) + LOOP  # 2 differences, 2 |.|, min, > threshold
+    bearing = _ops(branch=1) + _n(coil, 2) + _ops(select=4, alu=3, move=3) + LOOP
+    return (
+        _ops(call=1, branch=1, alu=2, move=3)
+        + _n(bearing, live)
+        + _n(LOOP + _ops(branch=1), 2 - live)
+    )
+
+
+def _scheduler(q: Quantized, mode: ModeTable | None) -> Counter[str]:
+    sc = q.sched
+    c = _ops(call=1, branch=1, alu=1, select=1, move=2)  # tick test, increment, wrap
+    if sc.method == "interpolate":
+        c += _ops(mul=1, select=2, alu=2, move=4) + RSHR + _ops(shift64=1)  # x, j, t
+        if mode is not None:  # the update (or a switch) fills the shadow set
+            row = _ops(move=3, add64=2, mul=1) + RSHR + LOOP
+            c += _ops(call=1, branch=1, alu=3) + _n(row, mode.stride)
+        return c
+    search = _ops(alu=3, move=1, select=3) + LOOP
+    hold = _ops(call=1, branch=1, select=3, alu=2, move=3)  # leave the band? then search
+    return c + hold + _n(search, sc.search_steps)
+
+
+def _gains() -> Counter[str]:
+    return _ops(call=1, alu=3, move=2)  # amb_sched_gains: idx * stride, address
+
+
+def _pd() -> Counter[str]:
+    return _n(DOT4, 2) + _n(RSHR_CONST, 2) + _ops(add64=1)  # amb_pd, inlined
+
+
+def _row(t: ModeTable) -> Counter[str]:
+    """``amb_row`` (inlined): u and its saturation, the integrator dot, step and hold."""
+    u = _pd() + _ops(add64=2) + RSHR_CONST + CLAMP
+    idot = _ops(mul=t.n_int, add64=t.n_int - 1, move=2 * t.n_int)
+    ds = _ops(add64=1) + RSHR_CONST + _ops(select=4, alu=3) + _ops(add64=1) + CLAMP
+    base = u + idot + ds + _ops(select=2, alu=1, move=2)
+    if t.code == MODES["NORMAL"]:
+        return base
+    # fault modes: + (int64_t)x * AMB_ONE into the accumulator (a power of 2: a shift), then
+    # amb_decay(x)
+    transfer = _ops(shift64=1, add64=1, move=1)
+    decay = _ops(select=3, alu=1, add64=1, move=2) + RSHR_CONST
+    return base + transfer + decay
+
+
+def _law(t: ModeTable) -> Counter[str]:
+    return _gains() + _ops(call=1, branch=2) + _n(_row(t), t.rows)
+
+
+def _bumpless(t: ModeTable) -> Counter[str]:
+    # s = old[coil]; x = amb_transfer(last, pd + s): add, rounded shift, subtract, saturate
+    row = _ops(move=4) + _pd() + _ops(add64=2, select=2) + RSHR_CONST
+    return _gains() + _ops(call=1, branch=2, move=8) + _n(row, t.rows)
+
+
+def _tail() -> Counter[str]:
+    record = _ops(call=1, move=1) + _n(_ops(select=1, move=4) + LOOP, 4)
+    outputs = _n(_ops(move=3) + LOOP, 4) + _ops(select=2, alu=2, move=3)
+    return record + outputs
+
+
+def step_ops(q: Quantized, mode: str, switch: bool) -> Counter[str]:
+    """Operations of the worst ``amb_step`` in ``mode`` (``switch``: the period entering it).
+
+    The worst period of a mode is a scheduler update in which the index leaves its band (a
+    full search, or for ``interpolate`` a full shadow fill) with every live coil checked.
+    """
+    code = MODES[mode]
+    table = next((t for t in q.modes.values() if t.code == code), None)
+    live = 2 - bin(code).count("1")
+    c = _ops(call=1, move=4) + _inputs() + _fault(live) + _tail()
+    c += _scheduler(q, table)
+    if table is not None:
+        c += _law(table)
+        if switch:
+            c += _bumpless(table) + _ops(branch=2)
+    return c
+
+
+def cycles(ops: Counter[str]) -> int:
+    """Estimated C28x cycles of ``ops``."""
+    return sum(OP_CYCLES[k].cycles * v for k, v in ops.items())
+
+
+@dataclass(frozen=True)
+class ModeCost:
+    """Worst-case operations and cycles of one mode, steady and in its switch period."""
+
+    mode: str
+    ops: Counter[str]
+    cycles: int
+    switch_cycles: int
+
+
+def _struct_words(fields: list[tuple[int, int]]) -> int:
+    """Size in 16-bit words of a struct of (words, alignment) members on the C28x."""
+    size = 0
+    align = 1
+    for words, al in fields:
+        size += -size % al
+        size += words
+        align = max(align, al)
+    return size + (-size % align)
+
+
+def state_words(q: Quantized) -> int:
+    """RAM of the controller's static state ``amb_st`` in 16-bit words (C28x layout)."""
+    fault = _struct_words([(1, 1), (1, 1), (2, 1), (8, 2), (8, 2)])
+    if q.sched.method == "interpolate":
+        stride = max(t.stride for t in q.modes.values())
+        sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (4 * stride, 2)])
+    else:
+        sched = _struct_words([(1, 1), (1, 1)])
+    return _struct_words([(1, 1), (1, 1), (8, 2), (8, 2), (8, 2), (fault, 2), (sched, 2)])
+
+
+def mode_costs(q: Quantized) -> list[ModeCost]:
+    """Costs of every mode (``NORMAL`` ... ``OFF``)."""
+    out = []
+    for mode in MODES:
+        ops = step_ops(q, mode, switch=False)
+        sw = step_ops(q, mode, switch=mode != "NORMAL")
+        out.append(ModeCost(mode, ops, cycles(ops), cycles(sw)))
+    return out

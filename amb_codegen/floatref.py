@@ -1,0 +1,214 @@
+"""The controller's law in floating point, with the design's gains: the reference of the C.
+
+:class:`ReferenceController` implements, in SI units and double precision, the law of
+:mod:`amb_codegen.design`::
+
+    u_k = -(P y_k + D (y_k - y_{k-1}) / Ts + s_k),    s_{k+1} = s_k - I y_int,k
+
+and the semantics around it that the generated C documents: inputs clamped to the declared
+ranges (``limits.*``, ``[0, speed.max]``) with their flags; no derivative kick at the first
+sample (``y_{-1} = y_0``); the scheduler of :class:`amb_codegen.schedule.Scheduler` refreshed
+every ``schedule.update_divider`` periods (first at the first period), one table index shared by
+all modes; fault detection by the amplifier bits (immediate) and by the current residual
+``min(|cur_k - i_ref_{k-1}|, |cur_k - i_ref_{k-2}|) > fault.residual_threshold`` for
+``fault.residual_periods`` consecutive periods, latched; mode = mask of dead bearings; at a
+switch the new mode's rows keep their coil's integrator and take a transfer term
+``x = -(P y + D dy + s) - i_ref_{k-1}`` that makes the references continuous and then fades by
+``1 - 2^-n`` per period (n from ``fault.transfer_time``, the firmware's exponent);
+references saturated at ``limits.current_max``; the integrators clamped at
+``limits.integrator_max`` and held while their output is saturated in the direction they push.
+
+It shares no arithmetic with the generated C or its integer model (:mod:`amb_codegen.intmodel`):
+the tests compare the two to check that the C implements the design.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .capi import BEARINGS, FLAG_MASK, MODE_OF_DESIGN, MODES
+from .config import Config
+from .design import Design, ModeSchedule
+from .harness import StepOutput
+from .quantize import transfer_shift
+from .schedule import Scheduler
+
+Array = NDArray[np.float64]
+
+_OFF = MODES["OFF"]
+
+
+class ReferenceController:
+    """Floating-point model of the generated controller (see the module docstring).
+
+    Parameters
+    ----------
+    cfg : Config
+        Period, limits, fault detection and scheduler settings.
+    design : Design
+        The float gain schedules (:func:`amb_codegen.design.design`).
+    bumpless : bool
+        True (the C's semantics): a switched-to mode's rows keep their coil's integrator and
+        a fading transfer makes the first references equal the previous ones. False: the
+        integrators start at 0 with no transfer (the law's own output at once), for studies of
+        the switchover.
+
+    Examples
+    --------
+    >>> from amb_codegen import config, design
+    >>> cfg = config.load(None)
+    >>> ctl = ReferenceController(cfg, design.design(cfg))
+    >>> ctl.step((1e-5, 0.0, 0.0, 0.0), (0.0,) * 4, 0.0, 0).mode
+    0
+    """
+
+    def __init__(self, cfg: Config, design: Design, bumpless: bool = True) -> None:
+        self.cfg = cfg
+        self.bumpless = bumpless
+        #: per-period factor of the switchover transfer, the same 1 - 2^-n as the firmware
+        self.transfer_decay = 1.0 - 2.0 ** -transfer_shift(cfg.fault.transfer_time, cfg.Ts)
+        self.modes: dict[int, ModeSchedule] = {
+            MODE_OF_DESIGN[name]: ms for name, ms in design.modes.items()
+        }
+        speeds = next(iter(design.modes.values())).speeds
+        self.scheduler = Scheduler(speeds, cfg.schedule.method, cfg.schedule.hysteresis)
+        self.init()
+
+    def init(self) -> None:
+        """Reset every state (``amb_init``)."""
+        self.first = True
+        self.mode = 0
+        self.dead = 0
+        self.y_prev = np.zeros(4)
+        self.s = np.zeros(4)
+        self.x = np.zeros(4)
+        self.count = [0, 0]
+        self.ref1 = np.zeros(4)
+        self.ref2 = np.zeros(4)
+        self.tick = 0
+        self.idx = 0
+        self.j, self.t = 0, 0.0
+        #: The law's unsaturated output of the last period per coil [A] (0 where not driven).
+        self.u_law = np.zeros(4)
+
+    def gains(self, mode: int) -> tuple[Array, Array, Array]:
+        """``(P, D, I)`` of ``mode`` in force now (the scheduler's held index or weights)."""
+        ms = self.modes[mode]
+        if self.scheduler.method == "interpolate":
+            j, t = self.j, self.t
+            P, D, I = ((1.0 - t) * g[j] + t * g[j + 1] for g in (ms.P, ms.D, ms.I))
+            return P, D, I
+        return ms.P[self.idx], ms.D[self.idx], ms.I[self.idx]
+
+    def _detect(self, cur: Array, amp_fault: int) -> tuple[int, int]:
+        f = self.cfg.fault
+        dead = self.dead | (amp_fault & 3)
+        flags = 0
+        if not self.first:
+            for b, (name, coils, bit) in enumerate(BEARINGS):
+                if dead & bit:
+                    continue
+                res = np.minimum(np.abs(cur - self.ref1), np.abs(cur - self.ref2))[list(coils)]
+                if np.any(res > f.residual_threshold):
+                    flags |= FLAG_MASK["RESIDUAL_" + name]
+                    self.count[b] = min(self.count[b] + 1, f.residual_periods)
+                    if self.count[b] >= f.residual_periods:
+                        dead |= bit
+                else:
+                    self.count[b] = 0
+        self.dead = dead
+        return dead, flags
+
+    def _schedule(self, w: float) -> None:
+        if self.tick == 0:
+            if self.scheduler.method == "interpolate":
+                self.j, self.t = self.scheduler.weights(w)
+            elif self.first:
+                self.idx = self.scheduler.nearest(w)
+            else:
+                self.idx = self.scheduler.hold(self.idx, w)
+        self.tick = (self.tick + 1) % self.cfg.schedule.update_divider
+
+    def _clamp_s(self, v: float) -> tuple[float, int]:
+        m = self.cfg.limits.integrator_max
+        if abs(v) > m:
+            return float(np.sign(v)) * m, FLAG_MASK["INTEGRATOR_CLAMP"]
+        return v, 0
+
+    def step(
+        self, pos: Sequence[float], cur: Sequence[float], omega: float, amp_fault: int
+    ) -> StepOutput:
+        """One period: positions [m], measured currents [A], speed [rad/s], fault bits."""
+        lim, Ts = self.cfg.limits, self.cfg.Ts
+        flags = 0
+        p, c = np.asarray(pos, dtype=float), np.asarray(cur, dtype=float)
+        y = np.clip(p, -lim.sensor_range, lim.sensor_range)
+        if np.any(y != p):
+            flags |= FLAG_MASK["SENSOR_RANGE"]
+        cc = np.clip(c, -lim.current_sensor_range, lim.current_sensor_range)
+        if np.any(cc != c):
+            flags |= FLAG_MASK["CURRENT_RANGE"]
+        w = min(max(float(omega), 0.0), self.cfg.speed_max)
+        if w != omega:
+            flags |= FLAG_MASK["SPEED_RANGE"]
+        if self.first:
+            self.y_prev = y.copy()
+        dy = (y - self.y_prev) / Ts
+
+        dead, f = self._detect(cc, int(amp_fault) & 0xFFFF)
+        flags |= f
+        self._schedule(w)
+        ref = np.zeros(4)
+        self.u_law = np.zeros(4)
+        if dead != self.mode:
+            self.mode = dead
+            if dead != _OFF:
+                P, D, _ = self.gains(dead)
+                act = list(self.modes[dead].mode.actuators)
+                old = self.s.copy()
+                for r, a in enumerate(act):
+                    if not self.bumpless:
+                        self.s[r] = 0.0
+                        self.x[r] = 0.0
+                        continue
+                    # keep the coil's integrator; the transfer makes the reference continuous
+                    self.s[r] = old[a]
+                    x = -(P[r] @ y + D[r] @ dy + self.s[r]) - self.ref1[a]
+                    x_max = 2.0 * self.cfg.limits.current_max  # the firmware's transfer clamp
+                    self.x[r] = min(max(x, -x_max), x_max)
+        if self.mode != _OFF:
+            flags |= self._law(y, dy, ref)
+        self.ref2 = self.ref1.copy() if not self.first else ref.copy()
+        self.ref1 = ref.copy()
+        self.y_prev = y
+        self.first = False
+        if dead & 1:
+            flags |= FLAG_MASK["FAULT_A_DETECTED"]
+        if dead & 2:
+            flags |= FLAG_MASK["FAULT_B_DETECTED"]
+        return StepOutput((ref[0], ref[1], ref[2], ref[3]), self.mode, flags)
+
+    def _law(self, y: Array, dy: Array, ref: Array) -> int:
+        ms = self.modes[self.mode]
+        P, D, I = self.gains(self.mode)
+        y_int = y[list(ms.mode.integrator_sensors)]
+        i_max = self.cfg.limits.current_max
+        flags = 0
+        for r, a in enumerate(ms.mode.actuators):
+            u = -(P[r] @ y + D[r] @ dy + self.s[r]) - self.x[r]
+            self.x[r] *= self.transfer_decay
+            self.u_law[a] = u
+            hi, lo = u > i_max, u < -i_max
+            if hi or lo:
+                flags |= FLAG_MASK["OUTPUT_SAT"]
+            ref[a] = i_max if hi else -i_max if lo else u
+            ds = -(I[r] @ y_int)
+            if (hi and ds < 0.0) or (lo and ds > 0.0):
+                flags |= FLAG_MASK["INTEGRATOR_CLAMP"]
+            else:
+                self.s[r], f = self._clamp_s(self.s[r] + ds)
+                flags |= f
+        return flags

@@ -1,0 +1,275 @@
+"""The bit-exact Python model of the generated ``amb_step``: the tests' reference.
+
+:class:`IntController` performs, in Python integers, exactly the arithmetic of
+``templates/amb_controller.c.j2`` and its helpers, in the same order: input clamping and flags,
+the fault detector (``amb_fault.c``), the sub-rate scheduler with its shadow set
+(``amb_scheduler.c``), the bumpless switchover (integrators kept, a fading transfer term),
+the control law per mode with saturation and conditional integration, and the reference
+history. Every value the C stores in an ``int32_t`` is checked against that type's range
+here, so a bound that the quantizer failed to prove shows up as an ``OverflowError`` in the
+tests instead of silently wrapping.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from .capi import BEARINGS, FLAG_MASK, MODES
+from .quantize import (
+    INT32_MAX,
+    INT32_MIN,
+    T_BITS,
+    ModeTable,
+    Quantized,
+    SchedTables,
+    asr,
+    decay,
+    rshr,
+    sat,
+)
+
+_F = FLAG_MASK
+_OFF = MODES["OFF"]
+
+
+def _i32(x: int) -> int:
+    """``x`` stored in an int32_t: it must fit (proven by the quantizer's bounds)."""
+    if not INT32_MIN <= x <= INT32_MAX:
+        raise OverflowError(f"int32 store overflows: {x}")
+    return x
+
+
+def select_index(sc: SchedTables, idx: int, w: int, first: bool) -> int:
+    """``nearest``: the table index after an update at clamped speed ``w`` [mrad/s].
+
+    ``idx`` is held while ``w`` is in its band (:meth:`schedule.Scheduler.hold`); otherwise,
+    and at the first update after ``amb_init``, the nearest index is searched in
+    ``search_steps`` halvings, as the C does.
+    """
+    if not first and sc.hold_lo[idx] <= w <= sc.hold_hi[idx]:
+        return idx
+    lo, hi = 0, sc.points - 1
+    for _ in range(sc.search_steps):
+        mid = (lo + hi) // 2
+        if w <= sc.mid[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+def grid_position(sc: SchedTables, w: int) -> tuple[int, int]:
+    """``interpolate``: lower index ``j`` and weight ``t`` (Q :data:`T_BITS`) at speed ``w``."""
+    x = _i32(rshr(w * sc.recip, sc.recip_shift))
+    j = min(asr(x, T_BITS), sc.points - 2)
+    return j, min(x - j * (1 << T_BITS), 1 << T_BITS)
+
+
+@dataclass(frozen=True)
+class IntOutput:
+    """One period's raw outputs: ``i_ref`` [uA], ``mode`` and ``flags``."""
+
+    i_ref: tuple[int, int, int, int]
+    mode: int
+    flags: int
+
+
+class IntController:
+    """State and step of the generated controller, in integers.
+
+    Parameters
+    ----------
+    q : Quantized
+        The tables and formats the C was rendered from.
+
+    Examples
+    --------
+    >>> from amb_codegen import config, design, quantize
+    >>> cfg = config.load(None)
+    >>> ctl = IntController(quantize.quantize(cfg, design.design(cfg)))
+    >>> ctl.step((0, 0, 0, 0), (0, 0, 0, 0), 0, 0).mode
+    0
+    """
+
+    def __init__(self, q: Quantized) -> None:
+        self.q = q
+        self.tables: dict[int, ModeTable] = {t.code: t for t in q.modes.values()}
+        self.init()
+
+    def init(self) -> None:
+        """``amb_init``: reset every state."""
+        self.first = True
+        self.mode = 0
+        self.y_prev = [0, 0, 0, 0]
+        self.s = [0, 0, 0, 0]
+        self.x = [0, 0, 0, 0]
+        self.dead = 0
+        self.count = [0, 0]
+        self.primed = False
+        self.ref1 = [0, 0, 0, 0]
+        self.ref2 = [0, 0, 0, 0]
+        self.tick = 0
+        self.idx = 0
+        self.j = 0
+        self.t = 0
+        self.shadow: list[int] = []
+
+    # -----------------------------------------------------------------------------------------
+    def _fault(self, cur: Sequence[int], amp_fault: int) -> tuple[int, int]:
+        lim = self.q.limits
+        dead = self.dead | (amp_fault & 3)
+        flags = 0
+        if self.primed:
+            for b, (name, coils, bit) in enumerate(BEARINGS):
+                if dead & bit:
+                    continue
+                over = False
+                for c in coils:
+                    r1 = abs(cur[c] - self.ref1[c])
+                    r2 = abs(cur[c] - self.ref2[c])
+                    if min(r1, r2) > lim.threshold:
+                        over = True
+                if over:
+                    flags |= _F["RESIDUAL_" + name]
+                    if self.count[b] < lim.periods:
+                        self.count[b] += 1
+                    if self.count[b] >= lim.periods:
+                        dead |= bit
+                else:
+                    self.count[b] = 0
+        self.dead = dead
+        return dead, flags
+
+    def _fill(self, table: ModeTable) -> None:
+        """Interpolate the set at the held ``(j, t)`` into the shadow set and swap it in."""
+        g0, g1 = table.sets[self.j], table.sets[self.j + 1]
+        t = self.t
+        self.shadow = [a + rshr((b - a) * t, T_BITS) for a, b in zip(g0, g1, strict=True)]
+
+    def _schedule(self, w: int, mode: int, changed: bool) -> None:
+        sc = self.q.sched
+        ticked = self.tick == 0
+        if ticked:
+            if sc.method == "interpolate":
+                self.j, self.t = grid_position(sc, w)
+            else:
+                self.idx = select_index(sc, self.idx, w, self.first)
+        self.tick = 0 if self.tick + 1 == self.q.limits.divider else self.tick + 1
+        if sc.method == "interpolate" and (ticked or changed) and mode != _OFF:
+            self._fill(self.tables[mode])
+
+    def _gains(self, table: ModeTable) -> Sequence[int]:
+        if self.q.sched.method == "interpolate":
+            return self.shadow
+        return table.sets[self.idx]
+
+    @staticmethod
+    def _pd(t: ModeTable, g: Sequence[int], r: int, y: Sequence[int], dy: Sequence[int]) -> int:
+        p = 4 * r
+        d = t.off_d + 4 * r
+        dot_p = g[p] * y[0] + g[p + 1] * y[1] + g[p + 2] * y[2] + g[p + 3] * y[3]
+        dot_d = g[d] * dy[0] + g[d + 1] * dy[1] + g[d + 2] * dy[2] + g[d + 3] * dy[3]
+        return rshr(dot_p, t.p.shift) + rshr(dot_d, t.d.shift)
+
+    def _clamp_s(self, v: int) -> tuple[int, int]:
+        """An integrator value clamped at +-s_max, and INTEGRATOR_CLAMP if that acted."""
+        s = sat(v, self.q.limits.s_max)
+        return s, _F["INTEGRATOR_CLAMP"] if s != v else 0
+
+    # -----------------------------------------------------------------------------------------
+    def step(self, pos: Sequence[int], cur: Sequence[int], omega: int, amp_fault: int) -> IntOutput:
+        """``amb_step`` on raw inputs (pos [nm], cur [uA], omega [mrad/s], fault bits)."""
+        lim = self.q.limits
+        flags = 0
+        y = [0, 0, 0, 0]
+        c = [0, 0, 0, 0]
+        for k in range(4):
+            v = pos[k]
+            if v > lim.pos_max:
+                v, flags = lim.pos_max, flags | _F["SENSOR_RANGE"]
+            elif v < -lim.pos_max:
+                v, flags = -lim.pos_max, flags | _F["SENSOR_RANGE"]
+            y[k] = v
+            v = cur[k]
+            if v > lim.cur_max:
+                v, flags = lim.cur_max, flags | _F["CURRENT_RANGE"]
+            elif v < -lim.cur_max:
+                v, flags = -lim.cur_max, flags | _F["CURRENT_RANGE"]
+            c[k] = v
+        w = omega
+        if w < 0:
+            w, flags = 0, flags | _F["SPEED_RANGE"]
+        elif w > lim.omega_max:
+            w, flags = lim.omega_max, flags | _F["SPEED_RANGE"]
+        if self.first:
+            self.y_prev = list(y)
+        dy = [_i32(y[k] - self.y_prev[k]) for k in range(4)]
+
+        dead, f = self._fault(c, amp_fault & 0xFFFF)
+        flags |= f
+        changed = dead != self.mode
+        self._schedule(w, dead, changed)
+        ref = [0, 0, 0, 0]
+        if changed:
+            self.mode = dead
+            if dead != _OFF:
+                self._switch(self.tables[dead], y, dy)
+        if self.mode != _OFF:
+            flags |= self._law(self.tables[self.mode], y, dy, ref)
+        self._record(ref)
+        self.y_prev = y
+        self.first = False
+        if dead & 1:
+            flags |= _F["FAULT_A_DETECTED"]
+        if dead & 2:
+            flags |= _F["FAULT_B_DETECTED"]
+        return IntOutput((ref[0], ref[1], ref[2], ref[3]), self.mode, flags)
+
+    def _switch(self, t: ModeTable, y: list[int], dy: list[int]) -> None:
+        """Switchover into fault mode ``t`` (always from NORMAL, whose rows are the coils).
+
+        Each row keeps the old integrator of its coil (the static-load estimate) and takes a
+        transfer term that makes its first reference equal the last one; the transfer then
+        fades (:func:`quantize.decay`), so the old law's output is not locked into the slow
+        fault-mode integrator.
+        """
+        lim = self.q.limits
+        g = self._gains(t)
+        old = list(self.s)
+        for r in range(t.rows):
+            a = t.actuators[r]
+            self.s[r] = old[a]
+            u = rshr(-(self._pd(t, g, r, y, dy) + self.s[r]), lim.frac_bits)
+            self.x[r] = sat(u - self.ref1[a], lim.transfer_max)
+
+    def _law(self, t: ModeTable, y: list[int], dy: list[int], ref: list[int]) -> int:
+        lim = self.q.limits
+        g = self._gains(t)
+        flags = 0
+        iref_max = lim.iref_max
+        for r in range(t.rows):
+            acc = self._pd(t, g, r, y, dy) + self.s[r] + (self.x[r] << lim.frac_bits)
+            self.x[r] = decay(self.x[r], lim.transfer_shift)
+            u = rshr(-acc, lim.frac_bits)
+            hi = u > iref_max
+            lo = u < -iref_max
+            ref[t.actuators[r]] = _i32(sat(u, iref_max))
+            if hi or lo:
+                flags |= _F["OUTPUT_SAT"]
+            base = t.off_i + t.n_int * r
+            dot = 0
+            for k, sensor in enumerate(t.int_sensors):
+                dot += g[base + k] * y[sensor]
+            ds = rshr(-dot, t.i.shift)
+            if (hi and ds < 0) or (lo and ds > 0):
+                flags |= _F["INTEGRATOR_CLAMP"]
+            else:
+                self.s[r], f = self._clamp_s(self.s[r] + ds)
+                flags |= f
+        return flags
+
+    def _record(self, ref: list[int]) -> None:
+        self.ref2 = list(self.ref1) if self.primed else list(ref)
+        self.ref1 = list(ref)
+        self.primed = True

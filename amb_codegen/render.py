@@ -1,0 +1,382 @@
+"""Render stage: quantized controller -> the output folder's files (C sources, manifest.json).
+
+Templates hold layout only: every number arrives here as a finished C literal with its
+physical value in a comment (computed by :mod:`amb_codegen.quantize`). The output is a pure
+function of the configuration: sorted, without timestamps or paths, so two builds are byte for
+byte identical.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from . import __version__, capi
+from .config import Config
+from .quantize import T_BITS, ModeTable, Quantized, describe_raw
+
+#: (template, output file, one-line purpose), in the order they are rendered.
+TEMPLATES: tuple[tuple[str, str, str], ...] = (
+    ("amb_controller.h.j2", "amb_controller.h", "the controller's API (the one header to include)"),
+    ("amb_config.h.j2", "amb_config.h", "declared ranges, formats and scheduler constants"),
+    ("amb_fixed.h.j2", "amb_fixed.h", "fixed-point helpers: the one arithmetic shift, saturation"),
+    ("amb_tables.h.j2", "amb_tables.h", "gain-table and mode-descriptor declarations"),
+    ("amb_tables.c.j2", "amb_tables.c", "the gain tables and scheduler thresholds (const)"),
+    ("amb_scheduler.h.j2", "amb_scheduler.h", "gain-scheduler interface"),
+    ("amb_scheduler.c.j2", "amb_scheduler.c", "gain scheduler: sub-rate update into a shadow set"),
+    ("amb_fault.h.j2", "amb_fault.h", "fault-detector interface"),
+    ("amb_fault.c.j2", "amb_fault.c", "fault detector: amplifier flags and current residuals"),
+    ("amb_controller.c.j2", "amb_controller.c", "amb_init/amb_step: inputs, switchover, law"),
+)
+
+#: The controller's portable sources (CONTRACT section 3: ``sources`` of manifest.json).
+SOURCES: tuple[str, ...] = tuple(sorted(out for _, out, _ in TEMPLATES if out.endswith(".c")))
+
+SENSORS = ("x_seA", "x_seB", "y_seA", "y_seB")
+CURRENTS = ("i_xA", "i_xB", "i_yA", "i_yB")
+
+_C_RESERVED = frozenset(
+    "auto break case char const continue default do double else enum extern float for goto if "
+    "inline int long register restrict return short signed sizeof static struct switch typedef "
+    "union unsigned void volatile while".split()
+)
+
+
+# ---------------------------------------------------------------------------------------------
+# Naming policy
+# ---------------------------------------------------------------------------------------------
+def c_ident(name: str) -> str:
+    """A lower-case C identifier for ``name`` (``fault_A`` -> ``fault_a``)."""
+    ident = re.sub(r"[^0-9a-zA-Z_]", "_", name).lower()
+    if not ident or ident[0].isdigit() or ident in _C_RESERVED:
+        ident = "amb_" + ident
+    return ident
+
+
+def c_macro(name: str, prefix: str = "") -> str:
+    """An upper-case macro name ``prefix + NAME`` (``OUTPUT_SAT`` -> ``AMB_FLAG_OUTPUT_SAT``)."""
+    return prefix + re.sub(r"[^0-9A-Z_]", "_", name.upper())
+
+
+def _template_dir() -> Path:
+    """``templates/`` of a source checkout (or editable install), else the installed package."""
+    repo = Path(__file__).resolve().parent.parent / "templates"
+    if (repo / TEMPLATES[0][0]).is_file():
+        return repo
+    # installed: amb_codegen.templates is a namespace package; locate it through a template
+    first = resources.files("amb_codegen.templates").joinpath(TEMPLATES[0][0])
+    return Path(str(first)).parent
+
+
+def environment() -> jinja2.Environment:
+    """The Jinja environment: strict undefined, block trimming, the naming filters."""
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(_template_dir())),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )
+    env.filters["c_ident"] = c_ident
+    env.filters["c_macro"] = c_macro
+    return env
+
+
+# ---------------------------------------------------------------------------------------------
+# Context: everything the templates print, ready-made
+# ---------------------------------------------------------------------------------------------
+def _i32(v: int) -> str:
+    return f"INT32_C({v})"
+
+
+def _entry(v: int, comment: str) -> dict[str, str]:
+    return {"literal": str(v), "comment": comment}
+
+
+def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
+    rows = [CURRENTS[a] for a in t.actuators]
+    ints = [SENSORS[s] for s in t.int_sensors]
+    sets = []
+    for k, s in enumerate(t.sets):
+        entries = []
+        for n, v in enumerate(s):
+            if n < t.off_d:
+                fmt, r, col = t.p, n // 4, SENSORS[n % 4]
+            elif n < t.off_i:
+                fmt, r, col = t.d, (n - t.off_d) // 4, SENSORS[(n - t.off_d) % 4]
+            else:
+                m = n - t.off_i
+                fmt, r, col = t.i, m // t.n_int, "-" + ints[m % t.n_int]
+            block = fmt.name.split(".")[1]
+            entries.append(_entry(v, f"{block}[{rows[r]}][{col}] {fmt.describe(v)}"))
+        sets.append({"index": k, "speed": f"{speeds[k]:.6g} rad/s", "entries": entries})
+    return {
+        "cname": "amb_gains_" + c_ident(t.name),
+        "size": str(len(t.sets) * t.stride),
+        "doc": f"{t.name}: {len(t.sets)} sets of {t.stride} int32 (rows {', '.join(rows)})",
+        "formats": [
+            f"{f.name}: Q{f.frac_bits} (shift {f.shift}), |max| {f.max_raw}, "
+            f"1 LSB = {f.lsb:.6g} {f.unit}"
+            for f in (t.p, t.d, t.i)
+        ],
+        "sets": sets,
+        "mode_macro": c_macro(t.name, "AMB_MODE_"),
+        "ident": c_ident(t.name),
+        "entered_by_switch": t.code != capi.MODES["NORMAL"],
+        "rows_doc": f"drives {', '.join(rows)}; integrators on {', '.join(ints)}",
+        "stride": t.stride,
+        "shift_p": t.p.shift,
+        "shift_d": t.d.shift,
+        "shift_i": t.i.shift,
+        "law_rows": [
+            {
+                "index": r,
+                "out": a,
+                "p": 4 * r,
+                "d": t.off_d + 4 * r,
+                "int": [
+                    {"g": t.off_i + t.n_int * r + c, "y": s} for c, s in enumerate(t.int_sensors)
+                ],
+                "doc": f"row {r}: {rows[r]}",
+            }
+            for r, a in enumerate(t.actuators)
+        ],
+    }
+
+
+def _sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
+    sc = qz.sched
+    if sc.method != "nearest":
+        return []
+    omega = (capi.OMEGA_PER_RAD_S, "rad/s")
+    arrays = (
+        ("amb_sched_mid", sc.mid, "nearest: largest speed [mrad/s] whose nearest index is j"),
+        ("amb_sched_hold_lo", sc.hold_lo, "hysteresis: smallest speed holding index j"),
+        ("amb_sched_hold_hi", sc.hold_hi, "hysteresis: largest speed holding index j"),
+    )
+    return [
+        {
+            "cname": name,
+            "size": str(len(vals)),
+            "doc": doc,
+            "entries": [
+                _entry(v, f"j = {j}: {describe_raw(v, *omega)}") for j, v in enumerate(vals)
+            ],
+        }
+        for name, vals, doc in arrays
+    ]
+
+
+def _constants(qz: Quantized) -> list[dict[str, str]]:
+    lim, sc = qz.limits, qz.sched
+    f = lim.frac_bits
+    cur = (capi.CUR_PER_A, "A")
+    out = [
+        (
+            "AMB_POS_MAX",
+            _i32(lim.pos_max),
+            describe_raw(lim.pos_max, capi.POS_PER_M, "m") + ": limits.sensor_range [nm]",
+        ),
+        (
+            "AMB_CUR_MAX",
+            _i32(lim.cur_max),
+            describe_raw(lim.cur_max, *cur) + ": limits.current_sensor_range [uA]",
+        ),
+        (
+            "AMB_OMEGA_MAX",
+            _i32(lim.omega_max),
+            describe_raw(lim.omega_max, capi.OMEGA_PER_RAD_S, "rad/s") + ": speed.max [mrad/s]",
+        ),
+        (
+            "AMB_IREF_MAX",
+            _i32(lim.iref_max),
+            describe_raw(lim.iref_max, *cur) + ": limits.current_max [uA]",
+        ),
+        ("AMB_FRAC_BITS", f"{f}u", "law and integrator format: uA with this many fraction bits"),
+        ("AMB_ONE", f"INT64_C({1 << f})", f"1 uA in the law's format (2^{f})"),
+        (
+            "AMB_S_MAX",
+            _i32(lim.s_max),
+            describe_raw(lim.s_max, capi.CUR_PER_A << f, "A")
+            + f": limits.integrator_max [uA, Q{f}]",
+        ),
+        (
+            "AMB_RESIDUAL_THRESHOLD",
+            _i32(lim.threshold),
+            describe_raw(lim.threshold, *cur) + ": fault.residual_threshold [uA]",
+        ),
+        ("AMB_RESIDUAL_PERIODS", f"{lim.periods}u", "fault.residual_periods"),
+        (
+            "AMB_TRANSFER_SHIFT",
+            f"{lim.transfer_shift}u",
+            f"switchover transfer decay 2^-n per period: time constant ~"
+            f"{(1 << lim.transfer_shift) * qz.Ts * 1e3:.3g} ms (fault.transfer_time)",
+        ),
+        (
+            "AMB_TRANSFER_MIN",
+            _i32(1 << lim.transfer_shift),
+            "a transfer below this magnitude [uA] is set to 0",
+        ),
+        (
+            "AMB_TRANSFER_MAX",
+            _i32(lim.transfer_max),
+            describe_raw(lim.transfer_max, *cur) + ": transfer clamp, 2 limits.current_max [uA]",
+        ),
+        ("AMB_SCHED_DIVIDER", f"{lim.divider}u", "schedule.update_divider [periods]"),
+        ("AMB_SCHED_POINTS", f"{sc.points}u", "schedule.points"),
+    ]
+    if sc.method == "nearest":
+        out.append(("AMB_SCHED_STEPS", f"{sc.search_steps}u", "steps of the index search"))
+    if sc.method == "interpolate":
+        out += [
+            ("AMB_SCHED_LAST_J", _i32(sc.points - 2), "last lower index of an interval"),
+            ("AMB_T_BITS", f"{T_BITS}u", "fraction bits of the interpolation weight"),
+            ("AMB_T_ONE", _i32(1 << T_BITS), "weight 1"),
+            (
+                "AMB_SCHED_RECIP",
+                f"INT64_C({sc.recip})",
+                f"grid points per mrad/s, Q{T_BITS + sc.recip_shift}",
+            ),
+            ("AMB_SCHED_RECIP_SHIFT", f"{sc.recip_shift}u", "shift of w * AMB_SCHED_RECIP"),
+            (
+                "AMB_MAX_STRIDE",
+                f"{max(t.stride for t in qz.modes.values())}u",
+                "largest gain set [int32]",
+            ),
+        ]
+    return [{"name": n, "literal": lit, "doc": doc} for n, lit, doc in out]
+
+
+def _fields(fields: tuple[capi.Field, ...]) -> list[dict[str, str]]:
+    return [
+        {
+            "ctype": f.ctype,
+            "name": f.name,
+            "dims": f"[{f.count}]" if f.count > 1 else "",
+            "doc": f.doc + (f", scale {f.scale:g} {f.unit}" if f.scale is not None else ""),
+        }
+        for f in fields
+    ]
+
+
+def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
+    """The one dictionary every template renders from."""
+    mode_docs = {
+        "NORMAL": "both actuators work",
+        "FAULT_A": "actuator A defective: bearing B alone (i_xB, i_yB)",
+        "FAULT_B": "actuator B defective: bearing A alone (i_xA, i_yA)",
+        "OFF": "both defective: every reference 0",
+    }
+    speeds = [float(w) for w in qz.speeds]
+    return {
+        "tool_version": __version__,
+        "digest": cfg.digest,
+        "generation": f"0x{cfg.digest[:8]}UL",
+        "Ts_text": f"{cfg.Ts * 1e6:g} us",
+        "modes": [
+            {"name": n, "literal": f"{v}u", "doc": mode_docs[n]} for n, v in capi.MODES.items()
+        ],
+        "flags": [
+            {"name": f.name, "literal": f"0x{f.mask:04X}u", "doc": f.doc} for f in capi.FLAGS
+        ],
+        "inputs": _fields(capi.INPUT_FIELDS),
+        "outputs": _fields(capi.OUTPUT_FIELDS),
+        "constants": _constants(qz),
+        "mode_count": len(qz.modes),
+        "tables": [_mode_table(t, speeds) for t in sorted(qz.modes.values(), key=lambda t: t.code)],
+        "sched_arrays": _sched_arrays(qz),
+        "interpolate": qz.sched.method == "interpolate",
+        "t_bits": T_BITS,
+        "sched_doc": (
+            "interpolate: the gains are linear in the speed between two table points"
+            if qz.sched.method == "interpolate"
+            else f"nearest with hysteresis {cfg.schedule.hysteresis:g} of the grid spacing"
+        ),
+        "bearings": [
+            {"name": name, "coils": list(coils), "bit": bit, "flag": "RESIDUAL_" + name}
+            for name, coils, bit in capi.BEARINGS
+        ],
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# Manifest and output
+# ---------------------------------------------------------------------------------------------
+def _field_json(f: capi.Field) -> dict[str, Any]:
+    d: dict[str, Any] = {"name": f.name, "ctype": f.ctype, "count": f.count, "doc": f.doc}
+    if f.scale is not None:
+        d.update(scale=f.scale, offset=0, unit=f.unit)
+    return d
+
+
+def manifest(cfg: Config, qz: Quantized) -> dict[str, Any]:
+    """``manifest.json`` (CONTRACT section 3) plus the build's formats and sizes."""
+    lim = qz.limits
+    return {
+        "api_version": capi.API_VERSION,
+        "tool_version": __version__,
+        "config_sha256": cfg.digest,
+        "sources": list(SOURCES),
+        "include_dirs": ["."],
+        "header": "amb_controller.h",
+        "structs": {
+            "amb_input_t": [_field_json(f) for f in capi.INPUT_FIELDS],
+            "amb_output_t": [_field_json(f) for f in capi.OUTPUT_FIELDS],
+        },
+        "modes": dict(capi.MODES),
+        "flags": {f.name: f.mask for f in capi.FLAGS},
+        "flag_docs": {f.name: f.doc for f in capi.FLAGS},
+        "Ts": cfg.Ts,
+        "schedule": {
+            "method": qz.sched.method,
+            "points": qz.sched.points,
+            "update_divider": lim.divider,
+            "speeds_rad_s": [float(w) for w in qz.speeds],
+        },
+        "fixed_point": {
+            "law_frac_bits": lim.frac_bits,
+            "gains": {
+                f.name: {
+                    "frac_bits": f.frac_bits,
+                    "shift": f.shift,
+                    "lsb": f.lsb,
+                    "unit": f.unit,
+                    "max_raw": f.max_raw,
+                    "rel_error": f.rel_error,
+                }
+                for t in qz.modes.values()
+                for f in (t.p, t.d, t.i)
+            },
+        },
+        "limits_raw": {
+            "pos_max": lim.pos_max,
+            "cur_max": lim.cur_max,
+            "omega_max": lim.omega_max,
+            "iref_max": lim.iref_max,
+            "integrator_max": lim.s_max,
+            "residual_threshold": lim.threshold,
+            "residual_periods": lim.periods,
+            "transfer_shift": lim.transfer_shift,
+            "transfer_max": lim.transfer_max,
+        },
+        "table_words": qz.table_words,
+    }
+
+
+def render(cfg: Config, qz: Quantized) -> dict[str, bytes]:
+    """Every file of the output folder: relative name -> content."""
+    env = environment()
+    ctx = context(cfg, qz)
+    files: dict[str, bytes] = {}
+    for template, out, purpose in TEMPLATES:
+        text = env.get_template(template).render(ctx, file=out, purpose=purpose)
+        files[out] = text.encode("utf-8")
+    doc = json.dumps(manifest(cfg, qz), indent=2, sort_keys=True, allow_nan=False) + "\n"
+    files["manifest.json"] = doc.encode("utf-8")
+    return files

@@ -1,0 +1,328 @@
+"""Closed-loop simulation of the radial rotor with a controller in the loop.
+
+Three parts, used by the C-level tests and by the design report:
+
+* :class:`Plant`: the rotor of eq. (9) with all four currents and a COG force input, ZOH at
+  ``Ts`` (re-discretized per speed, on a :data:`SPEED_RESOLUTION` grid), the sensor outputs and
+  the radial displacement at the bearings and sensors (touchdown).
+* :class:`~amb_codegen.harness.CController` (module :mod:`amb_codegen.harness`): the generated C
+  loaded with ctypes; structures, argument types and unit conversions come from
+  ``manifest.json`` (CONTRACT section 3).
+* :class:`~amb_codegen.floatref.ReferenceController` (module :mod:`amb_codegen.floatref`): the
+  same control law in floating point, with the design's gains.
+
+All three are re-exported here.
+
+:func:`run` closes the loop for a :class:`Scenario` with the host timing of CONTRACT section 3:
+at period ``k`` the controller gets the positions sampled at ``k Ts`` and the coil currents of
+period ``k - 1``; its references drive the coils for the rest of period ``k`` (``delay = 0``), or
+from period ``k + 1`` on (``delay = 1``, the F28335's computation delay). A dead actuator's coils
+carry no current whatever their reference.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .config import Config
+from .floatref import ReferenceController
+from .harness import MODE_CODES, NOT_RUNNING, CController, Controller, FieldSpec, StepOutput
+from .model import MODES, ContinuousPlant, continuous_plant, discretize, rotor_matrices
+
+__all__ = [
+    "COILS",
+    "MODE_CODES",
+    "NOT_RUNNING",
+    "SPEED_RESOLUTION",
+    "CController",
+    "Controller",
+    "Disturbance",
+    "Fault",
+    "FieldSpec",
+    "Plant",
+    "ReferenceController",
+    "Result",
+    "Scenario",
+    "StepOutput",
+    "run",
+]
+
+Array = NDArray[np.float64]
+
+#: Speed grid [rad/s] on which the plant is discretized (the speed given to the controller is
+#: not rounded). The gyroscopic entries of A change by I_p dOmega / I_e = 0.18 1/s per 0.5 rad/s,
+#: three orders below the 600 1/s loop bandwidth, and the grid is 7x finer than the
+#: verification's (3.4 rad/s); a 1 s run-down needs 2 000 discretizations instead of 10 000.
+SPEED_RESOLUTION = 0.5
+
+#: Indices into ``i = [i_xA, i_xB, i_yA, i_yB]`` of each bearing's coils.
+COILS: dict[str, tuple[int, int]] = {"A": (0, 2), "B": (1, 3)}
+
+
+# ---------------------------------------------------------------------------------------------
+# Scenario
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Fault:
+    """An amplifier failure of one bearing from time ``t`` [s] on.
+
+    ``dead``: its coils carry no current (the period starting at or after ``t`` is the first);
+    ``flag``: the amplifier raises its fault bit in ``amp_fault`` (bit 0 A, bit 1 B).
+    """
+
+    bearing: str
+    t: float
+    dead: bool = True
+    flag: bool = False
+
+    def __post_init__(self) -> None:
+        if self.bearing not in COILS:
+            raise ValueError(f"bearing must be 'A' or 'B', got {self.bearing!r}")
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """A step of the COG load ``[torque_beta N m, F_x N, torque_alpha N m, F_y N]`` at ``t``."""
+
+    t: float
+    force: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What happens in one closed-loop run.
+
+    Attributes
+    ----------
+    duration : float
+        Simulated time [s]; ``round(duration / Ts)`` periods.
+    speed : tuple of (t, omega) pairs
+        Piecewise-linear speed profile [s, rad/s], held beyond its ends.
+    y0 : tuple of 4 floats
+        Initial sensor positions ``[x_seA, x_seB, y_seA, y_seB]`` [m], rotor at rest.
+    faults, disturbances : tuples
+        Events, see :class:`Fault` and :class:`Disturbance` (disturbances add up).
+    off : (start, end) or None
+        Window [s] in which the harness switches the controller off: all coils 0, the controller
+        is not stepped, and it is re-initialized (``init``) before the first period after it.
+    delay : int
+        Actuation delay of the current loop in periods (0 host timing, 1 firmware timing).
+    """
+
+    duration: float
+    speed: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
+    y0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    faults: tuple[Fault, ...] = ()
+    disturbances: tuple[Disturbance, ...] = ()
+    off: tuple[float, float] | None = None
+    delay: int = 0
+
+    def speed_at(self, t: Array) -> Array:
+        """The speed profile at times ``t``."""
+        ts = np.array([p[0] for p in self.speed], dtype=float)
+        ws = np.array([p[1] for p in self.speed], dtype=float)
+        return np.asarray(np.interp(t, ts, ws), dtype=float)
+
+
+# ---------------------------------------------------------------------------------------------
+# Plant
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Plant:
+    """The rotor of eq. (9) driven by all four currents and a COG load, at period ``Ts``.
+
+    ``continuous.B`` has eight columns: the currents ``i`` (mode ``normal``'s B) then the COG
+    load ``f`` (``M x'' = ... + f``). ``axial`` holds the axial positions of bearing A, bearing B,
+    sensor A and sensor B, where :meth:`radial` measures the displacement.
+    """
+
+    cfg: Config
+    continuous: ContinuousPlant
+    axial: tuple[float, float, float, float]
+    _cache: dict[int, tuple[Array, Array]] = field(default_factory=dict, repr=False, compare=False)
+
+    @classmethod
+    def from_config(cls, cfg: Config) -> Plant:
+        """Build the plant of ``cfg``."""
+        p = continuous_plant(cfg, "normal")
+        Minv = np.linalg.inv(rotor_matrices(cfg).M)
+        Bf = np.vstack([np.zeros((4, 4)), Minv])
+        cont = ContinuousPlant(
+            A0=p.A0, A1=p.A1, B=np.hstack([p.B, Bf]), C=p.C, mode=MODES["normal"]
+        )
+        axial = (cfg.bearing_a.position, cfg.bearing_b.position, cfg.sensor_a, cfg.sensor_b)
+        return cls(cfg=cfg, continuous=cont, axial=axial)
+
+    @property
+    def Ts(self) -> float:
+        """The sampling period [s]."""
+        return self.cfg.Ts
+
+    def discrete(self, omega: float) -> tuple[Array, Array]:
+        """``(Phi, Gamma)`` at ``omega`` rounded to :data:`SPEED_RESOLUTION`, cached.
+
+        ``z_{k+1} = Phi z_k + Gamma [i_k, f_k]`` with ``i_k``, ``f_k`` held over the period.
+        """
+        key = round(omega / SPEED_RESOLUTION)
+        self.prepare(np.array([omega]))
+        return self._cache[key]
+
+    def prepare(self, omegas: Array) -> list[int]:
+        """Discretize every speed of ``omegas`` not yet cached, in one batch; their cache keys."""
+        keys = [round(float(w) / SPEED_RESOLUTION) for w in np.asarray(omegas).ravel()]
+        todo = sorted({k for k in keys if k not in self._cache})
+        if todo:
+            d = discretize(self.continuous, np.array(todo) * SPEED_RESOLUTION, self.Ts)
+            for j, k in enumerate(todo):
+                self._cache[k] = (d.Phi[j], d.Gamma[j])
+        return keys
+
+    def sensors(self, z: Array) -> Array:
+        """Sensor outputs ``y = C z`` [m] of one state (8,) or a stack (n, 8)."""
+        return np.asarray(z @ self.continuous.C.T, dtype=float)
+
+    def state_at_rest(self, y: Sequence[float]) -> Array:
+        """The state with sensor outputs ``y`` and zero velocity."""
+        x = np.linalg.solve(self.continuous.C[:, :4], np.asarray(y, dtype=float))
+        return np.concatenate([x, np.zeros(4)])
+
+    def radial(self, z: Array) -> Array:
+        """Radial displacement [m] at bearing A, bearing B, sensor A, sensor B, shape (..., 4).
+
+        At axial position ``p`` the rotor axis is displaced by ``x_s + p beta`` and
+        ``y_s + p alpha`` (the rows of C).
+        """
+        p = np.asarray(self.axial)
+        zz = np.asarray(z)
+        dx = zz[..., 1, None] + p * zz[..., 0, None]
+        dy = zz[..., 3, None] + p * zz[..., 2, None]
+        return np.asarray(np.hypot(dx, dy), dtype=float)
+
+
+# ---------------------------------------------------------------------------------------------
+# Closed loop
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Result:
+    """Sampled closed-loop signals, one row per period (at its start ``t``).
+
+    ``y`` sensor positions [m]; ``radial`` the radial displacement [m] at bearing A, bearing B,
+    sensor A, sensor B; ``i_ref`` the controller's references and ``current`` the coil currents
+    during the period [A]; ``mode`` (``NOT_RUNNING`` while switched off) and ``flags``.
+    """
+
+    t: Array
+    y: Array
+    radial: Array
+    i_ref: Array
+    current: Array
+    mode: NDArray[np.int64]
+    flags: NDArray[np.int64]
+    clearance: float
+
+    def __repr__(self) -> str:
+        return (
+            f"Result({self.t.size} periods, peak radial {self.peak_radial * 1e6:.1f} um, "
+            f"modes {sorted(set(self.mode.tolist()))})"
+        )
+
+    @property
+    def peak_radial(self) -> float:
+        """Largest radial displacement at any bearing or sensor [m]."""
+        return float(self.radial.max())
+
+    @property
+    def touched_down(self) -> bool:
+        """True if the rotor reached the touchdown clearance anywhere."""
+        return self.peak_radial >= self.clearance
+
+    def first_period(self, mode: int, after: float = 0.0) -> int | None:
+        """Index of the first period at or after ``after`` [s] reported in ``mode``."""
+        idx = np.flatnonzero((self.mode == mode) & (self.t >= after - 1e-12))
+        return int(idx[0]) if idx.size else None
+
+
+def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
+    """Simulate ``scenario`` with ``controller`` in the loop (host timing, see module doc).
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller
+        Initialized here (``init``) before the first period.
+    scenario : Scenario
+
+    Returns
+    -------
+    Result
+    """
+    Ts = plant.Ts
+    n = round(scenario.duration / Ts)
+    t = np.arange(n, dtype=np.float64) * Ts
+    omega = scenario.speed_at(t)
+    eps = 1e-9 * Ts
+    dead = np.zeros((n, 4), dtype=bool)
+    flag = np.zeros(n, dtype=np.int64)
+    for f in scenario.faults:
+        on = t >= f.t - eps
+        if f.dead:
+            for j in COILS[f.bearing]:
+                dead[on, j] = True
+        if f.flag:
+            flag[on] |= 1 if f.bearing == "A" else 2
+    load = np.zeros((n, 4))
+    for d in scenario.disturbances:
+        load[t >= d.t - eps] += np.asarray(d.force, dtype=float)
+    off = np.zeros(n, dtype=bool)
+    if scenario.off is not None:
+        off = (t >= scenario.off[0] - eps) & (t < scenario.off[1] - eps)
+
+    keys = plant.prepare(omega)
+    z = plant.state_at_rest(scenario.y0)
+    C4 = plant.continuous.C[:, :4]
+    zero = np.zeros(4)
+    gate = ~(dead | off[:, None])  # coils that carry their applied reference
+    Z = np.zeros((n, 8))
+    i_ref = np.zeros((n, 4))
+    coil = np.zeros((n, 4))
+    mode = np.full(n, NOT_RUNNING, dtype=np.int64)
+    flags = np.zeros(n, dtype=np.int64)
+    prev_coil = np.zeros(4)
+    pending = np.zeros(4)
+    controller.init()
+    forced = [plant._cache[k][1][:, 4:] @ load[j] for j, k in enumerate(keys)]
+    omegas = omega.tolist()
+    flag_list = flag.tolist()
+    for k in range(n):
+        Z[k] = z
+        if off[k]:
+            ref = zero
+        else:
+            if k > 0 and off[k - 1]:
+                controller.init()
+            out = controller.step(
+                (C4 @ z[:4]).tolist(), prev_coil.tolist(), omegas[k], flag_list[k]
+            )
+            ref = np.array(out.i_ref)
+            mode[k], flags[k] = out.mode, out.flags
+        applied = pending if scenario.delay else ref
+        pending = zero if off[k] else ref
+        cur = applied * gate[k]
+        Phi, Gamma = plant._cache[keys[k]]
+        z = Phi @ z + Gamma[:, :4] @ cur + forced[k]
+        i_ref[k], coil[k] = ref, cur
+        prev_coil = cur
+    return Result(
+        t=t,
+        y=plant.sensors(Z),
+        radial=plant.radial(Z),
+        i_ref=i_ref,
+        current=coil,
+        mode=mode,
+        flags=flags,
+        clearance=plant.cfg.fault.touchdown_clearance,
+    )

@@ -1,0 +1,69 @@
+"""Render and compile generated controllers for the C-level tests (see ``conftest.py``)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from amb_codegen import config, design, quantize, render
+from amb_codegen.files import write_tree
+
+#: The strict warning set every generated file must pass (the issue's compile test).
+STRICT = [
+    "-std=c99",
+    "-pedantic",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-Wconversion",
+    "-Wsign-conversion",
+    "-Wshadow",
+]
+
+
+@dataclass(frozen=True)
+class CBuild:
+    """A rendered controller folder, its shared library, manifest and integer tables."""
+
+    out_dir: Path
+    lib: Path
+    manifest: dict[str, Any]
+    quantized: quantize.Quantized
+
+
+def require(tool: str) -> str:
+    """Path of ``tool``; a missing compiler fails the test (CI installs it, see .ci/run)."""
+    path = shutil.which(tool)
+    assert path is not None, f"{tool} is not installed (.ci/run installs it)"
+    return path
+
+
+def compile_shared(
+    out_dir: Path, manifest: dict[str, Any], lib: Path, cc: str = "gcc", opt: str = "-O2"
+) -> Path:
+    """Compile the manifest's ``sources`` alone into the shared library ``lib``."""
+    sources = [str(out_dir / s) for s in manifest["sources"]]
+    incs = [f"-I{out_dir / d}" for d in manifest["include_dirs"]]
+    cmd = [require(cc), *STRICT, opt, "-fPIC", "-shared", *incs, "-o", str(lib), *sources]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return lib
+
+
+def from_files(
+    files: dict[str, bytes], out_dir: Path, q: quantize.Quantized, cc: str = "gcc"
+) -> CBuild:
+    """Write ``files`` to ``out_dir`` and compile them."""
+    write_tree(out_dir, files)
+    manifest = json.loads(files["manifest.json"])
+    lib = compile_shared(out_dir, manifest, out_dir.parent / f"{out_dir.name}.so", cc)
+    return CBuild(out_dir, lib, manifest, q)
+
+
+def build_variant(cfg: config.Config, out_dir: Path) -> CBuild:
+    """Design, quantize, render and compile ``cfg`` (no verification: for C-level tests)."""
+    q = quantize.quantize(cfg, design.design(cfg))
+    return from_files(render.render(cfg, q), out_dir, q)

@@ -1,0 +1,48 @@
+"""Fixtures shared by the C-level physics tests: the default design, the plant, the C library.
+
+``built_c`` (``tests/conftest.py``) renders the default configuration and compiles it once;
+these fixtures wrap it. Import them into a test module with
+``from .sim_fixtures import c_controller, ...`` so pytest registers them there.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from amb_codegen import config, design, simulate
+
+
+@pytest.fixture(scope="session")
+def default_cfg() -> config.Config:
+    """The embedded default configuration (the one ``built_c`` compiles)."""
+    return config.load(None)
+
+
+@pytest.fixture(scope="session")
+def default_design(default_cfg: config.Config) -> design.Design:
+    """Its floating-point gain schedules."""
+    return design.design(default_cfg)
+
+
+@pytest.fixture(scope="session")
+def plant(default_cfg: config.Config) -> simulate.Plant:
+    """The rotor plant of the default configuration (discretizations cached across tests)."""
+    return simulate.Plant.from_config(default_cfg)
+
+
+@pytest.fixture(scope="session")
+def c_controller(built_c: tuple[Path, Path, dict[str, Any]]) -> simulate.CController:
+    """The generated controller, loaded through its manifest."""
+    _, lib, manifest = built_c
+    return simulate.CController.load(lib, manifest)
+
+
+@pytest.fixture(scope="session")
+def float_controller(
+    default_cfg: config.Config, default_design: design.Design
+) -> simulate.ReferenceController:
+    """The floating-point reference of the same law."""
+    return simulate.ReferenceController(default_cfg, default_design)

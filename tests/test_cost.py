@@ -1,0 +1,38 @@
+"""Operation counts by construction, the C28x cycle estimate and the RAM of the state."""
+
+from __future__ import annotations
+
+from amb_codegen import cost, pipeline
+
+
+def test_products_per_mode_follow_the_law(default_build: pipeline.BuildRun) -> None:
+    ops = {m.mode: m.ops for m in default_build.costs}
+    # a row multiplies 4 positions (P), 4 differences (D/Ts) and its integrator inputs (I)
+    assert ops["NORMAL"]["mul"] == 4 * (4 + 4 + 4)
+    assert ops["FAULT_A"]["mul"] == ops["FAULT_B"]["mul"] == 2 * (4 + 4 + 2)
+    assert ops["OFF"]["mul"] == 0
+    # the nearest scheduler searches ceil(log2(32)) = 5 steps in its worst period
+    assert default_build.quantized.sched.search_steps == 5
+
+
+def test_worst_mode_within_the_cycle_target(default_build: pipeline.BuildRun) -> None:
+    worst = max(m.cycles for m in default_build.costs)
+    assert worst == next(m.cycles for m in default_build.costs if m.mode == "NORMAL")
+    assert worst <= cost.CYCLE_TARGET
+    assert max(m.switch_cycles for m in default_build.costs) <= cost.CYCLE_TARGET
+    assert cost.cycles(default_build.costs[0].ops) == default_build.costs[0].cycles
+
+
+def test_state_words(default_build: pipeline.BuildRun) -> None:
+    # first, mode; y_prev[4], s[4], x[4] (int32); fault: dead, primed, count[2], ref1[4],
+    # ref2[4]; scheduler: tick, idx  ->  2 + 8 + 8 + 8 + 20 + 2 words
+    assert cost.state_words(default_build.quantized) == 48
+
+
+def test_summary_reports_formats_and_costs(default_build: pipeline.BuildRun) -> None:
+    text = default_build.summary
+    for t in default_build.quantized.modes.values():
+        assert f"P Q{t.p.frac_bits}, D Q{t.d.frac_bits}, I Q{t.i.frac_bits}" in text
+    assert f"tables {default_build.quantized.table_words} words" in text
+    for m in default_build.costs:
+        assert f"~{m.cycles} cycles" in text

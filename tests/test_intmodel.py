@@ -1,0 +1,212 @@
+"""The integer model against the specification of the control law, detector and scheduler.
+
+``test_c_bitexact`` proves that the C equals this model bit for bit; here the model is held to
+what the C must do: the law of ``design.py`` in physical units, the fault timing of CONTRACT
+section 3, the scheduler's sub-rate and the flags.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from amb_codegen import capi, config, design, quantize
+from amb_codegen.intmodel import IntController, IntOutput
+
+F = capi.FLAG_MASK
+M = capi.MODES
+
+#: Agreement of an output with the floating-point law [uA]: rounding of three terms (0.5 uA
+#: each) and of the gains (relative 1e-9 of up to 4e7 uA, 0.04 uA).
+LAW_TOL_UA = 2.0
+#: Positions [nm] small enough that no reference saturates (|P| row sums < 1e5 A/m: 1 A).
+SMALL_NM = 10_000
+#: Position that drives references far beyond the residual threshold (1 A) but unsaturated.
+LARGE_NM = 30_000
+
+
+@pytest.fixture(scope="module")
+def setup() -> tuple[config.Config, design.Design, quantize.Quantized]:
+    cfg = config.load(None)
+    des = design.design(cfg)
+    return cfg, des, quantize.quantize(cfg, des)
+
+
+def physical_law(
+    des: design.Design, mode: str, j: int, y: np.ndarray, dy: np.ndarray, Ts: float
+) -> np.ndarray:
+    """u = -(P y + D dy / Ts) [uA] of the design at table index j, integrators at 0."""
+    ms = des.modes[mode]
+    return -(ms.P[j] @ y + ms.D[j] @ dy / Ts) * capi.CUR_PER_A
+
+
+def ideal_loop(
+    ctl: IntController,
+    pos: list[list[int]],
+    omega: int = 0,
+    delay: int = 0,
+    dead: tuple[int, ...] = (),
+    amp_fault: int = 0,
+) -> list[IntOutput]:
+    """Run the model with a current loop that follows the reference (``delay`` extra periods);
+    coils in ``dead`` carry no current."""
+    refs = [(0, 0, 0, 0)] * (delay + 1)
+    out = []
+    for y in pos:
+        cur = [0 if c in dead else refs[-1 - delay][c] for c in range(4)]
+        o = ctl.step(y, cur, omega, amp_fault)
+        refs.append(o.i_ref)
+        out.append(o)
+    return out
+
+
+def test_first_period_has_no_derivative_kick_and_then_follows_the_law(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    cfg, des, q = setup
+    ctl = IntController(q)
+    y0 = np.array([SMALL_NM, -SMALL_NM // 2, SMALL_NM // 3, 0])
+    y1 = y0 + np.array([50, -20, 10, 30])
+    o0 = ctl.step(list(y0), [0, 0, 0, 0], 0, 0)
+    o1 = ctl.step(list(y1), list(o0.i_ref), 0, 0)
+    u0 = physical_law(des, "normal", 0, y0 * 1e-9, np.zeros(4), cfg.Ts)
+    u1 = physical_law(des, "normal", 0, y1 * 1e-9, (y1 - y0) * 1e-9, cfg.Ts)
+    s1 = -(des.modes["normal"].I[0] @ (y0 * 1e-9)) * capi.CUR_PER_A  # s after one period
+    assert np.abs(np.array(o0.i_ref) - u0).max() <= LAW_TOL_UA
+    assert np.abs(np.array(o1.i_ref) - (u1 - s1)).max() <= LAW_TOL_UA
+    assert o0.mode == o1.mode == M["NORMAL"] and o0.flags == o1.flags == 0
+
+
+def test_healthy_loop_in_either_timing_is_not_a_fault(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    _, _, q = setup
+    rng = np.random.default_rng(7)
+    # steps and noise that drive the references to saturation and back
+    pos = np.repeat(rng.integers(-400_000, 400_000, size=(40, 4)), 50, axis=0)
+    pos = pos + rng.integers(-2000, 2000, size=pos.shape)
+    for delay in (0, 1):
+        out = ideal_loop(IntController(q), pos.tolist(), omega=500_000, delay=delay)
+        assert {o.mode for o in out} == {M["NORMAL"]}, delay
+        assert any(o.flags & F["OUTPUT_SAT"] for o in out)
+
+
+@pytest.mark.parametrize(("bearing", "coil", "mode"), [("A", 0, "FAULT_A"), ("B", 3, "FAULT_B")])
+def test_dead_coil_declared_after_residual_periods(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+    bearing: str,
+    coil: int,
+    mode: str,
+) -> None:
+    cfg, _, q = setup
+    n = cfg.fault.residual_periods
+    k_dead = 5
+    ctl = IntController(q)
+    pos = [[LARGE_NM, -LARGE_NM, LARGE_NM, -LARGE_NM]] * (k_dead + n + 5)
+    out = ideal_loop(ctl, pos[:k_dead])
+    big = all(abs(r) > q.limits.threshold for r in out[-1].i_ref)
+    assert big, "the references must exceed the residual threshold for this test"
+    out += ideal_loop(ctl, pos[k_dead:], dead=(coil,))
+    modes = [o.mode for o in out]
+    first = k_dead + n - 1  # the n-th consecutive period with a residual
+    assert modes[:first] == [M["NORMAL"]] * first
+    assert modes[first:] == [M[mode]] * (len(modes) - first)
+    assert all(o.flags & F["RESIDUAL_" + bearing] for o in out[k_dead:first])
+    assert out[first].flags & F[f"FAULT_{bearing}_DETECTED"]
+    assert [out[first].i_ref[c] for c in capi.BEARINGS[0 if bearing == "A" else 1][1]] == [0, 0]
+
+
+@pytest.mark.parametrize(("bit", "working"), [(1, (1, 3)), (2, (0, 2))])
+def test_switchover_is_bumpless(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+    bit: int,
+    working: tuple[int, int],
+) -> None:
+    """At the switch the working bearing's references are continuous, its rows keep their
+    coils' integrators, and the transfer fades to exactly 0 (the fault law alone after)."""
+    cfg, _, q = setup
+    ctl = IntController(q)
+    # the working bearing's sensors read 0, so its integrators do not move in the switch period;
+    # the other sensors feed the normal mode's (cross-coupled) integrators of every coil
+    y = [[0 if c in working else SMALL_NM - 7 * k for c in range(4)] for k in range(20)]
+    before = ideal_loop(ctl, y)
+    s_before = list(ctl.s)
+    hold = y[-1]
+    after = ideal_loop(ctl, [hold] * 400, amp_fault=bit)
+    assert after[0].mode == bit and not after[0].flags & F["INTEGRATOR_CLAMP"]
+    for c in range(4):
+        assert after[0].i_ref[c] == (before[-1].i_ref[c] if c in working else 0), c
+    assert all(o.mode == bit for o in after)
+    # the rows start from the integrators of their coils (the static-load estimate)
+    twin = IntController(q)
+    ideal_loop(twin, y)
+    twin.step(hold, list(before[-1].i_ref), 0, bit)
+    assert all(s_before[c] != 0 for c in working)
+    assert [twin.s[0], twin.s[1]] == [s_before[c] for c in working]
+    n = q.limits.transfer_shift
+    assert 2**n * cfg.Ts == pytest.approx(cfg.fault.transfer_time, rel=0.5)
+    # a transfer of at most 2 current_max fades below 2^n uA within ln(2 i_max / 2^n) 2^n
+    # periods and is then exactly 0
+    assert all(x == 0 for x in ctl.x)
+    assert any(x != 0 for x in twin.x[:2]), "the switch needs a transfer for this test"
+
+
+def test_amplifier_flag_is_immediate_and_latched_until_init(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    _, _, q = setup
+    ctl = IntController(q)
+    y = [SMALL_NM, 0, 0, SMALL_NM]
+    assert ctl.step(y, [0] * 4, 0, 0).mode == M["NORMAL"]
+    o = ctl.step(y, [0] * 4, 0, 0b10 | 0xFF00)  # bits above 1 are ignored
+    assert o.mode == M["FAULT_B"] and o.i_ref[1] == o.i_ref[3] == 0
+    assert ctl.step(y, list(o.i_ref), 0, 0).mode == M["FAULT_B"]
+    o = ctl.step(y, list(o.i_ref), 0, 0b01)
+    assert o.mode == M["OFF"] and o.i_ref == (0, 0, 0, 0)
+    assert o.flags & F["FAULT_A_DETECTED"] and o.flags & F["FAULT_B_DETECTED"]
+    ctl.init()
+    assert ctl.step(y, [0] * 4, 0, 0).mode == M["NORMAL"]
+
+
+def test_gains_change_only_at_the_sub_rate(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    cfg, _, q = setup
+    div = cfg.schedule.update_divider
+    # a ramp: the speed acts through the gyroscopic (derivative) gains
+    y = [[10 * k, -10 * k, 20 * k, 5 * k] for k in range(2 * div + 1)]
+    slow, fast = IntController(q), IntController(q)
+    a = [slow.step(p, [0] * 4, 0, 0) for p in y]
+    b = [fast.step(p, [0] * 4, 0 if k == 0 else q.limits.omega_max, 0) for k, p in enumerate(y)]
+    assert [o.i_ref for o in a[:div]] == [o.i_ref for o in b[:div]]
+    assert a[div].i_ref != b[div].i_ref  # the update at period div selects the top speed
+
+
+def test_range_flags_and_extreme_inputs(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    _, _, q = setup
+    lo, hi = quantize.INT32_MIN, quantize.INT32_MAX
+    ctl = IntController(q)
+    o = ctl.step([lo, hi, lo, hi], [hi, lo, hi, lo], lo, 0xFFFF)
+    assert o.flags & F["SENSOR_RANGE"] and o.flags & F["CURRENT_RANGE"]
+    assert o.flags & F["SPEED_RANGE"] and o.mode == M["OFF"]
+    ctl.init()
+    o = ctl.step([lo, hi, lo, hi], [0] * 4, hi, 0)
+    assert o.flags & F["SPEED_RANGE"] and o.flags & F["OUTPUT_SAT"]
+    assert all(abs(r) == q.limits.iref_max for r in o.i_ref)
+    ctl.init()
+    o = ctl.step([0] * 4, [0] * 4, q.limits.omega_max, 0)
+    assert o.flags == 0
+
+
+def test_integrator_is_held_in_saturation(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    _, _, q = setup
+    ctl = IntController(q)
+    far = [[400_000, 400_000, 400_000, 400_000]] * 50
+    out = ideal_loop(ctl, far)
+    assert all(o.flags & F["INTEGRATOR_CLAMP"] for o in out)
+    # every row saturated since the first period: no integrator moved into the saturation
+    assert ctl.s == [0, 0, 0, 0]

@@ -1,0 +1,206 @@
+"""Quantization: integer primitives, Q formats, proven bounds, tables and scheduler thresholds."""
+
+from __future__ import annotations
+
+import random
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from amb_codegen import config, design, intmodel, pipeline, quantize
+from amb_codegen.errors import DesignRejected
+from amb_codegen.schedule import Scheduler
+
+from . import helpers
+
+#: A rounded entry is within half an LSB of the designed value (plus float round-off of the
+#: product g * 2^q, ~1e-16 relative of an entry < 2^31, far below 1e-6 LSB).
+HALF_LSB = 0.5 + 1e-6
+#: Largest relative gain error the default may report: 31-bit entries give ~5e-10; 1e-8 still
+#: leaves the re-verified poles equal to the design's to 7 digits.
+REL_GAIN_ERROR_MAX = 1e-8
+#: Integer interpolation position vs Scheduler.weights, in grid units: one LSB of the Q16
+#: weight plus the rounding of the reciprocal (relative 2^-31 of a position <= 31).
+POSITION_TOL = 2.0**-16 + 31 * 2.0**-31
+SEED = 20240101
+
+
+def test_integer_primitives_hand_values() -> None:
+    assert quantize.asr(-1, 1) == -1  # floor, not truncation toward zero
+    assert quantize.asr(-5, 1) == -3
+    assert quantize.rshr(5, 1) == 3  # 2.5 -> 3
+    assert quantize.rshr(-5, 1) == -2  # -2.5 -> -2: halves up
+    assert quantize.rshr(-7, 2) == -2  # -1.75
+    assert quantize.rshr(123, 0) == 123
+    assert quantize.sat(7, 5) == 5 and quantize.sat(-7, 5) == -5 and quantize.sat(3, 5) == 3
+    assert quantize.round_half_up(0.5) == 1
+    assert quantize.round_half_up(-0.5) == 0
+    assert quantize.round_half_up(2.4999) == 2
+    assert quantize.round_half_up(-2.5001) == -3
+
+
+def test_raw_limit_never_wider_than_declared() -> None:
+    assert quantize.raw_limit(500e-6, 10**9) == 500_000
+    assert quantize.raw_limit(1047.2, 1000) == 1_047_200
+    # 0.3 is 0.29999999999999998890 in binary: 2.9999... counts floor to 2, never 3
+    assert quantize.raw_limit(0.3, 10) == 2
+
+
+def test_frac_bits_from_entry_range() -> None:
+    ones = np.ones((1, 1, 4))
+    assert quantize.frac_bits(ones, 1) == 30  # 2^30 <= INT32_MAX < 2^31
+    assert quantize.frac_bits(1.5 * ones, 1) == 30  # 1.5 * 2^30 = 1.61e9 fits
+    assert quantize.frac_bits(2.0 * ones, 1) == 29  # 2^31 does not fit int32
+
+
+def test_frac_bits_from_accumulator_bound() -> None:
+    # four entries of 1.0 against inputs up to 2^30: 4 * 2^q * 2^30 <= 2^60 -> q <= 28
+    assert quantize.frac_bits(np.ones((1, 1, 4)), 2**30) == 28
+
+
+@pytest.fixture(scope="module")
+def default_q() -> tuple[config.Config, design.Design, quantize.Quantized]:
+    cfg = config.load(None)
+    des = design.design(cfg)
+    return cfg, des, quantize.quantize(cfg, des)
+
+
+def test_limits_of_the_default(
+    default_q: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    _, _, q = default_q
+    lim = q.limits
+    # default.toml: 500 um, 8 A, 1047.2 rad/s, 4 A, 2 A, 1 A, 20 periods, divider 10
+    assert (lim.pos_max, lim.cur_max, lim.omega_max) == (500_000, 8_000_000, 1_047_200)
+    assert (lim.iref_max, lim.threshold, lim.periods, lim.divider) == (4_000_000, 1_000_000, 20, 10)
+    # the integrator format uses the most fraction bits with which 2 A still fits int32
+    assert lim.s_max == 2_000_000 << lim.frac_bits <= quantize.INT32_MAX
+    assert 2_000_000 << (lim.frac_bits + 1) > quantize.INT32_MAX
+
+
+def test_entries_within_half_lsb_of_the_design(
+    default_q: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    _, des, q = default_q
+    for name, ms in des.modes.items():
+        t = q.modes[name]
+        sets = np.asarray(t.sets, dtype=float)
+        r = t.rows
+        blocks = {
+            t.p: (sets[:, : 4 * r], ms.P.reshape(len(t.sets), -1)),
+            t.d: (sets[:, 4 * r : 8 * r], ms.D.reshape(len(t.sets), -1)),
+            t.i: (sets[:, 8 * r :], ms.I.reshape(len(t.sets), -1)),
+        }
+        for fmt, (ints, designed) in blocks.items():
+            assert np.abs(ints).max() <= quantize.INT32_MAX
+            err_lsb = np.abs(ints - designed / fmt.lsb)
+            assert err_lsb.max() <= HALF_LSB, fmt.name
+            # the format is the finest possible: one more bit would overflow an entry
+            assert np.abs(designed / fmt.lsb).max() * 2 > quantize.INT32_MAX, fmt.name
+            assert fmt.rel_error <= REL_GAIN_ERROR_MAX
+            assert fmt.shift == fmt.frac_bits - q.limits.frac_bits >= 0
+
+
+def test_bounds_hold_recomputed_from_the_tables(
+    default_q: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    _, _, q = default_q
+    assert all(b.ok for b in q.bounds)
+    lim = q.limits
+    for t in q.modes.values():
+        for s in t.sets:
+            for r in range(t.rows):
+                p = s[4 * r : 4 * r + 4]
+                d = s[t.off_d + 4 * r : t.off_d + 4 * r + 4]
+                i = s[t.off_i + t.n_int * r : t.off_i + t.n_int * (r + 1)]
+                assert sum(map(abs, p)) * lim.pos_max <= quantize.ACC_TERM_MAX
+                assert sum(map(abs, d)) * 2 * lim.pos_max <= quantize.ACC_TERM_MAX
+                assert sum(map(abs, i)) * lim.pos_max <= quantize.ACC_TERM_MAX
+    # three terms of the law's int64 sum plus their rounding stay below 2^62 < 2^63
+    assert 3 * quantize.ACC_TERM_MAX + lim.s_max < quantize.ACC_SUM_MAX < 2**63
+
+
+def test_quantized_gains_pass_verification(default_build: pipeline.BuildRun) -> None:
+    assert default_build.verification.passed
+    for name, m in default_build.verification.modes.items():
+        ref = default_build.run.verification.modes[name]
+        assert abs(m.worst.abs_z - ref.worst.abs_z) < 1e-7, name
+
+
+def test_table_words_of_the_default(
+    default_q: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    _, _, q = default_q
+    # 32 speeds x (normal 16 + 16 + 16, faults 8 + 8 + 4 each) int32, 2 words each
+    assert q.gain_words == 32 * (48 + 20 + 20) * 2
+    # scheduler: mid (32), hold_lo (32), hold_hi (32) int32
+    assert q.sched.words == 3 * 32 * 2
+    assert q.table_words <= pipeline.TABLE_WORDS_MAX
+
+
+def test_out_of_range_configuration_is_rejected() -> None:
+    cfg = helpers.from_text(
+        config.default_text().replace("sensor_range = 500e-6", "sensor_range = 10.0")
+    )
+    with pytest.raises(DesignRejected, match="pos range"):
+        quantize.quantize(cfg, design.design(cfg))
+    cfg = helpers.from_text(
+        config.default_text().replace("integrator_max = 2.0", "integrator_max = 1e-7")
+    )
+    with pytest.raises(DesignRejected, match="integrator_max"):
+        quantize.quantize(cfg, design.design(cfg))
+
+
+def _scheduler(cfg: config.Config) -> Scheduler:
+    return Scheduler(design.table_speeds(cfg), cfg.schedule.method, cfg.schedule.hysteresis)
+
+
+def test_nearest_thresholds_equal_scheduler_hold(
+    default_q: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    cfg, _, q = default_q
+    sc, tables = _scheduler(cfg), q.sched
+    rng = random.Random(SEED)
+    edges = [*tables.mid, *tables.hold_lo, *tables.hold_hi]
+    speeds = {e + d for e in edges for d in range(-2, 3)} | {
+        rng.randint(0, tables.hold_hi[-1]) for _ in range(3000)
+    }
+    speeds = {w for w in speeds if 0 <= w <= q.limits.omega_max}
+    for w in sorted(speeds):
+        phys = quantize.omega_phys(w)
+        assert intmodel.select_index(tables, 0, w, True) == sc.nearest(phys), w
+        near = sc.nearest(phys)
+        held = range(max(near - 2, 0), min(near + 3, tables.points))  # in and out of band
+        for j in [*held, 0, tables.points - 1]:
+            assert intmodel.select_index(tables, j, w, False) == sc.hold(j, phys), (w, j)
+
+
+def test_interpolation_position_equals_scheduler_weights() -> None:
+    cfg = helpers.from_text(
+        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
+    )
+    q = quantize.quantize(cfg, design.design(cfg))
+    sc = _scheduler(cfg)
+    rng = random.Random(SEED)
+    for w in [0, q.limits.omega_max, *(rng.randint(0, q.limits.omega_max) for _ in range(3000))]:
+        j, t = intmodel.grid_position(q.sched, w)
+        jf, tf = sc.weights(quantize.omega_phys(w))
+        assert 0 <= j <= q.sched.points - 2 and 0 <= t <= 1 << quantize.T_BITS
+        assert abs((j + t / 2**quantize.T_BITS) - (jf + tf)) <= POSITION_TOL, w
+
+
+def test_dequantize_reads_the_tables_back(
+    default_q: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    cfg, des, q = default_q
+    ms = des.modes["fault_A"]
+    t = q.modes["fault_A"]
+    back = quantize.dequantize(t, ms, cfg.Ts)
+    assert back.P[3, 1, 2] == t.sets[3][4 + 2] * t.p.lsb
+    assert back.D[5, 0, 1] == t.sets[5][t.off_d + 1] * t.d.lsb
+    assert back.I[7, 1, 0] == t.sets[7][t.off_i + 2] * t.i.lsb
+    assert back.K is ms.K
+    # a changed table changes the read-back gains
+    bad = replace(t, sets=tuple(tuple(0 for _ in s) for s in t.sets))
+    assert not quantize.dequantize(bad, ms, cfg.Ts).P.any()

@@ -1,0 +1,246 @@
+"""The simulation library: plant, host timing, events, and the ctypes harness's conversions."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from amb_codegen import config, simulate
+from amb_codegen.harness import FieldSpec
+
+from . import reference
+from .cbuild import require
+
+#: Relative agreement of the simulated trajectory with a closed form: both are matrix
+#: exponentials of an 8x8 with entries up to 2e4 1/s^2 over <= 20 ms (|A t| < 4), accurate to
+#: ~1e-13 relative; the trajectory accumulates that over 200 products.
+TRAJ_RTOL = 1e-9
+
+
+class Recorder:
+    """A controller returning fixed references and recording what it is given."""
+
+    def __init__(self, ref: Sequence[float] = (0.0, 0.0, 0.0, 0.0)) -> None:
+        self.ref = tuple(ref)
+        self.inits = 0
+        self.seen: list[tuple[tuple[float, ...], tuple[float, ...], float, int]] = []
+
+    def init(self) -> None:
+        self.inits += 1
+
+    def step(
+        self, pos: Sequence[float], cur: Sequence[float], omega: float, amp_fault: int
+    ) -> simulate.StepOutput:
+        self.seen.append((tuple(pos), tuple(cur), omega, amp_fault))
+        r = self.ref
+        return simulate.StepOutput((r[0], r[1], r[2], r[3]), 0, 0)
+
+
+@pytest.fixture(scope="module")
+def cfg() -> config.Config:
+    return config.load(None)
+
+
+@pytest.fixture(scope="module")
+def plant(cfg: config.Config) -> simulate.Plant:
+    return simulate.Plant.from_config(cfg)
+
+
+def test_open_loop_growth_equals_eigenvalue(cfg: config.Config, plant: simulate.Plant) -> None:
+    """Released along its fastest unstable mode, the uncontrolled rotor grows as exp(lambda t)."""
+    A, _, Cs = reference.plant(cfg, 0.0, "AB")
+    w, V = np.linalg.eig(A)
+    j = int(np.argmax(w.real))
+    lam, v = float(w[j].real), np.real(V[:, j])
+    y0 = Cs @ v
+    y0 *= 1e-6 / np.max(np.abs(y0))
+    # the harness starts at rest; start the mode through the state directly
+    z0 = v * (1e-6 / np.max(np.abs(Cs @ v)))
+    n = 200
+    Phi, _ = plant.discrete(0.0)
+    z = z0
+    for _ in range(n):
+        z = Phi @ z
+    expected = z0 * np.exp(lam * n * cfg.Ts)
+    atol = TRAJ_RTOL * float(np.max(np.abs(expected)))
+    np.testing.assert_allclose(z, expected, rtol=TRAJ_RTOL, atol=atol)
+    # and run() reproduces the same propagation from rest: y grows at most as fast as exp(lambda t)
+    res = simulate.run(plant, Recorder(), simulate.Scenario(duration=n * cfg.Ts, y0=tuple(y0)))
+    growth = np.max(np.abs(res.y[-1])) / np.max(np.abs(res.y[0]))
+    assert growth <= np.exp(lam * (n - 1) * cfg.Ts) * (1 + TRAJ_RTOL)
+    assert growth >= np.cosh(lam * (n - 1) * cfg.Ts) * (1 - TRAJ_RTOL)
+
+
+def test_zoh_current_step_matches_analytic(cfg: config.Config, plant: simulate.Plant) -> None:
+    """Constant currents from rest: z(t) = A^-1 (e^{At} - I) B u at every sample."""
+    u = np.array([0.3, -0.2, 0.1, 0.05])
+    n = 150
+    res = simulate.run(plant, Recorder(u.tolist()), simulate.Scenario(duration=n * cfg.Ts))
+    A, B, Cs = reference.plant(cfg, 0.0, "AB")
+    for k in (1, 10, 75, n - 1):
+        z = np.linalg.solve(A, (scipy.linalg.expm(A * k * cfg.Ts) - np.eye(8)) @ B @ u)
+        np.testing.assert_allclose(res.y[k], Cs @ z, rtol=TRAJ_RTOL, atol=1e-18)
+    np.testing.assert_array_equal(res.current, np.broadcast_to(u, (n, 4)))
+
+
+def test_force_step_matches_analytic(cfg: config.Config, plant: simulate.Plant) -> None:
+    """A COG load step at t1 acts like M^-1 f held from the first period at or after t1."""
+    f = np.array([0.01, 2.0, -0.02, -1.0])
+    n, k1 = 100, 20
+    scen = simulate.Scenario(
+        duration=n * cfg.Ts, disturbances=(simulate.Disturbance(k1 * cfg.Ts, tuple(f)),)
+    )
+    res = simulate.run(plant, Recorder(), scen)
+    A, _, Cs = reference.plant(cfg, 0.0, "AB")
+    m, Ie = cfg.rotor.mass, cfg.rotor.Ie
+    Bf = np.vstack([np.zeros((4, 4)), np.diag([1 / Ie, 1 / m, 1 / Ie, 1 / m])])
+    np.testing.assert_array_equal(res.y[: k1 + 1], 0.0)
+    for k in (k1 + 1, k1 + 30, n - 1):
+        dt = (k - k1) * cfg.Ts
+        z = np.linalg.solve(A, (scipy.linalg.expm(A * dt) - np.eye(8)) @ Bf @ f)
+        np.testing.assert_allclose(res.y[k], Cs @ z, rtol=TRAJ_RTOL, atol=1e-18)
+
+
+def test_gyroscopic_plant_at_speed(cfg: config.Config, plant: simulate.Plant) -> None:
+    """At speed the ZOH equals expm of the independent A(Omega), Omega on the speed grid."""
+    for w in (0.0, 523.6, cfg.speed_max):
+        w_grid = round(w / simulate.SPEED_RESOLUTION) * simulate.SPEED_RESOLUTION
+        assert abs(w_grid - w) <= simulate.SPEED_RESOLUTION / 2
+        A, B, _ = reference.plant(cfg, w_grid, "AB")
+        Phi, Gamma = plant.discrete(w)
+        np.testing.assert_allclose(Phi, scipy.linalg.expm(A * cfg.Ts), rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(Gamma[:, :4], reference.zoh(A, B, cfg.Ts)[1], rtol=1e-9)
+
+
+def test_host_timing_dead_coil_and_delay(cfg: config.Config, plant: simulate.Plant) -> None:
+    """cur at period k is the coil current of period k-1; a dead bearing's coils carry 0."""
+    u = (0.5, 0.6, 0.7, 0.8)
+    rec = Recorder(u)
+    Ts = cfg.Ts
+    scen = simulate.Scenario(
+        duration=10 * Ts, faults=(simulate.Fault("A", 4 * Ts, dead=True, flag=True),)
+    )
+    res = simulate.run(plant, rec, scen)
+    assert rec.seen[0][1] == (0.0, 0.0, 0.0, 0.0)
+    for k in range(1, 5):
+        assert rec.seen[k][1] == u
+    assert rec.seen[5][1] == (0.0, 0.6, 0.0, 0.8)
+    assert [s[3] for s in rec.seen] == [0] * 4 + [1] * 6
+    np.testing.assert_array_equal(res.current[4:], np.broadcast_to((0.0, 0.6, 0.0, 0.8), (6, 4)))
+    np.testing.assert_array_equal(res.i_ref, np.broadcast_to(u, (10, 4)))
+    # one period of actuation delay: the coil follows the reference a period later
+    rec = Recorder(u)
+    res = simulate.run(plant, rec, simulate.Scenario(duration=5 * Ts, delay=1))
+    np.testing.assert_array_equal(res.current[0], 0.0)
+    assert rec.seen[1][1] == (0.0, 0.0, 0.0, 0.0)
+    assert rec.seen[2][1] == u
+
+
+def test_off_window_and_speed_profile(cfg: config.Config, plant: simulate.Plant) -> None:
+    Ts = cfg.Ts
+    rec = Recorder((1.0, 1.0, 1.0, 1.0))
+    scen = simulate.Scenario(
+        duration=20 * Ts, speed=((0.0, 100.0), (20 * Ts, 300.0)), off=(5 * Ts, 10 * Ts)
+    )
+    res = simulate.run(plant, rec, scen)
+    assert rec.inits == 2
+    assert len(rec.seen) == 15
+    assert np.all(res.mode[5:10] == simulate.NOT_RUNNING)
+    np.testing.assert_array_equal(res.current[5:10], 0.0)
+    assert rec.seen[5][1] == (0.0, 0.0, 0.0, 0.0)  # first period after the window
+    np.testing.assert_allclose([s[2] for s in rec.seen[:5]], 100.0 + 10.0 * np.arange(5))
+
+
+def test_radial_displacement(plant: simulate.Plant) -> None:
+    """Pure translation and pure tilt about the COG."""
+    z = np.zeros(8)
+    z[1], z[3] = 3e-6, 4e-6
+    np.testing.assert_allclose(plant.radial(z), 5e-6, rtol=1e-12)
+    z = np.zeros(8)
+    z[0] = 1e-3  # beta: x displacement p * beta
+    np.testing.assert_allclose(plant.radial(z), 1e-3 * np.abs(plant.axial), rtol=1e-12)
+    y = (1e-5, -2e-5, 3e-6, 4e-6)
+    np.testing.assert_allclose(plant.sensors(plant.state_at_rest(y)), y, rtol=1e-12)
+
+
+def test_field_conversions() -> None:
+    pos = FieldSpec("pos", "int32_t", 4, 1e-9, 0.0)
+    assert pos.to_raw(1.23456e-6) == 1235
+    assert pos.to_raw(-3.0) == -(2**31)
+    assert pos.to_raw(3.0) == 2**31 - 1
+    assert pos.to_phys(1235) == pytest.approx(1.235e-6)
+    biased = FieldSpec("adc", "uint16_t", 1, 0.5, 32768.0)
+    assert biased.to_raw(0.0) == 32768
+    assert biased.to_raw(-1.0) == 32766
+    assert biased.to_phys(0) == -16384.0
+    assert biased.to_raw(1e9) == 65535
+    flags = FieldSpec("mode", "uint16_t", 1, None, 0.0)
+    assert flags.to_raw(3) == 3
+    assert flags.to_phys(3) == 3.0
+    with pytest.raises(ValueError, match="ctype"):
+        FieldSpec.from_json({"name": "x", "ctype": "int8_t"})
+
+
+ECHO_H = """#include <stdint.h>
+typedef struct { int16_t pos[4]; uint32_t cur[4]; int32_t omega; uint16_t amp_fault; } amb_input_t;
+typedef struct { int32_t i_ref[4]; uint16_t mode; uint16_t flags; } amb_output_t;
+void amb_init(void);
+void amb_step(const amb_input_t *in, amb_output_t *out);
+"""
+ECHO_C = """#include "echo.h"
+static int32_t n;
+void amb_init(void) { n = 0; }
+void amb_step(const amb_input_t *in, amb_output_t *out) {
+    int j;
+    for (j = 0; j < 4; ++j) out->i_ref[j] = (int32_t)in->pos[j] * 1000 + (int32_t)in->cur[j];
+    out->mode = in->amp_fault;
+    out->flags = (uint16_t)(in->omega + n++);
+}
+"""
+ECHO_MANIFEST = {
+    "structs": {
+        "amb_input_t": [
+            {"name": "pos", "ctype": "int16_t", "count": 4, "scale": 1e-8, "offset": 0},
+            {"name": "cur", "ctype": "uint32_t", "count": 4, "scale": 1e-3, "offset": 10000},
+            {"name": "omega", "ctype": "int32_t", "count": 1, "scale": 0.5, "offset": 0},
+            {"name": "amp_fault", "ctype": "uint16_t", "count": 1},
+        ],
+        "amb_output_t": [
+            {"name": "i_ref", "ctype": "int32_t", "count": 4, "scale": 1e-3, "offset": 0},
+            {"name": "mode", "ctype": "uint16_t", "count": 1},
+            {"name": "flags", "ctype": "uint16_t", "count": 1},
+        ],
+    },
+    "modes": {"NORMAL": 0, "FAULT_A": 1, "FAULT_B": 2, "OFF": 3},
+    "flags": {"SPEED_RANGE": 1},
+}
+
+
+def test_harness_builds_structures_from_manifest(tmp_path: Path) -> None:
+    """A synthetic library with mixed C types and an offset: layout and conversions."""
+    (tmp_path / "echo.h").write_text(ECHO_H)
+    (tmp_path / "echo.c").write_text(ECHO_C)
+    (tmp_path / "manifest.json").write_text(json.dumps(ECHO_MANIFEST))
+    lib = tmp_path / "libecho.so"
+    subprocess.run(
+        [require("gcc"), "-shared", "-fPIC", "-O1", "-o", str(lib), str(tmp_path / "echo.c")],
+        check=True,
+    )
+    ctl = simulate.CController.load(lib, tmp_path / "manifest.json")
+    ctl.init()
+    out = ctl.step_raw({"pos": [1, -2, 3, -4], "cur": [5, 6, 7, 8], "omega": 100, "amp_fault": 3})
+    assert out == {"i_ref": (1005, -1994, 3007, -3992), "mode": (3,), "flags": (100,)}
+    # physical: pos 1e-8 m/LSB, cur (raw - 10000) * 1e-3 A, i_ref 1e-3 A/LSB
+    s = ctl.step((1e-8, 2e-8, 0.0, -1e-8), (0.0, 0.001, -0.002, 1.0), 10.0, 2)
+    assert s.i_ref == pytest.approx((11.0, 12.001, 9.998, 10.0))
+    assert (s.mode, s.flags) == (2, 21)
+    ctl.init()
+    assert ctl.step_raw({})["flags"] == (0,)
+    assert ctl.spec("cur").offset == 10000.0
+    assert ctl.modes["OFF"] == 3
