@@ -23,10 +23,12 @@ build: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
-## bench: design/verification timing and the generated C's cost (prints figures)
+## bench: design/verification timing and the generated C's cost (prints figures): host
+## instructions (callgrind) and the cycles of one amb_step per mode on simavr (16-bit int)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_design.py
 	$(BIN)/python bench/bench_c.py
+	$(BIN)/python bench/bench_avr.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check amb_codegen tests bench

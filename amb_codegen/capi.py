@@ -56,6 +56,10 @@ OUTPUT_FIELDS: tuple[Field, ...] = (
     Field("flags", "uint16_t", 1, 0, "", "AMB_FLAG_* bits of this period"),
 )
 
+#: Names of the four entries of ``pos`` (sensors) and of ``cur`` / ``i_ref`` (coils), in order.
+SENSORS: tuple[str, ...] = ("x_seA", "x_seB", "y_seA", "y_seB")
+CURRENTS: tuple[str, ...] = ("i_xA", "i_xB", "i_yA", "i_yB")
+
 #: Mode codes (CONTRACT section 3). The code of a mode equals its mask of dead bearings
 #: (bit 0 A, bit 1 B), which the C uses.
 MODES: dict[str, int] = {"NORMAL": 0, "FAULT_A": 1, "FAULT_B": 2, "OFF": 3}

@@ -129,3 +129,51 @@ def init_cmd(file: str | None, force: bool) -> None:
         raise ConfigError(file, "", "exists; use --force to overwrite")
     write_file(path, text.encode())
     click.echo(f"wrote {file}")
+
+
+@main.command("report")
+@CONFIG_ARG
+@click.option(
+    "-o",
+    "--output",
+    "out_dir",
+    default="build/report",
+    show_default=True,
+    type=click.Path(file_okay=False),
+    help="Output folder (replaced atomically).",
+)
+@_errors
+def report_cmd(config_file: str | None, out_dir: str) -> None:
+    """Write the design report: root loci, Campbell diagram, ISO 14839-3 sensitivity, time
+    responses with the generated C in the loop, and the tables (report.html, report.md).
+
+    Exit status 0 once the report is written, also for a design that build refuses: the verdict
+    is printed and heads the report, which shows why.
+    """
+    # imported here so that the other commands do not load matplotlib
+    from . import report
+
+    cfg = config.load(config_file)
+    if sys.stderr.isatty():
+        with click.progressbar(
+            length=len(report.STEPS),
+            label="report",
+            file=sys.stderr,
+            item_show_func=lambda step: step,
+        ) as bar:
+            seen: list[str] = []
+
+            def tick(step: str) -> None:
+                bar.update(1 if seen else 0, step)
+                seen.append(step)
+
+            rep = report.build_report(cfg, progress=tick)
+            bar.update(1, "done")
+    else:
+        rep = report.build_report(cfg)
+    write_tree(Path(out_dir), rep.files)
+    click.echo(rep.summary)
+    click.echo(
+        f"wrote {len(rep.files)} files to {out_dir}: report.html (self-contained), report.md "
+        "and the PNGs and CSVs it links"
+    )

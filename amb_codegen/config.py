@@ -105,6 +105,26 @@ class FaultConfig:
 
 
 @dataclass(frozen=True)
+class BoardConfig:
+    """The F28335 board around the controller, for the firmware shell (``amb_board.h``).
+
+    ADC channel ``k`` of positions (ADCINA0..3) and currents (ADCINB0..3) reads
+    ``value = (code - zero[k]) * gain[k]`` for a 12-bit code; the order is the contract's
+    (``x_seA, x_seB, y_seA, y_seB`` and ``i_xA, i_xB, i_yA, i_yB``). The current references go
+    out as PWM duty: 50 % is 0 A, 0 % and 100 % are -/+ ``reference_full_scale``.
+    """
+
+    position_gain: tuple[float, float, float, float]
+    position_zero: tuple[float, float, float, float]
+    current_gain: tuple[float, float, float, float]
+    current_zero: tuple[float, float, float, float]
+    reference_full_scale: float
+    reference_pwm_frequency: float
+    speed_baud: int
+    speed_timeout: float
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole validated configuration.
 
@@ -125,6 +145,7 @@ class Config:
     verify: VerifyConfig
     limits: LimitsConfig
     fault: FaultConfig
+    board: BoardConfig
     source: str = DEFAULT_NAME
 
     @property
@@ -183,6 +204,21 @@ def _vector(n: int, cond: Callable[[float], bool], what: str) -> Check:
         if not isinstance(v, list) or len(v) != n:
             return f"expected a list of {n} numbers"
         for item in v:
+            msg = _number(cond, what)(item)
+            if msg:
+                return msg
+        return None
+
+    return check
+
+
+def _four(cond: Callable[[float], bool], what: str) -> Check:
+    """A number (the same for the four channels) or a list of four numbers."""
+
+    def check(v: Any) -> str | None:
+        if isinstance(v, list) and len(v) != 4:
+            return f"expected a number or a list of 4 numbers, got a list of {len(v)}"
+        for item in v if isinstance(v, list) else [v]:
             msg = _number(cond, what)(item)
             if msg:
                 return msg
@@ -264,6 +300,30 @@ SCHEMA: dict[str, dict[str, tuple[bool, Any, Check]]] = {
         "touchdown_clearance": (False, 250e-6, _POS),
         "initial_offset": (False, 10e-6, _POS),
         "transfer_time": (False, 1e-3, _number(lambda x: 0.0 <= x <= 1.0, "in [0, 1] s")),
+    },
+    "board": {
+        # +-500 um over the 0..3 V input: 1 mm / 4096 counts, 0 m at mid-scale
+        "position_gain": (
+            False,
+            [1e-3 / 4096] * 4,
+            _four(lambda x: x != 0.0 and abs(x) <= 1e-4, "non-zero, |gain| <= 1e-4 m per count"),
+        ),
+        "position_zero": (False, [2048.0] * 4, _four(lambda x: 0.0 <= x <= 4095.0, "in [0, 4095]")),
+        # +-8 A over the 0..3 V input: 16 A / 4096 counts
+        "current_gain": (
+            False,
+            [16.0 / 4096] * 4,
+            _four(lambda x: x != 0.0 and abs(x) <= 0.1, "non-zero, |gain| <= 0.1 A per count"),
+        ),
+        "current_zero": (False, [2048.0] * 4, _four(lambda x: 0.0 <= x <= 4095.0, "in [0, 4095]")),
+        "reference_full_scale": (False, 5.0, _POS),
+        "reference_pwm_frequency": (
+            False,
+            50e3,
+            _number(lambda x: 10e3 <= x <= 1e6, "in [10e3, 1e6] Hz"),
+        ),
+        "speed_baud": (False, 115200, _integer(1200, 2_000_000)),
+        "speed_timeout": (False, 0.1, _number(lambda x: 0.0 < x <= 5.0, "in (0, 5] s")),
     },
 }
 
@@ -361,6 +421,20 @@ def _cross_checks(v: dict[str, dict[str, Any]], name: str) -> None:
         raise ConfigError(
             name, "sensor.B.position", "must differ from sensor.A.position (c = d: C is singular)"
         )
+    full_scale = float(v["board"]["reference_full_scale"])
+    current_max = float(v["limits"]["current_max"])
+    if full_scale < current_max:
+        raise ConfigError(
+            name,
+            "board.reference_full_scale",
+            f"must be >= limits.current_max ({current_max:g} A), got {full_scale:g}: the PWM "
+            "could not express a saturated reference",
+        )
+
+
+def _quad(v: Any) -> tuple[float, float, float, float]:
+    items = [float(x) for x in v] if isinstance(v, list) else [float(v)] * 4
+    return (items[0], items[1], items[2], items[3])
 
 
 def _pair(v: Any) -> tuple[float, float]:
@@ -380,6 +454,7 @@ def _build(v: dict[str, dict[str, Any]], name: str) -> Config:
     ver = v["verify"]
     lim = v["limits"]
     flt = v["fault"]
+    brd = v["board"]
     return Config(
         rotor=Rotor(
             mass=float(v["rotor"]["mass"]), Ip=float(v["rotor"]["Ip"]), Ie=float(v["rotor"]["Ie"])
@@ -419,6 +494,16 @@ def _build(v: dict[str, dict[str, Any]], name: str) -> Config:
             touchdown_clearance=float(flt["touchdown_clearance"]),
             initial_offset=float(flt["initial_offset"]),
             transfer_time=float(flt["transfer_time"]),
+        ),
+        board=BoardConfig(
+            position_gain=_quad(brd["position_gain"]),
+            position_zero=_quad(brd["position_zero"]),
+            current_gain=_quad(brd["current_gain"]),
+            current_zero=_quad(brd["current_zero"]),
+            reference_full_scale=float(brd["reference_full_scale"]),
+            reference_pwm_frequency=float(brd["reference_pwm_frequency"]),
+            speed_baud=int(brd["speed_baud"]),
+            speed_timeout=float(brd["speed_timeout"]),
         ),
         source=name,
     )

@@ -60,7 +60,7 @@ def _n(c: Counter[str], k: int) -> Counter[str]:
 
 
 CLAMP = _ops(select=3, alu=1, move=2)  # amb_clamp32 / amb_sat64: two ?:, the flag, load/store
-RSHR = _ops(add64=1, shift64=3)  # amb_rshr64: (1 << n) >> 1, add, shift
+RSHR = _ops(add64=1, shift64=3)  # amb_rshr64: (1 << n) / 2, add, shift
 RSHR_CONST = _ops(add64=1, shift64=1)  # amb_rshr64 with a constant n (the law): add, shift
 DOT4 = _ops(mul=4, add64=3, move=8)  # amb_dot4
 LOOP = _ops(branch=1, alu=1)  # one iteration's test and increment

@@ -19,6 +19,7 @@ import jinja2
 from . import __version__, capi
 from .config import Config
 from .quantize import T_BITS, ModeTable, Quantized, describe_raw
+from .shell import FIRMWARE, board_context, firmware_dir
 
 #: (template, output file, one-line purpose), in the order they are rendered.
 TEMPLATES: tuple[tuple[str, str, str], ...] = (
@@ -32,13 +33,14 @@ TEMPLATES: tuple[tuple[str, str, str], ...] = (
     ("amb_fault.h.j2", "amb_fault.h", "fault-detector interface"),
     ("amb_fault.c.j2", "amb_fault.c", "fault detector: amplifier flags and current residuals"),
     ("amb_controller.c.j2", "amb_controller.c", "amb_init/amb_step: inputs, switchover, law"),
+    ("amb_board.h.j2", "amb_board.h", "board calibration of the firmware shell (ADC, PWM, SCI)"),
 )
 
 #: The controller's portable sources (CONTRACT section 3: ``sources`` of manifest.json).
 SOURCES: tuple[str, ...] = tuple(sorted(out for _, out, _ in TEMPLATES if out.endswith(".c")))
 
-SENSORS = ("x_seA", "x_seB", "y_seA", "y_seB")
-CURRENTS = ("i_xA", "i_xB", "i_yA", "i_yB")
+SENSORS = capi.SENSORS
+CURRENTS = capi.CURRENTS
 
 _C_RESERVED = frozenset(
     "auto break case char const continue default do double else enum extern float for goto if "
@@ -302,6 +304,7 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
             {"name": name, "coils": list(coils), "bit": bit, "flag": "RESIDUAL_" + name}
             for name, coils, bit in capi.BEARINGS
         ],
+        "board": board_context(cfg, qz.board),
     }
 
 
@@ -324,6 +327,11 @@ def manifest(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "config_sha256": cfg.digest,
         "sources": list(SOURCES),
         "include_dirs": ["."],
+        "firmware": {
+            "files": sorted(FIRMWARE),
+            "board_header": "amb_board.h",
+            "needs": "TI's cl2000 and C2000Ware (firmware/Makefile)",
+        },
         "header": "amb_controller.h",
         "structs": {
             "amb_input_t": [_field_json(f) for f in capi.INPUT_FIELDS],
@@ -379,4 +387,7 @@ def render(cfg: Config, qz: Quantized) -> dict[str, bytes]:
         files[out] = text.encode("utf-8")
     doc = json.dumps(manifest(cfg, qz), indent=2, sort_keys=True, allow_nan=False) + "\n"
     files["manifest.json"] = doc.encode("utf-8")
+    shell = firmware_dir()
+    for name in FIRMWARE:
+        files[name] = (shell / name).read_bytes()
     return files

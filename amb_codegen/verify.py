@@ -19,11 +19,28 @@ from numpy.typing import NDArray
 
 from .config import Config
 from .design import Design, ModeSchedule
-from .model import continuous_plant, discretize
-from .schedule import Scheduler, fine_grid
+from .loop import Loops, closed_loop, loop_matrices, mode_loops
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
+
+__all__ = [
+    "DEADBEAT",
+    "REAL_POLE",
+    "Critical",
+    "Loops",
+    "ModeVerification",
+    "Pole",
+    "Verification",
+    "closed_loop",
+    "loop_matrices",
+    "mode_loops",
+    "pole_metrics",
+    "to_json",
+    "to_text",
+    "verify",
+    "verify_mode",
+]
 
 #: |z| below this is a deadbeat pole (the delay and difference states): infinite decay rate.
 DEADBEAT = 1e-9
@@ -91,50 +108,6 @@ class Verification:
         return all(m.passed for m in self.modes.values())
 
 
-def closed_loop(
-    Phi: Array,
-    Gamma: Array,
-    C: Array,
-    P: Array,
-    D: Array,
-    I: Array,
-    sensors: tuple[int, ...],
-    Ts: float,
-    delay: int,
-) -> Array:
-    """Closed-loop matrices of the implemented controller (stacked over the first axis).
-
-    State ``[z (8), y_{k-1} (4), s (nu)]`` and, with ``delay = 1``, the pending reference
-    ``u_{k-1} (nu)``. The law is ``u_k = -(P y_k + D (y_k - y_{k-1})/Ts + s_k)``,
-    ``s_{k+1} = s_k - I y_int,k``.
-    """
-    N, n, _ = Phi.shape
-    nu = Gamma.shape[2]
-    ny = C.shape[0]
-    E = np.eye(ny)[list(sensors)]
-    size = n + ny + nu + (nu if delay else 0)
-    A = np.zeros((N, size, size))
-    iy, isx, iu = n, n + ny, n + ny + nu
-    # u_k in terms of the state
-    Uz = -np.einsum("kij,jl->kil", P + D / Ts, C)
-    Uy = D / Ts
-    Us = -np.broadcast_to(np.eye(nu), (N, nu, nu))
-    if delay == 0:
-        A[:, :n, :n] = Phi + Gamma @ Uz
-        A[:, :n, iy:isx] = Gamma @ Uy
-        A[:, :n, isx:iu] = Gamma @ Us
-    else:
-        A[:, :n, :n] = Phi
-        A[:, :n, iu:] = Gamma
-        A[:, iu:, :n] = Uz
-        A[:, iu:, iy:isx] = Uy
-        A[:, iu:, isx:iu] = Us
-    A[:, iy:isx, :n] = C[None]
-    A[:, isx:iu, :n] = -np.einsum("kij,jl->kil", I, E @ C)
-    A[:, isx:iu, isx:iu] = np.eye(nu)[None]
-    return A
-
-
 def pole_metrics(z: CArray, Ts: float) -> tuple[Array, Array, Array]:
     """Decay rate ``-ln|z|/Ts`` [1/s], damping ratio and frequency |Im s| of ``s = ln z / Ts``."""
     mag = np.abs(z)
@@ -198,50 +171,15 @@ def verify_mode(
         Speeds the analysis flags; they are added to the grid and explain a failure there.
     """
     v = cfg.verify
-    scheduler = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
-    grid = fine_grid(sched.speeds, v.grid_factor, tuple(c.speed_rad_s for c in critical))
-    plants = discretize(continuous_plant(cfg, sched.name), grid, cfg.Ts)
-    gains = np.concatenate(
-        [
-            sched.P.reshape(sched.P.shape[0], -1),
-            sched.D.reshape(sched.D.shape[0], -1),
-            sched.I.reshape(sched.I.shape[0], -1),
-        ],
-        axis=1,
-    )
-    rows: list[int] = []
-    sets: list[Array] = []
-    for k, w in enumerate(grid):
-        for g in scheduler.gains_at(gains, float(w)):
-            rows.append(k)
-            sets.append(g)
-    G = np.asarray(sets)
-    nu, ny = sched.P.shape[1], sched.P.shape[2]
-    ni = sched.I.shape[2]
-    P = G[:, : nu * ny].reshape(-1, nu, ny)
-    D = G[:, nu * ny : 2 * nu * ny].reshape(-1, nu, ny)
-    I = G[:, 2 * nu * ny :].reshape(-1, nu, ni)
-    idx = np.asarray(rows)
+    loops = mode_loops(cfg, sched, [c.speed_rad_s for c in critical])
+    grid, idx, finite = loops.grid, loops.rows, loops.finite
     delays = tuple(sorted({0, v.delay_periods}))
     worst: Pole | None = None
     least: Pole | None = None
     bad = np.zeros(grid.size, dtype=bool)
-    finite = np.all(np.isfinite(G), axis=1)
     bad[idx[~finite]] = True
     for delay in delays:
-        A = closed_loop(
-            plants.Phi[idx],
-            plants.Gamma[idx],
-            plants.C[:, :8] @ np.eye(8),
-            P,
-            D,
-            I,
-            sched.mode.integrator_sensors,
-            cfg.Ts,
-            delay,
-        )
-        A[~finite] = 0.0
-        z = np.linalg.eigvals(A).astype(np.complex128)
+        z = np.linalg.eigvals(loop_matrices(loops, cfg.Ts, delay)).astype(np.complex128)
         decay, damping, freq = pole_metrics(z, cfg.Ts)
         fails = (decay < v.decay_rate_min) | (damping < v.damping_min)
         fails &= finite[:, None]
@@ -261,7 +199,7 @@ def verify_mode(
     assert worst is not None
     bands = _bands(grid, bad)
     passed = not bad.any()
-    msg = "" if passed else _explain(cfg, sched, worst, least, bands, critical, ~finite.all())
+    msg = "" if passed else _explain(cfg, sched, worst, least, bands, critical, not finite.all())
     return ModeVerification(
         sched.name, passed, int(grid.size), int(idx.size) * len(delays), worst, least, bands, msg
     )

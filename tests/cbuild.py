@@ -4,25 +4,15 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from amb_codegen import config, design, quantize, render
+from amb_codegen import config, design, hostbuild, quantize, render
 from amb_codegen.files import write_tree
 
-#: The strict warning set every generated file must pass (the issue's compile test).
-STRICT = [
-    "-std=c99",
-    "-pedantic",
-    "-Wall",
-    "-Wextra",
-    "-Werror",
-    "-Wconversion",
-    "-Wsign-conversion",
-    "-Wshadow",
-]
+#: The strict warning set every generated file must pass (the package's, one compile path).
+STRICT = list(hostbuild.STRICT)
 
 
 @dataclass(frozen=True)
@@ -45,12 +35,12 @@ def require(tool: str) -> str:
 def compile_shared(
     out_dir: Path, manifest: dict[str, Any], lib: Path, cc: str = "gcc", opt: str = "-O2"
 ) -> Path:
-    """Compile the manifest's ``sources`` alone into the shared library ``lib``."""
-    sources = [str(out_dir / s) for s in manifest["sources"]]
-    incs = [f"-I{out_dir / d}" for d in manifest["include_dirs"]]
-    cmd = [require(cc), *STRICT, opt, "-fPIC", "-shared", *incs, "-o", str(lib), *sources]
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
-    return lib
+    """Compile the manifest's ``sources`` alone into the shared library ``lib``.
+
+    The package's :func:`amb_codegen.hostbuild.compile_library` (the report uses it too); a
+    missing compiler fails the test through :func:`require`.
+    """
+    return hostbuild.compile_library(out_dir, lib, manifest, require(cc), opt)
 
 
 def from_files(

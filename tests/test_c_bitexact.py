@@ -10,206 +10,19 @@ controllers get the same inputs.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
-
-import numpy as np
 import pytest
 
-from amb_codegen import capi, config
+from amb_codegen import config
 from amb_codegen.harness import CController
 from amb_codegen.intmodel import IntController
-from amb_codegen.quantize import INT32_MAX, INT32_MIN, Quantized
 
 from . import cbuild, helpers
+from .sequences import SEED, STORIES, Story, compare, full_range_blocks, random_blocks, story_blocks
 
 #: Periods per mode each kind of sequence (random, structured) must cover (the issue: >= 1e4).
 MIN_PERIODS = 10_000
 #: Shorter run for the interpolating scheduler (the same arithmetic apart from the scheduler).
 MIN_PERIODS_INTERP = 2_000
-SEED = 20240607
-M = capi.MODES
-#: A healthy current loop's measurement noise: well below the 1 A residual threshold.
-NOISE_UA = 300_000
-
-Inputs = tuple[list[int], list[int], int, int]
-
-
-@dataclass
-class Loop:
-    """The current loop: the last references, a one-period extra delay, dead coils."""
-
-    delay: int = 0
-    dead: set[int] = field(default_factory=set)
-    refs: list[tuple[int, ...]] = field(default_factory=lambda: [(0, 0, 0, 0)] * 2)
-
-    def currents(self, rng: np.random.Generator, noise: int = NOISE_UA) -> list[int]:
-        src = self.refs[-1 - self.delay]
-        n = rng.integers(-noise, noise + 1, size=4) if noise else np.zeros(4, dtype=int)
-        return [0 if c in self.dead else int(src[c] + n[c]) for c in range(4)]
-
-    def record(self, ref: tuple[int, ...]) -> None:
-        self.refs = [self.refs[-1], ref]
-
-
-Source = Callable[[int, Loop], Inputs | None]
-
-
-def compare(
-    c: CController, model: IntController, blocks: Iterator[tuple[int, Source]]
-) -> list[int]:
-    """Run every block (``init`` first) on both; periods per mode. Fails at the first difference."""
-    per_mode = [0, 0, 0, 0]
-    for n, source in blocks:
-        c.init()
-        model.init()
-        loop = Loop()
-        for k in range(n):
-            inp = source(k, loop)
-            if inp is None:  # the source asks for amb_init
-                c.init()
-                model.init()
-                loop = Loop(loop.delay, set())
-                continue
-            pos, cur, omega, amp = inp
-            got = c.step_raw({"pos": pos, "cur": cur, "omega": omega, "amp_fault": amp})
-            exp = model.step(pos, cur, omega, amp)
-            assert (got["i_ref"], got["mode"][0], got["flags"][0]) == (
-                exp.i_ref,
-                exp.mode,
-                exp.flags,
-            ), f"period {k}: inputs {inp}"
-            loop.record(exp.i_ref)
-            per_mode[exp.mode] += 1
-    return per_mode
-
-
-def _extreme(rng: np.random.Generator, lim: int, lo: int = -(2**31)) -> int:
-    """A raw value at an edge: of the int32 range, of the declared range ``[lo, lim]``, 0."""
-    edges = [INT32_MIN, INT32_MAX, 0, 1, -1, INT32_MIN + 1, INT32_MAX - 1]
-    edges += [lim - 1, lim, lim + 1, lo - 1, lo, lo + 1]
-    return int(rng.choice([e for e in edges if INT32_MIN <= e <= INT32_MAX]))
-
-
-def at_threshold(loop: Loop, cur: list[int], coil: int, excess: int, threshold: int) -> None:
-    """Set ``coil``'s current so that its residual is exactly ``threshold + excess``."""
-    ref2, ref1 = loop.refs[-2][coil], loop.refs[-1][coil]
-    step = threshold + excess
-    cur[coil] = ref1 + step if ref1 >= ref2 else ref1 - step
-
-
-def random_blocks(q: Quantized, seed: int, periods: int) -> Iterator[tuple[int, Source]]:
-    """Blocks of random inputs; the block's fault bits pick the mode it mostly runs in.
-
-    Per fault-bit value (0..3) three of four blocks have a healthy current loop and the fourth
-    arbitrary currents (the detector declares faults); so every mode gets ``periods`` or more.
-    """
-    rng = np.random.default_rng(seed)
-    lim = q.limits
-    block = 1000
-    n_blocks = 4 * (4 * periods // (3 * block) + 1)
-    for b in range(n_blocks):
-        amp = b % 4
-        healthy = (b // 4) % 4 != 3
-        delay = int(rng.integers(0, 2))
-        scale = float(rng.choice([0.02, 0.2, 1.3]))  # linear, saturating, beyond the range
-
-        def source(
-            k: int,
-            loop: Loop,
-            amp: int = amp,
-            healthy: bool = healthy,
-            delay: int = delay,
-            scale: float = scale,
-        ) -> Inputs | None:
-            loop.delay = delay
-            pos = [int(v) for v in rng.uniform(-scale, scale, size=4) * lim.pos_max]
-            omega = int(rng.uniform(-0.1, 1.1) * lim.omega_max)
-            if healthy:
-                cur = loop.currents(rng)
-                if rng.random() < 0.03:  # a residual exactly at the threshold, or 1 uA off
-                    at_threshold(
-                        loop, cur, int(rng.integers(0, 4)), int(rng.integers(-1, 2)), lim.threshold
-                    )
-            else:
-                cur = [int(v) for v in rng.integers(INT32_MIN, INT32_MAX, size=4, endpoint=True)]
-            # all 16 fault bits only where the detector ends in OFF anyway
-            bits = amp if healthy or rng.random() > 0.01 else int(rng.integers(0, 2**16))
-            if rng.random() < 0.02:  # an extreme raw value in one field
-                which = int(rng.integers(0, 9))
-                if which < 4:
-                    pos[which] = _extreme(rng, lim.pos_max, -lim.pos_max)
-                elif which < 8:
-                    cur[which - 4] = _extreme(rng, lim.cur_max, -lim.cur_max)
-                else:
-                    omega = _extreme(rng, lim.omega_max, 0)
-            return pos, cur, omega, bits
-
-        yield block, source
-
-
-@dataclass(frozen=True)
-class Story:
-    """A structured sequence: speed sweep, positions, and fault events by period."""
-
-    n: int
-    delay: int = 0
-    dead: tuple[tuple[int, tuple[int, ...]], ...] = ()  # (period, coils that die)
-    amp: tuple[tuple[int, int], ...] = ()  # (period, amp_fault bits from then on)
-    inits: tuple[int, ...] = ()  # periods at which amb_init is called
-    amplitude: float = 0.25  # of the sensor range
-    sweep: int = 4000  # periods of one speed sweep 0 -> max -> 0
-
-
-def story_source(q: Quantized, s: Story, seed: int) -> Source:
-    rng = np.random.default_rng(seed)
-    lim = q.limits
-    edges = np.array(sorted({*q.sched.mid, *q.sched.hold_lo, *q.sched.hold_hi}), dtype=float)
-
-    def source(k: int, loop: Loop) -> Inputs | None:
-        if k in s.inits:
-            return None
-        loop.delay = s.delay
-        for at, coils in s.dead:
-            if k >= at:
-                loop.dead.update(coils)
-        amp = 0
-        for at, bits in s.amp:
-            if k >= at:
-                amp = bits
-        phase = (k % s.sweep) / s.sweep
-        omega = lim.omega_max * (1.0 - abs(2.0 * phase - 1.0)) * 1.05 - 0.02 * lim.omega_max
-        if edges.size and k % 7 == 0:  # dither around a scheduler threshold
-            omega = edges[(k // 7) % edges.size] + float(rng.integers(-3, 4))
-        t = k * 1e-4
-        a = s.amplitude * lim.pos_max
-        pos = [
-            int(
-                a * np.sin(2 * np.pi * (13.0 + 7 * i) * t)
-                + (a if (k // 500) % 2 else 0) * (i % 2)
-                + rng.integers(-200, 201)
-            )
-            for i in range(4)
-        ]
-        return pos, loop.currents(rng, noise=NOISE_UA // 3), int(omega), amp
-
-    return source
-
-
-STORIES: tuple[Story, ...] = (
-    Story(11_000),  # normal: sweeps, sinusoids, steps
-    Story(4_000, delay=1, amplitude=0.6),  # saturating, one more period of delay
-    Story(11_500, dead=((400, (2,)),)),  # i_yA dies -> fault_A by residual
-    Story(11_000, delay=1, amp=((300, 2),)),  # amplifier B flags -> fault_B
-    Story(6_000, dead=((200, (1, 3)),), amp=((3_000, 1),)),  # B dies, then A flags -> off
-    Story(11_000, dead=((200, (0,)), (900, (3,))), inits=(6_000,)),  # A, B die; restart
-    Story(6_000, amp=((100, 3),)),  # both flag -> off at once
-)
-
-
-def story_blocks(q: Quantized, stories: tuple[Story, ...]) -> Iterator[tuple[int, Source]]:
-    for i, s in enumerate(stories):
-        yield s.n, story_source(q, s, SEED + i)
 
 
 @pytest.fixture(scope="module")
@@ -257,21 +70,5 @@ def test_interpolating_scheduler(interp_pair: tuple[CController, IntController])
 def test_full_range_of_every_field(default_pair: tuple[CController, IntController]) -> None:
     """Every combination of extreme raw values, fed twice so that the derivative sees them."""
     c, model = default_pair
-    values = [INT32_MIN, -1, 0, 1, INT32_MAX]
-    combos = [
-        (p, q_, w, a) for p in values for q_ in values for w in values for a in (0, 1, 0xFFFF)
-    ]
-
-    def source(k: int, loop: Loop) -> Inputs | None:
-        p, cu, w, a = combos[(k // 2) % len(combos)]
-        sign = 1 if k % 4 < 2 else -1
-        pos = [p, -p if p != INT32_MIN else INT32_MAX, p, 0]
-        return (
-            pos,
-            [cu, cu, -cu if cu != INT32_MIN else 0, cu],
-            w * sign if w != INT32_MIN else w,
-            a,
-        )
-
-    per_mode = compare(c, model, iter([(2 * len(combos), source)]))
-    assert sum(per_mode) == 2 * len(combos)
+    per_mode = compare(c, model, full_range_blocks())
+    assert sum(per_mode) == 2 * 5 * 5 * 5 * 3

@@ -185,3 +185,37 @@ def test_missing_file() -> None:
         config.load("/nonexistent/amb.toml")
     assert info.value.file == "/nonexistent/amb.toml"
     assert "cannot read" in info.value.why
+
+
+def test_board_defaults_and_shorthand() -> None:
+    b = config.parse(MINIMAL, "m.toml").board
+    assert b == config.load(None).board
+    assert b.position_gain == (1e-3 / 4096,) * 4 and b.position_zero == (2048.0,) * 4
+    assert b.current_gain == (16.0 / 4096,) * 4 and b.current_zero == (2048.0,) * 4
+    assert (b.reference_full_scale, b.reference_pwm_frequency) == (5.0, 50e3)
+    assert (b.speed_baud, b.speed_timeout) == (115200, 0.1)
+    one = config.parse(MINIMAL + "[board]\nposition_gain = -2e-7\ncurrent_zero = 2000.5\n")
+    assert one.board.position_gain == (-2e-7,) * 4 and one.board.current_zero == (2000.5,) * 4
+    # [board] is part of the configuration's hash: the generated amb_board.h depends on it
+    assert one.digest != config.parse(MINIMAL).digest
+
+
+@pytest.mark.parametrize(
+    ("extra", "key", "why"),
+    [
+        ("position_gain = 0.0", "board.position_gain", "non-zero"),
+        ("position_gain = [1e-7, 1e-7, 1e-7]", "board.position_gain", "list of 4"),
+        ("position_gain = 1e-3", "board.position_gain", "1e-4"),
+        ("current_gain = [0.004, 0.004, 0.004, nan]", "board.current_gain", "finite"),
+        ("position_zero = 4096.0", "board.position_zero", "[0, 4095]"),
+        ("current_zero = -1.0", "board.current_zero", "[0, 4095]"),
+        ("reference_full_scale = 3.0", "board.reference_full_scale", "limits.current_max"),
+        ("reference_pwm_frequency = 5e3", "board.reference_pwm_frequency", "10e3"),
+        ("speed_baud = 115200.5", "board.speed_baud", "integer"),
+        ("speed_timeout = 0.0", "board.speed_timeout", "(0, 5]"),
+        ("adc_bits = 12", "board.adc_bits", "unknown key"),
+    ],
+)
+def test_board_keys_are_validated(extra: str, key: str, why: str) -> None:
+    err = _err(MINIMAL + "[board]\n" + extra + "\n")
+    assert (err.key, why in err.why) == (key, True), err.why

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from amb_codegen import config, design, intmodel, pipeline, quantize
-from amb_codegen.errors import DesignRejected
+from amb_codegen.errors import ConfigError, DesignRejected
 from amb_codegen.schedule import Scheduler
 
 from . import helpers
@@ -204,3 +204,57 @@ def test_dequantize_reads_the_tables_back(
     # a changed table changes the read-back gains
     bad = replace(t, sets=tuple(tuple(0 for _ in s) for s in t.sets))
     assert not quantize.dequantize(bad, ms, cfg.Ts).P.any()
+
+
+def test_board_constants_of_the_default() -> None:
+    bc = quantize.board(config.load(None))
+    assert bc.adc_tbprd == 14999  # 15 000 clocks of 150 MHz = 100 us (C28X.md)
+    assert bc.ref_tbprd == 1500 and bc.ref_frequency == 50e3
+    assert bc.speed_brr == 40 and abs(bc.speed_baud / 115200 - 1) < 0.01
+    assert bc.speed_timeout == 1000
+    # code 2048 is 0 m / 0 A, the ends are -/+ the ranges of the signal chains
+    assert [bc.pos.apply(0, c) for c in (0, 2048, 4095)] == [-500_000, 0, 499_756]
+    assert [bc.cur.apply(0, c) for c in (0, 2048, 4095)] == [-8_000_000, 0, 7_996_094]
+    assert quantize.board_refs(bc, (0, 4_000_000, -4_000_000, 10**9)) == (750, 1350, 150, 1500)
+
+
+def test_affine_is_round_of_the_line() -> None:
+    """(x * G + B) >> s equals round(x * slope + intercept) up to the format's rounding."""
+    rng = random.Random(SEED)
+    for _ in range(200):
+        slope = rng.uniform(-1e5, 1e5)
+        icpt = rng.uniform(-1e8, 1e8)
+        a = quantize.affine((slope,), (icpt,), 4095)
+        for x in (0, 1, 2048, 4095):
+            exact = x * slope + icpt
+            err = a.apply(0, x) - exact
+            # half an output LSB plus the Q format's resolution over the input range
+            assert (
+                -0.5 - 1e-6 * abs(exact) - 4096 * 2.0**-a.shift <= err < 0.5 + 4096 * 2.0**-a.shift
+            )
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("Ts = 100e-6", "Ts = 100.003e-6", "sampling.Ts"),  # not whole 150 MHz clocks
+        ("Ts = 100e-6", "Ts = 1e-3", "sampling.Ts"),  # more than one ePWM period holds
+        ("speed_baud = 115200", "speed_baud = 2000000", "board.speed_baud"),  # 17 % off
+    ],
+)
+def test_board_rates_the_clocks_cannot_make(old: str, new: str, key: str) -> None:
+    text = config.default_text()
+    assert old in text
+    cfg = helpers.from_text(text.replace(old, new))
+    with pytest.raises(ConfigError) as info:
+        quantize.board(cfg)
+    assert info.value.key == key
+
+
+def test_speed_timeout_must_fit_the_period_counter() -> None:
+    text = config.default_text().replace("Ts = 100e-6", "Ts = 50e-6")
+    assert quantize.board(helpers.from_text(text)).speed_timeout == 2000
+    slow = text.replace("speed_timeout = 0.1", "speed_timeout = 5.0")  # 100 000 periods
+    with pytest.raises(ConfigError) as info:
+        quantize.board(helpers.from_text(slow))
+    assert info.value.key == "board.speed_timeout"

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from amb_codegen import __version__, capi, pipeline, render
+from amb_codegen import __version__, capi, config, design, pipeline, quantize, render
 from amb_codegen.cli import main
 
 #: Tokens the generated C must not contain (C28x rules: fixed-width types only, no 8-bit types,
@@ -29,8 +29,17 @@ FORBIDDEN = (
     "int8_t",
     "uint8_t",
 )
-#: Casts that make a product or shift wide enough on a 16-bit-int target.
-WIDE_CASTS = ("int64_t", "int32_t", "uint32_t")
+#: Casts that make a product or shift wide enough on a 16-bit-int target, and their widths.
+WIDE_CASTS = ("int64_t", "uint64_t", "int32_t", "uint32_t")
+WIDTH = {"int64_t": 64, "uint64_t": 64, "int32_t": 32, "uint32_t": 32}
+#: Tokens that make a shift count depend on the width of int or of a byte.
+WIDTH_DEPENDENT = frozenset(
+    "sizeof CHAR_BIT INT_MAX INT_MIN UINT_MAX LONG_MAX LONG_MIN ULONG_MAX SHRT_MAX".split()
+)
+#: A floating-point literal (1.5, .5, 1e3, 2.0f), not part of an identifier or hex number.
+FLOAT_LITERAL = re.compile(
+    r"(?<![\w.])(?:\d+\.\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)[fFlL]?"
+)
 CTYPES = ("int16_t", "uint16_t", "int32_t", "uint32_t")
 DATE_OR_TIME = re.compile(r"\b\d{4}-\d{2}-\d{2}\b|\b\d{1,2}:\d{2}:\d{2}\b")
 
@@ -47,7 +56,12 @@ def tokens(text: str) -> list[str]:
 
 
 def c_files(files: dict[str, bytes]) -> dict[str, str]:
-    return {n: b.decode() for n, b in files.items() if n.endswith((".c", ".h"))}
+    """The generated C sources and headers (not the copied firmware shell)."""
+    return {
+        n: b.decode()
+        for n, b in files.items()
+        if n.endswith((".c", ".h")) and n not in render.FIRMWARE
+    }
 
 
 def test_every_file_has_the_banner(default_build: pipeline.BuildRun) -> None:
@@ -57,7 +71,8 @@ def test_every_file_has_the_banner(default_build: pipeline.BuildRun) -> None:
         assert head.startswith(f"/*\n * {name} - "), name
         assert f"amb-codegen {__version__}" in head and cfg.digest in head, name
         assert "Generated - do not edit" in head, name
-    assert set(default_build.files) == {out for _, out, _ in render.TEMPLATES} | {"manifest.json"}
+    generated = {out for _, out, _ in render.TEMPLATES} | {"manifest.json"}
+    assert set(default_build.files) == generated | set(render.FIRMWARE)
 
 
 def test_no_timestamps_or_paths(default_build: pipeline.BuildRun) -> None:
@@ -92,10 +107,49 @@ def _operand_start(toks: list[str], k: int) -> int:
         return j
 
 
+def _shift_count(toks: list[str], k: int) -> list[str]:
+    """The tokens of the right operand of the shift at ``toks[k]``."""
+    depth, j = 0, k + 1
+    while j < len(toks):
+        t = toks[j]
+        if t in ("(", "["):
+            depth += 1
+        elif t in (")", "]"):
+            if depth == 0:
+                break
+            depth -= 1
+        elif depth == 0 and t in (";", ",", "?", ":", "&", "|", "^", "+", "-", "<", ">", "="):
+            break
+        j += 1
+    return toks[k + 1 : j]
+
+
+def shift_violations(toks: list[str]) -> list[str]:
+    """Shifts whose count depends on the width of int (sizeof, CHAR_BIT, INT_MAX, ...) or
+    reaches the width of the cast type of the shifted operand."""
+    bad = []
+    for k, t in enumerate(toks):
+        if t not in ("<<", ">>"):
+            continue
+        count = _shift_count(toks, k)
+        if WIDTH_DEPENDENT.intersection(count):
+            bad.append("width-dependent shift count: " + " ".join(toks[k : k + 1 + len(count)]))
+            continue
+        j = _operand_start(toks, k - 1)
+        cast = toks[j - 2] if j >= 3 and toks[j - 3] == "(" and toks[j - 1] == ")" else ""
+        lit = count[0].rstrip("uUlL") if len(count) == 1 else ""
+        if cast in WIDTH and lit.isdigit() and int(lit) >= WIDTH[cast]:
+            bad.append(f"shift by {lit} of a {cast}")
+    return bad
+
+
 def rule_violations(text: str) -> list[str]:
-    """Forbidden type tokens, and products or left shifts without a wide cast before them."""
+    """Forbidden type tokens, floating-point literals, width-dependent shifts, and products
+    or left shifts without a wide cast before them."""
     toks = tokens(text)
     bad = [f"token {t}" for t in toks if t in FORBIDDEN]
+    bad += [f"floating-point literal {m.group(0)}" for m in FLOAT_LITERAL.finditer(code_only(text))]
+    bad += shift_violations(toks)
     for k, t in enumerate(toks):
         if t not in ("<<", "*") or (t == "*" and not _is_product(toks, k)):
             continue
@@ -113,6 +167,8 @@ def _is_product(toks: list[str], k: int) -> bool:
     prev = toks[k - 1]
     if prev in CTYPES or prev.endswith("_t") or prev in ("const", "(", ",", "=", "return"):
         return False
+    if k >= 2 and toks[k - 2] in ("struct", "union", "enum"):  # struct TAG *p
+        return False
     if prev == ")" and toks[k - 3] == "(" and toks[k - 2].endswith("_t"):  # (int64_t)*p
         return False
     return prev in (")", "]") or re.fullmatch(r"\w+", prev) is not None
@@ -129,11 +185,25 @@ def test_rule_check_finds_violations() -> None:
         " z = ((int64_t)a - b) * (int64_t)c; n = sizeof(int16_t) * CHAR_BIT; w = (int64_t)*q;"
     )
     assert rule_violations(good) == []
+    assert rule_violations("x = y * 0.5f;") and rule_violations("x = 1e3;")
+    assert rule_violations("x = (int32_t)1 << (sizeof(int16_t) * CHAR_BIT);")
+    assert rule_violations("x = (uint32_t)c << 32;") == ["shift by 32 of a uint32_t"]
+    assert rule_violations("x = (int64_t)a >> (INT_MAX - 1);")
+    assert rule_violations("volatile struct EPWM_REGS *p; x = 0x1E5u; y = (int64_t)1 << 62;") == []
 
 
-def test_c28x_rules(default_build: pipeline.BuildRun) -> None:
+def _interpolating_files() -> dict[str, bytes]:
+    text = config.default_text().replace('method = "nearest"', 'method = "interpolate"')
+    cfg = config.parse(text, "interp.toml")
+    return render.render(cfg, quantize.quantize(cfg, design.design(cfg)))
+
+
+@pytest.mark.parametrize("which", ["default", "interpolating"])
+def test_c28x_rules(default_build: pipeline.BuildRun, which: str) -> None:
+    """Every generated file (both scheduler templates) keeps the mechanical rules."""
+    files = default_build.files if which == "default" else _interpolating_files()
     shifts_right = []
-    for name, text in c_files(default_build.files).items():
+    for name, text in c_files(files).items():
         assert rule_violations(text) == [], name
         toks = tokens(text)
         shifts_right += [(name, toks[k - 1]) for k, t in enumerate(toks) if t == ">>"]
@@ -145,7 +215,12 @@ def test_manifest_matches_the_contract(default_build: pipeline.BuildRun) -> None
     m = json.loads(default_build.files["manifest.json"])
     assert m["include_dirs"] == ["."]
     assert m["sources"][0] == "amb_controller.c"
-    assert set(m["sources"]) == {n for n in default_build.files if n.endswith(".c")}
+    # only the portable controller: not the firmware shell copied beside it
+    assert set(m["sources"]) == set(c_files(default_build.files)) - {
+        n for n in default_build.files if n.endswith(".h")
+    }
+    assert not set(m["sources"]) & set(render.FIRMWARE)
+    assert m["firmware"]["files"] == sorted(render.FIRMWARE)
     assert m["modes"] == {"NORMAL": 0, "FAULT_A": 1, "FAULT_B": 2, "OFF": 3}
     assert m["flags"]["SPEED_RANGE"] == 1
     masks = list(m["flags"].values())

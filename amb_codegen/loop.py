@@ -1,0 +1,157 @@
+"""The loop as the firmware implements it: its gain sets on the fine grid and its matrices.
+
+Shared by verification (:mod:`amb_codegen.verify`, which judges the eigenvalues) and the design
+report (:mod:`amb_codegen.report`, which draws them and computes the sensitivity): both see the
+same grid, the same gain sets in force and the same law.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .config import Config
+from .design import ModeSchedule
+from .model import continuous_plant, discretize
+from .schedule import Scheduler, fine_grid
+
+Array = NDArray[np.float64]
+
+
+def closed_loop(
+    Phi: Array,
+    Gamma: Array,
+    C: Array,
+    P: Array,
+    D: Array,
+    I: Array,
+    sensors: tuple[int, ...],
+    Ts: float,
+    delay: int,
+) -> Array:
+    """Closed-loop matrices of the implemented controller (stacked over the first axis).
+
+    State ``[z (8), y_{k-1} (4), s (nu)]`` and, with ``delay = 1``, the pending reference
+    ``u_{k-1} (nu)``. The law is ``u_k = -(P y_k + D (y_k - y_{k-1})/Ts + s_k)``,
+    ``s_{k+1} = s_k - I y_int,k``.
+    """
+    N, n, _ = Phi.shape
+    nu = Gamma.shape[2]
+    ny = C.shape[0]
+    E = np.eye(ny)[list(sensors)]
+    size = n + ny + nu + (nu if delay else 0)
+    A = np.zeros((N, size, size))
+    iy, isx, iu = n, n + ny, n + ny + nu
+    # u_k in terms of the state
+    Uz = -np.einsum("kij,jl->kil", P + D / Ts, C)
+    Uy = D / Ts
+    Us = -np.broadcast_to(np.eye(nu), (N, nu, nu))
+    if delay == 0:
+        A[:, :n, :n] = Phi + Gamma @ Uz
+        A[:, :n, iy:isx] = Gamma @ Uy
+        A[:, :n, isx:iu] = Gamma @ Us
+    else:
+        A[:, :n, :n] = Phi
+        A[:, :n, iu:] = Gamma
+        A[:, iu:, :n] = Uz
+        A[:, iu:, iy:isx] = Uy
+        A[:, iu:, isx:iu] = Us
+    A[:, iy:isx, :n] = C[None]
+    A[:, isx:iu, :n] = -np.einsum("kij,jl->kil", I, E @ C)
+    A[:, isx:iu, isx:iu] = np.eye(nu)[None]
+    return A
+
+
+@dataclass(frozen=True)
+class Loops:
+    """Every loop the verification closes for one mode: a gain set in force at a grid speed.
+
+    Attributes
+    ----------
+    grid : ndarray, shape (S,)
+        The fine speed grid [rad/s] (:func:`amb_codegen.schedule.fine_grid` plus the critical
+        speeds).
+    rows : ndarray of int, shape (L,)
+        Grid index of each loop (one or two loops per speed, see
+        :meth:`amb_codegen.schedule.Scheduler.gains_at`).
+    Phi, Gamma : ndarray, shapes (L, 8, 8) and (L, 8, nu)
+        ZOH plant at each loop's speed.
+    C : ndarray, shape (4, 8)
+        Sensor matrix.
+    P, D, I : ndarray, shapes (L, nu, 4), (L, nu, 4), (L, nu, ni)
+        The gains in force (NaN where no stabilizing LQR exists).
+    finite : ndarray of bool, shape (L,)
+        All gains of the loop are finite.
+    sensors : tuple of int
+        The integrator sensors.
+    """
+
+    grid: Array
+    rows: NDArray[np.intp]
+    Phi: Array
+    Gamma: Array
+    C: Array
+    P: Array
+    D: Array
+    I: Array
+    finite: NDArray[np.bool_]
+    sensors: tuple[int, ...]
+
+    @property
+    def speeds(self) -> Array:
+        """Speed of each loop [rad/s]."""
+        return self.grid[self.rows]
+
+
+def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) -> Loops:
+    """Every gain set in force on the fine grid (plus the ``extra`` speeds) of one mode.
+
+    The loops :func:`amb_codegen.verify.verify_mode` closes, with the critical speeds of the
+    analysis as ``extra``.
+    """
+    v = cfg.verify
+    scheduler = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
+    grid = fine_grid(sched.speeds, v.grid_factor, tuple(extra))
+    plants = discretize(continuous_plant(cfg, sched.name), grid, cfg.Ts)
+    gains = np.concatenate(
+        [
+            sched.P.reshape(sched.P.shape[0], -1),
+            sched.D.reshape(sched.D.shape[0], -1),
+            sched.I.reshape(sched.I.shape[0], -1),
+        ],
+        axis=1,
+    )
+    rows: list[int] = []
+    sets: list[Array] = []
+    for k, w in enumerate(grid):
+        for g in scheduler.gains_at(gains, float(w)):
+            rows.append(k)
+            sets.append(g)
+    G = np.asarray(sets)
+    nu, ny = sched.P.shape[1], sched.P.shape[2]
+    ni = sched.I.shape[2]
+    idx = np.asarray(rows, dtype=np.intp)
+    return Loops(
+        grid=grid,
+        rows=idx,
+        Phi=plants.Phi[idx],
+        Gamma=plants.Gamma[idx],
+        C=plants.C[:, :8] @ np.eye(8),
+        P=G[:, : nu * ny].reshape(-1, nu, ny),
+        D=G[:, nu * ny : 2 * nu * ny].reshape(-1, nu, ny),
+        I=G[:, 2 * nu * ny :].reshape(-1, nu, ni),
+        finite=np.all(np.isfinite(G), axis=1),
+        sensors=sched.mode.integrator_sensors,
+    )
+
+
+def loop_matrices(loops: Loops, Ts: float, delay: int) -> Array:
+    """:func:`closed_loop` of every loop in ``loops`` (rows without finite gains zeroed)."""
+    A = closed_loop(
+        loops.Phi, loops.Gamma, loops.C, loops.P, loops.D, loops.I, loops.sensors, Ts, delay
+    )
+    A[~loops.finite] = 0.0
+    return A

@@ -1,0 +1,288 @@
+"""What the report says: its sections as blocks of text, figures and tables.
+
+:func:`sections` turns :class:`~amb_codegen.report.data.ReportData` into a list of
+:class:`Section`; :mod:`amb_codegen.report.page` lays the same list out as HTML and as Markdown,
+so both documents say the same thing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..simulate import MODE_CODES
+from . import tables
+from .data import ReportData, fmt_bands
+from .responses import Response
+from .tables import Table
+
+CAMPBELL_CAPTION = (
+    "Closed-loop damped natural frequencies of the slow poles against speed (colour: damping "
+    "ratio); grey: the uncontrolled rotor's conical modes, which split into nutation and "
+    "precession once gyroscopically stabilized; dotted: 1x rotation."
+)
+REFUSED_TABLES = (
+    "The design is refused: the Q formats, memory and operation counts below are those of the "
+    "integer tables its gains quantize to (rendered for this report's simulations only); build "
+    "writes none of them."
+)
+
+
+@dataclass(frozen=True)
+class Block:
+    """One element of a section: a paragraph, a figure, a table or a link to a CSV file."""
+
+    kind: str  # "p", "figure", "table", "details", "warn"
+    text: str = ""
+    image: str = ""
+    table: Table | None = None
+
+
+@dataclass(frozen=True)
+class Section:
+    """A titled section with an anchor."""
+
+    key: str
+    title: str
+    blocks: tuple[Block, ...]
+
+
+def verdict_text(d: ReportData) -> str:
+    """The one-line verdict: what ``build`` does with this configuration."""
+    if d.accepted:
+        return (
+            "PASS: amb-codegen build accepts this configuration; every mode meets its margins "
+            "with the quantized gains and the fault timing fits the touchdown budget."
+        )
+    bad = [
+        f"{n} at {fmt_bands(m.verification.bands)}"
+        for n, m in d.modes.items()
+        if not m.verification.passed
+    ]
+    what = "; ".join(bad) if bad else "see the message below"
+    return f"REFUSED: amb-codegen build refuses this configuration (exit 1): {what}."
+
+
+def rejection_text(d: ReportData) -> str:
+    """The refusal's full message (cause and remedy included); empty when accepted."""
+    return f"Why: {d.rejection}" if d.rejection else ""
+
+
+def verification_table(d: ReportData) -> Table:
+    """Per-mode verdict of the verification whose loops the report draws."""
+    rows = []
+    for n, m in d.modes.items():
+        v = m.verification
+        ld = v.least_damped
+        rows.append(
+            (
+                n,
+                "PASS" if v.passed else "REFUSED",
+                f"{v.n_speeds} / {v.n_loops}",
+                f"{v.worst.abs_z:.7f} at {v.worst.speed_rad_s:.1f} rad/s (delay {v.worst.delay})",
+                "-" if ld is None else f"{ld.damping:.3f} at {ld.speed_rad_s:.1f} rad/s",
+                fmt_bands(v.bands) or "none",
+            )
+        )
+    src = "the quantized gains" if d.gains_quantized else "the floating-point design"
+    return Table(
+        "verification",
+        "Verification of the implemented loop",
+        ("mode", "verdict", "speeds / loops", "worst |z|", "least damping", "refused band"),
+        tuple(rows),
+        f"Loops closed with {src}, delays {', '.join(map(str, d.verification.delays))}; "
+        f"decay >= {d.verification.decay_rate_min:g} 1/s, damping >= "
+        f"{d.verification.damping_min:g}.",
+    )
+
+
+def unreachable_table(d: ReportData) -> Table | None:
+    """The analysis' unreachable speeds with cause and remedy (None if there are none)."""
+    rows = [
+        (n, f"{u.speed_rad_s:.2f}", f"{u.mode_rad_s:.2f}", u.cause, u.remedy)
+        for n, m in d.modes.items()
+        for u in m.unreachable
+    ]
+    if not rows:
+        return None
+    return Table(
+        "unreachable",
+        "Speeds where the analysis finds reachability lost",
+        ("mode", "speed [rad/s]", "unreachable mode [rad/s]", "cause", "remedy"),
+        tuple(rows),
+    )
+
+
+def peaks_table(d: ReportData) -> Table:
+    """The worst sensitivity peak of every actuator axis and the zone it reaches."""
+    rows = []
+    for n, m in d.modes.items():
+        sv = m.sensitivity
+        for p in sv.worst:
+            ok = math.isfinite(p.value)
+            rows.append(
+                (
+                    n,
+                    "PASS" if m.verification.passed else "REFUSED",
+                    p.axis,
+                    f"{p.value:.3f}" if ok else "-",
+                    f"{20 * math.log10(p.value):.2f}" if ok else "-",
+                    f"{p.speed_rad_s:.1f}" if ok else "-",
+                    f"{p.freq_hz:.1f}" if ok else "-",
+                    p.zone,
+                    fmt_bands(sv.unstable_bands) or "none",
+                )
+            )
+    return Table(
+        "worst_peaks",
+        "Worst sensitivity peaks (ISO 14839-3)",
+        (
+            "mode",
+            "verdict",
+            "axis",
+            "peak |S|",
+            "dB",
+            "speed [rad/s]",
+            "frequency [Hz]",
+            "zone",
+            "unstable (no sensitivity)",
+        ),
+        tuple(rows),
+        "Zones: A < 3.0 (9.5 dB) <= B < 4.0 (12 dB) <= C < 5.0 (14 dB) <= D. An unreachable mode "
+        "is a pole-zero cancellation in every transfer function: the sensitivity cannot show it; "
+        "the root locus and the verification do.",
+    )
+
+
+def _response_row(r: Response, d: ReportData) -> tuple[str, ...]:
+    res = r.result
+    if res is None:
+        return (r.title, "skipped", "-", "-", r.skipped)
+    note = "no touchdown" if not res.touched_down else "TOUCHDOWN"
+    if r.key.startswith("fault"):
+        k = res.first_period(MODE_CODES["FAULT_A"])
+        det = "never" if k is None else f"{(res.t[k] - r.event_t) * 1e3:.2f} ms"
+        note += (
+            f"; FAULT_A after {det} (budget {d.timing.detection_time_s * 1e3:.2f} ms, "
+            f"uncontrolled touchdown {d.timing.time_to_touchdown_s * 1e3:.2f} ms)"
+        )
+    return (r.title, "simulated", f"{res.peak_radial * 1e6:.1f}", f"{res.clearance * 1e6:g}", note)
+
+
+def responses_table(d: ReportData) -> Table:
+    """What each C-in-the-loop run shows in numbers."""
+    return Table(
+        "responses",
+        "C-in-the-loop runs",
+        ("scenario", "status", "peak radial [um]", "clearance [um]", "result"),
+        tuple(_response_row(r, d) for r in d.responses),
+        "The generated C compiled with gcc on the host, stepped once per period by the "
+        "host-test harness with the ZOH rotor plant.",
+    )
+
+
+def sections(d: ReportData) -> list[Section]:
+    """The report's sections, shared by the HTML and the Markdown."""
+    cfg = d.cfg
+    out: list[Section] = []
+    ver: list[Block] = [Block("table", table=verification_table(d))]
+    un = unreachable_table(d)
+    if un is not None:
+        ver.append(Block("table", table=un))
+    out.append(Section("verification", "Verdict and verification", tuple(ver)))
+    out.append(
+        Section(
+            "root-locus",
+            "Root loci",
+            tuple(
+                Block(
+                    "figure",
+                    image=f"root_locus_{n}.png",
+                    text=f"{n}: closed-loop poles s = ln(z)/Ts of every gain set in force on the "
+                    f"verification grid, coloured by speed; blue stars standstill, red crosses "
+                    f"{cfg.speed_max:.1f} rad/s; red circles: loops in the refused band.",
+                )
+                for n in d.modes
+            ),
+        )
+    )
+    out.append(
+        Section(
+            "campbell",
+            "Campbell diagram",
+            (
+                Block(
+                    "figure",
+                    image="campbell.png",
+                    text=CAMPBELL_CAPTION,
+                ),
+            ),
+        )
+    )
+    sens_blocks = [
+        Block(
+            "figure",
+            image="sensitivity_peaks.png",
+            text="Peak of |S_jj| per actuator axis at every verification speed (worst gain set "
+            "in force), on the ISO 14839-3 zones; grey: closed loop unstable.",
+        ),
+        Block(
+            "figure",
+            image="sensitivity_functions.png",
+            text="|S_jj(f)| at standstill and top speed.",
+        ),
+        Block("table", table=peaks_table(d)),
+    ]
+    out.append(Section("sensitivity", "Sensitivity (ISO 14839-3)", tuple(sens_blocks)))
+    resp: list[Block] = []
+    for r in d.responses:
+        if r.result is not None:
+            resp.append(Block("figure", image=f"response_{r.key}.png", text=r.description))
+        else:
+            resp.append(Block("warn", text=f"{r.title}: not simulated: {r.skipped}"))
+    if d.responses:
+        resp.append(Block("table", table=responses_table(d)))
+    else:
+        resp.append(Block("p", text="Time responses were not requested."))
+    out.append(Section("responses", "Time responses (generated C in the loop)", tuple(resp)))
+    tab: list[Block] = [Block("table", table=tables.timing(d.timing))]
+    if d.quantized is not None and d.costs is not None:
+        if not d.accepted:
+            tab.append(
+                Block(
+                    "warn",
+                    text=(REFUSED_TABLES),
+                )
+            )
+        tab += [
+            Block("table", table=tables.memory(d.quantized)),
+            Block("table", table=tables.q_formats(d.quantized)),
+            Block("table", table=tables.operations(d.costs)),
+        ]
+    else:
+        tab.append(Block("warn", text=f"No integer tables: {d.quantize_error}"))
+    tab += [
+        Block("details", table=tables.gains(m.schedule, d.gains_quantized))
+        for m in d.modes.values()
+    ]
+    out.append(Section("tables", "Tables", tuple(tab)))
+    return out
+
+
+def gain_files(d: ReportData) -> dict[str, bytes]:
+    """The gain tables as CSV files (linked from both documents)."""
+    return {
+        f"{t.key}.csv": t.csv()
+        for t in (tables.gains(m.schedule, d.gains_quantized) for m in d.modes.values())
+    }
+
+
+def header_lines(d: ReportData) -> list[str]:
+    """The configuration facts at the top of both documents."""
+    cfg = d.cfg
+    return [
+        f"configuration {cfg.source} (sha256 {cfg.digest[:16]}), amb-codegen {d.version}",
+        f"Ts = {cfg.Ts * 1e6:g} us, speed 0 ... {cfg.speed_max:g} rad/s, "
+        f"{cfg.schedule.points} table points ({cfg.schedule.method}), computation delay "
+        f"{d.delay} period(s)",
+    ]

@@ -1,0 +1,284 @@
+"""Everything the report shows, computed from the pipeline's own stages (no plotting here).
+
+:func:`collect` runs :func:`amb_codegen.pipeline.build`; when it accepts the configuration, the
+report uses its quantized gains (read back from the integer tables), its re-verification,
+timing, costs and rendered C. When it refuses, the report keeps the refusal's message and falls
+back to :func:`amb_codegen.pipeline.run_design` (the floating-point gains and the verification
+that refused them), the fault timing and, if the gains still quantize, the C rendered for the
+report's simulations of the modes that pass.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import __version__, cost, pipeline, quantize, render, touchdown
+from ..analysis import Unreachable
+from ..config import Config
+from ..design import ModeSchedule
+from ..errors import DesignRejected
+from ..loop import Loops, mode_loops
+from ..verify import ModeVerification, Verification
+from . import sensitivity as sens
+from .loci import ModeLocus, mode_locus
+from .responses import Response, simulate
+from .tables import CURRENTS
+
+Array = NDArray[np.float64]
+
+#: The slow steps, in order, as :func:`collect` reports them to its ``progress`` callback.
+STEPS: tuple[str, ...] = (
+    "design, verification, build",
+    "root loci",
+    "sensitivity",
+    "C in the loop",
+)
+
+Progress = Callable[[str], None]
+"""Called with the name of each step (:data:`STEPS`, then the page's) as it starts."""
+
+
+@dataclass(frozen=True)
+class Options:
+    """Resolution of the report's numerics (the defaults are the product's).
+
+    Attributes
+    ----------
+    freq_points : int
+        Points of the log frequency grid up to Nyquist.
+    refine_passes : int
+        Local refinements of every sensitivity maximum.
+    simulate : bool
+        Run the C-in-the-loop time responses.
+    """
+
+    freq_points: int = sens.FREQ_POINTS
+    refine_passes: int = sens.REFINE_PASSES
+    simulate: bool = True
+
+
+@dataclass(frozen=True)
+class AxisPeak:
+    """The worst sensitivity peak of one actuator axis over the speeds where it is meaningful.
+
+    ``zone`` is ``"-"`` and the numbers NaN when the loop is unstable at every speed.
+    """
+
+    axis: str
+    value: float
+    speed_rad_s: float
+    freq_hz: float
+    zone: str
+
+
+@dataclass(frozen=True)
+class ModeSensitivity:
+    """Sensitivity peaks of one mode per grid speed and axis (worst gain set in force).
+
+    ``peak`` and ``peak_hz`` are NaN where some loop at that speed is unstable (the sensitivity
+    is meaningless there). ``standstill`` and ``top`` are ``|S_jj|`` on ``freqs_hz`` at the ends
+    of the range (NaN if unstable).
+    """
+
+    axes: tuple[str, ...]
+    speeds: Array
+    peak: Array
+    peak_hz: Array
+    stable: NDArray[np.bool_]
+    freqs_hz: Array
+    standstill: Array
+    top: Array
+    worst: tuple[AxisPeak, ...]
+    unstable_bands: tuple[tuple[float, float], ...]
+
+    @property
+    def zone(self) -> str:
+        """The worst zone any axis reaches (``"-"`` if no speed is stable)."""
+        zones = [p.zone for p in self.worst if p.zone in sens.ZONES]
+        return max(zones, key=sens.ZONES.index) if zones else "-"
+
+
+@dataclass(frozen=True)
+class ModeReport:
+    """One mode: its gains, verdict, unreachable speeds, poles and sensitivity."""
+
+    name: str
+    schedule: ModeSchedule
+    verification: ModeVerification
+    unreachable: tuple[Unreachable, ...]
+    locus: ModeLocus
+    sensitivity: ModeSensitivity
+
+
+@dataclass(frozen=True)
+class ReportData:
+    """The whole report's content.
+
+    ``accepted`` is True when ``build`` accepts the configuration; otherwise ``rejection`` is
+    its message. ``quantized`` / ``costs`` are None when the gains do not quantize
+    (``quantize_error``). ``gains_quantized``: the modes' gains are read back from the integer
+    tables (else the floating-point design).
+    """
+
+    cfg: Config
+    version: str
+    accepted: bool
+    rejection: str
+    verification: Verification
+    modes: dict[str, ModeReport]
+    quantized: quantize.Quantized | None
+    quantize_error: str
+    timing: touchdown.Timing
+    costs: tuple[cost.ModeCost, ...] | None
+    responses: tuple[Response, ...]
+    gains_quantized: bool
+    delay: int
+
+
+def bands(speeds: Array, bad: NDArray[np.bool_]) -> tuple[tuple[float, float], ...]:
+    """Maximal runs of ``bad`` as ``(first, last)`` speeds."""
+    out: list[tuple[float, float]] = []
+    k = 0
+    while k < speeds.size:
+        if bad[k]:
+            j = k
+            while j + 1 < speeds.size and bad[j + 1]:
+                j += 1
+            out.append((float(speeds[k]), float(speeds[j])))
+            k = j + 1
+        else:
+            k += 1
+    return tuple(out)
+
+
+def fmt_bands(bs: tuple[tuple[float, float], ...]) -> str:
+    """``"611.4-631.7 rad/s, ..."`` (a single speed as one number)."""
+    return ", ".join(f"{lo:.1f}-{hi:.1f} rad/s" if hi > lo else f"{lo:.1f} rad/s" for lo, hi in bs)
+
+
+def mode_sensitivity(
+    cfg: Config, sched: ModeSchedule, loops: Loops, locus: ModeLocus, opts: Options
+) -> ModeSensitivity:
+    """Sweep every loop of the mode and reduce to the worst gain set per grid speed."""
+    loop = sens.ImplementedLoop(loops, cfg.Ts, cfg.verify.delay_periods)
+    f = sens.frequency_grid(cfg.Ts, opts.freq_points)
+    sw = sens.sweep(loop, cfg.Ts, f, refine_passes=opts.refine_passes)
+    S, nu = loops.grid.size, loop.n_axes
+    peak = np.full((S, nu), -np.inf)
+    peak_hz = np.full((S, nu), np.nan)
+    stable = np.ones(S, dtype=bool)
+    np.logical_and.at(stable, loops.rows, locus.stable)
+    for li, g in enumerate(loops.rows):
+        better = sw.peak[li] > peak[g]
+        peak[g] = np.where(better, sw.peak[li], peak[g])
+        peak_hz[g] = np.where(better, sw.peak_hz[li], peak_hz[g])
+    peak[~stable] = np.nan
+    peak_hz[~stable] = np.nan
+
+    def curve(g: int) -> Array:
+        m = sw.mag[loops.rows == g].max(axis=0)
+        return m if stable[g] else np.full_like(m, np.nan)
+
+    axes = tuple(CURRENTS[a] for a in sched.mode.actuators)
+    worst = []
+    for a, name in enumerate(axes):
+        col = np.where(stable, peak[:, a], -np.inf)
+        if not stable.any():
+            worst.append(AxisPeak(name, float("nan"), float("nan"), float("nan"), "-"))
+            continue
+        g = int(np.argmax(col))
+        v = float(peak[g, a])
+        worst.append(
+            AxisPeak(name, v, float(loops.grid[g]), float(peak_hz[g, a]), sens.iso_zone(v))
+        )
+    return ModeSensitivity(
+        axes=axes,
+        speeds=loops.grid,
+        peak=peak,
+        peak_hz=peak_hz,
+        stable=stable,
+        freqs_hz=f,
+        standstill=curve(0),
+        top=curve(S - 1),
+        worst=tuple(worst),
+        unstable_bands=bands(loops.grid, ~stable),
+    )
+
+
+def collect(
+    cfg: Config, opts: Options | None = None, progress: Progress | None = None
+) -> ReportData:
+    """Run the pipeline and every computation of the report (see the module docstring)."""
+    opts = opts or Options()
+    step = progress or (lambda _label: None)
+    step(STEPS[0])
+    files: dict[str, bytes] | None = None
+    qz: quantize.Quantized | None = None
+    costs: tuple[cost.ModeCost, ...] | None = None
+    q_err = ""
+    try:
+        b = pipeline.build(cfg)
+        accepted, rejection = True, ""
+        run, ver, timing = b.run, b.verification, b.timing
+        qz, costs, files = b.quantized, b.costs, b.files
+        schedules = {
+            n: quantize.dequantize(qz.modes[n], ms, qz.Ts) for n, ms in run.design.modes.items()
+        }
+    except DesignRejected as exc:
+        accepted, rejection = False, str(exc)
+        run = pipeline.run_design(cfg)
+        ver, timing = run.verification, touchdown.timing(cfg)
+        schedules = dict(run.design.modes)
+        try:
+            qz = quantize.quantize(cfg, run.design)
+            costs = tuple(cost.mode_costs(qz))
+            files = render.render(cfg, qz)
+        except DesignRejected as qexc:
+            q_err = str(qexc)
+    crit = pipeline.critical_speeds(run.analysis)
+    step(STEPS[1])
+    d = cfg.verify.delay_periods
+    loops = {
+        n: mode_loops(cfg, ms, [c.speed_rad_s for c in crit.get(n, ())])
+        for n, ms in schedules.items()
+    }
+    loci = {n: mode_locus(n, lp, cfg.Ts, d) for n, lp in loops.items()}
+    step(STEPS[2])
+    modes = {
+        n: ModeReport(
+            name=n,
+            schedule=ms,
+            verification=ver.modes[n],
+            unreachable=run.analysis.modes[n].unreachable,
+            locus=loci[n],
+            sensitivity=mode_sensitivity(cfg, ms, loops[n], loci[n], opts),
+        )
+        for n, ms in schedules.items()
+    }
+    step(STEPS[3])
+    refused = {
+        n: "refused at " + (fmt_bands(m.verification.bands) or "some speeds")
+        for n, m in modes.items()
+        if not m.verification.passed
+    }
+    why = q_err and f"the gains do not quantize: {q_err}"
+    responses = tuple(simulate(cfg, files, refused, why)) if opts.simulate else ()
+    return ReportData(
+        cfg=cfg,
+        version=__version__,
+        accepted=accepted,
+        rejection=rejection,
+        verification=ver,
+        modes=modes,
+        quantized=qz,
+        quantize_error=q_err,
+        timing=timing,
+        costs=costs,
+        responses=responses,
+        gains_quantized=accepted,
+        delay=d,
+    )

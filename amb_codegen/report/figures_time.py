@@ -1,0 +1,93 @@
+"""Time-response figures of the C-in-the-loop runs (matplotlib Agg, object API)."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from ..touchdown import Timing
+from .canvas import png
+from .responses import Response
+from .tables import CURRENTS, SENSORS
+
+#: Where the radial displacement is measured (the columns of ``Result.radial``).
+PLACES = ("bearing A", "bearing B", "sensor A", "sensor B")
+
+
+def _marks(r: Response, timing: Timing) -> list[tuple[float, str, str, str]]:
+    """Vertical lines ``(t [ms], colour, style, label)`` of the run's events."""
+    ev = r.event_t * 1e3
+    if not r.key.startswith("fault"):
+        return [(ev, "black", "-", "force step")]
+    out = [(ev, "black", "-", "actuator A dies")]
+    if r.residual_t is not None:
+        tr = r.residual_t * 1e3
+        out.append((tr, "purple", "--", f"first residual > threshold ({tr - ev:.2f} ms)"))
+        out.append(
+            (
+                tr + timing.detection_time_s * 1e3,
+                "green",
+                ":",
+                f"detection budget from there ({timing.detection_time_s * 1e3:.2f} ms)",
+            )
+        )
+    if r.declared_t is not None:
+        out.append(
+            (r.declared_t * 1e3, "green", "-", f"FAULT_A from {r.declared_t * 1e3 - ev:.2f} ms")
+        )
+    out.append(
+        (
+            ev + timing.time_to_touchdown_s * 1e3,
+            "red",
+            ":",
+            f"uncontrolled rotor would touch down ({timing.time_to_touchdown_s * 1e3:.1f} ms)",
+        )
+    )
+    return out
+
+
+def response_figure(r: Response, timing: Timing) -> bytes:
+    """Radial displacement against the clearance, sensor signals and coil currents."""
+    res = r.result
+    if res is None:
+        raise ValueError(f"{r.key}: not simulated ({r.skipped})")
+    t_ms = res.t * 1e3
+    fig = Figure(figsize=(11, 9.0), layout="constrained")
+    ax_r, ax_y, ax_i = fig.subplots(3, 1, sharex=True)
+    for j, place in enumerate(PLACES):
+        ax_r.plot(t_ms, res.radial[:, j] * 1e6, lw=1.1, label=place)
+    ax_r.axhline(
+        res.clearance * 1e6,
+        color="red",
+        lw=1.8,
+        label=f"touchdown clearance {res.clearance * 1e6:g} um",
+    )
+    ax_r.set_ylim(0.0, 1.1 * res.clearance * 1e6)
+    ax_r.set_ylabel("radial displacement [um]")
+    ax_r.legend(loc="center right", fontsize=8)
+    for j, name in enumerate(SENSORS):
+        ax_y.plot(t_ms, res.y[:, j] * 1e6, lw=1.0, label=name)
+    ax_y.set_ylabel("sensor signal [um]")
+    ax_y.legend(loc="upper right", fontsize=8, ncol=4)
+    for j, name in enumerate(CURRENTS):
+        ax_i.plot(t_ms, res.current[:, j], lw=1.0, label=name)
+    ax_i.set_ylabel("coil current [A]")
+    ax_i.set_xlabel("time [ms]")
+    ax_i.legend(loc="upper right", fontsize=8, ncol=4)
+    marks = _marks(r, timing)
+    for ax in (ax_r, ax_y, ax_i):
+        for x, col, ls, _ in marks:
+            ax.axvline(x, color=col, ls=ls, lw=1.1)
+        ax.grid(True, alpha=0.3)
+        ax.set_xlim(float(t_ms[0]), float(t_ms[-1]))
+    # the event lines get their own legend below the figure
+    handles = [Line2D([], [], color=c, ls=ls, lw=1.1) for _, c, ls, _ in marks]
+    fig.legend(handles, [m[3] for m in marks], loc="outside lower center", ncol=3, fontsize=8)
+    peak = float(res.radial.max()) * 1e6
+    where = PLACES[int(np.argmax(res.radial.max(axis=0)))]
+    fig.suptitle(
+        f"{r.title}: peak {peak:.1f} um at {where} "
+        f"({'TOUCHDOWN' if res.touched_down else 'no touchdown'}); generated C in the loop"
+    )
+    return png(fig)

@@ -1,0 +1,213 @@
+"""Time responses with the generated C in the loop (the host-test harness, reused).
+
+The rendered sources are written to a temporary folder, compiled with
+:func:`amb_codegen.hostbuild.compile_library` and loaded with
+:class:`amb_codegen.harness.CController`; :func:`amb_codegen.simulate.run` closes the loop with
+the ZOH rotor plant at the firmware's timing (``verify.delay_periods``). Two scenarios:
+
+* a disturbance-force step in normal mode (2014 paper, Fig. 5: 40 N at 3000 r/min), the rotor
+  levitated at the centre;
+* a fault of actuator A (2020 paper, Fig. 13 style, at 5000 r/min): its coils lose their
+  current at t = 0 with the rotor at ``fault.initial_offset`` on every sensor (the deviation the
+  touchdown budget assumes); no amplifier flag, so the controller must find the fault by its
+  current residual with the configured ``fault.residual_threshold`` and
+  ``fault.residual_periods``, and switch to FAULT_A.
+
+A scenario is run only when every mode it passes through is verified; otherwise it is skipped
+with the reason.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..config import Config
+from ..files import write_tree
+from ..harness import CController
+from ..hostbuild import compile_library
+from ..simulate import COILS, MODE_CODES, Disturbance, Fault, Plant, Result, Scenario, run
+
+#: 2014 paper, Sec. IV (Fig. 5): a 40 N disturbance-force step at 3000 r/min.
+DISTURBANCE_FORCE_N = 40.0
+#: 3000 r/min [rad/s] (clipped to speed.max).
+DISTURBANCE_SPEED_RAD_S = 3000.0 * 2.0 * math.pi / 60.0
+#: Instant of the step [s]: a short stretch of undisturbed levitation first.
+DISTURBANCE_T = 0.02
+#: Run length [s]: the step settles with the normal mode's PD poles within ~20 ms; the integral
+#: action (2 Hz corner, 12.6 1/s) pulls the offset back to ~1 % in 0.4 s.
+DISTURBANCE_RUN = 0.42
+#: 2020 paper, Fig. 13: 5000 r/min [rad/s] (clipped to speed.max).
+FAULT_SPEED_RAD_S = 5000.0 * 2.0 * math.pi / 60.0
+#: Run length of the fault scenario [s]: detection and recovery take tens of ms; the fault
+#: mode's fast poles have settled after ~100 ms (its integrators, ~4 1/s, leave a slow tail).
+FAULT_RUN = 0.15
+
+
+@dataclass(frozen=True)
+class Response:
+    """One simulated scenario.
+
+    Attributes
+    ----------
+    key : str
+        ``"disturbance"`` or ``"fault_A"``.
+    title : str
+        One line for the page.
+    description : str
+        What happens, with the numbers.
+    modes : tuple of str
+        The modes the scenario passes through.
+    speed_rad_s : float
+        Constant rotor speed.
+    result : Result or None
+        None when skipped.
+    skipped : str
+        Why it was not simulated (empty when it was).
+    event_t : float
+        Instant of the step or the fault [s].
+    residual_t : float or None
+        Fault scenario: start of the first period whose current residual on the dead coils
+        exceeds ``fault.residual_threshold`` (the detection budget runs from there).
+    declared_t : float or None
+        Fault scenario: start of the first period computed in FAULT_A.
+    """
+
+    key: str
+    title: str
+    description: str
+    modes: tuple[str, ...]
+    speed_rad_s: float
+    result: Result | None
+    skipped: str
+    event_t: float
+    residual_t: float | None = None
+    declared_t: float | None = None
+
+
+def scenarios(cfg: Config) -> list[tuple[str, str, str, tuple[str, ...], float, Scenario]]:
+    """``(key, title, description, modes, speed, scenario)`` of the report's two runs."""
+    d = cfg.verify.delay_periods
+    w_d = min(DISTURBANCE_SPEED_RAD_S, cfg.speed_max)
+    w_f = min(FAULT_SPEED_RAD_S, cfg.speed_max)
+    o = cfg.fault.initial_offset
+    step = Scenario(
+        DISTURBANCE_RUN,
+        ((0.0, w_d),),
+        disturbances=(Disturbance(DISTURBANCE_T, (0.0, DISTURBANCE_FORCE_N, 0.0, 0.0)),),
+        delay=d,
+    )
+    fault = Scenario(
+        FAULT_RUN, ((0.0, w_f),), (o, o, o, -o), faults=(Fault("A", 0.0, dead=True),), delay=d
+    )
+    f = cfg.fault
+    return [
+        (
+            "disturbance",
+            f"Disturbance-force step, normal mode, {w_d:.1f} rad/s",
+            f"A {DISTURBANCE_FORCE_N:g} N step of the x force at the centre of gravity at "
+            f"t = {DISTURBANCE_T * 1e3:g} ms (2014 paper, Fig. 5), rotor levitated at the "
+            f"centre, computation delay {d} period(s).",
+            ("normal",),
+            w_d,
+            step,
+        ),
+        (
+            "fault_A",
+            f"Fault of actuator A at {w_f:.1f} rad/s",
+            f"Actuator A's coils lose their current at t = 0 with the rotor at "
+            f"{o * 1e6:g} um on every sensor; no amplifier flag: the residual detector "
+            f"({f.residual_periods} periods above {f.residual_threshold:g} A) must find it and "
+            f"switch to FAULT_A (2020 paper, Fig. 13 style); computation delay {d} period(s).",
+            ("normal", "fault_A"),
+            w_f,
+            fault,
+        ),
+    ]
+
+
+def first_residual(res: Result, coils: tuple[int, int], threshold: float) -> int | None:
+    """First period whose residual ``min(|cur - i_ref(k-1)|, |cur - i_ref(k-2)|)`` on ``coils``
+    exceeds ``threshold`` (the detector's test, from the run's own signals).
+
+    The current measured at period ``k`` is the coil current of period ``k - 1``.
+    """
+    c = list(coils)
+    cur = res.current[1:-1, c]
+    r1 = np.abs(cur - res.i_ref[1:-1, c])
+    r2 = np.abs(cur - res.i_ref[:-2, c])
+    over = np.flatnonzero(np.any(np.minimum(r1, r2) > threshold, axis=1))
+    return int(over[0]) + 2 if over.size else None
+
+
+def _marks(cfg: Config, key: str, res: Result | None) -> tuple[float | None, float | None]:
+    if res is None or not key.startswith("fault"):
+        return None, None
+    kr = first_residual(res, COILS["A"], cfg.fault.residual_threshold)
+    kd = res.first_period(MODE_CODES["FAULT_A"])
+    return (
+        None if kr is None else float(res.t[kr]),
+        None if kd is None else float(res.t[kd]),
+    )
+
+
+def _event(s: Scenario) -> float:
+    if s.disturbances:
+        return s.disturbances[0].t
+    return s.faults[0].t if s.faults else 0.0
+
+
+def simulate(
+    cfg: Config, files: Mapping[str, bytes] | None, refused: Mapping[str, str], why_no_c: str = ""
+) -> list[Response]:
+    """Compile ``files`` and run every scenario whose modes are not in ``refused``.
+
+    Parameters
+    ----------
+    cfg : Config
+    files : mapping or None
+        The rendered sources (:func:`amb_codegen.render.render`); None: nothing is simulated.
+    refused : mapping
+        Mode name -> why it is refused (``"refused at ..."``); a scenario through a refused
+        mode is skipped.
+    why_no_c : str
+        Why ``files`` is None (shown as the reason of every skip).
+
+    Raises
+    ------
+    amb_codegen.hostbuild.CompileError
+        The compiler is missing or fails.
+    """
+    todo = scenarios(cfg)
+    out: list[Response] = []
+    runnable = [t for t in todo if files is not None and not set(t[3]) & set(refused)]
+    results: dict[str, Result] = {}
+    if runnable and files is not None:
+        with tempfile.TemporaryDirectory(prefix="amb-report-") as tmp:
+            src = Path(tmp) / "amb"
+            write_tree(src, files)
+            manifest = json.loads(files["manifest.json"])
+            lib = compile_library(src, Path(tmp) / f"amb_{cfg.digest[:12]}.so", manifest)
+            ctl = CController.load(lib, manifest)
+            plant = Plant.from_config(cfg)
+            for key, *_, scen in runnable:
+                results[key] = run(plant, ctl, scen)
+    for key, title, desc, modes, w, scen in todo:
+        if key in results:
+            skipped = ""
+        elif files is None:
+            skipped = why_no_c or "no C was generated"
+        else:
+            bad = [m for m in modes if m in refused]
+            skipped = "; ".join(f"mode {m} is {refused[m]}" for m in bad)
+        res = results.get(key)
+        out.append(
+            Response(key, title, desc, modes, w, res, skipped, _event(scen), *_marks(cfg, key, res))
+        )
+    return out

@@ -1,0 +1,194 @@
+"""The report's tables as plain rows of text: gains, Q formats, memory, operations, timing.
+
+Pure formatting of numbers the pipeline computed; :mod:`amb_codegen.report.page` lays them out
+as HTML and Markdown, and the gain tables are also written as CSV.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from .. import cost
+from ..design import ModeSchedule
+from ..pipeline import TABLE_WORDS_MAX
+from ..quantize import Quantized
+from ..touchdown import TOUCHDOWN_MARGIN, Timing
+
+#: Names of the sensor signals and coil currents (the order of y and i).
+SENSORS = ("x_seA", "x_seB", "y_seA", "y_seB")
+CURRENTS = ("i_xA", "i_xB", "i_yA", "i_yB")
+
+
+@dataclass(frozen=True)
+class Table:
+    """A titled table of text cells.
+
+    Attributes
+    ----------
+    key : str
+        Anchor and file stem.
+    title : str
+        Caption.
+    header : tuple of str
+        Column names.
+    rows : tuple of tuple of str
+        Cells, one tuple per row.
+    note : str
+        A sentence under the table (units, sources).
+    """
+
+    key: str
+    title: str
+    header: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    note: str = ""
+
+    def csv(self) -> bytes:
+        """The table as CSV (header first)."""
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(self.header)
+        w.writerows(self.rows)
+        return buf.getvalue().encode()
+
+
+def _g(x: float) -> str:
+    return f"{x:.5g}"
+
+
+def gains(ms: ModeSchedule, quantized: bool) -> Table:
+    """The gains of one mode per table speed and driven current, in SI units."""
+    ints = [SENSORS[i] for i in ms.mode.integrator_sensors]
+    header = (
+        "speed [rad/s]",
+        "current",
+        *(f"P {s} [A/m]" for s in SENSORS),
+        *(f"D {s} [A s/m]" for s in SENSORS),
+        *(f"I {s} [A/m]" for s in ints),
+    )
+    rows = []
+    for k, w in enumerate(ms.speeds):
+        for r, a in enumerate(ms.mode.actuators):
+            vals = [*ms.P[k, r], *ms.D[k, r], *ms.I[k, r]]
+            rows.append((f"{w:.2f}", CURRENTS[a], *(_g(float(v)) for v in vals)))
+    src = (
+        "read back from the integer tables the C holds"
+        if quantized
+        else "the floating-point design (no integer tables: the design is refused)"
+    )
+    return Table(
+        f"gains_{ms.name}",
+        f"{ms.name}: gains per table speed",
+        header,
+        tuple(rows),
+        "u = -(P y + D (y_k - y_k-1)/Ts + s), s += I (-y_int) every period; gains " + src + ".",
+    )
+
+
+def q_formats(qz: Quantized) -> Table:
+    """Q format, LSB, largest entry and rounding error of every gain block."""
+    rows = []
+    for t in sorted(qz.modes.values(), key=lambda t: t.code):
+        for f in (t.p, t.d, t.i):
+            rows.append(
+                (
+                    f.name,
+                    f"Q{f.frac_bits}",
+                    f"{f.shift}",
+                    f"{f.lsb:.4g} {f.unit}",
+                    f"{f.max_raw}",
+                    f"{f.rel_error:.1e}",
+                )
+            )
+    lim = qz.limits
+    return Table(
+        "q_formats",
+        "Fixed-point formats of the gain tables",
+        ("block", "format", "shift to law", "LSB", "largest |entry|", "relative error"),
+        tuple(rows),
+        f"int32 entries, int64 products and sums; the law and the integrators run in uA with "
+        f"Q{lim.frac_bits} (|s| <= {lim.s_max}); D tables hold D/Ts. {len(qz.bounds)} bounds "
+        "proven below 2^62.",
+    )
+
+
+def memory(qz: Quantized) -> Table:
+    """Const tables and RAM state in 16-bit words."""
+    rows = [
+        (t.name, f"{len(t.sets)} sets x {t.stride} int32", f"{2 * len(t.sets) * t.stride}")
+        for t in sorted(qz.modes.values(), key=lambda t: t.code)
+    ]
+    rows += [
+        (
+            "scheduler thresholds",
+            f"{qz.sched.method}, {qz.sched.points} points",
+            f"{qz.sched.words}",
+        ),
+        ("all const tables", f"budget {TABLE_WORDS_MAX}", f"{qz.table_words}"),
+        ("controller state (RAM)", "amb_st, C28x layout", f"{cost.state_words(qz)}"),
+    ]
+    return Table(
+        "memory",
+        "Memory",
+        ("item", "layout", "16-bit words"),
+        tuple(rows),
+        "C28x: int32 = 2 words.",
+    )
+
+
+def operations(costs: Sequence[cost.ModeCost]) -> Table:
+    """Worst-case operation counts and the C28x cycle estimate per mode."""
+    classes = list(cost.OP_CYCLES)
+    rows = [
+        (
+            mc.mode,
+            *(str(mc.ops[k]) for k in classes),
+            str(mc.cycles),
+            str(mc.switch_cycles),
+        )
+        for mc in costs
+    ]
+    rows.append(("cycles each", *(str(cost.OP_CYCLES[k].cycles) for k in classes), "", ""))
+    return Table(
+        "operations",
+        "Worst-case operations per amb_step and C28x cycles (estimate)",
+        ("mode", *classes, "cycles", "switch period"),
+        tuple(rows),
+        f"Counted by construction from the generated C; target {cost.CYCLE_TARGET} cycles, "
+        f"{cost.CYCLES_PER_PERIOD_10KHZ} per 10 kHz period. Confirm on the target with a CPU "
+        "timer around amb_step.",
+    )
+
+
+def timing(t: Timing) -> Table:
+    """Fault detection and switch time against the time to touchdown."""
+    rows = (
+        (
+            "growth rate of the uncontrolled rotor",
+            f"{t.growth_rate:.1f} 1/s",
+            f"at {t.worst_speed_rad_s:.1f} rad/s",
+        ),
+        (
+            "time to touchdown",
+            f"{t.time_to_touchdown_s * 1e3:.2f} ms",
+            "initial offset to clearance",
+        ),
+        ("detection by current residual", f"{t.detection_time_s * 1e3:.2f} ms", "worst case"),
+        ("detection by amplifier flag", f"{t.flag_detection_time_s * 1e3:.2f} ms", "worst case"),
+        ("switch (computation delay)", f"{t.switch_time_s * 1e3:.2f} ms", ""),
+        (
+            "margin",
+            f"{t.margin:.2f}",
+            f"required >= {TOUCHDOWN_MARGIN:g}: {'ok' if t.ok else 'TOO LATE'}",
+        ),
+    )
+    return Table(
+        "timing",
+        "Detection time against time to touchdown",
+        ("quantity", "value", "remark"),
+        rows,
+        t.text,
+    )

@@ -1,0 +1,71 @@
+/*
+ * F28335_amb.cmd - memory map of the AMB firmware on the TMS320F28335 (boot to flash)
+ *
+ * Hand-written, the same for every design. COFF ABI (cl2000 --abi=coffabi): C symbols carry a
+ * leading underscore here. Link it together with C2000Ware's DSP2833x_Headers_nonBIOS.cmd,
+ * which places the peripheral register files (AdcRegs, EPwm1Regs, ... PieVectTable).
+ * Addresses: SPRS439 (F28335 memory map), lengths in 16-bit words.
+ *
+ *   codestart   the boot ROM's flash entry 0x33FFF6 (amb_codestart.asm: LB to c_int00)
+ *   ramfuncs    loaded into flash D, copied to L0/L1 by main(): the control ISR, amb_step
+ *               and everything it calls (#pragma CODE_SECTION in the generated and the
+ *               shell's sources), and the flash wait-state set-up
+ *   amb_tables  the generated gain tables and scheduler thresholds (#pragma DATA_SECTION in
+ *               amb_tables.c), read from flash B (5824 words for the default design; a
+ *               design that needs zero-wait-state reads can LOAD them here and RUN them in
+ *               L2/L3 like ramfuncs)
+ *
+ * The run-time library's helpers that amb_step may call (64-bit shifts) stay in .text, in
+ * flash; to run them from RAM too, add e.g. "-l rts2800_fpu32.lib<ll_aox28.obj> (.text)" to
+ * the ramfuncs input list after checking the map file for the helpers actually linked.
+ */
+
+MEMORY
+{
+PAGE 0 :    /* program */
+    RAML0L1     : origin = 0x008000, length = 0x002000    /* SARAM L0 + L1, ramfuncs run here */
+    FLASHH      : origin = 0x300000, length = 0x008000
+    FLASHG      : origin = 0x308000, length = 0x008000
+    FLASHF      : origin = 0x310000, length = 0x008000
+    FLASHE      : origin = 0x318000, length = 0x008000
+    FLASHD      : origin = 0x320000, length = 0x008000    /* ramfuncs' load image */
+    FLASHC      : origin = 0x328000, length = 0x008000
+    FLASHB      : origin = 0x330000, length = 0x008000    /* amb_tables */
+    FLASHA      : origin = 0x338000, length = 0x007F80    /* code, constants, .cinit */
+    CSM_RSVD    : origin = 0x33FF80, length = 0x000076    /* program with 0x0000 when the CSM is used */
+    BEGIN       : origin = 0x33FFF6, length = 0x000002    /* boot to flash jumps here */
+    CSM_PWL     : origin = 0x33FFF8, length = 0x000008    /* code security passwords (left erased) */
+    RESET       : origin = 0x3FFFC0, length = 0x000002    /* boot ROM's reset vector */
+
+PAGE 1 :    /* data */
+    BOOT_RSVD   : origin = 0x000000, length = 0x000050    /* boot ROM stack */
+    RAMM0       : origin = 0x000050, length = 0x0003B0
+    RAMM1       : origin = 0x000400, length = 0x000400    /* stack */
+    RAML2L3     : origin = 0x00A000, length = 0x002000
+    RAML4L7     : origin = 0x00C000, length = 0x004000    /* .ebss (DMA-accessible) */
+}
+
+SECTIONS
+{
+    codestart   : > BEGIN,      PAGE = 0
+    ramfuncs    : LOAD = FLASHD,
+                  RUN = RAML0L1,
+                  LOAD_START(_RamfuncsLoadStart),
+                  LOAD_SIZE(_RamfuncsLoadSize),
+                  RUN_START(_RamfuncsRunStart),
+                  PAGE = 0
+    .text       : > FLASHA,     PAGE = 0
+    .cinit      : > FLASHA,     PAGE = 0
+    .pinit      : > FLASHA,     PAGE = 0
+    .switch     : > FLASHA,     PAGE = 0
+    .econst     : > FLASHA,     PAGE = 0
+    amb_tables  : > FLASHB,     PAGE = 0
+    .stack      : > RAMM1,      PAGE = 1
+    .ebss       : > RAML4L7,    PAGE = 1
+    .esysmem    : > RAMM0,      PAGE = 1
+    .reset      : > RESET,      PAGE = 0, TYPE = DSECT    /* the boot ROM owns the reset vector */
+}
+
+/* TI's ADC calibration routine in the reserved OTP (SPRU812A, ADC_cal), called by
+ * amb_hal_init_adc(). */
+_ADC_cal = 0x380080;

@@ -1,0 +1,302 @@
+/*
+ * amb_hal.c - hardware layer of the AMB firmware shell (TMS320F28335): ADC, reference PWM,
+ * GPIO, watchdog, and the conversions between ADC codes / PWM counts and the controller's
+ * raw units. Hand-written, the same for every design; the numbers come from amb_board.h.
+ */
+#include "amb_hal.h"
+
+#include "amb_board.h"
+
+/* ISR-side code runs from RAM (zero wait states), like amb_step (SPRS439: flash wait states). */
+#ifdef __TMS320C28XX__
+#pragma CODE_SECTION(amb_hal_inputs, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_refs, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_read_adc, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_amp_fault, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_write_refs, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_test_pin, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_isr_clocks, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_soc_seen, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_adc_done, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_wd_key_aa, "ramfuncs")
+#endif
+
+/* TI's ADC calibration routine in the reserved OTP (0x380080; the linker command file
+ * defines the symbol): it loads ADCREFSEL and ADCOFFTRIM (SPRU812A, ADC_cal). */
+extern void ADC_cal(void);
+
+/* SYSCLKOUT cycles per microsecond (150 MHz). */
+#define AMB_HAL_CLOCKS_PER_US 150UL
+/* ADC power-up time before the first conversion (SPRU812A, power-up sequence: 5 ms). */
+#define AMB_HAL_ADC_POWERUP_US 5000UL
+
+/* Watchdog control (SPRUFB0, WDCR): WDCHK = 101 must be written with every access;
+ * WDPS = 000 gives WDCLK = OSCCLK / 512, a timeout of 256 / (30 MHz / 512) = 4.4 ms. */
+#define AMB_HAL_WDCR_ON 0x0028u
+#define AMB_HAL_WDKEY_1 0x0055u
+#define AMB_HAL_WDKEY_2 0x00AAu
+
+/* Action qualifier values (SPRUG04A, AQCTLA/AQCTLB). */
+#define AMB_HAL_AQ_CLEAR 1u
+#define AMB_HAL_AQ_SET 2u
+
+static const int32_t amb_pos_gain[4] = AMB_BOARD_POS_GAIN;
+static const int64_t amb_pos_offset[4] = AMB_BOARD_POS_OFFSET;
+static const int32_t amb_cur_gain[4] = AMB_BOARD_CUR_GAIN;
+static const int64_t amb_cur_offset[4] = AMB_BOARD_CUR_OFFSET;
+
+/* The shell's one arithmetic right shift of a signed value: floor(x / 2^n). C99 6.5.7p5
+ * leaves >> of a negative value implementation-defined; cl2000 shifts in the sign bit
+ * (SPRU514: signed right shifts are arithmetic), like gcc and clang. */
+static inline int64_t amb_hal_asr64(int64_t x, uint16_t n)
+{
+    return x >> n;
+}
+
+void amb_hal_inputs(const uint16_t pos_code[4], const uint16_t cur_code[4], uint16_t amp_fault,
+                    int32_t omega, amb_input_t *in)
+{
+    uint16_t k;
+    for (k = 0u; k < 4u; k++) {
+        /* |code * gain + offset| < 2^43 and the result fits int32 (amb-codegen checks it) */
+        in->pos[k] = (int32_t)amb_hal_asr64((int64_t)pos_code[k] * amb_pos_gain[k]
+                                                + amb_pos_offset[k],
+                                            AMB_BOARD_POS_SHIFT);
+        in->cur[k] = (int32_t)amb_hal_asr64((int64_t)cur_code[k] * amb_cur_gain[k]
+                                                + amb_cur_offset[k],
+                                            AMB_BOARD_CUR_SHIFT);
+    }
+    in->omega = omega;
+    in->amp_fault = amp_fault;
+}
+
+void amb_hal_refs(const int32_t i_ref[4], uint16_t cmp[4])
+{
+    uint16_t k;
+    for (k = 0u; k < 4u; k++) {
+        const int64_t c = amb_hal_asr64((int64_t)i_ref[k] * AMB_BOARD_REF_GAIN
+                                            + AMB_BOARD_REF_OFFSET,
+                                        AMB_BOARD_REF_SHIFT);
+        /* |i_ref| <= limits.current_max <= board.reference_full_scale keeps c inside
+         * [0, TBPRD]; the clamp only guards the PWM against any other value */
+        cmp[k] = (uint16_t)((c < 0) ? 0
+                            : ((c > (int64_t)AMB_BOARD_REF_TBPRD) ? (int64_t)AMB_BOARD_REF_TBPRD
+                                                                  : c));
+    }
+}
+
+/* --- set-up ------------------------------------------------------------------------- */
+
+void amb_hal_init_gpio(void)
+{
+    EALLOW;
+    /* reference PWM outputs, pull-ups off (SPRUFB0, GPIO MUX: GPIO2..5 option 1) */
+    GpioCtrlRegs.GPAPUD.bit.GPIO2 = 1u;
+    GpioCtrlRegs.GPAPUD.bit.GPIO3 = 1u;
+    GpioCtrlRegs.GPAPUD.bit.GPIO4 = 1u;
+    GpioCtrlRegs.GPAPUD.bit.GPIO5 = 1u;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO2 = 1u; /* EPWM2A: i_xA */
+    GpioCtrlRegs.GPAMUX1.bit.GPIO3 = 1u; /* EPWM2B: i_xB */
+    GpioCtrlRegs.GPAMUX1.bit.GPIO4 = 1u; /* EPWM3A: i_yA */
+    GpioCtrlRegs.GPAMUX1.bit.GPIO5 = 1u; /* EPWM3B: i_yB */
+    /* amplifier fault inputs: open drain, active low, internal pull-ups on */
+    GpioCtrlRegs.GPAMUX1.bit.GPIO12 = 0u;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO13 = 0u;
+    GpioCtrlRegs.GPADIR.bit.GPIO12 = 0u;
+    GpioCtrlRegs.GPADIR.bit.GPIO13 = 0u;
+    GpioCtrlRegs.GPAPUD.bit.GPIO12 = 0u;
+    GpioCtrlRegs.GPAPUD.bit.GPIO13 = 0u;
+    /* SCI-B: GPIO19 = SCIRXDB, GPIO18 = SCITXDB (option 2); receive input asynchronous */
+    GpioCtrlRegs.GPAPUD.bit.GPIO19 = 0u;
+    GpioCtrlRegs.GPAQSEL2.bit.GPIO19 = 3u;
+    GpioCtrlRegs.GPAMUX2.bit.GPIO18 = 2u;
+    GpioCtrlRegs.GPAMUX2.bit.GPIO19 = 2u;
+    /* ISR test point */
+    GpioCtrlRegs.GPBMUX1.bit.GPIO34 = 0u;
+    GpioCtrlRegs.GPBDIR.bit.GPIO34 = 1u;
+    GpioDataRegs.GPBCLEAR.bit.GPIO34 = 1u;
+    EDIS;
+}
+
+void amb_hal_delay_us(uint32_t us)
+{
+    /* CPU timer 0 counts SYSCLKOUT down from PRD (SPRUFB0, CPU timers; prescaler 1) */
+    const uint32_t ticks = (uint32_t)us * AMB_HAL_CLOCKS_PER_US;
+    CpuTimer0Regs.TCR.bit.TSS = 1u;
+    CpuTimer0Regs.PRD.all = 0xFFFFFFFFUL;
+    CpuTimer0Regs.TPR.all = 0u;
+    CpuTimer0Regs.TPRH.all = 0u;
+    CpuTimer0Regs.TCR.bit.TRB = 1u;
+    CpuTimer0Regs.TCR.bit.TSS = 0u;
+    while ((0xFFFFFFFFUL - CpuTimer0Regs.TIM.all) < ticks) {
+    }
+    CpuTimer0Regs.TCR.bit.TSS = 1u;
+}
+
+void amb_hal_init_adc(void)
+{
+    EALLOW;
+    SysCtrlRegs.PCLKCR0.bit.ADCENCLK = 1u;
+    ADC_cal(); /* needed when the boot ROM was bypassed (debugger load); harmless otherwise */
+    EDIS;
+    AdcRegs.ADCTRL3.all = 0x00E0u; /* ADCBGRFDN = 11, ADCPWDN = 1: bandgap, reference, core on */
+    amb_hal_delay_us(AMB_HAL_ADC_POWERUP_US);
+    AdcRegs.ADCTRL1.bit.ACQ_PS = 1u;    /* sample window 2 ADCCLK = 80 ns */
+    AdcRegs.ADCTRL1.bit.CPS = 0u;       /* ADCCLK = HSPCLK / (ADCCLKPS * 2) / 1 */
+    AdcRegs.ADCTRL1.bit.CONT_RUN = 0u;  /* start-stop: one sequence per SOCA */
+    AdcRegs.ADCTRL1.bit.SEQ_CASC = 1u;  /* cascaded sequencer */
+    AdcRegs.ADCTRL3.bit.ADCCLKPS = 0u;  /* ADCCLK = HSPCLK = 25 MHz (HISPCP = 3), the maximum */
+    AdcRegs.ADCTRL3.bit.SMODE_SEL = 1u; /* simultaneous: ADCINAn and ADCINBn at one instant */
+    AdcRegs.ADCMAXCONV.all = 0x0003u;   /* 4 pairs: RESULT(2n) = ADCINAn, RESULT(2n+1) = ADCINBn */
+    AdcRegs.ADCCHSELSEQ1.bit.CONV00 = 0u;
+    AdcRegs.ADCCHSELSEQ1.bit.CONV01 = 1u;
+    AdcRegs.ADCCHSELSEQ1.bit.CONV02 = 2u;
+    AdcRegs.ADCCHSELSEQ1.bit.CONV03 = 3u;
+    AdcRegs.ADCTRL2.bit.EPWM_SOCA_SEQ1 = 1u; /* ePWM SOCA starts the sequence */
+    AdcRegs.ADCTRL2.bit.INT_MOD_SEQ1 = 0u;   /* interrupt at every end of sequence */
+    AdcRegs.ADCTRL2.bit.INT_ENA_SEQ1 = 1u;
+}
+
+/* One reference PWM: up-down count, synchronised to ePWM1, A and B high while CTR < CMP. */
+static void amb_hal_init_ref_pwm(volatile struct EPWM_REGS *p)
+{
+    p->TBPRD = AMB_BOARD_REF_TBPRD;
+    p->TBPHS.half.TBPHS = 0u;
+    p->TBCTR = 0u;
+    p->TBCTL.bit.CTRMODE = 2u;   /* up-down */
+    p->TBCTL.bit.PHSEN = 1u;     /* load TBPHS at ePWM1's sync: carriers in phase with Ts */
+    p->TBCTL.bit.PHSDIR = 1u;    /* count up after the sync */
+    p->TBCTL.bit.PRDLD = 0u;     /* TBPRD shadowed */
+    p->TBCTL.bit.SYNCOSEL = 0u;  /* pass EPWMxSYNCI on (ePWM2 -> ePWM3) */
+    p->TBCTL.bit.HSPCLKDIV = 0u; /* TBCLK = SYSCLKOUT */
+    p->TBCTL.bit.CLKDIV = 0u;
+    p->TBCTL.bit.FREE_SOFT = 2u; /* keep running when the debugger halts the CPU */
+    p->CMPCTL.bit.SHDWAMODE = 0u; /* CMPA, CMPB shadowed, loaded at CTR = 0 */
+    p->CMPCTL.bit.SHDWBMODE = 0u;
+    p->CMPCTL.bit.LOADAMODE = 0u;
+    p->CMPCTL.bit.LOADBMODE = 0u;
+    p->CMPA.half.CMPA = AMB_BOARD_REF_ZERO;
+    p->CMPB = AMB_BOARD_REF_ZERO;
+    p->AQCTLA.bit.CAU = AMB_HAL_AQ_CLEAR; /* duty = CMPA / TBPRD */
+    p->AQCTLA.bit.CAD = AMB_HAL_AQ_SET;
+    p->AQCTLB.bit.CBU = AMB_HAL_AQ_CLEAR; /* duty = CMPB / TBPRD */
+    p->AQCTLB.bit.CBD = AMB_HAL_AQ_SET;
+    p->DBCTL.bit.OUT_MODE = 0u; /* no dead band: A and B are independent references */
+}
+
+void amb_hal_init_pwm(void)
+{
+    EALLOW;
+    SysCtrlRegs.PCLKCR0.bit.TBCLKSYNC = 0u; /* time bases stopped while set up (SPRUG04A) */
+    SysCtrlRegs.PCLKCR1.bit.EPWM1ENCLK = 1u;
+    SysCtrlRegs.PCLKCR1.bit.EPWM2ENCLK = 1u;
+    SysCtrlRegs.PCLKCR1.bit.EPWM3ENCLK = 1u;
+    EDIS;
+    /* ePWM1: the sample clock. Up count, TBPRD + 1 = Ts * 150 MHz, SOCA at CTR = 0. */
+    EPwm1Regs.TBPRD = AMB_BOARD_ADC_TBPRD;
+    EPwm1Regs.TBPHS.half.TBPHS = 0u;
+    EPwm1Regs.TBCTR = 0u;
+    EPwm1Regs.TBCTL.bit.CTRMODE = 0u;   /* up */
+    EPwm1Regs.TBCTL.bit.PHSEN = 0u;     /* master */
+    EPwm1Regs.TBCTL.bit.PRDLD = 0u;
+    EPwm1Regs.TBCTL.bit.SYNCOSEL = 1u;  /* sync out at CTR = 0, to ePWM2 and ePWM3 */
+    EPwm1Regs.TBCTL.bit.HSPCLKDIV = 0u;
+    EPwm1Regs.TBCTL.bit.CLKDIV = 0u;
+    EPwm1Regs.TBCTL.bit.FREE_SOFT = 2u;
+    EPwm1Regs.ETSEL.bit.SOCASEL = 1u;   /* SOCA at CTR = 0 */
+    EPwm1Regs.ETPS.bit.SOCAPRD = 1u;    /* on every event */
+    EPwm1Regs.ETSEL.bit.SOCAEN = 1u;
+    amb_hal_init_ref_pwm(&EPwm2Regs);
+    amb_hal_init_ref_pwm(&EPwm3Regs);
+    EALLOW;
+    SysCtrlRegs.PCLKCR0.bit.TBCLKSYNC = 1u; /* all time bases start on the same clock edge */
+    EDIS;
+}
+
+/* --- the control ISR's register access -------------------------------------------------- */
+
+void amb_hal_read_adc(uint16_t pos_code[4], uint16_t cur_code[4])
+{
+    /* the mirror registers hold the results right-justified, 0..4095 (SPRU812A, 0x0B00) */
+    pos_code[0] = AdcMirror.ADCRESULT0;
+    cur_code[0] = AdcMirror.ADCRESULT1;
+    pos_code[1] = AdcMirror.ADCRESULT2;
+    cur_code[1] = AdcMirror.ADCRESULT3;
+    pos_code[2] = AdcMirror.ADCRESULT4;
+    cur_code[2] = AdcMirror.ADCRESULT5;
+    pos_code[3] = AdcMirror.ADCRESULT6;
+    cur_code[3] = AdcMirror.ADCRESULT7;
+}
+
+uint16_t amb_hal_amp_fault(void)
+{
+    const uint32_t dat = GpioDataRegs.GPADAT.all;
+    const uint16_t a = ((dat & AMB_HAL_GPIO_FAULT_A) == 0UL) ? 1u : 0u;
+    const uint16_t b = ((dat & AMB_HAL_GPIO_FAULT_B) == 0UL) ? 2u : 0u;
+    return (uint16_t)(a | b);
+}
+
+void amb_hal_write_refs(const uint16_t cmp[4])
+{
+    EPwm2Regs.CMPA.half.CMPA = cmp[0]; /* i_xA; the shadow loads at the next CTR = 0 */
+    EPwm2Regs.CMPB = cmp[1];           /* i_xB */
+    EPwm3Regs.CMPA.half.CMPA = cmp[2]; /* i_yA */
+    EPwm3Regs.CMPB = cmp[3];           /* i_yB */
+}
+
+void amb_hal_refs_zero(void)
+{
+    static const uint16_t zero[4] = {AMB_BOARD_REF_ZERO, AMB_BOARD_REF_ZERO, AMB_BOARD_REF_ZERO,
+                                     AMB_BOARD_REF_ZERO};
+    amb_hal_write_refs(zero);
+}
+
+void amb_hal_test_pin(uint16_t on)
+{
+    if (on != 0u) {
+        GpioDataRegs.GPBSET.bit.GPIO34 = 1u;
+    } else {
+        GpioDataRegs.GPBCLEAR.bit.GPIO34 = 1u;
+    }
+}
+
+uint16_t amb_hal_isr_clocks(void)
+{
+    return EPwm1Regs.TBCTR; /* SYSCLKOUT since the SOCA at CTR = 0 */
+}
+
+uint16_t amb_hal_soc_seen(void)
+{
+    /* ETFLG.SOCA latches every SOCA: set again means the next conversion has started */
+    const uint16_t seen = EPwm1Regs.ETFLG.bit.SOCA;
+    EPwm1Regs.ETCLR.bit.SOCA = 1u;
+    return seen;
+}
+
+void amb_hal_adc_done(void)
+{
+    AdcRegs.ADCTRL2.bit.RST_SEQ1 = 1u;      /* back to CONV00 for the next SOCA */
+    AdcRegs.ADCST.bit.INT_SEQ1_CLR = 1u;    /* clear INT_SEQ1 */
+    PieCtrlRegs.PIEACK.all = PIEACK_GROUP1; /* accept the next group 1 interrupt */
+}
+
+void amb_hal_wd_enable(void)
+{
+    EALLOW;
+    SysCtrlRegs.WDCR = AMB_HAL_WDCR_ON;
+    EDIS;
+}
+
+void amb_hal_wd_key_55(void)
+{
+    EALLOW;
+    SysCtrlRegs.WDKEY = AMB_HAL_WDKEY_1;
+    EDIS;
+}
+
+void amb_hal_wd_key_aa(void)
+{
+    EALLOW;
+    SysCtrlRegs.WDKEY = AMB_HAL_WDKEY_2;
+    EDIS;
+}

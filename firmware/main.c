@@ -1,0 +1,206 @@
+/*
+ * main.c - start-up of the AMB firmware shell (TMS320F28335, boot to flash)
+ *
+ * Hand-written, the same for every design. The order follows TI's F2833x start-up
+ * (SPRUFB0; C2000Ware InitSysCtrl / InitFlash / InitPieCtrl), written out here:
+ *   1. watchdog off, PLL to 150 MHz (30 MHz crystal, PLLCR = 10, DIVSEL = /2), peripheral
+ *      clocks;
+ *   2. copy the "ramfuncs" section (control ISR, amb_step and its callees, the flash set-up)
+ *      from flash to RAM L0/L1, then set the flash wait states from RAM;
+ *   3. PIE: everything off, every CPU trap and group 1 vector to amb_trap_isr, ADCINT to the
+ *      control ISR;
+ *   4. GPIO, SCI-B (speed), ADC, ePWM1 (10 kHz SOCA) and ePWM2/3 (references at 0 A);
+ *   5. amb_init, watchdog on, interrupts on; the background loop polls the speed link and
+ *      writes the first watchdog key.
+ */
+#include <stddef.h>
+#include <string.h>
+
+#include "amb_hal.h"
+#include "amb_speed.h"
+
+/* PLL (SPRUFB0, PLLCR / PLLSTS): SYSCLKOUT = OSCCLK * DIV / 2 = 30 MHz * 10 / 2 = 150 MHz. */
+#define AMB_PLLCR_DIV 10u
+#define AMB_PLLSTS_DIVSEL_2 2u
+/* Watchdog off (WDDIS = 1, WDCHK = 101); WDFLAG (bit 7) is cleared by writing 1. */
+#define AMB_WDCR_OFF 0x0068u
+#define AMB_WDCR_WDFLAG 0x0080u
+/* Flash and OTP wait states at 150 MHz (SPRS439, flash timing: paged 5, random 5, OTP 8). */
+#define AMB_FLASH_PAGEWAIT 5u
+#define AMB_FLASH_RANDWAIT 5u
+#define AMB_FLASH_OTPWAIT 8u
+#define AMB_FLASH_STANDBY_WAIT 0x01FFu
+#define AMB_FLASH_ACTIVE_WAIT 0x01FFu
+
+/* Linker symbols of the ramfuncs section (F28335_amb.cmd). */
+extern uint16_t RamfuncsLoadStart;
+extern uint16_t RamfuncsLoadSize;
+extern uint16_t RamfuncsRunStart;
+
+#ifdef __TMS320C28XX__
+#pragma CODE_SECTION(amb_flash_init, "ramfuncs")
+#endif
+
+static void amb_flash_init(void);
+interrupt void amb_trap_isr(void);
+
+/* A trap or an interrupt that must not happen: references to 0 A (the rotor lands on its
+ * touchdown bearings), stop for the debugger, and let the watchdog reset the device. */
+interrupt void amb_trap_isr(void)
+{
+    amb_hal_refs_zero();
+    ESTOP0;
+    for (;;) {
+    }
+}
+
+static void amb_pll_init(void)
+{
+    if (SysCtrlRegs.PLLSTS.bit.MCLKSTS != 0u) {
+        /* the oscillator failed and the device runs in limp mode: do not start */
+        ESTOP0;
+        for (;;) {
+        }
+    }
+    if (SysCtrlRegs.PLLSTS.bit.DIVSEL != 0u) { /* DIVSEL must be /4 while PLLCR changes */
+        EALLOW;
+        SysCtrlRegs.PLLSTS.bit.DIVSEL = 0u;
+        EDIS;
+    }
+    if (SysCtrlRegs.PLLCR.bit.DIV != AMB_PLLCR_DIV) {
+        EALLOW;
+        SysCtrlRegs.PLLSTS.bit.MCLKOFF = 1u; /* no missing-clock detection while it locks */
+        SysCtrlRegs.PLLCR.bit.DIV = AMB_PLLCR_DIV;
+        EDIS;
+        while (SysCtrlRegs.PLLSTS.bit.PLLLOCKS != 1u) { /* the watchdog is off */
+        }
+        EALLOW;
+        SysCtrlRegs.PLLSTS.bit.MCLKOFF = 0u;
+        EDIS;
+    }
+    EALLOW;
+    SysCtrlRegs.PLLSTS.bit.DIVSEL = AMB_PLLSTS_DIVSEL_2;
+    EDIS;
+}
+
+static void amb_sys_init(void)
+{
+    amb_fw_status_reset(); /* the COFF ABI does not zero .ebss at start-up (SPRU514) */
+    amb_fw_status.watchdog_reset = ((SysCtrlRegs.WDCR & AMB_WDCR_WDFLAG) != 0u) ? 1u : 0u;
+    EALLOW;
+    SysCtrlRegs.WDCR = (uint16_t)(AMB_WDCR_OFF | AMB_WDCR_WDFLAG);
+    EDIS;
+    amb_pll_init();
+    EALLOW;
+    SysCtrlRegs.HISPCP.all = 0x0003u; /* HSPCLK = SYSCLKOUT / 6 = 25 MHz (ADC) */
+    SysCtrlRegs.LOSPCP.all = 0x0002u; /* LSPCLK = SYSCLKOUT / 4 = 37.5 MHz (SCI) */
+    SysCtrlRegs.PCLKCR3.bit.CPUTIMER0ENCLK = 1u;
+    SysCtrlRegs.PCLKCR3.bit.GPIOINENCLK = 1u;
+    EDIS;
+}
+
+/* Runs from RAM: the flash must not be read while its wait states change. */
+static void amb_flash_init(void)
+{
+    EALLOW;
+    FlashRegs.FBANKWAIT.bit.PAGEWAIT = AMB_FLASH_PAGEWAIT;
+    FlashRegs.FBANKWAIT.bit.RANDWAIT = AMB_FLASH_RANDWAIT;
+    FlashRegs.FOTPWAIT.bit.OTPWAIT = AMB_FLASH_OTPWAIT;
+    FlashRegs.FSTDBYWAIT.bit.STDBYWAIT = AMB_FLASH_STANDBY_WAIT;
+    FlashRegs.FACTIVEWAIT.bit.ACTIVEWAIT = AMB_FLASH_ACTIVE_WAIT;
+    FlashRegs.FOPT.bit.ENPIPE = 1u; /* flash pipeline (prefetch) on */
+    EDIS;
+    /* let the write pipeline drain before code runs from flash again (TI InitFlash) */
+    __asm(" RPT #7 || NOP");
+}
+
+static void amb_pie_init(void)
+{
+    DINT;
+    PieCtrlRegs.PIECTRL.bit.ENPIE = 0u;
+    PieCtrlRegs.PIEIER1.all = 0u;
+    PieCtrlRegs.PIEIER2.all = 0u;
+    PieCtrlRegs.PIEIER3.all = 0u;
+    PieCtrlRegs.PIEIER4.all = 0u;
+    PieCtrlRegs.PIEIER5.all = 0u;
+    PieCtrlRegs.PIEIER6.all = 0u;
+    PieCtrlRegs.PIEIER7.all = 0u;
+    PieCtrlRegs.PIEIER8.all = 0u;
+    PieCtrlRegs.PIEIER9.all = 0u;
+    PieCtrlRegs.PIEIER10.all = 0u;
+    PieCtrlRegs.PIEIER11.all = 0u;
+    PieCtrlRegs.PIEIER12.all = 0u;
+    PieCtrlRegs.PIEIFR1.all = 0u;
+    PieCtrlRegs.PIEIFR2.all = 0u;
+    PieCtrlRegs.PIEIFR3.all = 0u;
+    PieCtrlRegs.PIEIFR4.all = 0u;
+    PieCtrlRegs.PIEIFR5.all = 0u;
+    PieCtrlRegs.PIEIFR6.all = 0u;
+    PieCtrlRegs.PIEIFR7.all = 0u;
+    PieCtrlRegs.PIEIFR8.all = 0u;
+    PieCtrlRegs.PIEIFR9.all = 0u;
+    PieCtrlRegs.PIEIFR10.all = 0u;
+    PieCtrlRegs.PIEIFR11.all = 0u;
+    PieCtrlRegs.PIEIFR12.all = 0u;
+    IER = 0x0000u;
+    IFR = 0x0000u;
+
+    EALLOW; /* the PIE vector table is EALLOW-protected */
+    PieVectTable.XINT13 = &amb_trap_isr;
+    PieVectTable.TINT2 = &amb_trap_isr;
+    PieVectTable.DATALOG = &amb_trap_isr;
+    PieVectTable.RTOSINT = &amb_trap_isr;
+    PieVectTable.EMUINT = &amb_trap_isr;
+    PieVectTable.XNMI = &amb_trap_isr;
+    PieVectTable.ILLEGAL = &amb_trap_isr;
+    PieVectTable.USER1 = &amb_trap_isr;
+    PieVectTable.USER2 = &amb_trap_isr;
+    PieVectTable.USER3 = &amb_trap_isr;
+    PieVectTable.USER4 = &amb_trap_isr;
+    PieVectTable.USER5 = &amb_trap_isr;
+    PieVectTable.USER6 = &amb_trap_isr;
+    PieVectTable.USER7 = &amb_trap_isr;
+    PieVectTable.USER8 = &amb_trap_isr;
+    PieVectTable.USER9 = &amb_trap_isr;
+    PieVectTable.USER10 = &amb_trap_isr;
+    PieVectTable.USER11 = &amb_trap_isr;
+    PieVectTable.USER12 = &amb_trap_isr;
+    PieVectTable.SEQ1INT = &amb_trap_isr;
+    PieVectTable.SEQ2INT = &amb_trap_isr;
+    PieVectTable.XINT1 = &amb_trap_isr;
+    PieVectTable.XINT2 = &amb_trap_isr;
+    PieVectTable.ADCINT = &amb_adc_isr; /* INT1.6: end of the SEQ1 conversion sequence */
+    PieVectTable.TINT0 = &amb_trap_isr;
+    PieVectTable.WAKEINT = &amb_trap_isr;
+    EDIS;
+    PieCtrlRegs.PIECTRL.bit.ENPIE = 1u;
+}
+
+void main(void)
+{
+    amb_sys_init();
+
+    /* ramfuncs: LOAD in flash, RUN in L0/L1 (F28335_amb.cmd). The size is a linker symbol
+     * whose address is the value (LOAD_SIZE), in 16-bit words = C28x chars; reading it needs
+     * the pointer-to-integer cast (MISRA C:2012 11.4, advisory: TI's documented idiom). */
+    (void)memcpy(&RamfuncsRunStart, &RamfuncsLoadStart, (size_t)&RamfuncsLoadSize);
+    amb_flash_init();
+
+    amb_pie_init();
+    amb_hal_init_gpio();
+    amb_speed_init();
+    amb_hal_init_adc();
+    amb_hal_init_pwm(); /* references at 0 A from here on */
+    amb_init();
+
+    PieCtrlRegs.PIEIER1.bit.INTx6 = 1u; /* ADCINT */
+    IER |= M_INT1;
+    amb_hal_wd_enable();
+    EINT;
+    ERTM;
+
+    for (;;) {
+        amb_hal_wd_key_55(); /* first half of the key; the control ISR writes 0xAA */
+        amb_speed_poll();
+    }
+}

@@ -1,0 +1,220 @@
+"""The design report (issue 5): built for the default and for the refused isotropic Table I rotor.
+
+Both reports use a coarse frequency grid (:data:`COARSE`, a parameter, not the product default);
+the CLI test runs the product's defaults once on the refused configuration.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import re
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from matplotlib import image as mpimg
+
+from amb_codegen import config, pipeline, report, touchdown
+from amb_codegen.cli import main
+from amb_codegen.errors import DesignRejected
+from amb_codegen.files import write_tree
+from amb_codegen.report import sensitivity as sens
+from amb_codegen.report.data import Options
+
+from .helpers import TABLE_I
+
+#: Coarse numerics for the tests: 150 log points (5.6 % apart) and one refinement pass.
+COARSE = Options(freq_points=150, refine_passes=1)
+#: The figures every report has (besides the time responses).
+FIGURES = (
+    "campbell.png",
+    "root_locus_fault_A.png",
+    "root_locus_fault_B.png",
+    "root_locus_normal.png",
+    "sensitivity_functions.png",
+    "sensitivity_peaks.png",
+)
+#: A figure is "non-empty" if this share of its pixels is not background white (axes, text and
+#: data of the sparsest figure cover ~10 %).
+INK_MIN = 0.02
+#: Smallest plausible figure size [pixels].
+MIN_PIXELS = 400
+
+
+@pytest.fixture(scope="module")
+def default_report() -> report.Report:
+    return report.build_report(config.load(None), COARSE)
+
+
+@pytest.fixture(scope="module")
+def refused_report() -> report.Report:
+    return report.build_report(config.parse(TABLE_I, "table_i.toml"), COARSE)
+
+
+@pytest.fixture(scope="module", params=["default", "refused"])
+def any_report(
+    request: pytest.FixtureRequest, default_report: report.Report, refused_report: report.Report
+) -> report.Report:
+    return default_report if request.param == "default" else refused_report
+
+
+class References(HTMLParser):
+    """Every ``src``/``href`` and every ``id`` of a page."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.refs: list[tuple[str, str, str]] = []
+        self.ids: set[str] = set()
+        self.duplicate_ids: list[str] = []
+        self.tags: list[str] = []
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        self.tags.append(tag)
+        for name, value in attrs:
+            if name == "id" and value:
+                if value in self.ids:
+                    self.duplicate_ids.append(value)
+                self.ids.add(value)
+            if name in ("src", "href") and value is not None:
+                self.refs.append((tag, name, value))
+
+
+def check_png(data: bytes, what: str) -> None:
+    """A decodable PNG of plausible size with something drawn on it."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", what
+    img = mpimg.imread(io.BytesIO(data), format="png")
+    assert img.ndim == 3 and min(img.shape[:2]) >= MIN_PIXELS, (what, img.shape)
+    ink = np.any(img[..., :3] < 0.95, axis=2).mean()
+    assert ink >= INK_MIN, (what, ink)
+
+
+def test_report_files(any_report: report.Report) -> None:
+    files = any_report.files
+    assert {"report.html", "report.md", *FIGURES} <= set(files)
+    assert {f"gains_{m}.csv" for m in ("normal", "fault_A", "fault_B")} <= set(files)
+    assert "response_disturbance.png" in files
+
+
+def test_every_plot_is_a_valid_nonempty_image(any_report: report.Report) -> None:
+    pngs = [n for n in any_report.files if n.endswith(".png")]
+    assert len(pngs) >= len(FIGURES) + 1
+    for name in pngs:
+        check_png(any_report.files[name], name)
+
+
+def test_html_is_self_contained_without_broken_references(any_report: report.Report) -> None:
+    page = any_report.files["report.html"].decode()
+    parser = References()
+    parser.feed(page)
+    images = 0
+    for tag, attr, value in parser.refs:
+        if value.startswith("data:"):
+            head, _, payload = value.partition(",")
+            assert head == "data:image/png;base64", head
+            check_png(base64.b64decode(payload, validate=True), f"<{tag} {attr}>")
+            images += 1
+        elif value.startswith("#"):
+            assert value[1:] in parser.ids, value
+        else:
+            assert "://" not in value and not value.startswith("/"), value
+            assert value in any_report.files, value
+    assert images == sum(n.endswith(".png") for n in any_report.files)
+    assert "script" not in parser.tags and "link" not in parser.tags
+    assert not parser.duplicate_ids
+
+
+def test_markdown_links_exist(any_report: report.Report) -> None:
+    md = any_report.files["report.md"].decode()
+    links = re.findall(r"\]\(([^)]+)\)", md)
+    assert links
+    for link in links:
+        assert link in any_report.files, link
+    for name in any_report.files:
+        if name.endswith(".png"):
+            assert f"]({name})" in md, name
+
+
+def test_default_report_passes_with_zones(default_report: report.Report) -> None:
+    d = default_report.data
+    assert d.accepted and d.gains_quantized
+    html = default_report.files["report.html"].decode()
+    assert "PASS: amb-codegen build accepts" in html
+    for m in d.modes.values():
+        sv = m.sensitivity
+        assert not sv.unstable_bands
+        assert np.all(np.isfinite(sv.peak))
+        assert sv.zone in sens.ZONES
+        for p in m.sensitivity.worst:
+            assert p.value == pytest.approx(np.nanmax(sv.peak[:, sv.axes.index(p.axis)]))
+            assert p.zone == sens.iso_zone(p.value)
+            assert f"<td>{p.value:.3f}</td>" in html
+
+
+def test_default_report_responses(default_report: report.Report) -> None:
+    """The C in the loop: the step stays inside the clearance, the fault is found in time."""
+    d = default_report.data
+    runs = {r.key: r for r in d.responses}
+    step = runs["disturbance"].result
+    assert step is not None and not step.touched_down
+    fault = runs["fault_A"]
+    assert fault.result is not None and not fault.result.touched_down
+    assert fault.residual_t is not None and fault.declared_t is not None
+    budget = touchdown.timing(d.cfg).detection_time_s
+    # the failure precedes the first residual sample by up to one period (touchdown.Timing)
+    assert fault.declared_t - fault.residual_t + d.cfg.Ts <= budget + 1e-12
+    assert "response_fault_A.png" in default_report.files
+
+
+def test_refused_report_shows_why(refused_report: report.Report) -> None:
+    d = refused_report.data
+    assert not d.accepted
+    with pytest.raises(DesignRejected) as exc:
+        pipeline.build(d.cfg)
+    assert d.rejection == str(exc.value)
+    fa = d.modes["fault_A"]
+    assert not fa.verification.passed and fa.verification.bands
+    (u,) = fa.unreachable
+    html = refused_report.files["report.html"].decode()
+    assert "REFUSED: amb-codegen build refuses" in html
+    lo, hi = fa.verification.bands[0]
+    assert f"fault_A at {lo:.1f}-{hi:.1f} rad/s" in html
+    for text in (f"{u.speed_rad_s:.2f}", f"{u.mode_rad_s:.2f}", u.cause, u.remedy):
+        assert text.replace("'", "&#x27;") in html
+    # the loop goes unstable inside the refused band: no sensitivity there, marked
+    assert fa.sensitivity.unstable_bands
+    for a, b in fa.sensitivity.unstable_bands:
+        assert lo - 1e-9 <= a <= b <= hi + 1e-9
+    assert np.isnan(fa.sensitivity.peak[~fa.sensitivity.stable]).all()
+    # the fault-A run goes through the refused mode: skipped with the reason, no figure
+    runs = {r.key: r for r in d.responses}
+    assert runs["fault_A"].result is None and "fault_A is refused" in runs["fault_A"].skipped
+    assert "response_fault_A.png" not in refused_report.files
+    assert runs["disturbance"].result is not None
+    assert d.modes["normal"].verification.passed and d.modes["fault_B"].verification.passed
+
+
+def test_cli_report_of_a_refused_design(tmp_path: Path) -> None:
+    """Exit 0 with the report written and the verdict printed (product numerics)."""
+    cfg_file = tmp_path / "table_i.toml"
+    cfg_file.write_text(TABLE_I, encoding="utf-8")
+    out = tmp_path / "rep"
+    res = CliRunner().invoke(main, ["report", str(cfg_file), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "verdict: REFUSED" in res.output
+    assert "fault_A" in res.output and "REFUSED" in res.output
+    assert (out / "report.html").is_file() and (out / "report.md").is_file()
+    for name in FIGURES:
+        check_png((out / name).read_bytes(), name)
+
+
+def test_cli_report_leaves_output_on_config_error(tmp_path: Path) -> None:
+    out = tmp_path / "rep"
+    write_tree(out, {"keep.txt": b"old"})
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[rotor]\nmass = -1\n", encoding="utf-8")
+    res = CliRunner().invoke(main, ["report", str(bad), "-o", str(out)])
+    assert res.exit_code == 2
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
