@@ -25,6 +25,19 @@ CONFIG_ARG = click.argument(
 )
 
 
+def output_option(default: str) -> Callable[[F], F]:
+    """The ``-o/--output DIR`` option of the commands that write a folder."""
+    return click.option(
+        "-o",
+        "--output",
+        "out_dir",
+        default=default,
+        show_default=True,
+        type=click.Path(file_okay=False),
+        help="Output folder (replaced atomically).",
+    )
+
+
 def _errors(fn: F) -> F:
     """Turn the project's exceptions into one ``error:`` line and their exit status."""
 
@@ -95,15 +108,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
 
 @main.command("build")
 @CONFIG_ARG
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    default="build/amb",
-    show_default=True,
-    type=click.Path(file_okay=False),
-    help="Output folder (replaced atomically).",
-)
+@output_option("build/amb")
 @_errors
 def build_cmd(config_file: str | None, out_dir: str) -> None:
     """Design, verify and write the controller sources to the output folder."""
@@ -133,15 +138,7 @@ def init_cmd(file: str | None, force: bool) -> None:
 
 @main.command("report")
 @CONFIG_ARG
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    default="build/report",
-    show_default=True,
-    type=click.Path(file_okay=False),
-    help="Output folder (replaced atomically).",
-)
+@output_option("build/report")
 @_errors
 def report_cmd(config_file: str | None, out_dir: str) -> None:
     """Write the design report: root loci, Campbell diagram, ISO 14839-3 sensitivity, time
