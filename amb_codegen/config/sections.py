@@ -1,0 +1,143 @@
+"""The frozen configuration dataclasses: one per TOML section, and :class:`Config` with its digest.
+
+Values only; reading, validating and building them is :mod:`amb_codegen.config.load`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+
+#: The file name reported for the embedded default configuration.
+DEFAULT_NAME = "<default>"
+
+
+@dataclass(frozen=True)
+class Rotor:
+    """Rigid-rotor inertia data: mass [kg], polar and equatorial moments [kg m^2]."""
+
+    mass: float
+    Ip: float
+    Ie: float
+
+
+@dataclass(frozen=True)
+class Bearing:
+    """One radial actuator: axial position [m], k_i [N/A], k_x per direction (x, y) [N/m]."""
+
+    position: float
+    ki: float
+    kx: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class ScheduleConfig:
+    """Gain-table grid and the scheduler's semantics."""
+
+    points: int
+    method: str
+    hysteresis: float
+    update_divider: int
+
+
+@dataclass(frozen=True)
+class FaultDesign:
+    """LQR weights of the fault modes (paper eq. 47): Q, R diagonals and the radius r."""
+
+    q: tuple[float, ...]
+    r: tuple[float, float]
+    radius: float
+
+
+@dataclass(frozen=True)
+class NormalDesign:
+    """Per-axis LQR of the decoupled normal mode and the gyroscopic factor C_att."""
+
+    natural_frequency_hz: float
+    integral_frequency_hz: float
+    c_att: float
+
+
+@dataclass(frozen=True)
+class VerifyConfig:
+    """Margins the implemented closed loop must meet on the fine speed grid."""
+
+    grid_factor: int
+    decay_rate_min: float
+    damping_min: float
+    delay_periods: int
+
+
+@dataclass(frozen=True)
+class LimitsConfig:
+    """Declared signal ranges: inputs are clamped to them, outputs saturated at them."""
+
+    current_max: float
+    sensor_range: float
+    current_sensor_range: float
+    integrator_max: float
+
+
+@dataclass(frozen=True)
+class FaultConfig:
+    """Fault detection by amplifier flag and current residual, and the touchdown geometry."""
+
+    residual_threshold: float
+    residual_periods: int
+    touchdown_clearance: float
+    initial_offset: float
+    transfer_time: float
+
+
+@dataclass(frozen=True)
+class BoardConfig:
+    """The F28335 board around the controller, for the firmware shell (``amb_board.h``).
+
+    ADC channel ``k`` of positions (ADCINA0..3) and currents (ADCINB0..3) reads
+    ``value = (code - zero[k]) * gain[k]`` for a 12-bit code; the order is the contract's
+    (``x_seA, x_seB, y_seA, y_seB`` and ``i_xA, i_xB, i_yA, i_yB``). The current references go
+    out as PWM duty: 50 % is 0 A, 0 % and 100 % are -/+ ``reference_full_scale``.
+    """
+
+    position_gain: tuple[float, float, float, float]
+    position_zero: tuple[float, float, float, float]
+    current_gain: tuple[float, float, float, float]
+    current_zero: tuple[float, float, float, float]
+    reference_full_scale: float
+    reference_pwm_frequency: float
+    speed_baud: int
+    speed_timeout: float
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole validated configuration.
+
+    ``source`` is the file name used in messages; ``digest`` is the SHA-256 of the canonical
+    values (not of the text), so comments and key order do not change generated output.
+    """
+
+    rotor: Rotor
+    bearing_a: Bearing
+    bearing_b: Bearing
+    sensor_a: float
+    sensor_b: float
+    speed_max: float
+    Ts: float
+    schedule: ScheduleConfig
+    fault_design: FaultDesign
+    normal_design: NormalDesign
+    verify: VerifyConfig
+    limits: LimitsConfig
+    fault: FaultConfig
+    board: BoardConfig
+    source: str = DEFAULT_NAME
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 (hex) of the canonical JSON of every value except ``source``."""
+        values = asdict(self)
+        values.pop("source")
+        canon = json.dumps(values, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(canon.encode()).hexdigest()

@@ -1,0 +1,85 @@
+"""Integer arithmetic and unit scales of the quantizer (the C: ``amb_fixed.h``).
+
+Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion: every
+physical-to-integer conversion and every integer primitive lives in it. This module holds the
+int32/uint16 and int64 accumulator limits, the unit scale of a gain, the primitives
+(:func:`asr`, :func:`rshr`, :func:`sat`, :func:`round_half_up`, :func:`raw_limit`) that the C
+helpers implement and :mod:`amb_codegen.intmodel` reuses, and the switchover transfer's decay
+(:func:`transfer_shift`, :func:`decay`).
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+from ..capi import CUR_PER_A, POS_PER_M
+
+UINT16_MAX = 2**16 - 1
+INT32_MIN = -(2**31)
+INT32_MAX = 2**31 - 1
+
+#: Largest fraction-bit count of a gain: a shift of up to 62 stays defined for int64.
+Q_CAP = 56
+#: Bound of each int64 dot product (and so of each term of the law's sum): three such terms
+#: plus the rounding halves stay below 2^62, so negating the sum cannot overflow either.
+ACC_TERM_MAX = 2**60
+#: Bound of every int64 sum of terms (law output, switchover transfer, integrator update).
+ACC_SUM_MAX = 2**62
+#: Fraction bits of the interpolation weight t in [0, 1].
+T_BITS = 16
+#: Conversion of a gain in A/m to output counts per input count (uA per nm).
+GAIN_PER_A_M = Fraction(CUR_PER_A, POS_PER_M)
+
+
+# ---------------------------------------------------------------------------------------------
+# Integer primitives (the C: amb_fixed.h)
+# ---------------------------------------------------------------------------------------------
+def asr(x: int, n: int) -> int:
+    """Arithmetic right shift (floor division by 2^n), as ``amb_asr64`` on gcc and cl2000."""
+    return x >> n
+
+
+def rshr(x: int, n: int) -> int:
+    """Right shift rounding half up: ``asr(x + 2^(n-1), n)``; ``n = 0`` is the identity."""
+    return x if n == 0 else (x + (1 << (n - 1))) >> n
+
+
+def sat(x: int, lim: int) -> int:
+    """``x`` saturated to ``[-lim, lim]``."""
+    return lim if x > lim else -lim if x < -lim else x
+
+
+def round_half_up(x: float | Fraction) -> int:
+    """Float -> int rounding used for every table entry: nearest, halves away from -inf."""
+    return math.floor(Fraction(x) + Fraction(1, 2))
+
+
+def raw_limit(value: float, per_unit: int) -> int:
+    """A declared range in raw counts: ``floor(value * per_unit)``, never wider than declared."""
+    return math.floor(Fraction(value) * per_unit)
+
+
+def describe_raw(raw: int, per_unit: int, unit: str) -> str:
+    """Physical value of ``raw`` counts (``per_unit`` counts per ``unit``), for a C comment."""
+    return f"{raw / per_unit:.9g} {unit}"
+
+
+#: Largest decay shift of the switchover transfer (time constant 2^15 periods).
+TRANSFER_SHIFT_MAX = 15
+
+
+def transfer_shift(tau: float, Ts: float) -> int:
+    """Shift n whose per-period decay ``x -= x / 2^n`` has time constant nearest ``tau``.
+
+    The decay factor is ``1 - 2^-n`` per period, a time constant of about ``Ts 2^n``; ``tau``
+    at or below one period gives n = 0 (the transfer acts in the switch period only).
+    """
+    if tau <= Ts:
+        return 0
+    return min(TRANSFER_SHIFT_MAX, round(math.log2(tau / Ts)))
+
+
+def decay(x: int, n: int) -> int:
+    """One period of the transfer's decay: ``x - rshr(x, n)``, and exactly 0 once |x| < 2^n."""
+    return 0 if -(1 << n) < x < (1 << n) else x - rshr(x, n)

@@ -1,0 +1,160 @@
+"""The firmware shell's numbers: ADC calibration, reference PWM, ePWM and SCI periods.
+
+Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion. From
+``[board]`` and ``sampling.Ts`` it computes :class:`BoardConsts` (rendered into
+``amb_board.h`` by :mod:`amb_codegen.shell`): the integer :class:`Affine` maps from ADC codes to
+nm and uA and from a reference [uA] to a PWM compare count, and the F28335's clock dividers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+from ..capi import CUR_PER_A, POS_PER_M
+from ..config import Config
+from ..errors import ConfigError
+from .arith import ACC_SUM_MAX, INT32_MAX, UINT16_MAX, asr, round_half_up
+
+
+@dataclass(frozen=True)
+class Affine:
+    """``y = (x * gain[k] + offset[k]) >> shift`` (floor) per channel ``k``, in int64.
+
+    The integer form of ``y = round(x * slope[k] + intercept[k])`` for integer ``x`` with
+    ``|x| <= x_max``; ``shift`` is chosen for the most precision with ``|gain| < 2^30``.
+    """
+
+    gain: tuple[int, ...]
+    offset: tuple[int, ...]
+    shift: int
+
+    def apply(self, k: int, x: int) -> int:
+        """Channel ``k`` of ``x``, as the C computes it."""
+        return asr(x * self.gain[k] + self.offset[k], self.shift)
+
+
+@dataclass(frozen=True)
+class BoardConsts:
+    """The firmware shell's numbers (``amb_board.h``), from ``[board]`` and ``sampling.Ts``.
+
+    ``pos`` and ``cur`` map a 12-bit ADC code to nm and uA; ``ref`` maps a reference [uA] to the
+    compare count of the reference PWM (then clamped to ``[0, ref_tbprd]``). ``adc_tbprd``: the
+    ePWM1 period (up count) that starts the ADC every Ts; ``ref_tbprd``: the reference PWM's
+    period (up-down count); ``speed_brr``: SCI-B's baud register; ``speed_timeout``: periods.
+    """
+
+    pos: Affine
+    cur: Affine
+    ref: Affine
+    adc_tbprd: int
+    ref_tbprd: int
+    ref_amps_per_count: float
+    ref_frequency: float
+    speed_brr: int
+    speed_baud: float
+    speed_timeout: int
+
+
+#: SYSCLKOUT of the F28335: 30 MHz crystal, PLLCR = 10, DIVSEL = /2 (C28X.md; SPRUFB0).
+SYSCLK_HZ = 150_000_000
+#: LSPCLK with LOSPCP = 2 (SYSCLKOUT / 4), the clock of SCI-B.
+LSPCLK_HZ = SYSCLK_HZ // 4
+#: Codes of the 12-bit ADC.
+ADC_CODES = 4096
+#: Largest ePWM TBPRD (16 bit) and the coarsest reference PWM accepted (counts per period).
+TBPRD_MAX = 65535
+REF_TBPRD_MIN = 50
+#: Largest relative error of the SCI baud rate (a UART frame tolerates about 4 %).
+BAUD_ERROR_MAX = 0.02
+
+
+def affine(
+    slope: tuple[float, ...], intercept: tuple[float, ...], x_max: int, shift_max: int = 40
+) -> Affine:
+    """:class:`Affine` form of ``round(x * slope + intercept)`` with |gain| < 2^30."""
+    peak = max(abs(Fraction(v)) for v in slope)
+    shift = shift_max
+    while shift > 0 and round_half_up(peak * 2**shift) >= 2**30:
+        shift -= 1
+    gain = tuple(round_half_up(Fraction(v) * 2**shift) for v in slope)
+    offset = tuple(round_half_up((Fraction(b) + Fraction(1, 2)) * 2**shift) for b in intercept)
+    # |x * gain + offset| < 2^62 and the result fits int32 (checked by the caller's bounds)
+    assert all(abs(x_max * g) + abs(o) < ACC_SUM_MAX for g, o in zip(gain, offset, strict=True))
+    return Affine(gain, offset, shift)
+
+
+def _affine_max(a: Affine, x_lo: int, x_hi: int) -> int:
+    """Largest ``|a.apply(k, x)|`` over every channel and ``x`` in ``[x_lo, x_hi]``."""
+    return max(abs(a.apply(k, x)) for k in range(len(a.gain)) for x in (x_lo, x_hi))
+
+
+def board(cfg: Config) -> BoardConsts:
+    """The shell's numbers for ``cfg``.
+
+    Raises
+    ------
+    ConfigError
+        ``sampling.Ts`` is not a whole number of SYSCLKOUT periods that one ePWM period can
+        hold, or a ``[board]`` rate cannot be produced from the F28335's clocks.
+    """
+    b, name = cfg.board, cfg.source
+    ticks = Fraction(cfg.Ts) * SYSCLK_HZ
+    if abs(ticks - round(ticks)) > Fraction(1, 1000) or not 2 <= round(ticks) <= TBPRD_MAX + 1:
+        raise ConfigError(
+            name,
+            "sampling.Ts",
+            f"must be a whole number of 150 MHz ePWM clocks up to {TBPRD_MAX + 1} "
+            f"(the firmware's ADC trigger), got {cfg.Ts:g} s = {float(ticks):g} clocks",
+        )
+    ref_tbprd = round(SYSCLK_HZ / (2.0 * b.reference_pwm_frequency))
+    if not REF_TBPRD_MIN <= ref_tbprd <= TBPRD_MAX:
+        raise ConfigError(
+            name, "board.reference_pwm_frequency", f"gives TBPRD {ref_tbprd} (needs 50..65535)"
+        )
+    brr = round(LSPCLK_HZ / (8.0 * b.speed_baud)) - 1
+    baud = LSPCLK_HZ / (8.0 * (brr + 1)) if brr >= 1 else 0.0
+    if brr < 1 or brr > TBPRD_MAX or abs(baud / b.speed_baud - 1.0) > BAUD_ERROR_MAX:
+        raise ConfigError(
+            name,
+            "board.speed_baud",
+            f"{b.speed_baud} baud cannot be made from LSPCLK = 37.5 MHz within 2 %",
+        )
+    timeout = math.ceil(b.speed_timeout / cfg.Ts - 1e-9)
+    if timeout > UINT16_MAX - 1:
+        raise ConfigError(name, "board.speed_timeout", f"is {timeout} periods (> 65534)")
+    pos_per = [Fraction(g) * POS_PER_M for g in b.position_gain]
+    cur_per = [Fraction(g) * CUR_PER_A for g in b.current_gain]
+    pos = affine(
+        tuple(float(g) for g in pos_per),
+        tuple(float(-z * g) for z, g in zip(b.position_zero, pos_per, strict=True)),
+        ADC_CODES - 1,
+    )
+    cur = affine(
+        tuple(float(g) for g in cur_per),
+        tuple(float(-z * g) for z, g in zip(b.current_zero, cur_per, strict=True)),
+        ADC_CODES - 1,
+    )
+    counts_per_ua = ref_tbprd / (2.0 * b.reference_full_scale * CUR_PER_A)
+    ref = affine((counts_per_ua,), (ref_tbprd / 2.0,), INT32_MAX)
+    for what, a in (("board.position_gain", pos), ("board.current_gain", cur)):
+        if _affine_max(a, 0, ADC_CODES - 1) > INT32_MAX:
+            raise ConfigError(name, what, "the converted ADC range does not fit an int32")
+    return BoardConsts(
+        pos=pos,
+        cur=cur,
+        ref=ref,
+        adc_tbprd=round(ticks) - 1,
+        ref_tbprd=ref_tbprd,
+        ref_amps_per_count=2.0 * b.reference_full_scale / ref_tbprd,
+        ref_frequency=SYSCLK_HZ / (2.0 * ref_tbprd),
+        speed_brr=brr,
+        speed_baud=baud,
+        speed_timeout=timeout,
+    )
+
+
+def board_refs(bc: BoardConsts, i_ref: tuple[int, ...]) -> tuple[int, ...]:
+    """The reference PWM's compare counts for ``i_ref`` [uA], as the shell computes them."""
+    return tuple(min(max(bc.ref.apply(0, i), 0), bc.ref_tbprd) for i in i_ref)

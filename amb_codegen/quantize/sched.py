@@ -1,0 +1,124 @@
+"""Scheduler thresholds in integers: :class:`schedule.Scheduler`'s rule at raw speeds.
+
+Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion. The
+thresholds (speeds in mrad/s) are found by bisection on the scheduler's own predicates, so the
+C's integer comparisons reproduce the floating-point scheduler exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..capi import OMEGA_PER_RAD_S
+from ..config import Config
+from ..errors import DesignRejected
+from ..schedule import Scheduler
+from .arith import ACC_SUM_MAX, INT32_MAX, T_BITS, round_half_up
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SchedTables:
+    """The scheduler in integers (speeds in mrad/s), exactly :class:`schedule.Scheduler`.
+
+    ``nearest``: index ``j`` is kept while ``hold_lo[j] <= w <= hold_hi[j]``, otherwise the new
+    index is the number of ``mid`` entries below ``w`` (``mid[j]`` is the largest speed whose
+    nearest index is ``j``; the last one is the top speed). ``interpolate``: the position on
+    the grid is ``x = rshr(w * recip, recip_shift)`` with :data:`T_BITS` fraction bits.
+    """
+
+    method: str
+    points: int
+    mid: tuple[int, ...]
+    hold_lo: tuple[int, ...]
+    hold_hi: tuple[int, ...]
+    recip: int
+    recip_shift: int
+
+    @property
+    def search_steps(self) -> int:
+        """Iterations of the binary search over ``mid`` (worst case)."""
+        return max(1, math.ceil(math.log2(self.points)))
+
+    @property
+    def words(self) -> int:
+        """16-bit words of the threshold tables."""
+        return 2 * (len(self.mid) + len(self.hold_lo) + len(self.hold_hi))
+
+
+# ---------------------------------------------------------------------------------------------
+# Scheduler thresholds
+# ---------------------------------------------------------------------------------------------
+def omega_phys(raw: int) -> float:
+    """Physical speed [rad/s] of a raw speed, the conversion the scheduler tests use too."""
+    return raw / OMEGA_PER_RAD_S
+
+
+def _last_true(pred: Callable[[int], bool], lo: int, hi: int) -> int:
+    """Largest ``r`` in ``[lo, hi]`` with ``pred(r)``, for ``pred`` true up to a point."""
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if pred(mid):
+            lo = mid
+        else:
+            hi = mid - 1
+    return lo
+
+
+def _first_true(pred: Callable[[int], bool], lo: int, hi: int) -> int:
+    """Smallest ``r`` in ``[lo, hi]`` with ``pred(r)``, for ``pred`` true from a point on."""
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if pred(mid):
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+def sched_tables(cfg: Config, speeds: Array, omega_max: int) -> SchedTables:
+    """Integer thresholds equal to :class:`Scheduler`'s rule at every raw speed.
+
+    Each threshold is found by bisection on the scheduler's own predicate evaluated at
+    ``omega_phys(raw)``: the predicates are monotone in the speed, so the integer comparisons of
+    the C reproduce :meth:`Scheduler.hold` (and :meth:`Scheduler.nearest`) exactly.
+    """
+    sc = Scheduler(speeds, cfg.schedule.method, cfg.schedule.hysteresis)
+    n = speeds.size
+    if float(speeds[0]) != 0.0:
+        raise DesignRejected("the gain table must start at speed 0")
+    if cfg.schedule.method == "interpolate":
+        per_x = Fraction(1) / (Fraction(OMEGA_PER_RAD_S) * Fraction(sc.spacing))
+        e = 0
+        while round_half_up(per_x * 2 ** (T_BITS + e + 1)) <= INT32_MAX and e < 62:
+            e += 1
+        while omega_max * round_half_up(per_x * 2 ** (T_BITS + e)) > ACC_SUM_MAX:
+            e -= 1
+        recip = round_half_up(per_x * 2 ** (T_BITS + e))
+        return SchedTables("interpolate", n, (), (), (), recip, e)
+
+    def below(j: int) -> Callable[[int], bool]:
+        return lambda r: sc.nearest(omega_phys(r)) <= j
+
+    mids = [_last_true(below(j), 0, omega_max) for j in range(n - 1)]
+    mid = (*mids, omega_max)
+    lo: list[int] = []
+    hi: list[int] = []
+    for j in range(n):
+        c = min(max(round_half_up(float(speeds[j]) * OMEGA_PER_RAD_S), 0), omega_max)
+
+        def keep(r: int, j: int = j) -> bool:
+            return sc.hold(j, omega_phys(r)) == j
+
+        if not keep(c):
+            raise DesignRejected(f"scheduler: table speed {j} is not held at its own speed")
+        lo.append(_first_true(keep, 0, c))
+        hi.append(_last_true(keep, c, omega_max))
+    return SchedTables("nearest", n, mid, tuple(lo), tuple(hi), 0, 0)

@@ -1,0 +1,363 @@
+"""Quantization stage: Q formats from proven bounds and the integer gain tables.
+
+Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion (the package
+docstring describes the number formats). This module chooses every gain block's Q format,
+rounds the gain tables, proves the fixed-point bounds (:class:`Bound`) and rejects a
+configuration whose numbers do not fit; :func:`quantize` is the stage, :func:`dequantize` reads
+the integer tables back as SI gains.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..capi import CUR_PER_A, MODE_OF_DESIGN, OMEGA_PER_RAD_S, POS_PER_M
+from ..config import Config
+from ..design import Design, ModeSchedule
+from ..errors import DesignRejected
+from .arith import (
+    ACC_SUM_MAX,
+    ACC_TERM_MAX,
+    GAIN_PER_A_M,
+    INT32_MAX,
+    Q_CAP,
+    T_BITS,
+    UINT16_MAX,
+    raw_limit,
+    round_half_up,
+    rshr,
+    transfer_shift,
+)
+from .board_consts import BoardConsts, board
+from .sched import SchedTables, sched_tables
+
+Array = NDArray[np.float64]
+
+
+# ---------------------------------------------------------------------------------------------
+# Results
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class QFormat:
+    """Format of one gain block (P, D/Ts or I of one mode).
+
+    Attributes
+    ----------
+    name : str
+        ``"normal.P"`` etc.
+    frac_bits : int
+        ``q``: an entry is ``round(g * 2^q)`` with ``g`` in output counts per input count.
+    shift : int
+        ``q - F``: the rounding right shift from the block's int64 sum to the law's format.
+    lsb : float
+        Physical value of one count in ``unit``.
+    unit : str
+        ``"A/m"`` for P and I, ``"A s/m"`` for D (the table holds D/Ts).
+    max_raw : int
+        Largest ``|entry|``.
+    rel_error : float
+        Largest ``|dequantized - designed|`` over the block, relative to its largest entry.
+    """
+
+    name: str
+    frac_bits: int
+    shift: int
+    lsb: float
+    unit: str
+    max_raw: int
+    rel_error: float
+
+    def describe(self, raw: int) -> str:
+        """Physical value of ``raw`` and the format, for a C comment."""
+        return f"{raw * self.lsb:.9g} {self.unit}, Q{self.frac_bits}"
+
+
+@dataclass(frozen=True)
+class ModeTable:
+    """Integer gain sets of one mode: one flat set per table speed.
+
+    A set is ``[P (rows x 4), D/Ts (rows x 4), I (rows x n_int)]``, row-major; row ``r`` drives
+    ``i_ref[actuators[r]]``; integrator column ``c`` acts on ``-pos[int_sensors[c]]``.
+    """
+
+    name: str
+    code: int
+    actuators: tuple[int, ...]
+    int_sensors: tuple[int, ...]
+    p: QFormat
+    d: QFormat
+    i: QFormat
+    sets: tuple[tuple[int, ...], ...]
+
+    @property
+    def rows(self) -> int:
+        """Driven currents."""
+        return len(self.actuators)
+
+    @property
+    def n_int(self) -> int:
+        """Integrator inputs per row."""
+        return len(self.int_sensors)
+
+    @property
+    def off_d(self) -> int:
+        """Offset of D/Ts in a set."""
+        return 4 * self.rows
+
+    @property
+    def off_i(self) -> int:
+        """Offset of I in a set."""
+        return 8 * self.rows
+
+    @property
+    def stride(self) -> int:
+        """int32 entries per set."""
+        return self.rows * (8 + self.n_int)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Declared ranges in raw counts and the law's fixed-point format.
+
+    ``pos_max``, ``cur_max``, ``omega_max`` clamp the inputs; ``iref_max`` saturates the
+    references [uA]; ``s_max`` clamps the integrators (uA with ``frac_bits`` fraction bits);
+    ``threshold`` [uA] and ``periods`` drive the residual detector; ``divider`` the scheduler;
+    ``transfer_shift`` n sets the switchover transfer's decay ``x -= rshr(x, n)`` per period
+    (time constant ~ Ts 2^n), ``transfer_max`` [uA] its clamp.
+    """
+
+    pos_max: int
+    cur_max: int
+    omega_max: int
+    iref_max: int
+    frac_bits: int
+    s_max: int
+    threshold: int
+    periods: int
+    divider: int
+    transfer_shift: int
+    transfer_max: int
+
+
+@dataclass(frozen=True)
+class Bound:
+    """One proven bound: the largest magnitude ``value`` a quantity can take, and its limit."""
+
+    what: str
+    value: int
+    limit: int
+
+    @property
+    def ok(self) -> bool:
+        """``value <= limit``."""
+        return self.value <= self.limit
+
+
+@dataclass(frozen=True)
+class Quantized:
+    """Everything the C needs, as integers, plus the formats and bounds behind them."""
+
+    speeds: Array
+    Ts: float
+    limits: Limits
+    sched: SchedTables
+    modes: dict[str, ModeTable]
+    bounds: tuple[Bound, ...]
+    board: BoardConsts
+
+    @property
+    def gain_words(self) -> int:
+        """16-bit words of the gain tables (an int32 is 2 words)."""
+        return sum(2 * len(t.sets) * t.stride for t in self.modes.values())
+
+    @property
+    def table_words(self) -> int:
+        """16-bit words of all const tables (gains and scheduler thresholds)."""
+        return self.gain_words + self.sched.words
+
+
+# ---------------------------------------------------------------------------------------------
+# Formats
+# ---------------------------------------------------------------------------------------------
+def frac_bits(gains: Array, in_max: int) -> int:
+    """Most fraction bits for a block of gains (output counts per input count).
+
+    ``gains`` has shape (speeds, rows, columns). The result keeps every entry within int32 and
+    every row's dot product with inputs up to ``in_max`` within :data:`ACC_TERM_MAX`.
+    """
+    m = float(np.max(np.abs(gains)))
+    if m == 0.0:
+        return Q_CAP
+    q = min(Q_CAP, math.floor(math.log2(INT32_MAX / m)))
+    while q > -Q_CAP:
+        ints = _to_ints(gains, q)
+        if _max_abs(ints) <= INT32_MAX and _l1(ints) * in_max <= ACC_TERM_MAX:
+            return q
+        q -= 1
+    raise DesignRejected("a gain block does not fit any fixed-point format")
+
+
+def _to_ints(gains: Array, q: int) -> list[list[list[int]]]:
+    return [[[round_half_up(float(g) * 2.0**q) for g in row] for row in s] for s in gains]
+
+
+def _l1(ints: list[list[list[int]]]) -> int:
+    """Largest l1 norm of a row over the block."""
+    return max(sum(abs(v) for v in row) for s in ints for row in s)
+
+
+def _max_abs(ints: list[list[list[int]]]) -> int:
+    return max(abs(v) for s in ints for row in s for v in row)
+
+
+def _limits(cfg: Config) -> Limits:
+    lim, f = cfg.limits, cfg.fault
+    s_max_ua = raw_limit(lim.integrator_max, CUR_PER_A)
+    if s_max_ua < 1:
+        raise DesignRejected("limits.integrator_max is below one uA")
+    frac = math.floor(math.log2(INT32_MAX / s_max_ua))
+    if frac < 0:
+        raise DesignRejected("limits.integrator_max does not fit an int32 in uA")
+    return Limits(
+        pos_max=raw_limit(lim.sensor_range, POS_PER_M),
+        cur_max=raw_limit(lim.current_sensor_range, CUR_PER_A),
+        omega_max=raw_limit(cfg.speed_max, OMEGA_PER_RAD_S),
+        iref_max=raw_limit(lim.current_max, CUR_PER_A),
+        frac_bits=frac,
+        s_max=s_max_ua << frac,
+        threshold=raw_limit(f.residual_threshold, CUR_PER_A),
+        periods=f.residual_periods,
+        divider=cfg.schedule.update_divider,
+        transfer_shift=transfer_shift(f.transfer_time, cfg.Ts),
+        transfer_max=2 * raw_limit(lim.current_max, CUR_PER_A),
+    )
+
+
+def _mode_table(
+    ms: ModeSchedule, Ts: float, lim: Limits, frac: int
+) -> tuple[ModeTable, tuple[Bound, ...]]:
+    if not np.all(np.isfinite(ms.P)) or not ms.ok.all():
+        raise DesignRejected(f"{ms.name}: the schedule has no gains at some speed")
+    g = float(GAIN_PER_A_M)
+    blocks = {"P": ms.P * g, "D": ms.D * (g / Ts), "I": ms.I * g}
+    in_max = {"P": lim.pos_max, "D": 2 * lim.pos_max, "I": lim.pos_max}
+    units = {"P": ("A/m", 1.0 / g), "D": ("A s/m", Ts / g), "I": ("A/m", 1.0 / g)}
+    fmts: dict[str, QFormat] = {}
+    ints: dict[str, list[list[list[int]]]] = {}
+    bounds: list[Bound] = []
+    for key, gains in blocks.items():
+        q = frac_bits(gains, in_max[key])
+        if q < frac:
+            raise DesignRejected(
+                f"{ms.name}: the {key} gains need fewer fraction bits ({q}) than the "
+                f"integrators ({frac}); lower limits.integrator_max"
+            )
+        ints[key] = _to_ints(gains, q)
+        arr = np.asarray(ints[key], dtype=float) / 2.0**q
+        peak = float(np.max(np.abs(gains)))
+        err = float(np.max(np.abs(arr - gains))) / peak if peak > 0.0 else 0.0
+        unit, per_gain = units[key]
+        flat_max = _max_abs(ints[key])
+        fmts[key] = QFormat(f"{ms.name}.{key}", q, q - frac, per_gain / 2.0**q, unit, flat_max, err)
+        dot = _l1(ints[key]) * in_max[key]
+        bounds.append(Bound(f"{ms.name}.{key}: |entry|", flat_max, INT32_MAX))
+        bounds.append(Bound(f"{ms.name}.{key}: |dot product| (int64)", dot, ACC_TERM_MAX))
+    sets = tuple(
+        tuple(v for key in ("P", "D", "I") for row in ints[key][k] for v in row)
+        for k in range(ms.speeds.size)
+    )
+    term_p = _term(ints["P"], lim.pos_max, fmts["P"].shift)
+    term_d = _term(ints["D"], 2 * lim.pos_max, fmts["D"].shift)
+    one = 1 << frac
+    # the fault modes' accumulator also carries the switchover transfer x * 2^frac
+    transfer = lim.transfer_max * one
+    bounds.append(
+        Bound(
+            f"{ms.name}: |P + D + s + x| (int64)",
+            term_p + term_d + lim.s_max + transfer,
+            ACC_SUM_MAX,
+        )
+    )
+    bounds.append(
+        Bound(
+            f"{ms.name}: |transfer before its clamp| (int64)",
+            lim.iref_max + ((term_p + term_d + lim.s_max) >> frac) + 1,
+            ACC_SUM_MAX,
+        )
+    )
+    term_i = _term(ints["I"], lim.pos_max, fmts["I"].shift)
+    bounds.append(Bound(f"{ms.name}: |s + ds| (int64)", lim.s_max + term_i, ACC_SUM_MAX))
+    table = ModeTable(
+        name=ms.name,
+        code=MODE_OF_DESIGN[ms.name],
+        actuators=ms.mode.actuators,
+        int_sensors=ms.mode.integrator_sensors,
+        p=fmts["P"],
+        d=fmts["D"],
+        i=fmts["I"],
+        sets=sets,
+    )
+    return table, tuple(bounds)
+
+
+def _term(ints: list[list[list[int]]], in_max: int, shift: int) -> int:
+    """Bound of ``|rshr(dot, shift)|`` for the block."""
+    return rshr(_l1(ints) * in_max, shift) + 1
+
+
+# ---------------------------------------------------------------------------------------------
+# The stage
+# ---------------------------------------------------------------------------------------------
+def quantize(cfg: Config, des: Design) -> Quantized:
+    """Quantize the design of ``cfg``: formats, integer tables, scheduler, proven bounds.
+
+    Raises
+    ------
+    DesignRejected
+        A gain or range that no format can hold, or a bound that cannot be proven.
+    ConfigError
+        The board's rates cannot be made from the F28335's clocks (:func:`board`).
+    """
+    lim = _limits(cfg)
+    bounds = [
+        Bound("pos range [nm]", lim.pos_max, INT32_MAX),
+        Bound("|pos_k - pos_k-1| [nm]", 2 * lim.pos_max, INT32_MAX),
+        Bound("cur range [uA]", lim.cur_max, INT32_MAX),
+        Bound("|cur - i_ref| [uA]", lim.cur_max + lim.iref_max, INT32_MAX),
+        Bound("omega range [mrad/s]", lim.omega_max, INT32_MAX),
+        Bound("integrator range (Q)", lim.s_max, INT32_MAX),
+        Bound("residual periods", lim.periods, UINT16_MAX - 1),
+    ]
+    frac = lim.frac_bits
+    modes: dict[str, ModeTable] = {}
+    for name, ms in des.modes.items():
+        modes[name], proven = _mode_table(ms, cfg.Ts, lim, frac)
+        bounds.extend(proven)
+    speeds = next(iter(des.modes.values())).speeds
+    sched = sched_tables(cfg, speeds, lim.omega_max)
+    if sched.method == "interpolate":
+        bounds.append(Bound("w * recip (int64)", lim.omega_max * sched.recip, ACC_SUM_MAX))
+        bounds.append(Bound("grid position x (int32)", (speeds.size - 1) << T_BITS, INT32_MAX))
+    failed = [b for b in bounds if not b.ok]
+    if failed:
+        f = failed[0]
+        raise DesignRejected(f"fixed point: {f.what} can reach {f.value} > {f.limit}")
+    return Quantized(speeds, cfg.Ts, lim, sched, modes, tuple(bounds), board(cfg))
+
+
+def dequantize(table: ModeTable, ms: ModeSchedule, Ts: float) -> ModeSchedule:
+    """The gains the integer ``table`` implements, as a :class:`ModeSchedule` in SI units.
+
+    ``K`` and ``ok`` are taken from ``ms`` (the design); P, D, I are read back from the
+    integers, so :func:`verify.verify_mode` judges the quantized controller.
+    """
+    sets = np.asarray(table.sets, dtype=float)
+    r, ni = table.rows, table.n_int
+    P = sets[:, : 4 * r].reshape(-1, r, 4) * table.p.lsb
+    D = sets[:, 4 * r : 8 * r].reshape(-1, r, 4) * table.d.lsb
+    I = sets[:, 8 * r :].reshape(-1, r, ni) * table.i.lsb
+    return ModeSchedule(mode=ms.mode, speeds=ms.speeds, K=ms.K, P=P, D=D, I=I, ok=ms.ok)
