@@ -1,5 +1,5 @@
 """``python -m amb_codegen`` runs the command-line interface."""
 
-from .cli import main
+from amb_codegen.cli import main
 
 main()

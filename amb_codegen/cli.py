@@ -14,9 +14,9 @@ from typing import Any, TypeVar
 
 import click
 
-from . import __version__, analysis, config, design, pipeline, verify
-from .errors import AmbError, ConfigError
-from .files import write_file, write_tree
+from amb_codegen import __version__, analysis, config, design, pipeline, verify
+from amb_codegen.errors import AmbError, ConfigError
+from amb_codegen.files import write_file, write_tree
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -148,7 +148,7 @@ def report_cmd(config_file: str | None, out_dir: str) -> None:
     is printed and heads the report, which shows why.
     """
     # imported here so that the other commands do not load matplotlib
-    from . import report
+    from amb_codegen import report
 
     cfg = config.load(config_file)
     if sys.stderr.isatty():

@@ -8,7 +8,7 @@ import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
-from .errors import AmbError
+from amb_codegen.errors import AmbError
 
 
 class OutputError(AmbError):

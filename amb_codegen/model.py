@@ -15,7 +15,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-from .config import Config
+from amb_codegen.config import Config
 
 Array = NDArray[np.float64]
 

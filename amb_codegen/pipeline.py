@@ -7,9 +7,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from . import __version__, analysis, cost, design, quantize, render, touchdown, verify
-from .config import Config
-from .errors import DesignRejected
+from amb_codegen import __version__, analysis, design, quantize, verify
+from amb_codegen.config import Config
+from amb_codegen.emit import render
+from amb_codegen.errors import DesignRejected
+from amb_codegen.law import cycles
+from amb_codegen.verify import touchdown
 
 
 @dataclass(frozen=True)
@@ -64,7 +67,7 @@ class BuildRun:
     quantized: quantize.Quantized
     verification: verify.Verification
     timing: touchdown.Timing
-    costs: tuple[cost.ModeCost, ...]
+    costs: tuple[cycles.ModeCost, ...]
     files: dict[str, bytes]
 
     @property
@@ -126,7 +129,7 @@ def build(cfg: Config) -> BuildRun:
             + "; ".join(m.message for m in qver.modes.values() if not m.passed),
         )
     files = render.render(cfg, qz)
-    return BuildRun(run, qz, qver, timing, tuple(cost.mode_costs(qz)), files)
+    return BuildRun(run, qz, qver, timing, tuple(cycles.mode_costs(qz)), files)
 
 
 def build_summary(b: BuildRun) -> str:
@@ -161,16 +164,16 @@ def build_summary(b: BuildRun) -> str:
         f"scheduler: {qz.sched.method}, {qz.sched.points} points, every {lim.divider} periods"
         + (f", {qz.sched.search_steps}-step search" if qz.sched.method == "nearest" else ""),
         f"memory: tables {qz.table_words} words (gains {qz.gain_words}, scheduler "
-        f"{qz.sched.words}; budget {TABLE_WORDS_MAX}), state {cost.state_words(qz)} words RAM",
+        f"{qz.sched.words}; budget {TABLE_WORDS_MAX}), state {cycles.state_words(qz)} words RAM",
         "worst-case operations per amb_step (by construction) and C28x cycle estimate "
-        f"(target {cost.CYCLE_TARGET}, period {cost.CYCLES_PER_PERIOD_10KHZ}):",
+        f"(target {cycles.CYCLE_TARGET}, period {cycles.CYCLES_PER_PERIOD_10KHZ}):",
     ]
     for mc in b.costs:
-        ops = ", ".join(f"{k} {mc.ops[k]}" for k in cost.OP_CYCLES if mc.ops[k])
+        ops = ", ".join(f"{k} {mc.ops[k]}" for k in cycles.OP_CYCLES if mc.ops[k])
         lines.append(
             f"  {mc.mode:8s} {ops}: ~{mc.cycles} cycles (switch period ~{mc.switch_cycles})"
         )
     lines.append(
-        "  cycle costs: " + "; ".join(f"{k} {c.cycles}" for k, c in cost.OP_CYCLES.items())
+        "  cycle costs: " + "; ".join(f"{k} {c.cycles}" for k, c in cycles.OP_CYCLES.items())
     )
     return "\n".join(lines)

@@ -10,7 +10,7 @@ amplifier bits from the first period.
 
 The AVR is an 8-bit core without a 32 x 32 multiplier, so its cycles are not C28x cycles: they
 are the second, measured figure next to the generator's worst-case C28x estimate
-(:mod:`amb_codegen.cost`), a check of the relative cost of the modes and of the worst case.
+(:mod:`amb_codegen.law.cycles`), a check of the relative cost of the modes and of the worst case.
 
 Usage: ``python bench/bench_avr.py [CONFIG]``; needs gcc-avr, avr-libc and libsimavr-dev.
 """
@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT))  # the AVR build and runner live with the tests
 
 from amb_codegen import config, pipeline  # noqa: E402
 from amb_codegen.files import write_tree  # noqa: E402
-from amb_codegen.intmodel import IntController  # noqa: E402
+from amb_codegen.law.intmodel import IntController  # noqa: E402
 from tests import avr_sim, tools  # noqa: E402
 from tests.sequences import Event  # noqa: E402
 

@@ -9,7 +9,7 @@ table (so the scheduler updates and searches), coil currents equal to the previo
 and the mode held by the amplifier bits from the first period.
 
 Host x86-64 instructions are not C28x cycles: they are printed next to the generator's
-worst-case operation counts and C28x cycle estimate (:mod:`amb_codegen.cost`) as a cross-check
+worst-case operation counts and C28x cycle estimate (:mod:`amb_codegen.law.cycles`) as a cross-check
 of the relative cost of the modes, not as a timing of the target.
 
 Usage: ``python bench/bench_c.py [CONFIG]``.

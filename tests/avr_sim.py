@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from . import cbuild, tools
-from .sequences import Event
+from tests import cbuild, tools
+from tests.sequences import Event
 
 HERE = Path(__file__).resolve().parent / "avr"
 MCU = "atmega1284p"

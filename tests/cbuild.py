@@ -8,11 +8,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from amb_codegen import config, design, hostbuild, quantize, render
+from amb_codegen import config, design, quantize
+from amb_codegen.emit import render
 from amb_codegen.files import write_tree
+from amb_codegen.host import library
 
 #: The strict warning set every generated file must pass (the package's, one compile path).
-STRICT = list(hostbuild.STRICT)
+STRICT = list(library.STRICT)
 
 
 @dataclass(frozen=True)
@@ -37,10 +39,10 @@ def compile_shared(
 ) -> Path:
     """Compile the manifest's ``sources`` alone into the shared library ``lib``.
 
-    The package's :func:`amb_codegen.hostbuild.compile_library` (the report uses it too); a
+    The package's :func:`amb_codegen.host.library.compile_library` (the report uses it too); a
     missing compiler fails the test through :func:`require`.
     """
-    return hostbuild.compile_library(out_dir, lib, manifest, require(cc), opt)
+    return library.compile_library(out_dir, lib, manifest, require(cc), opt)
 
 
 def from_files(

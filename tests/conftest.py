@@ -15,8 +15,7 @@ from typing import Any
 import pytest
 
 from amb_codegen import config, pipeline
-
-from . import cbuild
+from tests import cbuild
 
 
 @pytest.fixture(scope="session")

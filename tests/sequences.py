@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from amb_codegen.harness import CController
-from amb_codegen.intmodel import IntController, IntOutput
+from amb_codegen.host.harness import CController
+from amb_codegen.law.intmodel import IntController, IntOutput
 from amb_codegen.quantize import INT32_MAX, INT32_MIN, Quantized
 
 SEED = 20240607

@@ -12,7 +12,8 @@ from typing import Any
 
 import pytest
 
-from amb_codegen import config, design, simulate
+from amb_codegen import config, design
+from amb_codegen.host import simulate
 
 
 @pytest.fixture(scope="session")

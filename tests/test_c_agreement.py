@@ -1,6 +1,6 @@
 """Issue item 3: the generated C computes the design's control law, in every mode.
 
-The C library and the floating-point reference (:class:`amb_codegen.floatref.
+The C library and the floating-point reference (:class:`tests.floatref.
 ReferenceController`, the design's float gains) get the same raw inputs, converted exactly:
 positions within and beyond the sensor range (smooth multi-sine and i.i.d. uniform), speeds
 ramping across the table (and beyond its ends), healthy coil currents (the C's previous
@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from amb_codegen import config, design, simulate
-
-from .sim_fixtures import c_controller, default_cfg, default_design, float_controller
+from amb_codegen import config, design
+from amb_codegen.host import simulate
+from tests.sim_fixtures import c_controller, default_cfg, default_design, float_controller
 
 __all__ = ["c_controller", "default_cfg", "default_design", "float_controller"]
 
@@ -39,7 +39,7 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
     """Largest ``|i_ref(C) - i_ref(float)|`` [A] the Q formats allow (derivation inline).
 
     Both controllers see the same inputs and the same scheduler index (the C's integer
-    thresholds reproduce :class:`~amb_codegen.schedule.Scheduler` exactly), so the difference
+    thresholds reproduce :class:`~amb_codegen.law.scheduler.Scheduler` exactly), so the difference
     comes only from the fixed-point arithmetic. Per row of a mode, with ``y_max`` the sensor
     range, ``F`` the law's fraction bits and ``lsb_X`` the Q format of block X in SI units:
 

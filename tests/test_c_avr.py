@@ -18,11 +18,10 @@ import numpy as np
 import pytest
 
 from amb_codegen import config
-from amb_codegen.harness import CController
-from amb_codegen.intmodel import IntController
-
-from . import avr_sim, cbuild, helpers
-from .sequences import (
+from amb_codegen.host.harness import CController
+from amb_codegen.law.intmodel import IntController
+from tests import avr_sim, cbuild, helpers
+from tests.sequences import (
     SEED,
     STORIES,
     Event,

@@ -13,11 +13,18 @@ from __future__ import annotations
 import pytest
 
 from amb_codegen import config
-from amb_codegen.harness import CController
-from amb_codegen.intmodel import IntController
-
-from . import cbuild, helpers
-from .sequences import SEED, STORIES, Story, compare, full_range_blocks, random_blocks, story_blocks
+from amb_codegen.host.harness import CController
+from amb_codegen.law.intmodel import IntController
+from tests import cbuild, helpers
+from tests.sequences import (
+    SEED,
+    STORIES,
+    Story,
+    compare,
+    full_range_blocks,
+    random_blocks,
+    story_blocks,
+)
 
 #: Periods per mode each kind of sequence (random, structured) must cover (the issue: >= 1e4).
 MIN_PERIODS = 10_000

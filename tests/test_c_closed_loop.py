@@ -1,6 +1,6 @@
 """Issue item 4: the generated C in closed loop with the rotor plant at Ts.
 
-The C library is stepped once per period by :func:`amb_codegen.simulate.run` with the host
+The C library is stepped once per period by :func:`amb_codegen.host.simulate.run` with the host
 timing of CONTRACT section 3; the plant is the ZOH rotor (all four currents, a dead actuator's
 coils carry no current). Every run starts from rest at ``fault.initial_offset`` on each sensor
 (the deviation the touchdown budget assumes). Runs last :data:`RUN` seconds.
@@ -13,9 +13,10 @@ import itertools
 import numpy as np
 import pytest
 
-from amb_codegen import config, simulate, touchdown
-
-from .sim_fixtures import c_controller, default_cfg, default_design, plant
+from amb_codegen import config
+from amb_codegen.host import simulate
+from amb_codegen.verify import touchdown
+from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
 
 __all__ = ["c_controller", "default_cfg", "default_design", "plant"]
 

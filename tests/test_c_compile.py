@@ -9,8 +9,7 @@ from pathlib import Path
 import pytest
 
 from amb_codegen import config
-
-from . import cbuild, helpers
+from tests import cbuild, helpers
 
 COMPILERS = ("gcc", "clang")
 LEVELS = ("-O0", "-O2")

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pytest
 
-from amb_codegen import config, render
-
-from . import cbuild, helpers, tools
+from amb_codegen import config
+from amb_codegen.emit import render
+from tests import cbuild, helpers, tools
 
 HERE = Path(__file__).resolve().parent
 WIDTHS = HERE / "c" / "target_widths.c"

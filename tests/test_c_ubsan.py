@@ -19,8 +19,7 @@ import numpy as np
 import pytest
 
 from amb_codegen import config
-
-from .cbuild import require
+from tests.cbuild import require
 
 DRIVER = Path(__file__).parent / "c" / "amb_driver.c"
 SANITIZE = ["-fsanitize=undefined,address", "-fno-sanitize-recover=all", "-g", "-O1"]

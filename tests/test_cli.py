@@ -12,8 +12,7 @@ from click.testing import CliRunner
 
 from amb_codegen import __version__, config
 from amb_codegen.cli import main
-
-from .helpers import TABLE_I
+from tests.helpers import TABLE_I
 
 
 @pytest.fixture()

@@ -9,8 +9,7 @@ import pytest
 
 from amb_codegen import config
 from amb_codegen.errors import ConfigError
-
-from .helpers import TABLE_I
+from tests.helpers import TABLE_I
 
 MINIMAL = """
 [rotor]

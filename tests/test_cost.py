@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from amb_codegen import cost, pipeline
+from amb_codegen import pipeline
+from amb_codegen.law import cycles
 
 
 def test_products_per_mode_follow_the_law(default_build: pipeline.BuildRun) -> None:
@@ -18,15 +19,15 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.BuildRun) -> N
 def test_worst_mode_within_the_cycle_target(default_build: pipeline.BuildRun) -> None:
     worst = max(m.cycles for m in default_build.costs)
     assert worst == next(m.cycles for m in default_build.costs if m.mode == "NORMAL")
-    assert worst <= cost.CYCLE_TARGET
-    assert max(m.switch_cycles for m in default_build.costs) <= cost.CYCLE_TARGET
-    assert cost.cycles(default_build.costs[0].ops) == default_build.costs[0].cycles
+    assert worst <= cycles.CYCLE_TARGET
+    assert max(m.switch_cycles for m in default_build.costs) <= cycles.CYCLE_TARGET
+    assert cycles.cycles(default_build.costs[0].ops) == default_build.costs[0].cycles
 
 
 def test_state_words(default_build: pipeline.BuildRun) -> None:
     # first, mode; y_prev[4], s[4], x[4] (int32); fault: dead, primed, count[2], ref1[4],
     # ref2[4]; scheduler: tick, idx  ->  2 + 8 + 8 + 8 + 20 + 2 words
-    assert cost.state_words(default_build.quantized) == 48
+    assert cycles.state_words(default_build.quantized) == 48
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.BuildRun) -> None:

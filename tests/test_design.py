@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from amb_codegen import config, design, model, riccati
-
-from . import reference
-from .helpers import table_i
+from amb_codegen import config, design, model
+from amb_codegen.design import riccati
+from tests import reference
+from tests.helpers import table_i
 
 #: Gains from the warm-started sequence vs control.dlqr point by point (the bench's promise).
 GAIN_RTOL = 1e-9

@@ -23,12 +23,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from amb_codegen import config, pipeline, quantize, render
+from amb_codegen import config, pipeline, quantize
+from amb_codegen.emit import render
 from amb_codegen.files import write_tree
-from amb_codegen.intmodel import IntController
-
-from . import cbuild, helpers
-from .test_render import rule_violations, tokens
+from amb_codegen.law.intmodel import IntController
+from tests import cbuild, helpers
+from tests.test_render import rule_violations, tokens
 
 STUBS = Path(__file__).resolve().parent / "c28x"
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,4 +1,4 @@
-"""amb_codegen.hostbuild: the one host compile path (the report and the C-level tests)."""
+"""amb_codegen.host.library: the one host compile path (the report and the C-level tests)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from amb_codegen import hostbuild
-
-from .cbuild import require
+from amb_codegen.host import library
+from tests.cbuild import require
 
 
 def write_sources(root: Path, body: str) -> dict[str, object]:
@@ -29,7 +28,7 @@ def test_compiles_the_manifest_sources_strictly(tmp_path: Path) -> None:
     write_sources(
         src, '#include "two.h"\nint twice(int x);\nint twice(int x) { return TWO * x; }\n'
     )
-    lib = hostbuild.compile_library(src, tmp_path / "lib.so")
+    lib = library.compile_library(src, tmp_path / "lib.so")
     f = ctypes.CDLL(str(lib)).twice
     f.argtypes, f.restype = [ctypes.c_int], ctypes.c_int
     assert f(21) == 42
@@ -40,13 +39,13 @@ def test_a_warning_is_a_compile_error(tmp_path: Path) -> None:
     src = tmp_path / "amb"
     # -Wconversion: int -> short narrows; the strict set makes it an error
     write_sources(src, "short narrow(int x);\nshort narrow(int x) { return x; }\n")
-    with pytest.raises(hostbuild.CompileError, match="Werror=conversion"):
-        hostbuild.compile_library(src, tmp_path / "lib.so")
+    with pytest.raises(library.CompileError, match="Werror=conversion"):
+        library.compile_library(src, tmp_path / "lib.so")
     assert not (tmp_path / "lib.so").exists()
 
 
 def test_missing_compiler(tmp_path: Path) -> None:
-    with pytest.raises(hostbuild.CompileError, match="not found"):
-        hostbuild.compile_library(
+    with pytest.raises(library.CompileError, match="not found"):
+        library.compile_library(
             tmp_path, tmp_path / "x.so", {"sources": [], "include_dirs": []}, cc="no-such-cc-amb"
         )

@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from amb_codegen import capi, config, design, quantize
-from amb_codegen.intmodel import IntController, IntOutput
+from amb_codegen import config, design, interface, quantize
+from amb_codegen.law.intmodel import IntController, IntOutput
 
-F = capi.FLAG_MASK
-M = capi.MODES
+F = interface.FLAG_MASK
+M = interface.MODES
 
 #: Agreement of an output with the floating-point law [uA]: rounding of three terms (0.5 uA
 #: each) and of the gains (relative 1e-9 of up to 4e7 uA, 0.04 uA).
@@ -37,7 +37,7 @@ def physical_law(
 ) -> np.ndarray:
     """u = -(P y + D dy / Ts) [uA] of the design at table index j, integrators at 0."""
     ms = des.modes[mode]
-    return -(ms.P[j] @ y + ms.D[j] @ dy / Ts) * capi.CUR_PER_A
+    return -(ms.P[j] @ y + ms.D[j] @ dy / Ts) * interface.CUR_PER_A
 
 
 def ideal_loop(
@@ -71,7 +71,7 @@ def test_first_period_has_no_derivative_kick_and_then_follows_the_law(
     o1 = ctl.step(list(y1), list(o0.i_ref), 0, 0)
     u0 = physical_law(des, "normal", 0, y0 * 1e-9, np.zeros(4), cfg.Ts)
     u1 = physical_law(des, "normal", 0, y1 * 1e-9, (y1 - y0) * 1e-9, cfg.Ts)
-    s1 = -(des.modes["normal"].I[0] @ (y0 * 1e-9)) * capi.CUR_PER_A  # s after one period
+    s1 = -(des.modes["normal"].I[0] @ (y0 * 1e-9)) * interface.CUR_PER_A  # s after one period
     assert np.abs(np.array(o0.i_ref) - u0).max() <= LAW_TOL_UA
     assert np.abs(np.array(o1.i_ref) - (u1 - s1)).max() <= LAW_TOL_UA
     assert o0.mode == o1.mode == M["NORMAL"] and o0.flags == o1.flags == 0
@@ -113,7 +113,10 @@ def test_dead_coil_declared_after_residual_periods(
     assert modes[first:] == [M[mode]] * (len(modes) - first)
     assert all(o.flags & F["RESIDUAL_" + bearing] for o in out[k_dead:first])
     assert out[first].flags & F[f"FAULT_{bearing}_DETECTED"]
-    assert [out[first].i_ref[c] for c in capi.BEARINGS[0 if bearing == "A" else 1][1]] == [0, 0]
+    assert [out[first].i_ref[c] for c in interface.BEARINGS[0 if bearing == "A" else 1][1]] == [
+        0,
+        0,
+    ]
 
 
 @pytest.mark.parametrize(("bit", "working"), [(1, (1, 3)), (2, (0, 2))])

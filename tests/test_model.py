@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from amb_codegen import config, model
-
-from . import reference
-from .helpers import table_i
+from tests import reference
+from tests.helpers import table_i
 
 #: Matrices built two ways from the same numbers agree to round-off.
 EXACT = 1e-12

@@ -8,11 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from amb_codegen import config, design, intmodel, pipeline, quantize
+from amb_codegen import config, design, pipeline, quantize
 from amb_codegen.errors import ConfigError, DesignRejected
-from amb_codegen.schedule import Scheduler
-
-from . import helpers
+from amb_codegen.law import intmodel
+from amb_codegen.law.scheduler import Scheduler
+from tests import helpers
 
 #: A rounded entry is within half an LSB of the designed value (plus float round-off of the
 #: product g * 2^q, ~1e-16 relative of an entry < 2^31, far below 1e-6 LSB).

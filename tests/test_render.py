@@ -12,8 +12,9 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from amb_codegen import __version__, capi, config, design, pipeline, quantize, render
+from amb_codegen import __version__, config, design, interface, pipeline, quantize
 from amb_codegen.cli import main
+from amb_codegen.emit import render
 
 #: Tokens the generated C must not contain (C28x rules: fixed-width types only, no 8-bit types,
 #: no floating point).
@@ -225,7 +226,7 @@ def test_manifest_matches_the_contract(default_build: pipeline.BuildRun) -> None
     assert m["flags"]["SPEED_RANGE"] == 1
     masks = list(m["flags"].values())
     assert len(set(masks)) == len(masks) and all(v & (v - 1) == 0 for v in masks)
-    assert m["api_version"] == capi.API_VERSION == 1
+    assert m["api_version"] == interface.API_VERSION == 1
     header = default_build.files["amb_controller.h"].decode()
     for struct, fields in m["structs"].items():
         body = re.search(r"typedef struct \{([^{}]*)\} " + struct + ";", header)
@@ -283,10 +284,7 @@ def test_rejected_build_leaves_the_previous_output(
     # a configuration whose detection is slower than the touchdown budget is refused
     slow = tmp_path / "slow.toml"
     slow.write_text(
-        Path(render.__file__)
-        .with_name("default.toml")
-        .read_text()
-        .replace("residual_periods = 20", "residual_periods = 2000")
+        config.default_text().replace("residual_periods = 20", "residual_periods = 2000")
     )
     res = runner.invoke(main, ["build", str(slow), "-o", str(out)])
     assert res.exit_code == 1

@@ -17,14 +17,14 @@ import pytest
 from click.testing import CliRunner
 from matplotlib import image as mpimg
 
-from amb_codegen import config, pipeline, report, touchdown
+from amb_codegen import config, pipeline, report
 from amb_codegen.cli import main
 from amb_codegen.errors import DesignRejected
 from amb_codegen.files import write_tree
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.data import Options
-
-from .helpers import TABLE_I
+from amb_codegen.verify import touchdown
+from tests.helpers import TABLE_I
 
 #: Coarse numerics for the tests: 150 log points (5.6 % apart) and one refinement pass.
 COARSE = Options(freq_points=150, refine_passes=1)

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from amb_codegen import config, simulate
-from amb_codegen.harness import FieldSpec
-
-from . import reference
-from .cbuild import require
+from amb_codegen import config
+from amb_codegen.host import simulate
+from amb_codegen.host.harness import FieldSpec
+from tests import reference
+from tests.cbuild import require
 
 #: Relative agreement of the simulated trajectory with a closed form: both are matrix
 #: exponentials of an 8x8 with entries up to 2e4 1/s^2 over <= 20 ms (|A t| < 4), accurate to

@@ -6,7 +6,7 @@ import shutil
 
 import pytest
 
-from . import tools
+from tests import tools
 
 
 def test_missing_tool_skips_with_the_install_command(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from amb_codegen import config, touchdown
-
-from . import helpers, reference
+from amb_codegen import config
+from amb_codegen.verify import touchdown
+from tests import helpers, reference
 
 #: Relative agreement of two eigenvalue computations of the same 8x8 (2x2 closed form vs LAPACK):
 #: both are accurate to ~1e-13 relative; 1e-9 leaves room for the bounded search's tolerance.

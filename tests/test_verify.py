@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 
 from amb_codegen import config, design, model, pipeline, verify
-from amb_codegen.schedule import Scheduler, fine_grid
-
-from . import reference
-from .helpers import table_i
+from amb_codegen.law.scheduler import Scheduler, fine_grid
+from tests import reference
+from tests.helpers import table_i
 
 #: Step-by-step simulation vs powers of the closed-loop matrix: same arithmetic, other order.
 SIM_RTOL = 1e-9

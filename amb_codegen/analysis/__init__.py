@@ -28,8 +28,8 @@ Modules
 
 from __future__ import annotations
 
-from .core import MAX_TRIAL_ENTRIES, analyze
-from .pbh import (
+from amb_codegen.analysis.core import MAX_TRIAL_ENTRIES, analyze
+from amb_codegen.analysis.pbh import (
     DIP_FACTOR,
     MAX_CANDIDATES,
     MERGE_RAD_S,
@@ -37,7 +37,7 @@ from .pbh import (
     SUSPECT_LEVEL,
     ZERO_EIG,
 )
-from .physics import (
+from amb_codegen.analysis.physics import (
     ANISOTROPY_STEP,
     COG_GRID_POINTS,
     EQ20_RTOL,
@@ -45,8 +45,7 @@ from .physics import (
     REMEDY_GRID_POINTS,
     REMEDY_WINDOW,
 )
-from .report import to_json, to_text
-from .results import (
+from amb_codegen.analysis.results import (
     GRID_POINTS,
     RANK_TOL,
     Analysis,
@@ -57,6 +56,7 @@ from .results import (
     StandstillConditions,
     Unreachable,
 )
+from amb_codegen.analysis.text import to_json, to_text
 
 __all__ = [
     "ANISOTROPY_STEP",

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config import Config
-from ..model import MODE_NAMES, MODES
-from .pbh import (
+from amb_codegen.analysis.pbh import (
     _Band,
     _grid,
     _margin,
@@ -18,8 +16,16 @@ from .pbh import (
     _search,
     _Spectrum,
 )
-from .physics import NODE_RTOL, _cause, _closed_form, _node, _remedy_text, _standstill, _trials
-from .results import (
+from amb_codegen.analysis.physics import (
+    NODE_RTOL,
+    _cause,
+    _closed_form,
+    _node,
+    _remedy_text,
+    _standstill,
+    _trials,
+)
+from amb_codegen.analysis.results import (
     GRID_POINTS,
     RANK_TOL,
     Analysis,
@@ -28,6 +34,8 @@ from .results import (
     RemedyTrial,
     Unreachable,
 )
+from amb_codegen.config import Config
+from amb_codegen.model import MODE_NAMES, MODES
 
 #: Remedy trials (three re-scans each) are run for at most this many unreachable entries of a
 #: mode; later entries refer to them.

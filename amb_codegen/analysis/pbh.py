@@ -25,9 +25,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
-from ..config import Config
-from ..model import continuous_plant
-from .results import RANK_TOL, Margin
+from amb_codegen.analysis.results import RANK_TOL, Margin
+from amb_codegen.config import Config
+from amb_codegen.model import continuous_plant
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]

@@ -15,9 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..config import Config
-from ..model import MODES, continuous_plant
-from .pbh import (
+from amb_codegen.analysis.pbh import (
     MERGE_RAD_S,
     _grid,
     _margin,
@@ -27,7 +25,9 @@ from .pbh import (
     _search,
     _Spectrum,
 )
-from .results import RANK_TOL, ClosedForm, RemedyTrial, StandstillConditions
+from amb_codegen.analysis.results import RANK_TOL, ClosedForm, RemedyTrial, StandstillConditions
+from amb_codegen.config import Config
+from amb_codegen.model import MODES, continuous_plant
 
 #: Points of the local re-scan used to test a remedy (anisotropy) around an unreachable speed.
 REMEDY_GRID_POINTS = 101

@@ -11,11 +11,10 @@ reading, validation, cross-checks, building the dataclasses). Import from here.
 
 from __future__ import annotations
 
-from ..errors import ConfigError
-from .checks import Check
-from .load import default_text, load, parse
-from .schema import SCHEMA
-from .sections import (
+from amb_codegen.config.checks import Check
+from amb_codegen.config.load import default_text, load, parse
+from amb_codegen.config.schema import SCHEMA
+from amb_codegen.config.sections import (
     DEFAULT_NAME,
     Bearing,
     BoardConfig,
@@ -28,6 +27,7 @@ from .sections import (
     ScheduleConfig,
     VerifyConfig,
 )
+from amb_codegen.errors import ConfigError
 
 __all__ = [
     "DEFAULT_NAME",

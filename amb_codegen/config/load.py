@@ -13,9 +13,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
-from .schema import SCHEMA
-from .sections import (
+from amb_codegen.config.schema import SCHEMA
+from amb_codegen.config.sections import (
     DEFAULT_NAME,
     Bearing,
     BoardConfig,
@@ -28,6 +27,7 @@ from .sections import (
     ScheduleConfig,
     VerifyConfig,
 )
+from amb_codegen.errors import ConfigError
 
 
 def default_text() -> str:

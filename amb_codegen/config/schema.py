@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .checks import Check, choice, four, integer, kx, number, vector
+from amb_codegen.config.checks import Check, choice, four, integer, kx, number, vector
 
 _POS = number(lambda x: x > 0.0, "> 0")
 _ANY = number()

@@ -3,9 +3,9 @@
 All number conversion lives here. It chooses every Q format from proven bounds, rounds the gain
 tables and the scheduler's thresholds, and holds the integer primitives (:func:`asr`,
 :func:`rshr`, :func:`sat`) that the C helpers in ``amb_fixed.h`` implement and
-:mod:`amb_codegen.intmodel` reuses.
+:mod:`amb_codegen.law.intmodel` reuses.
 
-Signals (raw units of :mod:`amb_codegen.capi`): positions in nm, currents in uA, speed in
+Signals (raw units of :mod:`amb_codegen.interface`): positions in nm, currents in uA, speed in
 mrad/s, all ``int32_t``. A gain ``G`` [A/m] becomes ``round(G * CUR_PER_A / POS_PER_M * 2^q)``
 (output counts per input count, ``q`` fraction bits); the derivative table holds ``D / Ts`` so the
 C multiplies the plain difference ``y_k - y_{k-1}``. Products and sums are ``int64_t``; each
@@ -22,7 +22,7 @@ shell's numbers). Import from :mod:`amb_codegen.quantize`; the split is an imple
 
 from __future__ import annotations
 
-from .arith import (
+from amb_codegen.quantize.arith import (
     ACC_SUM_MAX,
     ACC_TERM_MAX,
     GAIN_PER_A_M,
@@ -41,7 +41,7 @@ from .arith import (
     sat,
     transfer_shift,
 )
-from .board_consts import (
+from amb_codegen.quantize.board import (
     ADC_CODES,
     BAUD_ERROR_MAX,
     LSPCLK_HZ,
@@ -54,8 +54,7 @@ from .board_consts import (
     board,
     board_refs,
 )
-from .sched import SchedTables, omega_phys, sched_tables
-from .tables import (
+from amb_codegen.quantize.gains import (
     Array,
     Bound,
     Limits,
@@ -66,6 +65,7 @@ from .tables import (
     frac_bits,
     quantize,
 )
+from amb_codegen.quantize.thresholds import SchedTables, omega_phys, sched_tables
 
 __all__ = [
     "ACC_SUM_MAX",

@@ -4,7 +4,7 @@ Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion
 physical-to-integer conversion and every integer primitive lives in it. This module holds the
 int32/uint16 and int64 accumulator limits, the unit scale of a gain, the primitives
 (:func:`asr`, :func:`rshr`, :func:`sat`, :func:`round_half_up`, :func:`raw_limit`) that the C
-helpers implement and :mod:`amb_codegen.intmodel` reuses, and the switchover transfer's decay
+helpers implement and :mod:`amb_codegen.law.intmodel` reuses, and the switchover transfer's decay
 (:func:`transfer_shift`, :func:`decay`).
 """
 
@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
-from ..capi import CUR_PER_A, POS_PER_M
+from amb_codegen.interface import CUR_PER_A, POS_PER_M
 
 UINT16_MAX = 2**16 - 1
 INT32_MIN = -(2**31)

@@ -24,11 +24,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..config import Config
-from . import content, figures, page
-from .data import STEPS as DATA_STEPS
-from .data import Options, Progress, ReportData, collect
-from .sensitivity import iso_zone
+from amb_codegen.config import Config
+from amb_codegen.report import content, figures, page
+from amb_codegen.report.data import STEPS as DATA_STEPS
+from amb_codegen.report.data import Options, Progress, ReportData, collect
+from amb_codegen.report.sensitivity import iso_zone
 
 __all__ = ["STEPS", "Options", "Progress", "Report", "ReportData", "build_report", "iso_zone"]
 
@@ -105,7 +105,7 @@ def build_report(
 
     Raises
     ------
-    amb_codegen.hostbuild.CompileError
+    amb_codegen.host.library.CompileError
         The host compiler is missing or fails on the generated C.
     """
     step = progress or (lambda _label: None)

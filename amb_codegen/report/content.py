@@ -10,11 +10,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..simulate import MODE_CODES
-from . import tables
-from .data import ReportData, fmt_bands
-from .responses import Response
-from .tables import Table
+from amb_codegen.host.simulate import MODE_CODES
+from amb_codegen.report import rows
+from amb_codegen.report.data import ReportData, fmt_bands
+from amb_codegen.report.responses import Response
+from amb_codegen.report.rows import Table
 
 CAMPBELL_CAPTION = (
     "Closed-loop damped natural frequencies of the slow poles against speed (colour: damping "
@@ -245,7 +245,7 @@ def sections(d: ReportData) -> list[Section]:
     else:
         resp.append(Block("p", text="Time responses were not requested."))
     out.append(Section("responses", "Time responses (generated C in the loop)", tuple(resp)))
-    tab: list[Block] = [Block("table", table=tables.timing(d.timing))]
+    tab: list[Block] = [Block("table", table=rows.timing(d.timing))]
     if d.quantized is not None and d.costs is not None:
         if not d.accepted:
             tab.append(
@@ -255,15 +255,14 @@ def sections(d: ReportData) -> list[Section]:
                 )
             )
         tab += [
-            Block("table", table=tables.memory(d.quantized)),
-            Block("table", table=tables.q_formats(d.quantized)),
-            Block("table", table=tables.operations(d.costs)),
+            Block("table", table=rows.memory(d.quantized)),
+            Block("table", table=rows.q_formats(d.quantized)),
+            Block("table", table=rows.operations(d.costs)),
         ]
     else:
         tab.append(Block("warn", text=f"No integer tables: {d.quantize_error}"))
     tab += [
-        Block("details", table=tables.gains(m.schedule, d.gains_quantized))
-        for m in d.modes.values()
+        Block("details", table=rows.gains(m.schedule, d.gains_quantized)) for m in d.modes.values()
     ]
     out.append(Section("tables", "Tables", tuple(tab)))
     return out
@@ -273,7 +272,7 @@ def gain_files(d: ReportData) -> dict[str, bytes]:
     """The gain tables as CSV files (linked from both documents)."""
     return {
         f"{t.key}.csv": t.csv()
-        for t in (tables.gains(m.schedule, d.gains_quantized) for m in d.modes.values())
+        for t in (rows.gains(m.schedule, d.gains_quantized) for m in d.modes.values())
     }
 
 

@@ -16,17 +16,19 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import __version__, cost, pipeline, quantize, render, touchdown
-from ..analysis import Unreachable
-from ..config import Config
-from ..design import ModeSchedule
-from ..errors import DesignRejected
-from ..loop import Loops, mode_loops
-from ..verify import ModeVerification, Verification
-from . import sensitivity as sens
-from .loci import ModeLocus, mode_locus
-from .responses import Response, simulate
-from .tables import CURRENTS
+from amb_codegen import __version__, pipeline, quantize
+from amb_codegen.analysis import Unreachable
+from amb_codegen.config import Config
+from amb_codegen.design import ModeSchedule
+from amb_codegen.emit import render
+from amb_codegen.errors import DesignRejected
+from amb_codegen.law import cycles
+from amb_codegen.report import sensitivity as sens
+from amb_codegen.report.loci import ModeLocus, mode_locus
+from amb_codegen.report.responses import Response, simulate
+from amb_codegen.report.rows import CURRENTS
+from amb_codegen.verify import ModeVerification, Verification, touchdown
+from amb_codegen.verify.loops import Loops, mode_loops
 
 Array = NDArray[np.float64]
 
@@ -133,7 +135,7 @@ class ReportData:
     quantized: quantize.Quantized | None
     quantize_error: str
     timing: touchdown.Timing
-    costs: tuple[cost.ModeCost, ...] | None
+    costs: tuple[cycles.ModeCost, ...] | None
     responses: tuple[Response, ...]
     gains_quantized: bool
     delay: int
@@ -218,7 +220,7 @@ def collect(
     step(STEPS[0])
     files: dict[str, bytes] | None = None
     qz: quantize.Quantized | None = None
-    costs: tuple[cost.ModeCost, ...] | None = None
+    costs: tuple[cycles.ModeCost, ...] | None = None
     q_err = ""
     try:
         b = pipeline.build(cfg)
@@ -235,7 +237,7 @@ def collect(
         schedules = dict(run.design.modes)
         try:
             qz = quantize.quantize(cfg, run.design)
-            costs = tuple(cost.mode_costs(qz))
+            costs = tuple(cycles.mode_costs(qz))
             files = render.render(cfg, qz)
         except DesignRejected as qexc:
             q_err = str(qexc)

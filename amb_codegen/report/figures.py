@@ -15,11 +15,16 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FormatStrFormatter
 from numpy.typing import NDArray
 
-from . import sensitivity as sens
-from .canvas import REFUSED, figure_legend, png, rpm_axis
-from .data import ModeReport, ReportData
-from .figures_time import response_figure
-from .loci import SLOW_FRACTION, campbell_points, nutation_asymptote_hz, open_loop_split
+from amb_codegen.report import sensitivity as sens
+from amb_codegen.report.canvas import REFUSED, figure_legend, png, rpm_axis
+from amb_codegen.report.data import ModeReport, ReportData
+from amb_codegen.report.figures_time import response_figure
+from amb_codegen.report.loci import (
+    SLOW_FRACTION,
+    campbell_points,
+    nutation_asymptote_hz,
+    open_loop_split,
+)
 
 #: ISO 14839-3 zone colours (A good ... D bad).
 ZONE_COLOURS = {"A": "#2ca02c", "B": "#e5c100", "C": "#ff7f0e", "D": "#d62728"}

@@ -6,10 +6,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..touchdown import Timing
-from .canvas import png
-from .responses import Response
-from .tables import CURRENTS, SENSORS
+from amb_codegen.report.canvas import png
+from amb_codegen.report.responses import Response
+from amb_codegen.report.rows import CURRENTS, SENSORS
+from amb_codegen.verify.touchdown import Timing
 
 #: Where the radial displacement is measured (the columns of ``Result.radial``).
 PLACES = ("bearing A", "bearing B", "sensor A", "sensor B")

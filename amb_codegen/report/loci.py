@@ -1,7 +1,7 @@
 """Root loci and Campbell data: closed-loop poles over speed, and the open-loop rotor's split.
 
 Pure numerics. The closed-loop poles are the eigenvalues of the verification's loop matrices
-(:func:`amb_codegen.loop.loop_matrices`) with the firmware's computation delay
+(:func:`amb_codegen.verify.loops.loop_matrices`) with the firmware's computation delay
 (``verify.delay_periods``), mapped to continuous-time equivalents ``s = log(z) / Ts``; the
 deadbeat poles of the delay and difference states (``z = 0``, :data:`amb_codegen.verify.DEADBEAT`)
 have no continuous equivalent and are left out.
@@ -20,10 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import Config
-from ..loop import Loops, loop_matrices
-from ..model import continuous_plant
-from ..verify import DEADBEAT, REAL_POLE
+from amb_codegen.config import Config
+from amb_codegen.model import continuous_plant
+from amb_codegen.verify import DEADBEAT, REAL_POLE
+from amb_codegen.verify.loops import Loops, loop_matrices
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]

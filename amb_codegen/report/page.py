@@ -2,7 +2,7 @@
 
 Layout only: the content is the list of :class:`~amb_codegen.report.content.Section` that
 :func:`amb_codegen.report.content.sections` builds, the PNGs of
-:mod:`amb_codegen.report.figures` and the tables of :mod:`amb_codegen.report.tables`.
+:mod:`amb_codegen.report.figures` and the tables of :mod:`amb_codegen.report.rows`.
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import base64
 import html
 from collections.abc import Mapping
 
-from .content import Block, header_lines, rejection_text, sections, verdict_text
-from .data import ReportData
-from .tables import Table
+from amb_codegen.report.content import Block, header_lines, rejection_text, sections, verdict_text
+from amb_codegen.report.data import ReportData
+from amb_codegen.report.rows import Table
 
 # ---------------------------------------------------------------------------------------------
 # HTML

@@ -1,9 +1,10 @@
 """Time responses with the generated C in the loop (the host-test harness, reused).
 
 The rendered sources are written to a temporary folder, compiled with
-:func:`amb_codegen.hostbuild.compile_library` and loaded with
-:class:`amb_codegen.harness.CController`; :func:`amb_codegen.simulate.run` closes the loop with
-the ZOH rotor plant at the firmware's timing (``verify.delay_periods``). Two scenarios:
+:func:`amb_codegen.host.library.compile_library` and loaded with
+:class:`amb_codegen.host.harness.CController`; :func:`amb_codegen.host.simulate.run` closes
+the loop with the ZOH rotor plant at the firmware's timing
+(``verify.delay_periods``). Two scenarios:
 
 * a disturbance-force step in normal mode (2014 paper, Fig. 5: 40 N at 3000 r/min), the rotor
   levitated at the centre;
@@ -28,11 +29,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import Config
-from ..files import write_tree
-from ..harness import CController
-from ..hostbuild import compile_library
-from ..simulate import COILS, MODE_CODES, Disturbance, Fault, Plant, Result, Scenario, run
+from amb_codegen.config import Config
+from amb_codegen.files import write_tree
+from amb_codegen.host.harness import CController
+from amb_codegen.host.library import compile_library
+from amb_codegen.host.simulate import (
+    COILS,
+    MODE_CODES,
+    Disturbance,
+    Fault,
+    Plant,
+    Result,
+    Scenario,
+    run,
+)
 
 #: 2014 paper, Sec. IV (Fig. 5): a 40 N disturbance-force step at 3000 r/min.
 DISTURBANCE_FORCE_N = 40.0
@@ -172,7 +182,7 @@ def simulate(
     ----------
     cfg : Config
     files : mapping or None
-        The rendered sources (:func:`amb_codegen.render.render`); None: nothing is simulated.
+        The rendered sources (:func:`amb_codegen.emit.render.render`); None: nothing is simulated.
     refused : mapping
         Mode name -> why it is refused (``"refused at ..."``); a scenario through a refused
         mode is skipped.
@@ -181,7 +191,7 @@ def simulate(
 
     Raises
     ------
-    amb_codegen.hostbuild.CompileError
+    amb_codegen.host.library.CompileError
         The compiler is missing or fails.
     """
     todo = scenarios(cfg)

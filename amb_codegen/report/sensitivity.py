@@ -1,6 +1,6 @@
 """Sensitivity of the implemented discrete loop, broken at each current reference (ISO 14839-3).
 
-Pure numerics, no plotting. The loop is the one :mod:`amb_codegen.loop` closes for the
+Pure numerics, no plotting. The loop is the one :mod:`amb_codegen.verify.loops` closes for the
 verification: the ZOH plant at the loop's speed, ``G(z) = C (zI - Phi)^-1 Gamma``, and the
 firmware's law ``u = -K(z) y`` with the backward-difference derivative and the integrators that
 integrate after the gain (:mod:`amb_codegen.design`)::
@@ -27,7 +27,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ..loop import Loops
+from amb_codegen.verify.loops import Loops
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -77,7 +77,7 @@ class LoopTransfer(Protocol):
 
 @dataclass(frozen=True)
 class ImplementedLoop:
-    """The firmware's loop of :mod:`amb_codegen.loop`, broken at the current references.
+    """The firmware's loop of :mod:`amb_codegen.verify.loops`, broken at the current references.
 
     Attributes
     ----------

@@ -40,9 +40,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from .config import Config
-from .model import continuous_plant
-from .schedule import fine_grid
+from amb_codegen.config import Config
+from amb_codegen.law.scheduler import fine_grid
+from amb_codegen.model import continuous_plant
 
 #: Required ratio of the time to touchdown to the time detection plus switch take. With 2 the
 #: deviation at the switch instant is at most sqrt(offset * clearance) (50 um for 10 um and

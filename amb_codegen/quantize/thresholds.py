@@ -15,11 +15,11 @@ from fractions import Fraction
 import numpy as np
 from numpy.typing import NDArray
 
-from ..capi import OMEGA_PER_RAD_S
-from ..config import Config
-from ..errors import DesignRejected
-from ..schedule import Scheduler
-from .arith import ACC_SUM_MAX, INT32_MAX, T_BITS, round_half_up
+from amb_codegen.config import Config
+from amb_codegen.errors import DesignRejected
+from amb_codegen.interface import OMEGA_PER_RAD_S
+from amb_codegen.law.scheduler import Scheduler
+from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, T_BITS, round_half_up
 
 Array = NDArray[np.float64]
 

@@ -16,10 +16,10 @@ from typing import Any
 
 import jinja2
 
-from . import __version__, capi
-from .config import Config
-from .quantize import T_BITS, ModeTable, Quantized, describe_raw
-from .shell import FIRMWARE, board_context, firmware_dir
+from amb_codegen import __version__, interface
+from amb_codegen.config import Config
+from amb_codegen.emit.shell import FIRMWARE, board_context, firmware_dir
+from amb_codegen.quantize import T_BITS, ModeTable, Quantized, describe_raw
 
 #: (template, output file, one-line purpose), in the order they are rendered.
 TEMPLATES: tuple[tuple[str, str, str], ...] = (
@@ -39,8 +39,8 @@ TEMPLATES: tuple[tuple[str, str, str], ...] = (
 #: The controller's portable sources (CONTRACT section 3: ``sources`` of manifest.json).
 SOURCES: tuple[str, ...] = tuple(sorted(out for _, out, _ in TEMPLATES if out.endswith(".c")))
 
-SENSORS = capi.SENSORS
-CURRENTS = capi.CURRENTS
+SENSORS = interface.SENSORS
+CURRENTS = interface.CURRENTS
 
 _C_RESERVED = frozenset(
     "auto break case char const continue default do double else enum extern float for goto if "
@@ -67,7 +67,7 @@ def c_macro(name: str, prefix: str = "") -> str:
 
 def _template_dir() -> Path:
     """``templates/`` of a source checkout (or editable install), else the installed package."""
-    repo = Path(__file__).resolve().parent.parent / "templates"
+    repo = Path(__file__).resolve().parents[2] / "templates"
     if (repo / TEMPLATES[0][0]).is_file():
         return repo
     # installed: amb_codegen.templates is a namespace package; locate it through a template
@@ -130,7 +130,7 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
         "sets": sets,
         "mode_macro": c_macro(t.name, "AMB_MODE_"),
         "ident": c_ident(t.name),
-        "entered_by_switch": t.code != capi.MODES["NORMAL"],
+        "entered_by_switch": t.code != interface.MODES["NORMAL"],
         "rows_doc": f"drives {', '.join(rows)}; integrators on {', '.join(ints)}",
         "stride": t.stride,
         "shift_p": t.p.shift,
@@ -156,7 +156,7 @@ def _sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
     sc = qz.sched
     if sc.method != "nearest":
         return []
-    omega = (capi.OMEGA_PER_RAD_S, "rad/s")
+    omega = (interface.OMEGA_PER_RAD_S, "rad/s")
     arrays = (
         ("amb_sched_mid", sc.mid, "nearest: largest speed [mrad/s] whose nearest index is j"),
         ("amb_sched_hold_lo", sc.hold_lo, "hysteresis: smallest speed holding index j"),
@@ -178,12 +178,12 @@ def _sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
 def _constants(qz: Quantized) -> list[dict[str, str]]:
     lim, sc = qz.limits, qz.sched
     f = lim.frac_bits
-    cur = (capi.CUR_PER_A, "A")
+    cur = (interface.CUR_PER_A, "A")
     out = [
         (
             "AMB_POS_MAX",
             _i32(lim.pos_max),
-            describe_raw(lim.pos_max, capi.POS_PER_M, "m") + ": limits.sensor_range [nm]",
+            describe_raw(lim.pos_max, interface.POS_PER_M, "m") + ": limits.sensor_range [nm]",
         ),
         (
             "AMB_CUR_MAX",
@@ -193,7 +193,8 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
         (
             "AMB_OMEGA_MAX",
             _i32(lim.omega_max),
-            describe_raw(lim.omega_max, capi.OMEGA_PER_RAD_S, "rad/s") + ": speed.max [mrad/s]",
+            describe_raw(lim.omega_max, interface.OMEGA_PER_RAD_S, "rad/s")
+            + ": speed.max [mrad/s]",
         ),
         (
             "AMB_IREF_MAX",
@@ -205,7 +206,7 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
         (
             "AMB_S_MAX",
             _i32(lim.s_max),
-            describe_raw(lim.s_max, capi.CUR_PER_A << f, "A")
+            describe_raw(lim.s_max, interface.CUR_PER_A << f, "A")
             + f": limits.integrator_max [uA, Q{f}]",
         ),
         (
@@ -255,7 +256,7 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
     return [{"name": n, "literal": lit, "doc": doc} for n, lit, doc in out]
 
 
-def _fields(fields: tuple[capi.Field, ...]) -> list[dict[str, str]]:
+def _fields(fields: tuple[interface.Field, ...]) -> list[dict[str, str]]:
     return [
         {
             "ctype": f.ctype,
@@ -282,13 +283,13 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "generation": f"0x{cfg.digest[:8]}UL",
         "Ts_text": f"{cfg.Ts * 1e6:g} us",
         "modes": [
-            {"name": n, "literal": f"{v}u", "doc": mode_docs[n]} for n, v in capi.MODES.items()
+            {"name": n, "literal": f"{v}u", "doc": mode_docs[n]} for n, v in interface.MODES.items()
         ],
         "flags": [
-            {"name": f.name, "literal": f"0x{f.mask:04X}u", "doc": f.doc} for f in capi.FLAGS
+            {"name": f.name, "literal": f"0x{f.mask:04X}u", "doc": f.doc} for f in interface.FLAGS
         ],
-        "inputs": _fields(capi.INPUT_FIELDS),
-        "outputs": _fields(capi.OUTPUT_FIELDS),
+        "inputs": _fields(interface.INPUT_FIELDS),
+        "outputs": _fields(interface.OUTPUT_FIELDS),
         "constants": _constants(qz),
         "mode_count": len(qz.modes),
         "tables": [_mode_table(t, speeds) for t in sorted(qz.modes.values(), key=lambda t: t.code)],
@@ -302,7 +303,7 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         ),
         "bearings": [
             {"name": name, "coils": list(coils), "bit": bit, "flag": "RESIDUAL_" + name}
-            for name, coils, bit in capi.BEARINGS
+            for name, coils, bit in interface.BEARINGS
         ],
         "board": board_context(cfg, qz.board),
     }
@@ -311,7 +312,7 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
 # ---------------------------------------------------------------------------------------------
 # Manifest and output
 # ---------------------------------------------------------------------------------------------
-def _field_json(f: capi.Field) -> dict[str, Any]:
+def _field_json(f: interface.Field) -> dict[str, Any]:
     d: dict[str, Any] = {"name": f.name, "ctype": f.ctype, "count": f.count, "doc": f.doc}
     if f.scale is not None:
         d.update(scale=f.scale, offset=0, unit=f.unit)
@@ -322,7 +323,7 @@ def manifest(cfg: Config, qz: Quantized) -> dict[str, Any]:
     """``manifest.json`` (CONTRACT section 3) plus the build's formats and sizes."""
     lim = qz.limits
     return {
-        "api_version": capi.API_VERSION,
+        "api_version": interface.API_VERSION,
         "tool_version": __version__,
         "config_sha256": cfg.digest,
         "sources": list(SOURCES),
@@ -334,12 +335,12 @@ def manifest(cfg: Config, qz: Quantized) -> dict[str, Any]:
         },
         "header": "amb_controller.h",
         "structs": {
-            "amb_input_t": [_field_json(f) for f in capi.INPUT_FIELDS],
-            "amb_output_t": [_field_json(f) for f in capi.OUTPUT_FIELDS],
+            "amb_input_t": [_field_json(f) for f in interface.INPUT_FIELDS],
+            "amb_output_t": [_field_json(f) for f in interface.OUTPUT_FIELDS],
         },
-        "modes": dict(capi.MODES),
-        "flags": {f.name: f.mask for f in capi.FLAGS},
-        "flag_docs": {f.name: f.doc for f in capi.FLAGS},
+        "modes": dict(interface.MODES),
+        "flags": {f.name: f.mask for f in interface.FLAGS},
+        "flag_docs": {f.name: f.doc for f in interface.FLAGS},
         "Ts": cfg.Ts,
         "schedule": {
             "method": qz.sched.method,

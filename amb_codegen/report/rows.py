@@ -11,11 +11,11 @@ import io
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .. import cost
-from ..design import ModeSchedule
-from ..pipeline import TABLE_WORDS_MAX
-from ..quantize import Quantized
-from ..touchdown import TOUCHDOWN_MARGIN, Timing
+from amb_codegen.design import ModeSchedule
+from amb_codegen.law import cycles
+from amb_codegen.pipeline import TABLE_WORDS_MAX
+from amb_codegen.quantize import Quantized
+from amb_codegen.verify.touchdown import TOUCHDOWN_MARGIN, Timing
 
 #: Names of the sensor signals and coil currents (the order of y and i).
 SENSORS = ("x_seA", "x_seB", "y_seA", "y_seB")
@@ -128,7 +128,7 @@ def memory(qz: Quantized) -> Table:
             f"{qz.sched.words}",
         ),
         ("all const tables", f"budget {TABLE_WORDS_MAX}", f"{qz.table_words}"),
-        ("controller state (RAM)", "amb_st, C28x layout", f"{cost.state_words(qz)}"),
+        ("controller state (RAM)", "amb_st, C28x layout", f"{cycles.state_words(qz)}"),
     ]
     return Table(
         "memory",
@@ -139,9 +139,9 @@ def memory(qz: Quantized) -> Table:
     )
 
 
-def operations(costs: Sequence[cost.ModeCost]) -> Table:
+def operations(costs: Sequence[cycles.ModeCost]) -> Table:
     """Worst-case operation counts and the C28x cycle estimate per mode."""
-    classes = list(cost.OP_CYCLES)
+    classes = list(cycles.OP_CYCLES)
     rows = [
         (
             mc.mode,
@@ -151,14 +151,14 @@ def operations(costs: Sequence[cost.ModeCost]) -> Table:
         )
         for mc in costs
     ]
-    rows.append(("cycles each", *(str(cost.OP_CYCLES[k].cycles) for k in classes), "", ""))
+    rows.append(("cycles each", *(str(cycles.OP_CYCLES[k].cycles) for k in classes), "", ""))
     return Table(
         "operations",
         "Worst-case operations per amb_step and C28x cycles (estimate)",
         ("mode", *classes, "cycles", "switch period"),
         tuple(rows),
-        f"Counted by construction from the generated C; target {cost.CYCLE_TARGET} cycles, "
-        f"{cost.CYCLES_PER_PERIOD_10KHZ} per 10 kHz period. Confirm on the target with a CPU "
+        f"Counted by construction from the generated C; target {cycles.CYCLE_TARGET} cycles, "
+        f"{cycles.CYCLES_PER_PERIOD_10KHZ} per 10 kHz period. Confirm on the target with a CPU "
         "timer around amb_step.",
     )
 

@@ -5,10 +5,10 @@ Three parts, used by the C-level tests and by the design report:
 * :class:`Plant`: the rotor of eq. (9) with all four currents and a COG force input, ZOH at
   ``Ts`` (re-discretized per speed, on a :data:`SPEED_RESOLUTION` grid), the sensor outputs and
   the radial displacement at the bearings and sensors (touchdown).
-* :class:`~amb_codegen.harness.CController` (module :mod:`amb_codegen.harness`): the generated C
+* :class:`~amb_codegen.host.harness.CController`: the generated C
   loaded with ctypes; structures, argument types and unit conversions come from
   ``manifest.json`` (CONTRACT section 3).
-* :class:`~amb_codegen.floatref.ReferenceController` (module :mod:`amb_codegen.floatref`): the
+* :class:`~tests.floatref.ReferenceController` (module :mod:`tests.floatref`): the
   same control law in floating point, with the design's gains.
 
 All three are re-exported here.
@@ -28,10 +28,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .config import Config
-from .floatref import ReferenceController
-from .harness import MODE_CODES, NOT_RUNNING, CController, Controller, FieldSpec, StepOutput
-from .model import MODES, ContinuousPlant, continuous_plant, discretize, rotor_matrices
+from amb_codegen.config import Config
+from amb_codegen.host.harness import (
+    MODE_CODES,
+    NOT_RUNNING,
+    CController,
+    Controller,
+    FieldSpec,
+    StepOutput,
+)
+from amb_codegen.model import MODES, ContinuousPlant, continuous_plant, discretize, rotor_matrices
+from tests.floatref import ReferenceController
 
 __all__ = [
     "COILS",

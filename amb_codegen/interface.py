@@ -1,7 +1,7 @@
 """The generated C's interface: structure fields, their scalings, modes and flag bits.
 
 The one description of ``amb_controller.h``'s types (CONTRACT section 3). The templates, the
-``manifest.json`` writer and the integer model (:mod:`amb_codegen.intmodel`) all read it, so a
+``manifest.json`` writer and the integer model (:mod:`amb_codegen.law.intmodel`) all read it, so a
 field, a scale or a flag exists in exactly one place. Conversions between physical values and
 raw integers live in :mod:`amb_codegen.quantize`.
 """

@@ -1,7 +1,7 @@
 """Compile the generated controller for the host: one gcc call into a shared library.
 
 The one compile path of the project: the design report loads the library it builds here with
-:class:`amb_codegen.harness.CController`, and the C-level tests (``tests/cbuild.py``) call the
+:class:`amb_codegen.host.harness.CController`, and the C-level tests (``tests/cbuild.py``) call the
 same function. The generated sources are compiled alone (``manifest.json``'s ``sources`` and
 ``include_dirs``) with the strict warning set :data:`STRICT`, so a warning is an error here too.
 """
@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import AmbError
+from amb_codegen.errors import AmbError
 
 #: The strict warning set every generated file must pass (the issue's compile test).
 STRICT: tuple[str, ...] = (
@@ -76,7 +76,7 @@ def compile_library(
     Parameters
     ----------
     src_dir : Path
-        A folder written from :func:`amb_codegen.render.render`'s files.
+        A folder written from :func:`amb_codegen.emit.render.render`'s files.
     out : Path
         The shared library to create.
     manifest : mapping, optional

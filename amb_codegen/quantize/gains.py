@@ -15,11 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..capi import CUR_PER_A, MODE_OF_DESIGN, OMEGA_PER_RAD_S, POS_PER_M
-from ..config import Config
-from ..design import Design, ModeSchedule
-from ..errors import DesignRejected
-from .arith import (
+from amb_codegen.config import Config
+from amb_codegen.design import Design, ModeSchedule
+from amb_codegen.errors import DesignRejected
+from amb_codegen.interface import CUR_PER_A, MODE_OF_DESIGN, OMEGA_PER_RAD_S, POS_PER_M
+from amb_codegen.quantize.arith import (
     ACC_SUM_MAX,
     ACC_TERM_MAX,
     GAIN_PER_A_M,
@@ -32,8 +32,8 @@ from .arith import (
     rshr,
     transfer_shift,
 )
-from .board_consts import BoardConsts, board
-from .sched import SchedTables, sched_tables
+from amb_codegen.quantize.board import BoardConsts, board
+from amb_codegen.quantize.thresholds import SchedTables, sched_tables
 
 Array = NDArray[np.float64]
 

@@ -2,8 +2,9 @@
 
 Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion. From
 ``[board]`` and ``sampling.Ts`` it computes :class:`BoardConsts` (rendered into
-``amb_board.h`` by :mod:`amb_codegen.shell`): the integer :class:`Affine` maps from ADC codes to
-nm and uA and from a reference [uA] to a PWM compare count, and the F28335's clock dividers.
+``amb_board.h`` by :mod:`amb_codegen.emit.shell`): the integer :class:`Affine` maps from ADC
+codes to nm and uA and from a reference [uA] to a PWM compare count, and the
+F28335's clock dividers.
 """
 
 from __future__ import annotations
@@ -12,10 +13,10 @@ import math
 from dataclasses import dataclass
 from fractions import Fraction
 
-from ..capi import CUR_PER_A, POS_PER_M
-from ..config import Config
-from ..errors import ConfigError
-from .arith import ACC_SUM_MAX, INT32_MAX, UINT16_MAX, asr, round_half_up
+from amb_codegen.config import Config
+from amb_codegen.errors import ConfigError
+from amb_codegen.interface import CUR_PER_A, POS_PER_M
+from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, UINT16_MAX, asr, round_half_up
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@
 
 and the semantics around it that the generated C documents: inputs clamped to the declared
 ranges (``limits.*``, ``[0, speed.max]``) with their flags; no derivative kick at the first
-sample (``y_{-1} = y_0``); the scheduler of :class:`amb_codegen.schedule.Scheduler` refreshed
+sample (``y_{-1} = y_0``); the scheduler of :class:`amb_codegen.law.scheduler.Scheduler` refreshed
 every ``schedule.update_divider`` periods (first at the first period), one table index shared by
 all modes; fault detection by the amplifier bits (immediate) and by the current residual
 ``min(|cur_k - i_ref_{k-1}|, |cur_k - i_ref_{k-2}|) > fault.residual_threshold`` for
@@ -18,7 +18,7 @@ switch the new mode's rows keep their coil's integrator and take a transfer term
 references saturated at ``limits.current_max``; the integrators clamped at
 ``limits.integrator_max`` and held while their output is saturated in the direction they push.
 
-It shares no arithmetic with the generated C or its integer model (:mod:`amb_codegen.intmodel`):
+It shares no arithmetic with the generated C or its integer model (:mod:`amb_codegen.law.intmodel`):
 the tests compare the two to check that the C implements the design.
 """
 
@@ -29,12 +29,12 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .capi import BEARINGS, FLAG_MASK, MODE_OF_DESIGN, MODES
-from .config import Config
-from .design import Design, ModeSchedule
-from .harness import StepOutput
-from .quantize import transfer_shift
-from .schedule import Scheduler
+from amb_codegen.config import Config
+from amb_codegen.design import Design, ModeSchedule
+from amb_codegen.host.harness import StepOutput
+from amb_codegen.interface import BEARINGS, FLAG_MASK, MODE_OF_DESIGN, MODES
+from amb_codegen.law.scheduler import Scheduler
+from amb_codegen.quantize import transfer_shift
 
 Array = NDArray[np.float64]
 

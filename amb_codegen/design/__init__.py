@@ -28,9 +28,16 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-from .config import Config
-from .model import MODE_NAMES, MODES, ModeSpec, continuous_plant, discretize, rotor_matrices
-from .riccati import dlqr_sequence
+from amb_codegen.config import Config
+from amb_codegen.design.riccati import dlqr_sequence
+from amb_codegen.model import (
+    MODE_NAMES,
+    MODES,
+    ModeSpec,
+    continuous_plant,
+    discretize,
+    rotor_matrices,
+)
 
 Array = NDArray[np.float64]
 

@@ -15,8 +15,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .capi import BEARINGS, FLAG_MASK, MODES
-from .quantize import (
+from amb_codegen.interface import BEARINGS, FLAG_MASK, MODES
+from amb_codegen.quantize import (
     INT32_MAX,
     INT32_MIN,
     T_BITS,

@@ -2,7 +2,7 @@
 
 For each mode, each speed of the fine grid (both ends, plus every speed where the analysis
 found reachability lost) and each gain set the scheduler can have in force there
-(:mod:`amb_codegen.schedule`), the discrete plant at that speed is closed with the firmware's
+(:mod:`amb_codegen.law.scheduler`), the discrete plant at that speed is closed with the firmware's
 control law: backward-difference derivative, integrators that integrate after the gain, and a
 computation delay of 0 and of ``verify.delay_periods`` periods (the host harness applies the
 references in the same period, the F28335 at the next PWM period). Every eigenvalue must decay at
@@ -17,9 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .config import Config
-from .design import Design, ModeSchedule
-from .loop import Loops, closed_loop, loop_matrices, mode_loops
+from amb_codegen.config import Config
+from amb_codegen.design import Design, ModeSchedule
+from amb_codegen.law.statespace import closed_loop
+from amb_codegen.verify.loops import Loops, loop_matrices, mode_loops
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]

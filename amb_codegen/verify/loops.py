@@ -13,56 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .config import Config
-from .design import ModeSchedule
-from .model import continuous_plant, discretize
-from .schedule import Scheduler, fine_grid
+from amb_codegen.config import Config
+from amb_codegen.design import ModeSchedule
+from amb_codegen.law.scheduler import Scheduler, fine_grid
+from amb_codegen.law.statespace import closed_loop
+from amb_codegen.model import continuous_plant, discretize
 
 Array = NDArray[np.float64]
-
-
-def closed_loop(
-    Phi: Array,
-    Gamma: Array,
-    C: Array,
-    P: Array,
-    D: Array,
-    I: Array,
-    sensors: tuple[int, ...],
-    Ts: float,
-    delay: int,
-) -> Array:
-    """Closed-loop matrices of the implemented controller (stacked over the first axis).
-
-    State ``[z (8), y_{k-1} (4), s (nu)]`` and, with ``delay = 1``, the pending reference
-    ``u_{k-1} (nu)``. The law is ``u_k = -(P y_k + D (y_k - y_{k-1})/Ts + s_k)``,
-    ``s_{k+1} = s_k - I y_int,k``.
-    """
-    N, n, _ = Phi.shape
-    nu = Gamma.shape[2]
-    ny = C.shape[0]
-    E = np.eye(ny)[list(sensors)]
-    size = n + ny + nu + (nu if delay else 0)
-    A = np.zeros((N, size, size))
-    iy, isx, iu = n, n + ny, n + ny + nu
-    # u_k in terms of the state
-    Uz = -np.einsum("kij,jl->kil", P + D / Ts, C)
-    Uy = D / Ts
-    Us = -np.broadcast_to(np.eye(nu), (N, nu, nu))
-    if delay == 0:
-        A[:, :n, :n] = Phi + Gamma @ Uz
-        A[:, :n, iy:isx] = Gamma @ Uy
-        A[:, :n, isx:iu] = Gamma @ Us
-    else:
-        A[:, :n, :n] = Phi
-        A[:, :n, iu:] = Gamma
-        A[:, iu:, :n] = Uz
-        A[:, iu:, iy:isx] = Uy
-        A[:, iu:, isx:iu] = Us
-    A[:, iy:isx, :n] = C[None]
-    A[:, isx:iu, :n] = -np.einsum("kij,jl->kil", I, E @ C)
-    A[:, isx:iu, isx:iu] = np.eye(nu)[None]
-    return A
 
 
 @dataclass(frozen=True)
@@ -72,11 +29,11 @@ class Loops:
     Attributes
     ----------
     grid : ndarray, shape (S,)
-        The fine speed grid [rad/s] (:func:`amb_codegen.schedule.fine_grid` plus the critical
+        The fine speed grid [rad/s] (:func:`amb_codegen.law.scheduler.fine_grid` plus the critical
         speeds).
     rows : ndarray of int, shape (L,)
         Grid index of each loop (one or two loops per speed, see
-        :meth:`amb_codegen.schedule.Scheduler.gains_at`).
+        :meth:`amb_codegen.law.scheduler.Scheduler.gains_at`).
     Phi, Gamma : ndarray, shapes (L, 8, 8) and (L, 8, nu)
         ZOH plant at each loop's speed.
     C : ndarray, shape (4, 8)

@@ -44,7 +44,7 @@ class StepOutput:
 
 
 class Controller(Protocol):
-    """What :func:`amb_codegen.simulate.run` closes the loop with (C library or float model)."""
+    """What :func:`amb_codegen.host.simulate.run` closes the loop with (C library or model)."""
 
     def init(self) -> None:
         """Reset every state."""

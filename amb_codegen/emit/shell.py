@@ -1,7 +1,7 @@
 """The firmware shell as the render stage sees it: its files and the ``amb_board.h`` context.
 
 The shell (``firmware/``, installed as the data package ``amb_codegen.firmware``) is
-hand-written and the same for every design; :func:`amb_codegen.render.render` copies
+hand-written and the same for every design; :func:`amb_codegen.emit.render.render` copies
 :data:`FIRMWARE` beside the generated sources. The only design-dependent part is the board
 calibration, rendered into ``amb_board.h`` from :class:`amb_codegen.quantize.BoardConsts`
 (the numbers) and ``[board]`` (their physical values, for the comments).
@@ -13,9 +13,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from . import capi
-from .config import Config
-from .quantize import Affine, BoardConsts
+from amb_codegen import interface
+from amb_codegen.config import Config
+from amb_codegen.quantize import Affine, BoardConsts
 
 #: The hand-written F28335 firmware shell (``firmware/``), copied beside the generated files
 #: so that the output folder is a complete firmware source tree (not in ``sources``: it needs
@@ -35,7 +35,7 @@ FIRMWARE: tuple[str, ...] = (
 
 def firmware_dir() -> Path:
     """``firmware/`` of a source checkout (or editable install), else the installed package."""
-    repo = Path(__file__).resolve().parent.parent / "firmware"
+    repo = Path(__file__).resolve().parents[2] / "firmware"
     if (repo / FIRMWARE[0]).is_file():
         return repo
     # installed: amb_codegen.firmware is a namespace package; locate it through one file
@@ -65,8 +65,8 @@ def _entry_c(literal: str, comment: str) -> dict[str, str]:
 def board_context(cfg: Config, bc: BoardConsts) -> dict[str, Any]:
     """What ``amb_board.h.j2`` prints: the ADC conversions and the shell's constants."""
     b = cfg.board
-    adc_a = tuple(f"{n} (ADCINA{k})" for k, n in enumerate(capi.SENSORS))
-    adc_b = tuple(f"{n} (ADCINB{k})" for k, n in enumerate(capi.CURRENTS))
+    adc_a = tuple(f"{n} (ADCINA{k})" for k, n in enumerate(interface.SENSORS))
+    adc_b = tuple(f"{n} (ADCINB{k})" for k, n in enumerate(interface.CURRENTS))
     ref = bc.ref
     err = (bc.speed_baud / b.speed_baud - 1.0) * 100.0
     consts = [
@@ -117,7 +117,7 @@ def board_context(cfg: Config, bc: BoardConsts) -> dict[str, Any]:
         ),
     ]
     return {
-        "pos": _affine(bc.pos, adc_a, capi.POS_PER_M, "m", b.position_zero),
-        "cur": _affine(bc.cur, adc_b, capi.CUR_PER_A, "A", b.current_zero),
+        "pos": _affine(bc.pos, adc_a, interface.POS_PER_M, "m", b.position_zero),
+        "cur": _affine(bc.cur, adc_b, interface.CUR_PER_A, "A", b.current_zero),
         "constants": [{"name": n, "literal": lit, "doc": doc} for n, lit, doc in consts],
     }

@@ -15,8 +15,8 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
-from .capi import MODES
-from .quantize import ModeTable, Quantized
+from amb_codegen.interface import MODES
+from amb_codegen.quantize import ModeTable, Quantized
 
 #: CPU cycles per period at 150 MHz and 10 kHz (C28X.md).
 CYCLES_PER_PERIOD_10KHZ = 15_000

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .results import Analysis, Margin, Unreachable
+from amb_codegen.analysis.results import Analysis, Margin, Unreachable
 
 
 def _sig(x: float, digits: int = 3) -> float:

@@ -1,0 +1,7 @@
+"""The control law of ``amb_step``: what one period computes, and every view of it.
+
+The law of each mode is described once (:mod:`amb_codegen.law.description`); the scheduler's
+semantics (:mod:`.scheduler`), the bit-exact integer model (:mod:`.intmodel`), the closed-loop
+state-space matrices and frequency response (:mod:`.statespace`) and the operation count
+(:mod:`.cycles`) are derived from it.
+"""
