@@ -1,6 +1,7 @@
 """The generated C's interface: structure fields, their scalings, modes and flag bits.
 
-The one description of ``amb_controller.h``'s types (CONTRACT section 3). The templates, the
+The one description of ``amb_controller.h``'s types and of every list the stages share:
+sensors, coils, bearings, modes, flag bits and the API version. The templates, the
 ``manifest.json`` writer and the integer model (:mod:`amb_codegen.law.intmodel`) all read it, so a
 field, a scale or a flag exists in exactly one place. Conversions between physical values and
 raw integers live in :mod:`amb_codegen.quantize`.
@@ -56,19 +57,114 @@ OUTPUT_FIELDS: tuple[Field, ...] = (
     Field("flags", "uint16_t", 1, 0, "", "AMB_FLAG_* bits of this period"),
 )
 
-#: Names of the four entries of ``pos`` (sensors) and of ``cur`` / ``i_ref`` (coils), in order.
+#: Names of the four entries of ``pos`` (sensors) and of ``cur`` / ``i_ref`` (coils), in order
+#: (the 2020 paper's ``y = [x_seA, x_seB, y_seA, y_seB]`` and ``i = [i_xA, i_xB, i_yA, i_yB]``).
 SENSORS: tuple[str, ...] = ("x_seA", "x_seB", "y_seA", "y_seB")
 CURRENTS: tuple[str, ...] = ("i_xA", "i_xB", "i_yA", "i_yB")
 
-#: Mode codes (CONTRACT section 3). The code of a mode equals its mask of dead bearings
-#: (bit 0 A, bit 1 B), which the C uses.
-MODES: dict[str, int] = {"NORMAL": 0, "FAULT_A": 1, "FAULT_B": 2, "OFF": 3}
 
-#: Design mode name -> mode code.
-MODE_OF_DESIGN: dict[str, int] = {"normal": 0, "fault_A": 1, "fault_B": 2}
+@dataclass(frozen=True)
+class Bearing:
+    """One radial bearing: its coils, its sensors and its bit in ``amp_fault`` and the modes.
 
-#: Indices into ``i = [i_xA, i_xB, i_yA, i_yB]`` of each bearing's coils, bit of its fault.
-BEARINGS: tuple[tuple[str, tuple[int, int], int], ...] = (("A", (0, 2), 1), ("B", (1, 3), 2))
+    Attributes
+    ----------
+    name : str
+        ``"A"`` or ``"B"``.
+    coils : tuple of int
+        Indices into ``cur`` / ``i_ref`` of its x and y coil.
+    sensors : tuple of int
+        Indices into ``pos`` of its x and y sensor (the sensor next to it).
+    bit : int
+        Its bit in ``amp_fault`` and in the mode code (the mask of dead bearings).
+    """
+
+    name: str
+    coils: tuple[int, int]
+    sensors: tuple[int, int]
+    bit: int
+
+
+BEARINGS: tuple[Bearing, ...] = (Bearing("A", (0, 2), (0, 2), 1), Bearing("B", (1, 3), (1, 3), 2))
+
+#: Bearing by name.
+BEARING: dict[str, Bearing] = {b.name: b for b in BEARINGS}
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One operating mode of ``amb_step``; its code is the mask of its dead bearings.
+
+    Attributes
+    ----------
+    macro : str
+        ``NORMAL``, ``FAULT_A``, ``FAULT_B`` or ``OFF`` (``AMB_MODE_<macro>`` in the C).
+    code : int
+        ``AMB_MODE_*`` value: bit 0 actuator A dead, bit 1 B.
+    name : str
+        Name in the design, its JSON and the configuration (``normal``, ``fault_A``,
+        ``fault_B``; ``off`` has no law).
+    doc : str
+        One line for the C header and the manifest.
+    """
+
+    macro: str
+    code: int
+    name: str
+    doc: str
+
+    @property
+    def dead(self) -> tuple[Bearing, ...]:
+        """The defective bearings."""
+        return tuple(b for b in BEARINGS if self.code & b.bit)
+
+    @property
+    def working_bearings(self) -> tuple[Bearing, ...]:
+        """The bearings that still act."""
+        return tuple(b for b in BEARINGS if not self.code & b.bit)
+
+    @property
+    def working(self) -> str:
+        """Names of the working bearings: ``"AB"``, ``"B"``, ``"A"`` or ``""``."""
+        return "".join(b.name for b in self.working_bearings)
+
+    @property
+    def actuators(self) -> tuple[int, ...]:
+        """Indices into ``i`` of the driven currents, ascending (x before y of one bearing)."""
+        return tuple(sorted(c for b in self.working_bearings for c in b.coils))
+
+    @property
+    def integrator_sensors(self) -> tuple[int, ...]:
+        """Indices into ``y`` of the signals the integral action acts on: the working bearings'
+        own sensors (2020 paper, eq. 39)."""
+        return tuple(sorted(s for b in self.working_bearings for s in b.sensors))
+
+    @property
+    def has_law(self) -> bool:
+        """False for OFF (every reference 0)."""
+        return bool(self.working_bearings)
+
+    @property
+    def entered_by_switch(self) -> bool:
+        """A fault mode: entered from NORMAL by the switchover, never at ``amb_init``."""
+        return bool(self.dead) and self.has_law
+
+
+MODES: tuple[Mode, ...] = (
+    Mode("NORMAL", 0, "normal", "both actuators work"),
+    Mode("FAULT_A", 1, "fault_A", "actuator A defective: bearing B alone (i_xB, i_yB)"),
+    Mode("FAULT_B", 2, "fault_B", "actuator B defective: bearing A alone (i_xA, i_yA)"),
+    Mode("OFF", 3, "off", "both defective: every reference 0"),
+)
+
+#: Mode code by macro name (``manifest.json``'s ``modes``).
+MODE_CODES: dict[str, int] = {m.macro: m.code for m in MODES}
+#: Mode by code.
+MODE_BY_CODE: dict[int, Mode] = {m.code: m for m in MODES}
+#: The modes that have a control law (designed, tabulated), by design name, in code order.
+LAW_MODES: dict[str, Mode] = {m.name: m for m in MODES if m.has_law}
+#: The OFF mode's code.
+OFF = MODE_CODES["OFF"]
 
 
 @dataclass(frozen=True)

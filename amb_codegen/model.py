@@ -16,40 +16,17 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from amb_codegen.config import Config
+from amb_codegen.interface import LAW_MODES, Mode
 
 Array = NDArray[np.float64]
 
-#: The three operating modes, in the order the firmware numbers them (0, 1, 2).
-MODE_NAMES: tuple[str, ...] = ("normal", "fault_A", "fault_B")
+#: A mode with a control law (:class:`amb_codegen.interface.Mode`): its actuators and the
+#: sensors its integrators act on.
+ModeSpec = Mode
 
-
-@dataclass(frozen=True)
-class ModeSpec:
-    """Which actuators a mode drives and which sensors its integrators act on.
-
-    Attributes
-    ----------
-    name : str
-        ``normal``, ``fault_A`` (actuator A dead, B alone) or ``fault_B``.
-    working : str
-        ``"AB"``, ``"B"`` or ``"A"``.
-    actuators : tuple of int
-        Indices into ``i = [i_xA, i_xB, i_yA, i_yB]`` of the driven currents (x before y).
-    integrator_sensors : tuple of int
-        Indices into ``y`` of the signals the integral action acts on.
-    """
-
-    name: str
-    working: str
-    actuators: tuple[int, ...]
-    integrator_sensors: tuple[int, ...]
-
-
-MODES: dict[str, ModeSpec] = {
-    "normal": ModeSpec("normal", "AB", (0, 1, 2, 3), (0, 1, 2, 3)),
-    "fault_A": ModeSpec("fault_A", "B", (1, 3), (1, 3)),
-    "fault_B": ModeSpec("fault_B", "A", (0, 2), (0, 2)),
-}
+#: The three modes with a law, by name, in the order the firmware numbers them (0, 1, 2).
+MODES: dict[str, Mode] = LAW_MODES
+MODE_NAMES: tuple[str, ...] = tuple(LAW_MODES)
 
 
 @dataclass(frozen=True)

@@ -32,13 +32,13 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.host.harness import StepOutput
-from amb_codegen.interface import BEARINGS, FLAG_MASK, MODE_OF_DESIGN, MODES
+from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
 from amb_codegen.law.scheduler import Scheduler
 from amb_codegen.quantize import transfer_shift
 
 Array = NDArray[np.float64]
 
-_OFF = MODES["OFF"]
+_OFF = OFF
 
 
 class ReferenceController:
@@ -70,9 +70,7 @@ class ReferenceController:
         self.bumpless = bumpless
         #: per-period factor of the switchover transfer, the same 1 - 2^-n as the firmware
         self.transfer_decay = 1.0 - 2.0 ** -transfer_shift(cfg.fault.transfer_time, cfg.Ts)
-        self.modes: dict[int, ModeSchedule] = {
-            MODE_OF_DESIGN[name]: ms for name, ms in design.modes.items()
-        }
+        self.modes: dict[int, ModeSchedule] = {ms.mode.code: ms for ms in design.modes.values()}
         speeds = next(iter(design.modes.values())).speeds
         self.scheduler = Scheduler(speeds, cfg.schedule.method, cfg.schedule.hysteresis)
         self.init()
@@ -108,7 +106,8 @@ class ReferenceController:
         dead = self.dead | (amp_fault & 3)
         flags = 0
         if not self.first:
-            for b, (name, coils, bit) in enumerate(BEARINGS):
+            for b, bearing in enumerate(BEARINGS):
+                name, coils, bit = bearing.name, bearing.coils, bearing.bit
                 if dead & bit:
                     continue
                 res = np.minimum(np.abs(cur - self.ref1), np.abs(cur - self.ref2))[list(coils)]

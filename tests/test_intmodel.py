@@ -14,7 +14,7 @@ from amb_codegen import config, design, interface, quantize
 from amb_codegen.law.intmodel import IntController, IntOutput
 
 F = interface.FLAG_MASK
-M = interface.MODES
+M = interface.MODE_CODES
 
 #: Agreement of an output with the floating-point law [uA]: rounding of three terms (0.5 uA
 #: each) and of the gains (relative 1e-9 of up to 4e7 uA, 0.04 uA).
@@ -113,7 +113,7 @@ def test_dead_coil_declared_after_residual_periods(
     assert modes[first:] == [M[mode]] * (len(modes) - first)
     assert all(o.flags & F["RESIDUAL_" + bearing] for o in out[k_dead:first])
     assert out[first].flags & F[f"FAULT_{bearing}_DETECTED"]
-    assert [out[first].i_ref[c] for c in interface.BEARINGS[0 if bearing == "A" else 1][1]] == [
+    assert [out[first].i_ref[c] for c in interface.BEARING[bearing].coils] == [
         0,
         0,
     ]

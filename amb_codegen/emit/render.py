@@ -130,7 +130,7 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
         "sets": sets,
         "mode_macro": c_macro(t.name, "AMB_MODE_"),
         "ident": c_ident(t.name),
-        "entered_by_switch": t.code != interface.MODES["NORMAL"],
+        "entered_by_switch": interface.MODE_BY_CODE[t.code].entered_by_switch,
         "rows_doc": f"drives {', '.join(rows)}; integrators on {', '.join(ints)}",
         "stride": t.stride,
         "shift_p": t.p.shift,
@@ -270,20 +270,15 @@ def _fields(fields: tuple[interface.Field, ...]) -> list[dict[str, str]]:
 
 def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
     """The one dictionary every template renders from."""
-    mode_docs = {
-        "NORMAL": "both actuators work",
-        "FAULT_A": "actuator A defective: bearing B alone (i_xB, i_yB)",
-        "FAULT_B": "actuator B defective: bearing A alone (i_xA, i_yA)",
-        "OFF": "both defective: every reference 0",
-    }
     speeds = [float(w) for w in qz.speeds]
     return {
         "tool_version": __version__,
+        "api_version": f"{interface.API_VERSION}u",
         "digest": cfg.digest,
         "generation": f"0x{cfg.digest[:8]}UL",
         "Ts_text": f"{cfg.Ts * 1e6:g} us",
         "modes": [
-            {"name": n, "literal": f"{v}u", "doc": mode_docs[n]} for n, v in interface.MODES.items()
+            {"name": m.macro, "literal": f"{m.code}u", "doc": m.doc} for m in interface.MODES
         ],
         "flags": [
             {"name": f.name, "literal": f"0x{f.mask:04X}u", "doc": f.doc} for f in interface.FLAGS
@@ -302,8 +297,8 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
             else f"nearest with hysteresis {cfg.schedule.hysteresis:g} of the grid spacing"
         ),
         "bearings": [
-            {"name": name, "coils": list(coils), "bit": bit, "flag": "RESIDUAL_" + name}
-            for name, coils, bit in interface.BEARINGS
+            {"name": b.name, "coils": list(b.coils), "bit": b.bit, "flag": "RESIDUAL_" + b.name}
+            for b in interface.BEARINGS
         ],
         "board": board_context(cfg, qz.board),
     }
@@ -338,7 +333,7 @@ def manifest(cfg: Config, qz: Quantized) -> dict[str, Any]:
             "amb_input_t": [_field_json(f) for f in interface.INPUT_FIELDS],
             "amb_output_t": [_field_json(f) for f in interface.OUTPUT_FIELDS],
         },
-        "modes": dict(interface.MODES),
+        "modes": dict(interface.MODE_CODES),
         "flags": {f.name: f.mask for f in interface.FLAGS},
         "flag_docs": {f.name: f.doc for f in interface.FLAGS},
         "Ts": cfg.Ts,

@@ -37,6 +37,7 @@ from amb_codegen.host.harness import (
     FieldSpec,
     StepOutput,
 )
+from amb_codegen.interface import BEARINGS
 from amb_codegen.model import MODES, ContinuousPlant, continuous_plant, discretize, rotor_matrices
 from tests.floatref import ReferenceController
 
@@ -67,7 +68,7 @@ Array = NDArray[np.float64]
 SPEED_RESOLUTION = 0.5
 
 #: Indices into ``i = [i_xA, i_xB, i_yA, i_yB]`` of each bearing's coils.
-COILS: dict[str, tuple[int, int]] = {"A": (0, 2), "B": (1, 3)}
+COILS: dict[str, tuple[int, int]] = {b.name: b.coils for b in BEARINGS}
 
 
 # ---------------------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
-from amb_codegen.interface import MODES
+from amb_codegen.interface import MODE_CODES as MODES
 from amb_codegen.quantize import ModeTable, Quantized
 
 #: CPU cycles per period at 150 MHz and 10 kHz (C28X.md).

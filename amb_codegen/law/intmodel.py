@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from amb_codegen.interface import BEARINGS, FLAG_MASK, MODES
+from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
 from amb_codegen.quantize import (
     INT32_MAX,
     INT32_MIN,
@@ -30,7 +30,7 @@ from amb_codegen.quantize import (
 )
 
 _F = FLAG_MASK
-_OFF = MODES["OFF"]
+_OFF = OFF
 
 
 def _i32(x: int) -> int:
@@ -121,7 +121,8 @@ class IntController:
         dead = self.dead | (amp_fault & 3)
         flags = 0
         if self.primed:
-            for b, (name, coils, bit) in enumerate(BEARINGS):
+            for b, bearing in enumerate(BEARINGS):
+                name, coils, bit = bearing.name, bearing.coils, bearing.bit
                 if dead & bit:
                     continue
                 over = False

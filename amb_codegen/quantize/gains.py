@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.errors import DesignRejected
-from amb_codegen.interface import CUR_PER_A, MODE_OF_DESIGN, OMEGA_PER_RAD_S, POS_PER_M
+from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S, POS_PER_M
 from amb_codegen.quantize.arith import (
     ACC_SUM_MAX,
     ACC_TERM_MAX,
@@ -293,7 +293,7 @@ def _mode_table(
     bounds.append(Bound(f"{ms.name}: |s + ds| (int64)", lim.s_max + term_i, ACC_SUM_MAX))
     table = ModeTable(
         name=ms.name,
-        code=MODE_OF_DESIGN[ms.name],
+        code=ms.mode.code,
         actuators=ms.mode.actuators,
         int_sensors=ms.mode.integrator_sensors,
         p=fmts["P"],

@@ -22,11 +22,11 @@ from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
+from amb_codegen.interface import CURRENTS
 from amb_codegen.law import cycles
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.loci import ModeLocus, mode_locus
 from amb_codegen.report.responses import Response, simulate
-from amb_codegen.report.rows import CURRENTS
 from amb_codegen.verify import ModeVerification, Verification, touchdown
 from amb_codegen.verify.loops import Loops, mode_loops
 

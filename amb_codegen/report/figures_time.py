@@ -6,9 +6,9 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from amb_codegen.interface import CURRENTS, SENSORS
 from amb_codegen.report.canvas import png
 from amb_codegen.report.responses import Response
-from amb_codegen.report.rows import CURRENTS, SENSORS
 from amb_codegen.verify.touchdown import Timing
 
 #: Where the radial displacement is measured (the columns of ``Result.radial``).

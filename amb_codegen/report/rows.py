@@ -12,14 +12,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from amb_codegen.design import ModeSchedule
+from amb_codegen.interface import CURRENTS, SENSORS
 from amb_codegen.law import cycles
 from amb_codegen.pipeline import TABLE_WORDS_MAX
 from amb_codegen.quantize import Quantized
 from amb_codegen.verify.touchdown import TOUCHDOWN_MARGIN, Timing
 
 #: Names of the sensor signals and coil currents (the order of y and i).
-SENSORS = ("x_seA", "x_seB", "y_seA", "y_seB")
-CURRENTS = ("i_xA", "i_xB", "i_yA", "i_yB")
 
 
 @dataclass(frozen=True)
