@@ -85,7 +85,7 @@ def verify_quantized(run: DesignRun, qz: quantize.Quantized) -> verify.Verificat
     crit = critical_speeds(run.analysis)
     modes = {
         name: verify.verify_mode(
-            run.cfg, quantize.dequantize(qz.modes[name], ms, qz.Ts), crit.get(name, ())
+            run.cfg, quantize.dequantize(qz.modes[name], ms), crit.get(name, ())
         )
         for name, ms in run.design.modes.items()
     }

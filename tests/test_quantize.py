@@ -196,14 +196,14 @@ def test_dequantize_reads_the_tables_back(
     cfg, des, q = default_q
     ms = des.modes["fault_A"]
     t = q.modes["fault_A"]
-    back = quantize.dequantize(t, ms, cfg.Ts)
+    back = quantize.dequantize(t, ms)
     assert back.P[3, 1, 2] == t.sets[3][4 + 2] * t.p.lsb
     assert back.D[5, 0, 1] == t.sets[5][t.off_d + 1] * t.d.lsb
     assert back.I[7, 1, 0] == t.sets[7][t.off_i + 2] * t.i.lsb
     assert back.K is ms.K
     # a changed table changes the read-back gains
     bad = replace(t, sets=tuple(tuple(0 for _ in s) for s in t.sets))
-    assert not quantize.dequantize(bad, ms, cfg.Ts).P.any()
+    assert not quantize.dequantize(bad, ms).P.any()
 
 
 def test_board_constants_of_the_default() -> None:

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
+from amb_codegen.law.description import RowEval, state_vars
 from amb_codegen.quantize import (
     INT32_MAX,
     INT32_MIN,
@@ -24,7 +25,6 @@ from amb_codegen.quantize import (
     Quantized,
     SchedTables,
     asr,
-    decay,
     rshr,
     sat,
 )
@@ -101,9 +101,9 @@ class IntController:
         """``amb_init``: reset every state."""
         self.first = True
         self.mode = 0
-        self.y_prev = [0, 0, 0, 0]
-        self.s = [0, 0, 0, 0]
-        self.x = [0, 0, 0, 0]
+        self.state: dict[str, list[int]] = {
+            v.name: [0] * v.count for v in state_vars([t.law for t in self.tables.values()])
+        }
         self.dead = 0
         self.count = [0, 0]
         self.primed = False
@@ -114,6 +114,16 @@ class IntController:
         self.j = 0
         self.t = 0
         self.shadow: list[int] = []
+
+    @property
+    def s(self) -> list[int]:
+        """The integrators (``amb_st.s``)."""
+        return self.state["s"]
+
+    @property
+    def x(self) -> list[int]:
+        """The switchover transfers (``amb_st.x``)."""
+        return self.state["x"]
 
     # -----------------------------------------------------------------------------------------
     def _fault(self, cur: Sequence[int], amp_fault: int) -> tuple[int, int]:
@@ -165,18 +175,12 @@ class IntController:
             return self.shadow
         return table.sets[self.idx]
 
-    @staticmethod
-    def _pd(t: ModeTable, g: Sequence[int], r: int, y: Sequence[int], dy: Sequence[int]) -> int:
-        p = 4 * r
-        d = t.off_d + 4 * r
-        dot_p = g[p] * y[0] + g[p + 1] * y[1] + g[p + 2] * y[2] + g[p + 3] * y[3]
-        dot_d = g[d] * dy[0] + g[d + 1] * dy[1] + g[d + 2] * dy[2] + g[d + 3] * dy[3]
-        return rshr(dot_p, t.p.shift) + rshr(dot_d, t.d.shift)
-
-    def _clamp_s(self, v: int) -> tuple[int, int]:
-        """An integrator value clamped at +-s_max, and INTEGRATOR_CLAMP if that acted."""
-        s = sat(v, self.q.limits.s_max)
-        return s, _F["INTEGRATOR_CLAMP"] if s != v else 0
+    def _row(self, t: ModeTable, g: Sequence[int], r: int, sig: dict[str, list[int]]) -> RowEval:
+        law = t.law
+        offsets = {str(b.block): law.offset(str(b.block), r) for b in law.blocks}
+        return RowEval(
+            g, offsets, t.shifts, sig, self.state, self.q.limits, law, r, law.mode.actuators[r]
+        )
 
     # -----------------------------------------------------------------------------------------
     def step(self, pos: Sequence[int], cur: Sequence[int], omega: int, amp_fault: int) -> IntOutput:
@@ -203,9 +207,10 @@ class IntController:
             w, flags = 0, flags | _F["SPEED_RANGE"]
         elif w > lim.omega_max:
             w, flags = lim.omega_max, flags | _F["SPEED_RANGE"]
+        y_prev = self.state["y_prev"]
         if self.first:
-            self.y_prev = list(y)
-        dy = [_i32(y[k] - self.y_prev[k]) for k in range(4)]
+            y_prev[:] = y
+        dy = [_i32(y[k] - y_prev[k]) for k in range(4)]
 
         dead, f = self._fault(c, amp_fault & 0xFFFF)
         flags |= f
@@ -219,7 +224,7 @@ class IntController:
         if self.mode != _OFF:
             flags |= self._law(self.tables[self.mode], y, dy, ref)
         self._record(ref)
-        self.y_prev = y
+        y_prev[:] = y
         self.first = False
         if dead & 1:
             flags |= _F["FAULT_A_DETECTED"]
@@ -230,44 +235,42 @@ class IntController:
     def _switch(self, t: ModeTable, y: list[int], dy: list[int]) -> None:
         """Switchover into fault mode ``t`` (always from NORMAL, whose rows are the coils).
 
-        Each row keeps the old integrator of its coil (the static-load estimate) and takes a
-        transfer term that makes its first reference equal the last one; the transfer then
-        fades (:func:`quantize.decay`), so the old law's output is not locked into the slow
-        fault-mode integrator.
+        Every term hands its state over (:meth:`Term.int_switch`): each row keeps the old
+        integrator of its coil (the static-load estimate) and takes a transfer term that makes
+        its first reference equal the last one.
         """
-        lim = self.q.limits
         g = self._gains(t)
-        old = list(self.s)
+        old = {k: list(v) for k, v in self.state.items()}
+        old["ref"] = list(self.ref1)
+        sig = {"y": y, "dy": dy}
         for r in range(t.rows):
-            a = t.actuators[r]
-            self.s[r] = old[a]
-            u = rshr(-(self._pd(t, g, r, y, dy) + self.s[r]), lim.frac_bits)
-            self.x[r] = sat(u - self.ref1[a], lim.transfer_max)
+            c = self._row(t, g, r, sig)
+            acc = 0
+            for term in t.law.terms:
+                acc = term.int_switch(c, acc, old)
 
     def _law(self, t: ModeTable, y: list[int], dy: list[int], ref: list[int]) -> int:
         lim = self.q.limits
         g = self._gains(t)
         flags = 0
         iref_max = lim.iref_max
+        sig = {"y": y, "dy": dy}
         for r in range(t.rows):
-            acc = self._pd(t, g, r, y, dy) + self.s[r] + (self.x[r] << lim.frac_bits)
-            self.x[r] = decay(self.x[r], lim.transfer_shift)
+            c = self._row(t, g, r, sig)
+            acc = 0
+            for term in t.law.terms:
+                acc = term.int_acc(c, acc)
             u = rshr(-acc, lim.frac_bits)
             hi = u > iref_max
             lo = u < -iref_max
             ref[t.actuators[r]] = _i32(sat(u, iref_max))
             if hi or lo:
                 flags |= _F["OUTPUT_SAT"]
-            base = t.off_i + t.n_int * r
-            dot = 0
-            for k, sensor in enumerate(t.int_sensors):
-                dot += g[base + k] * y[sensor]
-            ds = rshr(-dot, t.i.shift)
-            if (hi and ds < 0) or (lo and ds > 0):
-                flags |= _F["INTEGRATOR_CLAMP"]
-            else:
-                self.s[r], f = self._clamp_s(self.s[r] + ds)
-                flags |= f
+            for term in t.law.terms:
+                flags |= term.int_after(c, hi, lo, _F)
+        for name in ("s", "x"):
+            for v in self.state.get(name, ()):
+                _i32(v)
         return flags
 
     def _record(self, ref: list[int]) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,6 +35,9 @@ from amb_codegen.quantize.arith import (
 )
 from amb_codegen.quantize.board import BoardConsts, board
 from amb_codegen.quantize.thresholds import SchedTables, sched_tables
+
+if TYPE_CHECKING:
+    from amb_codegen.law.description import ModeLaw
 
 Array = NDArray[np.float64]
 
@@ -80,23 +84,57 @@ class QFormat:
 class ModeTable:
     """Integer gain sets of one mode: one flat set per table speed.
 
-    A set is ``[P (rows x 4), D/Ts (rows x 4), I (rows x n_int)]``, row-major; row ``r`` drives
-    ``i_ref[actuators[r]]``; integrator column ``c`` acts on ``-pos[int_sensors[c]]``.
+    A set holds the gain blocks of ``law`` (:attr:`ModeLaw.blocks`: P (rows x 4), D/Ts
+    (rows x 4), I (rows x n_int)), each row-major; row ``r`` drives ``i_ref[actuators[r]]``;
+    integrator column ``c`` acts on ``-pos[int_sensors[c]]``.
     """
 
     name: str
     code: int
-    actuators: tuple[int, ...]
-    int_sensors: tuple[int, ...]
-    p: QFormat
-    d: QFormat
-    i: QFormat
+    law: ModeLaw
+    formats: tuple[QFormat, ...]
     sets: tuple[tuple[int, ...], ...]
+
+    def format(self, block: str) -> QFormat:
+        """The Q format of gain block ``block``."""
+        return next(
+            f for t, f in zip(self.law.blocks, self.formats, strict=True) if t.block == block
+        )
+
+    @property
+    def shifts(self) -> dict[str, int]:
+        """Rounding shift of each block's sum into the law's format."""
+        return {str(t.block): f.shift for t, f in zip(self.law.blocks, self.formats, strict=True)}
+
+    @property
+    def p(self) -> QFormat:
+        """Format of P."""
+        return self.format("P")
+
+    @property
+    def d(self) -> QFormat:
+        """Format of D/Ts."""
+        return self.format("D")
+
+    @property
+    def i(self) -> QFormat:
+        """Format of I."""
+        return self.format("I")
+
+    @property
+    def actuators(self) -> tuple[int, ...]:
+        """Indices into ``i_ref`` of the rows."""
+        return self.law.mode.actuators
+
+    @property
+    def int_sensors(self) -> tuple[int, ...]:
+        """Indices into ``pos`` of the integrator inputs."""
+        return self.law.mode.integrator_sensors
 
     @property
     def rows(self) -> int:
         """Driven currents."""
-        return len(self.actuators)
+        return self.law.rows
 
     @property
     def n_int(self) -> int:
@@ -106,17 +144,17 @@ class ModeTable:
     @property
     def off_d(self) -> int:
         """Offset of D/Ts in a set."""
-        return 4 * self.rows
+        return self.law.offset("D")
 
     @property
     def off_i(self) -> int:
         """Offset of I in a set."""
-        return 8 * self.rows
+        return self.law.offset("I")
 
     @property
     def stride(self) -> int:
         """int32 entries per set."""
-        return self.rows * (8 + self.n_int)
+        return self.law.stride
 
 
 @dataclass(frozen=True)
@@ -242,15 +280,19 @@ def _mode_table(
 ) -> tuple[ModeTable, tuple[Bound, ...]]:
     if not np.all(np.isfinite(ms.P)) or not ms.ok.all():
         raise DesignRejected(f"{ms.name}: the schedule has no gains at some speed")
+    from amb_codegen.law.description import describe  # noqa: PLC0415 (law imports arith)
+
+    law = describe(ms.mode)
     g = float(GAIN_PER_A_M)
-    blocks = {"P": ms.P * g, "D": ms.D * (g / Ts), "I": ms.I * g}
-    in_max = {"P": lim.pos_max, "D": 2 * lim.pos_max, "I": lim.pos_max}
-    units = {"P": ("A/m", 1.0 / g), "D": ("A s/m", Ts / g), "I": ("A/m", 1.0 / g)}
     fmts: dict[str, QFormat] = {}
     ints: dict[str, list[list[list[int]]]] = {}
     bounds: list[Bound] = []
-    for key, gains in blocks.items():
-        q = frac_bits(gains, in_max[key])
+    for term in law.blocks:
+        key = str(term.block)
+        scale = term.table_scale(Ts)
+        gains = getattr(ms, key) * (g * scale)
+        in_max = term.input_factor() * lim.pos_max
+        q = frac_bits(gains, in_max)
         if q < frac:
             raise DesignRejected(
                 f"{ms.name}: the {key} gains need fewer fraction bits ({q}) than the "
@@ -260,14 +302,22 @@ def _mode_table(
         arr = np.asarray(ints[key], dtype=float) / 2.0**q
         peak = float(np.max(np.abs(gains)))
         err = float(np.max(np.abs(arr - gains))) / peak if peak > 0.0 else 0.0
-        unit, per_gain = units[key]
+        per_gain = 1.0 / (g * scale)
         flat_max = _max_abs(ints[key])
-        fmts[key] = QFormat(f"{ms.name}.{key}", q, q - frac, per_gain / 2.0**q, unit, flat_max, err)
-        dot = _l1(ints[key]) * in_max[key]
+        fmts[key] = QFormat(
+            f"{ms.name}.{key}",
+            q,
+            q - frac,
+            per_gain / 2.0**q,
+            term.unit,
+            flat_max,
+            err,
+        )
+        dot = _l1(ints[key]) * in_max
         bounds.append(Bound(f"{ms.name}.{key}: |entry|", flat_max, INT32_MAX))
         bounds.append(Bound(f"{ms.name}.{key}: |dot product| (int64)", dot, ACC_TERM_MAX))
     sets = tuple(
-        tuple(v for key in ("P", "D", "I") for row in ints[key][k] for v in row)
+        tuple(v for t in law.blocks for row in ints[str(t.block)][k] for v in row)
         for k in range(ms.speeds.size)
     )
     term_p = _term(ints["P"], lim.pos_max, fmts["P"].shift)
@@ -294,11 +344,8 @@ def _mode_table(
     table = ModeTable(
         name=ms.name,
         code=ms.mode.code,
-        actuators=ms.mode.actuators,
-        int_sensors=ms.mode.integrator_sensors,
-        p=fmts["P"],
-        d=fmts["D"],
-        i=fmts["I"],
+        law=law,
+        formats=tuple(fmts[str(t.block)] for t in law.blocks),
         sets=sets,
     )
     return table, tuple(bounds)
@@ -349,15 +396,21 @@ def quantize(cfg: Config, des: Design) -> Quantized:
     return Quantized(speeds, cfg.Ts, lim, sched, modes, tuple(bounds), board(cfg))
 
 
-def dequantize(table: ModeTable, ms: ModeSchedule, Ts: float) -> ModeSchedule:
+def dequantize(table: ModeTable, ms: ModeSchedule) -> ModeSchedule:
     """The gains the integer ``table`` implements, as a :class:`ModeSchedule` in SI units.
 
-    ``K`` and ``ok`` are taken from ``ms`` (the design); P, D, I are read back from the
-    integers, so :func:`verify.verify_mode` judges the quantized controller.
+    ``K`` and ``ok`` are taken from ``ms`` (the design); every gain block is read back from
+    the integers (one LSB of a block is its designed unit), so :func:`verify.verify_mode`
+    judges the quantized controller.
     """
     sets = np.asarray(table.sets, dtype=float)
-    r, ni = table.rows, table.n_int
-    P = sets[:, : 4 * r].reshape(-1, r, 4) * table.p.lsb
-    D = sets[:, 4 * r : 8 * r].reshape(-1, r, 4) * table.d.lsb
-    I = sets[:, 8 * r :].reshape(-1, r, ni) * table.i.lsb
-    return ModeSchedule(mode=ms.mode, speeds=ms.speeds, K=ms.K, P=P, D=D, I=I, ok=ms.ok)
+    law, r = table.law, table.rows
+    blocks = {
+        str(t.block): sets[:, law.offset(str(t.block)) : law.offset(str(t.block)) + r * w].reshape(
+            -1, r, w
+        )
+        * table.format(str(t.block)).lsb
+        for t in law.blocks
+        for w in (law.width(str(t.block)),)
+    }
+    return ModeSchedule(mode=ms.mode, speeds=ms.speeds, K=ms.K, ok=ms.ok, **blocks)

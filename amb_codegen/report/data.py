@@ -227,9 +227,7 @@ def collect(
         accepted, rejection = True, ""
         run, ver, timing = b.run, b.verification, b.timing
         qz, costs, files = b.quantized, b.costs, b.files
-        schedules = {
-            n: quantize.dequantize(qz.modes[n], ms, qz.Ts) for n, ms in run.design.modes.items()
-        }
+        schedules = {n: quantize.dequantize(qz.modes[n], ms) for n, ms in run.design.modes.items()}
     except DesignRejected as exc:
         accepted, rejection = False, str(exc)
         run = pipeline.run_design(cfg)
