@@ -193,7 +193,7 @@ def test_interpolation_position_equals_scheduler_weights() -> None:
 def test_dequantize_reads_the_tables_back(
     default_q: tuple[config.Config, design.Design, quantize.Quantized],
 ) -> None:
-    cfg, des, q = default_q
+    _, des, q = default_q
     ms = des.modes["fault_A"]
     t = q.modes["fault_A"]
     back = quantize.dequantize(t, ms)

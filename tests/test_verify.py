@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from amb_codegen import config, design, model, pipeline, verify
+from amb_codegen.law import statespace
+from amb_codegen.law.description import describe
 from amb_codegen.law.scheduler import Scheduler, fine_grid
 from tests import reference
 from tests.helpers import table_i
@@ -51,17 +53,9 @@ def test_closed_loop_matrix_is_the_firmware_law(mode: str, delay: int) -> None:
     ms = design.design(cfg).modes[mode]
     k = 11
     p = model.discretize(model.continuous_plant(cfg, mode), ms.speeds[k : k + 1], cfg.Ts)
-    A = verify.closed_loop(
-        p.Phi,
-        p.Gamma,
-        p.C,
-        ms.P[k : k + 1],
-        ms.D[k : k + 1],
-        ms.I[k : k + 1],
-        ms.mode.integrator_sensors,
-        cfg.Ts,
-        delay,
-    )[0]
+    gains = {"P": ms.P[k : k + 1], "D": ms.D[k : k + 1], "I": ms.I[k : k + 1]}
+    ctl = statespace.controller(describe(ms.mode), gains, cfg.Ts)
+    A = verify.closed_loop(p.Phi, p.Gamma, p.C, ctl, delay)[0]
     rng = np.random.default_rng(7)
     z0 = np.concatenate([rng.normal(size=4) * 1e-5, np.zeros(4)])
     traj = _simulate(

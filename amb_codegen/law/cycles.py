@@ -16,6 +16,7 @@ from collections import Counter
 from dataclasses import dataclass
 
 from amb_codegen.interface import MODE_CODES as MODES
+from amb_codegen.law.description import CLAMP
 from amb_codegen.quantize import ModeTable, Quantized
 
 #: CPU cycles per period at 150 MHz and 10 kHz (C28X.md).
@@ -59,10 +60,7 @@ def _n(c: Counter[str], k: int) -> Counter[str]:
     return Counter({key: v * k for key, v in c.items()})
 
 
-CLAMP = _ops(select=3, alu=1, move=2)  # amb_clamp32 / amb_sat64: two ?:, the flag, load/store
 RSHR = _ops(add64=1, shift64=3)  # amb_rshr64: (1 << n) / 2, add, shift
-RSHR_CONST = _ops(add64=1, shift64=1)  # amb_rshr64 with a constant n (the law): add, shift
-DOT4 = _ops(mul=4, add64=3, move=8)  # amb_dot4
 LOOP = _ops(branch=1, alu=1)  # one iteration's test and increment
 
 
@@ -100,33 +98,14 @@ def _gains() -> Counter[str]:
     return _ops(call=1, alu=3, move=2)  # amb_sched_gains: idx * stride, address
 
 
-def _pd() -> Counter[str]:
-    return _n(DOT4, 2) + _n(RSHR_CONST, 2) + _ops(add64=1)  # amb_pd, inlined
-
-
-def _row(t: ModeTable) -> Counter[str]:
-    """``amb_row`` (inlined): u and its saturation, the integrator dot, step and hold."""
-    u = _pd() + _ops(add64=2) + RSHR_CONST + CLAMP
-    idot = _ops(mul=t.n_int, add64=t.n_int - 1, move=2 * t.n_int)
-    ds = _ops(add64=1) + RSHR_CONST + _ops(select=4, alu=3) + _ops(add64=1) + CLAMP
-    base = u + idot + ds + _ops(select=2, alu=1, move=2)
-    if t.code == MODES["NORMAL"]:
-        return base
-    # fault modes: + (int64_t)x * AMB_ONE into the accumulator (a power of 2: a shift), then
-    # amb_decay(x)
-    transfer = _ops(shift64=1, add64=1, move=1)
-    decay = _ops(select=3, alu=1, add64=1, move=2) + RSHR_CONST
-    return base + transfer + decay
-
-
 def _law(t: ModeTable) -> Counter[str]:
-    return _gains() + _ops(call=1, branch=2) + _n(_row(t), t.rows)
+    """The law of one mode (every row: its terms and its output, from the law description)."""
+    return _gains() + _ops(call=1, branch=2) + _n(t.law.row_ops(), t.rows)
 
 
 def _bumpless(t: ModeTable) -> Counter[str]:
-    # s = old[coil]; x = amb_transfer(last, pd + s): add, rounded shift, subtract, saturate
-    row = _ops(move=4) + _pd() + _ops(add64=2, select=2) + RSHR_CONST
-    return _gains() + _ops(call=1, branch=2, move=8) + _n(row, t.rows)
+    """The switchover's handover: every row's terms hand over their state."""
+    return _gains() + _ops(call=1, branch=2, move=8) + _n(t.law.switch_ops(), t.rows)
 
 
 def _tail() -> Counter[str]:

@@ -1,52 +1,121 @@
-"""The implemented law as a linear system: closed-loop matrices with the discrete plant."""
+"""The law's linear view: the controller as a state-space system, closed with the plant.
+
+Assembled from the terms of :class:`~amb_codegen.law.description.ModeLaw`: each term is a block
+``xi+ = A xi + B y``, ``c = C xi + D y``; the controller's state is the terms' states stacked in
+term order, its output the accumulator ``acc = sum c`` and the law ``u = -acc`` (no saturation:
+the verified loop is the unsaturated one). Every array is batched over L loops (a gain set in
+force at a speed).
+"""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from amb_codegen.law.description import ModeLaw
+
 Array = NDArray[np.float64]
+CArray = NDArray[np.complex128]
 
 
-def closed_loop(
-    Phi: Array,
-    Gamma: Array,
-    C: Array,
-    P: Array,
-    D: Array,
-    I: Array,
-    sensors: tuple[int, ...],
-    Ts: float,
-    delay: int,
-) -> Array:
-    """Closed-loop matrices of the implemented controller (stacked over the first axis).
+@dataclass(frozen=True)
+class Controller:
+    """``xi+ = A xi + B y``, ``acc = C xi + D y``, ``u = -acc``, batched over L loops.
 
-    State ``[z (8), y_{k-1} (4), s (nu)]`` and, with ``delay = 1``, the pending reference
-    ``u_{k-1} (nu)``. The law is ``u_k = -(P y_k + D (y_k - y_{k-1})/Ts + s_k)``,
-    ``s_{k+1} = s_k - I y_int,k``.
+    Shapes: A (L, n, n), B (L, n, 4), C (L, nu, n), D (L, nu, 4).
     """
-    N, n, _ = Phi.shape
+
+    A: Array
+    B: Array
+    C: Array
+    D: Array
+
+    def response(self, z: CArray) -> CArray:
+        """``K(z) = C (zI - A)^-1 B + D`` on frequencies ``z`` (L, F) -> (L, F, nu, 4); the
+        law is ``u = -K(z) y``."""
+        L, n = self.A.shape[0], self.A.shape[1]
+        K = np.broadcast_to(self.D[:, None], (L, z.shape[1], *self.D.shape[1:])).astype(
+            np.complex128
+        )
+        if n == 0:
+            return np.asarray(K, dtype=np.complex128)
+        M = z[:, :, None, None] * np.eye(n) - self.A[:, None]
+        X = np.linalg.solve(M, np.broadcast_to(self.B[:, None], (*M.shape[:2], *self.B.shape[1:])))
+        return np.asarray(K + np.einsum("lij,lfjk->lfik", self.C, X), dtype=np.complex128)
+
+
+def controller(law: ModeLaw, gains: Mapping[str, Array], Ts: float) -> Controller:
+    """The controller of ``law`` with the designed gains ``gains`` (block -> (L, nu, cols)).
+
+    Parameters
+    ----------
+    law : ModeLaw
+        The mode's terms.
+    gains : mapping
+        Each gain block's designed gains, SI units (:class:`amb_codegen.design.ModeSchedule`).
+    Ts : float
+        Sampling period [s].
+    """
+    L = next(iter(gains.values())).shape[0] if gains else 1
+    parts = [
+        t.linear(law, gains[t.block] if t.block is not None else None, Ts, L) for t in law.terms
+    ]
+    n = sum(p[0].shape[1] for p in parts)
+    nu = law.rows
+    A = np.zeros((L, n, n))
+    B = np.zeros((L, n, 4))
+    C = np.zeros((L, nu, n))
+    D = np.zeros((L, nu, 4))
+    k = 0
+    for a, b, c, d in parts:
+        m = a.shape[1]
+        A[:, k : k + m, k : k + m] = a
+        B[:, k : k + m] = b
+        C[:, :, k : k + m] = c
+        D += d
+        k += m
+    return Controller(A, B, C, D)
+
+
+def closed_loop(Phi: Array, Gamma: Array, Cy: Array, ctl: Controller, delay: int) -> Array:
+    """Closed-loop matrices of the plant with the controller (stacked over the first axis).
+
+    Parameters
+    ----------
+    Phi, Gamma : ndarray, shapes (L, n, n) and (L, n, nu)
+        ZOH plant of each loop.
+    Cy : ndarray, shape (4, n)
+        Sensor matrix, ``y = Cy z``.
+    ctl : Controller
+        The law (:func:`controller`).
+    delay : int
+        0: the reference acts in the period it is computed; 1: in the next one (state then
+        also holds the pending reference ``u_{k-1}``).
+
+    Returns
+    -------
+    ndarray, shape (L, N, N)
+        State ``[z (n), xi (controller), u_{k-1} (nu, delay 1 only)]``.
+    """
+    L, n, _ = Phi.shape
     nu = Gamma.shape[2]
-    ny = C.shape[0]
-    E = np.eye(ny)[list(sensors)]
-    size = n + ny + nu + (nu if delay else 0)
-    A = np.zeros((N, size, size))
-    iy, isx, iu = n, n + ny, n + ny + nu
-    # u_k in terms of the state
-    Uz = -np.einsum("kij,jl->kil", P + D / Ts, C)
-    Uy = D / Ts
-    Us = -np.broadcast_to(np.eye(nu), (N, nu, nu))
+    nc = ctl.A.shape[1]
+    size = n + nc + (nu if delay else 0)
+    A = np.zeros((L, size, size))
+    ic, iu = n, n + nc
+    Uz = -np.einsum("kij,jl->kil", ctl.D, Cy)  # u_k in terms of z_k
+    Uc = -ctl.C  # ... and of the controller's state
     if delay == 0:
         A[:, :n, :n] = Phi + Gamma @ Uz
-        A[:, :n, iy:isx] = Gamma @ Uy
-        A[:, :n, isx:iu] = Gamma @ Us
+        A[:, :n, ic:iu] = Gamma @ Uc
     else:
         A[:, :n, :n] = Phi
         A[:, :n, iu:] = Gamma
         A[:, iu:, :n] = Uz
-        A[:, iu:, iy:isx] = Uy
-        A[:, iu:, isx:iu] = Us
-    A[:, iy:isx, :n] = C[None]
-    A[:, isx:iu, :n] = -np.einsum("kij,jl->kil", I, E @ C)
-    A[:, isx:iu, isx:iu] = np.eye(nu)[None]
+        A[:, iu:, ic:iu] = Uc
+    A[:, ic:iu, :n] = np.einsum("kij,jl->kil", ctl.B, Cy)
+    A[:, ic:iu, ic:iu] = ctl.A
     return A

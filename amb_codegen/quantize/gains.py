@@ -280,7 +280,7 @@ def _mode_table(
 ) -> tuple[ModeTable, tuple[Bound, ...]]:
     if not np.all(np.isfinite(ms.P)) or not ms.ok.all():
         raise DesignRejected(f"{ms.name}: the schedule has no gains at some speed")
-    from amb_codegen.law.description import describe  # noqa: PLC0415 (law imports arith)
+    from amb_codegen.law.description import describe
 
     law = describe(ms.mode)
     g = float(GAIN_PER_A_M)

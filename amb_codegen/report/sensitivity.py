@@ -22,11 +22,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from amb_codegen.law.statespace import Controller
 from amb_codegen.verify.loops import Loops
 
 Array = NDArray[np.float64]
@@ -111,14 +113,16 @@ class ImplementedLoop:
         X = np.linalg.solve(M, np.broadcast_to(Gamma[:, None], (*M.shape[:2], *Gamma.shape[1:])))
         return np.asarray(np.einsum("ij,bfjk->bfik", self.loops.C, X), dtype=np.complex128)
 
+    @cached_property
+    def _law(self) -> Controller:
+        return self.loops.controller(self.Ts)
+
     def controller(self, batch: slice, z: CArray) -> CArray:
-        """``K(z) = P + D (1 - 1/z)/Ts - I E/(z - 1)`` -> (b, F, nu, 4)."""
-        P, D, I = self.loops.P[batch], self.loops.D[batch], self.loops.I[batch]
-        E = np.eye(P.shape[2])[list(self.loops.sensors)]
-        IE = I @ E
-        zz = z[:, :, None, None]
-        out = P[:, None] + D[:, None] * ((1.0 - 1.0 / zz) / self.Ts) - IE[:, None] / (zz - 1.0)
-        return np.asarray(out, dtype=np.complex128)
+        """``K(z)`` of the law (:meth:`amb_codegen.law.statespace.Controller.response`) ->
+        (b, F, nu, 4); for the firmware's law ``P + D (1 - 1/z)/Ts - I E/(z - 1)``."""
+        c = self._law
+        part = Controller(c.A[batch], c.B[batch], c.C[batch], c.D[batch])
+        return part.response(z)
 
     def response(self, batch: slice, z: CArray) -> CArray:
         """``L(z) = z^-d K(z) G(z)`` -> (b, F, nu, nu)."""

@@ -15,8 +15,9 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
+from amb_codegen.law.description import ModeLaw, describe
 from amb_codegen.law.scheduler import Scheduler, fine_grid
-from amb_codegen.law.statespace import closed_loop
+from amb_codegen.law.statespace import Controller, closed_loop, controller
 from amb_codegen.model import continuous_plant, discretize
 
 Array = NDArray[np.float64]
@@ -44,6 +45,8 @@ class Loops:
         All gains of the loop are finite.
     sensors : tuple of int
         The integrator sensors.
+    law : ModeLaw
+        The mode's law (:func:`amb_codegen.law.description.describe`).
     """
 
     grid: Array
@@ -56,6 +59,15 @@ class Loops:
     I: Array
     finite: NDArray[np.bool_]
     sensors: tuple[int, ...]
+    law: ModeLaw
+
+    def gain_blocks(self) -> dict[str, Array]:
+        """The gains in force by block of :attr:`law` (``"P"``: :attr:`P`, ...)."""
+        return {str(t.block): getattr(self, str(t.block)) for t in self.law.blocks}
+
+    def controller(self, Ts: float) -> Controller:
+        """The law of every loop as a state-space controller."""
+        return controller(self.law, self.gain_blocks(), Ts)
 
     @property
     def speeds(self) -> Array:
@@ -102,13 +114,12 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
         I=G[:, 2 * nu * ny :].reshape(-1, nu, ni),
         finite=np.all(np.isfinite(G), axis=1),
         sensors=sched.mode.integrator_sensors,
+        law=describe(sched.mode),
     )
 
 
 def loop_matrices(loops: Loops, Ts: float, delay: int) -> Array:
     """:func:`closed_loop` of every loop in ``loops`` (rows without finite gains zeroed)."""
-    A = closed_loop(
-        loops.Phi, loops.Gamma, loops.C, loops.P, loops.D, loops.I, loops.sensors, Ts, delay
-    )
+    A = closed_loop(loops.Phi, loops.Gamma, loops.C, loops.controller(Ts), delay)
     A[~loops.finite] = 0.0
     return A
