@@ -19,6 +19,7 @@ import jinja2
 from amb_codegen import __version__, interface
 from amb_codegen.config import Config
 from amb_codegen.emit.shell import FIRMWARE, board_context, firmware_dir
+from amb_codegen.law.description import Term, state_vars
 from amb_codegen.quantize import T_BITS, ModeTable, Quantized, describe_raw
 
 #: (template, output file, one-line purpose), in the order they are rendered.
@@ -133,23 +134,41 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
         "entered_by_switch": interface.MODE_BY_CODE[t.code].entered_by_switch,
         "rows_doc": f"drives {', '.join(rows)}; integrators on {', '.join(ints)}",
         "stride": t.stride,
-        "shift_p": t.p.shift,
-        "shift_d": t.d.shift,
-        "shift_i": t.i.shift,
         "law_rows": [
             {
                 "index": r,
                 "out": a,
-                "p": 4 * r,
-                "d": t.off_d + 4 * r,
-                "int": [
-                    {"g": t.off_i + t.n_int * r + c, "y": s} for c, s in enumerate(t.int_sensors)
-                ],
                 "doc": f"row {r}: {rows[r]}",
+                "terms": [_term_context(t, term, r) for term in t.law.terms],
             }
             for r, a in enumerate(t.actuators)
         ],
     }
+
+
+def _term_context(t: ModeTable, term: Term, r: int) -> dict[str, Any]:
+    """What one term's fragment prints for row ``r``: its indices and its block's shift."""
+    ctx = {"fragment": term.fragment, **term.row_context(t.law, r)}
+    if term.block is not None:
+        ctx["shift"] = t.format(term.block).shift
+    return ctx
+
+
+def _period_fragments(qz: Quantized) -> list[str]:
+    """The fragments of every term of every mode, once each, in first-use order (their
+    per-period ``prepare``/``commit`` parts run whatever the mode)."""
+    seen: dict[str, None] = {}
+    for t in sorted(qz.modes.values(), key=lambda t: t.code):
+        for term in t.law.terms:
+            seen.setdefault(term.fragment, None)
+    return list(seen)
+
+
+def _state_vars(qz: Quantized) -> list[dict[str, str]]:
+    laws = [t.law for t in sorted(qz.modes.values(), key=lambda t: t.code)]
+    return [
+        {"name": v.name, "decl": f"{v.name}[{v.count}]", "doc": v.doc} for v in state_vars(laws)
+    ]
 
 
 def _sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
@@ -288,6 +307,8 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "constants": _constants(qz),
         "mode_count": len(qz.modes),
         "tables": [_mode_table(t, speeds) for t in sorted(qz.modes.values(), key=lambda t: t.code)],
+        "state_vars": _state_vars(qz),
+        "period_fragments": _period_fragments(qz),
         "sched_arrays": _sched_arrays(qz),
         "interpolate": qz.sched.method == "interpolate",
         "t_bits": T_BITS,

@@ -1,0 +1,146 @@
+"""The law described once: every view of it follows its description.
+
+A test-only element added to the description must change the integer model, the closed-loop
+state-space matrices and the operation count together, by the amounts its own definition
+implies; and the standard description must give the firmware's law in each view.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, replace
+from typing import ClassVar
+
+import numpy as np
+import pytest
+
+from amb_codegen import config, design, model, quantize
+from amb_codegen.interface import CUR_PER_A, LAW_MODES, MODE_CODES, POS_PER_M
+from amb_codegen.law import cycles
+from amb_codegen.law.description import (
+    Difference,
+    Integrator,
+    Linear,
+    ModeLaw,
+    Proportional,
+    RowEval,
+    Term,
+    Transfer,
+    describe,
+    ops,
+)
+from amb_codegen.law.intmodel import IntController
+from amb_codegen.law.statespace import controller
+from amb_codegen.verify.loops import loop_matrices, mode_loops
+
+#: The dummy term's shift below the law's format: it adds y[0] / 2^LEAK_SHIFT uA per nm.
+LEAK_SHIFT = 4
+#: Its gain in SI: 2^-LEAK_SHIFT uA per nm [A/m].
+LEAK_GAIN = CUR_PER_A**-1 * POS_PER_M / 2**LEAK_SHIFT
+#: Rounding of the output to whole uA: the two integer models may differ by one count more.
+ROUNDING_UA = 1
+#: Relative tolerance of the matrix comparison (float round-off of the assembly).
+MATRIX_RTOL = 1e-12
+
+
+@dataclass(frozen=True)
+class Leak(Term):
+    """Test-only element: a feedthrough of x_seA into every row, ``acc += y0 * 2^(F - 4)``."""
+
+    kind: ClassVar[str] = "leak"
+    fragment: ClassVar[str] = "_term_leak.j2"
+
+    def linear(self, law: ModeLaw, gains: np.ndarray | None, Ts: float, loops: int) -> Linear:
+        A, B, C, D = super().linear(law, gains, Ts, loops)
+        D[:, :, 0] += LEAK_GAIN
+        return A, B, C, D
+
+    def int_contribution(self, c: RowEval, acc: int) -> int:
+        return acc + (c.sig["y"][0] << (c.lim.frac_bits - LEAK_SHIFT))
+
+    def int_acc(self, c: RowEval, acc: int) -> int:
+        return self.int_contribution(c, acc)
+
+    def row_ops(self, law: ModeLaw) -> Counter[str]:
+        return ops(shift64=1, add64=1, move=1)
+
+
+def _with_leak(q: quantize.Quantized) -> quantize.Quantized:
+    modes = {
+        n: replace(t, law=describe(t.law.mode, (*t.law.terms, Leak()))) for n, t in q.modes.items()
+    }
+    return replace(q, modes=modes)
+
+
+@pytest.fixture(scope="module")
+def setup() -> tuple[config.Config, design.Design, quantize.Quantized]:
+    cfg = config.load(None)
+    des = design.design(cfg)
+    return cfg, des, quantize.quantize(cfg, des)
+
+
+def test_standard_description_per_mode() -> None:
+    kinds = {n: [type(t) for t in describe(m).terms] for n, m in LAW_MODES.items()}
+    assert kinds["normal"] == [Proportional, Difference, Integrator]
+    assert kinds["fault_A"] == kinds["fault_B"] == [Proportional, Difference, Integrator, Transfer]
+    law = describe(LAW_MODES["fault_A"])
+    # the table layout follows the blocks: P (2 x 4), D (2 x 4), I (2 x 2)
+    assert (law.offset("P", 1), law.offset("D"), law.offset("I", 1), law.stride) == (4, 8, 18, 20)
+
+
+def test_standard_law_is_pid_in_the_frequency_domain(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    """K(z) of the assembled controller equals the PID written out by hand."""
+    cfg, des, _ = setup
+    ms = des.modes["fault_B"]
+    law = describe(ms.mode)
+    ctl = controller(law, {"P": ms.P, "D": ms.D, "I": ms.I}, cfg.Ts)
+    z = np.exp(1j * 2 * np.pi * np.array([[3.0, 170.0, 2100.0]]) * cfg.Ts)
+    z = np.broadcast_to(z, (ms.P.shape[0], 3))
+    K = ctl.response(z)
+    E = np.eye(4)[list(ms.mode.integrator_sensors)]
+    zz = z[:, :, None, None]
+    hand = ms.P[:, None] + ms.D[:, None] * (1 - 1 / zz) / cfg.Ts - (ms.I @ E)[:, None] / (zz - 1)
+    np.testing.assert_allclose(K, hand, rtol=1e-9, atol=1e-9 * float(np.abs(hand).max()))
+
+
+def test_a_new_element_changes_every_view_together(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    cfg, des, q = setup
+    q2 = _with_leak(q)
+
+    # integer model: each reference moves by -y0 / 2^LEAK_SHIFT uA (no saturation here)
+    y = (1600, -900, 700, 300)
+    a = IntController(q).step(y, (0, 0, 0, 0), 0, 0)
+    b = IntController(q2).step(y, (0, 0, 0, 0), 0, 0)
+    shift = -y[0] / 2**LEAK_SHIFT
+    for ra, rb in zip(a.i_ref, b.i_ref, strict=True):
+        assert abs((rb - ra) - shift) <= ROUNDING_UA
+
+    # state space: the loop gains -Gamma * LEAK_GAIN * (row of C for x_seA) per row
+    ms = des.modes["normal"]
+    loops = mode_loops(cfg, ms)
+    leaky = replace(loops, law=describe(ms.mode, (*loops.law.terms, Leak())))
+    n = loops.Phi.shape[1]
+    for delay in (0, 1):
+        dA = loop_matrices(leaky, cfg.Ts, delay) - loop_matrices(loops, cfg.Ts, delay)
+        du = -LEAK_GAIN * np.ones((ms.P.shape[1], 1)) @ loops.C[:1]  # u change per z
+        if delay == 0:
+            expect = np.einsum("kij,jl->kil", loops.Gamma, du)
+            np.testing.assert_allclose(
+                dA[:, :n, :n], expect, rtol=MATRIX_RTOL, atol=MATRIX_RTOL * np.abs(expect).max()
+            )
+        else:
+            np.testing.assert_allclose(dA[:, n + 8 :, :n], np.broadcast_to(du, dA[:, n + 8 :, :n].shape))
+        dA[:, :n, :n] = 0.0
+        dA[:, n + 8 :, :n] = 0.0
+        assert not dA.any()
+
+    # operation count: exactly rows x the element's own count per period
+    for mode in ("NORMAL", "FAULT_A"):
+        t = next(t for t in q.modes.values() if t.code == MODE_CODES[mode])
+        diff = cycles.step_ops(q2, mode, switch=False) - cycles.step_ops(q, mode, switch=False)
+        assert diff == Counter({k: v * t.rows for k, v in Leak().row_ops(t.law).items()})
+    assert model.MODES["normal"] is LAW_MODES["normal"]
