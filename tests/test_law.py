@@ -133,7 +133,9 @@ def test_a_new_element_changes_every_view_together(
                 dA[:, :n, :n], expect, rtol=MATRIX_RTOL, atol=MATRIX_RTOL * np.abs(expect).max()
             )
         else:
-            np.testing.assert_allclose(dA[:, n + 8 :, :n], np.broadcast_to(du, dA[:, n + 8 :, :n].shape))
+            np.testing.assert_allclose(
+                dA[:, n + 8 :, :n], np.broadcast_to(du, dA[:, n + 8 :, :n].shape)
+            )
         dA[:, :n, :n] = 0.0
         dA[:, n + 8 :, :n] = 0.0
         assert not dA.any()

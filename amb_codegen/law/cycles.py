@@ -16,7 +16,7 @@ from collections import Counter
 from dataclasses import dataclass
 
 from amb_codegen.interface import MODE_CODES as MODES
-from amb_codegen.law.description import CLAMP
+from amb_codegen.law.description import CLAMP, state_vars
 from amb_codegen.quantize import ModeTable, Quantized
 
 #: CPU cycles per period at 150 MHz and 10 kHz (C28X.md).
@@ -66,7 +66,7 @@ LOOP = _ops(branch=1, alu=1)  # one iteration's test and increment
 
 def _inputs() -> Counter[str]:
     omega = _ops(select=3, alu=1, move=2)  # two ?: and the flag
-    per = _n(CLAMP, 2) + _ops(move=5, select=1, alu=1) + LOOP  # pos, cur, ref, y_prev, dy
+    per = _n(CLAMP, 2) + _ops(move=2) + LOOP  # pos, cur, ref (the terms' history: _period)
     return omega + _n(per, 4)
 
 
@@ -110,8 +110,20 @@ def _bumpless(t: ModeTable) -> Counter[str]:
 
 def _tail() -> Counter[str]:
     record = _ops(call=1, move=1) + _n(_ops(select=1, move=4) + LOOP, 4)
-    outputs = _n(_ops(move=3) + LOOP, 4) + _ops(select=2, alu=2, move=3)
+    outputs = _n(_ops(move=2) + LOOP, 4) + _ops(select=2, alu=2, move=3)
     return record + outputs
+
+
+def _period(q: Quantized) -> Counter[str]:
+    """The per-period parts of every term of every mode (each kind once)."""
+    kinds: dict[type, Counter[str]] = {}
+    for t in q.modes.values():
+        for term in t.law.terms:
+            kinds.setdefault(type(term), term.period_ops())
+    c: Counter[str] = Counter()
+    for v in kinds.values():
+        c += v
+    return c
 
 
 def step_ops(q: Quantized, mode: str, switch: bool) -> Counter[str]:
@@ -123,7 +135,7 @@ def step_ops(q: Quantized, mode: str, switch: bool) -> Counter[str]:
     code = MODES[mode]
     table = next((t for t in q.modes.values() if t.code == code), None)
     live = 2 - bin(code).count("1")
-    c = _ops(call=1, move=4) + _inputs() + _fault(live) + _tail()
+    c = _ops(call=1, move=4) + _inputs() + _period(q) + _fault(live) + _tail()
     c += _scheduler(q, table)
     if table is not None:
         c += _law(table)
@@ -166,7 +178,9 @@ def state_words(q: Quantized) -> int:
         sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (4 * stride, 2)])
     else:
         sched = _struct_words([(1, 1), (1, 1)])
-    return _struct_words([(1, 1), (1, 1), (8, 2), (8, 2), (8, 2), (fault, 2), (sched, 2)])
+    laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]
+    terms = [(2 * v.count, 2) for v in state_vars(laws)]  # int32_t arrays
+    return _struct_words([(1, 1), (1, 1), *terms, (fault, 2), (sched, 2)])
 
 
 def mode_costs(q: Quantized) -> list[ModeCost]:

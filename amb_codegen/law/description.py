@@ -169,9 +169,22 @@ class Term:
         """The pure contribution to the accumulator (no state change)."""
         return acc
 
+    def int_prepare(
+        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool
+    ) -> None:
+        """Once per period before the law, whatever the mode: add the term's signals to
+        ``sig`` (which holds ``y``, the clamped positions)."""
+
+    def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
+        """Once per period after the law, whatever the mode: update the term's history."""
+
     # -- operation count ------------------------------------------------------------------
     def row_ops(self, law: ModeLaw) -> Counter[str]:
         """Operations per row and period."""
+        return Counter()
+
+    def period_ops(self) -> Counter[str]:
+        """Operations of :meth:`int_prepare` and :meth:`int_commit` per period."""
         return Counter()
 
     def switch_ops(self, law: ModeLaw) -> Counter[str]:
@@ -256,6 +269,22 @@ class Difference(Term):
         assert gains is not None
         B[:] = np.eye(4)
         return A, B, C - gains / Ts, D + gains / Ts
+
+    def int_prepare(
+        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool
+    ) -> None:
+        y, y_prev = sig["y"], state["y_prev"]
+        if first:  # no derivative kick in the first period after amb_init
+            y_prev[:] = y
+        sig["dy"] = [y[k] - y_prev[k] for k in range(4)]
+
+    def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
+        state["y_prev"][:] = sig["y"]
+
+    def period_ops(self) -> Counter[str]:
+        # per sensor: seed y_prev in the first period (select, load, store), the difference
+        # and its store, and the history's store at the end
+        return ops(move=4 * 4, select=4, alu=4)
 
     def int_contribution(self, c: RowEval, acc: int) -> int:
         o, dy = c.offsets["D"], c.sig["dy"]

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
-from amb_codegen.law.description import RowEval, state_vars
+from amb_codegen.law.description import RowEval, Term, state_vars
 from amb_codegen.quantize import (
     INT32_MAX,
     INT32_MIN,
@@ -95,6 +95,12 @@ class IntController:
     def __init__(self, q: Quantized) -> None:
         self.q = q
         self.tables: dict[int, ModeTable] = {t.code: t for t in q.modes.values()}
+        #: every term of every mode once (their per-period parts run whatever the mode)
+        kinds: dict[type, Term] = {}
+        for tab in sorted(self.tables.values(), key=lambda t: t.code):
+            for term in tab.law.terms:
+                kinds.setdefault(type(term), term)
+        self._period_terms = tuple(kinds.values())
         self.init()
 
     def init(self) -> None:
@@ -207,10 +213,12 @@ class IntController:
             w, flags = 0, flags | _F["SPEED_RANGE"]
         elif w > lim.omega_max:
             w, flags = lim.omega_max, flags | _F["SPEED_RANGE"]
-        y_prev = self.state["y_prev"]
-        if self.first:
-            y_prev[:] = y
-        dy = [_i32(y[k] - y_prev[k]) for k in range(4)]
+        sig: dict[str, list[int]] = {"y": y}
+        for term in self._period_terms:
+            term.int_prepare(self.state, sig, self.first)
+        for values in sig.values():
+            for value in values:
+                _i32(value)
 
         dead, f = self._fault(c, amp_fault & 0xFFFF)
         flags |= f
@@ -220,11 +228,12 @@ class IntController:
         if changed:
             self.mode = dead
             if dead != _OFF:
-                self._switch(self.tables[dead], y, dy)
+                self._switch(self.tables[dead], sig)
         if self.mode != _OFF:
-            flags |= self._law(self.tables[self.mode], y, dy, ref)
+            flags |= self._law(self.tables[self.mode], sig, ref)
         self._record(ref)
-        y_prev[:] = y
+        for term in self._period_terms:
+            term.int_commit(self.state, sig)
         self.first = False
         if dead & 1:
             flags |= _F["FAULT_A_DETECTED"]
@@ -232,7 +241,7 @@ class IntController:
             flags |= _F["FAULT_B_DETECTED"]
         return IntOutput((ref[0], ref[1], ref[2], ref[3]), self.mode, flags)
 
-    def _switch(self, t: ModeTable, y: list[int], dy: list[int]) -> None:
+    def _switch(self, t: ModeTable, sig: dict[str, list[int]]) -> None:
         """Switchover into fault mode ``t`` (always from NORMAL, whose rows are the coils).
 
         Every term hands its state over (:meth:`Term.int_switch`): each row keeps the old
@@ -242,19 +251,17 @@ class IntController:
         g = self._gains(t)
         old = {k: list(v) for k, v in self.state.items()}
         old["ref"] = list(self.ref1)
-        sig = {"y": y, "dy": dy}
         for r in range(t.rows):
             c = self._row(t, g, r, sig)
             acc = 0
             for term in t.law.terms:
                 acc = term.int_switch(c, acc, old)
 
-    def _law(self, t: ModeTable, y: list[int], dy: list[int], ref: list[int]) -> int:
+    def _law(self, t: ModeTable, sig: dict[str, list[int]], ref: list[int]) -> int:
         lim = self.q.limits
         g = self._gains(t)
         flags = 0
         iref_max = lim.iref_max
-        sig = {"y": y, "dy": dy}
         for r in range(t.rows):
             c = self._row(t, g, r, sig)
             acc = 0
