@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 from collections.abc import Sequence
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,7 @@ import scipy.linalg
 from amb_codegen import config
 from amb_codegen.host import simulate
 from amb_codegen.host.harness import FieldSpec
+from amb_codegen.quantize.arith import round_half_up
 from tests import reference
 from tests.cbuild import require
 
@@ -183,6 +185,18 @@ def test_field_conversions() -> None:
     flags = FieldSpec("mode", "uint16_t", 1, None, 0.0)
     assert flags.to_raw(3) == 3
     assert flags.to_phys(3) == 3.0
+    # halves round up, as every conversion of the quantizer does (not to even)
+    raw = FieldSpec("cur", "int32_t", 4, None, 0.0)
+    assert [raw.to_raw(v) for v in (0.5, 1.5, 2.5, -0.5, -2.5)] == [1, 2, 3, 0, -2]
+
+
+def test_round_half_up_is_exact_for_floats() -> None:
+    rng = np.random.default_rng(11)
+    xs = np.concatenate(
+        [rng.uniform(-1e6, 1e6, 2000), np.arange(-20, 20) + 0.5, [0.49999999999999994, -0.5]]
+    )
+    for x in xs:
+        assert round_half_up(float(x)) == round_half_up(Fraction(float(x)))
     with pytest.raises(ValueError, match="ctype"):
         FieldSpec.from_json({"name": "x", "ctype": "int8_t"})
 

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
+from amb_codegen.quantize.arith import round_half_up
+
 #: Mode codes of the C (CONTRACT section 3); ``NOT_RUNNING`` marks a period in which a harness
 #: switched the controller off (it was not stepped).
 MODE_CODES: dict[str, int] = {"NORMAL": 0, "FAULT_A": 1, "FAULT_B": 2, "OFF": 3}
@@ -89,7 +91,7 @@ class FieldSpec:
         """Physical value -> raw integer, rounded to nearest and saturated to the C type."""
         lo, hi = self.range
         raw = value if self.scale is None else value / self.scale + self.offset
-        return int(min(max(round(raw), lo), hi))
+        return min(max(round_half_up(raw), lo), hi)
 
     def to_phys(self, raw: int) -> float:
         """Raw integer -> physical value ``(raw - offset) * scale`` (raw itself if unscaled)."""
@@ -178,25 +180,13 @@ class CController:
             out[f.name] = (int(v),) if f.count == 1 else tuple(int(x) for x in v)
         return out
 
-    def step_phys(
-        self, values: Mapping[str, float | Sequence[float]]
-    ) -> dict[str, tuple[float, ...]]:
-        """``amb_step`` with physical inputs; every output field in physical units."""
-        raw: dict[str, int | Sequence[int]] = {}
-        for f in self.inputs:
-            v = values.get(f.name, 0.0)
-            vs = v if isinstance(v, Sequence) else [v] * f.count
-            raw[f.name] = [f.to_raw(float(x)) for x in vs]
-        out = self.step_raw(raw)
-        return {f.name: tuple(f.to_phys(r) for r in out[f.name]) for f in self.outputs}
-
     def step(
         self, pos: Sequence[float], cur: Sequence[float], omega: float, amp_fault: int
     ) -> StepOutput:
         """One period with the CONTRACT's fields in physical units (see :class:`Controller`).
 
-        The same conversions as :meth:`step_phys`, without its per-call dictionaries (this is
-        the closed-loop simulation's inner loop).
+        Inputs are converted with :meth:`FieldSpec.to_raw`, outputs with
+        :meth:`FieldSpec.to_phys` (this is the closed-loop simulation's inner loop).
         """
         ins, outs = self._in, self._out
         sp, sc, so = self._pos, self._cur, self._omega

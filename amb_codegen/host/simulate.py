@@ -175,19 +175,18 @@ class Plant:
 
         ``z_{k+1} = Phi z_k + Gamma [i_k, f_k]`` with ``i_k``, ``f_k`` held over the period.
         """
-        key = round(omega / SPEED_RESOLUTION)
-        self.prepare(np.array([omega]))
-        return self._cache[key]
+        return self.prepare(np.array([omega]))[0]
 
-    def prepare(self, omegas: Array) -> list[int]:
-        """Discretize every speed of ``omegas`` not yet cached, in one batch; their cache keys."""
+    def prepare(self, omegas: Array) -> list[tuple[Array, Array]]:
+        """``(Phi, Gamma)`` at every speed of ``omegas`` (rounded to :data:`SPEED_RESOLUTION`);
+        the speeds not yet cached are discretized in one batch."""
         keys = [round(float(w) / SPEED_RESOLUTION) for w in np.asarray(omegas).ravel()]
         todo = sorted({k for k in keys if k not in self._cache})
         if todo:
             d = discretize(self.continuous, np.array(todo) * SPEED_RESOLUTION, self.Ts)
             for j, k in enumerate(todo):
                 self._cache[k] = (d.Phi[j], d.Gamma[j])
-        return keys
+        return [self._cache[k] for k in keys]
 
     def sensors(self, z: Array) -> Array:
         """Sensor outputs ``y = C z`` [m] of one state (8,) or a stack (n, 8)."""
@@ -289,7 +288,7 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     if scenario.off is not None:
         off = (t >= scenario.off[0] - eps) & (t < scenario.off[1] - eps)
 
-    keys = plant.prepare(omega)
+    matrices = plant.prepare(omega)
     z = plant.state_at_rest(scenario.y0)
     C4 = plant.continuous.C[:, :4]
     zero = np.zeros(4)
@@ -302,7 +301,7 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     prev_coil = np.zeros(4)
     pending = np.zeros(4)
     controller.init()
-    forced = [plant._cache[k][1][:, 4:] @ load[j] for j, k in enumerate(keys)]
+    forced = [Gamma[:, 4:] @ load[j] for j, (_, Gamma) in enumerate(matrices)]
     omegas = omega.tolist()
     flag_list = flag.tolist()
     for k in range(n):
@@ -320,7 +319,7 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
         applied = pending if scenario.delay else ref
         pending = zero if off[k] else ref
         cur = applied * gate[k]
-        Phi, Gamma = plant._cache[keys[k]]
+        Phi, Gamma = matrices[k]
         z = Phi @ z + Gamma[:, :4] @ cur + forced[k]
         i_ref[k], coil[k] = ref, cur
         prev_coil = cur

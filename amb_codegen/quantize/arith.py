@@ -51,8 +51,16 @@ def sat(x: int, lim: int) -> int:
 
 
 def round_half_up(x: float | Fraction) -> int:
-    """Float -> int rounding used for every table entry: nearest, halves away from -inf."""
-    return math.floor(Fraction(x) + Fraction(1, 2))
+    """The project's one rounding to an integer (tables, scalings, the host harness): nearest,
+    halves towards +inf, exact.
+
+    For a float the fractional part ``x - floor(x)`` is exact in binary floating point, so
+    no :class:`~fractions.Fraction` is needed on that (hot) path.
+    """
+    if isinstance(x, Fraction):
+        return math.floor(x + Fraction(1, 2))
+    r = math.floor(x)
+    return r + 1 if x - r >= 0.5 else r
 
 
 def raw_limit(value: float, per_unit: int) -> int:
