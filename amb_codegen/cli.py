@@ -16,13 +16,12 @@ import click
 
 from amb_codegen import __version__, analysis, config, design, pipeline, verify
 from amb_codegen.errors import AmbError, ConfigError
-from amb_codegen.files import write_file, write_tree
+from amb_codegen.files import check_output, write_file, write_output
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-CONFIG_ARG = click.argument(
-    "config_file", metavar="[CONFIG]", required=False, type=click.Path(dir_okay=False)
-)
+# CONFIG and DIR are checked when read or written, so that a bad one is one ``error:`` line
+CONFIG_ARG = click.argument("config_file", metavar="[CONFIG]", required=False)
 
 
 def output_option(default: str) -> Callable[[F], F]:
@@ -33,8 +32,9 @@ def output_option(default: str) -> Callable[[F], F]:
         "out_dir",
         default=default,
         show_default=True,
-        type=click.Path(file_okay=False),
-        help="Output folder (replaced atomically).",
+        metavar="DIR",
+        help="Output folder: new, empty, or an earlier output of this command (its files are "
+        "replaced; files you added are kept).",
     )
 
 
@@ -57,10 +57,15 @@ def _dumps(obj: object) -> str:
 
 
 def _reject(run: pipeline.DesignRun) -> None:
-    """Print why the design is refused and exit 1."""
-    for m in run.verification.modes.values():
-        if not m.passed:
-            click.echo(f"error: {run.cfg.source}: design rejected: {m.message}", err=True)
+    """Print why the design is refused (one ``error:`` line, then indented details), exit 1."""
+    failed = [m for m in run.verification.modes.values() if not m.passed]
+    if len(failed) == 1:
+        click.echo(f"error: {run.cfg.source}: design rejected: {failed[0].message}", err=True)
+    else:
+        names = ", ".join(m.mode for m in failed)
+        click.echo(f"error: {run.cfg.source}: design rejected: {names} fail", err=True)
+        for m in failed:
+            click.echo(f"  {m.message}", err=True)
     sys.exit(1)
 
 
@@ -72,10 +77,15 @@ def main() -> None:
 
 @main.command("analyze")
 @CONFIG_ARG
-@click.option("--json", "as_json", is_flag=True, help="Print JSON (CONTRACT section 2).")
+@click.option("--json", "as_json", is_flag=True, help="Print the analysis as JSON.")
 @_errors
 def analyze_cmd(config_file: str | None, as_json: bool) -> None:
-    """Reachability and observability of every mode over the speed range."""
+    """Reachability and observability of every mode over the speed range.
+
+    The text ends with a verdict line. Exit status 0 once the analysis is printed, also when a
+    mode is not reachable somewhere: analyze reports; design and build verify the loop and
+    reject (exit 1) a mode that misses its margins.
+    """
     cfg = config.load(config_file)
     an = analysis.analyze(cfg)
     click.echo(_dumps(analysis.to_json(an)) if as_json else analysis.to_text(an), nl=not as_json)
@@ -113,9 +123,10 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
 def build_cmd(config_file: str | None, out_dir: str) -> None:
     """Design, verify and write the controller sources to the output folder."""
     cfg = config.load(config_file)
+    check_output(Path(out_dir), "build")
     run = pipeline.build(cfg)
     click.echo(run.summary)
-    write_tree(Path(out_dir), run.files)
+    write_output(Path(out_dir), run.files, "build")
     click.echo(f"wrote {len(run.files)} files to {out_dir}: {', '.join(sorted(run.files))}")
 
 
@@ -151,6 +162,7 @@ def report_cmd(config_file: str | None, out_dir: str) -> None:
     from amb_codegen import report
 
     cfg = config.load(config_file)
+    check_output(Path(out_dir), "report")
     if sys.stderr.isatty():
         with click.progressbar(
             length=len(report.STEPS),
@@ -168,7 +180,7 @@ def report_cmd(config_file: str | None, out_dir: str) -> None:
             bar.update(1, "done")
     else:
         rep = report.build_report(cfg)
-    write_tree(Path(out_dir), rep.files)
+    write_output(Path(out_dir), rep.files, "report")
     click.echo(rep.summary)
     click.echo(
         f"wrote {len(rep.files)} files to {out_dir}: report.html (self-contained), report.md "

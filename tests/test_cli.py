@@ -12,6 +12,7 @@ from click.testing import CliRunner
 
 from amb_codegen import __version__, config
 from amb_codegen.cli import main
+from amb_codegen.files import STAMP, write_output
 from tests.helpers import TABLE_I
 
 
@@ -91,12 +92,13 @@ def test_build_rejected_leaves_output_as_it_was(runner: CliRunner, tmp_path: Pat
     cfg = tmp_path / "iso.toml"
     cfg.write_text(TABLE_I)
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "keep.txt").write_text("old")
+    write_output(out, {"amb.c": b"earlier"}, "build")  # an earlier build's output
+    (out / "keep.txt").write_text("old")  # and a file the user added
     res = runner.invoke(main, ["build", str(cfg), "-o", str(out)])
     assert res.exit_code == 1
-    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+    assert sorted(p.name for p in out.iterdir()) == [STAMP, "amb.c", "keep.txt"]
     assert (out / "keep.txt").read_text() == "old"
+    assert (out / "amb.c").read_bytes() == b"earlier"
 
 
 @pytest.mark.parametrize("cmd", ["build", "analyze", "design"])

@@ -15,6 +15,7 @@ from click.testing import CliRunner
 from amb_codegen import __version__, config, design, interface, pipeline, quantize
 from amb_codegen.cli import main
 from amb_codegen.emit import render
+from amb_codegen.files import STAMP, write_output
 
 #: Tokens the generated C must not contain (C28x rules: fixed-width types only, no 8-bit types,
 #: no floating point).
@@ -249,7 +250,7 @@ def test_two_builds_are_byte_identical(default_build: pipeline.BuildRun, tmp_pat
     out = tmp_path / "again" / "amb"
     env = dict(os.environ, PYTHONHASHSEED="12345")
     env["PYTHONPATH"] = os.pathsep.join(
-        [str(Path(render.__file__).parents[1]), env.get("PYTHONPATH", "")]
+        [str(Path(__file__).resolve().parents[1]), env.get("PYTHONPATH", "")]
     )
     subprocess.run(
         [sys.executable, "-m", "amb_codegen", "build", "-o", str(out)],
@@ -259,7 +260,7 @@ def test_two_builds_are_byte_identical(default_build: pipeline.BuildRun, tmp_pat
         env=env,
         cwd=tmp_path,
     )
-    again = {p.name: p.read_bytes() for p in out.iterdir()}
+    again = {p.name: p.read_bytes() for p in out.iterdir() if p.name != STAMP}
     assert again == default_build.files
 
 
@@ -273,14 +274,13 @@ def test_rejected_build_leaves_the_previous_output(
     default_build: pipeline.BuildRun, tmp_path: Path
 ) -> None:
     out = tmp_path / "amb"
-    out.mkdir()
-    (out / "stale.txt").write_text("from an older build")
-    # a successful build replaces the folder by exactly its files
+    write_output(out, {"stale.txt": b"from an older build"}, "build")
+    # a successful build replaces the earlier build's files by exactly its own
     runner = CliRunner()
     res = runner.invoke(main, ["build", "-o", str(out)])
     assert res.exit_code == 0, res.output
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    assert before == default_build.files
+    assert {k: v for k, v in before.items() if k != STAMP} == default_build.files
     # a configuration whose detection is slower than the touchdown budget is refused
     slow = tmp_path / "slow.toml"
     slow.write_text(

@@ -220,7 +220,34 @@ def to_text(an: Analysis) -> str:
             f"{'observable' if st.observable else 'NOT observable'} "
             f"(margin {st.obs_margin:.2g})"
         )
+    lines += ["", verdict(an)]
     return "\n".join(lines) + "\n"
+
+
+def verdict(an: Analysis) -> str:
+    """The last line of :func:`to_text`: are all modes reachable and observable everywhere?
+
+    ``analyze`` reports and exits 0 either way; ``design`` and ``build`` verify the loop and
+    reject (exit 1) a mode that misses its margins.
+    """
+    bad = [
+        f"{name} NOT reachable at {', '.join(_span(u) for u in ma.unreachable)} rad/s"
+        for name, ma in an.modes.items()
+        if not ma.reachable
+    ] + [
+        f"{name} NOT observable at "
+        + ", ".join(f"{s:.2f}" for s in ma.unobservable_speeds_rad_s)
+        + " rad/s"
+        for name, ma in an.modes.items()
+        if not ma.observable
+    ]
+    if not bad:
+        return "verdict: every mode reachable and observable over the whole speed range"
+    return (
+        "verdict: "
+        + "; ".join(bad)
+        + " (cause and remedy above; design and build reject a mode that misses its margins)"
+    )
 
 
 def _span(u: Unreachable) -> str:

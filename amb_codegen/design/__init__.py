@@ -28,6 +28,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from amb_codegen import jsondoc
 from amb_codegen.config import Config
 from amb_codegen.design.riccati import dlqr_sequence
 from amb_codegen.model import (
@@ -40,6 +41,10 @@ from amb_codegen.model import (
 )
 
 Array = NDArray[np.float64]
+
+#: Units of the sensor-coordinate gains. ``I`` is per period: the integrator adds ``I e`` once
+#: every ``Ts`` (``s_{k+1} = s_k + I e_k``), so ``I / Ts`` is the gain in A/(m s).
+GAIN_UNITS: dict[str, str] = {"P": "A/m", "D": "A s/m", "I": "A/m per period"}
 
 
 @dataclass(frozen=True)
@@ -60,7 +65,7 @@ class ModeSchedule:
     D : ndarray, shape (N, nu, 4)
         Derivative gain on the backward difference ``(y_k - y_{k-1}) / Ts`` [A s/m].
     I : ndarray, shape (N, nu, ni)
-        Integral gain per sample on ``e = -y_int`` [A/m]: ``s += I e`` every period.
+        Integral gain per period on ``e = -y_int`` [A/m per period]: ``s += I e`` every period.
     ok : ndarray of bool, shape (N,)
         False where no stabilizing LQR exists (gains NaN there).
     """
@@ -235,19 +240,13 @@ def design(cfg: Config) -> Design:
 
 
 def to_json(d: Design) -> dict[str, object]:
-    """The ``design --json`` document (CONTRACT section 2), in physical units.
+    """The ``design --json`` document, in physical units.
 
     Each mode has ``speeds_rad_s`` and ``K`` (the state feedback, ``u = -K z``) plus the
-    firmware's sensor-coordinate gains ``P`` [A/m], ``D`` [A s/m], ``I`` [A/m per sample] and
-    the layout strings. Gains where no stabilizing LQR exists are ``null``.
+    firmware's sensor-coordinate gains ``P`` [A/m], ``D`` [A s/m], ``I`` [A/m per period] and
+    the layout strings. Gains where no stabilizing LQR exists (and any other non-finite number)
+    are ``null``.
     """
-
-    def clean(a: Array) -> object:
-        return (
-            [None if not np.isfinite(x) else float(x) for x in a.ravel()]
-            if a.ndim == 1
-            else [clean(x) for x in a]
-        )
 
     out: dict[str, object] = {}
     for name, ms in d.modes.items():
@@ -255,18 +254,18 @@ def to_json(d: Design) -> dict[str, object]:
         cur = [["i_xA", "i_xB", "i_yA", "i_yB"][i] for i in ms.mode.actuators]
         out[name] = {
             "working_bearing": ms.mode.working,
-            "speeds_rad_s": [float(s) for s in ms.speeds],
+            "speeds_rad_s": jsondoc.array(ms.speeds),
             "rows": cur,
             "columns": ["beta", "x_s", "alpha", "y_s", "dbeta", "dx_s", "dalpha", "dy_s"]
             + [f"z_I({s})" for s in ints],
-            "K": clean(ms.K),
-            "P": clean(ms.P),
-            "D": clean(ms.D),
-            "I": clean(ms.I),
+            "K": jsondoc.array(ms.K),
+            "P": jsondoc.array(ms.P),
+            "D": jsondoc.array(ms.D),
+            "I": jsondoc.array(ms.I),
             "integrator_sensors": ints,
             "stabilizable": [bool(x) for x in ms.ok],
         }
-    return {"Ts": d.Ts, "modes": out}
+    return {"Ts": jsondoc.number(d.Ts), "modes": out}
 
 
 def to_text(d: Design) -> str:
@@ -279,7 +278,8 @@ def to_text(d: Design) -> str:
             f"{ms.P.shape[1]} currents from 4 sensors, {ms.I.shape[2]} integrators"
             + ("" if good.all() else f", NOT stabilizable at {int((~good).sum())} speeds")
         )
-        for label, arr, unit in (("P", ms.P, "A/m"), ("D", ms.D, "A s/m"), ("I", ms.I, "A/m")):
+        for label, arr in (("P", ms.P), ("D", ms.D), ("I", ms.I)):
+            unit = GAIN_UNITS[label]
             vals = np.abs(arr[good]) if good.any() else np.zeros(1)
             lines.append(f"           |{label}| <= {float(vals.max()):.4g} {unit}")
     return "\n".join(lines)

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from amb_codegen.config import Config
-from amb_codegen.design import Design, ModeSchedule
+from amb_codegen.design import GAIN_UNITS, Design, ModeSchedule
 from amb_codegen.errors import DesignRejected
 from amb_codegen.interface import CUR_PER_A, MODE_OF_DESIGN, OMEGA_PER_RAD_S, POS_PER_M
 from amb_codegen.quantize.arith import (
@@ -56,7 +56,8 @@ class QFormat:
     lsb : float
         Physical value of one count in ``unit``.
     unit : str
-        ``"A/m"`` for P and I, ``"A s/m"`` for D (the table holds D/Ts).
+        The block's :data:`~amb_codegen.design.GAIN_UNITS` entry (D: ``"A s/m"``, although
+        the table holds D/Ts).
     max_raw : int
         Largest ``|entry|``.
     rel_error : float
@@ -245,7 +246,8 @@ def _mode_table(
     g = float(GAIN_PER_A_M)
     blocks = {"P": ms.P * g, "D": ms.D * (g / Ts), "I": ms.I * g}
     in_max = {"P": lim.pos_max, "D": 2 * lim.pos_max, "I": lim.pos_max}
-    units = {"P": ("A/m", 1.0 / g), "D": ("A s/m", Ts / g), "I": ("A/m", 1.0 / g)}
+    lsbs = {"P": 1.0 / g, "D": Ts / g, "I": 1.0 / g}
+    units = {key: (GAIN_UNITS[key], lsb) for key, lsb in lsbs.items()}
     fmts: dict[str, QFormat] = {}
     ints: dict[str, list[list[list[int]]]] = {}
     bounds: list[Bound] = []

@@ -11,7 +11,7 @@ import io
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from amb_codegen.design import ModeSchedule
+from amb_codegen.design import GAIN_UNITS, ModeSchedule
 from amb_codegen.law import cycles
 from amb_codegen.pipeline import TABLE_WORDS_MAX
 from amb_codegen.quantize import Quantized
@@ -65,9 +65,9 @@ def gains(ms: ModeSchedule, quantized: bool) -> Table:
     header = (
         "speed [rad/s]",
         "current",
-        *(f"P {s} [A/m]" for s in SENSORS),
-        *(f"D {s} [A s/m]" for s in SENSORS),
-        *(f"I {s} [A/m]" for s in ints),
+        *(f"P {s} [{GAIN_UNITS['P']}]" for s in SENSORS),
+        *(f"D {s} [{GAIN_UNITS['D']}]" for s in SENSORS),
+        *(f"I {s} [{GAIN_UNITS['I']}]" for s in ints),
     )
     rows = []
     for k, w in enumerate(ms.speeds):

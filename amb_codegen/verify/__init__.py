@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from amb_codegen import jsondoc
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.law.statespace import closed_loop
@@ -262,24 +263,27 @@ def verify(
 
 
 def to_json(ver: Verification) -> dict[str, object]:
-    """Per-mode verdict, worst |z| with its decay rate, and the least damped pole."""
+    """Per-mode verdict, worst |z| with its decay rate, and the least damped pole.
+
+    A non-finite number (the infinite decay rate of a deadbeat pole) is ``null``.
+    """
 
     def pole(p: Pole | None) -> object:
         if p is None:
             return None
         return {
-            "speed_rad_s": round(p.speed_rad_s, 3),
+            "speed_rad_s": jsondoc.number(round(p.speed_rad_s, 3)),
             "delay": p.delay,
-            "abs_z": p.abs_z,
-            "decay_rate": p.decay_rate,
-            "damping": p.damping,
-            "freq_rad_s": p.freq_rad_s,
+            "abs_z": jsondoc.number(p.abs_z),
+            "decay_rate": jsondoc.number(p.decay_rate),
+            "damping": jsondoc.number(p.damping),
+            "freq_rad_s": jsondoc.number(p.freq_rad_s),
         }
 
     return {
         "passed": ver.passed,
-        "decay_rate_min": ver.decay_rate_min,
-        "damping_min": ver.damping_min,
+        "decay_rate_min": jsondoc.number(ver.decay_rate_min),
+        "damping_min": jsondoc.number(ver.damping_min),
         "delays": list(ver.delays),
         "modes": {
             n: {
@@ -288,7 +292,7 @@ def to_json(ver: Verification) -> dict[str, object]:
                 "loops": m.n_loops,
                 "worst": pole(m.worst),
                 "least_damped": pole(m.least_damped),
-                "failing_bands_rad_s": [list(b) for b in m.bands],
+                "failing_bands_rad_s": [[jsondoc.number(x) for x in b] for b in m.bands],
                 "message": m.message,
             }
             for n, m in ver.modes.items()
