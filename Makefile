@@ -3,37 +3,43 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
 OUT    ?= build/amb
-STAMP   = $(VENV)/.installed
+# two installs: `build` needs the runtime only; test, bench and lint also the test tools
+RUN_STAMP  = $(VENV)/.installed-run
+TEST_STAMP = $(VENV)/.installed-test
 
 .PHONY: build test bench lint clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-$(STAMP): pyproject.toml | $(BIN)/python
+$(RUN_STAMP): pyproject.toml setup.cfg | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e .
+	touch $@
+
+$(TEST_STAMP): $(RUN_STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,report]'
 	touch $@
 
-## build: install if needed, design + verify the embedded default, write $(OUT)
-build: $(STAMP)
+## build: install the runtime if needed, design + verify the embedded default, write $(OUT)
+build: $(RUN_STAMP)
 	$(BIN)/amb-codegen build -o $(OUT)
 
-## test: install if needed and run every test
-test: $(STAMP)
+## test: install with the test tools if needed and run every test
+test: $(TEST_STAMP)
 	$(BIN)/python -m pytest
 
 ## bench: design/verification timing and the generated C's cost (prints figures): host
 ## instructions (callgrind) and the cycles of one amb_step per mode on simavr (16-bit int)
-bench: $(STAMP)
+bench: $(TEST_STAMP)
 	$(BIN)/python bench/bench_design.py
 	$(BIN)/python bench/bench_c.py
 	$(BIN)/python bench/bench_avr.py
 
-lint: $(STAMP)
+lint: $(TEST_STAMP)
 	$(BIN)/ruff check amb_codegen tests bench
 	$(BIN)/ruff format --check amb_codegen tests bench
 	$(BIN)/mypy
 
 clean:
-	rm -rf build dist *.egg-info .pytest_cache .mypy_cache .ruff_cache
+	rm -rf build dist *.egg-info .setuptools-build .pytest_cache .mypy_cache .ruff_cache

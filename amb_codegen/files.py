@@ -134,7 +134,7 @@ def _owned(out_dir: Path, command: str) -> set[str]:
     if not ok:
         raise OutputError(
             f"{out_dir}: not empty and not an earlier amb-codegen {command} output (no {STAMP}); "
-            "nothing written: give -o a new or empty folder"
+            "nothing written: give -o a new or empty folder (or remove this one yourself)"
         )
     if doc.get("command") != command:
         raise OutputError(

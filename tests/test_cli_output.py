@@ -169,14 +169,14 @@ def test_failed_command_leaves_an_earlier_output_as_it_was(
 
     def flaky(src: object, dst: object) -> None:
         calls.append(dst)
-        if len(calls) == 4:
+        if len(calls) == 6:  # the second file moved into place (after 4 moved aside)
             raise OSError(28, "No space left on device")
         real(src, dst)  # type: ignore[arg-type]
 
     monkeypatch.setattr(os, "replace", flaky)
     line = one_error_line(runner.invoke(main, ["build", "-o", str(out)]), out)
     assert "No space left" in line
-    assert len(calls) > 4
+    assert len(calls) > 6  # the undo renamed the moved files back
     assert snapshot(out) == before
     assert sorted(p.name for p in out.iterdir() if p.name.startswith(".amb-codegen.")) == [
         ".amb-codegen.json"

@@ -8,27 +8,32 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 #: What a source tree copy leaves out: environments, caches, outputs.
 SKIP = shutil.ignore_patterns(
-    ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".*_cache"
+    ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".*_cache", ".setuptools-build"
 )
 
 
 def test_wheel_contains_templates_firmware_and_default(tmp_path: Path) -> None:
-    """Build the wheel from a copy of the tree (setuptools writes build/ beside the sources)."""
+    """Build the wheel from a copy of the tree, without a warning and without build/.
+
+    setuptools writes its build folder beside the sources: not build/, where the CLI writes.
+    """
     src = tmp_path / "src"
     shutil.copytree(ROOT, src, ignore=SKIP)
     out = tmp_path / "wheel"
-    subprocess.run(
+    proc = subprocess.run(
         [
             sys.executable,
             "-m",
             "pip",
             "wheel",
-            "--quiet",
+            "--verbose",  # shows the build backend's warnings
             "--no-deps",
             "--no-build-isolation",
             "-w",
@@ -37,7 +42,11 @@ def test_wheel_contains_templates_firmware_and_default(tmp_path: Path) -> None:
         ],
         check=True,
         capture_output=True,
+        text=True,
     )
+    log = proc.stdout + proc.stderr
+    assert "BuildBackendWarning" not in log and "deprecated" not in log.lower(), log
+    assert not (src / "build").exists()
     (wheel,) = out.glob("amb_codegen-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "amb_codegen/default.toml" in names
@@ -50,3 +59,30 @@ def test_wheel_contains_templates_firmware_and_default(tmp_path: Path) -> None:
     )
     for name in shell:
         assert f"amb_codegen/firmware/{name}" in names, name
+
+
+def _make_dry_run(tmp_path: Path, target: str) -> list[str]:
+    """The commands ``make TARGET`` would run in a fresh clone (``make -n``)."""
+    if shutil.which("make") is None:
+        pytest.skip("make is not installed")
+    clone = tmp_path / target
+    clone.mkdir()
+    for name in ("Makefile", "pyproject.toml", "setup.cfg"):
+        shutil.copy(ROOT / name, clone / name)
+    proc = subprocess.run(
+        ["make", "--no-print-directory", "-n", "-C", str(clone), target],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return proc.stdout.splitlines()
+
+
+def test_make_build_installs_the_runtime_only(tmp_path: Path) -> None:
+    build = _make_dry_run(tmp_path, "build")
+    installs = [line for line in build if "pip install" in line and "--upgrade pip" not in line]
+    assert installs and not any("[" in line for line in installs), installs
+    assert build[-1].endswith("amb-codegen build -o build/amb")
+    test = _make_dry_run(tmp_path, "test")
+    assert any("pip install" in line and ".[test" in line for line in test), test
+    assert test[-1].endswith("-m pytest")
