@@ -131,7 +131,7 @@ def build_cmd(config_file: str | None, out_dir: str) -> None:
 
 
 @main.command("init")
-@click.argument("file", required=False, type=click.Path(dir_okay=False))
+@click.argument("file", required=False)
 @click.option("--force", is_flag=True, help="Overwrite an existing FILE.")
 @_errors
 def init_cmd(file: str | None, force: bool) -> None:
@@ -141,7 +141,7 @@ def init_cmd(file: str | None, force: bool) -> None:
         click.echo(text, nl=False)
         return
     path = Path(file)
-    if path.exists() and not force:
+    if path.exists() and not path.is_dir() and not force:
         raise ConfigError(file, "", "exists; use --force to overwrite")
     write_file(path, text.encode())
     click.echo(f"wrote {file}")

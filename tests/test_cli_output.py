@@ -213,6 +213,10 @@ def test_config_a_folder_or_unreadable(runner: CliRunner, tmp_path: Path) -> Non
         one_error_line(runner.invoke(main, ["analyze", str(f)]), f)
     line = one_error_line(runner.invoke(main, ["design", "--json", str(tmp_path)]), tmp_path)
     assert "folder" in line
+    line = one_error_line(runner.invoke(main, ["init", str(tmp_path), "--force"]), tmp_path)
+    assert "folder" in line
+    line = one_error_line(runner.invoke(main, ["init", str(tmp_path)]), tmp_path)
+    assert "folder" in line
 
 
 def _strict(text: str) -> object:
@@ -224,11 +228,17 @@ def _strict(text: str) -> object:
     return json.loads(text, parse_constant=bad)
 
 
-def test_design_json_without_a_stabilizing_lqr(runner: CliRunner, tmp_path: Path) -> None:
+def no_negative_stiffness(tmp_path: Path) -> Path:
+    """Both bearings without negative stiffness: neither fault mode has a stabilizing LQR."""
     cfg = tmp_path / "kx0.toml"
     text = config.default_text()
     text = text.replace("kx = [36600.0, 30500.0]", "kx = 0.0").replace("kx = 67000.0", "kx = 0.0")
     cfg.write_text(text)
+    return cfg
+
+
+def test_design_json_without_a_stabilizing_lqr(runner: CliRunner, tmp_path: Path) -> None:
+    cfg = no_negative_stiffness(tmp_path)
     out = tmp_path / "d.json"
     res = runner.invoke(main, ["design", str(cfg), "--json", str(out)])
     assert res.exit_code == 1, res.output
@@ -245,14 +255,15 @@ def test_design_json_without_a_stabilizing_lqr(runner: CliRunner, tmp_path: Path
 
 
 def test_rejected_design_is_one_error_line(runner: CliRunner, tmp_path: Path) -> None:
-    cfg = tmp_path / "fast.toml"
-    cfg.write_text(config.default_text().replace("Ts = 100e-6", "Ts = 1e-9"))
+    """Two modes rejected: one ``error:`` line naming both, the reasons indented below."""
+    cfg = no_negative_stiffness(tmp_path)
     res = runner.invoke(main, ["design", str(cfg)])
     assert res.exit_code == 1
     lines = res.stderr.splitlines()
     assert lines[0].startswith(f"error: {cfg}: design rejected: ")
     assert sum(line.startswith("error:") for line in lines) == 1
-    assert all(line.startswith("  ") for line in lines[1:]) and len(lines) > 1
+    assert "fault_A" in lines[0] and "fault_B" in lines[0]
+    assert all(line.startswith("  ") for line in lines[1:]) and len(lines) == 3
 
 
 def test_analyze_ends_with_a_verdict_and_documents_exit_0(
