@@ -34,6 +34,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from amb_codegen.design import GAIN_UNITS
 from amb_codegen.interface import CURRENTS, SENSORS, Mode
 from amb_codegen.quantize.arith import decay, rshr, sat
 
@@ -115,14 +116,17 @@ class Term:
     #: The gain block in the table and the attribute of
     #: :class:`amb_codegen.design.ModeSchedule` holding its designed gains; None: no table entry.
     block: ClassVar[str | None] = None
-    #: Unit of the designed gain (as :class:`~amb_codegen.design.ModeSchedule` holds it).
-    unit: ClassVar[str] = ""
     #: The template fragment that writes this term's C.
     fragment: ClassVar[str] = ""
     #: The state arrays it owns.
     state: ClassVar[tuple[StateVar, ...]] = ()
 
     # -- gain block -----------------------------------------------------------------------
+    @property
+    def unit(self) -> str:
+        """Unit of the designed gain block (:data:`amb_codegen.design.GAIN_UNITS`)."""
+        return GAIN_UNITS[self.block] if self.block is not None else ""
+
     def columns(self, law: ModeLaw) -> tuple[int, ...]:
         """Indices into ``y`` that the block multiplies (one table entry each per row)."""
         return ()
@@ -207,7 +211,6 @@ class Proportional(Term):
 
     kind: ClassVar[str] = "P"
     block: ClassVar[str | None] = "P"
-    unit: ClassVar[str] = "A/m"
     fragment: ClassVar[str] = "_term_proportional.j2"
 
     def columns(self, law: ModeLaw) -> tuple[int, ...]:
@@ -246,7 +249,6 @@ class Difference(Term):
 
     kind: ClassVar[str] = "D"
     block: ClassVar[str | None] = "D"
-    unit: ClassVar[str] = "A s/m"
     fragment: ClassVar[str] = "_term_difference.j2"
     state: ClassVar[tuple[StateVar, ...]] = (
         StateVar("y_prev", 4, "clamped positions of the last period [nm]"),
@@ -314,7 +316,6 @@ class Integrator(Term):
 
     kind: ClassVar[str] = "I"
     block: ClassVar[str | None] = "I"
-    unit: ClassVar[str] = "A/m"
     fragment: ClassVar[str] = "_term_integrator.j2"
     state: ClassVar[tuple[StateVar, ...]] = (
         StateVar("s", 4, "integrators of the mode's rows [uA, AMB_FRAC_BITS fraction bits]"),

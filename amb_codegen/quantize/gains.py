@@ -60,7 +60,8 @@ class QFormat:
     lsb : float
         Physical value of one count in ``unit``.
     unit : str
-        ``"A/m"`` for P and I, ``"A s/m"`` for D (the table holds D/Ts).
+        The block's :data:`~amb_codegen.design.GAIN_UNITS` entry (D: ``"A s/m"``, although
+        the table holds D/Ts).
     max_raw : int
         Largest ``|entry|``.
     rel_error : float
