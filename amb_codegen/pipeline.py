@@ -12,6 +12,7 @@ from amb_codegen.config import Config
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
+from amb_codegen.quantize import TABLE_WORDS_MAX as TABLE_WORDS_MAX  # owner: quantize.memory
 from amb_codegen.verify import touchdown
 
 
@@ -54,9 +55,6 @@ def run_design(cfg: Config) -> DesignRun:
 # ---------------------------------------------------------------------------------------------
 # Build: design -> quantize -> re-verify -> timing -> render
 # ---------------------------------------------------------------------------------------------
-#: Budget of the const tables in 16-bit words (the issue: <= 8K words; one 8K block of flash or
-#: two SARAM blocks L0-L1 of the F28335).
-TABLE_WORDS_MAX = 8192
 
 
 @dataclass(frozen=True)
@@ -100,8 +98,9 @@ def build(cfg: Config) -> BuildRun:
     ------
     DesignRejected
         A mode misses its margins (with the floating-point or the quantized gains), a number
-        does not fit its fixed-point format, detection is slower than the touchdown budget, or
-        the tables exceed :data:`TABLE_WORDS_MAX`.
+        does not fit its fixed-point format, or detection is slower than the touchdown budget.
+        (The tables' memory budget, :data:`~amb_codegen.quantize.TABLE_WORDS_MAX`, is checked
+        when the configuration is loaded.)
     """
     run = run_design(cfg)
     if not run.verification.passed:
@@ -115,12 +114,6 @@ def build(cfg: Config) -> BuildRun:
         qz = quantize.quantize(cfg, run.design)
     except DesignRejected as exc:
         raise _rejected(cfg, str(exc)) from None
-    if qz.table_words > TABLE_WORDS_MAX:
-        raise _rejected(
-            cfg,
-            f"the tables need {qz.table_words} 16-bit words, more than {TABLE_WORDS_MAX}; "
-            "lower schedule.points",
-        )
     qver = verify_quantized(run, qz)
     if not qver.passed:
         raise _rejected(

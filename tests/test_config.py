@@ -65,9 +65,9 @@ def test_minimal_file_takes_documented_defaults() -> None:
 def test_every_default_key_is_written_by_the_default_file() -> None:
     """The commented default documents every key of the schema."""
     text = config.default_text()
-    for section, keys in config.SCHEMA.items():
+    for section, sec in config.SCHEMA.items():
         assert f"[{section}]" in text, section
-        for key in keys:
+        for key in sec.keys:
             assert re.search(rf"^{re.escape(key)} = ", text, re.M), f"{section}.{key}"
 
 
@@ -193,8 +193,8 @@ def test_board_defaults_and_shorthand() -> None:
     assert b.current_gain == (16.0 / 4096,) * 4 and b.current_zero == (2048.0,) * 4
     assert (b.reference_full_scale, b.reference_pwm_frequency) == (5.0, 50e3)
     assert (b.speed_baud, b.speed_timeout) == (115200, 0.1)
-    one = config.parse(MINIMAL + "[board]\nposition_gain = -2e-7\ncurrent_zero = 2000.5\n")
-    assert one.board.position_gain == (-2e-7,) * 4 and one.board.current_zero == (2000.5,) * 4
+    one = config.parse(MINIMAL + "[board]\nposition_gain = -3e-7\ncurrent_zero = 2000.5\n")
+    assert one.board.position_gain == (-3e-7,) * 4 and one.board.current_zero == (2000.5,) * 4
     # [board] is part of the configuration's hash: the generated amb_board.h depends on it
     assert one.digest != config.parse(MINIMAL).digest
 

@@ -17,7 +17,7 @@ SKIP = shutil.ignore_patterns(
 )
 
 
-def test_wheel_contains_templates_firmware_and_default(tmp_path: Path) -> None:
+def test_wheel_contains_templates_and_firmware(tmp_path: Path) -> None:
     """Build the wheel from a copy of the tree (setuptools writes build/ beside the sources)."""
     src = tmp_path / "src"
     shutil.copytree(ROOT, src, ignore=SKIP)
@@ -40,7 +40,8 @@ def test_wheel_contains_templates_firmware_and_default(tmp_path: Path) -> None:
     )
     (wheel,) = out.glob("amb_codegen-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
-    assert "amb_codegen/default.toml" in names
+    # the default configuration is generated from the schema, not shipped as a file
+    assert "amb_codegen/config/text.py" in names
     templates = sorted(p.name for p in (ROOT / "templates").glob("*.j2"))
     assert templates, "the repository has templates"
     for name in templates:

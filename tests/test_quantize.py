@@ -139,17 +139,18 @@ def test_table_words_of_the_default(
     assert q.table_words <= pipeline.TABLE_WORDS_MAX
 
 
-def test_out_of_range_configuration_is_rejected() -> None:
-    cfg = helpers.from_text(
-        config.default_text().replace("sensor_range = 500e-6", "sensor_range = 10.0")
-    )
+def test_out_of_range_configuration_is_rejected(
+    default_q: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    """The loader refuses these first; the quantizer still refuses a Config built without it."""
+    cfg, des, _ = default_q
+    wide = replace(cfg, limits=replace(cfg.limits, sensor_range=10.0))
     with pytest.raises(DesignRejected, match="pos range"):
-        quantize.quantize(cfg, design.design(cfg))
-    cfg = helpers.from_text(
-        config.default_text().replace("integrator_max = 2.0", "integrator_max = 1e-7")
-    )
-    with pytest.raises(DesignRejected, match="integrator_max"):
-        quantize.quantize(cfg, design.design(cfg))
+        quantize.quantize(wide, des)
+    tiny = replace(cfg, limits=replace(cfg.limits, integrator_max=1e-7))
+    with pytest.raises(ConfigError) as info:
+        quantize.quantize(tiny, des)
+    assert info.value.key == "limits.integrator_max"
 
 
 def _scheduler(cfg: config.Config) -> Scheduler:
@@ -245,7 +246,13 @@ def test_affine_is_round_of_the_line() -> None:
 def test_board_rates_the_clocks_cannot_make(old: str, new: str, key: str) -> None:
     text = config.default_text()
     assert old in text
-    cfg = helpers.from_text(text.replace(old, new))
+    with pytest.raises(ConfigError) as info:
+        helpers.from_text(text.replace(old, new))  # the loader calls the same functions
+    assert info.value.key == key
+    default = config.load(None)
+    Ts = float(new.split(" = ")[1]) if key == "sampling.Ts" else default.Ts
+    baud = int(new.split(" = ")[1]) if key == "board.speed_baud" else default.board.speed_baud
+    cfg = replace(default, Ts=Ts, board=replace(default.board, speed_baud=baud))
     with pytest.raises(ConfigError) as info:
         quantize.board(cfg)
     assert info.value.key == key
@@ -254,7 +261,8 @@ def test_board_rates_the_clocks_cannot_make(old: str, new: str, key: str) -> Non
 def test_speed_timeout_must_fit_the_period_counter() -> None:
     text = config.default_text().replace("Ts = 100e-6", "Ts = 50e-6")
     assert quantize.board(helpers.from_text(text)).speed_timeout == 2000
-    slow = text.replace("speed_timeout = 0.1", "speed_timeout = 5.0")  # 100 000 periods
+    slow = helpers.from_text(text)
+    slow = replace(slow, board=replace(slow.board, speed_timeout=5.0))  # 100 000 periods
     with pytest.raises(ConfigError) as info:
-        quantize.board(helpers.from_text(slow))
+        quantize.board(slow)
     assert info.value.key == "board.speed_timeout"

@@ -1,19 +1,23 @@
 """Configuration stage: TOML text -> validated, frozen :class:`Config`.
 
-Every key, its type, its default and its check live in :data:`SCHEMA`; nothing is computed
-before the whole file has been validated. Errors are :class:`~amb_codegen.errors.ConfigError`
-naming the file and the dotted key.
+Every key is declared once, in :data:`SCHEMA` (kind, range, unit, default, help); the loader's
+validation and conversion, ``amb-codegen init``'s commented file and the README's reference
+are derived from it. Nothing is designed before the whole file has been validated, including
+the rules that involve several keys or the target. Errors are
+:class:`~amb_codegen.errors.ConfigError` naming the file and the dotted key.
 
 The package is split by job: :mod:`.sections` (the frozen dataclasses and ``Config.digest``),
-:mod:`.checks` (the check factories), :mod:`.schema` (:data:`SCHEMA`) and :mod:`.load` (TOML
-reading, validation, cross-checks, building the dataclasses). Import from here.
+:mod:`.checks` (value kinds), :mod:`.schema` (:data:`SCHEMA`), :mod:`.rules` (checks across
+keys and against the target, run at load), :mod:`.load` (TOML reading, validation, building
+the dataclasses), :mod:`.text` (the default file) and :mod:`.reference` (the README table).
+Import from here.
 """
 
 from __future__ import annotations
 
 from amb_codegen.config.checks import Check
-from amb_codegen.config.load import default_text, load, parse
-from amb_codegen.config.schema import SCHEMA
+from amb_codegen.config.load import load, parse
+from amb_codegen.config.schema import SCHEMA, Key, Section
 from amb_codegen.config.sections import (
     DEFAULT_NAME,
     Bearing,
@@ -27,6 +31,7 @@ from amb_codegen.config.sections import (
     ScheduleConfig,
     VerifyConfig,
 )
+from amb_codegen.config.text import default_text
 from amb_codegen.errors import ConfigError
 
 __all__ = [
@@ -39,10 +44,12 @@ __all__ = [
     "ConfigError",
     "FaultConfig",
     "FaultDesign",
+    "Key",
     "LimitsConfig",
     "NormalDesign",
     "Rotor",
     "ScheduleConfig",
+    "Section",
     "VerifyConfig",
     "default_text",
     "load",

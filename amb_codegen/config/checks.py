@@ -1,35 +1,62 @@
-"""Check factories for :data:`~amb_codegen.config.schema.SCHEMA`.
+"""Value kinds of :data:`~amb_codegen.config.schema.SCHEMA`: validation, conversion, type, text.
 
-A :data:`Check` takes a raw TOML value and returns ``None`` if it is acceptable, else the
-message that follows the dotted key in the :class:`~amb_codegen.errors.ConfigError`.
+A :class:`Check` validates one raw TOML value (``None`` if acceptable, else the message that
+follows the dotted key in the :class:`~amb_codegen.errors.ConfigError`), converts it to the
+value the frozen dataclass holds, names that value's type (the dataclass field's annotation,
+compared by a test) and describes the accepted range for the generated documentation.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
-Check = Callable[[Any], str | None]
+
+@dataclass(frozen=True)
+class Check:
+    """How one key's value is checked, converted, typed and documented.
+
+    Attributes
+    ----------
+    validate : callable
+        Raw TOML value -> ``None`` or the reason it is refused.
+    convert : callable
+        Accepted raw value -> the dataclass field's value.
+    annotation : object
+        The dataclass field's type, e.g. ``float`` or ``tuple[float, float]``.
+    text : str
+        The accepted range in words (empty when any value of the type is accepted).
+    """
+
+    validate: Callable[[Any], str | None]
+    convert: Callable[[Any], Any]
+    annotation: object
+    text: str
+
+    def __call__(self, v: Any) -> str | None:
+        """The reason ``v`` is refused, or ``None``."""
+        return self.validate(v)
 
 
 def _is_number(v: Any) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
+def _number_problem(v: Any, cond: Callable[[float], bool] | None, what: str) -> str | None:
+    if not _is_number(v):
+        return f"expected a number, got {_typename(v)}"
+    if not math.isfinite(v):
+        return "must be finite"
+    if cond is not None and not cond(float(v)):
+        return f"must be {what}, got {v}"
+    return None
+
+
 def number(cond: Callable[[float], bool] | None = None, what: str = "") -> Check:
     """A finite number (not a boolean), optionally with ``cond`` (described as ``what``)."""
-
-    def check(v: Any) -> str | None:
-        if not _is_number(v):
-            return f"expected a number, got {_typename(v)}"
-        if not math.isfinite(v):
-            return "must be finite"
-        if cond is not None and not cond(float(v)):
-            return f"must be {what}, got {v}"
-        return None
-
-    return check
+    return Check(lambda v: _number_problem(v, cond, what), float, float, what)
 
 
 def integer(lo: int, hi: int) -> Check:
@@ -42,34 +69,56 @@ def integer(lo: int, hi: int) -> Check:
             return f"must be between {lo} and {hi}, got {v}"
         return None
 
-    return check
+    return Check(check, int, int, f"integer, {lo} ... {hi}")
 
 
-def kx(v: Any) -> str | None:
-    """``bearing.*.kx``: a number >= 0 or a pair ``[x, y]`` of them."""
-    items = v if isinstance(v, list) else [v]
+def _pair(v: Any) -> tuple[float, float]:
+    if isinstance(v, list):
+        return (float(v[0]), float(v[1]))
+    return (float(v), float(v))
+
+
+def _kx(v: Any) -> str | None:
     if isinstance(v, list) and len(v) != 2:
         return f"expected a number or a pair [x, y], got a list of {len(v)}"
-    for item in items:
-        msg = number(lambda x: x >= 0.0, ">= 0")(item)
+    for item in v if isinstance(v, list) else [v]:
+        msg = _number_problem(item, lambda x: x >= 0.0, ">= 0")
         if msg:
             return msg
     return None
 
 
-def vector(n: int, cond: Callable[[float], bool], what: str) -> Check:
-    """A list of exactly ``n`` numbers, each meeting ``cond``."""
+#: ``bearing.*.kx``: a number >= 0 (isotropic) or a pair ``[x, y]`` of them.
+kx = Check(_kx, _pair, tuple[float, float], "a number or [x, y], each >= 0")
+
+
+def vector(n: int, cond: Callable[[float], bool], what: str, sized: bool = True) -> Check:
+    """A list of exactly ``n`` numbers, each meeting ``cond``, held as a tuple of floats.
+
+    The tuple's annotation is ``tuple[float, ..., float]`` (``n`` of them) if ``sized``, else
+    ``tuple[float, ...]``.
+    """
 
     def check(v: Any) -> str | None:
         if not isinstance(v, list) or len(v) != n:
             return f"expected a list of {n} numbers"
         for item in v:
-            msg = number(cond, what)(item)
+            msg = _number_problem(item, cond, what)
             if msg:
                 return msg
         return None
 
-    return check
+    return Check(
+        check,
+        lambda v: tuple(float(x) for x in v),
+        tuple.__class_getitem__((float,) * n) if sized else tuple[float, ...],
+        f"{n} numbers, each {what}",
+    )
+
+
+def _quad(v: Any) -> tuple[float, float, float, float]:
+    items = [float(x) for x in v] if isinstance(v, list) else [float(v)] * 4
+    return (items[0], items[1], items[2], items[3])
 
 
 def four(cond: Callable[[float], bool], what: str) -> Check:
@@ -79,12 +128,14 @@ def four(cond: Callable[[float], bool], what: str) -> Check:
         if isinstance(v, list) and len(v) != 4:
             return f"expected a number or a list of 4 numbers, got a list of {len(v)}"
         for item in v if isinstance(v, list) else [v]:
-            msg = number(cond, what)(item)
+            msg = _number_problem(item, cond, what)
             if msg:
                 return msg
         return None
 
-    return check
+    return Check(
+        check, _quad, tuple[float, float, float, float], f"a number or a list of 4, each {what}"
+    )
 
 
 def choice(*options: str) -> Check:
@@ -95,7 +146,7 @@ def choice(*options: str) -> Check:
             return "must be one of " + ", ".join(f'"{o}"' for o in options) + f", got {v!r}"
         return None
 
-    return check
+    return Check(check, str, str, " or ".join(f'"{o}"' for o in options))
 
 
 def _typename(v: Any) -> str:

@@ -1,96 +1,353 @@
-"""The configuration schema: section -> key -> (required, default, check).
+"""The configuration schema: every key declared once.
 
-The single source of every key, its default and its validation; the TOML sections are the
-dotted names (``bearing.A``, ``design.fault``, ...).
+Each :class:`Key` holds the key's kind and range (a :class:`~amb_codegen.config.checks.Check`:
+validation, conversion, type, range text), unit, default and one line of help. From
+:data:`SCHEMA` the loader validates and builds the frozen dataclasses
+(:mod:`amb_codegen.config.load`), ``amb-codegen init`` writes the commented default file
+(:mod:`amb_codegen.config.text`) and the README's configuration reference is generated
+(:mod:`amb_codegen.config.reference`). The rules that involve several keys or the target are
+:data:`amb_codegen.config.rules.RULES`.
+
+The TOML sections are the dotted names (``bearing.A``, ``design.fault``, ...).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from amb_codegen.config.checks import Check, choice, four, integer, kx, number, vector
+from amb_codegen.config.sections import (
+    Bearing,
+    BoardConfig,
+    FaultConfig,
+    FaultDesign,
+    LimitsConfig,
+    NormalDesign,
+    Rotor,
+    ScheduleConfig,
+    VerifyConfig,
+)
+
+
+@dataclass(frozen=True)
+class Key:
+    """One configuration key.
+
+    Attributes
+    ----------
+    check : Check
+        Kind, range, conversion and type of the value.
+    unit : str
+        SI unit ("" for a dimensionless value).
+    help : str
+        One line: what the key does.
+    default : object
+        The value of an omitted key; ``None`` makes the key required (the physical data).
+    example : object
+        For a required key: the value the default configuration gives it (``None`` otherwise).
+    """
+
+    check: Check
+    unit: str
+    help: str
+    default: Any = None
+    example: Any = None
+
+    @property
+    def required(self) -> bool:
+        """The key has no default and must be given."""
+        return self.default is None
+
+    @property
+    def value(self) -> Any:
+        """The value of the default configuration: the default, or the example if required."""
+        return self.example if self.required else self.default
+
+
+@dataclass(frozen=True)
+class Section:
+    """One TOML table and the :class:`~amb_codegen.config.sections.Config` field it fills.
+
+    ``cls`` is the frozen dataclass built from the keys (keyword per key); with ``cls`` None the
+    section has one key whose value is the field itself (``sampling.Ts`` -> ``Config.Ts``).
+    """
+
+    field: str
+    cls: Callable[..., Any] | None
+    help: str
+    keys: dict[str, Key]
+
 
 _POS = number(lambda x: x > 0.0, "> 0")
+_NONNEG = number(lambda x: x >= 0.0, ">= 0")
 _ANY = number()
+_ADC_ZERO = four(lambda x: 0.0 <= x <= 4095.0, "in [0, 4095]")
 
-#: section -> key -> (required, default, check). ``required`` keys have no default.
-SCHEMA: dict[str, dict[str, tuple[bool, Any, Check]]] = {
-    "rotor": {"mass": (True, None, _POS), "Ip": (True, None, _POS), "Ie": (True, None, _POS)},
-    "bearing.A": {
-        "position": (True, None, _ANY),
-        "ki": (True, None, _POS),
-        "kx": (True, None, kx),
-    },
-    "bearing.B": {
-        "position": (True, None, _ANY),
-        "ki": (True, None, _POS),
-        "kx": (True, None, kx),
-    },
-    "sensor.A": {"position": (True, None, _ANY)},
-    "sensor.B": {"position": (True, None, _ANY)},
-    "speed": {"max": (True, None, _POS)},
-    "sampling": {"Ts": (True, None, _POS)},
-    "schedule": {
-        "points": (False, 32, integer(2, 4096)),
-        "method": (False, "nearest", choice("nearest", "interpolate")),
-        "hysteresis": (False, 0.25, number(lambda x: 0.0 <= x < 0.5, "in [0, 0.5)")),
-        "update_divider": (False, 10, integer(1, 1000)),
-    },
-    "design.fault": {
-        "q": (
-            False,
-            [1000.0] * 4 + [1.0] * 4 + [0.001] * 2,
-            vector(10, lambda x: x >= 0.0, ">= 0"),
-        ),
-        "r": (False, [0.1, 0.1], vector(2, lambda x: x > 0.0, "> 0")),
-        "radius": (False, 0.9998, number(lambda x: 0.0 < x <= 1.0, "in (0, 1]")),
-    },
-    "design.normal": {
-        "natural_frequency_hz": (False, 100.0, _POS),
-        "integral_frequency_hz": (False, 2.0, number(lambda x: x >= 0.0, ">= 0")),
-        "c_att": (False, 0.9, number(lambda x: 0.0 <= x <= 1.0, "in [0, 1]")),
-    },
-    "verify": {
-        "grid_factor": (False, 10, integer(10, 1000)),
-        "decay_rate_min": (False, 1.0, number(lambda x: x >= 0.0, ">= 0")),
-        "damping_min": (False, 0.02, number(lambda x: 0.0 <= x < 1.0, "in [0, 1)")),
-        "delay_periods": (False, 1, integer(0, 1)),
-    },
-    "limits": {
-        "current_max": (False, 4.0, _POS),
-        "sensor_range": (False, 500e-6, _POS),
-        "current_sensor_range": (False, 8.0, _POS),
-        "integrator_max": (False, 2.0, _POS),
-    },
-    "fault": {
-        "residual_threshold": (False, 1.0, _POS),
-        "residual_periods": (False, 20, integer(1, 10000)),
-        "touchdown_clearance": (False, 250e-6, _POS),
-        "initial_offset": (False, 10e-6, _POS),
-        "transfer_time": (False, 1e-3, number(lambda x: 0.0 <= x <= 1.0, "in [0, 1] s")),
-    },
-    "board": {
-        # +-500 um over the 0..3 V input: 1 mm / 4096 counts, 0 m at mid-scale
-        "position_gain": (
-            False,
-            [1e-3 / 4096] * 4,
-            four(lambda x: x != 0.0 and abs(x) <= 1e-4, "non-zero, |gain| <= 1e-4 m per count"),
-        ),
-        "position_zero": (False, [2048.0] * 4, four(lambda x: 0.0 <= x <= 4095.0, "in [0, 4095]")),
-        # +-8 A over the 0..3 V input: 16 A / 4096 counts
-        "current_gain": (
-            False,
-            [16.0 / 4096] * 4,
-            four(lambda x: x != 0.0 and abs(x) <= 0.1, "non-zero, |gain| <= 0.1 A per count"),
-        ),
-        "current_zero": (False, [2048.0] * 4, four(lambda x: 0.0 <= x <= 4095.0, "in [0, 4095]")),
-        "reference_full_scale": (False, 5.0, _POS),
-        "reference_pwm_frequency": (
-            False,
-            50e3,
-            number(lambda x: 10e3 <= x <= 1e6, "in [10e3, 1e6] Hz"),
-        ),
-        "speed_baud": (False, 115200, integer(1200, 2_000_000)),
-        "speed_timeout": (False, 0.1, number(lambda x: 0.0 < x <= 5.0, "in (0, 5] s")),
-    },
+
+def _bearing(field: str, name: str, where: float, ki: float, kx_: Any) -> Section:
+    return Section(
+        field,
+        Bearing,
+        f"radial actuator {name}",
+        {
+            "position": Key(
+                _ANY, "m", f"axial position of actuator {name} from the COG", None, where
+            ),
+            "ki": Key(_POS, "N/A", f"force/current factor k_i{name}", None, ki),
+            "kx": Key(
+                kx,
+                "N/m",
+                f"negative stiffness k_x{name}, isotropic or per direction",
+                None,
+                kx_,
+            ),
+        },
+    )
+
+
+#: The header of the default configuration file.
+HEADER = """\
+amb-codegen configuration: the radial system of a 5-DOF AMB rotor (a turbomolecular pump).
+Physical data: Hutterer, Wimmer, Schroedl, IEEE/ASME Trans. Mechatronics 2020, Table I,
+with bearing A's negative stiffness 20 % higher in x than in y (anisotropic, paper Sec. VI-B).
+Units are SI throughout. Positions are axial coordinates measured from the rotor's centre of
+gravity (COG). Every key outside [rotor], [bearing.*], [sensor.*], [speed] and [sampling]
+may be omitted: its default is shown here."""
+
+#: section -> its keys, in the order of the file and of :class:`Config`'s fields.
+SCHEMA: dict[str, Section] = {
+    "rotor": Section(
+        "rotor",
+        Rotor,
+        "rigid-rotor inertia",
+        {
+            "mass": Key(_POS, "kg", "rotor mass m", None, 4.5),
+            "Ip": Key(_POS, "kg m^2", "polar moment of inertia", None, 0.008780),
+            "Ie": Key(_POS, "kg m^2", "equatorial moment of inertia", None, 0.023900),
+        },
+    ),
+    "bearing.A": _bearing("bearing_a", "A", -0.099, 26.0, [36600.0, 30500.0]),
+    "bearing.B": _bearing("bearing_b", "B", -0.02, 50.0, 67000.0),
+    "sensor.A": Section(
+        "sensor_a",
+        None,
+        "",
+        {"position": Key(_ANY, "m", "c: axial position of sensor A from the COG", None, -0.119)},
+    ),
+    "sensor.B": Section(
+        "sensor_b",
+        None,
+        "",
+        {"position": Key(_ANY, "m", "d: axial position of sensor B from the COG", None, 0.0024)},
+    ),
+    "speed": Section(
+        "speed_max",
+        None,
+        "",
+        {"max": Key(_POS, "rad/s", "top of the speed range (1047.2 = 10 000 r/min)", None, 1047.2)},
+    ),
+    "sampling": Section(
+        "Ts",
+        None,
+        "",
+        {"Ts": Key(_POS, "s", "controller period (100e-6 = 10 kHz)", None, 100e-6)},
+    ),
+    "schedule": Section(
+        "schedule",
+        ScheduleConfig,
+        "the gain tables and the scheduler",
+        {
+            "points": Key(
+                integer(2, 4096),
+                "",
+                "speeds per gain table, evenly spaced over 0 ... speed.max",
+                32,
+            ),
+            "method": Key(
+                choice("nearest", "interpolate"),
+                "",
+                "nearest table speed (with hysteresis) or linear interpolation",
+                "nearest",
+            ),
+            "hysteresis": Key(
+                number(lambda x: 0.0 <= x < 0.5, "in [0, 0.5)"),
+                "",
+                "nearest: half-width of the hold band around each midpoint, fraction of the "
+                "grid spacing",
+                0.25,
+            ),
+            "update_divider": Key(
+                integer(1, 1000), "periods", "the scheduler refreshes the gains every N periods", 10
+            ),
+        },
+    ),
+    "design.fault": Section(
+        "fault_design",
+        FaultDesign,
+        "LQR of the underactuated fault modes, paper eqs. 37-44 and 47",
+        {
+            "q": Key(
+                vector(10, lambda x: x >= 0.0, ">= 0", sized=False),
+                "",
+                "Q diagonal: beta, x_s, alpha, y_s, their rates, z_I1, z_I2 (paper eq. 47)",
+                [1000.0] * 4 + [1.0] * 4 + [0.001] * 2,
+            ),
+            "r": Key(
+                vector(2, lambda x: x > 0.0, "> 0"),
+                "",
+                "R diagonal: the working bearing's i_x, i_y",
+                [0.1, 0.1],
+            ),
+            "radius": Key(
+                number(lambda x: 0.0 < x <= 1.0, "in (0, 1]"),
+                "",
+                "r of eqs. 41-42: closed-loop poles inside |z| < r",
+                0.9998,
+            ),
+        },
+    ),
+    "design.normal": Section(
+        "normal_design",
+        NormalDesign,
+        "per-axis LQR on the decoupled plant M x'' = v (paper Sec. III)",
+        {
+            "natural_frequency_hz": Key(
+                _POS, "Hz", "rigid-body closed-loop natural frequency per axis", 100.0
+            ),
+            "integral_frequency_hz": Key(_NONNEG, "Hz", "corner of the integral action", 2.0),
+            "c_att": Key(
+                number(lambda x: 0.0 <= x <= 1.0, "in [0, 1]"),
+                "",
+                "gyroscopic compensation factor C_att (2014 paper, eq. 6)",
+                0.9,
+            ),
+        },
+    ),
+    "verify": Section(
+        "verify",
+        VerifyConfig,
+        "margins the implemented closed loop must meet on the fine speed grid",
+        {
+            "grid_factor": Key(integer(10, 1000), "", "fine-grid points per table interval", 10),
+            "decay_rate_min": Key(
+                _NONNEG, "1/s", "slowest admissible closed-loop decay rate -ln|z|/Ts", 1.0
+            ),
+            "damping_min": Key(
+                number(lambda x: 0.0 <= x < 1.0, "in [0, 1)"),
+                "",
+                "least admissible damping ratio of an oscillatory pole",
+                0.02,
+            ),
+            "delay_periods": Key(
+                integer(0, 1),
+                "periods",
+                "computation delay of the firmware: references act this many periods after the "
+                "sample (0 is always checked too)",
+                1,
+            ),
+        },
+    ),
+    "limits": Section(
+        "limits",
+        LimitsConfig,
+        "declared signal ranges: inputs are clamped to them, outputs saturated at them",
+        {
+            "current_max": Key(_POS, "A", "saturation of every coil current reference", 4.0),
+            "sensor_range": Key(
+                _POS,
+                "m",
+                "|position| input range; beyond it the input is clamped and flagged",
+                500e-6,
+            ),
+            "current_sensor_range": Key(
+                _POS, "A", "|measured current| input range, clamped and flagged beyond", 8.0
+            ),
+            "integrator_max": Key(_POS, "A", "clamp of every integrator output (anti-windup)", 2.0),
+        },
+    ),
+    "fault": Section(
+        "fault",
+        FaultConfig,
+        "fault detection by amplifier flag and current residual; touchdown geometry",
+        {
+            "residual_threshold": Key(
+                _POS, "A", "|i_ref - i_meas| above this counts as a residual fault period", 1.0
+            ),
+            "residual_periods": Key(
+                integer(1, 10000),
+                "periods",
+                "consecutive residual periods that declare an actuator dead",
+                20,
+            ),
+            "touchdown_clearance": Key(
+                _POS, "m", "radial clearance of the touchdown (safety) bearings", 250e-6
+            ),
+            "initial_offset": Key(
+                _POS,
+                "m",
+                "rotor deviation when the fault strikes, for the time to touchdown",
+                10e-6,
+            ),
+            "transfer_time": Key(
+                number(lambda x: 0.0 <= x <= 1.0, "in [0, 1]"),
+                "s",
+                "switchover: time constant (rounded to Ts 2^n) of the fading difference between "
+                "the working bearing's old and new references",
+                1e-3,
+            ),
+        },
+    ),
+    "board": Section(
+        "board",
+        BoardConfig,
+        "the F28335 board, for the firmware shell (amb_board.h); list order "
+        "x_seA, x_seB, y_seA, y_seB / i_xA, i_xB, i_yA, i_yB",
+        {
+            # +-500 um over the 0..3 V input: 1 mm / 4096 counts, 0 m at mid-scale
+            "position_gain": Key(
+                four(lambda x: x != 0.0 and abs(x) <= 1e-4, "non-zero, |gain| <= 1e-4"),
+                "m/count",
+                "position ADC scale (ADCINA0..A3); negative for an inverted sensor",
+                [1e-3 / 4096] * 4,
+            ),
+            "position_zero": Key(
+                _ADC_ZERO, "count", "ADC count (may be fractional) at position 0", [2048.0] * 4
+            ),
+            # +-8 A over the 0..3 V input: 16 A / 4096 counts
+            "current_gain": Key(
+                four(lambda x: x != 0.0 and abs(x) <= 0.1, "non-zero, |gain| <= 0.1"),
+                "A/count",
+                "amplifier current monitor scale (ADCINB0..B3)",
+                [16.0 / 4096] * 4,
+            ),
+            "current_zero": Key(_ADC_ZERO, "count", "ADC count at 0 A", [2048.0] * 4),
+            "reference_full_scale": Key(
+                _POS,
+                "A",
+                "current reference PWM (ePWM2A/2B/3A/3B): 50 % duty is 0 A, 0 % / 100 % are "
+                "-/+ this current",
+                5.0,
+            ),
+            "reference_pwm_frequency": Key(
+                number(lambda x: 10e3 <= x <= 1e6, "in [10e3, 1e6]"),
+                "Hz",
+                "carrier of the reference PWM (up-down count)",
+                50e3,
+            ),
+            "speed_baud": Key(
+                integer(1200, 2_000_000),
+                "baud",
+                "SCI-B baud rate of the speed frames from the motor controller",
+                115200,
+            ),
+            "speed_timeout": Key(
+                number(lambda x: 0.0 < x <= 5.0, "in (0, 5]"),
+                "s",
+                "a speed older than this is flagged stale (held)",
+                0.1,
+            ),
+        },
+    ),
 }

@@ -15,9 +15,10 @@ from the integer tables themselves and every one is checked here: a configuratio
 do not fit is rejected with the bound that fails.
 
 Modules: :mod:`.arith` (integer primitives, limits, unit scales, the transfer's decay),
-:mod:`.tables` (Q formats, gain tables, bounds, the stage :func:`quantize` and
-:func:`dequantize`), :mod:`.sched` (scheduler thresholds), :mod:`.board_consts` (the firmware
-shell's numbers). Import from :mod:`amb_codegen.quantize`; the split is an implementation detail.
+:mod:`.gains` (Q formats, gain tables, bounds, the stage :func:`quantize` and
+:func:`dequantize`), :mod:`.thresholds` (scheduler thresholds), :mod:`.board` (the firmware
+shell's numbers), :mod:`.memory` (table layout and the memory budget). Import from
+:mod:`amb_codegen.quantize`; the split is an implementation detail.
 """
 
 from __future__ import annotations
@@ -50,9 +51,14 @@ from amb_codegen.quantize.board import (
     TBPRD_MAX,
     Affine,
     BoardConsts,
+    adc_span,
     affine,
     board,
     board_refs,
+    reference_tbprd,
+    sample_clocks,
+    speed_brr,
+    timeout_periods,
 )
 from amb_codegen.quantize.gains import (
     Array,
@@ -61,10 +67,14 @@ from amb_codegen.quantize.gains import (
     ModeTable,
     QFormat,
     Quantized,
+    declared_limits,
     dequantize,
     frac_bits,
+    integrator_format,
     quantize,
+    range_bounds,
 )
+from amb_codegen.quantize.memory import TABLE_WORDS_MAX, points_max, set_entries, table_words
 from amb_codegen.quantize.thresholds import SchedTables, omega_phys, sched_tables
 
 __all__ = [
@@ -79,6 +89,7 @@ __all__ = [
     "Q_CAP",
     "REF_TBPRD_MIN",
     "SYSCLK_HZ",
+    "TABLE_WORDS_MAX",
     "TBPRD_MAX",
     "TRANSFER_SHIFT_MAX",
     "T_BITS",
@@ -92,20 +103,31 @@ __all__ = [
     "QFormat",
     "Quantized",
     "SchedTables",
+    "adc_span",
     "affine",
     "asr",
     "board",
     "board_refs",
     "decay",
+    "declared_limits",
     "dequantize",
     "describe_raw",
     "frac_bits",
+    "integrator_format",
     "omega_phys",
+    "points_max",
     "quantize",
+    "range_bounds",
     "raw_limit",
+    "reference_tbprd",
     "round_half_up",
     "rshr",
+    "sample_clocks",
     "sat",
     "sched_tables",
+    "set_entries",
+    "speed_brr",
+    "table_words",
+    "timeout_periods",
     "transfer_shift",
 ]

@@ -91,6 +91,85 @@ def _affine_max(a: Affine, x_lo: int, x_hi: int) -> int:
     return max(abs(a.apply(k, x)) for k in range(len(a.gain)) for x in (x_lo, x_hi))
 
 
+def sample_clocks(Ts: float, name: str) -> int:
+    """SYSCLKOUT periods in one sampling period ``Ts``: the ePWM1 period that starts the ADC.
+
+    Raises
+    ------
+    ConfigError
+        ``sampling.Ts`` is not a whole number of clocks, or more than one ePWM period holds.
+    """
+    ticks = Fraction(Ts) * SYSCLK_HZ
+    if abs(ticks - round(ticks)) > Fraction(1, 1000) or not 2 <= round(ticks) <= TBPRD_MAX + 1:
+        raise ConfigError(
+            name,
+            "sampling.Ts",
+            f"must be a whole number of 150 MHz ePWM clocks up to {TBPRD_MAX + 1} "
+            f"(the firmware's ADC trigger), got {Ts:g} s = {float(ticks):g} clocks",
+        )
+    return round(ticks)
+
+
+def reference_tbprd(frequency: float, name: str) -> int:
+    """TBPRD of the up-down counted reference PWM for carrier ``frequency`` [Hz].
+
+    Raises
+    ------
+    ConfigError
+        ``board.reference_pwm_frequency`` gives a period outside ``REF_TBPRD_MIN..TBPRD_MAX``.
+    """
+    ref_tbprd = round(SYSCLK_HZ / (2.0 * frequency))
+    if not REF_TBPRD_MIN <= ref_tbprd <= TBPRD_MAX:
+        raise ConfigError(
+            name,
+            "board.reference_pwm_frequency",
+            f"gives TBPRD {ref_tbprd} (needs {REF_TBPRD_MIN}..{TBPRD_MAX})",
+        )
+    return ref_tbprd
+
+
+def speed_brr(baud_rate: int, name: str) -> tuple[int, float]:
+    """SCI-B's baud register for ``baud_rate`` and the baud rate it actually makes.
+
+    Raises
+    ------
+    ConfigError
+        ``board.speed_baud`` cannot be made from LSPCLK within :data:`BAUD_ERROR_MAX`.
+    """
+    brr = round(LSPCLK_HZ / (8.0 * baud_rate)) - 1
+    baud = LSPCLK_HZ / (8.0 * (brr + 1)) if brr >= 1 else 0.0
+    if brr < 1 or brr > TBPRD_MAX or abs(baud / baud_rate - 1.0) > BAUD_ERROR_MAX:
+        raise ConfigError(
+            name,
+            "board.speed_baud",
+            f"{baud_rate} baud cannot be made from LSPCLK = 37.5 MHz within 2 %",
+        )
+    return brr, baud
+
+
+def timeout_periods(timeout: float, Ts: float, name: str) -> int:
+    """Sampling periods of the speed timeout (the firmware's uint16 period counter).
+
+    Raises
+    ------
+    ConfigError
+        ``board.speed_timeout`` is more than 65534 periods.
+    """
+    periods = math.ceil(timeout / Ts - 1e-9)
+    if periods > UINT16_MAX - 1:
+        raise ConfigError(name, "board.speed_timeout", f"is {periods} periods (> 65534)")
+    return periods
+
+
+def adc_span(gain: tuple[float, ...], zero: tuple[float, ...]) -> float:
+    """Widest ``|value|`` the ADC channels read: ``|code - zero[k]| * |gain[k]|`` at its largest.
+
+    Over every channel ``k`` and every code ``0 ... ADC_CODES - 1``; a declared input range
+    beyond it can never be reached by the board's inputs.
+    """
+    return max(max(z, ADC_CODES - 1 - z) * abs(g) for g, z in zip(gain, zero, strict=True))
+
+
 def board(cfg: Config) -> BoardConsts:
     """The shell's numbers for ``cfg``.
 
@@ -101,30 +180,10 @@ def board(cfg: Config) -> BoardConsts:
         hold, or a ``[board]`` rate cannot be produced from the F28335's clocks.
     """
     b, name = cfg.board, cfg.source
-    ticks = Fraction(cfg.Ts) * SYSCLK_HZ
-    if abs(ticks - round(ticks)) > Fraction(1, 1000) or not 2 <= round(ticks) <= TBPRD_MAX + 1:
-        raise ConfigError(
-            name,
-            "sampling.Ts",
-            f"must be a whole number of 150 MHz ePWM clocks up to {TBPRD_MAX + 1} "
-            f"(the firmware's ADC trigger), got {cfg.Ts:g} s = {float(ticks):g} clocks",
-        )
-    ref_tbprd = round(SYSCLK_HZ / (2.0 * b.reference_pwm_frequency))
-    if not REF_TBPRD_MIN <= ref_tbprd <= TBPRD_MAX:
-        raise ConfigError(
-            name, "board.reference_pwm_frequency", f"gives TBPRD {ref_tbprd} (needs 50..65535)"
-        )
-    brr = round(LSPCLK_HZ / (8.0 * b.speed_baud)) - 1
-    baud = LSPCLK_HZ / (8.0 * (brr + 1)) if brr >= 1 else 0.0
-    if brr < 1 or brr > TBPRD_MAX or abs(baud / b.speed_baud - 1.0) > BAUD_ERROR_MAX:
-        raise ConfigError(
-            name,
-            "board.speed_baud",
-            f"{b.speed_baud} baud cannot be made from LSPCLK = 37.5 MHz within 2 %",
-        )
-    timeout = math.ceil(b.speed_timeout / cfg.Ts - 1e-9)
-    if timeout > UINT16_MAX - 1:
-        raise ConfigError(name, "board.speed_timeout", f"is {timeout} periods (> 65534)")
+    ticks = sample_clocks(cfg.Ts, name)
+    ref_tbprd = reference_tbprd(b.reference_pwm_frequency, name)
+    brr, baud = speed_brr(b.speed_baud, name)
+    timeout = timeout_periods(b.speed_timeout, cfg.Ts, name)
     pos_per = [Fraction(g) * POS_PER_M for g in b.position_gain]
     cur_per = [Fraction(g) * CUR_PER_A for g in b.current_gain]
     pos = affine(
@@ -146,7 +205,7 @@ def board(cfg: Config) -> BoardConsts:
         pos=pos,
         cur=cur,
         ref=ref,
-        adc_tbprd=round(ticks) - 1,
+        adc_tbprd=ticks - 1,
         ref_tbprd=ref_tbprd,
         ref_amps_per_count=2.0 * b.reference_full_scale / ref_tbprd,
         ref_frequency=SYSCLK_HZ / (2.0 * ref_tbprd),

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
-from amb_codegen.errors import DesignRejected
+from amb_codegen.errors import ConfigError, DesignRejected
 from amb_codegen.interface import CUR_PER_A, MODE_OF_DESIGN, OMEGA_PER_RAD_S, POS_PER_M
 from amb_codegen.quantize.arith import (
     ACC_SUM_MAX,
@@ -33,6 +33,7 @@ from amb_codegen.quantize.arith import (
     transfer_shift,
 )
 from amb_codegen.quantize.board import BoardConsts, board
+from amb_codegen.quantize.memory import WORDS_PER_ENTRY, set_entries
 from amb_codegen.quantize.thresholds import SchedTables, sched_tables
 
 Array = NDArray[np.float64]
@@ -116,7 +117,7 @@ class ModeTable:
     @property
     def stride(self) -> int:
         """int32 entries per set."""
-        return self.rows * (8 + self.n_int)
+        return set_entries(self.rows, self.n_int)
 
 
 @dataclass(frozen=True)
@@ -145,11 +146,16 @@ class Limits:
 
 @dataclass(frozen=True)
 class Bound:
-    """One proven bound: the largest magnitude ``value`` a quantity can take, and its limit."""
+    """One proven bound: the largest magnitude ``value`` a quantity can take, and its limit.
+
+    ``key`` names the configuration key that sets ``value`` when the configuration alone does
+    (:func:`range_bounds`, checked when the configuration is loaded).
+    """
 
     what: str
     value: int
     limit: int
+    key: str = ""
 
     @property
     def ok(self) -> bool:
@@ -171,12 +177,16 @@ class Quantized:
 
     @property
     def gain_words(self) -> int:
-        """16-bit words of the gain tables (an int32 is 2 words)."""
-        return sum(2 * len(t.sets) * t.stride for t in self.modes.values())
+        """16-bit words of the gain tables, counted from the integer sets themselves."""
+        return sum(WORDS_PER_ENTRY * len(s) for t in self.modes.values() for s in t.sets)
 
     @property
     def table_words(self) -> int:
-        """16-bit words of all const tables (gains and scheduler thresholds)."""
+        """16-bit words of all const tables (gains and scheduler thresholds).
+
+        Equal to :func:`amb_codegen.quantize.memory.table_words` of the configuration, which
+        is checked against the budget when the configuration is loaded.
+        """
         return self.gain_words + self.sched.words
 
 
@@ -214,14 +224,40 @@ def _max_abs(ints: list[list[list[int]]]) -> int:
     return max(abs(v) for s in ints for row in s for v in row)
 
 
-def _limits(cfg: Config) -> Limits:
-    lim, f = cfg.limits, cfg.fault
-    s_max_ua = raw_limit(lim.integrator_max, CUR_PER_A)
+def integrator_format(integrator_max: float, name: str) -> tuple[int, int]:
+    """``(s_max_ua, frac)``: the integrator clamp in uA and the most fraction bits it allows.
+
+    The integrators hold uA with ``frac`` fraction bits in an int32, so ``s_max_ua << frac``
+    must fit :data:`INT32_MAX`.
+
+    Raises
+    ------
+    ConfigError
+        ``limits.integrator_max`` is below one uA or does not fit an int32 in uA.
+    """
+    s_max_ua = raw_limit(integrator_max, CUR_PER_A)
     if s_max_ua < 1:
-        raise DesignRejected("limits.integrator_max is below one uA")
+        raise ConfigError(name, "limits.integrator_max", f"is below one uA, got {integrator_max:g}")
     frac = math.floor(math.log2(INT32_MAX / s_max_ua))
     if frac < 0:
-        raise DesignRejected("limits.integrator_max does not fit an int32 in uA")
+        raise ConfigError(
+            name,
+            "limits.integrator_max",
+            f"must fit an int32 in uA (<= {INT32_MAX / CUR_PER_A:g} A), got {integrator_max:g}",
+        )
+    return s_max_ua, frac
+
+
+def declared_limits(cfg: Config) -> Limits:
+    """The declared ranges of ``cfg`` in raw counts and the law's fixed-point format.
+
+    Raises
+    ------
+    ConfigError
+        ``limits.integrator_max`` has no int32 format (:func:`integrator_format`).
+    """
+    lim, f = cfg.limits, cfg.fault
+    s_max_ua, frac = integrator_format(lim.integrator_max, cfg.source)
     return Limits(
         pos_max=raw_limit(lim.sensor_range, POS_PER_M),
         cur_max=raw_limit(lim.current_sensor_range, CUR_PER_A),
@@ -234,6 +270,19 @@ def _limits(cfg: Config) -> Limits:
         divider=cfg.schedule.update_divider,
         transfer_shift=transfer_shift(f.transfer_time, cfg.Ts),
         transfer_max=2 * raw_limit(lim.current_max, CUR_PER_A),
+    )
+
+
+def range_bounds(lim: Limits) -> tuple[Bound, ...]:
+    """The bounds that the declared ranges alone set (no gain involved), each with its key."""
+    return (
+        Bound("pos range [nm]", lim.pos_max, INT32_MAX, "limits.sensor_range"),
+        Bound("|pos_k - pos_k-1| [nm]", 2 * lim.pos_max, INT32_MAX, "limits.sensor_range"),
+        Bound("cur range [uA]", lim.cur_max, INT32_MAX, "limits.current_sensor_range"),
+        Bound("|cur - i_ref| [uA]", lim.cur_max + lim.iref_max, INT32_MAX, "limits.current_max"),
+        Bound("omega range [mrad/s]", lim.omega_max, INT32_MAX, "speed.max"),
+        Bound("integrator range (Q)", lim.s_max, INT32_MAX, "limits.integrator_max"),
+        Bound("residual periods", lim.periods, UINT16_MAX - 1, "fault.residual_periods"),
     )
 
 
@@ -320,18 +369,11 @@ def quantize(cfg: Config, des: Design) -> Quantized:
     DesignRejected
         A gain or range that no format can hold, or a bound that cannot be proven.
     ConfigError
-        The board's rates cannot be made from the F28335's clocks (:func:`board`).
+        The board's rates cannot be made from the F28335's clocks (:func:`board`), or
+        ``limits.integrator_max`` has no int32 format (:func:`integrator_format`).
     """
-    lim = _limits(cfg)
-    bounds = [
-        Bound("pos range [nm]", lim.pos_max, INT32_MAX),
-        Bound("|pos_k - pos_k-1| [nm]", 2 * lim.pos_max, INT32_MAX),
-        Bound("cur range [uA]", lim.cur_max, INT32_MAX),
-        Bound("|cur - i_ref| [uA]", lim.cur_max + lim.iref_max, INT32_MAX),
-        Bound("omega range [mrad/s]", lim.omega_max, INT32_MAX),
-        Bound("integrator range (Q)", lim.s_max, INT32_MAX),
-        Bound("residual periods", lim.periods, UINT16_MAX - 1),
-    ]
+    lim = declared_limits(cfg)
+    bounds = list(range_bounds(lim))
     frac = lim.frac_bits
     modes: dict[str, ModeTable] = {}
     for name, ms in des.modes.items():

@@ -20,6 +20,7 @@ from amb_codegen.errors import DesignRejected
 from amb_codegen.interface import OMEGA_PER_RAD_S
 from amb_codegen.law.scheduler import Scheduler
 from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, T_BITS, round_half_up
+from amb_codegen.quantize.memory import WORDS_PER_ENTRY
 
 Array = NDArray[np.float64]
 
@@ -50,7 +51,7 @@ class SchedTables:
     @property
     def words(self) -> int:
         """16-bit words of the threshold tables."""
-        return 2 * (len(self.mid) + len(self.hold_lo) + len(self.hold_hi))
+        return WORDS_PER_ENTRY * (len(self.mid) + len(self.hold_lo) + len(self.hold_hi))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,0 +1,203 @@
+"""The checks that involve several keys or the target, run on every loaded configuration.
+
+Each :class:`Rule` names the key it reports, describes its condition (for the generated
+documentation) and checks a built :class:`~amb_codegen.config.sections.Config`, raising
+:class:`~amb_codegen.errors.ConfigError`. The target's limits are computed by their owners in
+:mod:`amb_codegen.quantize` (clocks and periods, integer formats, table memory): the rules call
+the same functions the quantizer does, so every command refuses, before any design, what
+``build`` would refuse.
+
+This module imports :mod:`amb_codegen.quantize`, which imports the configuration's types; the
+loader therefore imports it when it first checks a configuration, not at import time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from amb_codegen import quantize
+from amb_codegen.config.sections import Config
+from amb_codegen.errors import ConfigError
+
+#: Relative slack of :func:`_within_adc`: a range written in decimal for the ADC's exact span
+#: (e.g. 614.4e-6 m for 2048 x 3e-7 m) may differ from the float product by rounding.
+ADC_SPAN_SLACK = 1e-12
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One check of the built configuration.
+
+    Attributes
+    ----------
+    key : str
+        The dotted key it reports (and documents).
+    text : str
+        The condition in words, for the configuration reference.
+    check : callable
+        ``Config -> None``; raises :class:`ConfigError` naming ``key``.
+    """
+
+    key: str
+    text: str
+    check: Callable[[Config], None]
+
+
+def _call(fn: Callable[..., object], *args: object) -> None:
+    """Run one of the quantizer's computations for the :class:`ConfigError` it raises."""
+    fn(*args)
+
+
+def _differ(key: str, other: str, why: str) -> Callable[[Config], None]:
+    def check(cfg: Config) -> None:
+        values = {
+            "bearing.A.position": cfg.bearing_a.position,
+            "bearing.B.position": cfg.bearing_b.position,
+            "sensor.A.position": cfg.sensor_a,
+            "sensor.B.position": cfg.sensor_b,
+        }
+        if values[key] == values[other]:
+            raise ConfigError(cfg.source, key, f"must differ from {other} ({why})")
+
+    return check
+
+
+def _full_scale(cfg: Config) -> None:
+    full_scale, current_max = cfg.board.reference_full_scale, cfg.limits.current_max
+    if full_scale < current_max:
+        raise ConfigError(
+            cfg.source,
+            "board.reference_full_scale",
+            f"must be >= limits.current_max ({current_max:g} A), got {full_scale:g}: the PWM "
+            "could not express a saturated reference",
+        )
+
+
+def _within_adc(key: str, adc: str) -> Callable[[Config], None]:
+    """``limits.<key>`` must not exceed what the ``[board]`` ADC channels ``adc`` can read."""
+
+    def check(cfg: Config) -> None:
+        b = cfg.board
+        gain, zero = (
+            (b.position_gain, b.position_zero)
+            if adc == "position"
+            else (b.current_gain, b.current_zero)
+        )
+        span = quantize.adc_span(gain, zero)
+        value = getattr(cfg.limits, key)
+        if value > span * (1.0 + ADC_SPAN_SLACK):
+            raise ConfigError(
+                cfg.source,
+                f"limits.{key}",
+                f"must be <= {span:.6g}, the widest |{adc}| the ADC reads with "
+                f"board.{adc}_gain and board.{adc}_zero, got {value:g}",
+            )
+
+    return check
+
+
+def _ranges(cfg: Config) -> None:
+    for b in quantize.range_bounds(quantize.declared_limits(cfg)):
+        if not b.ok:
+            raise ConfigError(
+                cfg.source, b.key, f"{b.what} would reach {b.value} > {b.limit} (int32 or uint16)"
+            )
+
+
+def _initial_offset(cfg: Config) -> None:
+    f = cfg.fault
+    if f.initial_offset >= f.touchdown_clearance:
+        raise ConfigError(
+            cfg.source,
+            "fault.initial_offset",
+            f"must be below fault.touchdown_clearance ({f.touchdown_clearance:g} m), got "
+            f"{f.initial_offset:g}: the rotor would start in the touchdown bearing",
+        )
+
+
+def _memory(cfg: Config) -> None:
+    s = cfg.schedule
+    words = quantize.table_words(s.points, s.method)
+    if words > quantize.TABLE_WORDS_MAX:
+        raise ConfigError(
+            cfg.source,
+            "schedule.points",
+            f"the tables would need {words} 16-bit words, more than the "
+            f"{quantize.TABLE_WORDS_MAX} budget: at most {quantize.points_max(s.method)} points "
+            f'with method "{s.method}", got {s.points}',
+        )
+
+
+_CLOCK_MHZ = quantize.SYSCLK_HZ / 1e6
+
+#: Every rule, in the order they are checked.
+RULES: tuple[Rule, ...] = (
+    Rule(
+        "bearing.B.position",
+        "!= bearing.A.position",
+        _differ("bearing.B.position", "bearing.A.position", "a = b"),
+    ),
+    Rule(
+        "sensor.B.position",
+        "!= sensor.A.position, else C is singular",
+        _differ("sensor.B.position", "sensor.A.position", "c = d: C is singular"),
+    ),
+    Rule("board.reference_full_scale", ">= limits.current_max", _full_scale),
+    Rule(
+        "sampling.Ts",
+        f"a whole number of {_CLOCK_MHZ:g} MHz clocks, 2 ... {quantize.TBPRD_MAX + 1} of them "
+        "with one ePWM period starting the ADC",
+        lambda cfg: _call(quantize.sample_clocks, cfg.Ts, cfg.source),
+    ),
+    Rule(
+        "board.reference_pwm_frequency",
+        f"TBPRD = {_CLOCK_MHZ:g} MHz / (2 f) in {quantize.REF_TBPRD_MIN} ... {quantize.TBPRD_MAX}",
+        lambda cfg: _call(quantize.reference_tbprd, cfg.board.reference_pwm_frequency, cfg.source),
+    ),
+    Rule(
+        "board.speed_baud",
+        f"made from LSPCLK {quantize.LSPCLK_HZ / 1e6:g} MHz within "
+        f"{quantize.BAUD_ERROR_MAX * 100:g} %",
+        lambda cfg: _call(quantize.speed_brr, cfg.board.speed_baud, cfg.source),
+    ),
+    Rule(
+        "board.speed_timeout",
+        f"at most {quantize.UINT16_MAX - 1} periods",
+        lambda cfg: _call(quantize.timeout_periods, cfg.board.speed_timeout, cfg.Ts, cfg.source),
+    ),
+    Rule(
+        "limits.sensor_range",
+        "<= the widest |position| the ADC reads with board.position_gain and board.position_zero",
+        _within_adc("sensor_range", "position"),
+    ),
+    Rule(
+        "limits.current_sensor_range",
+        "<= the widest |current| the ADC reads with board.current_gain and board.current_zero",
+        _within_adc("current_sensor_range", "current"),
+    ),
+    Rule(
+        "limits.integrator_max",
+        f">= 1e-6 and <= {quantize.INT32_MAX / 1e6:g}: an int32 in uA",
+        lambda cfg: _call(quantize.integrator_format, cfg.limits.integrator_max, cfg.source),
+    ),
+    Rule(
+        "limits.current_max",
+        "current_sensor_range + current_max fits an int32 in uA",
+        _ranges,
+    ),
+    Rule("fault.initial_offset", "< fault.touchdown_clearance", _initial_offset),
+    Rule(
+        "schedule.points",
+        f"the tables fit {quantize.TABLE_WORDS_MAX} 16-bit words: at most "
+        f'{quantize.points_max("nearest")} ("nearest") or '
+        f'{quantize.points_max("interpolate")} ("interpolate")',
+        _memory,
+    ),
+)
+
+
+def check(cfg: Config) -> None:
+    """Run every rule on ``cfg``; raise the first :class:`ConfigError`."""
+    for rule in RULES:
+        rule.check(cfg)

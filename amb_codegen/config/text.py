@@ -1,0 +1,73 @@
+"""The commented default configuration (``amb-codegen init``), generated from the schema.
+
+Every key of :data:`~amb_codegen.config.schema.SCHEMA` is written with its default (or, for a
+required key, the default configuration's value), one comment line of help, unit and range;
+the embedded default configuration is this text, so it always loads.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+from amb_codegen.config.schema import HEADER, SCHEMA, Key
+
+#: Column of the ``#`` of a key's comment.
+COMMENT_COLUMN = 27
+#: Plain decimal spelling for magnitudes in [PLAIN_MIN, PLAIN_MAX); outside, engineering
+#: notation where the mantissa is a whole number (``100e-6`` rather than ``0.0001``), else
+#: scientific (``2.44140625e-7``).
+PLAIN_MIN = 1e-3
+PLAIN_MAX = 1e5
+
+
+def _float(v: float) -> str:
+    if v == 0.0 or PLAIN_MIN <= abs(v) < PLAIN_MAX or not math.isfinite(v):
+        return repr(v)
+    exp = 3 * math.floor(math.log10(abs(v)) / 3)
+    text = f"{round(v / 10.0**exp)}e{exp}"
+    if float(text) == v:
+        return text
+    mantissa, e, power = f"{v!r}".partition("e")
+    return f"{mantissa}e{int(power)}" if e else mantissa
+
+
+def literal(v: Any) -> str:
+    """``v`` as a TOML literal that reads back as exactly ``v``."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return _float(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(literal(x) for x in v) + "]"
+    raise TypeError(f"no TOML literal for {v!r}")
+
+
+def describe(key: Key, extra: tuple[str, ...] = ()) -> str:
+    """Help, unit and range of ``key`` in one line (``extra``: conditions of the rules)."""
+    unit = f" [{key.unit}]" if key.unit else ""
+    ranges = "; ".join(r for r in (key.check.text, *extra) if r)
+    return f"{key.help}{unit}" + (f" ({ranges})" if ranges else "")
+
+
+def default_text() -> str:
+    """The embedded default configuration: commented TOML written from the schema."""
+    from amb_codegen.config.rules import RULES  # imports the quantizer: not at import time
+
+    extra: dict[str, list[str]] = {}
+    for rule in RULES:
+        extra.setdefault(rule.key, []).append(rule.text)
+    lines = [f"# {line}" if line else "#" for line in HEADER.splitlines()]
+    for section, sec in SCHEMA.items():
+        head = f"[{section}]"
+        lines += ["", f"{head:<{COMMENT_COLUMN}}# {sec.help}" if sec.help else head]
+        for name, key in sec.keys.items():
+            lhs = f"{name} = {literal(key.value)}"
+            pad = " " * max(COMMENT_COLUMN - len(lhs), 2)
+            lines.append(f"{lhs}{pad}# {describe(key, tuple(extra.get(f'{section}.{name}', ())))}")
+    return "\n".join(lines) + "\n"

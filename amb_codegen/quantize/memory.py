@@ -1,0 +1,47 @@
+"""Const-table memory: the layout of a gain set and the 16-bit words of all tables.
+
+Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion. The size of
+the tables follows from the configuration alone (points, scheduler method) and the modes'
+driven currents and integrator inputs (:data:`amb_codegen.model.MODES`): :func:`table_words`
+is checked against :data:`TABLE_WORDS_MAX` when the configuration is loaded, and the quantizer
+lays its tables out with :func:`set_entries`.
+"""
+
+from __future__ import annotations
+
+from amb_codegen.model import MODES
+
+#: Budget of the const tables in 16-bit words: one 8K-word block of flash, or the two SARAM
+#: blocks L0-L1 of the F28335 (SPRS439, memory map).
+TABLE_WORDS_MAX = 8192
+#: 16-bit words of one table entry (an int32).
+WORDS_PER_ENTRY = 2
+#: int32 entries per table speed of the ``nearest`` scheduler's thresholds (mid, hold_lo,
+#: hold_hi); ``interpolate`` computes its position and has no table.
+SCHED_ENTRIES = {"nearest": 3, "interpolate": 0}
+
+
+def set_entries(rows: int, n_int: int) -> int:
+    """int32 entries of one gain set: per driven current, P (4) + D/Ts (4) + I (``n_int``)."""
+    return rows * (8 + n_int)
+
+
+def table_words(points: int, method: str) -> int:
+    """16-bit words of every const table (gain sets of all modes, scheduler thresholds).
+
+    Parameters
+    ----------
+    points : int
+        Table speeds (``schedule.points``).
+    method : str
+        ``schedule.method``.
+    """
+    per_point = sum(
+        set_entries(len(m.actuators), len(m.integrator_sensors)) for m in MODES.values()
+    )
+    return WORDS_PER_ENTRY * points * (per_point + SCHED_ENTRIES[method])
+
+
+def points_max(method: str) -> int:
+    """Most table speeds whose tables fit :data:`TABLE_WORDS_MAX` with ``method``."""
+    return TABLE_WORDS_MAX // table_words(1, method)

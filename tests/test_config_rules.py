@@ -1,0 +1,110 @@
+"""Every check runs when the configuration is loaded: exit 2 naming the file and the key.
+
+Before these checks moved to the loader, each input below was accepted by ``analyze`` and
+``design`` and refused only by ``build``, after the design (exit 1 "design rejected" for most,
+without the key), or not at all.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from amb_codegen import config
+from amb_codegen.cli import main
+from amb_codegen.errors import ConfigError
+
+#: (old text of the default file, new text, the key the error must name).
+REFUSED = [
+    ("points = 32", "points = 64", "schedule.points"),
+    ("points = 32", "points = 4096", "schedule.points"),
+    ("sensor_range = 500e-6", "sensor_range = 10.0", "limits.sensor_range"),
+    ("sensor_range = 500e-6", "sensor_range = 501e-6", "limits.sensor_range"),
+    ("current_sensor_range = 8.0", "current_sensor_range = 9.0", "limits.current_sensor_range"),
+    ("integrator_max = 2.0", "integrator_max = 1e12", "limits.integrator_max"),
+    ("integrator_max = 2.0", "integrator_max = 1e-7", "limits.integrator_max"),
+    ("initial_offset = 10e-6", "initial_offset = 1e-3", "fault.initial_offset"),
+    ("initial_offset = 10e-6", "initial_offset = 250e-6", "fault.initial_offset"),
+    ("Ts = 100e-6", "Ts = 1.0", "sampling.Ts"),
+    ("Ts = 100e-6", "Ts = 1e-9", "sampling.Ts"),
+    ("Ts = 100e-6", "Ts = 100.003e-6", "sampling.Ts"),
+    ("speed_baud = 115200", "speed_baud = 2000000", "board.speed_baud"),
+    ("max = 1047.2", "max = 3e6", "speed.max"),
+]
+
+
+def _text(old: str, new: str) -> str:
+    text = config.default_text()
+    assert old in text, old
+    return text.replace(old, new)
+
+
+@pytest.mark.parametrize(("old", "new", "key"), REFUSED)
+def test_refused_at_load_naming_the_key(old: str, new: str, key: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        config.parse(_text(old, new), "bad.toml")
+    assert (info.value.file, info.value.key) == ("bad.toml", key), str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_speed_timeout_beyond_the_period_counter() -> None:
+    # 5 s at 50 us is 100 000 periods, more than the uint16 counter holds
+    text = _text("speed_timeout = 0.1", "speed_timeout = 5.0").replace("Ts = 100e-6", "Ts = 50e-6")
+    with pytest.raises(ConfigError) as info:
+        config.parse(text, "bad.toml")
+    assert info.value.key == "board.speed_timeout"
+
+
+def test_current_max_beyond_int32_microamperes() -> None:
+    text = _text("current_max = 4.0 ", "current_max = 1e4 ").replace(
+        "reference_full_scale = 5.0", "reference_full_scale = 1e4"
+    )
+    with pytest.raises(ConfigError) as info:
+        config.parse(text, "bad.toml")
+    assert info.value.key == "limits.current_max"
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ("points = 32", "points = 45"),  # 45 x 182 = 8190 words
+        ("Ts = 100e-6", "Ts = 50e-6"),
+        ("initial_offset = 10e-6", "initial_offset = 249e-6"),
+        ("integrator_max = 2.0", "integrator_max = 2000.0"),
+    ],
+)
+def test_edges_that_still_load(old: str, new: str) -> None:
+    config.parse(_text(old, new), "ok.toml")
+
+
+def test_interpolate_has_no_threshold_tables() -> None:
+    # 46 x 176 = 8096 words: allowed for interpolate, 46 x 182 = 8372 refused for nearest
+    text = _text("points = 32", "points = 46")
+    with pytest.raises(ConfigError):
+        config.parse(text)
+    config.parse(text.replace('method = "nearest"', 'method = "interpolate"'))
+
+
+@pytest.mark.parametrize("cmd", ["analyze", "design", "build", "report"])
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("points = 32", "points = 64", "schedule.points"),
+        ("sensor_range = 500e-6", "sensor_range = 10.0", "limits.sensor_range"),
+        ("Ts = 100e-6", "Ts = 1.0", "sampling.Ts"),
+    ],
+)
+def test_every_command_exits_2_before_designing(
+    tmp_path: Path, cmd: str, old: str, new: str, key: str
+) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(_text(old, new))
+    out = tmp_path / "out"
+    args = [cmd, str(bad)] + (["-o", str(out)] if cmd in ("build", "report") else [])
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 2, res.output
+    (line,) = res.stderr.splitlines()
+    assert line.startswith(f"error: {bad}: {key}: "), line
+    assert not out.exists()

@@ -1,0 +1,129 @@
+"""The schema is the single source: dataclasses, default file and README derive from it."""
+
+from __future__ import annotations
+
+import dataclasses
+import random
+import re
+import tomllib
+import typing
+from pathlib import Path
+
+import pytest
+
+from amb_codegen import config
+from amb_codegen.config import reference, text
+from amb_codegen.config.sections import Config
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+#: Digest of the embedded default configuration as the hand-kept ``default.toml`` gave it
+#: (commit 79bf107): the generated default must load the very same values.
+HAND_KEPT_DEFAULT_DIGEST = "a2c7d67be8280b1d4f5777e7c46ab69d942ba70c67db14d2deb22e4247c59d83"
+
+#: The physical keys the file format fixes as required (no default).
+REQUIRED = {
+    "rotor.mass",
+    "rotor.Ip",
+    "rotor.Ie",
+    "bearing.A.position",
+    "bearing.A.ki",
+    "bearing.A.kx",
+    "bearing.B.position",
+    "bearing.B.ki",
+    "bearing.B.kx",
+    "sensor.A.position",
+    "sensor.B.position",
+    "speed.max",
+    "sampling.Ts",
+}
+
+SEED = 20260101
+
+
+def test_dataclass_fields_correspond_to_schema_keys() -> None:
+    """One field per key, same names, same order, same types; one Config field per section."""
+    hints = typing.get_type_hints(Config)
+    fields = [f.name for f in dataclasses.fields(Config) if f.name != "source"]
+    assert fields == [sec.field for sec in config.SCHEMA.values()]
+    for section, sec in config.SCHEMA.items():
+        if sec.cls is None:
+            ((_, key),) = sec.keys.items()
+            assert hints[sec.field] == key.check.annotation, section
+            continue
+        assert hints[sec.field] is sec.cls, section
+        assert isinstance(sec.cls, type) and dataclasses.is_dataclass(sec.cls)
+        cls_hints = typing.get_type_hints(sec.cls)
+        assert [f.name for f in dataclasses.fields(sec.cls)] == list(sec.keys), section
+        for name, key in sec.keys.items():
+            assert cls_hints[name] == key.check.annotation, f"{section}.{name}"
+
+
+def test_required_keys_are_the_physical_data() -> None:
+    required = {
+        f"{s}.{k}"
+        for s, sec in config.SCHEMA.items()
+        for k, key in sec.keys.items()
+        if key.required
+    }
+    assert required == REQUIRED
+    for sec in config.SCHEMA.values():
+        for key in sec.keys.values():
+            assert (key.example is not None) == key.required
+            assert key.help and "\n" not in key.help
+
+
+def test_default_file_loads_the_hand_kept_values() -> None:
+    assert config.load(None).digest == HAND_KEPT_DEFAULT_DIGEST
+    assert config.parse(config.default_text(), "init.toml").digest == HAND_KEPT_DEFAULT_DIGEST
+
+
+def test_default_file_writes_every_key_once_with_its_value() -> None:
+    raw = tomllib.loads(config.default_text())
+    for section, sec in config.SCHEMA.items():
+        table = raw
+        for part in section.split("."):
+            table = table[part]
+        assert list(table) == list(sec.keys), section
+        for name, key in sec.keys.items():
+            assert table[name] == key.value, f"{section}.{name}"
+    for line in config.default_text().splitlines():
+        if "=" in line.split("#")[0]:
+            assert "#" in line, line  # every key has its comment
+
+
+def test_literals_read_back_exactly() -> None:
+    rng = random.Random(SEED)
+    values = [0.0, 1e-3, 100e-6, 2.44140625e-7, 50e3, 1e12, -0.099, 1e-300, 6.02e23]
+    values += [rng.uniform(-1, 1) * 10.0 ** rng.randint(-12, 12) for _ in range(2000)]
+    for v in values:
+        assert tomllib.loads(f"x = {text.literal(v)}")["x"] == v, v
+    assert text.literal(100e-6) == "100e-6" and text.literal(2.44140625e-7) == "2.44140625e-7"
+
+
+def test_readme_reference_is_the_generated_table() -> None:
+    readme = README.read_text(encoding="utf-8")
+    match = re.search(
+        re.escape(reference.BEGIN) + r"\n(.*?)" + re.escape(reference.END), readme, re.S
+    )
+    assert match, "README lacks the generated configuration reference"
+    assert match.group(1) == reference.markdown_table()
+
+
+def test_reference_has_every_key_with_unit_default_and_range() -> None:
+    table = reference.markdown_table()
+    for section, sec in config.SCHEMA.items():
+        for name in sec.keys:
+            assert f"| `{section}.{name}` |" in table
+    for key in ("schedule.update_divider", "verify.grid_factor", "board.speed_baud"):
+        row = next(r for r in table.splitlines() if f"`{key}`" in r)
+        assert "..." in row, row  # the range
+    row = next(r for r in table.splitlines() if "`fault.residual_periods`" in r)
+    assert "1 ... 10000" in row
+
+
+@pytest.mark.parametrize("section", ["rotor", "bearing.A", "design.fault", "board"])
+def test_unknown_key_is_still_named(section: str) -> None:
+    with pytest.raises(config.ConfigError) as info:
+        config.parse(config.default_text().replace(f"\n[{section}]", f"\n[{section}]\nbogus = 1"))
+    assert info.value.key == f"{section}.bogus"
