@@ -71,7 +71,7 @@ def test_limits_of_the_default(
 ) -> None:
     _, _, q = default_q
     lim = q.limits
-    # default.toml: 500 um, 8 A, 1047.2 rad/s, 4 A, 2 A, 1 A, 20 periods, divider 10
+    # the default configuration: 500 um, 8 A, 1047.2 rad/s, 4 A, 2 A, 1 A, 20 periods, divider 10
     assert (lim.pos_max, lim.cur_max, lim.omega_max) == (500_000, 8_000_000, 1_047_200)
     assert (lim.iref_max, lim.threshold, lim.periods, lim.divider) == (4_000_000, 1_000_000, 20, 10)
     # the integrator format uses the most fraction bits with which 2 A still fits int32

@@ -101,7 +101,9 @@ def _ranges(cfg: Config) -> None:
     for b in quantize.range_bounds(quantize.declared_limits(cfg)):
         if not b.ok:
             raise ConfigError(
-                cfg.source, b.key, f"{b.what} would reach {b.value} > {b.limit} (int32 or uint16)"
+                cfg.source,
+                b.key,
+                f"{b.what} would reach {b.value}, more than its integer's {b.limit}",
             )
 
 
