@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -106,7 +107,9 @@ def test_too_slow_detection_is_not_ok() -> None:
 
 
 def test_offset_beyond_clearance_gives_zero_time() -> None:
-    cfg = helpers.table_i(n="initial_offset = 10e-6=>initial_offset = 300e-6")
+    # the loader refuses it (fault.initial_offset); a Config built without the loader
+    cfg = helpers.table_i()
+    cfg = dataclasses.replace(cfg, fault=dataclasses.replace(cfg.fault, initial_offset=300e-6))
     t = touchdown.timing(cfg)
     assert t.time_to_touchdown_s == 0.0
     assert not t.ok
