@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from amb_codegen import quantize
 from amb_codegen.config.sections import Config
 from amb_codegen.errors import ConfigError
+from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S
 
 #: Relative slack of :func:`_within_adc`: a range written in decimal for the ADC's exact span
 #: (e.g. 614.4e-6 m for 2048 x 3e-7 m) may differ from the float product by rounding.
@@ -32,9 +33,10 @@ class Rule:
     Attributes
     ----------
     key : str
-        The dotted key it reports (and documents).
+        The dotted key it reports (and documents); empty for a check of several keys that
+        the documented rules already imply.
     text : str
-        The condition in words, for the configuration reference.
+        The condition in words, for the configuration reference (empty: undocumented).
     check : callable
         ``Config -> None``; raises :class:`ConfigError` naming ``key``.
     """
@@ -97,14 +99,19 @@ def _within_adc(key: str, adc: str) -> Callable[[Config], None]:
     return check
 
 
-def _ranges(cfg: Config) -> None:
-    for b in quantize.range_bounds(quantize.declared_limits(cfg)):
-        if not b.ok:
-            raise ConfigError(
-                cfg.source,
-                b.key,
-                f"{b.what} would reach {b.value}, more than its integer's {b.limit}",
-            )
+def _ranges(*keys: str) -> Callable[[Config], None]:
+    """The quantizer's range bounds of ``keys`` (all of them if none is given)."""
+
+    def check(cfg: Config) -> None:
+        for b in quantize.range_bounds(quantize.declared_limits(cfg)):
+            if not b.ok and (not keys or b.key in keys):
+                raise ConfigError(
+                    cfg.source,
+                    b.key,
+                    f"{b.what} would reach {b.value}, more than its integer's {b.limit}",
+                )
+
+    return check
 
 
 def _initial_offset(cfg: Config) -> None:
@@ -180,14 +187,22 @@ RULES: tuple[Rule, ...] = (
     ),
     Rule(
         "limits.integrator_max",
-        f">= 1e-6 and <= {quantize.INT32_MAX / 1e6:g}: an int32 in uA",
+        f"1 uA ... {quantize.INT32_MAX / CUR_PER_A:g} A, an int32 in uA",
         lambda cfg: _call(quantize.integrator_format, cfg.limits.integrator_max, cfg.source),
     ),
     Rule(
         "limits.current_max",
-        "current_sensor_range + current_max fits an int32 in uA",
-        _ranges,
+        f"current_sensor_range + current_max <= {quantize.INT32_MAX / CUR_PER_A:g} A, "
+        "an int32 in uA",
+        _ranges("limits.current_max"),
     ),
+    Rule(
+        "speed.max",
+        f"<= {quantize.INT32_MAX // OMEGA_PER_RAD_S}, an int32 in mrad/s",
+        _ranges("speed.max"),
+    ),
+    # the other range bounds follow from the rules above; checked all the same
+    Rule("", "", _ranges()),
     Rule("fault.initial_offset", "< fault.touchdown_clearance", _initial_offset),
     Rule(
         "schedule.points",
@@ -197,6 +212,11 @@ RULES: tuple[Rule, ...] = (
         _memory,
     ),
 )
+
+
+def conditions(dotted: str) -> tuple[str, ...]:
+    """The documented conditions of the rules that report key ``dotted``."""
+    return tuple(r.text for r in RULES if r.key == dotted and r.text)
 
 
 def check(cfg: Config) -> None:

@@ -48,20 +48,22 @@ def literal(v: Any) -> str:
     raise TypeError(f"no TOML literal for {v!r}")
 
 
-def describe(key: Key, extra: tuple[str, ...] = ()) -> str:
-    """Help, unit and range of ``key`` in one line (``extra``: conditions of the rules)."""
+def range_text(dotted: str, key: Key) -> str:
+    """The accepted range of key ``dotted``: its kind's and its rules' conditions."""
+    from amb_codegen.config import rules  # imports the quantizer: not at import time
+
+    return "; ".join(r for r in (key.check.text, *rules.conditions(dotted)) if r)
+
+
+def describe(dotted: str, key: Key) -> str:
+    """Help, unit and range of key ``dotted`` in one line."""
     unit = f" [{key.unit}]" if key.unit else ""
-    ranges = "; ".join(r for r in (key.check.text, *extra) if r)
+    ranges = range_text(dotted, key)
     return f"{key.help}{unit}" + (f" ({ranges})" if ranges else "")
 
 
 def default_text() -> str:
     """The embedded default configuration: commented TOML written from the schema."""
-    from amb_codegen.config.rules import RULES  # imports the quantizer: not at import time
-
-    extra: dict[str, list[str]] = {}
-    for rule in RULES:
-        extra.setdefault(rule.key, []).append(rule.text)
     lines = [f"# {line}" if line else "#" for line in HEADER.splitlines()]
     for section, sec in SCHEMA.items():
         head = f"[{section}]"
@@ -69,5 +71,5 @@ def default_text() -> str:
         for name, key in sec.keys.items():
             lhs = f"{name} = {literal(key.value)}"
             pad = " " * max(COMMENT_COLUMN - len(lhs), 2)
-            lines.append(f"{lhs}{pad}# {describe(key, tuple(extra.get(f'{section}.{name}', ())))}")
+            lines.append(f"{lhs}{pad}# {describe(f'{section}.{name}', key)}")
     return "\n".join(lines) + "\n"
