@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 import click
 
 from amb_codegen import __version__, analysis, config, design, pipeline, verify
-from amb_codegen.errors import AmbError, ConfigError
+from amb_codegen.errors import AmbError, ConfigError, DesignRejected
 from amb_codegen.files import write_file, write_tree
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -56,12 +56,10 @@ def _dumps(obj: object) -> str:
     return json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n"
 
 
-def _reject(run: pipeline.DesignRun) -> None:
-    """Print why the design is refused and exit 1."""
-    for m in run.verification.modes.values():
-        if not m.passed:
-            click.echo(f"error: {run.cfg.source}: design rejected: {m.message}", err=True)
-    sys.exit(1)
+def _refuse(run: pipeline.Run) -> None:
+    """Raise the run's refusal, if any (printed as one ``error:`` line and its details)."""
+    if run.rejection is not None:
+        raise DesignRejected(run.rejection.text)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -90,7 +88,8 @@ def analyze_cmd(config_file: str | None, as_json: bool) -> None:
 def design_cmd(config_file: str | None, json_file: str | None) -> None:
     """Design the gain schedules and verify the implemented loop."""
     cfg = config.load(config_file)
-    run = pipeline.run_design(cfg)
+    run = pipeline.run(cfg, until="verification")
+    assert run.design is not None and run.verification is not None
     if json_file is not None:
         doc = design.to_json(run.design)
         doc["verification"] = verify.to_json(run.verification)
@@ -102,8 +101,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
     if json_file != "-":
         click.echo(design.to_text(run.design))
         click.echo(verify.to_text(run.verification))
-    if not run.verification.passed:
-        _reject(run)
+    _refuse(run)
 
 
 @main.command("build")
@@ -113,7 +111,9 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
 def build_cmd(config_file: str | None, out_dir: str) -> None:
     """Design, verify and write the controller sources to the output folder."""
     cfg = config.load(config_file)
-    run = pipeline.build(cfg)
+    run = pipeline.run(cfg)
+    _refuse(run)
+    assert run.files is not None
     click.echo(run.summary)
     write_tree(Path(out_dir), run.files)
     click.echo(f"wrote {len(run.files)} files to {out_dir}: {', '.join(sorted(run.files))}")

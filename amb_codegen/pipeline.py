@@ -1,28 +1,123 @@
-"""Wiring of the stages: config -> analysis -> design -> verification (-> C, see ``build``).
+"""The pipeline as one function: config -> analysis -> design -> verification -> timing ->
+quantization -> re-verification -> C -> cycle costs, returned as one frozen :class:`Run`.
 
-Pure functions only; the CLI calls these and writes files.
+Pure functions only: :func:`run` never raises for a refused design (the refusal is a value,
+:class:`Rejection`); the CLI writes the files or prints the refusal, the report draws the same
+value.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from amb_codegen import __version__, analysis, design, quantize, verify
 from amb_codegen.config import Config
+from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
 from amb_codegen.verify import touchdown
 
+#: Budget of the const tables in 16-bit words (one 8K-word block of flash, or the two SARAM
+#: blocks L0-L1, of the F28335: SPRS439).
+TABLE_WORDS_MAX = 8192
+
+#: The stages, in order; :func:`run` stops after the one it is given.
+STAGES: tuple[str, ...] = (
+    "analysis",
+    "design",
+    "verification",
+    "timing",
+    "quantization",
+    "re-verification",
+    "render",
+    "costs",
+)
+
 
 @dataclass(frozen=True)
-class DesignRun:
-    """Artifacts of the design half of the pipeline."""
+class Rejection:
+    """Why ``build`` refuses a configuration.
+
+    Attributes
+    ----------
+    source : str
+        The configuration file.
+    stage : str
+        The refusing stage: ``verification``, ``timing``, ``quantization`` (a number does not
+        fit its format, or the tables exceed :data:`TABLE_WORDS_MAX`) or ``re-verification``.
+    summary : str
+        One short line: what fails, where, the worst figure.
+    details : tuple of str
+        Cause, remedy and figures, one line each.
+    """
+
+    source: str
+    stage: str
+    summary: str
+    details: tuple[str, ...] = ()
+
+    @property
+    def text(self) -> str:
+        """``<file>: design rejected: <summary>``, then the details on indented lines."""
+        return f"{self.source}: design rejected: {self.summary}" + "".join(
+            f"\n  {d}" for d in self.details
+        )
+
+
+@dataclass(frozen=True)
+class Run:
+    """Every artifact of one pipeline run; each is None when the run stopped before it.
+
+    Attributes
+    ----------
+    cfg : Config
+    analysis : Analysis or None
+    critical : dict or None
+        Per mode, the speeds where the analysis found reachability lost (added to the
+        verification grid, with cause and remedy).
+    design : Design or None
+        The floating-point gain schedules.
+    verification : Verification or None
+        The verification of the floating-point gains.
+    timing : Timing or None
+        Fault detection against the touchdown budget.
+    quantized : Quantized or None
+        The integer tables (None also when the gains do not quantize).
+    implemented : dict of str to ModeSchedule, or None
+        The gains the integer tables implement, read back from them.
+    requantized : Verification or None
+        The verification of ``implemented`` (only for a design whose floating-point gains pass).
+    files : dict of str to bytes, or None
+        The rendered C, the firmware shell and the manifest.
+    costs : tuple of ModeCost, or None
+        Worst-case operations and cycles per mode.
+    rejections : tuple of Rejection
+        Every refusal met, in pipeline order (empty: ``build`` accepts the configuration).
+    """
 
     cfg: Config
-    analysis: analysis.Analysis
-    design: design.Design
-    verification: verify.Verification
+    analysis: analysis.Analysis | None = None
+    critical: dict[str, tuple[verify.Critical, ...]] | None = None
+    design: design.Design | None = None
+    verification: verify.Verification | None = None
+    timing: touchdown.Timing | None = None
+    quantized: quantize.Quantized | None = None
+    implemented: dict[str, ModeSchedule] | None = None
+    requantized: verify.Verification | None = None
+    files: dict[str, bytes] | None = None
+    costs: tuple[cycles.ModeCost, ...] | None = None
+    rejections: tuple[Rejection, ...] = ()
+
+    @property
+    def rejection(self) -> Rejection | None:
+        """The first refusal (what ``build`` prints), or None when accepted."""
+        return self.rejections[0] if self.rejections else None
+
+    @property
+    def summary(self) -> str:
+        """The text ``amb-codegen build`` prints for an accepted configuration."""
+        return build_summary(self)
 
 
 def critical_speeds(an: analysis.Analysis) -> dict[str, tuple[verify.Critical, ...]]:
@@ -43,58 +138,109 @@ def critical_speeds(an: analysis.Analysis) -> dict[str, tuple[verify.Critical, .
     return out
 
 
-def run_design(cfg: Config) -> DesignRun:
-    """Analyze, design and verify ``cfg``; never raises on a rejected design."""
-    an = analysis.analyze(cfg)
-    des = design.design(cfg)
-    ver = verify.verify(cfg, des, critical_speeds(an))
-    return DesignRun(cfg=cfg, analysis=an, design=des, verification=ver)
+def _verification_rejection(
+    cfg: Config, stage: str, ver: verify.Verification, lead: str = ""
+) -> Rejection:
+    bad = [m for m in ver.modes.values() if not m.passed]
+    return Rejection(cfg.source, stage, lead + "; ".join(m.message for m in bad))
 
 
-# ---------------------------------------------------------------------------------------------
-# Build: design -> quantize -> re-verify -> timing -> render
-# ---------------------------------------------------------------------------------------------
-#: Budget of the const tables in 16-bit words (the issue: <= 8K words; one 8K block of flash or
-#: two SARAM blocks L0-L1 of the F28335).
-TABLE_WORDS_MAX = 8192
-
-
-@dataclass(frozen=True)
-class BuildRun:
-    """Artifacts of ``build``: the design, its quantized form and verdicts, the output files."""
-
-    run: DesignRun
-    quantized: quantize.Quantized
-    verification: verify.Verification
-    timing: touchdown.Timing
-    costs: tuple[cycles.ModeCost, ...]
-    files: dict[str, bytes]
-
-    @property
-    def summary(self) -> str:
-        """The text ``amb-codegen build`` prints."""
-        return build_summary(self)
-
-
-def _rejected(cfg: Config, why: str) -> DesignRejected:
-    return DesignRejected(f"{cfg.source}: design rejected: {why}")
-
-
-def verify_quantized(run: DesignRun, qz: quantize.Quantized) -> verify.Verification:
-    """Verify the gains the integer tables implement (read back from them) like the design."""
-    crit = critical_speeds(run.analysis)
+def verify_implemented(
+    cfg: Config,
+    implemented: dict[str, ModeSchedule],
+    critical: dict[str, tuple[verify.Critical, ...]],
+    margins: verify.Verification,
+) -> verify.Verification:
+    """Verify the gains the integer tables implement like the design (``margins``' margins)."""
     modes = {
-        name: verify.verify_mode(
-            run.cfg, quantize.dequantize(qz.modes[name], ms, qz.Ts), crit.get(name, ())
-        )
-        for name, ms in run.design.modes.items()
+        name: verify.verify_mode(cfg, ms, critical.get(name, ()))
+        for name, ms in implemented.items()
     }
-    v = run.verification
-    return verify.Verification(modes, v.decay_rate_min, v.damping_min, v.delays)
+    return verify.Verification(modes, margins.decay_rate_min, margins.damping_min, margins.delays)
 
 
-def build(cfg: Config) -> BuildRun:
-    """Design, verify, quantize, re-verify, check the fault timing and render ``cfg``.
+def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Run:
+    """Run the pipeline on ``cfg`` up to the stage ``until``; never raises on a refusal.
+
+    Parameters
+    ----------
+    cfg : Config
+        The validated configuration.
+    until : str, optional
+        The last stage to run (one of :data:`STAGES`; default: all).
+    keep_going : bool, optional
+        After a refusal, still run every later stage whose inputs exist (the report shows
+        them); by default the run stops at the first refusal, as ``build`` does. The quantized
+        gains are re-verified only when the floating-point gains pass.
+
+    Returns
+    -------
+    Run
+        The artifacts and the refusals (:attr:`Run.rejection` is the one ``build`` prints).
+    """
+    last = STAGES.index(until)
+    rej: list[Rejection] = []
+
+    def go(stage: str) -> bool:
+        return STAGES.index(stage) <= last and (keep_going or not rej)
+
+    def done(r: Run) -> Run:
+        return replace(r, rejections=tuple(rej))
+
+    an = analysis.analyze(cfg)
+    crit = critical_speeds(an)
+    r = Run(cfg=cfg, analysis=an, critical=crit)
+    if not go("design"):
+        return done(r)
+    des = design.design(cfg)
+    r = replace(r, design=des)
+    if not go("verification"):
+        return done(r)
+    ver = verify.verify(cfg, des, crit)
+    r = replace(r, verification=ver)
+    if not ver.passed:
+        rej.append(_verification_rejection(cfg, "verification", ver))
+    if not go("timing"):
+        return done(r)
+    timing = touchdown.timing(cfg)
+    r = replace(r, timing=timing)
+    if not timing.ok:
+        rej.append(Rejection(cfg.source, "timing", timing.text))
+    if not go("quantization"):
+        return done(r)
+    try:
+        qz = quantize.quantize(cfg, des)
+    except DesignRejected as exc:
+        rej.append(Rejection(cfg.source, "quantization", str(exc)))
+        return done(r)
+    if qz.table_words > TABLE_WORDS_MAX:
+        rej.append(
+            Rejection(
+                cfg.source,
+                "quantization",
+                f"the tables need {qz.table_words} 16-bit words, more than {TABLE_WORDS_MAX}; "
+                "lower schedule.points",
+            )
+        )
+    implemented = {n: quantize.dequantize(qz.modes[n], ms, qz.Ts) for n, ms in des.modes.items()}
+    r = replace(r, quantized=qz, implemented=implemented)
+    if go("re-verification") and ver.passed:
+        qver = verify_implemented(cfg, implemented, crit, ver)
+        r = replace(r, requantized=qver)
+        if not qver.passed:
+            rej.append(
+                _verification_rejection(cfg, "re-verification", qver, "with the quantized gains: ")
+            )
+    if not go("render"):
+        return done(r)
+    r = replace(r, files=render.render(cfg, qz))
+    if not go("costs"):
+        return done(r)
+    return done(replace(r, costs=tuple(cycles.mode_costs(qz))))
+
+
+def build(cfg: Config) -> Run:
+    """:func:`run` for a library user: the whole pipeline, a refusal raised.
 
     Raises
     ------
@@ -103,49 +249,35 @@ def build(cfg: Config) -> BuildRun:
         does not fit its fixed-point format, detection is slower than the touchdown budget, or
         the tables exceed :data:`TABLE_WORDS_MAX`.
     """
-    run = run_design(cfg)
-    if not run.verification.passed:
-        raise _rejected(
-            cfg, "; ".join(m.message for m in run.verification.modes.values() if not m.passed)
-        )
-    timing = touchdown.timing(cfg)
-    if not timing.ok:
-        raise _rejected(cfg, timing.text)
-    try:
-        qz = quantize.quantize(cfg, run.design)
-    except DesignRejected as exc:
-        raise _rejected(cfg, str(exc)) from None
-    if qz.table_words > TABLE_WORDS_MAX:
-        raise _rejected(
-            cfg,
-            f"the tables need {qz.table_words} 16-bit words, more than {TABLE_WORDS_MAX}; "
-            "lower schedule.points",
-        )
-    qver = verify_quantized(run, qz)
-    if not qver.passed:
-        raise _rejected(
-            cfg,
-            "with the quantized gains: "
-            + "; ".join(m.message for m in qver.modes.values() if not m.passed),
-        )
-    files = render.render(cfg, qz)
-    return BuildRun(run, qz, qver, timing, tuple(cycles.mode_costs(qz)), files)
+    r = run(cfg)
+    if r.rejection is not None:
+        raise DesignRejected(r.rejection.text)
+    return r
 
 
-def build_summary(b: BuildRun) -> str:
+def build_summary(b: Run) -> str:
     """Modes, table sizes, Q formats, memory, worst-case operations and cycles, timing."""
-    cfg, qz = b.run.cfg, b.quantized
+    cfg, qz, ver, qver, timing, costs = (
+        b.cfg,
+        b.quantized,
+        b.verification,
+        b.requantized,
+        b.timing,
+        b.costs,
+    )
+    assert qz is not None and ver is not None and qver is not None
+    assert timing is not None and costs is not None
     lim = qz.limits
     f = lim.frac_bits
     lines = [
         f"amb-codegen {__version__}: {cfg.source} (configuration sha256 {cfg.digest[:16]})",
-        verify.to_text(b.run.verification),
+        verify.to_text(ver),
         "quantized gains re-verified: "
         + ", ".join(
             f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {m.worst.abs_z:.7f})"
-            for n, m in b.verification.modes.items()
+            for n, m in qver.modes.items()
         ),
-        b.timing.text,
+        timing.text,
         "modes: NORMAL 0, FAULT_A 1, FAULT_B 2, OFF 3 (every reference 0)",
     ]
     for t in sorted(qz.modes.values(), key=lambda t: t.code):
@@ -168,7 +300,7 @@ def build_summary(b: BuildRun) -> str:
         "worst-case operations per amb_step (by construction) and C28x cycle estimate "
         f"(target {cycles.CYCLE_TARGET}, period {cycles.CYCLES_PER_PERIOD_10KHZ}):",
     ]
-    for mc in b.costs:
+    for mc in costs:
         ops = ", ".join(f"{k} {mc.ops[k]}" for k in cycles.OP_CYCLES if mc.ops[k])
         lines.append(
             f"  {mc.mode:8s} {ops}: ~{mc.cycles} cycles (switch period ~{mc.switch_cycles})"

@@ -61,7 +61,7 @@ def run_plain(cfg: config.Config, speeds: np.ndarray, out: dict[str, np.ndarray]
 def main() -> None:
     """Print the figures."""
     cfg = config.load(None)
-    t = best_of(lambda: pipeline.run_design(cfg))
+    t = best_of(lambda: pipeline.run(cfg, until="verification"))
     print(
         f"design + verification of the default ({cfg.schedule.points} points, 3 modes): "
         f"{t:.3f} s (target < 2 s)"

@@ -2,7 +2,7 @@
 
 ``built_c`` is ``(out_dir, lib_path, manifest)`` of the default configuration, rendered by
 :func:`amb_codegen.pipeline.build` and compiled once with gcc; ``default_build`` the
-:class:`~amb_codegen.pipeline.BuildRun` behind it; ``default_c`` the same as a
+:class:`~amb_codegen.pipeline.Run` behind it; ``default_c`` the same as a
 :class:`tests.cbuild.CBuild` with the integer tables. Other configurations:
 :func:`tests.cbuild.build_variant`.
 """
@@ -19,14 +19,14 @@ from tests import cbuild
 
 
 @pytest.fixture(scope="session")
-def default_build() -> pipeline.BuildRun:
+def default_build() -> pipeline.Run:
     """The default configuration through the whole build pipeline (in memory)."""
     return pipeline.build(config.load(None))
 
 
 @pytest.fixture(scope="session")
 def default_c(
-    default_build: pipeline.BuildRun, tmp_path_factory: pytest.TempPathFactory
+    default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory
 ) -> cbuild.CBuild:
     """The default build written to a folder and compiled into a shared library."""
     out = tmp_path_factory.mktemp("default") / "amb"

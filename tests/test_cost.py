@@ -6,7 +6,7 @@ from amb_codegen import pipeline
 from amb_codegen.law import cycles
 
 
-def test_products_per_mode_follow_the_law(default_build: pipeline.BuildRun) -> None:
+def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     ops = {m.mode: m.ops for m in default_build.costs}
     # a row multiplies 4 positions (P), 4 differences (D/Ts) and its integrator inputs (I)
     assert ops["NORMAL"]["mul"] == 4 * (4 + 4 + 4)
@@ -16,7 +16,7 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.BuildRun) -> N
     assert default_build.quantized.sched.search_steps == 5
 
 
-def test_worst_mode_within_the_cycle_target(default_build: pipeline.BuildRun) -> None:
+def test_worst_mode_within_the_cycle_target(default_build: pipeline.Run) -> None:
     worst = max(m.cycles for m in default_build.costs)
     assert worst == next(m.cycles for m in default_build.costs if m.mode == "NORMAL")
     assert worst <= cycles.CYCLE_TARGET
@@ -24,13 +24,13 @@ def test_worst_mode_within_the_cycle_target(default_build: pipeline.BuildRun) ->
     assert cycles.cycles(default_build.costs[0].ops) == default_build.costs[0].cycles
 
 
-def test_state_words(default_build: pipeline.BuildRun) -> None:
+def test_state_words(default_build: pipeline.Run) -> None:
     # first, mode; y_prev[4], s[4], x[4] (int32); fault: dead, primed, count[2], ref1[4],
     # ref2[4]; scheduler: tick, idx  ->  2 + 8 + 8 + 8 + 20 + 2 words
     assert cycles.state_words(default_build.quantized) == 48
 
 
-def test_summary_reports_formats_and_costs(default_build: pipeline.BuildRun) -> None:
+def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
     text = default_build.summary
     for t in default_build.quantized.modes.values():
         assert f"P Q{t.p.frac_bits}, D Q{t.d.frac_bits}, I Q{t.i.frac_bits}" in text

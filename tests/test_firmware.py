@@ -62,7 +62,7 @@ def compile_shell(out_dir: Path, cc: str, tmp: Path, extra: Sequence[str] = ()) 
 # ---------------------------------------------------------------------------------------------
 # The output folder is a firmware source tree
 # ---------------------------------------------------------------------------------------------
-def test_build_carries_the_shell(default_build: pipeline.BuildRun) -> None:
+def test_build_carries_the_shell(default_build: pipeline.Run) -> None:
     files = default_build.files
     for name in render.FIRMWARE:
         assert files[name] == (render.firmware_dir() / name).read_bytes(), name
@@ -81,7 +81,7 @@ def test_package_data_installs_every_shell_file() -> None:
     assert set(render.FIRMWARE) <= {p.name for p in render.firmware_dir().iterdir()}
 
 
-def test_board_header_has_physical_comments(default_build: pipeline.BuildRun) -> None:
+def test_board_header_has_physical_comments(default_build: pipeline.Run) -> None:
     text = default_build.files["amb_board.h"].decode()
     bc = default_build.quantized.board
     assert f"#define AMB_BOARD_ADC_TBPRD {bc.adc_tbprd}u" in text and bc.adc_tbprd == 14999
@@ -232,7 +232,7 @@ def build_shell(files: dict[str, bytes], q: quantize.Quantized, work: Path) -> S
 
 
 @pytest.fixture(scope="module")
-def shell(default_build: pipeline.BuildRun, tmp_path_factory: pytest.TempPathFactory) -> Shell:
+def shell(default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory) -> Shell:
     return build_shell(
         default_build.files, default_build.quantized, tmp_path_factory.mktemp("shell")
     )
@@ -251,7 +251,7 @@ reference_pwm_frequency = 75e3
 
 
 @pytest.fixture(scope="module")
-def odd_shell(default_build: pipeline.BuildRun, tmp_path_factory: pytest.TempPathFactory) -> Shell:
+def odd_shell(default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory) -> Shell:
     """The default design with :data:`ODD_BOARD` ([board] does not change the design)."""
     cfg = helpers.from_text(config.default_text().split("\n[board]")[0] + ODD_BOARD)
     q = dataclasses.replace(default_build.quantized, board=quantize.board(cfg))

@@ -121,10 +121,12 @@ def test_bounds_hold_recomputed_from_the_tables(
     assert 3 * quantize.ACC_TERM_MAX + lim.s_max < quantize.ACC_SUM_MAX < 2**63
 
 
-def test_quantized_gains_pass_verification(default_build: pipeline.BuildRun) -> None:
-    assert default_build.verification.passed
-    for name, m in default_build.verification.modes.items():
-        ref = default_build.run.verification.modes[name]
+def test_quantized_gains_pass_verification(default_build: pipeline.Run) -> None:
+    qver, ref_ver = default_build.requantized, default_build.verification
+    assert qver is not None and ref_ver is not None
+    assert qver.passed
+    for name, m in qver.modes.items():
+        ref = ref_ver.modes[name]
         assert abs(m.worst.abs_z - ref.worst.abs_z) < 1e-7, name
 
 

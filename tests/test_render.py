@@ -65,8 +65,8 @@ def c_files(files: dict[str, bytes]) -> dict[str, str]:
     }
 
 
-def test_every_file_has_the_banner(default_build: pipeline.BuildRun) -> None:
-    cfg = default_build.run.cfg
+def test_every_file_has_the_banner(default_build: pipeline.Run) -> None:
+    cfg = default_build.cfg
     for name, text in c_files(default_build.files).items():
         head = text[:600]
         assert head.startswith(f"/*\n * {name} - "), name
@@ -76,7 +76,7 @@ def test_every_file_has_the_banner(default_build: pipeline.BuildRun) -> None:
     assert set(default_build.files) == generated | set(render.FIRMWARE)
 
 
-def test_no_timestamps_or_paths(default_build: pipeline.BuildRun) -> None:
+def test_no_timestamps_or_paths(default_build: pipeline.Run) -> None:
     here = [str(Path.cwd()), str(Path.home()), str(Path(render.__file__).parent), "/tmp"]
     for name, data in default_build.files.items():
         text = data.decode()
@@ -200,7 +200,7 @@ def _interpolating_files() -> dict[str, bytes]:
 
 
 @pytest.mark.parametrize("which", ["default", "interpolating"])
-def test_c28x_rules(default_build: pipeline.BuildRun, which: str) -> None:
+def test_c28x_rules(default_build: pipeline.Run, which: str) -> None:
     """Every generated file (both scheduler templates) keeps the mechanical rules."""
     files = default_build.files if which == "default" else _interpolating_files()
     shifts_right = []
@@ -212,7 +212,7 @@ def test_c28x_rules(default_build: pipeline.BuildRun, which: str) -> None:
     assert shifts_right == [("amb_fixed.h", "x")]
 
 
-def test_manifest_matches_the_contract(default_build: pipeline.BuildRun) -> None:
+def test_manifest_matches_the_contract(default_build: pipeline.Run) -> None:
     m = json.loads(default_build.files["manifest.json"])
     assert m["include_dirs"] == ["."]
     assert m["sources"][0] == "amb_controller.c"
@@ -244,7 +244,7 @@ def test_manifest_matches_the_contract(default_build: pipeline.BuildRun) -> None
     assert "#define AMB_API_VERSION 1u" in header
 
 
-def test_two_builds_are_byte_identical(default_build: pipeline.BuildRun, tmp_path: Path) -> None:
+def test_two_builds_are_byte_identical(default_build: pipeline.Run, tmp_path: Path) -> None:
     """A second build in a fresh process, another hash seed and another folder."""
     out = tmp_path / "again" / "amb"
     env = dict(os.environ, PYTHONHASHSEED="12345")
@@ -263,14 +263,14 @@ def test_two_builds_are_byte_identical(default_build: pipeline.BuildRun, tmp_pat
     assert again == default_build.files
 
 
-def test_build_prints_the_summary(default_build: pipeline.BuildRun) -> None:
+def test_build_prints_the_summary(default_build: pipeline.Run) -> None:
     text = default_build.summary
     for needle in ("NORMAL", "FAULT_A", "FAULT_B", "OFF", "Q10", "words", "cycles", "touchdown"):
         assert needle in text, needle
 
 
 def test_rejected_build_leaves_the_previous_output(
-    default_build: pipeline.BuildRun, tmp_path: Path
+    default_build: pipeline.Run, tmp_path: Path
 ) -> None:
     out = tmp_path / "amb"
     out.mkdir()

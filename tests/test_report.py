@@ -9,18 +9,23 @@ from __future__ import annotations
 import base64
 import io
 import re
+from collections import Counter
+from collections.abc import Callable
 from html.parser import HTMLParser
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 from matplotlib import image as mpimg
 
-from amb_codegen import config, pipeline, report
+from amb_codegen import analysis, config, design, pipeline, quantize, report, verify
 from amb_codegen.cli import main
 from amb_codegen.errors import DesignRejected
+from amb_codegen.emit import render
 from amb_codegen.files import write_tree
+from amb_codegen.law import cycles
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.data import Options
 from amb_codegen.verify import touchdown
@@ -44,14 +49,67 @@ INK_MIN = 0.02
 MIN_PIXELS = 400
 
 
-@pytest.fixture(scope="module")
-def default_report() -> report.Report:
-    return report.build_report(config.load(None), COARSE)
+#: The pipeline's stage functions, by the module that owns each (the pipeline calls them
+#: through these attributes, so patching them counts every call).
+STAGE_FUNCTIONS = (
+    (analysis, "analyze"),
+    (design, "design"),
+    (verify, "verify"),
+    (pipeline, "verify_implemented"),
+    (touchdown, "timing"),
+    (quantize, "quantize"),
+    (render, "render"),
+    (cycles, "mode_costs"),
+)
+
+
+def counted_report(cfg: config.Config) -> tuple[report.Report, Counter[str]]:
+    """The report of ``cfg`` and how often each of :data:`STAGE_FUNCTIONS` ran for it."""
+    calls: Counter[str] = Counter()
+
+    def counting(name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            calls[name] += 1
+            return fn(*args, **kwargs)
+
+        return wrapper
+
+    with pytest.MonkeyPatch.context() as mp:
+        for module, attr in STAGE_FUNCTIONS:
+            mp.setattr(module, attr, counting(attr, getattr(module, attr)))
+        rep = report.build_report(cfg, COARSE)
+    return rep, calls
 
 
 @pytest.fixture(scope="module")
-def refused_report() -> report.Report:
-    return report.build_report(config.parse(TABLE_I, "table_i.toml"), COARSE)
+def default_counted() -> tuple[report.Report, Counter[str]]:
+    return counted_report(config.load(None))
+
+
+@pytest.fixture(scope="module")
+def refused_counted() -> tuple[report.Report, Counter[str]]:
+    return counted_report(config.parse(TABLE_I, "table_i.toml"))
+
+
+@pytest.fixture(scope="module")
+def default_report(default_counted: tuple[report.Report, Counter[str]]) -> report.Report:
+    return default_counted[0]
+
+
+@pytest.fixture(scope="module")
+def refused_report(refused_counted: tuple[report.Report, Counter[str]]) -> report.Report:
+    return refused_counted[0]
+
+
+def test_report_runs_every_stage_once(
+    default_counted: tuple[report.Report, Counter[str]],
+    refused_counted: tuple[report.Report, Counter[str]],
+) -> None:
+    """The report draws one pipeline run: no stage is run again, accepted or refused."""
+    every = {attr: 1 for _, attr in STAGE_FUNCTIONS}
+    assert dict(default_counted[1]) == every
+    # refused by the verification: the quantized gains are not re-verified, the rest is shown
+    assert dict(refused_counted[1]) == {k: v for k, v in every.items() if k != "verify_implemented"}
 
 
 @pytest.fixture(scope="module", params=["default", "refused"])

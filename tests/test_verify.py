@@ -85,7 +85,7 @@ def test_closed_loop_matrix_is_the_firmware_law(mode: str, delay: int) -> None:
 
 def test_default_design_passes_with_eq47_integrator_slowest() -> None:
     cfg = config.load(None)
-    run = pipeline.run_design(cfg)
+    run = pipeline.run(cfg, until="verification")
     ver = run.verification
     assert ver.passed, verify.to_text(ver)
     assert ver.delays == (0, 1)
@@ -99,7 +99,7 @@ def test_default_design_passes_with_eq47_integrator_slowest() -> None:
 
 def test_isotropic_table_i_is_refused_in_fault_a_near_611() -> None:
     cfg = table_i()
-    run = pipeline.run_design(cfg)
+    run = pipeline.run(cfg, until="verification")
     fa = run.verification.modes["fault_A"]
     assert not fa.passed
     assert run.verification.modes["normal"].passed
@@ -146,7 +146,7 @@ def test_scheduler_interpolation_is_linear() -> None:
 def test_interpolating_scheduler_verifies_the_interpolated_gains() -> None:
     text = config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     cfg = config.parse(text, "interp.toml")
-    ver = pipeline.run_design(cfg).verification
+    ver = pipeline.run(cfg, until="verification").verification
     assert ver.passed
     assert ver.modes["fault_A"].n_loops == 2 * ver.modes["fault_A"].n_speeds
 
@@ -155,7 +155,7 @@ def test_too_coarse_table_is_refused_with_a_remedy() -> None:
     """Two table points for the whole range cannot hold the rotor in the fault modes."""
     text = config.default_text().replace("points = 32", "points = 2")
     cfg = config.parse(text, "coarse.toml")
-    ver = pipeline.run_design(cfg).verification
+    ver = pipeline.run(cfg, until="verification").verification
     failed = [m for m in ver.modes.values() if not m.passed]
     assert failed
     assert all("schedule.points" in m.message for m in failed)
@@ -163,6 +163,6 @@ def test_too_coarse_table_is_refused_with_a_remedy() -> None:
 
 def test_margins_are_configurable() -> None:
     strict = config.default_text().replace("decay_rate_min = 1.0", "decay_rate_min = 50.0")
-    ver = pipeline.run_design(config.parse(strict, "strict.toml")).verification
+    ver = pipeline.run(config.parse(strict, "strict.toml"), until="verification").verification
     assert not ver.modes["fault_A"].passed
     assert "decay" in ver.modes["fault_A"].message

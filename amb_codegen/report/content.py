@@ -12,9 +12,10 @@ from dataclasses import dataclass
 
 from amb_codegen.host.simulate import MODE_CODES
 from amb_codegen.report import rows
-from amb_codegen.report.data import ReportData, fmt_bands
+from amb_codegen.report.data import ReportData
 from amb_codegen.report.responses import Response
 from amb_codegen.report.rows import Table
+from amb_codegen.verify import fmt_bands
 
 CAMPBELL_CAPTION = (
     "Closed-loop damped natural frequencies of the slow poles against speed (colour: damping "

@@ -1,11 +1,12 @@
-"""Everything the report shows, computed from the pipeline's own stages (no plotting here).
+"""Everything the report shows, derived from one pipeline run (no plotting here).
 
-:func:`collect` runs :func:`amb_codegen.pipeline.build`; when it accepts the configuration, the
-report uses its quantized gains (read back from the integer tables), its re-verification,
-timing, costs and rendered C. When it refuses, the report keeps the refusal's message and falls
-back to :func:`amb_codegen.pipeline.run_design` (the floating-point gains and the verification
-that refused them), the fault timing and, if the gains still quantize, the C rendered for the
-report's simulations of the modes that pass.
+:func:`collect` runs :func:`amb_codegen.pipeline.run` once (``keep_going``: past a refusal, as
+far as the artifacts allow) and :func:`derive` turns its artifacts into plotting data. When
+``build`` accepts the configuration, the report uses the gains the integer tables implement,
+their re-verification, the timing, costs and rendered C. When it refuses, the report keeps the
+refusal's message, the floating-point gains and the verification that refused them, the fault
+timing and, if the gains still quantize, the C rendered for the report's simulations of the
+modes that pass.
 """
 
 from __future__ import annotations
@@ -20,14 +21,12 @@ from amb_codegen import __version__, pipeline, quantize
 from amb_codegen.analysis import Unreachable
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
-from amb_codegen.emit import render
-from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.loci import ModeLocus, mode_locus
 from amb_codegen.report.responses import Response, simulate
 from amb_codegen.report.rows import CURRENTS
-from amb_codegen.verify import ModeVerification, Verification, touchdown
+from amb_codegen.verify import ModeVerification, Verification, bands, fmt_bands, touchdown
 from amb_codegen.verify.loops import Loops, mode_loops
 
 Array = NDArray[np.float64]
@@ -141,27 +140,6 @@ class ReportData:
     delay: int
 
 
-def bands(speeds: Array, bad: NDArray[np.bool_]) -> tuple[tuple[float, float], ...]:
-    """Maximal runs of ``bad`` as ``(first, last)`` speeds."""
-    out: list[tuple[float, float]] = []
-    k = 0
-    while k < speeds.size:
-        if bad[k]:
-            j = k
-            while j + 1 < speeds.size and bad[j + 1]:
-                j += 1
-            out.append((float(speeds[k]), float(speeds[j])))
-            k = j + 1
-        else:
-            k += 1
-    return tuple(out)
-
-
-def fmt_bands(bs: tuple[tuple[float, float], ...]) -> str:
-    """``"611.4-631.7 rad/s, ..."`` (a single speed as one number)."""
-    return ", ".join(f"{lo:.1f}-{hi:.1f} rad/s" if hi > lo else f"{lo:.1f} rad/s" for lo, hi in bs)
-
-
 def mode_sensitivity(
     cfg: Config, sched: ModeSchedule, loops: Loops, locus: ModeLocus, opts: Options
 ) -> ModeSensitivity:
@@ -218,30 +196,30 @@ def collect(
     opts = opts or Options()
     step = progress or (lambda _label: None)
     step(STEPS[0])
-    files: dict[str, bytes] | None = None
-    qz: quantize.Quantized | None = None
-    costs: tuple[cycles.ModeCost, ...] | None = None
-    q_err = ""
-    try:
-        b = pipeline.build(cfg)
-        accepted, rejection = True, ""
-        run, ver, timing = b.run, b.verification, b.timing
-        qz, costs, files = b.quantized, b.costs, b.files
-        schedules = {
-            n: quantize.dequantize(qz.modes[n], ms, qz.Ts) for n, ms in run.design.modes.items()
-        }
-    except DesignRejected as exc:
-        accepted, rejection = False, str(exc)
-        run = pipeline.run_design(cfg)
-        ver, timing = run.verification, touchdown.timing(cfg)
-        schedules = dict(run.design.modes)
-        try:
-            qz = quantize.quantize(cfg, run.design)
-            costs = tuple(cycles.mode_costs(qz))
-            files = render.render(cfg, qz)
-        except DesignRejected as qexc:
-            q_err = str(qexc)
-    crit = pipeline.critical_speeds(run.analysis)
+    run = pipeline.run(cfg, keep_going=True)
+    return derive(run, opts, step)
+
+
+def derive(
+    run: pipeline.Run, opts: Options | None = None, progress: Progress | None = None
+) -> ReportData:
+    """The report's content from the artifacts of ``run`` (no pipeline stage is run again)."""
+    opts = opts or Options()
+    step = progress or (lambda _label: None)
+    cfg = run.cfg
+    assert run.analysis is not None and run.design is not None and run.verification is not None
+    assert run.timing is not None and run.critical is not None
+    accepted = run.rejection is None
+    if accepted:
+        assert run.implemented is not None and run.requantized is not None
+        ver, schedules = run.requantized, run.implemented
+    else:
+        ver, schedules = run.verification, dict(run.design.modes)
+    q_err = next(
+        (r.summary for r in run.rejections if r.stage == "quantization" and run.quantized is None),
+        "",
+    )
+    crit = run.critical
     step(STEPS[1])
     d = cfg.verify.delay_periods
     loops = {
@@ -268,18 +246,18 @@ def collect(
         if not m.verification.passed
     }
     why = q_err and f"the gains do not quantize: {q_err}"
-    responses = tuple(simulate(cfg, files, refused, why)) if opts.simulate else ()
+    responses = tuple(simulate(cfg, run.files, refused, why)) if opts.simulate else ()
     return ReportData(
         cfg=cfg,
         version=__version__,
         accepted=accepted,
-        rejection=rejection,
+        rejection="" if run.rejection is None else run.rejection.text,
         verification=ver,
         modes=modes,
-        quantized=qz,
+        quantized=run.quantized,
         quantize_error=q_err,
-        timing=timing,
-        costs=costs,
+        timing=run.timing,
+        costs=run.costs,
         responses=responses,
         gains_quantized=accepted,
         delay=d,

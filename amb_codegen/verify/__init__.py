@@ -33,7 +33,9 @@ __all__ = [
     "ModeVerification",
     "Pole",
     "Verification",
+    "bands",
     "closed_loop",
+    "fmt_bands",
     "loop_matrices",
     "mode_loops",
     "pole_metrics",
@@ -122,9 +124,11 @@ def pole_metrics(z: CArray, Ts: float) -> tuple[Array, Array, Array]:
     return decay, damping, freq
 
 
-def _bands(speeds: Array, bad: NDArray[np.bool_]) -> tuple[tuple[float, float], ...]:
+def bands(speeds: Array, bad: NDArray[np.bool_]) -> tuple[tuple[float, float], ...]:
+    """Maximal runs of ``bad`` over the sorted ``speeds``, as ``(first, last)`` speeds."""
     out: list[tuple[float, float]] = []
     start: float | None = None
+    end = 0.0
     for w, b in zip(speeds, bad, strict=True):
         if b and start is None:
             start = float(w)
@@ -136,6 +140,11 @@ def _bands(speeds: Array, bad: NDArray[np.bool_]) -> tuple[tuple[float, float], 
     if start is not None:
         out.append((start, end))
     return tuple(out)
+
+
+def fmt_bands(bs: tuple[tuple[float, float], ...]) -> str:
+    """``"611.4-631.7 rad/s, ..."`` (a single speed as one number)."""
+    return ", ".join(f"{lo:.1f}-{hi:.1f} rad/s" if hi > lo else f"{lo:.1f} rad/s" for lo, hi in bs)
 
 
 def _pole(
@@ -198,11 +207,20 @@ def verify_mode(
             if least is None or cand.damping < least.damping:
                 least = cand
     assert worst is not None
-    bands = _bands(grid, bad)
+    bad_bands = bands(grid, bad)
     passed = not bad.any()
-    msg = "" if passed else _explain(cfg, sched, worst, least, bands, critical, not finite.all())
+    msg = (
+        "" if passed else _explain(cfg, sched, worst, least, bad_bands, critical, not finite.all())
+    )
     return ModeVerification(
-        sched.name, passed, int(grid.size), int(idx.size) * len(delays), worst, least, bands, msg
+        sched.name,
+        passed,
+        int(grid.size),
+        int(idx.size) * len(delays),
+        worst,
+        least,
+        bad_bands,
+        msg,
     )
 
 
@@ -216,9 +234,7 @@ def _explain(
     unstabilizable: bool,
 ) -> str:
     v = cfg.verify
-    where = ", ".join(
-        f"{lo:.1f}-{hi:.1f} rad/s" if hi > lo else f"{lo:.1f} rad/s" for lo, hi in bands
-    )
+    where = fmt_bands(bands)
     parts = [f"{sched.name}: the implemented loop misses its margins at {where}"]
     parts.append(
         f"worst pole |z| = {worst.abs_z:.7f} at {worst.speed_rad_s:.2f} rad/s (delay "
