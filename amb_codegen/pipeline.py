@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from amb_codegen import __version__, analysis, design, quantize, verify
+from amb_codegen import __version__, analysis, design, quantize, remedies, verify
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import render
@@ -128,10 +128,8 @@ def critical_speeds(an: analysis.Analysis) -> dict[str, tuple[verify.Critical, .
             verify.Critical(
                 speed_rad_s=u.speed_rad_s,
                 mode_rad_s=u.mode_rad_s,
-                explanation=(
-                    f"cause: reachability is lost at {u.speed_rad_s:.2f} rad/s (a mode at "
-                    f"{u.mode_rad_s:.2f} rad/s): {u.cause}; remedy: {u.remedy}"
-                ),
+                cause=u.cause,
+                remedy=u.remedy,
             )
             for u in ma.unreachable
         )
@@ -142,7 +140,11 @@ def _verification_rejection(
     cfg: Config, stage: str, ver: verify.Verification, lead: str = ""
 ) -> Rejection:
     bad = [m for m in ver.modes.values() if not m.passed]
-    return Rejection(cfg.source, stage, lead + "; ".join(m.message for m in bad))
+    if len(bad) == 1:
+        return Rejection(cfg.source, stage, lead + bad[0].summary, bad[0].details)
+    details = [d for m in bad for d in (m.summary, *(f"  {x}" for x in m.details))]
+    summary = "; ".join(f"{m.mode} at {verify.fmt_bands(m.bands)}" for m in bad)
+    return Rejection(cfg.source, stage, f"{lead}{summary} miss their margins", tuple(details))
 
 
 def verify_implemented(
@@ -159,7 +161,55 @@ def verify_implemented(
     return verify.Verification(modes, margins.decay_rate_min, margins.damping_min, margins.delays)
 
 
-def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Run:
+def checked_remedies(
+    cfg: Config, ver: verify.Verification, an: analysis.Analysis
+) -> tuple[str, ...]:
+    """Design and verify the :func:`amb_codegen.remedies.candidates` of a refused ``ver``.
+
+    In each group the candidates are tried in order until one passes, at most
+    :data:`amb_codegen.remedies.MAX_TRIALS` in all. Returns the lines that say which change
+    passes (the only ones printed as configuration changes) and which were tried and refused.
+    """
+    cands = remedies.candidates(cfg, ver, an)
+    if not cands:
+        return ()
+    lines: list[str] = []
+    tried: dict[str, list[str]] = {}
+    passed: set[str] = set()
+    n = 0
+    for i, c in enumerate(cands):
+        if c.group in passed:
+            continue
+        if n == remedies.MAX_TRIALS:
+            rest = [x.toml for x in cands[i:] if x.group not in passed]
+            lines.append(f"stopped after {n} trials; not tried: {', '.join(rest)}")
+            break
+        n += 1
+        v2 = run(c.cfg, until="verification", remedies_=False).verification
+        assert v2 is not None
+        if v2.passed:
+            passed.add(c.group)
+            lines.append(
+                f"remedy (checked: design and verification pass): {c.toml}"
+                + (f" ({c.label})" if c.group.startswith("anisotropy") else "")
+            )
+        else:
+            bad = "; ".join(
+                f"{m.mode} at {verify.fmt_bands(m.bands)}, {verify.worst_text(m)}"
+                for m in v2.modes.values()
+                if not m.passed
+            )
+            tried.setdefault(c.group, []).append(f"{c.label}: {bad}")
+    for group, fails in tried.items():
+        lines.append(f"tried and refused ({group}): " + " | ".join(fails))
+    if not passed:
+        lines.append("no checked remedy: every configuration change tried is refused too")
+    return tuple(lines)
+
+
+def run(
+    cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False, remedies_: bool = True
+) -> Run:
     """Run the pipeline on ``cfg`` up to the stage ``until``; never raises on a refusal.
 
     Parameters
@@ -172,6 +222,9 @@ def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Ru
         After a refusal, still run every later stage whose inputs exist (the report shows
         them); by default the run stops at the first refusal, as ``build`` does. The quantized
         gains are re-verified only when the floating-point gains pass.
+    remedies_ : bool, optional
+        On a refused verification, check the concrete remedies (:func:`checked_remedies`) and
+        add what they found to the refusal's details.
 
     Returns
     -------
@@ -199,7 +252,10 @@ def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Ru
     ver = verify.verify(cfg, des, crit)
     r = replace(r, verification=ver)
     if not ver.passed:
-        rej.append(_verification_rejection(cfg, "verification", ver))
+        rj = _verification_rejection(cfg, "verification", ver)
+        if remedies_:
+            rj = replace(rj, details=rj.details + checked_remedies(cfg, ver, an))
+        rej.append(rj)
     if not go("timing"):
         return done(r)
     timing = touchdown.timing(cfg)
@@ -255,6 +311,11 @@ def build(cfg: Config) -> Run:
     return r
 
 
+def _abs_z(m: verify.ModeVerification) -> float:
+    assert m.worst is not None  # a passing mode has gains, hence poles
+    return m.worst.abs_z
+
+
 def build_summary(b: Run) -> str:
     """Modes, table sizes, Q formats, memory, worst-case operations and cycles, timing."""
     cfg, qz, ver, qver, timing, costs = (
@@ -274,7 +335,7 @@ def build_summary(b: Run) -> str:
         verify.to_text(ver),
         "quantized gains re-verified: "
         + ", ".join(
-            f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {m.worst.abs_z:.7f})"
+            f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {_abs_z(m):.7f})"
             for n, m in qver.modes.items()
         ),
         timing.text,

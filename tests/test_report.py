@@ -22,8 +22,8 @@ from matplotlib import image as mpimg
 
 from amb_codegen import analysis, config, design, pipeline, quantize, report, verify
 from amb_codegen.cli import main
-from amb_codegen.errors import DesignRejected
 from amb_codegen.emit import render
+from amb_codegen.errors import DesignRejected
 from amb_codegen.files import write_tree
 from amb_codegen.law import cycles
 from amb_codegen.report import sensitivity as sens
@@ -249,6 +249,9 @@ def test_refused_report_shows_why(refused_report: report.Report) -> None:
     # the fault-A run goes through the refused mode: skipped with the reason, no figure
     runs = {r.key: r for r in d.responses}
     assert runs["fault_A"].result is None and "fault_A is refused" in runs["fault_A"].skipped
+    # it says why the run is skipped, not a band that excludes the run's own speed
+    assert "misses its margins at" in runs["fault_A"].skipped
+    assert "build emits no controller" in runs["fault_A"].skipped
     assert "response_fault_A.png" not in refused_report.files
     assert runs["disturbance"].result is not None
     assert d.modes["normal"].verification.passed and d.modes["fault_B"].verification.passed

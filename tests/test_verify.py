@@ -166,3 +166,68 @@ def test_margins_are_configurable() -> None:
     ver = pipeline.run(config.parse(strict, "strict.toml"), until="verification").verification
     assert not ver.modes["fault_A"].passed
     assert "decay" in ver.modes["fault_A"].message
+
+
+#: Length of the one-line summary of a refusal: a terminal line or two, mode, band, worst |z|.
+SUMMARY_CHARS_MAX = 200
+
+
+def test_pole_on_the_negative_real_axis_is_not_oscillatory() -> None:
+    """z < 0 maps to Im s = pi/Ts: an alternating pole, not a Nyquist-frequency oscillation."""
+    Ts = 1e-4
+    theta = np.pi - 0.1  # a genuine oscillation near (not at) Nyquist
+    z = np.array([-0.5 + 0j, -0.5 + 0.5e-4j, 0.5 * np.exp(1j * theta)], dtype=np.complex128)
+    decay, damping, freq = verify.pole_metrics(z, Ts)
+    sigma = np.log(0.5) / Ts
+    assert list(verify.alternating(z)) == [True, True, False]
+    assert freq[0] == 0.0 and freq[1] == 0.0 and damping[0] == 1.0 and damping[1] == 1.0
+    assert decay[0] == pytest.approx(-sigma)
+    assert freq[2] == pytest.approx(theta / Ts)
+    assert damping[2] == pytest.approx(-sigma / np.hypot(sigma, theta / Ts))
+
+
+def test_default_least_damped_pole_is_not_an_alternating_one() -> None:
+    ver = pipeline.run(config.load(None), until="verification").verification
+    assert ver is not None
+    for m in ver.modes.values():
+        p = m.least_damped
+        assert p is not None
+        assert not verify.alternating(np.array([p.z], dtype=np.complex128))[0], m.mode
+
+
+def test_refusal_is_a_short_line_then_details_and_a_checked_remedy() -> None:
+    """The isotropic rotor: the printed configuration change passes design and verification."""
+    run = pipeline.run(table_i(), until="verification")
+    rej = run.rejection
+    assert rej is not None and rej.stage == "verification"
+    first, *rest = rej.text.split("\n")
+    assert len(first) < SUMMARY_CHARS_MAX and "fault_A" in first and "611.4" in first
+    assert all(line.startswith("  ") for line in rest)
+    assert any(d.startswith("cause:") for d in rej.details)
+    (fix,) = [d for d in rej.details if d.startswith("remedy (checked")]
+    toml = fix.split("pass): ", 1)[1].split(" (")[0]  # "[bearing.A] kx = [..., ...]"
+    assert toml.startswith("[bearing.A] kx = [")
+    kx = toml.split("= ", 1)[1]
+    # applied by hand to the configuration text, the change passes
+    fixed = table_i(kx="kx = 30500.0 => kx = " + kx)
+    ver = pipeline.run(fixed, until="verification", remedies_=False).verification
+    assert ver is not None and ver.passed
+    # the analysis's 5 % (reachability only) is refused by the verification, and said so
+    five = table_i(kx="kx = 30500.0 => kx = [32025.0, 30500.0]")
+    v5 = pipeline.run(five, until="verification", remedies_=False).verification
+    assert v5 is not None and not v5.passed
+    assert any(d.startswith("tried and refused") and "5 %" in d for d in rej.details)
+    assert "restore reachability only" in rej.text
+
+
+def test_no_lqr_is_said_and_no_inapplicable_remedy() -> None:
+    """kx_A = 0: no LQR in fault_A anywhere; no |z| of zeroed loops, no anisotropy of [0, 0]."""
+    run = pipeline.run(table_i(kx="kx = 30500.0 => kx = 0.0"), until="verification")
+    assert run.verification is not None and run.rejection is not None
+    fa = run.verification.modes["fault_A"]
+    assert fa.worst is None and fa.no_lqr
+    text = run.rejection.text + verify.to_text(run.verification)
+    assert "no stabilizing LQR at 0.0-1047.2 rad/s" in text.split("\n")[0]
+    assert "0.0000000" not in text and "inf" not in text
+    assert "does not help: with kx_A" not in text
+    assert "bias flux" in text

@@ -44,6 +44,7 @@ from amb_codegen.analysis.physics import (
     NODE_RTOL,
     REMEDY_GRID_POINTS,
     REMEDY_WINDOW,
+    kx_step,
 )
 from amb_codegen.analysis.results import (
     GRID_POINTS,
@@ -82,6 +83,7 @@ __all__ = [
     "StandstillConditions",
     "Unreachable",
     "analyze",
+    "kx_step",
     "to_json",
     "to_text",
 ]

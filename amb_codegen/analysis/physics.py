@@ -137,8 +137,10 @@ def _node(cfg: Config, mode: str, p: _Point) -> float | None:
     return z0.real
 
 
-def _kx_step(cfg: Config, which: str) -> tuple[Config, float, str]:
-    """Bearing ``which`` made (more) anisotropic by ANISOTROPY_STEP.
+def kx_step(
+    cfg: Config, which: str, fraction: float = ANISOTROPY_STEP
+) -> tuple[Config, float, str]:
+    """Bearing ``which`` made (more) anisotropic by ``fraction`` (default ANISOTROPY_STEP).
 
     The stiffer direction (x when isotropic) is raised, so that an anisotropic bearing never
     becomes isotropic; the step is relative to the bearing's own stiffness (to the other
@@ -147,7 +149,7 @@ def _kx_step(cfg: Config, which: str) -> tuple[Config, float, str]:
     """
     brg = cfg.bearing_a if which == "A" else cfg.bearing_b
     ref = max(brg.kx) or max(*cfg.bearing_a.kx, *cfg.bearing_b.kx) or 1.0
-    step = ANISOTROPY_STEP * ref
+    step = fraction * ref
     if brg.kx[0] >= brg.kx[1]:
         new, axis = replace(brg, kx=(brg.kx[0] + step, brg.kx[1])), "x"
     else:
@@ -187,7 +189,7 @@ def _trials(cfg: Config, mode: str, start: float, end: float) -> tuple[RemedyTri
     lo, hi = max(0.0, start - half), min(cfg.speed_max, end + half)
     out: list[RemedyTrial] = []
     for which in ("A", "B"):
-        c2, step, axis = _kx_step(cfg, which)
+        c2, step, axis = kx_step(cfg, which)
         kx = c2.bearing_a.kx if which == "A" else c2.bearing_b.kx
         p = _window_min(c2, mode, lo, hi, REMEDY_GRID_POINTS)
         desc = (
@@ -278,7 +280,9 @@ def _remedy_text(
     dead = "A" if working == "B" else "B"
     by = {t.change: t for t in trials}
     parts: list[str] = []
-    for which in (dead, working):
+    kx_dead = cfg.bearing_a.kx if dead == "A" else cfg.bearing_b.kx
+    # without stiffness in the dead bearing, anisotropy cannot apply: only bias flux helps
+    for which in () if min(kx_dead) == 0.0 else (dead, working):
         t = by[f"anisotropy_{which}"]
         role = "dead" if which == dead else "working"
         if t.restores:
@@ -320,7 +324,6 @@ def _remedy_text(
             f"cannot, because the x-z and y-z planes are decoupled at rest."
         )
     elif not bearings and not t.restores:
-        kx_dead = cfg.bearing_a.kx if dead == "A" else cfg.bearing_b.kx
         if min(kx_dead) == 0.0:
             parts.append(
                 f"The dead bearing {dead} needs a negative stiffness (bias flux) in both "
@@ -329,4 +332,9 @@ def _remedy_text(
             )
         else:
             parts.append("Change the bearing geometry: none of these trials restores reachability.")
+    if bearings or t.restores:
+        parts.append(
+            "These changes restore reachability only; `design` and `build` check which change "
+            "also meets the verification margins."
+        )
     return " ".join(parts)

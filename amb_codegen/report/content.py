@@ -80,7 +80,10 @@ def verification_table(d: ReportData) -> Table:
                 n,
                 "PASS" if v.passed else "REFUSED",
                 f"{v.n_speeds} / {v.n_loops}",
-                f"{v.worst.abs_z:.7f} at {v.worst.speed_rad_s:.1f} rad/s (delay {v.worst.delay})",
+                f"no stabilizing LQR at {fmt_bands(v.no_lqr)}"
+                if v.worst is None
+                else f"{v.worst.abs_z:.7f} at {v.worst.speed_rad_s:.1f} rad/s "
+                f"(delay {v.worst.delay})",
                 "-" if ld is None else f"{ld.damping:.3f} at {ld.speed_rad_s:.1f} rad/s",
                 fmt_bands(v.bands) or "none",
             )

@@ -241,7 +241,7 @@ def derive(
     }
     step(STEPS[3])
     refused = {
-        n: "refused at " + (fmt_bands(m.verification.bands) or "some speeds")
+        n: fmt_bands(m.verification.bands) or "some speeds"
         for n, m in modes.items()
         if not m.verification.passed
     }

@@ -184,8 +184,8 @@ def simulate(
     files : mapping or None
         The rendered sources (:func:`amb_codegen.emit.render.render`); None: nothing is simulated.
     refused : mapping
-        Mode name -> why it is refused (``"refused at ..."``); a scenario through a refused
-        mode is skipped.
+        Mode name -> the speed bands where it misses its margins; a scenario through a refused
+        mode is skipped (``build`` emits no controller for it, whatever the scenario's speed).
     why_no_c : str
         Why ``files`` is None (shown as the reason of every skip).
 
@@ -215,7 +215,11 @@ def simulate(
             skipped = why_no_c or "no C was generated"
         else:
             bad = [m for m in modes if m in refused]
-            skipped = "; ".join(f"mode {m} is {refused[m]}" for m in bad)
+            skipped = "; ".join(
+                f"mode {m} is refused (it misses its margins at {refused[m]}), so build emits no "
+                f"controller to run, even at {w:.1f} rad/s"
+                for m in bad
+            )
         res = results.get(key)
         out.append(
             Response(key, title, desc, modes, w, res, skipped, _event(scen), *_marks(cfg, key, res))

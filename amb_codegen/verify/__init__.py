@@ -12,7 +12,7 @@ least at ``decay_rate_min`` and every oscillatory one be damped at least ``dampi
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,6 +26,7 @@ Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
 
 __all__ = [
+    "ALTERNATING_RTOL",
     "DEADBEAT",
     "REAL_POLE",
     "Critical",
@@ -33,16 +34,19 @@ __all__ = [
     "ModeVerification",
     "Pole",
     "Verification",
+    "alternating",
     "bands",
     "closed_loop",
     "fmt_bands",
     "loop_matrices",
     "mode_loops",
     "pole_metrics",
+    "pole_text",
     "to_json",
     "to_text",
     "verify",
     "verify_mode",
+    "worst_text",
 ]
 
 #: |z| below this is a deadbeat pole (the delay and difference states): infinite decay rate.
@@ -50,15 +54,20 @@ DEADBEAT = 1e-9
 #: |Im s| [rad/s] below which a continuous-equivalent pole counts as real (not oscillatory):
 #: far below any rotor mode, above the round-off of log(z)/Ts for real z.
 REAL_POLE = 1e-3
+#: |Im z| / |z| up to which a pole with Re z < 0 counts as real, alternating (not oscillatory):
+#: its envelope turns by at most 1 mrad per period (10 rad/s at 10 kHz), slower than any rotor
+#: mode; the computation-delay poles of the default split into such pairs (up to 8e-4).
+ALTERNATING_RTOL = 1e-3
 
 
 @dataclass(frozen=True)
 class Critical:
-    """A speed the analysis flags (reachability lost) and what it says about it."""
+    """A speed the analysis flags (reachability lost), its cause and the analysis's remedy."""
 
     speed_rad_s: float
     mode_rad_s: float
-    explanation: str
+    cause: str
+    remedy: str
 
 
 @dataclass(frozen=True)
@@ -82,18 +91,28 @@ class Pole:
 class ModeVerification:
     """Verdict for one mode.
 
-    ``worst`` is the pole of largest |z| over grid, gain sets and delays; ``least_damped`` the
-    oscillatory pole of smallest damping ratio; ``bands`` the failing speed intervals.
+    ``worst`` is the pole of largest |z| over grid, gain sets and delays among the loops with
+    gains (None when no table speed has a stabilizing LQR); ``least_damped`` the oscillatory
+    pole of smallest damping ratio; ``bands`` the failing speed intervals; ``no_lqr`` the
+    intervals of table speeds without a stabilizing LQR. A failed mode has a one-line
+    ``summary`` (mode, band, worst figure) and ``details`` (every pole, cause, remedy).
     """
 
     mode: str
     passed: bool
     n_speeds: int
     n_loops: int
-    worst: Pole
+    worst: Pole | None
     least_damped: Pole | None
     bands: tuple[tuple[float, float], ...]
-    message: str
+    no_lqr: tuple[tuple[float, float], ...] = ()
+    summary: str = ""
+    details: tuple[str, ...] = ()
+
+    @property
+    def message(self) -> str:
+        """The summary, then the details on indented lines (empty when passed)."""
+        return self.summary + "".join(f"\n  {d}" for d in self.details)
 
 
 @dataclass(frozen=True)
@@ -111,16 +130,31 @@ class Verification:
         return all(m.passed for m in self.modes.values())
 
 
+def alternating(z: CArray) -> NDArray[np.bool_]:
+    """Poles on the negative real axis (``Im z ~ 0``, :data:`ALTERNATING_RTOL`).
+
+    Such a pole flips the sign of its state every period: ``ln z / Ts`` puts it at the Nyquist
+    frequency ``pi / Ts``, but it is no oscillation of the rotor.
+    """
+    mag = np.abs(z)
+    return np.asarray(
+        (mag >= DEADBEAT) & (z.real < 0.0) & (np.abs(z.imag) <= ALTERNATING_RTOL * mag)
+    )
+
+
 def pole_metrics(z: CArray, Ts: float) -> tuple[Array, Array, Array]:
-    """Decay rate ``-ln|z|/Ts`` [1/s], damping ratio and frequency |Im s| of ``s = ln z / Ts``."""
+    """Decay rate ``-ln|z|/Ts`` [1/s], damping ratio and frequency |Im s| of ``s = ln z / Ts``.
+
+    Deadbeat poles (|z| < :data:`DEADBEAT`) decay infinitely fast; real poles, positive or
+    negative (:func:`alternating`), are not oscillatory: frequency 0, damping 1.
+    """
     mag = np.abs(z)
     dead = mag < DEADBEAT
     s = np.log(np.where(dead, 1.0, z)) / Ts
     decay = np.where(dead, np.inf, -s.real)
-    freq = np.where(dead, 0.0, np.abs(s.imag))
-    damping = np.where(
-        dead | (freq < REAL_POLE), 1.0, -s.real / np.maximum(np.abs(s), np.finfo(float).tiny)
-    )
+    real = dead | alternating(z) | (np.abs(s.imag) < REAL_POLE)
+    freq = np.where(real, 0.0, np.abs(s.imag))
+    damping = np.where(real, 1.0, -s.real / np.maximum(np.abs(s), np.finfo(float).tiny))
     return decay, damping, freq
 
 
@@ -206,13 +240,12 @@ def verify_mode(
             cand = _pole(grid[idx], delay, metrics, int(np.argmin(osc)))
             if least is None or cand.damping < least.damping:
                 least = cand
-    assert worst is not None
+    if not finite.any():
+        worst = None  # no loop has gains: its "poles" are those of a zeroed matrix
     bad_bands = bands(grid, bad)
+    no_lqr = bands(sched.speeds, ~sched.ok)
     passed = not bad.any()
-    msg = (
-        "" if passed else _explain(cfg, sched, worst, least, bad_bands, critical, not finite.all())
-    )
-    return ModeVerification(
+    m = ModeVerification(
         sched.name,
         passed,
         int(grid.size),
@@ -220,47 +253,84 @@ def verify_mode(
         worst,
         least,
         bad_bands,
-        msg,
+        no_lqr,
     )
+    if passed:
+        return m
+    summary, details = _explain(cfg, m, critical)
+    return replace(m, summary=summary, details=details)
+
+
+def worst_text(m: ModeVerification) -> str:
+    """``worst |z| = ... at ... rad/s (decay ... 1/s)``, or where no stabilizing LQR exists."""
+    w = m.worst
+    if w is None:
+        return f"no stabilizing LQR at {fmt_bands(m.no_lqr)}"
+    return f"worst |z| = {w.abs_z:.7f} at {w.speed_rad_s:.1f} rad/s (decay {w.decay_rate:.3g} 1/s)"
+
+
+def pole_text(p: Pole) -> str:
+    """One pole: |z|, where, decay rate, frequency (or real / alternating) and damping."""
+    kind = (
+        "real, alternating (z < 0)"
+        if p.z.real < 0.0 and p.freq_rad_s == 0.0
+        else ("real" if p.freq_rad_s == 0.0 else f"{p.freq_rad_s:.2f} rad/s")
+    )
+    return (
+        f"|z| = {p.abs_z:.7f} at {p.speed_rad_s:.2f} rad/s (delay {p.delay}): decay "
+        f"{p.decay_rate:.3g} 1/s, {kind}, damping {p.damping:.3f}"
+    )
+
+
+#: The remedy when the loop fails away from any speed the analysis flags, as a direction: the
+#: pipeline checks the concrete changes (:mod:`amb_codegen.remedies`).
+GENERIC_REMEDY = (
+    'may help: more table points (schedule.points) or schedule.method = "interpolate" if the '
+    "loop fails between table speeds; otherwise higher state weights (design.*) or relaxed "
+    "verify.decay_rate_min / verify.damping_min"
+)
 
 
 def _explain(
-    cfg: Config,
-    sched: ModeSchedule,
-    worst: Pole,
-    least: Pole | None,
-    bands: tuple[tuple[float, float], ...],
-    critical: Sequence[Critical],
-    unstabilizable: bool,
-) -> str:
+    cfg: Config, m: ModeVerification, critical: Sequence[Critical]
+) -> tuple[str, tuple[str, ...]]:
+    """The one-line summary of a failed mode and its detail lines."""
     v = cfg.verify
-    where = fmt_bands(bands)
-    parts = [f"{sched.name}: the implemented loop misses its margins at {where}"]
-    parts.append(
-        f"worst pole |z| = {worst.abs_z:.7f} at {worst.speed_rad_s:.2f} rad/s (delay "
-        f"{worst.delay}): decay {worst.decay_rate:.3g} 1/s (min {v.decay_rate_min:g}), "
-        f"{worst.freq_rad_s:.2f} rad/s, damping {worst.damping:.3f}"
-    )
-    if least is not None and least.damping < v.damping_min:
-        parts.append(
-            f"least damped pole {least.damping:.4f} (min {v.damping_min:g}) at "
-            f"{least.speed_rad_s:.2f} rad/s, {least.freq_rad_s:.2f} rad/s"
+    w = m.worst
+    if w is None:
+        figure = worst_text(m)
+    else:
+        figure = (
+            f"worst |z| = {w.abs_z:.4f} at {w.speed_rad_s:.1f} rad/s "
+            f"(decay {w.decay_rate:.3g} 1/s, min {v.decay_rate_min:g})"
         )
-    hits = [c for c in critical if any(lo - 1e-9 <= c.speed_rad_s <= hi + 1e-9 for lo, hi in bands)]
-    if hits:
-        parts.extend(c.explanation for c in hits)
-    elif unstabilizable:
-        parts.append(
-            "no stabilizing LQR exists at some table speed: the plant is not "
+    summary = f"{m.mode}: the implemented loop misses its margins at {fmt_bands(m.bands)}; {figure}"
+    details: list[str] = []
+    if w is not None:
+        details.append(f"worst pole: {pole_text(w)} (decay min {v.decay_rate_min:g})")
+    if m.least_damped is not None and m.least_damped.damping < v.damping_min:
+        details.append(
+            f"least damped pole: {pole_text(m.least_damped)} (damping min {v.damping_min:g})"
+        )
+    if m.no_lqr and w is not None:
+        details.append(f"no stabilizing LQR at {fmt_bands(m.no_lqr)}")
+    hits = [
+        c for c in critical if any(lo - 1e-9 <= c.speed_rad_s <= hi + 1e-9 for lo, hi in m.bands)
+    ]
+    for c in hits:
+        details.append(
+            f"cause: reachability is lost at {c.speed_rad_s:.2f} rad/s (a mode at "
+            f"{c.mode_rad_s:.2f} rad/s): {c.cause}"
+        )
+        details.append(f"remedy for reachability (analysis): {c.remedy}")
+    if not hits and m.no_lqr:
+        details.append(
+            "cause: no stabilizing LQR exists at some table speed: the plant is not "
             "stabilizable there; see `amb-codegen analyze`"
         )
-    else:
-        parts.append(
-            "remedy: add table points (schedule.points) or use schedule.method = "
-            '"interpolate" if the loop fails between table speeds; otherwise raise the state '
-            "weights (design.*) or relax verify.decay_rate_min / verify.damping_min"
-        )
-    return "; ".join(parts)
+    elif not hits:
+        details.append(f"remedy: {GENERIC_REMEDY}")
+    return summary, tuple(details)
 
 
 def verify(
@@ -305,6 +375,7 @@ def to_json(ver: Verification) -> dict[str, object]:
                 "worst": pole(m.worst),
                 "least_damped": pole(m.least_damped),
                 "failing_bands_rad_s": [list(b) for b in m.bands],
+                "no_lqr_bands_rad_s": [list(b) for b in m.no_lqr],
                 "message": m.message,
             }
             for n, m in ver.modes.items()
@@ -319,11 +390,9 @@ def to_text(ver: Verification) -> str:
         f"decay >= {ver.decay_rate_min:g} 1/s, damping >= {ver.damping_min:g}):"
     ]
     for name, m in ver.modes.items():
-        w = m.worst
         verdict = "PASS" if m.passed else "FAIL"
         lines.append(
-            f"  {name:8s} {verdict}  {m.n_speeds} speeds, {m.n_loops} loops; worst |z| = "
-            f"{w.abs_z:.7f} at {w.speed_rad_s:.1f} rad/s (decay {w.decay_rate:.3g} 1/s)"
+            f"  {name:8s} {verdict}  {m.n_speeds} speeds, {m.n_loops} loops; {worst_text(m)}"
         )
         if m.least_damped is not None:
             p = m.least_damped
@@ -331,6 +400,7 @@ def to_text(ver: Verification) -> str:
                 f"           least damped: zeta = {p.damping:.3f} at {p.speed_rad_s:.1f} rad/s "
                 f"({p.freq_rad_s:.1f} rad/s)"
             )
-        if m.message:
-            lines.append(f"           {m.message}")
+        if m.summary:
+            lines.append(f"           {m.summary}")
+            lines.extend(f"             {d}" for d in m.details)
     return "\n".join(lines)
