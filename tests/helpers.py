@@ -7,6 +7,9 @@ from amb_codegen import config
 #: The paper's Table I rotor, isotropic (2020, Table I; 30.500 N/m read as 30 500 N/m).
 TABLE_I = config.default_text().replace("kx = [36600.0, 30500.0]", "kx = 30500.0")
 
+#: Length of the one-line summary of a refusal (mode, band, worst |z|): two terminal lines.
+SUMMARY_CHARS_MAX = 200
+
 
 def table_i(**replace: str) -> config.Config:
     """Table I rotor with ``old=new`` textual replacements applied (keys are ignored)."""

@@ -12,7 +12,7 @@ from click.testing import CliRunner
 
 from amb_codegen import __version__, config
 from amb_codegen.cli import main
-from tests.helpers import TABLE_I
+from tests.helpers import SUMMARY_CHARS_MAX, TABLE_I
 
 
 @pytest.fixture()
@@ -95,6 +95,12 @@ def test_build_rejected_leaves_output_as_it_was(runner: CliRunner, tmp_path: Pat
     (out / "keep.txt").write_text("old")
     res = runner.invoke(main, ["build", str(cfg), "-o", str(out)])
     assert res.exit_code == 1
+    # a short first line (mode, band, worst |z|), the details on indented lines
+    first, *rest = res.stderr.splitlines()
+    assert first.startswith(f"error: {cfg}: design rejected: fault_A: ")
+    assert len(first) - len(str(cfg)) < SUMMARY_CHARS_MAX
+    assert rest and all(line.startswith("  ") for line in rest)
+    assert any(line.startswith("  remedy (checked") for line in rest)
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
     assert (out / "keep.txt").read_text() == "old"
 

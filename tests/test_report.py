@@ -64,12 +64,17 @@ STAGE_FUNCTIONS = (
 
 
 def counted_report(cfg: config.Config) -> tuple[report.Report, Counter[str]]:
-    """The report of ``cfg`` and how often each of :data:`STAGE_FUNCTIONS` ran for it."""
+    """The report of ``cfg`` and how often each of :data:`STAGE_FUNCTIONS` ran for ``cfg``.
+
+    Calls on another configuration (the modified ones a refusal's remedies are checked on)
+    are not counted; ``mode_costs`` takes the quantized tables, not a configuration.
+    """
     calls: Counter[str] = Counter()
 
     def counting(name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
         def wrapper(*args: Any, **kwargs: Any) -> Any:
-            calls[name] += 1
+            if not isinstance(args[0], config.Config) or args[0] is cfg:
+                calls[name] += 1
             return fn(*args, **kwargs)
 
         return wrapper

@@ -8,7 +8,7 @@ import pytest
 from amb_codegen import config, design, model, pipeline, verify
 from amb_codegen.law.scheduler import Scheduler, fine_grid
 from tests import reference
-from tests.helpers import table_i
+from tests.helpers import SUMMARY_CHARS_MAX, table_i
 
 #: Step-by-step simulation vs powers of the closed-loop matrix: same arithmetic, other order.
 SIM_RTOL = 1e-9
@@ -168,31 +168,33 @@ def test_margins_are_configurable() -> None:
     assert "decay" in ver.modes["fault_A"].message
 
 
-#: Length of the one-line summary of a refusal: a terminal line or two, mode, band, worst |z|.
-SUMMARY_CHARS_MAX = 200
-
-
 def test_pole_on_the_negative_real_axis_is_not_oscillatory() -> None:
     """z < 0 maps to Im s = pi/Ts: an alternating pole, not a Nyquist-frequency oscillation."""
     Ts = 1e-4
-    theta = np.pi - 0.1  # a genuine oscillation near (not at) Nyquist
-    z = np.array([-0.5 + 0j, -0.5 + 0.5e-4j, 0.5 * np.exp(1j * theta)], dtype=np.complex128)
+    theta = np.pi - 0.1  # 0.1 rad from the negative real axis
+    z = np.array(
+        [-0.5 + 0j, -0.5 + 1e-6j, 0.5 * np.exp(1j * theta), 0.99 * np.exp(1j * theta)],
+        dtype=np.complex128,
+    )
     decay, damping, freq = verify.pole_metrics(z, Ts)
-    sigma = np.log(0.5) / Ts
-    assert list(verify.alternating(z)) == [True, True, False]
-    assert freq[0] == 0.0 and freq[1] == 0.0 and damping[0] == 1.0 and damping[1] == 1.0
-    assert decay[0] == pytest.approx(-sigma)
-    assert freq[2] == pytest.approx(theta / Ts)
-    assert damping[2] == pytest.approx(-sigma / np.hypot(sigma, theta / Ts))
+    # the envelope of 0.5 e^{i theta} turns by 0.1 rad per period and decays by ln 2 = 0.69:
+    # alternating; that of 0.99 e^{i theta} decays by 0.01 only: an oscillation
+    assert list(verify.alternating(z, Ts)) == [True, True, True, False]
+    assert (freq[:3] == 0.0).all() and (damping[:3] == 1.0).all()
+    assert decay[0] == pytest.approx(np.log(2.0) / Ts)
+    sigma = np.log(0.99) / Ts
+    assert freq[3] == pytest.approx(theta / Ts)
+    assert damping[3] == pytest.approx(-sigma / np.hypot(sigma, theta / Ts))
 
 
 def test_default_least_damped_pole_is_not_an_alternating_one() -> None:
-    ver = pipeline.run(config.load(None), until="verification").verification
+    cfg = config.load(None)
+    ver = pipeline.run(cfg, until="verification").verification
     assert ver is not None
     for m in ver.modes.values():
         p = m.least_damped
         assert p is not None
-        assert not verify.alternating(np.array([p.z], dtype=np.complex128))[0], m.mode
+        assert not verify.alternating(np.array([p.z], dtype=np.complex128), cfg.Ts)[0], m.mode
 
 
 def test_refusal_is_a_short_line_then_details_and_a_checked_remedy() -> None:

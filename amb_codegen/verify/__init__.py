@@ -26,7 +26,6 @@ Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
 
 __all__ = [
-    "ALTERNATING_RTOL",
     "DEADBEAT",
     "REAL_POLE",
     "Critical",
@@ -54,10 +53,6 @@ DEADBEAT = 1e-9
 #: |Im s| [rad/s] below which a continuous-equivalent pole counts as real (not oscillatory):
 #: far below any rotor mode, above the round-off of log(z)/Ts for real z.
 REAL_POLE = 1e-3
-#: |Im z| / |z| up to which a pole with Re z < 0 counts as real, alternating (not oscillatory):
-#: its envelope turns by at most 1 mrad per period (10 rad/s at 10 kHz), slower than any rotor
-#: mode; the computation-delay poles of the default split into such pairs (up to 8e-4).
-ALTERNATING_RTOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -130,15 +125,20 @@ class Verification:
         return all(m.passed for m in self.modes.values())
 
 
-def alternating(z: CArray) -> NDArray[np.bool_]:
-    """Poles on the negative real axis (``Im z ~ 0``, :data:`ALTERNATING_RTOL`).
+def alternating(z: CArray, Ts: float) -> NDArray[np.bool_]:
+    """Poles on or near the negative real axis: the state flips sign every period.
 
-    Such a pole flips the sign of its state every period: ``ln z / Ts`` puts it at the Nyquist
-    frequency ``pi / Ts``, but it is no oscillation of the rotor.
+    ``ln z / Ts`` puts ``z < 0`` at the Nyquist frequency ``pi / Ts``, but ``z^k = (-1)^k
+    (-z)^k`` is no oscillation of the rotor. A pole counts as alternating when its angle from
+    the negative real axis, the turn of the envelope ``-z`` per period, is at most its decay
+    ``-ln|z|`` per period (the envelope is damped by at least 1/sqrt(2), above any damping
+    margin) or within :data:`REAL_POLE` of the axis (``z`` real up to round-off).
     """
     mag = np.abs(z)
+    turn = np.pi - np.abs(np.angle(z))
+    decay = -np.log(np.maximum(mag, DEADBEAT))
     return np.asarray(
-        (mag >= DEADBEAT) & (z.real < 0.0) & (np.abs(z.imag) <= ALTERNATING_RTOL * mag)
+        (mag >= DEADBEAT) & (z.real < 0.0) & (turn <= np.maximum(decay, REAL_POLE * Ts))
     )
 
 
@@ -152,7 +152,7 @@ def pole_metrics(z: CArray, Ts: float) -> tuple[Array, Array, Array]:
     dead = mag < DEADBEAT
     s = np.log(np.where(dead, 1.0, z)) / Ts
     decay = np.where(dead, np.inf, -s.real)
-    real = dead | alternating(z) | (np.abs(s.imag) < REAL_POLE)
+    real = dead | alternating(z, Ts) | (np.abs(s.imag) < REAL_POLE)
     freq = np.where(real, 0.0, np.abs(s.imag))
     damping = np.where(real, 1.0, -s.real / np.maximum(np.abs(s), np.finfo(float).tiny))
     return decay, damping, freq
