@@ -216,8 +216,8 @@ def simulate(
         else:
             bad = [m for m in modes if m in refused]
             skipped = "; ".join(
-                f"mode {m} is refused (it misses its margins at {refused[m]}), so build emits no "
-                f"controller to run, even at {w:.1f} rad/s"
+                f"mode {m} is refused: it misses its margins at {refused[m]}, and build emits no "
+                f"controller for a refused design, so this run at {w:.1f} rad/s is skipped too"
                 for m in bad
             )
         res = results.get(key)
