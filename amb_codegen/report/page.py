@@ -77,7 +77,12 @@ def to_html(d: ReportData, figures: Mapping[str, bytes]) -> str:
         "<h1>amb-codegen design report</h1>",
         *(f'<p class="note">{_e(line)}</p>' for line in header_lines(d)),
         f'<div class="verdict {cls}" id="verdict"><strong>{_e(verdict_text(d))}</strong>',
-        f"<p>{_e(rejection_text(d))}</p></div>" if d.rejection else "</div>",
+        # the refusal's summary line, then its details one per line
+        "<p>"
+        + "<br>\n".join(_e(line.strip()) for line in rejection_text(d).split("\n"))
+        + "</p></div>"
+        if d.rejection
+        else "</div>",
         f"<nav><p>{nav}</p></nav>",
     ]
     for s in secs:

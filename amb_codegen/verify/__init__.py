@@ -309,8 +309,11 @@ def _explain(
     if w is not None:
         details.append(f"worst pole: {pole_text(w)} (decay min {v.decay_rate_min:g})")
     if m.least_damped is not None and m.least_damped.damping < v.damping_min:
+        same = m.least_damped == w
         details.append(
-            f"least damped pole: {pole_text(m.least_damped)} (damping min {v.damping_min:g})"
+            f"the worst pole is also the least damped (damping min {v.damping_min:g})"
+            if same
+            else f"least damped pole: {pole_text(m.least_damped)} (damping min {v.damping_min:g})"
         )
     if m.no_lqr and w is not None:
         details.append(f"no stabilizing LQR at {fmt_bands(m.no_lqr)}")
