@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 import click
 
 from amb_codegen import __version__, analysis, config, design, pipeline, verify
-from amb_codegen.errors import AmbError, ConfigError
+from amb_codegen.errors import AmbError, ConfigError, DesignRejected
 from amb_codegen.files import check_output, write_file, write_output
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -56,17 +56,10 @@ def _dumps(obj: object) -> str:
     return json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n"
 
 
-def _reject(run: pipeline.DesignRun) -> None:
-    """Print why the design is refused (one ``error:`` line, then indented details), exit 1."""
-    failed = [m for m in run.verification.modes.values() if not m.passed]
-    if len(failed) == 1:
-        click.echo(f"error: {run.cfg.source}: design rejected: {failed[0].message}", err=True)
-    else:
-        names = ", ".join(m.mode for m in failed)
-        click.echo(f"error: {run.cfg.source}: design rejected: {names} fail", err=True)
-        for m in failed:
-            click.echo(f"  {m.message}", err=True)
-    sys.exit(1)
+def _refuse(run: pipeline.Run) -> None:
+    """Raise the run's refusal, if any (printed as one ``error:`` line and its details)."""
+    if run.rejection is not None:
+        raise DesignRejected(run.rejection.text)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -100,7 +93,8 @@ def analyze_cmd(config_file: str | None, as_json: bool) -> None:
 def design_cmd(config_file: str | None, json_file: str | None) -> None:
     """Design the gain schedules and verify the implemented loop."""
     cfg = config.load(config_file)
-    run = pipeline.run_design(cfg)
+    run = pipeline.run(cfg, until="verification")
+    assert run.design is not None and run.verification is not None
     if json_file is not None:
         doc = design.to_json(run.design)
         doc["verification"] = verify.to_json(run.verification)
@@ -112,8 +106,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
     if json_file != "-":
         click.echo(design.to_text(run.design))
         click.echo(verify.to_text(run.verification))
-    if not run.verification.passed:
-        _reject(run)
+    _refuse(run)
 
 
 @main.command("build")
@@ -124,7 +117,9 @@ def build_cmd(config_file: str | None, out_dir: str) -> None:
     """Design, verify and write the controller sources to the output folder."""
     cfg = config.load(config_file)
     check_output(Path(out_dir), "build")
-    run = pipeline.build(cfg)
+    run = pipeline.run(cfg)
+    _refuse(run)
+    assert run.files is not None
     click.echo(run.summary)
     write_output(Path(out_dir), run.files, "build")
     click.echo(f"wrote {len(run.files)} files to {out_dir}: {', '.join(sorted(run.files))}")

@@ -10,7 +10,7 @@ from amb_codegen.law import statespace
 from amb_codegen.law.description import describe
 from amb_codegen.law.scheduler import Scheduler, fine_grid
 from tests import reference
-from tests.helpers import table_i
+from tests.helpers import SUMMARY_CHARS_MAX, table_i
 
 #: Step-by-step simulation vs powers of the closed-loop matrix: same arithmetic, other order.
 SIM_RTOL = 1e-9
@@ -79,7 +79,7 @@ def test_closed_loop_matrix_is_the_firmware_law(mode: str, delay: int) -> None:
 
 def test_default_design_passes_with_eq47_integrator_slowest() -> None:
     cfg = config.load(None)
-    run = pipeline.run_design(cfg)
+    run = pipeline.run(cfg, until="verification")
     ver = run.verification
     assert ver.passed, verify.to_text(ver)
     assert ver.delays == (0, 1)
@@ -93,7 +93,7 @@ def test_default_design_passes_with_eq47_integrator_slowest() -> None:
 
 def test_isotropic_table_i_is_refused_in_fault_a_near_611() -> None:
     cfg = table_i()
-    run = pipeline.run_design(cfg)
+    run = pipeline.run(cfg, until="verification")
     fa = run.verification.modes["fault_A"]
     assert not fa.passed
     assert run.verification.modes["normal"].passed
@@ -140,7 +140,7 @@ def test_scheduler_interpolation_is_linear() -> None:
 def test_interpolating_scheduler_verifies_the_interpolated_gains() -> None:
     text = config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     cfg = config.parse(text, "interp.toml")
-    ver = pipeline.run_design(cfg).verification
+    ver = pipeline.run(cfg, until="verification").verification
     assert ver.passed
     assert ver.modes["fault_A"].n_loops == 2 * ver.modes["fault_A"].n_speeds
 
@@ -149,7 +149,7 @@ def test_too_coarse_table_is_refused_with_a_remedy() -> None:
     """Two table points for the whole range cannot hold the rotor in the fault modes."""
     text = config.default_text().replace("points = 32", "points = 2")
     cfg = config.parse(text, "coarse.toml")
-    ver = pipeline.run_design(cfg).verification
+    ver = pipeline.run(cfg, until="verification").verification
     failed = [m for m in ver.modes.values() if not m.passed]
     assert failed
     assert all("schedule.points" in m.message for m in failed)
@@ -157,6 +157,73 @@ def test_too_coarse_table_is_refused_with_a_remedy() -> None:
 
 def test_margins_are_configurable() -> None:
     strict = config.default_text().replace("decay_rate_min = 1.0", "decay_rate_min = 50.0")
-    ver = pipeline.run_design(config.parse(strict, "strict.toml")).verification
+    ver = pipeline.run(config.parse(strict, "strict.toml"), until="verification").verification
     assert not ver.modes["fault_A"].passed
     assert "decay" in ver.modes["fault_A"].message
+
+
+def test_pole_on_the_negative_real_axis_is_not_oscillatory() -> None:
+    """z < 0 maps to Im s = pi/Ts: an alternating pole, not a Nyquist-frequency oscillation."""
+    Ts = 1e-4
+    theta = np.pi - 0.1  # 0.1 rad from the negative real axis
+    z = np.array(
+        [-0.5 + 0j, -0.5 + 1e-6j, 0.5 * np.exp(1j * theta), 0.99 * np.exp(1j * theta)],
+        dtype=np.complex128,
+    )
+    decay, damping, freq = verify.pole_metrics(z, Ts)
+    # the envelope of 0.5 e^{i theta} turns by 0.1 rad per period and decays by ln 2 = 0.69:
+    # alternating; that of 0.99 e^{i theta} decays by 0.01 only: an oscillation
+    assert list(verify.alternating(z, Ts)) == [True, True, True, False]
+    assert (freq[:3] == 0.0).all() and (damping[:3] == 1.0).all()
+    assert decay[0] == pytest.approx(np.log(2.0) / Ts)
+    sigma = np.log(0.99) / Ts
+    assert freq[3] == pytest.approx(theta / Ts)
+    assert damping[3] == pytest.approx(-sigma / np.hypot(sigma, theta / Ts))
+
+
+def test_default_least_damped_pole_is_not_an_alternating_one() -> None:
+    cfg = config.load(None)
+    ver = pipeline.run(cfg, until="verification").verification
+    assert ver is not None
+    for m in ver.modes.values():
+        p = m.least_damped
+        assert p is not None
+        assert not verify.alternating(np.array([p.z], dtype=np.complex128), cfg.Ts)[0], m.mode
+
+
+def test_refusal_is_a_short_line_then_details_and_a_checked_remedy() -> None:
+    """The isotropic rotor: the printed configuration change passes design and verification."""
+    run = pipeline.run(table_i(), until="verification")
+    rej = run.rejection
+    assert rej is not None and rej.stage == "verification"
+    first, *rest = rej.text.split("\n")
+    assert len(first) < SUMMARY_CHARS_MAX and "fault_A" in first and "611.4" in first
+    assert all(line.startswith("  ") for line in rest)
+    assert any(d.startswith("cause:") for d in rej.details)
+    (fix,) = [d for d in rej.details if d.startswith("remedy (checked")]
+    toml = fix.split("pass): ", 1)[1].split(" (")[0]  # "[bearing.A] kx = [..., ...]"
+    assert toml.startswith("[bearing.A] kx = [")
+    kx = toml.split("= ", 1)[1]
+    # applied by hand to the configuration text, the change passes
+    fixed = table_i(kx="kx = 30500.0 => kx = " + kx)
+    ver = pipeline.run(fixed, until="verification", remedies_=False).verification
+    assert ver is not None and ver.passed
+    # the analysis's 5 % (reachability only) is refused by the verification, and said so
+    five = table_i(kx="kx = 30500.0 => kx = [32025.0, 30500.0]")
+    v5 = pipeline.run(five, until="verification", remedies_=False).verification
+    assert v5 is not None and not v5.passed
+    assert any(d.startswith("tried and refused") and "5 %" in d for d in rej.details)
+    assert "restore reachability only" in rej.text
+
+
+def test_no_lqr_is_said_and_no_inapplicable_remedy() -> None:
+    """kx_A = 0: no LQR in fault_A anywhere; no |z| of zeroed loops, no anisotropy of [0, 0]."""
+    run = pipeline.run(table_i(kx="kx = 30500.0 => kx = 0.0"), until="verification")
+    assert run.verification is not None and run.rejection is not None
+    fa = run.verification.modes["fault_A"]
+    assert fa.worst is None and fa.no_lqr
+    text = run.rejection.text + verify.to_text(run.verification)
+    assert "no stabilizing LQR at 0.0-1047.2 rad/s" in text.split("\n")[0]
+    assert "0.0000000" not in text and "inf" not in text
+    assert "does not help: with kx_A" not in text
+    assert "bias flux" in text

@@ -12,9 +12,10 @@ from dataclasses import dataclass
 
 from amb_codegen.host.simulate import MODE_CODES
 from amb_codegen.report import rows
-from amb_codegen.report.data import ReportData, fmt_bands
+from amb_codegen.report.data import ReportData
 from amb_codegen.report.responses import Response
 from amb_codegen.report.rows import Table
+from amb_codegen.verify import fmt_bands
 
 CAMPBELL_CAPTION = (
     "Closed-loop damped natural frequencies of the slow poles against speed (colour: damping "
@@ -79,7 +80,10 @@ def verification_table(d: ReportData) -> Table:
                 n,
                 "PASS" if v.passed else "REFUSED",
                 f"{v.n_speeds} / {v.n_loops}",
-                f"{v.worst.abs_z:.7f} at {v.worst.speed_rad_s:.1f} rad/s (delay {v.worst.delay})",
+                f"no stabilizing LQR at {fmt_bands(v.no_lqr)}"
+                if v.worst is None
+                else f"{v.worst.abs_z:.7f} at {v.worst.speed_rad_s:.1f} rad/s "
+                f"(delay {v.worst.delay})",
                 "-" if ld is None else f"{ld.damping:.3f} at {ld.speed_rad_s:.1f} rad/s",
                 fmt_bands(v.bands) or "none",
             )

@@ -14,8 +14,7 @@ from dataclasses import dataclass
 from amb_codegen.design import GAIN_UNITS, ModeSchedule
 from amb_codegen.interface import CURRENTS, SENSORS
 from amb_codegen.law import cycles
-from amb_codegen.pipeline import TABLE_WORDS_MAX
-from amb_codegen.quantize import Quantized
+from amb_codegen.quantize import TABLE_WORDS_MAX, Quantized
 from amb_codegen.verify.touchdown import TOUCHDOWN_MARGIN, Timing
 
 #: Names of the sensor signals and coil currents (the order of y and i).
