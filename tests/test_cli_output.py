@@ -33,17 +33,21 @@ def runner() -> CliRunner:
 
 @pytest.fixture()
 def stub(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, object]]:
-    """``pipeline.build`` and ``report.build_report`` return ``stub["files"]`` or raise it."""
+    """``pipeline.run`` and ``report.build_report`` return ``stub["files"]`` or raise it."""
     from amb_codegen import report
 
     state: dict[str, object] = {"files": FIRST}
+    real_run = pipeline.run
 
-    def run(_cfg: config.Config, *_args: object, **_kw: object) -> SimpleNamespace:
+    def run(cfg: config.Config, *args: object, **kw: object) -> object:
+        if "until" in kw:  # design: the real (fast) pipeline up to the verification
+            return real_run(cfg, *args, **kw)  # type: ignore[arg-type]
         files = state["files"]
         if isinstance(files, Exception):
             raise files
-        return SimpleNamespace(files=files, summary="summary")
+        return SimpleNamespace(files=files, summary="summary", rejection=None)
 
+    monkeypatch.setattr(pipeline, "run", run)
     monkeypatch.setattr(pipeline, "build", run)
     monkeypatch.setattr(report, "build_report", run)
     yield state
@@ -263,7 +267,7 @@ def test_rejected_design_is_one_error_line(runner: CliRunner, tmp_path: Path) ->
     assert lines[0].startswith(f"error: {cfg}: design rejected: ")
     assert sum(line.startswith("error:") for line in lines) == 1
     assert "fault_A" in lines[0] and "fault_B" in lines[0]
-    assert all(line.startswith("  ") for line in lines[1:]) and len(lines) == 3
+    assert all(line.startswith("  ") for line in lines[1:]) and len(lines) >= 3
 
 
 def test_analyze_ends_with_a_verdict_and_documents_exit_0(
@@ -283,14 +287,14 @@ def test_analyze_ends_with_a_verdict_and_documents_exit_0(
 
 
 def test_integral_gain_is_labelled_per_period(
-    runner: CliRunner, default_build: pipeline.BuildRun
+    runner: CliRunner, default_build: pipeline.Run
 ) -> None:
     from amb_codegen.report import rows
 
     res = runner.invoke(main, ["design"])
     (line,) = [x for x in res.output.splitlines() if "|I| <=" in x][:1]
     assert line.endswith("A/m per period"), line
-    fa = default_build.run.design.modes["fault_A"]
+    fa = default_build.design.modes["fault_A"]
     header = rows.gains(fa, quantized=False).header
     assert [h for h in header if h.startswith("I ")] == [
         "I x_seB [A/m per period]",

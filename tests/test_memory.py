@@ -15,9 +15,9 @@ def _words_of_the_integer_tables(q: quantize.Quantized) -> int:
     return 2 * (gains + sched)
 
 
-def test_default_tables_have_the_predicted_size(default_build: pipeline.BuildRun) -> None:
+def test_default_tables_have_the_predicted_size(default_build: pipeline.Run) -> None:
     q = default_build.quantized
-    cfg = default_build.run.cfg
+    cfg = default_build.cfg
     predicted = quantize.table_words(cfg.schedule.points, cfg.schedule.method)
     assert q.table_words == predicted == _words_of_the_integer_tables(q)
     # 32 speeds x (normal 4 x 12 + two fault modes 2 x 10) int32 + 3 x 32 thresholds, 2 words
