@@ -143,6 +143,89 @@ def test_scheduler_interpolation_is_linear() -> None:
     assert np.allclose(g, [10.0, -20.0])
 
 
+#: Seed of the random speeds the vectorized scheduler is checked on.
+SCHED_SEED = 11
+#: The largest admissible hysteresis (h < 1/2): the hold band rounds to a whole spacing.
+H_TOP = float(np.nextafter(0.5, 0.0))
+
+
+def _brute_candidates(s: Scheduler, omegas: np.ndarray) -> list[tuple[int, int]]:
+    """The ``nearest`` rule read literally: (speed, index) for every index of the table whose
+    hold band contains the speed, tested against all of them."""
+    w = np.minimum(np.maximum(omegas, float(s.speeds[0])), float(s.speeds[-1]))
+    band = (0.5 + s.hysteresis) * s.spacing
+    rows, index = np.nonzero(np.abs(w[:, None] - s.speeds[None, :]) <= band)
+    return list(zip(rows.tolist(), index.tolist(), strict=True))
+
+
+def _probe_speeds(speeds: np.ndarray, hysteresis: float, rng: np.random.Generator) -> np.ndarray:
+    """Random speeds over and beyond the range plus every table speed, midpoint and band edge."""
+    d = float(speeds[1] - speeds[0])
+    band = (0.5 + hysteresis) * d
+    edges = np.concatenate([speeds - band, speeds + band])
+    mids = 0.5 * (speeds[1:] + speeds[:-1])
+    near_edges = np.concatenate([np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf)])
+    span = float(speeds[-1] - speeds[0])
+    rand = rng.uniform(float(speeds[0]) - 0.1 * span, float(speeds[-1]) + 0.1 * span, 2000)
+    return np.concatenate([rand, speeds, mids, edges, near_edges])
+
+
+@pytest.mark.parametrize("points", [2, 3, 11, 32, 1024])
+@pytest.mark.parametrize("hysteresis", [0.0, 0.25, 0.45, 0.4999, H_TOP])
+@pytest.mark.parametrize("start", [0.0, 7.3])
+def test_candidate_sets_equal_the_rule_read_literally(
+    points: int, hysteresis: float, start: float
+) -> None:
+    rng = np.random.default_rng(SCHED_SEED)
+    s = Scheduler(np.linspace(start, start + 1047.2, points), "nearest", hysteresis)
+    omegas = _probe_speeds(s.speeds, hysteresis, rng)
+    rows, index = s.candidate_sets(omegas)
+    expected = _brute_candidates(s, omegas)
+    assert list(zip(rows.tolist(), index.tolist(), strict=True)) == expected
+    for k, w in enumerate(omegas[:50]):
+        assert s.candidates(float(w)) == [j for r, j in expected if r == k]
+
+
+@pytest.mark.parametrize("method", ["nearest", "interpolate"])
+def test_gain_sets_equal_the_per_speed_rule(method: str) -> None:
+    rng = np.random.default_rng(SCHED_SEED)
+    s = Scheduler(np.linspace(0.0, 1047.2, 32), method, 0.25)
+    table = rng.standard_normal((32, 3, 5))
+    omegas = _probe_speeds(s.speeds, 0.25, rng)
+    rows, sets = s.gain_sets(table, omegas)
+    pairs = _brute_candidates(s, omegas)
+    expected_rows: list[int] = []
+    expected: list[np.ndarray] = []
+    for k, w in enumerate(omegas):
+        if method == "interpolate":
+            x = (min(max(float(w), 0.0), 1047.2) - 0.0) / s.spacing
+            j = min(int(np.floor(x)), 30)
+            t = x - j
+            got = [(1.0 - t) * table[j] + t * table[j + 1]]
+        else:
+            got = [table[j] for r, j in pairs if r == k]
+        expected_rows += [k] * len(got)
+        expected += got
+    assert rows.tolist() == expected_rows
+    # same arithmetic on the same operands: equal to the bit
+    assert np.array_equal(sets, np.asarray(expected))
+    singles = [g for w in omegas[:50] for g in s.gains_at(table, float(w))]
+    assert np.array_equal(np.asarray(singles), np.asarray(expected[: len(singles)]))
+
+
+def test_mode_loops_close_every_candidate_in_order() -> None:
+    cfg = config.load(None)
+    sched = design.design(cfg).modes["fault_A"]
+    loops = verify.mode_loops(cfg, sched, (333.3,))
+    s = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
+    pairs = _brute_candidates(s, loops.grid)
+    assert loops.rows.tolist() == [k for k, _ in pairs]
+    assert np.array_equal(loops.P, sched.P[[j for _, j in pairs]])
+    assert np.array_equal(loops.I, sched.I[[j for _, j in pairs]])
+    plants = model.discretize(model.continuous_plant(cfg, "fault_A"), loops.grid, cfg.Ts)
+    assert np.array_equal(loops.Phi, plants.Phi[loops.rows])
+
+
 def test_interpolating_scheduler_verifies_the_interpolated_gains() -> None:
     text = config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     cfg = config.parse(text, "interp.toml")

@@ -44,6 +44,11 @@ class Scheduler:
         """Speed clamped to the table range."""
         return float(min(max(omega, float(self.speeds[0])), float(self.speeds[-1])))
 
+    def clamp_all(self, omegas: Array) -> Array:
+        """:meth:`clamp` of every speed of ``omegas``."""
+        w = np.asarray(omegas, dtype=np.float64).reshape(-1)
+        return np.minimum(np.maximum(w, float(self.speeds[0])), float(self.speeds[-1]))
+
     def nearest(self, omega: float) -> int:
         """Index of the nearest table point (ties to the lower index)."""
         x = (self.clamp(omega) - float(self.speeds[0])) / self.spacing
@@ -59,9 +64,39 @@ class Scheduler:
 
     def candidates(self, omega: float) -> list[int]:
         """Every index the ``nearest`` rule can hold at ``omega`` (one or two)."""
-        w = self.clamp(omega)
-        band = (0.5 + self.hysteresis) * self.spacing
-        return [j for j in range(self.speeds.size) if abs(w - float(self.speeds[j])) <= band]
+        _, index = self.candidate_sets(np.array([omega], dtype=np.float64))
+        return [int(j) for j in index]
+
+    def candidate_sets(self, omegas: Array) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """:meth:`candidates` of every speed of ``omegas`` at once, in O(1) per speed.
+
+        An index ``j`` can hold at ``Omega`` when ``|Omega - Omega_j| <= (1/2 + h) dOmega``,
+        so with ``x = (Omega - Omega_0) / dOmega`` only ``floor(x) - k + 1 ... floor(x) + k``
+        can, ``k = floor(1/2 + h) + 1`` (``floor(x)`` and ``floor(x) + 1`` for ``h < 1/2``);
+        one more on each side absorbs the round-off of ``x``. Each of these is held to the
+        band test itself, on the table speeds, so the sets are exactly those of the rule.
+
+        Parameters
+        ----------
+        omegas : ndarray, shape (S,)
+            Speeds [rad/s].
+
+        Returns
+        -------
+        rows, index : ndarray of int, shape (L,)
+            Position in ``omegas`` and table index of every candidate, ordered by position
+            and, within one speed, by ascending index.
+        """
+        w = self.clamp_all(omegas)
+        n = self.speeds.size
+        half = 0.5 + self.hysteresis
+        k = int(np.floor(half)) + 1
+        x = (w - float(self.speeds[0])) / self.spacing
+        j = np.floor(x).astype(np.intp)[:, None] + np.arange(-k, k + 2, dtype=np.intp)[None]
+        inside = (j >= 0) & (j < n)
+        near = np.abs(w[:, None] - self.speeds[np.clip(j, 0, n - 1)]) <= half * self.spacing
+        rows, col = np.nonzero(inside & near)
+        return rows.astype(np.intp), j[rows, col]
 
     def weights(self, omega: float) -> tuple[int, float]:
         """``interpolate``: lower index ``j`` and fraction ``t`` so gains = (1-t) g_j + t g_j+1."""
@@ -69,12 +104,42 @@ class Scheduler:
         j = min(int(np.floor(x)), self.speeds.size - 2)
         return j, float(x - j)
 
+    def weights_all(self, omegas: Array) -> tuple[NDArray[np.intp], Array]:
+        """:meth:`weights` of every speed of ``omegas``: arrays ``j`` and ``t``."""
+        x = (self.clamp_all(omegas) - float(self.speeds[0])) / self.spacing
+        j = np.minimum(np.floor(x).astype(np.intp), self.speeds.size - 2)
+        return j, x - j
+
     def gains_at(self, table: Array, omega: float) -> list[Array]:
         """The gain sets (rows of ``table`` indexed by speed) that can be in force at ``omega``."""
+        _, sets = self.gain_sets(table, np.array([omega], dtype=np.float64))
+        return list(sets)
+
+    def gain_sets(self, table: Array, omegas: Array) -> tuple[NDArray[np.intp], Array]:
+        """:meth:`gains_at` of every speed of ``omegas`` at once.
+
+        Parameters
+        ----------
+        table : ndarray, shape (N, ...)
+            Gains indexed by table speed.
+        omegas : ndarray, shape (S,)
+            Speeds [rad/s].
+
+        Returns
+        -------
+        rows : ndarray of int, shape (L,)
+            Position in ``omegas`` of every gain set (ascending; a speed's sets in the order
+            of :meth:`gains_at`).
+        sets : ndarray, shape (L, ...)
+            The gain sets.
+        """
         if self.method == "interpolate":
-            j, t = self.weights(omega)
-            return [(1.0 - t) * table[j] + t * table[j + 1]]
-        return [table[j] for j in self.candidates(omega)]
+            j, t = self.weights_all(omegas)
+            tt = t.reshape((-1,) + (1,) * (table.ndim - 1))
+            rows = np.arange(j.size, dtype=np.intp)
+            return rows, (1.0 - tt) * table[j] + tt * table[j + 1]
+        rows, index = self.candidate_sets(omegas)
+        return rows, table[index]
 
 
 def fine_grid(speeds: Array, factor: int, extra: tuple[float, ...] = ()) -> Array:

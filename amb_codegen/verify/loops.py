@@ -33,7 +33,7 @@ class Loops:
         speeds).
     rows : ndarray of int, shape (L,)
         Grid index of each loop (one or two loops per speed, see
-        :meth:`amb_codegen.law.scheduler.Scheduler.gains_at`).
+        :meth:`amb_codegen.law.scheduler.Scheduler.gain_sets`).
     Phi, Gamma : ndarray, shapes (L, 8, 8) and (L, 8, nu)
         ZOH plant at each loop's speed.
     C : ndarray, shape (4, 8)
@@ -81,16 +81,9 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
         ],
         axis=1,
     )
-    rows: list[int] = []
-    sets: list[Array] = []
-    for k, w in enumerate(grid):
-        for g in scheduler.gains_at(gains, float(w)):
-            rows.append(k)
-            sets.append(g)
-    G = np.asarray(sets)
+    idx, G = scheduler.gain_sets(gains, grid)
     nu, ny = sched.P.shape[1], sched.P.shape[2]
     ni = sched.I.shape[2]
-    idx = np.asarray(rows, dtype=np.intp)
     return Loops(
         grid=grid,
         rows=idx,
