@@ -1,0 +1,43 @@
+"""The command line asks for one BLAS thread before numpy loads."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from amb_codegen import threads
+
+
+def test_one_blas_thread_unless_the_user_chose(monkeypatch: pytest.MonkeyPatch) -> None:
+    for name in threads.VARIABLES:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    threads.single_threaded_blas()
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "1"
+    assert os.environ["MKL_NUM_THREADS"] == "1"
+    assert os.environ["OMP_NUM_THREADS"] == "3"
+
+
+def test_the_entry_point_sets_the_threads_before_numpy_is_imported() -> None:
+    """Importing the entry module loads no numpy; running it sets the variables first."""
+    code = (
+        "import os, sys\n"
+        "import amb_codegen.__main__ as entry\n"
+        "print('numpy' in sys.modules)\n"
+        "sys.argv = ['amb-codegen', '--version']\n"
+        "try:\n"
+        "    entry.run()\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print(os.environ.get('OPENBLAS_NUM_THREADS'))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in threads.VARIABLES}
+    res = subprocess.run(
+        [sys.executable, "-c", code], check=True, capture_output=True, text=True, env=env
+    )
+    lines = res.stdout.splitlines()
+    assert lines[0] == "False"
+    assert lines[-1] == "1"
