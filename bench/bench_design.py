@@ -1,32 +1,68 @@
 """Benchmark of the design half of the pipeline (prints figures; not a test).
 
-1. Design + verification of the embedded default, wall time (target < 2 s on 2 cores).
-2. Fault-mode gain tables of 64, 256 and 1024 points: the batched, warm-started design against
-   a plain per-point loop of ``control.c2d`` + ``control.dlqr`` giving the same gains
-   (target >= 3x faster, gains equal to 1e-9 relative).
+1. The ``design`` command on the embedded default, wall time (target < 2 s on 2 cores).
+2. The whole ``design`` command (configuration load, analysis, the three schedules and the
+   verification on the fine grid: :func:`amb_codegen.pipeline.run_design`, what
+   ``amb-codegen design`` runs) with tables of 64, 256 and 1024 points, against a plain
+   per-point loop of ``control.c2d`` + ``control.dlqr`` that designs only the two fault
+   schedules and verifies nothing (target: ratio >= 1, the command as fast as the plain loop
+   although it also designs the normal mode and verifies every loop; fault gains equal to the
+   plain loop's to 1e-9 relative).
+
+Like the command line, the benchmark asks for one BLAS thread (:mod:`amb_codegen.threads`)
+before numpy loads; the plain loop runs under the same setting. Every figure is the smallest
+of :data:`REPEATS` runs.
 """
 
 from __future__ import annotations
 
+import re
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 
-import control
-import numpy as np
+from amb_codegen.threads import single_threaded_blas
 
-from amb_codegen import config, design, model, pipeline
+single_threaded_blas()
+
+import control  # noqa: E402
+import numpy as np  # noqa: E402
+
+from amb_codegen import config, design, model, pipeline  # noqa: E402
 
 REPEATS = 3
+POINTS = (64, 256, 1024)
+#: The fault modes the plain loop designs.
+FAULT_MODES = ("fault_A", "fault_B")
+#: The table size in the embedded default, replaced to set ``[schedule] points``.
+POINTS_LINE = re.compile(r"^points = \d+", re.MULTILINE)
 
 
-def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> float:
-    """Smallest wall time of ``repeats`` calls [s]."""
+def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> tuple[float, object]:
+    """Smallest wall time of ``repeats`` calls [s] and the last call's result."""
     best = float("inf")
+    out: object = None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        fn()
+        out = fn()
         best = min(best, time.perf_counter() - t0)
-    return best
+    return best, out
+
+
+def config_file(points: int, folder: Path) -> Path:
+    """The embedded default with ``[schedule] points = points``, written to ``folder``."""
+    text, n = POINTS_LINE.subn(f"points = {points}", config.default_text(), count=1)
+    if n != 1:
+        raise SystemExit("bench_design: no `points = N` line in the default configuration")
+    path = folder / f"points{points}.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def design_command(path: Path) -> pipeline.DesignRun:
+    """What ``amb-codegen design CONFIG`` computes: load, analyze, design, verify."""
+    return pipeline.run_design(config.load(path))
 
 
 def plain_loop(cfg: config.Config, mode: str, speeds: np.ndarray) -> np.ndarray:
@@ -46,44 +82,54 @@ def plain_loop(cfg: config.Config, mode: str, speeds: np.ndarray) -> np.ndarray:
     return np.asarray(out)
 
 
-def run_ours(cfg: config.Config, speeds: np.ndarray, out: dict[str, np.ndarray]) -> None:
-    """Both fault modes with the package's batched design."""
-    for mode in ("fault_A", "fault_B"):
-        out[mode] = design.design_fault_mode(cfg, mode, speeds)[0].K
+def design_command_default() -> pipeline.DesignRun:
+    """``amb-codegen design`` on the embedded default."""
+    return pipeline.run_design(config.load(None))
 
 
-def run_plain(cfg: config.Config, speeds: np.ndarray, out: dict[str, np.ndarray]) -> None:
-    """Both fault modes with the plain per-point loop."""
-    for mode in ("fault_A", "fault_B"):
-        out[mode] = plain_loop(cfg, mode, speeds)
+def run_plain(cfg: config.Config) -> dict[str, np.ndarray]:
+    """Both fault schedules at the table speeds with the plain per-point loop."""
+    speeds = design.table_speeds(cfg)
+    return {mode: plain_loop(cfg, mode, speeds) for mode in FAULT_MODES}
+
+
+def max_rel_diff(run: pipeline.DesignRun, plain: dict[str, np.ndarray]) -> float:
+    """Largest gain difference of the command's fault schedules to the plain loop's, relative
+    to the largest gain of each speed."""
+    errs = []
+    for mode, K in plain.items():
+        ours = run.design.modes[mode].K
+        scale = np.max(np.abs(K), axis=(1, 2), keepdims=True)
+        errs.append(float(np.max(np.abs(ours - K) / scale)))
+    return max(errs)
 
 
 def main() -> None:
     """Print the figures."""
-    cfg = config.load(None)
-    t = best_of(lambda: pipeline.run_design(cfg))
-    print(
-        f"design + verification of the default ({cfg.schedule.points} points, 3 modes): "
-        f"{t:.3f} s (target < 2 s)"
-    )
+    t, _ = best_of(design_command_default)
+    print(f"design command on the default (32 points, 3 modes, verified): {t:.3f} s (target < 2 s)")
     print()
-    print(f"{'points':>6} {'ours [s]':>9} {'plain [s]':>10} {'ratio':>6} {'max rel dK':>11}")
-    for n in (64, 256, 1024):
-        speeds = np.linspace(0.0, cfg.speed_max, n)
-        ours: dict[str, np.ndarray] = {}
-        plain: dict[str, np.ndarray] = {}
-        t_ours = best_of(lambda o=ours, s=speeds: run_ours(cfg, s, o))
-        t_plain = best_of(lambda p=plain, s=speeds: run_plain(cfg, s, p), 1)
-        err = max(
-            float(
-                np.max(
-                    np.abs(ours[m] - plain[m])
-                    / np.max(np.abs(plain[m]), axis=(1, 2), keepdims=True)
-                )
+    print(
+        "design command (load + analysis + 3 schedules + verification) against the plain "
+        "loop (c2d + dlqr, 2 fault schedules, no verification); ratio = plain / command, "
+        "target >= 1"
+    )
+    head = f"{'points':>6} {'command [s]':>12} {'plain [s]':>10} {'ratio':>6} {'max rel dK':>11}"
+    print(f"{head} {'loops':>7} verdict")
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in POINTS:
+            path = config_file(n, Path(tmp))
+            t_cmd, res = best_of(lambda p=path: design_command(p))
+            assert isinstance(res, pipeline.DesignRun)
+            t_plain, plain = best_of(lambda c=res.cfg: run_plain(c))
+            assert isinstance(plain, dict)
+            err = max_rel_diff(res, plain)
+            ver = res.verification
+            loops = sum(m.n_loops for m in ver.modes.values())
+            print(
+                f"{n:>6} {t_cmd:>12.3f} {t_plain:>10.3f} {t_plain / t_cmd:>6.2f} {err:>11.2e} "
+                f"{loops:>7} {'PASS' if ver.passed else 'FAIL'}"
             )
-            for m in ours
-        )
-        print(f"{n:>6} {t_ours:>9.3f} {t_plain:>10.3f} {t_plain / t_ours:>6.1f} {err:>11.2e}")
 
 
 if __name__ == "__main__":

@@ -126,14 +126,15 @@ def dlqr_sequence(
     m = Gamma.shape[2]
     K = np.full((N, m, n), np.nan)
     ok = np.zeros(N, dtype=bool)
-    anchors = sorted(set(range(0, N, stride)) | {N - 1})
+    anchor_set = set(range(0, N, stride)) | {N - 1}
+    anchors = sorted(anchor_set)
     for k in anchors:
         Kk = _direct(Phi[k], Gamma[k], Q, R)
         if Kk is not None:
             K[k] = Kk
             ok[k] = True
     good = [k for k in anchors if ok[k]]
-    todo = np.array([k for k in range(N) if not ok[k] and k not in anchors], dtype=int)
+    todo = np.array([k for k in range(N) if not ok[k] and k not in anchor_set], dtype=int)
     steps = 0
     if good and todo.size:
         nearest = np.asarray(good)[np.argmin(np.abs(todo[:, None] - np.asarray(good)[None]), 1)]
@@ -159,7 +160,7 @@ def dlqr_sequence(
             ok[bad] = False
     fallbacks = 0
     for k in range(N):
-        if not ok[k] and k not in anchors:
+        if not ok[k] and k not in anchor_set:
             fallbacks += 1
             Kk = _direct(Phi[k], Gamma[k], Q, R)
             if Kk is not None:
