@@ -31,8 +31,8 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_avr.py
 
 lint: $(STAMP)
-	$(BIN)/ruff check amb_codegen tests bench
-	$(BIN)/ruff format --check amb_codegen tests bench
+	$(BIN)/ruff check amb_codegen tests bench rigs
+	$(BIN)/ruff format --check amb_codegen tests bench rigs
 	$(BIN)/mypy
 
 clean:

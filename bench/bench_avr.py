@@ -1,7 +1,7 @@
 """Cycles of one ``amb_step`` per mode on a 16-bit-int machine, measured under simavr.
 
 The default configuration is built (:func:`amb_codegen.pipeline.build`), compiled unchanged
-with ``avr-gcc -O2`` for an ATmega1284p and run under simavr (``tests/avr_sim.py``): the host
+with ``avr-gcc -O2`` for an ATmega1284p and run under simavr (``rigs/avr_sim.py``): the host
 runner reads the simulator's cycle counter at the two writes that enclose each ``amb_step``
 call, so every figure is exact and repeatable. The inputs are a healthy closed loop's, as in
 ``bench_c.py``: positions of tens of micrometres, a speed ramp across the table (the scheduler
@@ -13,6 +13,8 @@ are the second, measured figure next to the generator's worst-case C28x estimate
 (:mod:`amb_codegen.law.cycles`), a check of the relative cost of the modes and of the worst case.
 
 Usage: ``python bench/bench_avr.py [CONFIG]``; needs gcc-avr, avr-libc and libsimavr-dev.
+Without them it prints what is missing and how to install it, and exits 0 (the AVR tests skip
+for the same reason).
 """
 
 from __future__ import annotations
@@ -26,13 +28,13 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))  # the AVR build and runner live with the tests
+sys.path.insert(0, str(ROOT))  # the AVR rig lives at the top of the repository
 
 from amb_codegen import config, pipeline  # noqa: E402
 from amb_codegen.files import write_tree  # noqa: E402
 from amb_codegen.law.intmodel import IntController  # noqa: E402
-from tests import avr_sim, tools  # noqa: E402
-from tests.sequences import Event  # noqa: E402
+from rigs import avr_sim  # noqa: E402
+from rigs.avr_sim import Event  # noqa: E402
 
 #: Periods per mode: 0.2 s at 10 kHz, 20 scheduler updates.
 PERIODS = 2000
@@ -58,14 +60,23 @@ def trace(model: IntController, cfg: config.Config, mode_code: int) -> list[Even
     return events
 
 
+def _path(program: str) -> str:
+    path = shutil.which(program)
+    assert path is not None, program  # avr_sim.missing() found it
+    return path
+
+
 def main(argv: list[str]) -> int:
-    if shutil.which("avr-gcc") is None or not (tools.SIMAVR_INCLUDE / "sim_avr.h").is_file():
+    """Print the cycles per mode; 0 also when the AVR tools are missing (skipped), 1 when the
+    AVR's outputs differ from the integer model's."""
+    absent = avr_sim.missing()
+    if absent:
+        packages = sorted({p for a in absent for p in avr_sim.PACKAGES[a].split()})
         print(
-            "bench_avr: needs gcc-avr, avr-libc and libsimavr-dev (apt-get install -y "
-            "gcc-avr avr-libc simavr libsimavr-dev)",
-            file=sys.stderr,
+            f"bench_avr: skipped: {', '.join(absent)} not found "
+            f"(apt-get install -y {' '.join(packages)})"
         )
-        return 2
+        return 0
     cfg = config.load(argv[0] if argv else None)
     b = pipeline.build(cfg)
     costs = {c.mode: c for c in b.costs}
@@ -74,8 +85,8 @@ def main(argv: list[str]) -> int:
         out = work / "amb"
         write_tree(out, b.files)
         manifest = json.loads(b.files["manifest.json"])
-        runner = avr_sim.build_runner(work)
-        elf = avr_sim.build_elf(out, manifest, work)
+        runner = avr_sim.build_runner(work, _path("gcc"))
+        elf = avr_sim.build_elf(out, manifest, work, _path("avr-gcc"), _path("avr-size"))
         model = IntController(b.quantized)
         print(
             f"amb_step cycles, {PERIODS} periods per mode (simavr {avr_sim.MCU}, avr-gcc -O2, "

@@ -15,14 +15,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from amb_codegen.host.harness import CController
-from amb_codegen.law.intmodel import IntController, IntOutput
+from amb_codegen.law.intmodel import IntController
 from amb_codegen.quantize import INT32_MAX, INT32_MIN, Quantized
+from rigs.avr_sim import Event, Inputs
 
 SEED = 20240607
 #: A healthy current loop's measurement noise: well below the 1 A residual threshold.
 NOISE_UA = 300_000
-
-Inputs = tuple[list[int], list[int], int, int]
 
 
 @dataclass
@@ -43,15 +42,6 @@ class Loop:
 
 
 Source = Callable[[int, Loop], Inputs | None]
-
-
-@dataclass(frozen=True)
-class Event:
-    """One record of a sequence: ``amb_init`` (``inputs`` None) or one step and its result."""
-
-    init: bool
-    inputs: Inputs | None = None
-    expected: IntOutput | None = None
 
 
 def compare(

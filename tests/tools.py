@@ -14,18 +14,15 @@ from pathlib import Path
 
 import pytest
 
-#: Debian package of each tool (or file) the tests use.
+from rigs import avr_sim
+
+#: Debian package of each tool (or file) the tests use: the AVR rig's and these.
 PACKAGES: dict[str, str] = {
-    "avr-gcc": "gcc-avr avr-libc",
-    "avr-size": "gcc-avr",
+    **avr_sim.PACKAGES,
     "simavr": "simavr",
-    "sim_avr.h": "libsimavr-dev",
     "cppcheck": "cppcheck",
     "clang": "clang",
 }
-
-#: Where Debian's libsimavr-dev puts the simulator's headers.
-SIMAVR_INCLUDE = Path("/usr/include/simavr")
 
 
 def on_ci() -> bool:
@@ -52,6 +49,6 @@ def tool(name: str) -> str:
 
 def simavr_include() -> Path:
     """The folder of simavr's headers (``sim_avr.h``), or skip / fail."""
-    if not (SIMAVR_INCLUDE / "sim_avr.h").is_file():
+    if not (avr_sim.SIMAVR_INCLUDE / "sim_avr.h").is_file():
         missing("sim_avr.h")
-    return SIMAVR_INCLUDE
+    return avr_sim.SIMAVR_INCLUDE

@@ -1,7 +1,7 @@
 /* AVR side of the bit-exact test and bench: the generated controller on a 16-bit-int machine.
  *
  * avr-gcc has int 16 bit, long 32, long long 64 (like cl2000 for the C28x) and char 8 bit
- * (unlike it). The program asks the host runner (tests/avr/avr_host.c) for one input record
+ * (unlike it). The program asks the host runner (rigs/avr/avr_host.c) for one input record
  * at a time through GPIOR0, steps the controller, hands the output back, and keeps a CRC-32
  * over every output record, which it prints on UART0 at the end:
  *

@@ -1,4 +1,4 @@
-/* Host side of the AVR bit-exact test and bench: runs tests/avr/avr_main.c under simavr.
+/* Host side of the AVR bit-exact test and bench: runs rigs/avr/avr_main.c under simavr.
  *
  * usage: avr_host MCU FREQ_HZ ELF IN OUT CYCLES [MAX_CYCLES]
  *   IN      records of AVR_IN_BYTES bytes: ctrl (uint16 LE) followed by amb_input_t as the AVR

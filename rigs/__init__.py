@@ -1,0 +1,1 @@
+"""Development rigs shared by the tests and the benchmarks (not part of the installed package)."""
