@@ -1,4 +1,4 @@
-"""One BLAS thread for the command line.
+"""Threads: one BLAS thread for the command line, stacks of eigenproblems over the cores.
 
 Every matrix amb-codegen factors or multiplies is small (at most 20 x 20: the normal mode's
 closed loop with one period of delay), and numpy and scipy go through the stacks of them one
@@ -6,6 +6,12 @@ matrix at a time. A threaded BLAS gains nothing on such sizes and adds a hand-ov
 threads to every call; on a busy machine those threads wait for a core. Measured on a shared
 2-core machine: the zero-order hold of the 10 231 fine-grid plants of a 1024-point table took
 5.0 s with two OpenBLAS threads and 0.49 s with one, with results equal to the bit.
+
+The coarse grain is worth it: the verification's eigenvalues (one LAPACK ``geev`` per loop, tens
+of thousands of loops at large tables) go in one chunk per core (:func:`cores`), see
+:func:`amb_codegen.verify.loops.eigvals`.
+
+This module imports no numpy, so that the entry point can set the variables before numpy loads.
 """
 
 from __future__ import annotations
@@ -23,3 +29,10 @@ def single_threaded_blas() -> None:
     """
     for name in VARIABLES:
         os.environ.setdefault(name, "1")
+
+
+def cores() -> int:
+    """The cores this process may run on."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)

@@ -6,9 +6,11 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from amb_codegen import threads
+from amb_codegen.verify import loops
 
 
 def test_one_blas_thread_unless_the_user_chose(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -41,3 +43,25 @@ def test_the_entry_point_sets_the_threads_before_numpy_is_imported() -> None:
     lines = res.stdout.splitlines()
     assert lines[0] == "False"
     assert lines[-1] == "1"
+
+
+#: Seed of the random matrix stacks.
+SEED = 5
+
+
+@pytest.mark.parametrize("cores", [1, 2, 3])
+def test_eigvals_in_chunks_equal_one_call_to_the_bit(
+    monkeypatch: pytest.MonkeyPatch, cores: int
+) -> None:
+    rng = np.random.default_rng(SEED)
+    n = 3 * loops.MIN_CHUNK + 17
+    A = rng.standard_normal((n, 6, 6))
+    # a block of symmetric matrices: chunks with only real eigenvalues next to complex ones
+    A[: loops.MIN_CHUNK + 5] += np.swapaxes(A[: loops.MIN_CHUNK + 5], 1, 2)
+    monkeypatch.setattr(loops, "cores", lambda: cores)
+    z = loops.eigvals(A)
+    assert z.dtype == np.complex128
+    assert np.array_equal(z, np.linalg.eigvals(A).astype(np.complex128))
+    # a stack whose eigenvalues are all real keeps a zero imaginary part
+    S = A[: loops.MIN_CHUNK + 5]
+    assert np.array_equal(loops.eigvals(S), np.linalg.eigvals(S).astype(np.complex128))

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.law.statespace import closed_loop
-from amb_codegen.verify.loops import Loops, loop_matrices, mode_loops
+from amb_codegen.verify.loops import Loops, loop_matrices, loop_poles, mode_loops
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -35,6 +35,7 @@ __all__ = [
     "Verification",
     "closed_loop",
     "loop_matrices",
+    "loop_poles",
     "mode_loops",
     "pole_metrics",
     "to_json",
@@ -180,7 +181,7 @@ def verify_mode(
     bad = np.zeros(grid.size, dtype=bool)
     bad[idx[~finite]] = True
     for delay in delays:
-        z = np.linalg.eigvals(loop_matrices(loops, cfg.Ts, delay)).astype(np.complex128)
+        z = loop_poles(loops, cfg.Ts, delay)
         decay, damping, freq = pole_metrics(z, cfg.Ts)
         fails = (decay < v.decay_rate_min) | (damping < v.damping_min)
         fails &= finite[:, None]

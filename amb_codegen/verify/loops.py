@@ -8,6 +8,7 @@ same grid, the same gain sets in force and the same law.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,8 +19,13 @@ from amb_codegen.design import ModeSchedule
 from amb_codegen.law.scheduler import Scheduler, fine_grid
 from amb_codegen.law.statespace import closed_loop
 from amb_codegen.model import continuous_plant, discretize
+from amb_codegen.threads import cores
 
 Array = NDArray[np.float64]
+CArray = NDArray[np.complex128]
+
+#: Matrices per chunk of :func:`eigvals` below which a thread costs more than it saves.
+MIN_CHUNK = 1024
 
 
 @dataclass(frozen=True)
@@ -105,3 +111,23 @@ def loop_matrices(loops: Loops, Ts: float, delay: int) -> Array:
     )
     A[~loops.finite] = 0.0
     return A
+
+
+def loop_poles(loops: Loops, Ts: float, delay: int) -> CArray:
+    """Eigenvalues of every :func:`loop_matrices` of ``loops``, shape (L, size), complex."""
+    return eigvals(loop_matrices(loops, Ts, delay))
+
+
+def eigvals(A: Array) -> CArray:
+    """``np.linalg.eigvals`` of a stack ``A`` (shape (L, n, n)), in one chunk per core.
+
+    numpy releases the GIL inside LAPACK, so the chunks run in parallel; each matrix is solved
+    exactly as ``np.linalg.eigvals`` solves it alone or in the whole stack, so the eigenvalues
+    are equal to the bit. Returned as complex.
+    """
+    n = min(cores(), A.shape[0] // MIN_CHUNK)
+    if n <= 1:
+        return np.asarray(np.linalg.eigvals(A), dtype=np.complex128)
+    with ThreadPoolExecutor(n) as pool:
+        parts = list(pool.map(np.linalg.eigvals, np.array_split(A, n)))
+    return np.concatenate([np.asarray(z, dtype=np.complex128) for z in parts])
