@@ -8,6 +8,9 @@
    schedules and verifies nothing (target: ratio >= 1, the command as fast as the plain loop
    although it also designs the normal mode and verifies every loop; fault gains equal to the
    plain loop's to 1e-9 relative).
+3. Beside it, the design stage alone for the same two fault schedules (the batched,
+   warm-started :func:`amb_codegen.design.design_fault_mode`) against the same plain loop
+   (target >= 3x).
 
 Like the command line, the benchmark asks for one BLAS thread (:mod:`amb_codegen.threads`)
 before numpy loads; the plain loop runs under the same setting. Every figure is the smallest
@@ -87,6 +90,11 @@ def design_command_default() -> pipeline.DesignRun:
     return pipeline.run_design(config.load(None))
 
 
+def run_fault_design(cfg: config.Config) -> dict[str, np.ndarray]:
+    """Both fault schedules at the table speeds with the package's batched design."""
+    return {mode: design.design_fault_mode(cfg, mode)[0].K for mode in FAULT_MODES}
+
+
 def run_plain(cfg: config.Config) -> dict[str, np.ndarray]:
     """Both fault schedules at the table speeds with the plain per-point loop."""
     speeds = design.table_speeds(cfg)
@@ -115,7 +123,7 @@ def main() -> None:
         "target >= 1"
     )
     head = f"{'points':>6} {'command [s]':>12} {'plain [s]':>10} {'ratio':>6} {'max rel dK':>11}"
-    print(f"{head} {'loops':>7} verdict")
+    print(f"{head} {'loops':>7} verdict {'fault design [s]':>16} {'ratio':>6}")
     with tempfile.TemporaryDirectory() as tmp:
         for n in POINTS:
             path = config_file(n, Path(tmp))
@@ -123,12 +131,14 @@ def main() -> None:
             assert isinstance(res, pipeline.DesignRun)
             t_plain, plain = best_of(lambda c=res.cfg: run_plain(c))
             assert isinstance(plain, dict)
+            t_fault, _ = best_of(lambda c=res.cfg: run_fault_design(c))
             err = max_rel_diff(res, plain)
             ver = res.verification
             loops = sum(m.n_loops for m in ver.modes.values())
             print(
                 f"{n:>6} {t_cmd:>12.3f} {t_plain:>10.3f} {t_plain / t_cmd:>6.2f} {err:>11.2e} "
-                f"{loops:>7} {'PASS' if ver.passed else 'FAIL'}"
+                f"{loops:>7} {'PASS' if ver.passed else 'FAIL':>7} {t_fault:>16.3f} "
+                f"{t_plain / t_fault:>6.1f}"
             )
 
 
