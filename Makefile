@@ -37,8 +37,8 @@ bench: $(TEST_STAMP)
 	$(BIN)/python bench/bench_avr.py
 
 lint: $(TEST_STAMP)
-	$(BIN)/ruff check amb_codegen tests bench
-	$(BIN)/ruff format --check amb_codegen tests bench
+	$(BIN)/ruff check amb_codegen tests bench rigs
+	$(BIN)/ruff format --check amb_codegen tests bench rigs
 	$(BIN)/mypy
 
 clean:

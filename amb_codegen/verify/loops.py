@@ -8,6 +8,7 @@ same grid, the same gain sets in force and the same law.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,8 +20,13 @@ from amb_codegen.law.description import ModeLaw, describe
 from amb_codegen.law.scheduler import Scheduler, fine_grid
 from amb_codegen.law.statespace import Controller, closed_loop, controller
 from amb_codegen.model import continuous_plant, discretize
+from amb_codegen.threads import cores
 
 Array = NDArray[np.float64]
+CArray = NDArray[np.complex128]
+
+#: Matrices per chunk of :func:`eigvals` below which a thread costs more than it saves.
+MIN_CHUNK = 1024
 
 
 @dataclass(frozen=True)
@@ -34,7 +40,7 @@ class Loops:
         speeds).
     rows : ndarray of int, shape (L,)
         Grid index of each loop (one or two loops per speed, see
-        :meth:`amb_codegen.law.scheduler.Scheduler.gains_at`).
+        :meth:`amb_codegen.law.scheduler.Scheduler.gain_sets`).
     Phi, Gamma : ndarray, shapes (L, 8, 8) and (L, 8, nu)
         ZOH plant at each loop's speed.
     C : ndarray, shape (4, 8)
@@ -93,16 +99,9 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
         ],
         axis=1,
     )
-    rows: list[int] = []
-    sets: list[Array] = []
-    for k, w in enumerate(grid):
-        for g in scheduler.gains_at(gains, float(w)):
-            rows.append(k)
-            sets.append(g)
-    G = np.asarray(sets)
+    idx, G = scheduler.gain_sets(gains, grid)
     nu, ny = sched.P.shape[1], sched.P.shape[2]
     ni = sched.I.shape[2]
-    idx = np.asarray(rows, dtype=np.intp)
     return Loops(
         grid=grid,
         rows=idx,
@@ -123,3 +122,23 @@ def loop_matrices(loops: Loops, Ts: float, delay: int) -> Array:
     A = closed_loop(loops.Phi, loops.Gamma, loops.C, loops.controller(Ts), delay)
     A[~loops.finite] = 0.0
     return A
+
+
+def loop_poles(loops: Loops, Ts: float, delay: int) -> CArray:
+    """Eigenvalues of every :func:`loop_matrices` of ``loops``, shape (L, size), complex."""
+    return eigvals(loop_matrices(loops, Ts, delay))
+
+
+def eigvals(A: Array) -> CArray:
+    """``np.linalg.eigvals`` of a stack ``A`` (shape (L, n, n)), in one chunk per core.
+
+    numpy releases the GIL inside LAPACK, so the chunks run in parallel; each matrix is solved
+    exactly as ``np.linalg.eigvals`` solves it alone or in the whole stack, so the eigenvalues
+    are equal to the bit. Returned as complex.
+    """
+    n = min(cores(), A.shape[0] // MIN_CHUNK)
+    if n <= 1:
+        return np.asarray(np.linalg.eigvals(A), dtype=np.complex128)
+    with ThreadPoolExecutor(n) as pool:
+        parts = list(pool.map(np.linalg.eigvals, np.array_split(A, n)))
+    return np.concatenate([np.asarray(z, dtype=np.complex128) for z in parts])
