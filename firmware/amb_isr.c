@@ -6,7 +6,7 @@
  * ADC codes -> amb_input_t (board calibration), amb_step, references -> PWM compare
  * registers (loaded at the carrier's next zero, within 20 us at 50 kHz), watchdog key.
  *
- * Timing as the contract sees it: the positions and currents of period k are sampled at the
+ * Timing as the C interface defines it: the positions and currents of period k are sampled at the
  * period's start, the references computed from them act for the rest of period k, and the
  * currents sampled at the start of period k+1 are the ones the references of period k
  * produced (plus the amplifier's own current-loop lag). Budget: 15 000 SYSCLKOUT per period;

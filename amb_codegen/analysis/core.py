@@ -5,25 +5,25 @@ from __future__ import annotations
 import numpy as np
 
 from amb_codegen.analysis.pbh import (
-    _Band,
-    _grid,
-    _margin,
-    _Point,
-    _Problem,
-    _problem,
-    _scales,
-    _Scan,
-    _search,
-    _Spectrum,
+    Band,
+    PbhProblem,
+    Scan,
+    ScanPoint,
+    Spectrum,
+    pbh_margin,
+    pbh_problem,
+    refine_minimum,
+    scan_grid,
+    state_scales,
 )
 from amb_codegen.analysis.physics import (
     NODE_RTOL,
-    _cause,
-    _closed_form,
-    _node,
-    _remedy_text,
-    _standstill,
-    _trials,
+    cause_text,
+    closed_form_check,
+    mode_node,
+    remedy_text,
+    remedy_trials,
+    standstill_conditions,
 )
 from amb_codegen.analysis.results import (
     GRID_POINTS,
@@ -45,15 +45,15 @@ MAX_TRIAL_ENTRIES = 4
 def _unreachable(
     cfg: Config,
     mode: str,
-    prob: _Problem,
-    drop: _Point | _Band,
+    prob: PbhProblem,
+    drop: ScanPoint | Band,
     L: float,
     cf: ClosedForm | None,
     earlier: Unreachable | None,
 ) -> Unreachable:
     """Describe one drop; ``earlier`` (an entry with trials) saves re-running the trials."""
     working = MODES[mode].working
-    if isinstance(drop, _Band):
+    if isinstance(drop, Band):
         p, start, until = drop.worst, drop.lo, drop.hi
     else:
         p, start, until = drop, drop.speed, None
@@ -63,8 +63,8 @@ def _unreachable(
     stabilizable = bool(np.all(lost.real < -1e-9 * np.maximum(np.abs(lost), 1.0)))
     # report the member with Im >= 0 and the largest real part (the unstable one, if any)
     lam = complex(max(lost, key=lambda z: (z.imag >= -1e-12 * max(abs(z), 1.0), z.real)))
-    p = _Point(p.speed, p.margin, lam)
-    node = _node(cfg, mode, p) if mode != "normal" else None
+    p = ScanPoint(p.speed, p.margin, lam)
+    node = mode_node(cfg, mode, p) if mode != "normal" else None
     wpos = {"A": cfg.bearing_a.position, "B": cfg.bearing_b.position}
     at_working = (
         node is not None
@@ -74,11 +74,11 @@ def _unreachable(
     if mode == "normal":
         trials: tuple[RemedyTrial, ...] = ()
         bearings: tuple[str, ...] = ()
-        remedy = _remedy_text(cfg, mode, trials, bearings, cf)
+        remedy = remedy_text(cfg, mode, trials, bearings, cf)
     elif earlier is None:
-        trials = _trials(cfg, mode, start, p.speed if until is None else until)
+        trials = remedy_trials(cfg, mode, start, p.speed if until is None else until)
         bearings = tuple(t.change[-1] for t in trials if t.change[:5] == "aniso" and t.restores)
-        remedy = _remedy_text(cfg, mode, trials, bearings, cf)
+        remedy = remedy_text(cfg, mode, trials, bearings, cf)
     else:
         trials, bearings = (), earlier.remedy_bearings
         remedy = f"As at {earlier.speed_rad_s:.2f} rad/s: {earlier.remedy}"
@@ -87,7 +87,7 @@ def _unreachable(
         speed_rad_s=start,
         mode_rad_s=abs(lam.imag),
         node_position_m=node,
-        cause=_cause(cfg, mode, p, node, at_working, start, until),
+        cause=cause_text(cfg, mode, p, node, at_working, start, until),
         remedy=remedy,
         eq29_speed_rad_s=cf.eq29_speed_rad_s if cf is not None and applies else None,
         eq34_mode_rad_s=cf.eq34_mode_rad_s if cf is not None and applies else None,
@@ -129,23 +129,23 @@ def analyze(
     for mode in modes:
         if mode not in MODES:
             raise ValueError(f"unknown mode {mode!r}")
-    L, w0 = _scales(cfg)
-    speeds = _grid(0.0, cfg.speed_max, max(grid_points, 2))
-    spectrum: _Spectrum | None = None
-    obs_cache: dict[bytes, _Scan] = {}
+    L, w0 = state_scales(cfg)
+    speeds = scan_grid(0.0, cfg.speed_max, max(grid_points, 2))
+    spectrum: Spectrum | None = None
+    obs_cache: dict[bytes, Scan] = {}
     result: dict[str, ModeAnalysis] = {}
     for mode in modes:
         spec = MODES[mode]
-        reach = _problem(cfg, mode, "reach", L, w0)
-        obs = _problem(cfg, mode, "obs", L, w0)
+        reach = pbh_problem(cfg, mode, "reach", L, w0)
+        obs = pbh_problem(cfg, mode, "obs", L, w0)
         if spectrum is None:  # A(Omega) and its scaling are the same in every mode
-            spectrum = _Spectrum(reach.As0, reach.As1, speeds)
-        rscan = _search(reach, spectrum)
+            spectrum = Spectrum(reach.As0, reach.As1, speeds)
+        rscan = refine_minimum(reach, spectrum)
         key = obs.X.tobytes()
         if key not in obs_cache:  # C is the same in every mode (all four sensors)
-            obs_cache[key] = _search(obs, spectrum)
+            obs_cache[key] = refine_minimum(obs, spectrum)
         oscan = obs_cache[key]
-        cf = _closed_form(cfg, mode)
+        cf = closed_form_check(cfg, mode)
         entries: list[Unreachable] = []
         for k, drop in enumerate(rscan.drops()):
             # beyond MAX_TRIAL_ENTRIES, refer to the last entry with trials (the nearest below)
@@ -160,12 +160,12 @@ def analyze(
             dead_bearing=None if mode == "normal" else ("A" if spec.working == "B" else "B"),
             unreachable=unreachable,
             observable=not oscan.drops(),
-            min_reachability=_margin(rscan.minimum()),
-            min_observability=_margin(oscan.minimum()),
+            min_reachability=pbh_margin(rscan.minimum()),
+            min_observability=pbh_margin(oscan.minimum()),
             unobservable_speeds_rad_s=tuple(
-                d.speed if isinstance(d, _Point) else d.lo for d in oscan.drops()
+                d.speed if isinstance(d, ScanPoint) else d.lo for d in oscan.drops()
             ),
-            standstill=_standstill(cfg, mode, r0, o0),
+            standstill=standstill_conditions(cfg, mode, r0, o0),
             closed_form=cf,
         )
     return Analysis(

@@ -55,7 +55,7 @@ DIP_FACTOR = 2.0
 #: Most grid minima refined per scan (the lowest first); a smooth margin has a handful.
 MAX_CANDIDATES = 64
 
-#: Refined minima closer than this are one and the same point (the contract's 0.1 rad/s).
+#: Refined minima closer than this are one and the same point (the documented 0.1 rad/s).
 MERGE_RAD_S = 0.1
 
 
@@ -67,7 +67,7 @@ def _eigvals(A: Array) -> CArray:
 
 
 @dataclass(frozen=True)
-class _Problem:
+class PbhProblem:
     """A scaled PBH test: ``A_s(Omega) = As0 + Omega As1`` and the normalized B_s or C_s."""
 
     As0: Array
@@ -99,7 +99,7 @@ class _Problem:
         return float(sv[k]), complex(lam[k])
 
 
-class _Spectrum:
+class Spectrum:
     """Eigenvalues of the scaled ``A_s(Omega)`` on a speed grid, shared by every mode.
 
     The grid margins use the Gram matrices ``(A - l I)(A - l I)^H + X X^T`` (reachability) and
@@ -129,7 +129,7 @@ class _Spectrum:
             self._base[kind] = base + (np.abs(lk) ** 2) * np.eye(Ak.shape[-1])
         return self._base[kind]
 
-    def margins(self, prob: _Problem) -> Array:
+    def margins(self, prob: PbhProblem) -> Array:
         """Grid margin (minimum over the eigenvalues) at every speed."""
         X = prob.X
         extra = X @ X.T if prob.kind == "reach" else X.T @ X
@@ -140,7 +140,7 @@ class _Spectrum:
         return result
 
 
-def _scales(cfg: Config) -> tuple[float, float]:
+def state_scales(cfg: Config) -> tuple[float, float]:
     """Length scale L [m] and frequency scale w0 [rad/s] of the state scaling."""
     L = max(
         abs(cfg.bearing_a.position),
@@ -155,7 +155,7 @@ def _scales(cfg: Config) -> tuple[float, float]:
     return L, (w0 if w0 > 0.0 else 1.0)
 
 
-def _problem(cfg: Config, mode: str, kind: Kind, L: float, w0: float) -> _Problem:
+def pbh_problem(cfg: Config, mode: str, kind: Kind, L: float, w0: float) -> PbhProblem:
     plant = continuous_plant(cfg, mode)
     s = np.array([L, 1.0, L, 1.0, L / w0, 1.0 / w0, L / w0, 1.0 / w0])
     As0 = s[:, None] * plant.A0 / s[None, :] / w0
@@ -166,43 +166,43 @@ def _problem(cfg: Config, mode: str, kind: Kind, L: float, w0: float) -> _Proble
     else:
         X = plant.C / s[None, :]
         X = X / np.linalg.norm(X, axis=1, keepdims=True)
-    return _Problem(As0=As0, As1=As1, X=X, kind=kind, w0=w0)
+    return PbhProblem(As0=As0, As1=As1, X=X, kind=kind, w0=w0)
 
 
 @dataclass(frozen=True)
-class _Point:
+class ScanPoint:
     speed: float
     margin: float
     lam: complex  # unscaled [1/s]
 
 
-def _grid(lo: float, hi: float, n: int) -> Array:
+def scan_grid(lo: float, hi: float, n: int) -> Array:
     return np.linspace(lo, hi, n) if hi > lo else np.array([lo])
 
 
 @dataclass(frozen=True)
-class _Band:
+class Band:
     """A speed interval over which the exact margin stays below RANK_TOL."""
 
     lo: float
     hi: float
-    worst: _Point
+    worst: ScanPoint
 
 
 @dataclass(frozen=True)
-class _Scan:
+class Scan:
     """Refined isolated minima and bands of lost rank of one scan."""
 
-    points: tuple[_Point, ...]
-    bands: tuple[_Band, ...]
+    points: tuple[ScanPoint, ...]
+    bands: tuple[Band, ...]
 
-    def minimum(self) -> _Point:
+    def minimum(self) -> ScanPoint:
         return min([*self.points, *(b.worst for b in self.bands)], key=lambda p: p.margin)
 
-    def drops(self) -> list[_Point | _Band]:
+    def drops(self) -> list[ScanPoint | Band]:
         """Bands and isolated points below RANK_TOL (merged within MERGE_RAD_S), ascending."""
         low = sorted((p for p in self.points if p.margin < RANK_TOL), key=lambda p: p.speed)
-        merged: list[_Point] = []
+        merged: list[ScanPoint] = []
         for p in low:
             if any(b.lo - MERGE_RAD_S <= p.speed <= b.hi + MERGE_RAD_S for b in self.bands):
                 continue
@@ -211,16 +211,16 @@ class _Scan:
                     merged[-1] = p
             else:
                 merged.append(p)
-        out: list[_Point | _Band] = [*merged, *self.bands]
-        return sorted(out, key=lambda d: d.speed if isinstance(d, _Point) else d.lo)
+        out: list[ScanPoint | Band] = [*merged, *self.bands]
+        return sorted(out, key=lambda d: d.speed if isinstance(d, ScanPoint) else d.lo)
 
 
-def _point(prob: _Problem, speed: float) -> _Point:
+def _point(prob: PbhProblem, speed: float) -> ScanPoint:
     val, mu = prob.exact(speed)
-    return _Point(speed, val, mu * prob.w0)
+    return ScanPoint(speed, val, mu * prob.w0)
 
 
-def _refine(prob: _Problem, c: float, lo: float, hi: float, xatol: float) -> _Point:
+def _refine(prob: PbhProblem, c: float, lo: float, hi: float, xatol: float) -> ScanPoint:
     """Minimize the exact margin over [lo, hi] around the grid point c.
 
     The bounded Brent search stops at ``sqrt(eps) |t| + xatol / 3`` in its variable t, so it
@@ -266,7 +266,7 @@ def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return out
 
 
-def _edge(prob: _Problem, inside: float, outside: float) -> float:
+def _edge(prob: PbhProblem, inside: float, outside: float) -> float:
     """Bisect to 0.01 rad/s the edge of a band between an inside and an outside speed."""
     while abs(outside - inside) > 0.01:
         mid = 0.5 * (inside + outside)
@@ -277,33 +277,33 @@ def _edge(prob: _Problem, inside: float, outside: float) -> float:
     return inside
 
 
-def _search(prob: _Problem, spec: _Spectrum) -> _Scan:
+def refine_minimum(prob: PbhProblem, spec: Spectrum) -> Scan:
     """Bands of lost rank and refined local minima of the margin over the grid (ends incl.)."""
     speeds = spec.speeds
     m = spec.margins(prob)
     n = m.size
     if n == 1:
-        return _Scan((_point(prob, float(speeds[0])),), ())
+        return Scan((_point(prob, float(speeds[0])),), ())
     # exact margins where the grid margin is near its resolution: bands of lost rank
     low = np.zeros(n, dtype=bool)
     sus = np.nonzero(m < SUSPECT_LEVEL)[0]
     if sus.size:
         sv, _ = prob.exact_many(speeds[sus])
         low[sus] = np.min(sv, axis=1) < RANK_TOL
-    bands: list[_Band] = []
+    bands: list[Band] = []
     in_band = np.zeros(n, dtype=bool)
     for i, j in _runs(low):
         in_band[max(i - 1, 0) : j + 2] = True
         lo = float(speeds[i]) if i == 0 else _edge(prob, float(speeds[i]), float(speeds[i - 1]))
         hi = float(speeds[j]) if j == n - 1 else _edge(prob, float(speeds[j]), float(speeds[j + 1]))
         k = i + int(np.argmin(m[i : j + 1]))
-        bands.append(_Band(lo, hi, _point(prob, float(speeds[k]))))
+        bands.append(Band(lo, hi, _point(prob, float(speeds[k]))))
     left = np.concatenate([[np.inf], m[:-1]])
     right = np.concatenate([m[1:], [np.inf]])
     idx = np.nonzero((m <= left) & (m <= right) & ~in_band)[0]
     idx = idx[np.argsort(m[idx])][:MAX_CANDIDATES]
     lowest = int(idx[0]) if idx.size else -1
-    points: list[_Point] = []
+    points: list[ScanPoint] = []
     for i in sorted(int(j) for j in idx):
         c = float(speeds[i])
         lo = float(speeds[max(i - 1, 0)])
@@ -325,8 +325,8 @@ def _search(prob: _Problem, spec: _Spectrum) -> _Scan:
         points.append(_refine(prob, c, lo, hi, xatol))
     if not points and not bands:  # a flat margin: the whole grid is one plateau
         points.append(_point(prob, float(speeds[int(np.argmin(m))])))
-    return _Scan(tuple(points), tuple(bands))
+    return Scan(tuple(points), tuple(bands))
 
 
-def _margin(p: _Point) -> Margin:
+def pbh_margin(p: ScanPoint) -> Margin:
     return Margin(value=p.margin, speed_rad_s=p.speed, eigenvalue=p.lam)

@@ -1,11 +1,11 @@
 """The paper's closed forms and the physics of one unreachable point.
 
-* eq. (20) at standstill (:func:`_standstill`) and the closed forms of eqs. (29) and (34)
-  (:func:`_closed_form`);
-* the node of the unreachable mode's shape (eq. 35, :func:`_node`);
+* eq. (20) at standstill (:func:`standstill_conditions`) and the closed forms of eqs. (29) and (34)
+  (:func:`closed_form_check`);
+* the node of the unreachable mode's shape (eq. 35, :func:`mode_node`);
 * the remedy trials (anisotropy of either bearing, the COG between the bearings), re-scanned
-  with the PBH margin (:func:`_trials`), and the cause and remedy in words (:func:`_cause`,
-  :func:`_remedy_text`).
+  with the PBH margin (:func:`remedy_trials`), and the cause and remedy in words
+  (:func:`cause_text`, :func:`remedy_text`).
 """
 
 from __future__ import annotations
@@ -17,13 +17,13 @@ import numpy as np
 
 from amb_codegen.analysis.pbh import (
     MERGE_RAD_S,
-    _grid,
-    _margin,
-    _Point,
-    _problem,
-    _scales,
-    _search,
-    _Spectrum,
+    ScanPoint,
+    Spectrum,
+    pbh_margin,
+    pbh_problem,
+    refine_minimum,
+    scan_grid,
+    state_scales,
 )
 from amb_codegen.analysis.results import RANK_TOL, ClosedForm, RemedyTrial, StandstillConditions
 from amb_codegen.config import Config
@@ -66,7 +66,9 @@ def _close(x: float, y: float, rtol: float) -> bool:
     return abs(x - y) <= rtol * max(abs(x), abs(y))
 
 
-def _standstill(cfg: Config, mode: str, reach0: float, obs0: float) -> StandstillConditions:
+def standstill_conditions(
+    cfg: Config, mode: str, reach0: float, obs0: float
+) -> StandstillConditions:
     a, b = cfg.bearing_a.position, cfg.bearing_b.position
     ab = _close(a, b, EQ20_RTOL)
     cd = _close(cfg.sensor_a, cfg.sensor_b, EQ20_RTOL)
@@ -94,7 +96,7 @@ def _standstill(cfg: Config, mode: str, reach0: float, obs0: float) -> Standstil
     )
 
 
-def _closed_form(cfg: Config, mode: str) -> ClosedForm | None:
+def closed_form_check(cfg: Config, mode: str) -> ClosedForm | None:
     if mode == "normal":
         return None
     w, d, kd, dead = _positions(cfg, mode)
@@ -120,7 +122,7 @@ def _closed_form(cfg: Config, mode: str) -> ClosedForm | None:
 # ---------------------------------------------------------------------------------------------
 # Cause and remedy of one unreachable point
 # ---------------------------------------------------------------------------------------------
-def _node(cfg: Config, mode: str, p: _Point) -> float | None:
+def mode_node(cfg: Config, mode: str, p: ScanPoint) -> float | None:
     """Node of the x-z shape of the right eigenvector at ``p.lam`` (None if not a real node)."""
     plant = continuous_plant(cfg, mode)
     lam, V = np.linalg.eig(plant.A(p.speed))
@@ -173,18 +175,18 @@ def _cog_between(cfg: Config) -> tuple[Config, float]:
     )
 
 
-def _window_min(cfg: Config, mode: str, lo: float, hi: float, n: int) -> _Point:
-    L, w0 = _scales(cfg)
-    prob = _problem(cfg, mode, "reach", L, w0)
-    spec = _Spectrum(prob.As0, prob.As1, _grid(lo, hi, n))
-    return _search(prob, spec).minimum()
+def _window_min(cfg: Config, mode: str, lo: float, hi: float, n: int) -> ScanPoint:
+    L, w0 = state_scales(cfg)
+    prob = pbh_problem(cfg, mode, "reach", L, w0)
+    spec = Spectrum(prob.As0, prob.As1, scan_grid(lo, hi, n))
+    return refine_minimum(prob, spec).minimum()
 
 
 def _fmt_kx(kx: tuple[float, float]) -> str:
     return f"[{kx[0]:.0f}, {kx[1]:.0f}] N/m"
 
 
-def _trials(cfg: Config, mode: str, start: float, end: float) -> tuple[RemedyTrial, ...]:
+def remedy_trials(cfg: Config, mode: str, start: float, end: float) -> tuple[RemedyTrial, ...]:
     half = REMEDY_WINDOW * cfg.speed_max
     lo, hi = max(0.0, start - half), min(cfg.speed_max, end + half)
     out: list[RemedyTrial] = []
@@ -196,7 +198,7 @@ def _trials(cfg: Config, mode: str, start: float, end: float) -> tuple[RemedyTri
             f"kx_{which} = {_fmt_kx(kx)} ({axis} raised by {step:.0f} N/m, "
             f"{100 * ANISOTROPY_STEP:.0f} %), smallest margin within {lo:.1f} ... {hi:.1f} rad/s"
         )
-        out.append(RemedyTrial(f"anisotropy_{which}", desc, _margin(p), p.margin >= RANK_TOL))
+        out.append(RemedyTrial(f"anisotropy_{which}", desc, pbh_margin(p), p.margin >= RANK_TOL))
     c3, shift = _cog_between(cfg)
     p = _window_min(c3, mode, 0.0, cfg.speed_max, COG_GRID_POINTS)
     desc = (
@@ -204,7 +206,7 @@ def _trials(cfg: Config, mode: str, start: float, end: float) -> tuple[RemedyTri
         f"a = {1e3 * c3.bearing_a.position:.2f} mm, b = {1e3 * c3.bearing_b.position:.2f} mm, "
         f"inertia kept), smallest margin over 0 ... {cfg.speed_max:.1f} rad/s"
     )
-    out.append(RemedyTrial("cog_between", desc, _margin(p), p.margin >= RANK_TOL))
+    out.append(RemedyTrial("cog_between", desc, pbh_margin(p), p.margin >= RANK_TOL))
     return tuple(out)
 
 
@@ -216,10 +218,10 @@ def _describe(lam: complex) -> str:
     return f"real mode (lambda = {lam.real:+.1f} 1/s)"
 
 
-def _cause(
+def cause_text(
     cfg: Config,
     mode: str,
-    p: _Point,
+    p: ScanPoint,
     node: float | None,
     at_working: bool,
     start: float,
@@ -267,7 +269,7 @@ def _cause(
     )
 
 
-def _remedy_text(
+def remedy_text(
     cfg: Config,
     mode: str,
     trials: tuple[RemedyTrial, ...],

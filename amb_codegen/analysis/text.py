@@ -24,7 +24,7 @@ def _margin_json(m: Margin) -> dict[str, Any]:
 
 
 def to_json(an: Analysis) -> dict[str, Any]:
-    """The ``analyze --json`` document (CONTRACT section 2), with extra keys.
+    """The ``analyze --json`` document (README, ``analyze``), with extra keys.
 
     Parameters
     ----------

@@ -95,7 +95,7 @@ class BoardConfig:
     """The F28335 board around the controller, for the firmware shell (``amb_board.h``).
 
     ADC channel ``k`` of positions (ADCINA0..3) and currents (ADCINB0..3) reads
-    ``value = (code - zero[k]) * gain[k]`` for a 12-bit code; the order is the contract's
+    ``value = (code - zero[k]) * gain[k]`` for a 12-bit code; the order is the C interface's
     (``x_seA, x_seB, y_seA, y_seB`` and ``i_xA, i_xB, i_yA, i_yB``). The current references go
     out as PWM duty: 50 % is 0 A, 0 % and 100 % are -/+ ``reference_full_scale``.
     """

@@ -37,7 +37,7 @@ TEMPLATES: tuple[tuple[str, str, str], ...] = (
     ("amb_board.h.j2", "amb_board.h", "board calibration of the firmware shell (ADC, PWM, SCI)"),
 )
 
-#: The controller's portable sources (CONTRACT section 3: ``sources`` of manifest.json).
+#: The controller's portable sources (``sources`` of manifest.json: C99, no other files).
 SOURCES: tuple[str, ...] = tuple(sorted(out for _, out, _ in TEMPLATES if out.endswith(".c")))
 
 SENSORS = interface.SENSORS
@@ -336,7 +336,7 @@ def _field_json(f: interface.Field) -> dict[str, Any]:
 
 
 def manifest(cfg: Config, qz: Quantized) -> dict[str, Any]:
-    """``manifest.json`` (CONTRACT section 3) plus the build's formats and sizes."""
+    """``manifest.json`` (the C interface, README "C API") plus the build's formats and sizes."""
     lim = qz.limits
     return {
         "api_version": interface.API_VERSION,

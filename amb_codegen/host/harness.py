@@ -1,4 +1,4 @@
-"""ctypes harness of the generated controller library (CONTRACT section 3).
+"""ctypes harness of the generated controller library (the C API of the README).
 
 :meth:`CController.load` builds the ``amb_input_t`` / ``amb_output_t`` structures from
 ``manifest.json`` (field order, C type, count), declares ``amb_init`` / ``amb_step`` with explicit
@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 from amb_codegen.quantize.arith import round_half_up
 
-#: Mode codes of the C (CONTRACT section 3); ``NOT_RUNNING`` marks a period in which a harness
+#: Mode codes of the C; ``NOT_RUNNING`` marks a period in which a harness
 #: switched the controller off (it was not stepped).
 MODE_CODES: dict[str, int] = {"NORMAL": 0, "FAULT_A": 1, "FAULT_B": 2, "OFF": 3}
 NOT_RUNNING = -1
@@ -60,7 +60,7 @@ class Controller(Protocol):
 
 @dataclass(frozen=True)
 class FieldSpec:
-    """One structure field as ``manifest.json`` describes it (CONTRACT section 3)."""
+    """One structure field as ``manifest.json`` describes it."""
 
     name: str
     ctype: str
@@ -183,7 +183,7 @@ class CController:
     def step(
         self, pos: Sequence[float], cur: Sequence[float], omega: float, amp_fault: int
     ) -> StepOutput:
-        """One period with the CONTRACT's fields in physical units (see :class:`Controller`).
+        """One period with the C interface's fields in physical units (see :class:`Controller`).
 
         Inputs are converted with :meth:`FieldSpec.to_raw`, outputs with
         :meth:`FieldSpec.to_phys` (this is the closed-loop simulation's inner loop).

@@ -17,7 +17,7 @@ from typing import Any
 
 from amb_codegen.errors import AmbError
 
-#: The strict warning set every generated file must pass (the issue's compile test).
+#: The strict warning set every generated file must pass (the strict compile test).
 STRICT: tuple[str, ...] = (
     "-std=c99",
     "-pedantic",

@@ -7,13 +7,14 @@ Three parts, used by the C-level tests and by the design report:
   the radial displacement at the bearings and sensors (touchdown).
 * :class:`~amb_codegen.host.harness.CController`: the generated C
   loaded with ctypes; structures, argument types and unit conversions come from
-  ``manifest.json`` (CONTRACT section 3).
+  ``manifest.json``.
 * :class:`~tests.floatref.ReferenceController` (module :mod:`tests.floatref`): the
   same control law in floating point, with the design's gains.
 
 All three are re-exported here.
 
-:func:`run` closes the loop for a :class:`Scenario` with the host timing of CONTRACT section 3:
+:func:`run` closes the loop for a :class:`Scenario` with the host timing of the C
+interface (README, "C API"):
 at period ``k`` the controller gets the positions sampled at ``k Ts`` and the coil currents of
 period ``k - 1``; its references drive the coils for the rest of period ``k`` (``delay = 0``), or
 from period ``k + 1`` on (``delay = 1``, the F28335's computation delay). A dead actuator's coils

@@ -19,9 +19,9 @@ from amb_codegen.interface import MODE_CODES as MODES
 from amb_codegen.law.description import CLAMP, state_vars
 from amb_codegen.quantize import ModeTable, Quantized
 
-#: CPU cycles per period at 150 MHz and 10 kHz (C28X.md).
+#: CPU cycles per period at 150 MHz and 10 kHz (TMS320F28335 data manual, SPRS439).
 CYCLES_PER_PERIOD_10KHZ = 15_000
-#: The issue's performance target for the worst mode.
+#: The cycle budget of the worst mode (10 % of the period).
 CYCLE_TARGET = 1500
 
 

@@ -58,7 +58,7 @@ class BoardConsts:
     speed_timeout: int
 
 
-#: SYSCLKOUT of the F28335: 30 MHz crystal, PLLCR = 10, DIVSEL = /2 (C28X.md; SPRUFB0).
+#: SYSCLKOUT of the F28335: 30 MHz crystal, PLLCR = 10, DIVSEL = /2 (SPRUFB0, system control).
 SYSCLK_HZ = 150_000_000
 #: LSPCLK with LOSPCP = 2 (SYSCLKOUT / 4), the clock of SCI-B.
 LSPCLK_HZ = SYSCLK_HZ // 4
