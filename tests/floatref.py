@@ -34,7 +34,7 @@ from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.host.harness import StepOutput
 from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
 from amb_codegen.law.scheduler import Scheduler
-from amb_codegen.quantize import transfer_shift
+from amb_codegen.quantize.arith import transfer_shift
 
 Array = NDArray[np.float64]
 

@@ -164,7 +164,7 @@ class Shell:
     """The host library of the shell (no main.c) with the stubs and the controller."""
 
     lib: Any
-    board: quantize.BoardConsts
+    board: quantize.board.BoardConsts
     quantized: quantize.Quantized
 
     def inputs(self, pos: Sequence[int], cur: Sequence[int], amp: int = 0, omega: int = 0) -> Input:
@@ -254,7 +254,7 @@ reference_pwm_frequency = 75e3
 def odd_shell(default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory) -> Shell:
     """The default design with :data:`ODD_BOARD` ([board] does not change the design)."""
     cfg = helpers.from_text(config.default_text().split("\n[board]")[0] + ODD_BOARD)
-    q = dataclasses.replace(default_build.quantized, board=quantize.board(cfg))
+    q = dataclasses.replace(default_build.quantized, board=quantize.board.board(cfg))
     return build_shell(render.render(cfg, q), q, tmp_path_factory.mktemp("odd"))
 
 
@@ -262,7 +262,7 @@ def odd_shell(default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFact
 def test_adc_conversion_equals_the_model(shell: Shell, odd_shell: Shell, which: str) -> None:
     s = shell if which == "default" else odd_shell
     rng = np.random.default_rng(SEED)
-    codes = np.arange(quantize.ADC_CODES)
+    codes = np.arange(quantize.board.ADC_CODES)
     for _ in range(4):  # every code on every channel, the channels with different codes
         perm = [rng.permutation(codes) for _ in range(8)]
         for n in range(codes.size):
@@ -294,7 +294,7 @@ def test_reference_conversion_equals_the_model(shell: Shell, odd_shell: Shell, w
     values += [int(v) for v in rng.integers(-lim, lim + 1, size=4000)]
     for k in range(0, len(values) - 3, 4):
         i_ref = values[k : k + 4]
-        assert s.refs(i_ref) == quantize.board_refs(s.board, tuple(i_ref))
+        assert s.refs(i_ref) == quantize.board.board_refs(s.board, tuple(i_ref))
     tbprd = s.board.ref_tbprd
     assert s.refs([0, fs, -fs, 2**31 - 1]) == (tbprd // 2, tbprd, 0, tbprd)
 
@@ -403,7 +403,7 @@ def test_isr_runs_the_controller_like_the_model(shell: Shell) -> None:
                     round(i * 1e-6 / b.current_gain[j] + b.current_zero[j])
                     + int(rng.integers(-2, 3)),
                     0,
-                    quantize.ADC_CODES - 1,
+                    quantize.board.ADC_CODES - 1,
                 )
             )
             for j, i in enumerate(i_ref)
@@ -422,7 +422,7 @@ def test_isr_runs_the_controller_like_the_model(shell: Shell) -> None:
         )
         refs = U16x4()
         s.lib.probe_get_refs(refs)
-        assert tuple(refs) == quantize.board_refs(s.board, exp.i_ref), f"period {k}"
+        assert tuple(refs) == quantize.board.board_refs(s.board, exp.i_ref), f"period {k}"
         assert (s.lib.probe_wdkey(), s.lib.probe_pieack(), s.lib.probe_rst_seq1()) == (
             0xAA,
             1,

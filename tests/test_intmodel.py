@@ -189,7 +189,7 @@ def test_range_flags_and_extreme_inputs(
     setup: tuple[config.Config, design.Design, quantize.Quantized],
 ) -> None:
     _, _, q = setup
-    lo, hi = quantize.INT32_MIN, quantize.INT32_MAX
+    lo, hi = quantize.arith.INT32_MIN, quantize.arith.INT32_MAX
     ctl = IntController(q)
     o = ctl.step([lo, hi, lo, hi], [hi, lo, hi, lo], lo, 0xFFFF)
     assert o.flags & F["SENSOR_RANGE"] and o.flags & F["CURRENT_RANGE"]

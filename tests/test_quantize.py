@@ -27,36 +27,40 @@ SEED = 20240101
 
 
 def test_integer_primitives_hand_values() -> None:
-    assert quantize.asr(-1, 1) == -1  # floor, not truncation toward zero
-    assert quantize.asr(-5, 1) == -3
-    assert quantize.rshr(5, 1) == 3  # 2.5 -> 3
-    assert quantize.rshr(-5, 1) == -2  # -2.5 -> -2: halves up
-    assert quantize.rshr(-7, 2) == -2  # -1.75
-    assert quantize.rshr(123, 0) == 123
-    assert quantize.sat(7, 5) == 5 and quantize.sat(-7, 5) == -5 and quantize.sat(3, 5) == 3
-    assert quantize.round_half_up(0.5) == 1
-    assert quantize.round_half_up(-0.5) == 0
-    assert quantize.round_half_up(2.4999) == 2
-    assert quantize.round_half_up(-2.5001) == -3
+    assert quantize.arith.asr(-1, 1) == -1  # floor, not truncation toward zero
+    assert quantize.arith.asr(-5, 1) == -3
+    assert quantize.arith.rshr(5, 1) == 3  # 2.5 -> 3
+    assert quantize.arith.rshr(-5, 1) == -2  # -2.5 -> -2: halves up
+    assert quantize.arith.rshr(-7, 2) == -2  # -1.75
+    assert quantize.arith.rshr(123, 0) == 123
+    assert (
+        quantize.arith.sat(7, 5) == 5
+        and quantize.arith.sat(-7, 5) == -5
+        and quantize.arith.sat(3, 5) == 3
+    )
+    assert quantize.arith.round_half_up(0.5) == 1
+    assert quantize.arith.round_half_up(-0.5) == 0
+    assert quantize.arith.round_half_up(2.4999) == 2
+    assert quantize.arith.round_half_up(-2.5001) == -3
 
 
 def test_raw_limit_never_wider_than_declared() -> None:
-    assert quantize.raw_limit(500e-6, 10**9) == 500_000
-    assert quantize.raw_limit(1047.2, 1000) == 1_047_200
+    assert quantize.arith.raw_limit(500e-6, 10**9) == 500_000
+    assert quantize.arith.raw_limit(1047.2, 1000) == 1_047_200
     # 0.3 is 0.29999999999999998890 in binary: 2.9999... counts floor to 2, never 3
-    assert quantize.raw_limit(0.3, 10) == 2
+    assert quantize.arith.raw_limit(0.3, 10) == 2
 
 
 def test_frac_bits_from_entry_range() -> None:
     ones = np.ones((1, 1, 4))
-    assert quantize.frac_bits(ones, 1) == 30  # 2^30 <= INT32_MAX < 2^31
-    assert quantize.frac_bits(1.5 * ones, 1) == 30  # 1.5 * 2^30 = 1.61e9 fits
-    assert quantize.frac_bits(2.0 * ones, 1) == 29  # 2^31 does not fit int32
+    assert quantize.gains.frac_bits(ones, 1) == 30  # 2^30 <= INT32_MAX < 2^31
+    assert quantize.gains.frac_bits(1.5 * ones, 1) == 30  # 1.5 * 2^30 = 1.61e9 fits
+    assert quantize.gains.frac_bits(2.0 * ones, 1) == 29  # 2^31 does not fit int32
 
 
 def test_frac_bits_from_accumulator_bound() -> None:
     # four entries of 1.0 against inputs up to 2^30: 4 * 2^q * 2^30 <= 2^60 -> q <= 28
-    assert quantize.frac_bits(np.ones((1, 1, 4)), 2**30) == 28
+    assert quantize.gains.frac_bits(np.ones((1, 1, 4)), 2**30) == 28
 
 
 @pytest.fixture(scope="module")
@@ -75,8 +79,8 @@ def test_limits_of_the_default(
     assert (lim.pos_max, lim.cur_max, lim.omega_max) == (500_000, 8_000_000, 1_047_200)
     assert (lim.iref_max, lim.threshold, lim.periods, lim.divider) == (4_000_000, 1_000_000, 20, 10)
     # the integrator format uses the most fraction bits with which 2 A still fits int32
-    assert lim.s_max == 2_000_000 << lim.frac_bits <= quantize.INT32_MAX
-    assert 2_000_000 << (lim.frac_bits + 1) > quantize.INT32_MAX
+    assert lim.s_max == 2_000_000 << lim.frac_bits <= quantize.arith.INT32_MAX
+    assert 2_000_000 << (lim.frac_bits + 1) > quantize.arith.INT32_MAX
 
 
 def test_entries_within_half_lsb_of_the_design(
@@ -93,11 +97,11 @@ def test_entries_within_half_lsb_of_the_design(
             t.i: (sets[:, 8 * r :], ms.I.reshape(len(t.sets), -1)),
         }
         for fmt, (ints, designed) in blocks.items():
-            assert np.abs(ints).max() <= quantize.INT32_MAX
+            assert np.abs(ints).max() <= quantize.arith.INT32_MAX
             err_lsb = np.abs(ints - designed / fmt.lsb)
             assert err_lsb.max() <= HALF_LSB, fmt.name
             # the format is the finest possible: one more bit would overflow an entry
-            assert np.abs(designed / fmt.lsb).max() * 2 > quantize.INT32_MAX, fmt.name
+            assert np.abs(designed / fmt.lsb).max() * 2 > quantize.arith.INT32_MAX, fmt.name
             assert fmt.rel_error <= REL_GAIN_ERROR_MAX
             assert fmt.shift == fmt.frac_bits - q.limits.frac_bits >= 0
 
@@ -114,11 +118,11 @@ def test_bounds_hold_recomputed_from_the_tables(
                 p = s[4 * r : 4 * r + 4]
                 d = s[t.off_d + 4 * r : t.off_d + 4 * r + 4]
                 i = s[t.off_i + t.n_int * r : t.off_i + t.n_int * (r + 1)]
-                assert sum(map(abs, p)) * lim.pos_max <= quantize.ACC_TERM_MAX
-                assert sum(map(abs, d)) * 2 * lim.pos_max <= quantize.ACC_TERM_MAX
-                assert sum(map(abs, i)) * lim.pos_max <= quantize.ACC_TERM_MAX
+                assert sum(map(abs, p)) * lim.pos_max <= quantize.arith.ACC_TERM_MAX
+                assert sum(map(abs, d)) * 2 * lim.pos_max <= quantize.arith.ACC_TERM_MAX
+                assert sum(map(abs, i)) * lim.pos_max <= quantize.arith.ACC_TERM_MAX
     # three terms of the law's int64 sum plus their rounding stay below 2^62 < 2^63
-    assert 3 * quantize.ACC_TERM_MAX + lim.s_max < quantize.ACC_SUM_MAX < 2**63
+    assert 3 * quantize.arith.ACC_TERM_MAX + lim.s_max < quantize.arith.ACC_SUM_MAX < 2**63
 
 
 def test_quantized_gains_pass_verification(default_build: pipeline.Run) -> None:
@@ -171,7 +175,7 @@ def test_nearest_thresholds_equal_scheduler_hold(
     }
     speeds = {w for w in speeds if 0 <= w <= q.limits.omega_max}
     for w in sorted(speeds):
-        phys = quantize.omega_phys(w)
+        phys = quantize.thresholds.omega_phys(w)
         assert intmodel.select_index(tables, 0, w, True) == sc.nearest(phys), w
         near = sc.nearest(phys)
         held = range(max(near - 2, 0), min(near + 3, tables.points))  # in and out of band
@@ -188,9 +192,9 @@ def test_interpolation_position_equals_scheduler_weights() -> None:
     rng = random.Random(SEED)
     for w in [0, q.limits.omega_max, *(rng.randint(0, q.limits.omega_max) for _ in range(3000))]:
         j, t = intmodel.grid_position(q.sched, w)
-        jf, tf = sc.weights(quantize.omega_phys(w))
-        assert 0 <= j <= q.sched.points - 2 and 0 <= t <= 1 << quantize.T_BITS
-        assert abs((j + t / 2**quantize.T_BITS) - (jf + tf)) <= POSITION_TOL, w
+        jf, tf = sc.weights(quantize.thresholds.omega_phys(w))
+        assert 0 <= j <= q.sched.points - 2 and 0 <= t <= 1 << quantize.arith.T_BITS
+        assert abs((j + t / 2**quantize.arith.T_BITS) - (jf + tf)) <= POSITION_TOL, w
 
 
 def test_dequantize_reads_the_tables_back(
@@ -210,7 +214,7 @@ def test_dequantize_reads_the_tables_back(
 
 
 def test_board_constants_of_the_default() -> None:
-    bc = quantize.board(config.load(None))
+    bc = quantize.board.board(config.load(None))
     assert bc.adc_tbprd == 14999  # 15 000 clocks of 150 MHz = 100 us (C28X.md)
     assert bc.ref_tbprd == 1500 and bc.ref_frequency == 50e3
     assert bc.speed_brr == 40 and abs(bc.speed_baud / 115200 - 1) < 0.01
@@ -218,7 +222,12 @@ def test_board_constants_of_the_default() -> None:
     # code 2048 is 0 m / 0 A, the ends are -/+ the ranges of the signal chains
     assert [bc.pos.apply(0, c) for c in (0, 2048, 4095)] == [-500_000, 0, 499_756]
     assert [bc.cur.apply(0, c) for c in (0, 2048, 4095)] == [-8_000_000, 0, 7_996_094]
-    assert quantize.board_refs(bc, (0, 4_000_000, -4_000_000, 10**9)) == (750, 1350, 150, 1500)
+    assert quantize.board.board_refs(bc, (0, 4_000_000, -4_000_000, 10**9)) == (
+        750,
+        1350,
+        150,
+        1500,
+    )
 
 
 def test_affine_is_round_of_the_line() -> None:
@@ -227,7 +236,7 @@ def test_affine_is_round_of_the_line() -> None:
     for _ in range(200):
         slope = rng.uniform(-1e5, 1e5)
         icpt = rng.uniform(-1e8, 1e8)
-        a = quantize.affine((slope,), (icpt,), 4095)
+        a = quantize.board.affine((slope,), (icpt,), 4095)
         for x in (0, 1, 2048, 4095):
             exact = x * slope + icpt
             err = a.apply(0, x) - exact
@@ -256,15 +265,15 @@ def test_board_rates_the_clocks_cannot_make(old: str, new: str, key: str) -> Non
     baud = int(new.split(" = ")[1]) if key == "board.speed_baud" else default.board.speed_baud
     cfg = replace(default, Ts=Ts, board=replace(default.board, speed_baud=baud))
     with pytest.raises(ConfigError) as info:
-        quantize.board(cfg)
+        quantize.board.board(cfg)
     assert info.value.key == key
 
 
 def test_speed_timeout_must_fit_the_period_counter() -> None:
     text = config.default_text().replace("Ts = 100e-6", "Ts = 50e-6")
-    assert quantize.board(helpers.from_text(text)).speed_timeout == 2000
+    assert quantize.board.board(helpers.from_text(text)).speed_timeout == 2000
     slow = helpers.from_text(text)
     slow = replace(slow, board=replace(slow.board, speed_timeout=5.0))  # 100 000 periods
     with pytest.raises(ConfigError) as info:
-        quantize.board(slow)
+        quantize.board.board(slow)
     assert info.value.key == "board.speed_timeout"

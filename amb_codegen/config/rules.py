@@ -20,6 +20,7 @@ from amb_codegen import quantize
 from amb_codegen.config.sections import Config
 from amb_codegen.errors import ConfigError
 from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S
+from amb_codegen.quantize import arith, board, gains
 
 #: Relative slack of :func:`_within_adc`: a range written in decimal for the ADC's exact span
 #: (e.g. 614.4e-6 m for 2048 x 3e-7 m) may differ from the float product by rounding.
@@ -86,7 +87,7 @@ def _within_adc(key: str, adc: str) -> Callable[[Config], None]:
             if adc == "position"
             else (b.current_gain, b.current_zero)
         )
-        span = quantize.adc_span(gain, zero)
+        span = board.adc_span(gain, zero)
         value = getattr(cfg.limits, key)
         if value > span * (1.0 + ADC_SPAN_SLACK):
             raise ConfigError(
@@ -103,7 +104,7 @@ def _ranges(*keys: str) -> Callable[[Config], None]:
     """The quantizer's range bounds of ``keys`` (all of them if none is given)."""
 
     def check(cfg: Config) -> None:
-        for b in quantize.range_bounds(quantize.declared_limits(cfg)):
+        for b in gains.range_bounds(gains.declared_limits(cfg)):
             if not b.ok and (not keys or b.key in keys):
                 raise ConfigError(
                     cfg.source,
@@ -138,7 +139,7 @@ def _memory(cfg: Config) -> None:
         )
 
 
-_CLOCK_MHZ = quantize.SYSCLK_HZ / 1e6
+_CLOCK_MHZ = board.SYSCLK_HZ / 1e6
 
 #: Every rule, in the order they are checked.
 RULES: tuple[Rule, ...] = (
@@ -155,25 +156,24 @@ RULES: tuple[Rule, ...] = (
     Rule("board.reference_full_scale", ">= limits.current_max", _full_scale),
     Rule(
         "sampling.Ts",
-        f"a whole number of {_CLOCK_MHZ:g} MHz clocks, 2 ... {quantize.TBPRD_MAX + 1} of them "
+        f"a whole number of {_CLOCK_MHZ:g} MHz clocks, 2 ... {board.TBPRD_MAX + 1} of them "
         "with one ePWM period starting the ADC",
-        lambda cfg: _call(quantize.sample_clocks, cfg.Ts, cfg.source),
+        lambda cfg: _call(board.sample_clocks, cfg.Ts, cfg.source),
     ),
     Rule(
         "board.reference_pwm_frequency",
-        f"TBPRD = {_CLOCK_MHZ:g} MHz / (2 f) in {quantize.REF_TBPRD_MIN} ... {quantize.TBPRD_MAX}",
-        lambda cfg: _call(quantize.reference_tbprd, cfg.board.reference_pwm_frequency, cfg.source),
+        f"TBPRD = {_CLOCK_MHZ:g} MHz / (2 f) in {board.REF_TBPRD_MIN} ... {board.TBPRD_MAX}",
+        lambda cfg: _call(board.reference_tbprd, cfg.board.reference_pwm_frequency, cfg.source),
     ),
     Rule(
         "board.speed_baud",
-        f"made from LSPCLK {quantize.LSPCLK_HZ / 1e6:g} MHz within "
-        f"{quantize.BAUD_ERROR_MAX * 100:g} %",
-        lambda cfg: _call(quantize.speed_brr, cfg.board.speed_baud, cfg.source),
+        f"made from LSPCLK {board.LSPCLK_HZ / 1e6:g} MHz within {board.BAUD_ERROR_MAX * 100:g} %",
+        lambda cfg: _call(board.speed_brr, cfg.board.speed_baud, cfg.source),
     ),
     Rule(
         "board.speed_timeout",
-        f"at most {quantize.UINT16_MAX - 1} periods",
-        lambda cfg: _call(quantize.timeout_periods, cfg.board.speed_timeout, cfg.Ts, cfg.source),
+        f"at most {arith.UINT16_MAX - 1} periods",
+        lambda cfg: _call(board.timeout_periods, cfg.board.speed_timeout, cfg.Ts, cfg.source),
     ),
     Rule(
         "limits.sensor_range",
@@ -187,18 +187,17 @@ RULES: tuple[Rule, ...] = (
     ),
     Rule(
         "limits.integrator_max",
-        f"1 uA ... {quantize.INT32_MAX / CUR_PER_A:g} A, an int32 in uA",
-        lambda cfg: _call(quantize.integrator_format, cfg.limits.integrator_max, cfg.source),
+        f"1 uA ... {arith.INT32_MAX / CUR_PER_A:g} A, an int32 in uA",
+        lambda cfg: _call(gains.integrator_format, cfg.limits.integrator_max, cfg.source),
     ),
     Rule(
         "limits.current_max",
-        f"current_sensor_range + current_max <= {quantize.INT32_MAX / CUR_PER_A:g} A, "
-        "an int32 in uA",
+        f"current_sensor_range + current_max <= {arith.INT32_MAX / CUR_PER_A:g} A, an int32 in uA",
         _ranges("limits.current_max"),
     ),
     Rule(
         "speed.max",
-        f"<= {quantize.INT32_MAX // OMEGA_PER_RAD_S}, an int32 in mrad/s",
+        f"<= {arith.INT32_MAX // OMEGA_PER_RAD_S}, an int32 in mrad/s",
         _ranges("speed.max"),
     ),
     # the other range bounds follow from the rules above; checked all the same

@@ -20,7 +20,8 @@ from amb_codegen import __version__, interface
 from amb_codegen.config import Config
 from amb_codegen.emit.shell import FIRMWARE, board_context, firmware_dir
 from amb_codegen.law.description import Term, state_vars
-from amb_codegen.quantize import T_BITS, ModeTable, Quantized, describe_raw
+from amb_codegen.quantize import ModeTable, Quantized
+from amb_codegen.quantize.arith import T_BITS, describe_raw
 
 #: (template, output file, one-line purpose), in the order they are rendered.
 TEMPLATES: tuple[tuple[str, str, str], ...] = (

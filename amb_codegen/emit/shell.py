@@ -15,7 +15,7 @@ from typing import Any
 
 from amb_codegen import interface
 from amb_codegen.config import Config
-from amb_codegen.quantize import Affine, BoardConsts
+from amb_codegen.quantize.board import Affine, BoardConsts
 
 #: The hand-written F28335 firmware shell (``firmware/``), copied beside the generated files
 #: so that the output folder is a complete firmware source tree (not in ``sources``: it needs

@@ -17,17 +17,9 @@ from dataclasses import dataclass
 
 from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
 from amb_codegen.law.description import RowEval, Term, state_vars
-from amb_codegen.quantize import (
-    INT32_MAX,
-    INT32_MIN,
-    T_BITS,
-    ModeTable,
-    Quantized,
-    SchedTables,
-    asr,
-    rshr,
-    sat,
-)
+from amb_codegen.quantize import ModeTable, Quantized
+from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat
+from amb_codegen.quantize.thresholds import SchedTables
 
 _F = FLAG_MASK
 _OFF = OFF
