@@ -1,7 +1,7 @@
 """Benchmark of the design half of the pipeline (prints figures; not a test).
 
 1. The ``design`` command on the embedded default, wall time (target < 2 s on 2 cores).
-2. The whole ``design`` command (configuration load, analysis, the three schedules and the
+2. The whole ``design`` command after loading (analysis, the three schedules and the
    verification on the fine grid: :func:`amb_codegen.pipeline.run` up to the verification, what
    ``amb-codegen design`` runs) with tables of 64, 256 and 1024 points, against a plain
    per-point loop of ``control.c2d`` + ``control.dlqr`` that designs only the two fault
@@ -19,11 +19,9 @@ of :data:`REPEATS` runs.
 
 from __future__ import annotations
 
-import re
-import tempfile
 import time
 from collections.abc import Callable
-from pathlib import Path
+from dataclasses import replace
 
 from amb_codegen.threads import single_threaded_blas
 
@@ -38,8 +36,6 @@ REPEATS = 3
 POINTS = (64, 256, 1024)
 #: The fault modes the plain loop designs.
 FAULT_MODES = ("fault_A", "fault_B")
-#: The table size in the embedded default, replaced to set ``[schedule] points``.
-POINTS_LINE = re.compile(r"^points = \d+", re.MULTILINE)
 
 
 def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> tuple[float, object]:
@@ -53,19 +49,20 @@ def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> tuple[float, ob
     return best, out
 
 
-def config_file(points: int, folder: Path) -> Path:
-    """The embedded default with ``[schedule] points = points``, written to ``folder``."""
-    text, n = POINTS_LINE.subn(f"points = {points}", config.default_text(), count=1)
-    if n != 1:
-        raise SystemExit("bench_design: no `points = N` line in the default configuration")
-    path = folder / f"points{points}.toml"
-    path.write_text(text, encoding="utf-8")
-    return path
+def with_points(points: int) -> config.Config:
+    """The embedded default with ``[schedule] points = points``.
+
+    Tables of more than 45 points exceed the C's memory budget, which the loader refuses
+    (``schedule.points``); the benchmark measures how the design command scales beyond it, so
+    it sets the table size on the loaded configuration.
+    """
+    cfg = config.load(None)
+    return replace(cfg, schedule=replace(cfg.schedule, points=points))
 
 
-def design_command(path: Path) -> pipeline.Run:
-    """What ``amb-codegen design CONFIG`` computes: load, analyze, design, verify."""
-    return pipeline.run(config.load(path), until="verification")
+def design_command(cfg: config.Config) -> pipeline.Run:
+    """What ``amb-codegen design CONFIG`` computes after loading: analyze, design, verify."""
+    return pipeline.run(cfg, until="verification")
 
 
 def plain_loop(cfg: config.Config, mode: str, speeds: np.ndarray) -> np.ndarray:
@@ -124,22 +121,21 @@ def main() -> None:
     )
     head = f"{'points':>6} {'command [s]':>12} {'plain [s]':>10} {'ratio':>6} {'max rel dK':>11}"
     print(f"{head} {'loops':>7} verdict {'fault design [s]':>16} {'ratio':>6}")
-    with tempfile.TemporaryDirectory() as tmp:
-        for n in POINTS:
-            path = config_file(n, Path(tmp))
-            t_cmd, res = best_of(lambda p=path: design_command(p))
-            assert isinstance(res, pipeline.Run)
-            t_plain, plain = best_of(lambda c=res.cfg: run_plain(c))
-            assert isinstance(plain, dict)
-            t_fault, _ = best_of(lambda c=res.cfg: run_fault_design(c))
-            err = max_rel_diff(res, plain)
-            ver = res.verification
-            loops = sum(m.n_loops for m in ver.modes.values())
-            print(
-                f"{n:>6} {t_cmd:>12.3f} {t_plain:>10.3f} {t_plain / t_cmd:>6.2f} {err:>11.2e} "
-                f"{loops:>7} {'PASS' if ver.passed else 'FAIL':>7} {t_fault:>16.3f} "
-                f"{t_plain / t_fault:>6.1f}"
-            )
+    for n in POINTS:
+        cfg = with_points(n)
+        t_cmd, res = best_of(lambda c=cfg: design_command(c))
+        assert isinstance(res, pipeline.Run) and res.verification is not None
+        t_plain, plain = best_of(lambda c=cfg: run_plain(c))
+        assert isinstance(plain, dict)
+        t_fault, _ = best_of(lambda c=cfg: run_fault_design(c))
+        err = max_rel_diff(res, plain)
+        ver = res.verification
+        loops = sum(m.n_loops for m in ver.modes.values())
+        print(
+            f"{n:>6} {t_cmd:>12.3f} {t_plain:>10.3f} {t_plain / t_cmd:>6.2f} {err:>11.2e} "
+            f"{loops:>7} {'PASS' if ver.passed else 'FAIL':>7} {t_fault:>16.3f} "
+            f"{t_plain / t_fault:>6.1f}"
+        )
 
 
 if __name__ == "__main__":
