@@ -26,6 +26,7 @@ from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.files import write_tree
 from amb_codegen.law import cycles
+from amb_codegen.report import content, guide
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.data import Options
 from amb_codegen.verify import touchdown
@@ -284,3 +285,56 @@ def test_cli_report_leaves_output_on_config_error(tmp_path: Path) -> None:
     res = CliRunner().invoke(main, ["report", str(bad), "-o", str(out)])
     assert res.exit_code == 2
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+
+
+class GuideText(HTMLParser):
+    """The inner HTML of every ``<aside class="guide">``, by the section that holds it."""
+
+    def __init__(self) -> None:
+        super().__init__(convert_charrefs=False)
+        self.section = ""
+        self.depth = 0
+        self.found: dict[str, str] = {}
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        a = dict(attrs)
+        if tag == "section":
+            self.section = a.get("id") or ""
+        if tag == "aside" and a.get("class") == "guide":
+            self.depth, self.found[self.section] = 1, ""
+        elif self.depth and tag not in ("p",):
+            self.found[self.section] += self.get_starttag_text() or ""
+
+    def handle_endtag(self, tag: str) -> None:
+        if self.depth and tag == "aside":
+            self.depth = 0
+        elif self.depth and tag not in ("p",):
+            self.found[self.section] += f"</{tag}>"
+
+    def handle_data(self, data: str) -> None:
+        if self.depth:
+            self.found[self.section] += data
+
+    def handle_entityref(self, name: str) -> None:
+        self.handle_data(f"&{name};")
+
+    def handle_charref(self, name: str) -> None:
+        self.handle_data(f"&#{name};")
+
+
+def test_every_section_opens_with_its_guide(any_report: report.Report) -> None:
+    """The page and the summary show each section's guide paragraph at the section's top."""
+    page = any_report.files["report.html"].decode()
+    parser = GuideText()
+    parser.feed(page)
+    assert set(parser.found) == set(guide.PARAGRAPHS) | {""}
+    for key, paragraph in guide.PARAGRAPHS.items():
+        assert parser.found[key] == guide.inline_html(paragraph), key
+        top = re.search(rf'<section id="{key}"><h2>[^<]*</h2>\s*<aside class="guide"[^>]*>', page)
+        assert top, key
+    assert parser.found[""] == guide.inline_html(guide.INTRO)
+    md = any_report.files["report.md"].decode()
+    for key, paragraph in guide.PARAGRAPHS.items():
+        title = next(s.title for s in content.sections(any_report.data) if s.key == key)
+        assert f"## {title}\n\n> {paragraph}\n" in md, key
+    assert f"> {guide.INTRO}\n" in md

@@ -16,6 +16,8 @@ Modules
     The generated C compiled and run in closed loop with the rotor plant.
 ``tables``, ``content``
     Text tables; the sections the page and the summary share.
+``guide``
+    How to read the report: the paragraph at the top of each section (and the README's copy).
 ``canvas``, ``figures``, ``figures_time``, ``page``
     Matplotlib figures (Agg, object API), HTML and Markdown.
 """

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from amb_codegen.host.simulate import MODE_CODES
-from amb_codegen.report import rows
+from amb_codegen.report import guide, rows
 from amb_codegen.report.data import ReportData
 from amb_codegen.report.responses import Response
 from amb_codegen.report.rows import Table
@@ -31,9 +31,13 @@ REFUSED_TABLES = (
 
 @dataclass(frozen=True)
 class Block:
-    """One element of a section: a paragraph, a figure, a table or a link to a CSV file."""
+    """One element of a section: a paragraph, a figure, a table or a link to a CSV file.
 
-    kind: str  # "p", "figure", "table", "details", "warn"
+    A ``"guide"`` block holds the section's paragraph of :mod:`amb_codegen.report.guide`
+    (inline Markdown); every other block's text is plain.
+    """
+
+    kind: str  # "guide", "p", "figure", "table", "details", "warn"
     text: str = ""
     image: str = ""
     table: Table | None = None
@@ -186,7 +190,11 @@ def responses_table(d: ReportData) -> Table:
 
 
 def sections(d: ReportData) -> list[Section]:
-    """The report's sections, shared by the HTML and the Markdown."""
+    """The report's sections, shared by the HTML and the Markdown.
+
+    Each opens with its "how to read this" paragraph (a ``"guide"`` block, from
+    :mod:`amb_codegen.report.guide`); each figure keeps its caption.
+    """
     cfg = d.cfg
     out: list[Section] = []
     ver: list[Block] = [Block("table", table=verification_table(d))]
@@ -269,7 +277,9 @@ def sections(d: ReportData) -> list[Section]:
         Block("details", table=rows.gains(m.schedule, d.gains_quantized)) for m in d.modes.values()
     ]
     out.append(Section("tables", "Tables", tuple(tab)))
-    return out
+    return [
+        Section(s.key, s.title, (Block("guide", text=guide.text(s.key)), *s.blocks)) for s in out
+    ]
 
 
 def gain_files(d: ReportData) -> dict[str, bytes]:

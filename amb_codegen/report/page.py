@@ -1,7 +1,8 @@
 """The report's HTML page (self-contained: images as data URIs) and its Markdown summary.
 
 Layout only: the content is the list of :class:`~amb_codegen.report.content.Section` that
-:func:`amb_codegen.report.content.sections` builds, the PNGs of
+:func:`amb_codegen.report.content.sections` builds (each section opening with its paragraph of
+:mod:`amb_codegen.report.guide`, in HTML a muted "how to read this" box), the PNGs of
 :mod:`amb_codegen.report.figures` and the tables of :mod:`amb_codegen.report.rows`.
 """
 
@@ -11,6 +12,7 @@ import base64
 import html
 from collections.abc import Mapping
 
+from amb_codegen.report import guide
 from amb_codegen.report.content import Block, header_lines, rejection_text, sections, verdict_text
 from amb_codegen.report.data import ReportData
 from amb_codegen.report.rows import Table
@@ -29,6 +31,9 @@ th { background: #eee; }
 .warn { background: #fff4d6; padding: 0.4em 0.8em; }
 figure { margin: 1em 0; } img { max-width: 100%; } figcaption { font-size: 0.9em; }
 .note { font-size: 0.85em; color: #444; }
+.guide { background: #f3f4f6; border-left: 4px solid #9aa0a6; color: #333; font-size: 0.9em;
+  padding: 0.1em 0.9em; margin: 0.5em 0 1em; }
+.guide code { background: #e4e6e9; padding: 0 0.2em; border-radius: 2px; }
 """
 
 
@@ -47,7 +52,17 @@ def html_table(t: Table) -> str:
     )
 
 
+def html_guide(markdown: str) -> str:
+    """A "how to read this" box: one paragraph of :mod:`amb_codegen.report.guide` as HTML."""
+    return (
+        '<aside class="guide" aria-label="How to read this">'
+        f"<p>{guide.inline_html(markdown)}</p></aside>"
+    )
+
+
 def _html_block(b: Block, figures: Mapping[str, bytes]) -> str:
+    if b.kind == "guide":
+        return html_guide(b.text)
     if b.kind == "figure":
         data = base64.b64encode(figures[b.image]).decode("ascii")
         return (
@@ -84,6 +99,7 @@ def to_html(d: ReportData, figures: Mapping[str, bytes]) -> str:
         if d.rejection
         else "</div>",
         f"<nav><p>{nav}</p></nav>",
+        html_guide(guide.INTRO),
     ]
     for s in secs:
         parts.append(f'<section id="{_e(s.key)}"><h2>{_e(s.title)}</h2>')
@@ -115,6 +131,8 @@ def md_table(t: Table) -> str:
 
 
 def _md_block(b: Block) -> str:
+    if b.kind == "guide":
+        return f"> {b.text}"
     if b.kind == "figure":
         return f"![{b.image}]({b.image})\n\n{b.text}"
     if b.kind == "details" and b.table is not None:
@@ -134,6 +152,8 @@ def to_markdown(d: ReportData) -> str:
         f"**Verdict: {verdict_text(d)}**",
         "",
         "The full page with every table: [report.html](report.html).",
+        "",
+        f"> {guide.INTRO}",
         "",
     ]
     for s in sections(d):
