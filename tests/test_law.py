@@ -17,20 +17,11 @@ import pytest
 from amb_codegen import config, design, model, quantize
 from amb_codegen.interface import CUR_PER_A, LAW_MODES, MODE_CODES, POS_PER_M
 from amb_codegen.law import cycles
-from amb_codegen.law.description import (
-    Difference,
-    Integrator,
-    Linear,
-    ModeLaw,
-    Proportional,
-    RowEval,
-    Term,
-    Transfer,
-    describe,
-    ops,
-)
+from amb_codegen.law.description import ModeLaw, describe
 from amb_codegen.law.intmodel import IntController
 from amb_codegen.law.statespace import controller
+from amb_codegen.law.term import Linear, RowEval, Term, ops
+from amb_codegen.law.terms import Difference, Integrator, Proportional, Transfer
 from amb_codegen.verify.loops import loop_matrices, mode_loops
 
 #: The dummy term's shift below the law's format: it adds y[0] / 2^LEAK_SHIFT uA per nm.

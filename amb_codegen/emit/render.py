@@ -19,7 +19,8 @@ import jinja2
 from amb_codegen import __version__, interface
 from amb_codegen.config import Config
 from amb_codegen.emit.shell import FIRMWARE, board_context, firmware_dir
-from amb_codegen.law.description import Term, state_vars
+from amb_codegen.law.description import state_vars
+from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import T_BITS, describe_raw
 

@@ -16,7 +16,8 @@ from collections import Counter
 from dataclasses import dataclass
 
 from amb_codegen.interface import MODE_CODES as MODES
-from amb_codegen.law.description import CLAMP, state_vars
+from amb_codegen.law.description import state_vars
+from amb_codegen.law.term import CLAMP
 from amb_codegen.quantize import ModeTable, Quantized
 
 #: CPU cycles per period at 150 MHz and 10 kHz (TMS320F28335 data manual, SPRS439).

@@ -16,7 +16,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
-from amb_codegen.law.description import RowEval, Term, state_vars
+from amb_codegen.law.description import state_vars
+from amb_codegen.law.term import RowEval, Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat
 from amb_codegen.quantize.thresholds import SchedTables

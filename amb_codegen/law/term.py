@@ -1,0 +1,183 @@
+"""One element of the law of ``amb_step`` (:class:`Term`) and what its views share.
+
+A term is an additive contribution to every row's accumulator; :mod:`.terms` defines the
+firmware's terms and :mod:`.description` puts them together per mode (:class:`ModeLaw`).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from amb_codegen.design import GAIN_UNITS
+
+if TYPE_CHECKING:
+    from amb_codegen.law.description import ModeLaw
+
+Array = NDArray[np.float64]
+#: A linear block ``(A, B, C, D)`` batched over L loops: shapes (L, n, n), (L, n, 4), (L, nu, n),
+#: (L, nu, 4).
+Linear = tuple[Array, Array, Array, Array]
+
+
+class IntLimits(Protocol):
+    """The fixed-point constants the integer view needs (:class:`amb_codegen.quantize.Limits`)."""
+
+    @property
+    def frac_bits(self) -> int:
+        """Fraction bits of the law's format."""
+
+    @property
+    def s_max(self) -> int:
+        """Integrator clamp."""
+
+    @property
+    def transfer_shift(self) -> int:
+        """Decay shift of the transfer."""
+
+    @property
+    def transfer_max(self) -> int:
+        """Transfer clamp."""
+
+
+def ops(**counts: int) -> Counter[str]:
+    """An operation count (see :data:`amb_codegen.law.cycles.OP_CYCLES` for the classes)."""
+    return Counter(counts)
+
+
+#: One rounding right shift by a constant (amb_rshr64): add the half, shift.
+RSHR_CONST = ops(add64=1, shift64=1)
+#: amb_dot4: four widening products and their sum, eight loads.
+DOT4 = ops(mul=4, add64=3, move=8)
+#: Saturation of one value with its flag (amb_sat64 / amb_clamp32).
+CLAMP = ops(select=3, alu=1, move=2)
+
+
+@dataclass(frozen=True)
+class StateVar:
+    """One array of the controller's static state that a term owns (``amb_st.<name>``)."""
+
+    name: str
+    count: int
+    doc: str
+
+
+@dataclass
+class RowEval:
+    """The integer view's working set while one row of one period is evaluated.
+
+    ``g`` is the gain set in force, ``offsets`` the index in ``g`` of each block's entries of
+    this row, ``shifts`` each block's rounding shift into the law's format, ``sig`` the period's
+    signals (``y`` clamped positions, ``dy`` their difference), ``state`` the controller's
+    state arrays by :class:`StateVar` name.
+    """
+
+    g: Sequence[int]
+    offsets: Mapping[str, int]
+    shifts: Mapping[str, int]
+    sig: Mapping[str, Sequence[int]]
+    state: dict[str, list[int]]
+    lim: IntLimits
+    law: ModeLaw
+    row: int
+    coil: int
+
+
+@dataclass(frozen=True)
+class Term:
+    """One additive element of the law of every row (base class: contributes nothing)."""
+
+    #: Short name (C comments, operation tables).
+    kind: ClassVar[str] = ""
+    #: The gain block in the table and the attribute of
+    #: :class:`amb_codegen.design.ModeSchedule` holding its designed gains; None: no table entry.
+    block: ClassVar[str | None] = None
+    #: The template fragment that writes this term's C.
+    fragment: ClassVar[str] = ""
+    #: The state arrays it owns.
+    state: ClassVar[tuple[StateVar, ...]] = ()
+
+    # -- gain block -----------------------------------------------------------------------
+    @property
+    def unit(self) -> str:
+        """Unit of the designed gain block (:data:`amb_codegen.design.GAIN_UNITS`)."""
+        return GAIN_UNITS[self.block] if self.block is not None else ""
+
+    def columns(self, law: ModeLaw) -> tuple[int, ...]:
+        """Indices into ``y`` that the block multiplies (one table entry each per row)."""
+        return ()
+
+    def table_scale(self, Ts: float) -> float:
+        """Table gain per designed gain (the D block holds ``D / Ts``)."""
+        return 1.0
+
+    def input_factor(self) -> int:
+        """Largest |input| of the block's dot product in units of the position range."""
+        return 1
+
+    # -- linear view ----------------------------------------------------------------------
+    def n_states(self, law: ModeLaw) -> int:
+        """Dimension of the term's state in the linear view."""
+        return 0
+
+    def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
+        """The term as a linear block over ``loops`` loops (designed gains, SI units)."""
+        n, nu = self.n_states(law), law.rows
+        return (
+            np.zeros((loops, n, n)),
+            np.zeros((loops, n, 4)),
+            np.zeros((loops, nu, n)),
+            np.zeros((loops, nu, 4)),
+        )
+
+    # -- integer view ---------------------------------------------------------------------
+    def int_acc(self, c: RowEval, acc: int) -> int:
+        """The accumulator after this term's contribution (and its state advanced if it
+        does not depend on the output)."""
+        return acc
+
+    def int_after(self, c: RowEval, hi: bool, lo: bool, flags: Mapping[str, int]) -> int:
+        """State update once the output is known (``hi``/``lo``: it saturated); flag bits."""
+        return 0
+
+    def int_switch(self, c: RowEval, acc: int, old: Mapping[str, Sequence[int]]) -> int:
+        """The switchover into this mode: hand over the state (``old``: the state before
+        the switch) and return the first accumulator without the transfer."""
+        return self.int_contribution(c, acc)
+
+    def int_contribution(self, c: RowEval, acc: int) -> int:
+        """The pure contribution to the accumulator (no state change)."""
+        return acc
+
+    def int_prepare(
+        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool
+    ) -> None:
+        """Once per period before the law, whatever the mode: add the term's signals to
+        ``sig`` (which holds ``y``, the clamped positions)."""
+
+    def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
+        """Once per period after the law, whatever the mode: update the term's history."""
+
+    # -- operation count ------------------------------------------------------------------
+    def row_ops(self, law: ModeLaw) -> Counter[str]:
+        """Operations per row and period."""
+        return Counter()
+
+    def period_ops(self) -> Counter[str]:
+        """Operations of :meth:`int_prepare` and :meth:`int_commit` per period."""
+        return Counter()
+
+    def switch_ops(self, law: ModeLaw) -> Counter[str]:
+        """Operations per row of the switchover period's handover."""
+        return Counter()
+
+    # -- C --------------------------------------------------------------------------------
+    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
+        """What the fragment prints for row ``r`` (indices, ready-made; the render stage adds
+        the block's rounding ``shift``)."""
+        return {}

@@ -1,0 +1,244 @@
+"""The terms of the firmware's law: P, the backward-difference D, the integrator, the
+switchover transfer (see :class:`amb_codegen.law.term.Term` for what each one owns)."""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from amb_codegen.law.term import (
+    CLAMP,
+    DOT4,
+    RSHR_CONST,
+    Linear,
+    RowEval,
+    StateVar,
+    Term,
+    ops,
+)
+from amb_codegen.quantize.arith import decay, rshr, sat
+
+if TYPE_CHECKING:
+    from amb_codegen.law.description import ModeLaw
+
+Array = np.ndarray
+
+
+@dataclass(frozen=True)
+class Proportional(Term):
+    """``P y``: the proportional gain on the four sensor signals [A/m]."""
+
+    kind: ClassVar[str] = "P"
+    block: ClassVar[str | None] = "P"
+    fragment: ClassVar[str] = "_term_proportional.j2"
+
+    def columns(self, law: ModeLaw) -> tuple[int, ...]:
+        return (0, 1, 2, 3)
+
+    def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
+        A, B, C, D = super().linear(law, gains, Ts, loops)
+        assert gains is not None
+        return A, B, C, D + gains
+
+    def int_contribution(self, c: RowEval, acc: int) -> int:
+        o, y = c.offsets["P"], c.sig["y"]
+        g = c.g
+        dot = g[o] * y[0] + g[o + 1] * y[1] + g[o + 2] * y[2] + g[o + 3] * y[3]
+        return acc + rshr(dot, c.shifts["P"])
+
+    def int_acc(self, c: RowEval, acc: int) -> int:
+        return self.int_contribution(c, acc)
+
+    def row_ops(self, law: ModeLaw) -> Counter[str]:
+        return DOT4 + RSHR_CONST
+
+    def switch_ops(self, law: ModeLaw) -> Counter[str]:
+        return DOT4 + RSHR_CONST
+
+    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
+        return {"g": law.offset("P", r)}
+
+
+@dataclass(frozen=True)
+class Difference(Term):
+    """``(D/Ts) (y_k - y_k-1)``: the derivative as a backward difference [A s/m].
+
+    Owns the sensor history ``y_prev`` (in the linear view a state of four delays).
+    """
+
+    kind: ClassVar[str] = "D"
+    block: ClassVar[str | None] = "D"
+    fragment: ClassVar[str] = "_term_difference.j2"
+    state: ClassVar[tuple[StateVar, ...]] = (
+        StateVar("y_prev", 4, "clamped positions of the last period [nm]"),
+    )
+
+    def columns(self, law: ModeLaw) -> tuple[int, ...]:
+        return (0, 1, 2, 3)
+
+    def table_scale(self, Ts: float) -> float:
+        return 1.0 / Ts
+
+    def input_factor(self) -> int:
+        return 2
+
+    def n_states(self, law: ModeLaw) -> int:
+        return 4
+
+    def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
+        A, B, C, D = super().linear(law, gains, Ts, loops)
+        assert gains is not None
+        B[:] = np.eye(4)
+        return A, B, C - gains / Ts, D + gains / Ts
+
+    def int_prepare(
+        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool
+    ) -> None:
+        y, y_prev = sig["y"], state["y_prev"]
+        if first:  # no derivative kick in the first period after amb_init
+            y_prev[:] = y
+        sig["dy"] = [y[k] - y_prev[k] for k in range(4)]
+
+    def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
+        state["y_prev"][:] = sig["y"]
+
+    def period_ops(self) -> Counter[str]:
+        # per sensor: seed y_prev in the first period (select, load, store), the difference
+        # and its store, and the history's store at the end
+        return ops(move=4 * 4, select=4, alu=4)
+
+    def int_contribution(self, c: RowEval, acc: int) -> int:
+        o, dy = c.offsets["D"], c.sig["dy"]
+        g = c.g
+        dot = g[o] * dy[0] + g[o + 1] * dy[1] + g[o + 2] * dy[2] + g[o + 3] * dy[3]
+        return acc + rshr(dot, c.shifts["D"])
+
+    def int_acc(self, c: RowEval, acc: int) -> int:
+        return self.int_contribution(c, acc)
+
+    def row_ops(self, law: ModeLaw) -> Counter[str]:
+        return DOT4 + RSHR_CONST + ops(add64=1)
+
+    def switch_ops(self, law: ModeLaw) -> Counter[str]:
+        return DOT4 + RSHR_CONST + ops(add64=1)
+
+    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
+        return {"g": law.offset("D", r)}
+
+
+@dataclass(frozen=True)
+class Integrator(Term):
+    """``s``: the integral action on the mode's integrator sensors, ``s += I (-y_int)`` each
+    period after the output (gain before the sum, so a gain change never kicks the output),
+    with conditional integration: no step that drives a saturated reference further out.
+    ``I`` is the gain per period [A/m per period]."""
+
+    kind: ClassVar[str] = "I"
+    block: ClassVar[str | None] = "I"
+    fragment: ClassVar[str] = "_term_integrator.j2"
+    state: ClassVar[tuple[StateVar, ...]] = (
+        StateVar("s", 4, "integrators of the mode's rows [uA, AMB_FRAC_BITS fraction bits]"),
+    )
+
+    def columns(self, law: ModeLaw) -> tuple[int, ...]:
+        return law.mode.integrator_sensors
+
+    def n_states(self, law: ModeLaw) -> int:
+        return law.rows
+
+    def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
+        A, B, C, D = super().linear(law, gains, Ts, loops)
+        assert gains is not None
+        E = np.eye(4)[list(law.mode.integrator_sensors)]
+        A[:] = np.eye(law.rows)
+        B[:] = -(gains @ E)
+        C[:] = np.eye(law.rows)
+        return A, B, C, D
+
+    def int_contribution(self, c: RowEval, acc: int) -> int:
+        return acc + c.state["s"][c.row]
+
+    def int_acc(self, c: RowEval, acc: int) -> int:
+        return self.int_contribution(c, acc)
+
+    def int_after(self, c: RowEval, hi: bool, lo: bool, flags: Mapping[str, int]) -> int:
+        o, y = c.offsets["I"], c.sig["y"]
+        dot = 0
+        for k, sensor in enumerate(self.columns(c.law)):
+            dot += c.g[o + k] * y[sensor]
+        ds = rshr(-dot, c.shifts["I"])
+        s = c.state["s"]
+        if (hi and ds < 0) or (lo and ds > 0):
+            return flags["INTEGRATOR_CLAMP"]
+        v = s[c.row] + ds
+        s[c.row] = sat(v, c.lim.s_max)
+        return flags["INTEGRATOR_CLAMP"] if s[c.row] != v else 0
+
+    def int_switch(self, c: RowEval, acc: int, old: Mapping[str, Sequence[int]]) -> int:
+        # each row keeps the integrator of its coil (the static-load estimate)
+        c.state["s"][c.row] = old["s"][c.coil]
+        return self.int_contribution(c, acc)
+
+    def row_ops(self, law: ModeLaw) -> Counter[str]:
+        n = len(law.mode.integrator_sensors)
+        idot = ops(mul=n, add64=n - 1, move=2 * n)
+        ds = ops(add64=1) + RSHR_CONST + ops(select=4, alu=3) + ops(add64=1) + CLAMP
+        return ops(add64=1) + idot + ds + ops(select=2, alu=1, move=2)
+
+    def switch_ops(self, law: ModeLaw) -> Counter[str]:
+        return ops(move=4, add64=1)
+
+    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
+        base = law.offset("I", r)
+        return {
+            "index": r,
+            "coil": law.mode.actuators[r],
+            "products": [{"g": base + k, "y": s} for k, s in enumerate(self.columns(law))],
+        }
+
+
+@dataclass(frozen=True)
+class Transfer(Term):
+    """``x``: the switchover transfer of a fault mode. At the switch it makes the first
+    reference equal the last one (clamped at 2 current_max); it then fades,
+    ``x -= x / 2^n`` (rounded) each period and exactly 0 once ``|x| < 2^n``, with the time
+    constant ``fault.transfer_time``.
+
+    It is not driven by the sensors and is 0 outside the switch transient, so its linear view
+    is empty: the verified loop is the law's steady form.
+    """
+
+    kind: ClassVar[str] = "transfer"
+    fragment: ClassVar[str] = "_term_transfer.j2"
+    state: ClassVar[tuple[StateVar, ...]] = (
+        StateVar("x", 4, "switchover transfer of the mode's rows [uA], fading to 0"),
+    )
+
+    def int_contribution(self, c: RowEval, acc: int) -> int:
+        return acc + (c.state["x"][c.row] << c.lim.frac_bits)
+
+    def int_acc(self, c: RowEval, acc: int) -> int:
+        acc = self.int_contribution(c, acc)
+        x = c.state["x"]
+        x[c.row] = decay(x[c.row], c.lim.transfer_shift)
+        return acc
+
+    def int_switch(self, c: RowEval, acc: int, old: Mapping[str, Sequence[int]]) -> int:
+        u = rshr(-acc, c.lim.frac_bits)
+        c.state["x"][c.row] = sat(u - old["ref"][c.coil], c.lim.transfer_max)
+        return acc
+
+    def row_ops(self, law: ModeLaw) -> Counter[str]:
+        transfer = ops(shift64=1, add64=1, move=1)
+        fade = ops(select=3, alu=1, add64=1, move=2) + RSHR_CONST
+        return transfer + fade
+
+    def switch_ops(self, law: ModeLaw) -> Counter[str]:
+        return ops(add64=1, select=2) + RSHR_CONST
+
+    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
+        return {"index": r, "coil": law.mode.actuators[r]}
