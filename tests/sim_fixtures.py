@@ -14,6 +14,7 @@ import pytest
 
 from amb_codegen import config, design
 from amb_codegen.host import simulate
+from tests.floatref import ReferenceController
 
 
 @pytest.fixture(scope="session")
@@ -44,6 +45,6 @@ def c_controller(built_c: tuple[Path, Path, dict[str, Any]]) -> simulate.CContro
 @pytest.fixture(scope="session")
 def float_controller(
     default_cfg: config.Config, default_design: design.Design
-) -> simulate.ReferenceController:
+) -> ReferenceController:
     """The floating-point reference of the same law."""
-    return simulate.ReferenceController(default_cfg, default_design)
+    return ReferenceController(default_cfg, default_design)

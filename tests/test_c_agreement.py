@@ -18,6 +18,7 @@ import numpy as np
 
 from amb_codegen import config, design
 from amb_codegen.host import simulate
+from tests.floatref import ReferenceController
 from tests.sim_fixtures import c_controller, default_cfg, default_design, float_controller
 
 __all__ = ["c_controller", "default_cfg", "default_design", "float_controller"]
@@ -134,7 +135,7 @@ def test_bound_is_tight_enough(built_c: tuple[Path, Path, dict[str, Any]]) -> No
 def test_c_matches_float_law_in_every_mode(
     built_c: tuple[Path, Path, dict[str, Any]],
     c_controller: simulate.CController,
-    float_controller: simulate.ReferenceController,
+    float_controller: ReferenceController,
     default_cfg: config.Config,
     default_design: design.Design,
 ) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -87,3 +88,22 @@ def test_make_build_installs_the_runtime_only(tmp_path: Path) -> None:
     test = _make_dry_run(tmp_path, "test")
     assert any("pip install" in line and ".[test" in line for line in test), test
     assert test[-1].endswith("-m pytest")
+
+
+def test_the_package_imports_nothing_from_tests(tmp_path: Path) -> None:
+    """Every module of the package imports outside the source tree (no ``tests`` there).
+
+    Run from an empty folder, so that only the installed package is importable: a module that
+    imports the test suite (which is not installed) fails here, as it would for a user.
+    """
+    code = (
+        "import importlib, pkgutil, amb_codegen\n"
+        "for m in pkgutil.walk_packages(amb_codegen.__path__, 'amb_codegen.'):\n"
+        "    if m.name.startswith(('amb_codegen.templates', 'amb_codegen.firmware')):\n"
+        "        continue\n"
+        "    importlib.import_module(m.name)\n"
+        "import sys\n"
+        "assert 'tests' not in sys.modules, 'the package imported the test suite'\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, check=True)

@@ -1,6 +1,6 @@
 """Closed-loop simulation of the radial rotor with a controller in the loop.
 
-Three parts, used by the C-level tests and by the design report:
+Two parts, used by the C-level tests and by the design report:
 
 * :class:`Plant`: the rotor of eq. (9) with all four currents and a COG force input, ZOH at
   ``Ts`` (re-discretized per speed, on a :data:`SPEED_RESOLUTION` grid), the sensor outputs and
@@ -8,10 +8,9 @@ Three parts, used by the C-level tests and by the design report:
 * :class:`~amb_codegen.host.harness.CController`: the generated C
   loaded with ctypes; structures, argument types and unit conversions come from
   ``manifest.json``.
-* :class:`~tests.floatref.ReferenceController` (module :mod:`tests.floatref`): the
-  same control law in floating point, with the design's gains.
 
-All three are re-exported here.
+Any :class:`~amb_codegen.host.harness.Controller` closes the loop (the tests also use a
+floating-point reference of the law, which lives with them).
 
 :func:`run` closes the loop for a :class:`Scenario` with the host timing of the C
 interface (README, "C API"):
@@ -40,7 +39,6 @@ from amb_codegen.host.harness import (
 )
 from amb_codegen.interface import BEARINGS
 from amb_codegen.model import MODES, ContinuousPlant, continuous_plant, discretize, rotor_matrices
-from tests.floatref import ReferenceController
 
 __all__ = [
     "COILS",
@@ -53,7 +51,6 @@ __all__ = [
     "Fault",
     "FieldSpec",
     "Plant",
-    "ReferenceController",
     "Result",
     "Scenario",
     "StepOutput",
