@@ -13,10 +13,11 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import click
+from click.exceptions import NoArgsIsHelpError
 
 from amb_codegen import __version__, analysis, config, design, pipeline, verify
 from amb_codegen.errors import AmbError, ConfigError, DesignRejected
-from amb_codegen.files import check_output, write_file, write_output
+from amb_codegen.files import check_file, check_output, write_file, write_output
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -62,7 +63,28 @@ def _refuse(run: pipeline.Run) -> None:
         raise DesignRejected(run.rejection.text)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    """The command group; a usage error (unknown option or command, missing argument) is one
+    ``error:`` line and exit 2, like every other error of the tool."""
+
+    def main(self, *args: Any, **kwargs: Any) -> Any:
+        kwargs["standalone_mode"] = False
+        try:
+            code = super().main(*args, **kwargs)
+        except NoArgsIsHelpError as exc:  # no command given: the help, as click prints it
+            click.echo(exc.format_message(), err=True)
+            sys.exit(exc.exit_code)
+        except click.ClickException as exc:
+            hint = " (see amb-codegen --help)" if isinstance(exc, click.UsageError) else ""
+            click.echo(f"error: {exc.format_message()}{hint}", err=True)
+            sys.exit(exc.exit_code)
+        except click.Abort:
+            click.echo("error: aborted", err=True)
+            sys.exit(1)
+        sys.exit(code if isinstance(code, int) else 0)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="amb-codegen")
 def main() -> None:
     """Design, verify and emit gain-scheduled AMB controllers for the TI TMS320F28335."""
@@ -93,6 +115,8 @@ def analyze_cmd(config_file: str | None, as_json: bool) -> None:
 def design_cmd(config_file: str | None, json_file: str | None) -> None:
     """Design the gain schedules and verify the implemented loop."""
     cfg = config.load(config_file)
+    if json_file not in (None, "-"):
+        check_file(Path(str(json_file)))
     run = pipeline.run(cfg, until="verification")
     assert run.design is not None and run.verification is not None
     if json_file is not None:
@@ -103,6 +127,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
             click.echo(text, nl=False)
         else:
             write_file(Path(json_file), text.encode())
+            click.echo(f"wrote {json_file}", err=True)
     if json_file != "-":
         click.echo(design.to_text(run.design))
         click.echo(verify.to_text(run.verification))

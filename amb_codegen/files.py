@@ -3,12 +3,14 @@
 :func:`write_output` is how the commands write their folder (``build -o``, ``report -o``): it
 refuses a non-empty folder it did not write, replaces only its own files in an earlier output
 of the same command, and leaves any file a user added there untouched. It recognises its
-folders by the index :data:`STAMP` it writes into each, listing the files it wrote.
+folders by the index :data:`STAMP` it writes into each, listing the files it wrote with their
+SHA-256: a file changed since it was written is never overwritten (the command refuses).
 Permissions follow the umask, like any file a program creates.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import secrets
@@ -42,14 +44,31 @@ def _fail(path: Path, exc: OSError) -> OutputError:
     return OutputError(f"{path}: cannot write: {exc.strerror or exc}")
 
 
-def write_file(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+def check_file(path: Path) -> None:
+    """Fail now if :func:`write_file` would refuse ``path`` (before a long computation).
+
+    Raises
+    ------
+    OutputError
+        ``path`` is a folder, or its folder does not exist.
+    """
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
         raise OutputError(f"{path}: is a folder; give a file name")
+    if not parent.is_dir():
+        raise OutputError(f"{path}: folder {parent} does not exist; nothing written")
+
+
+def write_file(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
+
+    The folder must exist: a mistyped path is an error, not a new tree of folders.
+    """
+    path = Path(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    check_file(path)
     try:
-        parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=parent)
         try:
             os.fchmod(fd, 0o666 & ~_umask())
@@ -104,8 +123,17 @@ def write_tree(out_dir: Path, files: Mapping[str, bytes]) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-def _stamp(command: str, names: list[str]) -> bytes:
-    doc = {"written_by": "amb-codegen", "command": command, "files": sorted(names)}
+def _digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _stamp(command: str, files: Mapping[str, bytes]) -> bytes:
+    """The index: which command wrote the folder, and each file's SHA-256 as written."""
+    doc = {
+        "written_by": "amb-codegen",
+        "command": command,
+        "files": {name: _digest(files[name]) for name in sorted(files)},
+    }
     return (json.dumps(doc, indent=2) + "\n").encode()
 
 
@@ -128,7 +156,7 @@ def _owned(out_dir: Path, command: str) -> set[str]:
     stamp = out_dir / STAMP
     try:
         doc = json.loads(stamp.read_text(encoding="utf-8"))
-        ok = doc.get("written_by") == "amb-codegen" and isinstance(doc.get("files"), list)
+        ok = doc.get("written_by") == "amb-codegen" and isinstance(doc.get("files"), list | dict)
     except (OSError, ValueError, AttributeError):
         ok = False
     if not ok:
@@ -141,7 +169,22 @@ def _owned(out_dir: Path, command: str) -> set[str]:
             f"{out_dir}: is an amb-codegen {doc.get('command')} output, not a {command} output; "
             "nothing written: give -o another folder"
         )
-    return {str(f) for f in doc["files"] if _safe(str(f))}
+    recorded = doc["files"]
+    owned = {str(f) for f in recorded if _safe(str(f))}
+    if isinstance(recorded, dict):
+        for rel in sorted(owned):
+            path = out_dir / rel
+            try:
+                now = _digest(path.read_bytes()) if path.is_file() else None
+            except OSError:
+                now = None
+            if now is not None and now != recorded[rel]:
+                raise OutputError(
+                    f"{out_dir}: {rel} was changed since amb-codegen wrote it; nothing written: "
+                    "keep your version elsewhere (copy the firmware shell into your own project "
+                    "to adapt it) or delete the file to have it regenerated"
+                )
+    return owned
 
 
 def _safe(rel: str) -> bool:
@@ -179,7 +222,7 @@ def write_output(out_dir: Path, files: Mapping[str, bytes], command: str) -> Non
         folder holding a file of another name where ``files`` needs it, or cannot be written.
     """
     out_dir = Path(out_dir)
-    all_files = {**files, STAMP: _stamp(command, list(files))}
+    all_files = {**files, STAMP: _stamp(command, files)}
     if not (out_dir.exists() or out_dir.is_symlink()):
         write_tree(out_dir, all_files)
         return

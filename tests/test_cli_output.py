@@ -103,6 +103,47 @@ def test_earlier_output_replaces_only_its_own_files(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["amb"]
 
 
+def test_a_generated_file_the_user_changed_is_never_overwritten(
+    runner: CliRunner, stub: dict[str, object], tmp_path: Path
+) -> None:
+    out = tmp_path / "amb"
+    assert runner.invoke(main, ["build", "-o", str(out)]).exit_code == 0
+    (out / "amb.c").write_bytes(b"first, adapted to my board")
+    before = snapshot(out)
+    stub["files"] = SECOND
+    line = one_error_line(runner.invoke(main, ["build", "-o", str(out)]), out)
+    assert "amb.c was changed since amb-codegen wrote it" in line
+    assert snapshot(out) == before
+    # deleting the changed file hands it back to the tool
+    (out / "amb.c").unlink()
+    assert runner.invoke(main, ["build", "-o", str(out)]).exit_code == 0
+    assert (out / "amb.c").read_bytes() == SECOND["amb.c"]
+
+
+def test_json_into_a_missing_folder_is_refused_before_the_design(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def no_design(*_args: object, **_kw: object) -> None:
+        raise AssertionError("the design ran although the output cannot be written")
+
+    monkeypatch.setattr(pipeline, "run", no_design)
+    target = tmp_path / "typo" / "d.json"
+    line = one_error_line(runner.invoke(main, ["design", "--json", str(target)]), target)
+    assert "does not exist" in line
+    assert not (tmp_path / "typo").exists()
+
+
+@pytest.mark.parametrize(
+    "args", [["--bogus"], ["frobnicate"], ["design", "--json"], ["build", "-o"]]
+)
+def test_usage_errors_are_one_error_line(runner: CliRunner, args: list[str]) -> None:
+    res = runner.invoke(main, args)
+    assert res.exit_code == 2
+    lines = res.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), res.stderr
+    assert "Traceback" not in res.output
+
+
 def test_empty_folder_and_dot(
     runner: CliRunner, stub: dict[str, object], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -108,3 +108,13 @@ def test_every_command_exits_2_before_designing(
     (line,) = res.stderr.splitlines()
     assert line.startswith(f"error: {bad}: {key}: "), line
     assert not out.exists()
+
+
+def test_a_non_integer_is_named_with_its_value() -> None:
+    for text, shown in (
+        ("points = 32.0", "got float 32.0"),
+        ('points = "many"', "got a string 'many'"),
+    ):
+        with pytest.raises(config.ConfigError) as exc:
+            config.parse(config.default_text().replace("points = 32", text), "x.toml")
+        assert str(exc.value) == f"x.toml: schedule.points: expected an integer, {shown}"

@@ -261,6 +261,11 @@ def test_refused_report_shows_why(refused_report: report.Report) -> None:
     assert "response_fault_A.png" not in refused_report.files
     assert runs["disturbance"].result is not None
     assert d.modes["normal"].verification.passed and d.modes["fault_B"].verification.passed
+    # the summary and the Markdown page carry the whole refusal, the checked remedy included
+    md = refused_report.files["report.md"].decode()
+    remedy = next(x for x in d.rejection.splitlines() if "remedy (checked" in x)
+    assert remedy.strip() in md
+    assert "is skipped too" in refused_report.summary
 
 
 def test_cli_report_of_a_refused_design(tmp_path: Path) -> None:

@@ -64,7 +64,8 @@ def integer(lo: int, hi: int) -> Check:
 
     def check(v: Any) -> str | None:
         if not isinstance(v, int) or isinstance(v, bool):
-            return f"expected an integer, got {_typename(v)}"
+            shown = f" {v!r}" if isinstance(v, float | str) else ""
+            return f"expected an integer, got {_typename(v)}{shown}"
         if not lo <= v <= hi:
             return f"must be between {lo} and {hi}, got {v}"
         return None

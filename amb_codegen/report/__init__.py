@@ -81,7 +81,7 @@ class Report:
                 + (
                     f"peak radial {res.peak_radial * 1e6:.1f} um of {res.clearance * 1e6:g} um"
                     if res is not None
-                    else f"skipped ({r.skipped.split(';')[0][:160]})"
+                    else f"skipped ({r.skipped.split(';')[0]})"
                 )
             )
         return "\n".join(lines)

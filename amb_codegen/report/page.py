@@ -151,6 +151,11 @@ def to_markdown(d: ReportData) -> str:
         "",
         f"**Verdict: {verdict_text(d)}**",
         "",
+        *(
+            ["```", *(line.rstrip() for line in rejection_text(d).split("\n")), "```", ""]
+            if d.rejection
+            else []
+        ),
         "The full page with every table: [report.html](report.html).",
         "",
         f"> {guide.INTRO}",

@@ -408,7 +408,6 @@ def to_text(ver: Verification) -> str:
                 f"           least damped: zeta = {p.damping:.3f} at {p.speed_rad_s:.1f} rad/s "
                 f"({p.freq_rad_s:.1f} rad/s)"
             )
-        if m.summary:
+        if m.summary:  # the details (cause, remedy) follow the error line of the refusal
             lines.append(f"           {m.summary}")
-            lines.extend(f"             {d}" for d in m.details)
     return "\n".join(lines)
