@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from amb_codegen import __version__, analysis, design, quantize, remedies, verify
+from amb_codegen import __version__, analysis, design, interface, quantize, remedies, verify
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import render
@@ -327,7 +327,9 @@ def build_summary(b: Run) -> str:
             for n, m in qver.modes.items()
         ),
         timing.text,
-        "modes: NORMAL 0, FAULT_A 1, FAULT_B 2, OFF 3 (every reference 0)",
+        "modes: "
+        + ", ".join(f"{m.macro} {m.code}" for m in interface.MODES)
+        + " (every reference 0)",
     ]
     for t in sorted(qz.modes.values(), key=lambda t: t.code):
         words = 2 * len(t.sets) * t.stride

@@ -29,6 +29,7 @@ from amb_codegen.config.sections import (
     ScheduleConfig,
     VerifyConfig,
 )
+from amb_codegen.interface import CURRENTS, SENSORS
 
 
 @dataclass(frozen=True)
@@ -303,7 +304,7 @@ SCHEMA: dict[str, Section] = {
         "board",
         BoardConfig,
         "the F28335 board, for the firmware shell (amb_board.h); list order "
-        "x_seA, x_seB, y_seA, y_seB / i_xA, i_xB, i_yA, i_yB",
+        f"{', '.join(SENSORS)} / {', '.join(CURRENTS)}",
         {
             # +-500 um over the 0..3 V input: 1 mm / 4096 counts, 0 m at mid-scale
             "position_gain": Key(

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from amb_codegen import jsondoc
 from amb_codegen.config import Config
 from amb_codegen.design.riccati import dlqr_sequence
+from amb_codegen.interface import CURRENTS, SENSORS
 from amb_codegen.model import (
     MODE_NAMES,
     MODES,
@@ -250,8 +251,8 @@ def to_json(d: Design) -> dict[str, object]:
 
     out: dict[str, object] = {}
     for name, ms in d.modes.items():
-        ints = [["x_seA", "x_seB", "y_seA", "y_seB"][i] for i in ms.mode.integrator_sensors]
-        cur = [["i_xA", "i_xB", "i_yA", "i_yB"][i] for i in ms.mode.actuators]
+        ints = [SENSORS[i] for i in ms.mode.integrator_sensors]
+        cur = [CURRENTS[i] for i in ms.mode.actuators]
         out[name] = {
             "working_bearing": ms.mode.working,
             "speeds_rad_s": jsondoc.array(ms.speeds),

@@ -15,11 +15,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
+from amb_codegen import interface
 from amb_codegen.quantize.arith import round_half_up
 
-#: Mode codes of the C; ``NOT_RUNNING`` marks a period in which a harness
-#: switched the controller off (it was not stepped).
-MODE_CODES: dict[str, int] = {"NORMAL": 0, "FAULT_A": 1, "FAULT_B": 2, "OFF": 3}
+#: Mode codes of the C (:data:`amb_codegen.interface.MODE_CODES`, also in ``manifest.json``).
+MODE_CODES: dict[str, int] = dict(interface.MODE_CODES)
+#: Marks a period in which a harness switched the controller off (it was not stepped).
 NOT_RUNNING = -1
 
 _CTYPES: dict[str, Any] = {
