@@ -15,7 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from amb_codegen.analysis import Analysis, kx_step
-from amb_codegen.config import Config
+from amb_codegen.config import Config, rules
+from amb_codegen.errors import ConfigError
 from amb_codegen.verify import Verification
 
 #: Relative anisotropy steps of a bearing's stiffer direction tried in turn.
@@ -84,4 +85,13 @@ def candidates(cfg: Config, ver: Verification, an: Analysis) -> list[Candidate]:
                     replace(cfg, schedule=replace(sc, method="interpolate")),
                 )
             )
-    return out
+    return [c for c in out if _loads(c.cfg)]
+
+
+def _loads(cfg: Config) -> bool:
+    """True when the loader accepts ``cfg`` (a remedy the tool would refuse at load is none)."""
+    try:
+        rules.check(cfg)
+    except ConfigError:
+        return False
+    return True

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -310,3 +312,18 @@ def test_no_lqr_is_said_and_no_inapplicable_remedy() -> None:
     assert "0.0000000" not in text and "inf" not in text
     assert "does not help: with kx_A" not in text
     assert "bias flux" in text
+
+
+def test_a_remedy_the_loader_would_refuse_is_not_offered() -> None:
+    """Twice the table points of the default (64) exceeds the tables' memory budget."""
+    from amb_codegen import remedies
+
+    cfg = config.load(None)
+    strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
+    run = pipeline.run(strict, until="verification")
+    assert run.verification is not None and run.analysis is not None
+    assert not run.verification.passed
+    offered = remedies.candidates(strict, run.verification, run.analysis)
+    assert offered, "interpolation is still a candidate"
+    assert all(c.cfg.schedule.points <= 45 for c in offered)
+    assert not any("points = 64" in c.toml for c in offered)
