@@ -350,7 +350,7 @@ def build_summary(b: Run) -> str:
         f"{qz.sched.words}; budget {quantize.TABLE_WORDS_MAX}), "
         f"state {cycles.state_words(qz)} words RAM",
         "worst-case operations per amb_step (by construction) and C28x cycle estimate "
-        f"(target {cycles.CYCLE_TARGET}, period {cycles.CYCLES_PER_PERIOD_10KHZ}):",
+        f"(target {cycles.cycle_target(cfg.Ts)}, period {cycles.period_cycles(cfg.Ts)}):",
     ]
     for mc in costs:
         ops = ", ".join(f"{k} {mc.ops[k]}" for k in cycles.OP_CYCLES if mc.ops[k])

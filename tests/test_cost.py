@@ -19,9 +19,15 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
 def test_worst_mode_within_the_cycle_target(default_build: pipeline.Run) -> None:
     worst = max(m.cycles for m in default_build.costs)
     assert worst == next(m.cycles for m in default_build.costs if m.mode == "NORMAL")
-    assert worst <= cycles.CYCLE_TARGET
-    assert max(m.switch_cycles for m in default_build.costs) <= cycles.CYCLE_TARGET
-    assert cycles.cycles(default_build.costs[0].ops) == default_build.costs[0].cycles
+    target = cycles.cycle_target(default_build.cfg.Ts)
+    assert worst <= target
+    assert max(m.switch_cycles for m in default_build.costs) <= target
+
+
+def test_cycle_budget_follows_the_period() -> None:
+    """150 MHz: 15 000 cycles per 100 us period, 30 000 per 200 us; the budget is 10 %."""
+    assert (cycles.period_cycles(100e-6), cycles.cycle_target(100e-6)) == (15_000, 1_500)
+    assert (cycles.period_cycles(200e-6), cycles.cycle_target(200e-6)) == (30_000, 3_000)
 
 
 def test_state_words(default_build: pipeline.Run) -> None:

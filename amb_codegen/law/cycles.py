@@ -12,6 +12,7 @@ around ``amb_step``.
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from dataclasses import dataclass
 
@@ -19,11 +20,21 @@ from amb_codegen.interface import MODE_CODES as MODES
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import CLAMP
 from amb_codegen.quantize import ModeTable, Quantized
+from amb_codegen.quantize.board import SYSCLK_HZ
 
-#: CPU cycles per period at 150 MHz and 10 kHz (TMS320F28335 data manual, SPRS439).
-CYCLES_PER_PERIOD_10KHZ = 15_000
-#: The cycle budget of the worst mode (10 % of the period).
-CYCLE_TARGET = 1500
+#: The share of the period the controller's worst mode may take (the rest is the shell's ISR,
+#: the background loop and headroom).
+BUDGET_SHARE = 0.1
+
+
+def period_cycles(Ts: float) -> int:
+    """CPU cycles per control period at the F28335's 150 MHz SYSCLKOUT (15 000 at 10 kHz)."""
+    return round(SYSCLK_HZ * Ts)
+
+
+def cycle_target(Ts: float) -> int:
+    """The cycle budget of the worst mode: :data:`BUDGET_SHARE` of the period (1500 at 10 kHz)."""
+    return math.floor(BUDGET_SHARE * period_cycles(Ts))
 
 
 @dataclass(frozen=True)

@@ -269,7 +269,7 @@ def sections(d: ReportData) -> list[Section]:
         tab += [
             Block("table", table=rows.memory(d.quantized)),
             Block("table", table=rows.q_formats(d.quantized)),
-            Block("table", table=rows.operations(d.costs)),
+            Block("table", table=rows.operations(d.costs, d.cfg.Ts)),
         ]
     else:
         tab.append(Block("warn", text=f"No integer tables: {d.quantize_error}"))

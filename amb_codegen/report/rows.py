@@ -137,7 +137,7 @@ def memory(qz: Quantized) -> Table:
     )
 
 
-def operations(costs: Sequence[cycles.ModeCost]) -> Table:
+def operations(costs: Sequence[cycles.ModeCost], Ts: float) -> Table:
     """Worst-case operation counts and the C28x cycle estimate per mode."""
     classes = list(cycles.OP_CYCLES)
     rows = [
@@ -155,9 +155,9 @@ def operations(costs: Sequence[cycles.ModeCost]) -> Table:
         "Worst-case operations per amb_step and C28x cycles (estimate)",
         ("mode", *classes, "cycles", "switch period"),
         tuple(rows),
-        f"Counted by construction from the generated C; target {cycles.CYCLE_TARGET} cycles, "
-        f"{cycles.CYCLES_PER_PERIOD_10KHZ} per 10 kHz period. Confirm on the target with a CPU "
-        "timer around amb_step.",
+        f"Counted by construction from the generated C; target {cycles.cycle_target(Ts)} cycles, "
+        f"{cycles.period_cycles(Ts)} per {1e-3 / Ts:g} kHz period. Confirm on the target with a "
+        "CPU timer around amb_step.",
     )
 
 
