@@ -78,9 +78,9 @@ class _Group(click.Group):
             hint = " (see amb-codegen --help)" if isinstance(exc, click.UsageError) else ""
             click.echo(f"error: {exc.format_message()}{hint}", err=True)
             sys.exit(exc.exit_code)
-        except click.Abort:
+        except click.Abort:  # Ctrl-C: the shell's convention, 128 + SIGINT
             click.echo("error: aborted", err=True)
-            sys.exit(1)
+            sys.exit(130)
         sys.exit(code if isinstance(code, int) else 0)
 
 

@@ -156,7 +156,7 @@ def _owned(out_dir: Path, command: str) -> set[str]:
     stamp = out_dir / STAMP
     try:
         doc = json.loads(stamp.read_text(encoding="utf-8"))
-        ok = doc.get("written_by") == "amb-codegen" and isinstance(doc.get("files"), list | dict)
+        ok = doc.get("written_by") == "amb-codegen" and isinstance(doc.get("files"), dict)
     except (OSError, ValueError, AttributeError):
         ok = False
     if not ok:
@@ -171,19 +171,19 @@ def _owned(out_dir: Path, command: str) -> set[str]:
         )
     recorded = doc["files"]
     owned = {str(f) for f in recorded if _safe(str(f))}
-    if isinstance(recorded, dict):
-        for rel in sorted(owned):
-            path = out_dir / rel
-            try:
-                now = _digest(path.read_bytes()) if path.is_file() else None
-            except OSError:
-                now = None
-            if now is not None and now != recorded[rel]:
-                raise OutputError(
-                    f"{out_dir}: {rel} was changed since amb-codegen wrote it; nothing written: "
-                    "keep your version elsewhere (copy the firmware shell into your own project "
-                    "to adapt it) or delete the file to have it regenerated"
-                )
+    # every file the index lists, with the SHA-256 it was written with
+    for rel in sorted(owned):
+        path = out_dir / rel
+        try:
+            now = _digest(path.read_bytes()) if path.is_file() else None
+        except OSError:
+            now = None
+        if now is not None and now != recorded[rel]:
+            raise OutputError(
+                f"{out_dir}: {rel} was changed since amb-codegen wrote it; nothing written: "
+                "keep your version elsewhere (copy the firmware shell into your own project "
+                "to adapt it) or delete the file to have it regenerated"
+            )
     return owned
 
 

@@ -346,3 +346,18 @@ def test_integral_gain_is_labelled_per_period(
     tables = default_build.files["amb_tables.c"].decode()
     i_comments = [x for x in tables.splitlines() if "/* I[" in x]
     assert i_comments and all("A/m per period" in x for x in i_comments)
+
+
+def test_an_index_without_checksums_is_not_taken_as_ours(
+    runner: CliRunner, stub: dict[str, object], tmp_path: Path
+) -> None:
+    """An index listing file names only cannot tell a changed file: the folder is refused."""
+    out = tmp_path / "amb"
+    out.mkdir()
+    (out / "amb.c").write_text("my edit")
+    index = {"written_by": "amb-codegen", "command": "build", "files": ["amb.c"]}
+    (out / ".amb-codegen.json").write_text(json.dumps(index))
+    before = snapshot(out)
+    line = one_error_line(runner.invoke(main, ["build", "-o", str(out)]), out)
+    assert "not an earlier amb-codegen build output" in line
+    assert snapshot(out) == before

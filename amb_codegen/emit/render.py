@@ -166,6 +166,15 @@ def _period_fragments(qz: Quantized) -> list[str]:
     return list(seen)
 
 
+def _state_loops(qz: Quantized) -> list[dict[str, Any]]:
+    """``amb_init``'s clearing loops: the state arrays grouped by length, first use first."""
+    laws = [t.law for t in sorted(qz.modes.values(), key=lambda t: t.code)]
+    groups: dict[int, list[str]] = {}
+    for v in state_vars(laws):
+        groups.setdefault(v.count, []).append(v.name)
+    return [{"count": n, "names": names} for n, names in groups.items()]
+
+
 def _state_vars(qz: Quantized) -> list[dict[str, str]]:
     laws = [t.law for t in sorted(qz.modes.values(), key=lambda t: t.code)]
     return [
@@ -310,6 +319,7 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "mode_count": len(qz.modes),
         "tables": [_mode_table(t, speeds) for t in sorted(qz.modes.values(), key=lambda t: t.code)],
         "state_vars": _state_vars(qz),
+        "state_loops": _state_loops(qz),
         "period_fragments": _period_fragments(qz),
         "sched_arrays": _sched_arrays(qz),
         "interpolate": qz.sched.method == "interpolate",

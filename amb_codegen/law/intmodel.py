@@ -268,8 +268,8 @@ class IntController:
                 flags |= _F["OUTPUT_SAT"]
             for term in t.law.terms:
                 flags |= term.int_after(c, hi, lo, _F)
-        for name in ("s", "x"):
-            for v in self.state.get(name, ()):
+        for values in self.state.values():  # every term's state is an int32_t array
+            for v in values:
                 _i32(v)
         return flags
 
