@@ -20,7 +20,7 @@ from amb_codegen.law import cycles
 from amb_codegen.law.description import ModeLaw, describe
 from amb_codegen.law.intmodel import IntController
 from amb_codegen.law.statespace import controller
-from amb_codegen.law.term import Linear, RowEval, Term, ops
+from amb_codegen.law.term import BoundContext, Linear, RowEval, Term, ops
 from amb_codegen.law.terms import Difference, Integrator, Proportional, Transfer
 from amb_codegen.verify.loops import loop_matrices, mode_loops
 
@@ -39,7 +39,11 @@ class Leak(Term):
     """Test-only element: a feedthrough of x_seA into every row, ``acc += y0 * 2^(F - 4)``."""
 
     kind: ClassVar[str] = "leak"
+    symbol: ClassVar[str] = "L"
     fragment: ClassVar[str] = "_term_leak.j2"
+
+    def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
+        return c.lim.pos_max << (c.lim.frac_bits - LEAK_SHIFT)
 
     def linear(self, law: ModeLaw, gains: np.ndarray | None, Ts: float, loops: int) -> Linear:
         A, B, C, D = super().linear(law, gains, Ts, loops)
@@ -137,3 +141,13 @@ def test_a_new_element_changes_every_view_together(
         diff = cycles.step_ops(q2, mode, switch=False) - cycles.step_ops(q, mode, switch=False)
         assert diff == Counter({k: v * t.rows for k, v in Leak().row_ops(t.law).items()})
     assert model.MODES["normal"] is LAW_MODES["normal"]
+
+    # proven bounds: the accumulator's grows by the element's own bound, nothing else changes
+    lim = q.limits
+    for t in q.modes.values():
+        c = BoundContext(t.int_blocks(), t.shifts, lim)
+        std = quantize.gains.law_bounds(t.name, t.law, c)
+        leaky = quantize.gains.law_bounds(t.name, describe(t.law.mode, (*t.law.terms, Leak())), c)
+        assert std[0] in q.bounds  # the quantizer proved the same accumulator bound
+        assert leaky[0].what.endswith(" + L| (int64)")
+        assert leaky[0].value - std[0].value == lim.pos_max << (lim.frac_bits - LEAK_SHIFT)

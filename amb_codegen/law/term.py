@@ -44,6 +44,37 @@ class IntLimits(Protocol):
     def transfer_max(self) -> int:
         """Transfer clamp."""
 
+    @property
+    def pos_max(self) -> int:
+        """Position range [nm]."""
+
+    @property
+    def iref_max(self) -> int:
+        """Reference saturation [uA]."""
+
+
+#: The integer gain blocks of one mode: block -> speeds x rows x columns.
+IntBlocks = Mapping[str, Sequence[Sequence[Sequence[int]]]]
+
+
+@dataclass(frozen=True)
+class BoundContext:
+    """What the terms' proven bounds are computed from (quantization: the integer gain blocks,
+    each block's rounding shift, the limits)."""
+
+    ints: IntBlocks
+    shifts: Mapping[str, int]
+    lim: IntLimits
+
+    def dot_bound(self, block: str, in_max: int) -> int:
+        """Bound of ``|rshr(dot, shift)|`` of ``block``'s rows with inputs up to ``in_max``."""
+        l1 = max(sum(abs(v) for v in row) for s in self.ints[block] for row in s)
+        return ((l1 * in_max + (1 << self.shifts[block]) // 2) >> self.shifts[block]) + 1
+
+
+#: One proven bound: what, the largest value, its limit.
+BoundSpec = tuple[str, int, int]
+
 
 def ops(**counts: int) -> Counter[str]:
     """An operation count (see :data:`amb_codegen.law.cycles.OP_CYCLES` for the classes)."""
@@ -153,6 +184,22 @@ class Term:
     def int_contribution(self, c: RowEval, acc: int) -> int:
         """The pure contribution to the accumulator (no state change)."""
         return acc
+
+    # -- proven bounds (quantization) -----------------------------------------------------
+    #: The term's symbol in the accumulator's bound (``|P + D + s + x|``).
+    symbol: ClassVar[str] = ""
+
+    def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
+        """Largest ``|contribution|`` to the accumulator: for a gain block its dot product's
+        (inputs up to :meth:`input_factor` times the position range)."""
+        if self.block is None:
+            return 0
+        return c.dot_bound(self.block, self.input_factor() * c.lim.pos_max)
+
+    def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
+        """Further int64 bounds of the term's own arithmetic (``acc_others``: the bound of the
+        other terms' contributions)."""
+        return ()
 
     def int_prepare(
         self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool

@@ -14,13 +14,15 @@ from amb_codegen.law.term import (
     CLAMP,
     DOT4,
     RSHR_CONST,
+    BoundContext,
+    BoundSpec,
     Linear,
     RowEval,
     StateVar,
     Term,
     ops,
 )
-from amb_codegen.quantize.arith import decay, rshr, sat
+from amb_codegen.quantize.arith import ACC_SUM_MAX, decay, rshr, sat
 
 if TYPE_CHECKING:
     from amb_codegen.law.description import ModeLaw
@@ -33,6 +35,7 @@ class Proportional(Term):
     """``P y``: the proportional gain on the four sensor signals [A/m]."""
 
     kind: ClassVar[str] = "P"
+    symbol: ClassVar[str] = "P"
     block: ClassVar[str | None] = "P"
     fragment: ClassVar[str] = "_term_proportional.j2"
 
@@ -71,6 +74,7 @@ class Difference(Term):
     """
 
     kind: ClassVar[str] = "D"
+    symbol: ClassVar[str] = "D"
     block: ClassVar[str | None] = "D"
     fragment: ClassVar[str] = "_term_difference.j2"
     state: ClassVar[tuple[StateVar, ...]] = (
@@ -138,6 +142,7 @@ class Integrator(Term):
     ``I`` is the gain per period [A/m per period]."""
 
     kind: ClassVar[str] = "I"
+    symbol: ClassVar[str] = "s"
     block: ClassVar[str | None] = "I"
     fragment: ClassVar[str] = "_term_integrator.j2"
     state: ClassVar[tuple[StateVar, ...]] = (
@@ -158,6 +163,13 @@ class Integrator(Term):
         B[:] = -(gains @ E)
         C[:] = np.eye(law.rows)
         return A, B, C, D
+
+    def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
+        return c.lim.s_max
+
+    def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
+        step = c.dot_bound("I", c.lim.pos_max)
+        return (("|s + ds| (int64)", c.lim.s_max + step, ACC_SUM_MAX),)
 
     def int_contribution(self, c: RowEval, acc: int) -> int:
         return acc + c.state["s"][c.row]
@@ -213,10 +225,19 @@ class Transfer(Term):
     """
 
     kind: ClassVar[str] = "transfer"
+    symbol: ClassVar[str] = "x"
     fragment: ClassVar[str] = "_term_transfer.j2"
     state: ClassVar[tuple[StateVar, ...]] = (
         StateVar("x", 4, "switchover transfer of the mode's rows [uA], fading to 0"),
     )
+
+    def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
+        return c.lim.transfer_max << c.lim.frac_bits
+
+    def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
+        # at the switch: rshr(-acc, F) - last reference, before the clamp
+        before = c.lim.iref_max + (acc_others >> c.lim.frac_bits) + 1
+        return (("|transfer before its clamp| (int64)", before, ACC_SUM_MAX),)
 
     def int_contribution(self, c: RowEval, acc: int) -> int:
         return acc + (c.state["x"][c.row] << c.lim.frac_bits)

@@ -20,6 +20,7 @@ from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.errors import ConfigError, DesignRejected
 from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S, POS_PER_M
+from amb_codegen.law.term import BoundContext
 from amb_codegen.quantize.arith import (
     ACC_SUM_MAX,
     ACC_TERM_MAX,
@@ -30,7 +31,6 @@ from amb_codegen.quantize.arith import (
     UINT16_MAX,
     raw_limit,
     round_half_up,
-    rshr,
     transfer_shift,
 )
 from amb_codegen.quantize.board import BoardConsts, board
@@ -102,6 +102,18 @@ class ModeTable:
         return next(
             f for t, f in zip(self.law.blocks, self.formats, strict=True) if t.block == block
         )
+
+    def int_blocks(self) -> dict[str, list[list[list[int]]]]:
+        """Each gain block's entries, speeds x rows x columns (read from :attr:`sets`)."""
+        law = self.law
+        out: dict[str, list[list[list[int]]]] = {}
+        for term in law.blocks:
+            b = str(term.block)
+            w, o = law.width(b), law.offset(b)
+            out[b] = [
+                [list(s[o + r * w : o + (r + 1) * w]) for r in range(law.rows)] for s in self.sets
+            ]
+        return out
 
     @property
     def shifts(self) -> dict[str, int]:
@@ -370,27 +382,8 @@ def _mode_table(
         tuple(v for t in law.blocks for row in ints[str(t.block)][k] for v in row)
         for k in range(ms.speeds.size)
     )
-    term_p = _term(ints["P"], lim.pos_max, fmts["P"].shift)
-    term_d = _term(ints["D"], 2 * lim.pos_max, fmts["D"].shift)
-    one = 1 << frac
-    # the fault modes' accumulator also carries the switchover transfer x * 2^frac
-    transfer = lim.transfer_max * one
-    bounds.append(
-        Bound(
-            f"{ms.name}: |P + D + s + x| (int64)",
-            term_p + term_d + lim.s_max + transfer,
-            ACC_SUM_MAX,
-        )
-    )
-    bounds.append(
-        Bound(
-            f"{ms.name}: |transfer before its clamp| (int64)",
-            lim.iref_max + ((term_p + term_d + lim.s_max) >> frac) + 1,
-            ACC_SUM_MAX,
-        )
-    )
-    term_i = _term(ints["I"], lim.pos_max, fmts["I"].shift)
-    bounds.append(Bound(f"{ms.name}: |s + ds| (int64)", lim.s_max + term_i, ACC_SUM_MAX))
+    shifts = {k: f.shift for k, f in fmts.items()}
+    bounds.extend(law_bounds(ms.name, law, BoundContext(ints, shifts, lim)))
     table = ModeTable(
         name=ms.name,
         code=ms.mode.code,
@@ -401,9 +394,17 @@ def _mode_table(
     return table, tuple(bounds)
 
 
-def _term(ints: list[list[list[int]]], in_max: int, shift: int) -> int:
-    """Bound of ``|rshr(dot, shift)|`` for the block."""
-    return rshr(_l1(ints) * in_max, shift) + 1
+def law_bounds(name: str, law: ModeLaw, c: BoundContext) -> list[Bound]:
+    """The accumulator's bound (the sum of every term's) and each term's own bounds."""
+    parts = [t.acc_bound(law, c) for t in law.terms]
+    total = sum(parts)
+    what = " + ".join(t.symbol for t in law.terms if t.symbol)
+    out = [Bound(f"{name}: |{what}| (int64)", total, ACC_SUM_MAX)]
+    for term, part in zip(law.terms, parts, strict=True):
+        out += [
+            Bound(f"{name}: {w}", v, lim) for w, v, lim in term.own_bounds(law, c, total - part)
+        ]
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
