@@ -328,17 +328,21 @@ def build_summary(b: Run) -> str:
         ),
         timing.text,
         "modes: "
-        + ", ".join(f"{m.macro} {m.code}" for m in interface.MODES)
-        + " (every reference 0)",
+        + ", ".join(
+            f"{m.macro} {m.code}" + ("" if m.has_law else " (every reference 0)")
+            for m in interface.MODES
+        ),
     ]
     for t in sorted(qz.modes.values(), key=lambda t: t.code):
         words = 2 * len(t.sets) * t.stride
         lines.append(
-            f"  {t.name:8s} {t.rows} currents x (P 4 + D 4 + I {t.n_int}): {len(t.sets)} sets x "
+            f"  {t.name:8s} {t.rows} currents x ("
+            + " + ".join(f"{b.block} {t.law.width(str(b.block))}" for b in t.law.blocks)
+            + f"): {len(t.sets)} sets x "
             f"{t.stride} int32 = {words} words; "
-            + ", ".join(f"{x.name.split('.')[1]} Q{x.frac_bits}" for x in (t.p, t.d, t.i))
+            + ", ".join(f"{x.name.split('.')[1]} Q{x.frac_bits}" for x in t.formats)
             + f"; relative gain error <= "
-            f"{max(x.rel_error for x in (t.p, t.d, t.i)):.1e}"
+            f"{max(x.rel_error for x in t.formats):.1e}"
         )
     lines += [
         f"fixed point: int32 signals (pos nm, cur uA, omega mrad/s), int64 products and sums; "

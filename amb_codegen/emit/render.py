@@ -107,19 +107,20 @@ def _entry(v: int, comment: str) -> dict[str, str]:
 def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
     rows = [CURRENTS[a] for a in t.actuators]
     ints = [SENSORS[s] for s in t.int_sensors]
+    law = t.law
+    # each entry's meaning, in set order: (format, row, column label), from the law's blocks
+    where = [
+        (t.format(str(b.block)), r, b.column_label(col))
+        for b in law.blocks
+        for r in range(law.rows)
+        for col in law.column_names(str(b.block))
+    ]
     sets = []
     for k, s in enumerate(t.sets):
-        entries = []
-        for n, v in enumerate(s):
-            if n < t.off_d:
-                fmt, r, col = t.p, n // 4, SENSORS[n % 4]
-            elif n < t.off_i:
-                fmt, r, col = t.d, (n - t.off_d) // 4, SENSORS[(n - t.off_d) % 4]
-            else:
-                m = n - t.off_i
-                fmt, r, col = t.i, m // t.n_int, "-" + ints[m % t.n_int]
-            block = fmt.name.split(".")[1]
-            entries.append(_entry(v, f"{block}[{rows[r]}][{col}] {fmt.describe(v)}"))
+        entries = [
+            _entry(v, f"{fmt.name.split('.')[1]}[{rows[r]}][{col}] {fmt.describe(v)}")
+            for v, (fmt, r, col) in zip(s, where, strict=True)
+        ]
         sets.append({"index": k, "speed": f"{speeds[k]:.6g} rad/s", "entries": entries})
     return {
         "cname": "amb_gains_" + c_ident(t.name),
@@ -128,7 +129,7 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
         "formats": [
             f"{f.name}: Q{f.frac_bits} (shift {f.shift}), |max| {f.max_raw}, "
             f"1 LSB = {f.lsb:.6g} {f.unit}"
-            for f in (t.p, t.d, t.i)
+            for f in t.formats
         ],
         "sets": sets,
         "mode_macro": c_macro(t.name, "AMB_MODE_"),
@@ -388,7 +389,7 @@ def manifest(cfg: Config, qz: Quantized) -> dict[str, Any]:
                     "rel_error": f.rel_error,
                 }
                 for t in qz.modes.values()
-                for f in (t.p, t.d, t.i)
+                for f in t.formats
             },
         },
         "limits_raw": {

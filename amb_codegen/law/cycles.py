@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from amb_codegen.interface import MODE_CODES as MODES
 from amb_codegen.law.description import state_vars
-from amb_codegen.law.term import CLAMP
+from amb_codegen.law.term import CLAMP, ops
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.board import SYSCLK_HZ
 
@@ -64,65 +64,66 @@ OP_CYCLES: dict[str, OpCost] = {
 }
 
 
-def _ops(**counts: int) -> Counter[str]:
-    return Counter(counts)
-
-
 def _n(c: Counter[str], k: int) -> Counter[str]:
     return Counter({key: v * k for key, v in c.items()})
 
 
-RSHR = _ops(add64=1, shift64=3)  # amb_rshr64: (1 << n) / 2, add, shift
-LOOP = _ops(branch=1, alu=1)  # one iteration's test and increment
+RSHR_VAR = ops(add64=1, shift64=3)  # amb_rshr64 with a variable n: (1 << n) / 2, add, shift
+LOOP = ops(branch=1, alu=1)  # one iteration's test and increment
 
 
 def _inputs() -> Counter[str]:
-    omega = _ops(select=3, alu=1, move=2)  # two ?: and the flag
-    per = _n(CLAMP, 2) + _ops(move=2) + LOOP  # pos, cur, ref (the terms' history: _period)
+    omega = ops(select=3, alu=1, move=2)  # two ?: and the flag
+    per = _n(CLAMP, 2) + ops(move=2) + LOOP  # pos, cur, ref (the terms' history: _period)
     return omega + _n(per, 4)
 
 
 def _fault(live: int) -> Counter[str]:
-    coil = _ops(alu=4, select=4, move=5) + LOOP  # 2 differences, 2 |.|, min, > threshold
-    bearing = _ops(branch=1) + _n(coil, 2) + _ops(select=4, alu=3, move=3) + LOOP
+    coil = ops(alu=4, select=4, move=5) + LOOP  # 2 differences, 2 |.|, min, > threshold
+    bearing = ops(branch=1) + _n(coil, 2) + ops(select=4, alu=3, move=3) + LOOP
     return (
-        _ops(call=1, branch=1, alu=2, move=3)
+        ops(call=1, branch=1, alu=2, move=3)
         + _n(bearing, live)
-        + _n(LOOP + _ops(branch=1), 2 - live)
+        + _n(LOOP + ops(branch=1), 2 - live)
     )
 
 
 def _scheduler(q: Quantized, mode: ModeTable | None) -> Counter[str]:
     sc = q.sched
-    c = _ops(call=1, branch=1, alu=1, select=1, move=2)  # tick test, increment, wrap
+    c = ops(call=1, branch=1, alu=1, select=1, move=2)  # tick test, increment, wrap
     if sc.method == "interpolate":
-        c += _ops(mul=1, select=2, alu=2, move=4) + RSHR + _ops(shift64=1)  # x, j, t
+        c += ops(mul=1, select=2, alu=2, move=4) + RSHR_VAR + ops(shift64=1)  # x, j, t
         if mode is not None:  # the update (or a switch) fills the shadow set
-            row = _ops(move=3, add64=2, mul=1) + RSHR + LOOP
-            c += _ops(call=1, branch=1, alu=3) + _n(row, mode.stride)
+            row = ops(move=3, add64=2, mul=1) + RSHR_VAR + LOOP
+            c += ops(call=1, branch=1, alu=3) + _n(row, mode.stride)
         return c
-    search = _ops(alu=3, move=1, select=3) + LOOP
-    hold = _ops(call=1, branch=1, select=3, alu=2, move=3)  # leave the band? then search
+    search = ops(alu=3, move=1, select=3) + LOOP
+    hold = ops(call=1, branch=1, select=3, alu=2, move=3)  # leave the band? then search
     return c + hold + _n(search, sc.search_steps)
 
 
 def _gains() -> Counter[str]:
-    return _ops(call=1, alu=3, move=2)  # amb_sched_gains: idx * stride, address
+    return ops(call=1, alu=3, move=2)  # amb_sched_gains: idx * stride, address
 
 
 def _law(t: ModeTable) -> Counter[str]:
     """The law of one mode (every row: its terms and its output, from the law description)."""
-    return _gains() + _ops(call=1, branch=2) + _n(t.law.row_ops(), t.rows)
+    return _gains() + ops(call=1, branch=2) + _n(t.law.row_ops(), t.rows)
 
 
 def _bumpless(t: ModeTable) -> Counter[str]:
     """The switchover's handover: every row's terms hand over their state."""
-    return _gains() + _ops(call=1, branch=2, move=8) + _n(t.law.switch_ops(), t.rows)
+    return (
+        _gains()
+        + ops(call=1, branch=2)
+        + t.law.switch_prologue_ops()
+        + _n(t.law.switch_ops(), t.rows)
+    )
 
 
 def _tail() -> Counter[str]:
-    record = _ops(call=1, move=1) + _n(_ops(select=1, move=4) + LOOP, 4)
-    outputs = _n(_ops(move=2) + LOOP, 4) + _ops(select=2, alu=2, move=3)
+    record = ops(call=1, move=1) + _n(ops(select=1, move=4) + LOOP, 4)
+    outputs = _n(ops(move=2) + LOOP, 4) + ops(select=2, alu=2, move=3)
     return record + outputs
 
 
@@ -147,12 +148,12 @@ def step_ops(q: Quantized, mode: str, switch: bool) -> Counter[str]:
     code = MODES[mode]
     table = next((t for t in q.modes.values() if t.code == code), None)
     live = 2 - bin(code).count("1")
-    c = _ops(call=1, move=4) + _inputs() + _period(q) + _fault(live) + _tail()
+    c = ops(call=1, move=4) + _inputs() + _period(q) + _fault(live) + _tail()
     c += _scheduler(q, table)
     if table is not None:
         c += _law(table)
         if switch:
-            c += _bumpless(table) + _ops(branch=2)
+            c += _bumpless(table) + ops(branch=2)
     return c
 
 

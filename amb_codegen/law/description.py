@@ -128,6 +128,13 @@ class ModeLaw:
             c += t.switch_ops(self)
         return c
 
+    def switch_prologue_ops(self) -> Counter[str]:
+        """Operations of the handover's prologue in the switchover period."""
+        c: Counter[str] = Counter()
+        for t in self.terms:
+            c += t.switch_prologue_ops(self)
+        return c
+
     def n_states(self) -> int:
         """Dimension of the controller's state in the linear view."""
         return sum(t.n_states(self) for t in self.terms)

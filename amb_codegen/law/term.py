@@ -143,6 +143,10 @@ class Term:
         """Indices into ``y`` that the block multiplies (one table entry each per row)."""
         return ()
 
+    def column_label(self, sensor: str) -> str:
+        """How a table comment names the input of one column (the sensor's name)."""
+        return sensor
+
     def table_scale(self, Ts: float) -> float:
         """Table gain per designed gain (the D block holds ``D / Ts``)."""
         return 1.0
@@ -221,6 +225,10 @@ class Term:
 
     def switch_ops(self, law: ModeLaw) -> Counter[str]:
         """Operations per row of the switchover period's handover."""
+        return Counter()
+
+    def switch_prologue_ops(self, law: ModeLaw) -> Counter[str]:
+        """Operations of the handover's prologue (once per switch, before the rows)."""
         return Counter()
 
     # -- C --------------------------------------------------------------------------------

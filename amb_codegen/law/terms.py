@@ -164,6 +164,9 @@ class Integrator(Term):
         C[:] = np.eye(law.rows)
         return A, B, C, D
 
+    def column_label(self, sensor: str) -> str:
+        return "-" + sensor  # it integrates the error -y
+
     def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
         return c.lim.s_max
 
@@ -203,6 +206,9 @@ class Integrator(Term):
 
     def switch_ops(self, law: ModeLaw) -> Counter[str]:
         return ops(move=4, add64=1)
+
+    def switch_prologue_ops(self, law: ModeLaw) -> Counter[str]:
+        return ops(move=8)  # old[4] = s[0..3]: four int32 loads and stores
 
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
         base = law.offset("I", r)

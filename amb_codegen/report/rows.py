@@ -90,7 +90,7 @@ def q_formats(qz: Quantized) -> Table:
     """Q format, LSB, largest entry and rounding error of every gain block."""
     rows = []
     for t in sorted(qz.modes.values(), key=lambda t: t.code):
-        for f in (t.p, t.d, t.i):
+        for f in t.formats:
             rows.append(
                 (
                     f.name,
