@@ -216,8 +216,8 @@ def test_mode_loops_close_every_candidate_in_order() -> None:
     s = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
     pairs = _brute_candidates(s, loops.grid)
     assert loops.rows.tolist() == [k for k, _ in pairs]
-    assert np.array_equal(loops.P, sched.P[[j for _, j in pairs]])
-    assert np.array_equal(loops.I, sched.I[[j for _, j in pairs]])
+    assert np.array_equal(loops.gains["P"], sched.P[[j for _, j in pairs]])
+    assert np.array_equal(loops.gains["I"], sched.I[[j for _, j in pairs]])
     plants = model.discretize(model.continuous_plant(cfg, "fault_A"), loops.grid, cfg.Ts)
     assert np.array_equal(loops.Phi, plants.Phi[loops.rows])
 

@@ -135,6 +135,12 @@ class ModeLaw:
             c += t.switch_prologue_ops(self)
         return c
 
+    def formula(self) -> str:
+        """The law in one line, e.g. ``u = -(P y + D (y_k - y_k-1)/Ts + s), s += I (-y_int)``."""
+        acc = " + ".join(t.formula for t in self.terms if t.formula)
+        updates = ", ".join(t.update for t in self.terms if t.update)
+        return f"u = -({acc})" + (f", {updates}" if updates else "")
+
     def n_states(self) -> int:
         """Dimension of the controller's state in the linear view."""
         return sum(t.n_states(self) for t in self.terms)

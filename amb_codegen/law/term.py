@@ -192,6 +192,9 @@ class Term:
     # -- proven bounds (quantization) -----------------------------------------------------
     #: The term's symbol in the accumulator's bound (``|P + D + s + x|``).
     symbol: ClassVar[str] = ""
+    #: The term in the law's formula (``P y``), with its state update if it has one.
+    formula: ClassVar[str] = ""
+    update: ClassVar[str] = ""
 
     def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
         """Largest ``|contribution|`` to the accumulator: for a gain block its dot product's

@@ -36,6 +36,7 @@ class Proportional(Term):
 
     kind: ClassVar[str] = "P"
     symbol: ClassVar[str] = "P"
+    formula: ClassVar[str] = "P y"
     block: ClassVar[str | None] = "P"
     fragment: ClassVar[str] = "_term_proportional.j2"
 
@@ -75,6 +76,7 @@ class Difference(Term):
 
     kind: ClassVar[str] = "D"
     symbol: ClassVar[str] = "D"
+    formula: ClassVar[str] = "D (y_k - y_k-1)/Ts"
     block: ClassVar[str | None] = "D"
     fragment: ClassVar[str] = "_term_difference.j2"
     state: ClassVar[tuple[StateVar, ...]] = (
@@ -143,6 +145,8 @@ class Integrator(Term):
 
     kind: ClassVar[str] = "I"
     symbol: ClassVar[str] = "s"
+    formula: ClassVar[str] = "s"
+    update: ClassVar[str] = "s += I (-y_int)"
     block: ClassVar[str | None] = "I"
     fragment: ClassVar[str] = "_term_integrator.j2"
     state: ClassVar[tuple[StateVar, ...]] = (
@@ -232,6 +236,8 @@ class Transfer(Term):
 
     kind: ClassVar[str] = "transfer"
     symbol: ClassVar[str] = "x"
+    formula: ClassVar[str] = "x"
+    update: ClassVar[str] = "x fades"
     fragment: ClassVar[str] = "_term_transfer.j2"
     state: ClassVar[tuple[StateVar, ...]] = (
         StateVar("x", 4, "switchover transfer of the mode's rows [uA], fading to 0"),

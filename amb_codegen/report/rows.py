@@ -11,9 +11,12 @@ import io
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from amb_codegen.design import GAIN_UNITS, ModeSchedule
-from amb_codegen.interface import CURRENTS, SENSORS
+import numpy as np
+
+from amb_codegen.design import ModeSchedule
+from amb_codegen.interface import CURRENTS
 from amb_codegen.law import cycles
+from amb_codegen.law.description import describe
 from amb_codegen.quantize import TABLE_WORDS_MAX, Quantized
 from amb_codegen.verify.touchdown import TOUCHDOWN_MARGIN, Timing
 
@@ -59,18 +62,17 @@ def _g(x: float) -> str:
 
 def gains(ms: ModeSchedule, quantized: bool) -> Table:
     """The gains of one mode per table speed and driven current, in SI units."""
-    ints = [SENSORS[i] for i in ms.mode.integrator_sensors]
+    law = describe(ms.mode)
     header = (
         "speed [rad/s]",
         "current",
-        *(f"P {s} [{GAIN_UNITS['P']}]" for s in SENSORS),
-        *(f"D {s} [{GAIN_UNITS['D']}]" for s in SENSORS),
-        *(f"I {s} [{GAIN_UNITS['I']}]" for s in ints),
+        *(f"{b.block} {s} [{b.unit}]" for b in law.blocks for s in law.column_names(str(b.block))),
     )
+    blocks = [np.asarray(getattr(ms, str(b.block))) for b in law.blocks]
     rows = []
     for k, w in enumerate(ms.speeds):
         for r, a in enumerate(ms.mode.actuators):
-            vals = [*ms.P[k, r], *ms.D[k, r], *ms.I[k, r]]
+            vals = [v for g in blocks for v in g[k, r]]
             rows.append((f"{w:.2f}", CURRENTS[a], *(_g(float(v)) for v in vals)))
     src = (
         "read back from the integer tables the C holds"
@@ -82,7 +84,7 @@ def gains(ms: ModeSchedule, quantized: bool) -> Table:
         f"{ms.name}: gains per table speed",
         header,
         tuple(rows),
-        "u = -(P y + D (y_k - y_k-1)/Ts + s), s += I (-y_int) every period; gains " + src + ".",
+        f"{law.formula()} every period; gains " + src + ".",
     )
 
 

@@ -45,12 +45,11 @@ class Loops:
         ZOH plant at each loop's speed.
     C : ndarray, shape (4, 8)
         Sensor matrix.
-    P, D, I : ndarray, shapes (L, nu, 4), (L, nu, 4), (L, nu, ni)
-        The gains in force (NaN where no stabilizing LQR exists).
+    gains : dict
+        The gains in force by block of :attr:`law` (``"P"``: shape (L, nu, 4), ...; NaN
+        where no stabilizing LQR exists).
     finite : ndarray of bool, shape (L,)
         All gains of the loop are finite.
-    sensors : tuple of int
-        The integrator sensors.
     law : ModeLaw
         The mode's law (:func:`amb_codegen.law.description.describe`).
     """
@@ -60,20 +59,13 @@ class Loops:
     Phi: Array
     Gamma: Array
     C: Array
-    P: Array
-    D: Array
-    I: Array
+    gains: dict[str, Array]
     finite: NDArray[np.bool_]
-    sensors: tuple[int, ...]
     law: ModeLaw
-
-    def gain_blocks(self) -> dict[str, Array]:
-        """The gains in force by block of :attr:`law` (``"P"``: :attr:`P`, ...)."""
-        return {str(t.block): getattr(self, str(t.block)) for t in self.law.blocks}
 
     def controller(self, Ts: float) -> Controller:
         """The law of every loop as a state-space controller."""
-        return controller(self.law, self.gain_blocks(), Ts)
+        return controller(self.law, self.gains, Ts)
 
     @property
     def speeds(self) -> Array:
@@ -91,29 +83,25 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
     scheduler = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
     grid = fine_grid(sched.speeds, v.grid_factor, tuple(extra))
     plants = discretize(continuous_plant(cfg, sched.name), grid, cfg.Ts)
-    gains = np.concatenate(
-        [
-            sched.P.reshape(sched.P.shape[0], -1),
-            sched.D.reshape(sched.D.shape[0], -1),
-            sched.I.reshape(sched.I.shape[0], -1),
-        ],
-        axis=1,
-    )
-    idx, G = scheduler.gain_sets(gains, grid)
-    nu, ny = sched.P.shape[1], sched.P.shape[2]
-    ni = sched.I.shape[2]
+    law = describe(sched.mode)
+    blocks = [np.asarray(getattr(sched, str(b.block))) for b in law.blocks]
+    flat = np.concatenate([g.reshape(g.shape[0], -1) for g in blocks], axis=1)
+    idx, G = scheduler.gain_sets(flat, grid)
+    gains: dict[str, Array] = {}
+    col = 0
+    for b, g in zip(law.blocks, blocks, strict=True):
+        width = g.shape[1] * g.shape[2]
+        gains[str(b.block)] = G[:, col : col + width].reshape(-1, *g.shape[1:])
+        col += width
     return Loops(
         grid=grid,
         rows=idx,
         Phi=plants.Phi[idx],
         Gamma=plants.Gamma[idx],
-        C=plants.C[:, :8] @ np.eye(8),
-        P=G[:, : nu * ny].reshape(-1, nu, ny),
-        D=G[:, nu * ny : 2 * nu * ny].reshape(-1, nu, ny),
-        I=G[:, 2 * nu * ny :].reshape(-1, nu, ni),
+        C=plants.C,
+        gains=gains,
         finite=np.all(np.isfinite(G), axis=1),
-        sensors=sched.mode.integrator_sensors,
-        law=describe(sched.mode),
+        law=law,
     )
 
 
