@@ -116,8 +116,11 @@ def test_bounds_hold_recomputed_from_the_tables(
         for s in t.sets:
             for r in range(t.rows):
                 p = s[4 * r : 4 * r + 4]
-                d = s[t.off_d + 4 * r : t.off_d + 4 * r + 4]
-                i = s[t.off_i + t.n_int * r : t.off_i + t.n_int * (r + 1)]
+                d = s[t.law.offset("D") + 4 * r : t.law.offset("D") + 4 * r + 4]
+                i = s[
+                    t.law.offset("I") + t.law.width("I") * r : t.law.offset("I")
+                    + t.law.width("I") * (r + 1)
+                ]
                 assert sum(map(abs, p)) * lim.pos_max <= quantize.arith.ACC_TERM_MAX
                 assert sum(map(abs, d)) * 2 * lim.pos_max <= quantize.arith.ACC_TERM_MAX
                 assert sum(map(abs, i)) * lim.pos_max <= quantize.arith.ACC_TERM_MAX
@@ -205,8 +208,8 @@ def test_dequantize_reads_the_tables_back(
     t = q.modes["fault_A"]
     back = quantize.dequantize(t, ms)
     assert back.P[3, 1, 2] == t.sets[3][4 + 2] * t.p.lsb
-    assert back.D[5, 0, 1] == t.sets[5][t.off_d + 1] * t.d.lsb
-    assert back.I[7, 1, 0] == t.sets[7][t.off_i + 2] * t.i.lsb
+    assert back.D[5, 0, 1] == t.sets[5][t.law.offset("D") + 1] * t.d.lsb
+    assert back.I[7, 1, 0] == t.sets[7][t.law.offset("I") + 2] * t.i.lsb
     assert back.K is ms.K
     # a changed table changes the read-back gains
     bad = replace(t, sets=tuple(tuple(0 for _ in s) for s in t.sets))

@@ -106,7 +106,7 @@ def _entry(v: int, comment: str) -> dict[str, str]:
 
 def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
     rows = [CURRENTS[a] for a in t.actuators]
-    ints = [SENSORS[s] for s in t.int_sensors]
+    ints = [SENSORS[s] for s in t.law.mode.integrator_sensors]
     law = t.law
     # each entry's meaning, in set order: (format, row, column label), from the law's blocks
     where = [

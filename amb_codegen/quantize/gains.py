@@ -87,8 +87,8 @@ class ModeTable:
     """Integer gain sets of one mode: one flat set per table speed.
 
     A set holds the gain blocks of ``law`` (:attr:`ModeLaw.blocks`: P (rows x 4), D/Ts
-    (rows x 4), I (rows x n_int)), each row-major; row ``r`` drives ``i_ref[actuators[r]]``;
-    integrator column ``c`` acts on ``-pos[int_sensors[c]]``.
+    (rows x 4), I (rows x integrator inputs)), each row-major; row ``r`` drives ``i_ref[actuators[r]]``;
+    integrator column ``c`` acts on ``-pos[law.mode.integrator_sensors[c]]``.
     """
 
     name: str
@@ -141,29 +141,9 @@ class ModeTable:
         return self.law.mode.actuators
 
     @property
-    def int_sensors(self) -> tuple[int, ...]:
-        """Indices into ``pos`` of the integrator inputs."""
-        return self.law.mode.integrator_sensors
-
-    @property
     def rows(self) -> int:
         """Driven currents."""
         return self.law.rows
-
-    @property
-    def n_int(self) -> int:
-        """Integrator inputs per row."""
-        return len(self.int_sensors)
-
-    @property
-    def off_d(self) -> int:
-        """Offset of D/Ts in a set."""
-        return self.law.offset("D")
-
-    @property
-    def off_i(self) -> int:
-        """Offset of I in a set."""
-        return self.law.offset("I")
 
     @property
     def stride(self) -> int:
