@@ -87,8 +87,9 @@ class ModeTable:
     """Integer gain sets of one mode: one flat set per table speed.
 
     A set holds the gain blocks of ``law`` (:attr:`ModeLaw.blocks`: P (rows x 4), D/Ts
-    (rows x 4), I (rows x integrator inputs)), each row-major; row ``r`` drives ``i_ref[actuators[r]]``;
-    integrator column ``c`` acts on ``-pos[law.mode.integrator_sensors[c]]``.
+    (rows x 4), I (rows x integrator inputs)), each row-major; row ``r`` drives
+    ``i_ref[actuators[r]]``; integrator column ``c`` acts on
+    ``-pos[law.mode.integrator_sensors[c]]``.
     """
 
     name: str
