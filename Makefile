@@ -18,7 +18,7 @@ $(RUN_STAMP): pyproject.toml setup.cfg | $(BIN)/python
 	touch $@
 
 $(TEST_STAMP): $(RUN_STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,report]'
+	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
 
 ## build: install the runtime if needed, design + verify the embedded default, write $(OUT)

@@ -26,7 +26,7 @@ from tests.sequences import (
     story_blocks,
 )
 
-#: Periods per mode each kind of sequence (random, structured) must cover (the issue: >= 1e4).
+#: Periods per mode each kind of sequence (random, structured) must cover (at least 1e4).
 MIN_PERIODS = 10_000
 #: Shorter run for the interpolating scheduler (the same arithmetic apart from the scheduler).
 MIN_PERIODS_INTERP = 2_000

@@ -1,9 +1,10 @@
 """Issue item 4: the generated C in closed loop with the rotor plant at Ts.
 
 The C library is stepped once per period by :func:`amb_codegen.host.simulate.run` with the host
-timing of CONTRACT section 3; the plant is the ZOH rotor (all four currents, a dead actuator's
-coils carry no current). Every run starts from rest at ``fault.initial_offset`` on each sensor
-(the deviation the touchdown budget assumes). Runs last :data:`RUN` seconds.
+timing of the C interface (README, C API); the plant is the ZOH rotor (all four currents, a
+dead actuator's coils carry no current). Every run starts from rest at
+``fault.initial_offset`` on each sensor (the deviation the touchdown budget assumes). Runs
+last :data:`RUN` seconds.
 """
 
 from __future__ import annotations

@@ -54,7 +54,7 @@ def test_strict_compile_interpolating(
 def test_sixteen_bit_int_target(
     default_c: cbuild.CBuild, interpolating: cbuild.CBuild, which: str, tmp_path: Path
 ) -> None:
-    """int 16 bit, long 32 (C28X.md): -Wconversion flags any arithmetic that relied on int."""
+    """int 16 bit, long 32 (C28x, SPRU514): -Wconversion flags arithmetic that relied on int."""
     b = default_c if which == "default" else interpolating
     flags = ["--target=msp430", "-ffreestanding", "-fsyntax-only", *cbuild.STRICT]
     incs = [f"-I{b.out_dir / d}" for d in b.manifest["include_dirs"]]

@@ -1,6 +1,6 @@
 """The generated C under the target's integer widths, without running it.
 
-- clang ``--target=msp430`` and ``--target=avr`` (int 16, long 32, long long 64; C28X.md) with
+- clang ``--target=msp430`` and ``--target=avr`` (int 16, long 32, long long 64, as on C28x) with
   the strict warning set and ``-Werror``, C99 and C11; in C11 the header's ``_Static_assert``s
   and ``tests/c/target_widths.c`` check the widths the code relies on.
 - cppcheck (warning, portability) with a C28x platform file (char_bit 16; sizeof int 1, long 2,

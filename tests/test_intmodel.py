@@ -1,8 +1,8 @@
 """The integer model against the specification of the control law, detector and scheduler.
 
 ``test_c_bitexact`` proves that the C equals this model bit for bit; here the model is held to
-what the C must do: the law of ``design.py`` in physical units, the fault timing of CONTRACT
-section 3, the scheduler's sub-rate and the flags.
+what the C must do: the law of the design in physical units, the fault timing of the C
+interface (README, C API), the scheduler's sub-rate and the flags.
 """
 
 from __future__ import annotations

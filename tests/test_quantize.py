@@ -218,7 +218,7 @@ def test_dequantize_reads_the_tables_back(
 
 def test_board_constants_of_the_default() -> None:
     bc = quantize.board.board(config.load(None))
-    assert bc.adc_tbprd == 14999  # 15 000 clocks of 150 MHz = 100 us (C28X.md)
+    assert bc.adc_tbprd == 14999  # 15 000 clocks of 150 MHz = 100 us (SPRUFB0)
     assert bc.ref_tbprd == 1500 and bc.ref_frequency == 50e3
     assert bc.speed_brr == 40 and abs(bc.speed_baud / 115200 - 1) < 0.01
     assert bc.speed_timeout == 1000

@@ -57,7 +57,7 @@ def test_closed_loop_matrix_is_the_firmware_law(mode: str, delay: int) -> None:
     p = model.discretize(model.continuous_plant(cfg, mode), ms.speeds[k : k + 1], cfg.Ts)
     gains = {"P": ms.P[k : k + 1], "D": ms.D[k : k + 1], "I": ms.I[k : k + 1]}
     ctl = statespace.controller(describe(ms.mode), gains, cfg.Ts)
-    A = verify.closed_loop(p.Phi, p.Gamma, p.C, ctl, delay)[0]
+    A = statespace.closed_loop(p.Phi, p.Gamma, p.C, ctl, delay)[0]
     rng = np.random.default_rng(7)
     z0 = np.concatenate([rng.normal(size=4) * 1e-5, np.zeros(4)])
     traj = _simulate(

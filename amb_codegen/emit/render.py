@@ -167,6 +167,21 @@ def _period_fragments(qz: Quantized) -> list[str]:
     return list(seen)
 
 
+def _signals(qz: Quantized) -> dict[str, Any]:
+    """The per-period signals the law functions take: ``y`` and the terms' own (``dy``)."""
+    own: dict[str, None] = {}
+    for t in sorted(qz.modes.values(), key=lambda t: t.code):
+        for term in t.law.terms:
+            for s in term.signals:
+                own.setdefault(s, None)
+    names = ["y", *own]
+    return {
+        "signals": list(own),
+        "signal_params": ", ".join(f"const int32_t {s}[4]" for s in names),
+        "signal_args": ", ".join(names),
+    }
+
+
 def _state_loops(qz: Quantized) -> list[dict[str, Any]]:
     """``amb_init``'s clearing loops: the state arrays grouped by length, first use first."""
     laws = [t.law for t in sorted(qz.modes.values(), key=lambda t: t.code)]
@@ -322,6 +337,7 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "state_vars": _state_vars(qz),
         "state_loops": _state_loops(qz),
         "period_fragments": _period_fragments(qz),
+        **_signals(qz),
         "sched_arrays": _sched_arrays(qz),
         "interpolate": qz.sched.method == "interpolate",
         "t_bits": T_BITS,

@@ -105,4 +105,6 @@ def compile_library(
     except subprocess.CalledProcessError as exc:
         first = "\n".join(exc.stderr.splitlines()[:20])
         raise CompileError(f"{cc} failed on the generated sources in {src_dir}:\n{first}") from None
+    except OSError as exc:
+        raise CompileError(f"{cc}: cannot run: {exc.strerror or exc}") from None
     return out

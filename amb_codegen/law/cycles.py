@@ -16,7 +16,7 @@ import math
 from collections import Counter
 from dataclasses import dataclass
 
-from amb_codegen.interface import MODE_CODES as MODES
+from amb_codegen.interface import MODE_CODES
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import CLAMP, ops
 from amb_codegen.quantize import ModeTable, Quantized
@@ -145,7 +145,7 @@ def step_ops(q: Quantized, mode: str, switch: bool) -> Counter[str]:
     The worst period of a mode is a scheduler update in which the index leaves its band (a
     full search, or for ``interpolate`` a full shadow fill) with every live coil checked.
     """
-    code = MODES[mode]
+    code = MODE_CODES[mode]
     table = next((t for t in q.modes.values() if t.code == code), None)
     live = 2 - bin(code).count("1")
     c = ops(call=1, move=4) + _inputs() + _period(q) + _fault(live) + _tail()
@@ -199,7 +199,7 @@ def state_words(q: Quantized) -> int:
 def mode_costs(q: Quantized) -> list[ModeCost]:
     """Costs of every mode (``NORMAL`` ... ``OFF``)."""
     out = []
-    for mode in MODES:
+    for mode in MODE_CODES:
         ops = step_ops(q, mode, switch=False)
         sw = step_ops(q, mode, switch=mode != "NORMAL")
         out.append(ModeCost(mode, ops, cycles(ops), cycles(sw)))

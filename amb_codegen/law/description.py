@@ -30,7 +30,7 @@ from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from amb_codegen.interface import CURRENTS, SENSORS, Mode
+from amb_codegen.interface import SENSORS, Mode
 from amb_codegen.law.term import CLAMP, RSHR_CONST, StateVar, Term, ops
 from amb_codegen.law.terms import Difference, Integrator, Proportional, Transfer
 
@@ -100,14 +100,6 @@ class ModeLaw:
     def state_vars(self) -> tuple[StateVar, ...]:
         """Every state array of the terms."""
         return tuple(v for t in self.terms for v in t.state)
-
-    def has(self, kind: type[Term]) -> bool:
-        """True when the law has a term of type ``kind``."""
-        return any(isinstance(t, kind) for t in self.terms)
-
-    def row_names(self) -> tuple[str, ...]:
-        """The driven currents' names."""
-        return tuple(CURRENTS[a] for a in self.mode.actuators)
 
     def column_names(self, block: str) -> tuple[str, ...]:
         """The sensors ``block`` multiplies."""

@@ -1,13 +1,13 @@
 """The bit-exact Python model of the generated ``amb_step``: the tests' reference.
 
 :class:`IntController` performs, in Python integers, exactly the arithmetic of
-``templates/amb_controller.c.j2`` and its helpers, in the same order: input clamping and flags,
-the fault detector (``amb_fault.c``), the sub-rate scheduler with its shadow set
-(``amb_scheduler.c``), the bumpless switchover (integrators kept, a fading transfer term),
-the control law per mode with saturation and conditional integration, and the reference
-history. Every value the C stores in an ``int32_t`` is checked against that type's range
-here, so a bound that the quantizer failed to prove shows up as an ``OverflowError`` in the
-tests instead of silently wrapping.
+``templates/amb_controller.c.j2``, ``amb_fault.c.j2`` and ``amb_scheduler.c.j2``: input
+clamping and flags, the fault detector, the sub-rate scheduler with its shadow set, the
+switchover and the reference history. The law itself is not written here: each row runs the
+integer view of the mode's terms (:mod:`amb_codegen.law.terms`, whose C is
+``templates/_term_*.j2``), then the output's saturation. Every value the C stores in an
+``int32_t`` is checked against that type's range here, so a bound that the quantizer failed
+to prove shows up as an ``OverflowError`` in the tests instead of silently wrapping.
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ from amb_codegen.quantize.thresholds import SchedTables
 
 _F = FLAG_MASK
 _OFF = OFF
+#: The bits of ``amp_fault`` the controller reads: one per bearing.
+_AMP_BITS = sum(b.bit for b in BEARINGS)
 
 
 def _i32(x: int) -> int:
@@ -36,7 +38,8 @@ def _i32(x: int) -> int:
 def select_index(sc: SchedTables, idx: int, w: int, first: bool) -> int:
     """``nearest``: the table index after an update at clamped speed ``w`` [mrad/s].
 
-    ``idx`` is held while ``w`` is in its band (:meth:`schedule.Scheduler.hold`); otherwise,
+    ``idx`` is held while ``w`` is in its band
+    (:meth:`amb_codegen.law.scheduler.Scheduler.hold`); otherwise,
     and at the first update after ``amb_init``, the nearest index is searched in
     ``search_steps`` halvings, as the C does.
     """
@@ -104,7 +107,7 @@ class IntController:
             v.name: [0] * v.count for v in state_vars([t.law for t in self.tables.values()])
         }
         self.dead = 0
-        self.count = [0, 0]
+        self.count = [0] * len(BEARINGS)
         self.primed = False
         self.ref1 = [0, 0, 0, 0]
         self.ref2 = [0, 0, 0, 0]
@@ -127,7 +130,7 @@ class IntController:
     # -----------------------------------------------------------------------------------------
     def _fault(self, cur: Sequence[int], amp_fault: int) -> tuple[int, int]:
         lim = self.q.limits
-        dead = self.dead | (amp_fault & 3)
+        dead = self.dead | (amp_fault & _AMP_BITS)
         flags = 0
         if self.primed:
             for b, bearing in enumerate(BEARINGS):
@@ -228,10 +231,9 @@ class IntController:
         for term in self._period_terms:
             term.int_commit(self.state, sig)
         self.first = False
-        if dead & 1:
-            flags |= _F["FAULT_A_DETECTED"]
-        if dead & 2:
-            flags |= _F["FAULT_B_DETECTED"]
+        for b in BEARINGS:
+            if dead & b.bit:
+                flags |= _F[f"FAULT_{b.name}_DETECTED"]
         return IntOutput((ref[0], ref[1], ref[2], ref[3]), self.mode, flags)
 
     def _switch(self, t: ModeTable, sig: dict[str, list[int]]) -> None:

@@ -130,6 +130,8 @@ class Term:
     block: ClassVar[str | None] = None
     #: The template fragment that writes this term's C.
     fragment: ClassVar[str] = ""
+    #: The per-period signals it computes from ``y`` (``dy``), four entries each.
+    signals: ClassVar[tuple[str, ...]] = ()
     #: The state arrays it owns.
     state: ClassVar[tuple[StateVar, ...]] = ()
 

@@ -76,6 +76,7 @@ class Difference(Term):
 
     kind: ClassVar[str] = "D"
     symbol: ClassVar[str] = "D"
+    signals: ClassVar[tuple[str, ...]] = ("dy",)
     formula: ClassVar[str] = "D (y_k - y_k-1)/Ts"
     block: ClassVar[str | None] = "D"
     fragment: ClassVar[str] = "_term_difference.j2"

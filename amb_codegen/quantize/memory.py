@@ -8,7 +8,7 @@ is checked against :data:`TABLE_WORDS_MAX` when the configuration is loaded.
 
 from __future__ import annotations
 
-from amb_codegen.model import MODES
+from amb_codegen.interface import LAW_MODES
 
 #: Budget of the const tables in 16-bit words: one 8K-word block of flash, or the two SARAM
 #: blocks L0-L1 of the F28335 (SPRS439, memory map).
@@ -33,7 +33,7 @@ def table_words(points: int, method: str) -> int:
     # the law's description imports the integer primitives of this package
     from amb_codegen.law.description import describe
 
-    per_point = sum(describe(m).stride for m in MODES.values())
+    per_point = sum(describe(m).stride for m in LAW_MODES.values())
     return WORDS_PER_ENTRY * points * (per_point + SCHED_ENTRIES[method])
 
 

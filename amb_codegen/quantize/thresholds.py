@@ -1,4 +1,5 @@
-"""Scheduler thresholds in integers: :class:`schedule.Scheduler`'s rule at raw speeds.
+"""Scheduler thresholds in integers: the rule of :class:`amb_codegen.law.scheduler.Scheduler`
+at raw speeds.
 
 Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion. The
 thresholds (speeds in mrad/s) are found by bisection on the scheduler's own predicates, so the
@@ -27,7 +28,8 @@ Array = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class SchedTables:
-    """The scheduler in integers (speeds in mrad/s), exactly :class:`schedule.Scheduler`.
+    """The scheduler in integers (speeds in mrad/s), exactly
+    :class:`amb_codegen.law.scheduler.Scheduler`.
 
     ``nearest``: index ``j`` is kept while ``hold_lo[j] <= w <= hold_hi[j]``, otherwise the new
     index is the number of ``mid`` entries below ``w`` (``mid[j]`` is the largest speed whose

@@ -2,8 +2,8 @@
 
 Pure numerics, no plotting. The loop is the one :mod:`amb_codegen.verify.loops` closes for the
 verification: the ZOH plant at the loop's speed, ``G(z) = C (zI - Phi)^-1 Gamma``, and the
-firmware's law ``u = -K(z) y`` with the backward-difference derivative and the integrators that
-integrate after the gain (:mod:`amb_codegen.design`)::
+firmware's law ``u = -K(z) y``, its frequency response assembled from the law's terms
+(:meth:`amb_codegen.law.statespace.Controller.response`); for the firmware's terms::
 
     K(z) = P + D (1 - z^-1) / Ts - I E / (z - 1),
 

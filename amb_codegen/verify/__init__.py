@@ -20,7 +20,6 @@ from numpy.typing import NDArray
 from amb_codegen import jsondoc
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
-from amb_codegen.law.statespace import closed_loop
 from amb_codegen.verify.loops import Loops, loop_matrices, loop_poles, mode_loops
 
 Array = NDArray[np.float64]
@@ -36,7 +35,6 @@ __all__ = [
     "Verification",
     "alternating",
     "bands",
-    "closed_loop",
     "fmt_bands",
     "loop_matrices",
     "loop_poles",
