@@ -15,9 +15,10 @@ from typing import Any, TypeVar
 import click
 from click.exceptions import NoArgsIsHelpError
 
-from amb_codegen import __version__, analysis, config, design, pipeline, verify
+from amb_codegen import __version__, analysis, config, design, pipeline
 from amb_codegen.errors import AmbError, ConfigError, DesignRejected
 from amb_codegen.files import check_file, check_output, write_file, write_output
+from amb_codegen.verify import text as verify_text
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -121,7 +122,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
     assert run.design is not None and run.verification is not None
     if json_file is not None:
         doc = design.to_json(run.design)
-        doc["verification"] = verify.to_json(run.verification)
+        doc["verification"] = verify_text.to_json(run.verification)
         text = _dumps(doc)
         if json_file == "-":
             click.echo(text, nl=False)
@@ -130,7 +131,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
             click.echo(f"wrote {json_file}", err=True)
     if json_file != "-":
         click.echo(design.to_text(run.design))
-        click.echo(verify.to_text(run.verification))
+        click.echo(verify_text.to_text(run.verification))
     _refuse(run)
 
 

@@ -16,6 +16,7 @@ from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
+from amb_codegen.verify import text as verify_text
 from amb_codegen.verify import touchdown
 
 #: The stages, in order; :func:`run` stops after the one it is given.
@@ -320,7 +321,7 @@ def build_summary(b: Run) -> str:
     f = lim.frac_bits
     lines = [
         f"amb-codegen {__version__}: {cfg.source} (configuration sha256 {cfg.digest[:16]})",
-        verify.to_text(ver),
+        verify_text.to_text(ver),
         "quantized gains re-verified: "
         + ", ".join(
             f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {_abs_z(m):.7f})"

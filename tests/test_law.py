@@ -146,8 +146,8 @@ def test_a_new_element_changes_every_view_together(
     lim = q.limits
     for t in q.modes.values():
         c = BoundContext(t.int_blocks(), t.shifts, lim)
-        std = quantize.gains.law_bounds(t.name, t.law, c)
-        leaky = quantize.gains.law_bounds(t.name, describe(t.law.mode, (*t.law.terms, Leak())), c)
+        std = quantize.limits.law_bounds(t.name, t.law, c)
+        leaky = quantize.limits.law_bounds(t.name, describe(t.law.mode, (*t.law.terms, Leak())), c)
         assert std[0] in q.bounds  # the quantizer proved the same accumulator bound
         assert leaky[0].what.endswith(" + L| (int64)")
         assert leaky[0].value - std[0].value == lim.pos_max << (lim.frac_bits - LEAK_SHIFT)

@@ -11,6 +11,7 @@ from amb_codegen import config, design, model, pipeline, verify
 from amb_codegen.law import statespace
 from amb_codegen.law.description import describe
 from amb_codegen.law.scheduler import Scheduler, fine_grid
+from amb_codegen.verify import text as verify_text
 from tests import reference
 from tests.helpers import SUMMARY_CHARS_MAX, table_i
 
@@ -83,7 +84,7 @@ def test_default_design_passes_with_eq47_integrator_slowest() -> None:
     cfg = config.load(None)
     run = pipeline.run(cfg, until="verification")
     ver = run.verification
-    assert ver.passed, verify.to_text(ver)
+    assert ver.passed, verify_text.to_text(ver)
     assert ver.delays == (0, 1)
     for name in ("fault_A", "fault_B"):
         m = ver.modes[name]
@@ -307,7 +308,7 @@ def test_no_lqr_is_said_and_no_inapplicable_remedy() -> None:
     assert run.verification is not None and run.rejection is not None
     fa = run.verification.modes["fault_A"]
     assert fa.worst is None and fa.no_lqr
-    text = run.rejection.text + verify.to_text(run.verification)
+    text = run.rejection.text + verify_text.to_text(run.verification)
     assert "no stabilizing LQR at 0.0-1047.2 rad/s" in text.split("\n")[0]
     assert "0.0000000" not in text and "inf" not in text
     assert "does not help: with kx_A" not in text

@@ -20,7 +20,7 @@ from amb_codegen import quantize
 from amb_codegen.config.sections import Config
 from amb_codegen.errors import ConfigError
 from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S
-from amb_codegen.quantize import arith, board, gains
+from amb_codegen.quantize import arith, board, limits
 
 #: Relative slack of :func:`_within_adc`: a range written in decimal for the ADC's exact span
 #: (e.g. 614.4e-6 m for 2048 x 3e-7 m) may differ from the float product by rounding.
@@ -104,7 +104,7 @@ def _ranges(*keys: str) -> Callable[[Config], None]:
     """The quantizer's range bounds of ``keys`` (all of them if none is given)."""
 
     def check(cfg: Config) -> None:
-        for b in gains.range_bounds(gains.declared_limits(cfg)):
+        for b in limits.range_bounds(limits.declared_limits(cfg)):
             if not b.ok and (not keys or b.key in keys):
                 raise ConfigError(
                     cfg.source,
@@ -188,7 +188,7 @@ RULES: tuple[Rule, ...] = (
     Rule(
         "limits.integrator_max",
         f"1 uA ... {arith.INT32_MAX / CUR_PER_A:g} A, an int32 in uA",
-        lambda cfg: _call(gains.integrator_format, cfg.limits.integrator_max, cfg.source),
+        lambda cfg: _call(limits.integrator_format, cfg.limits.integrator_max, cfg.source),
     ),
     Rule(
         "limits.current_max",

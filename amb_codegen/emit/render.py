@@ -18,7 +18,9 @@ import jinja2
 
 from amb_codegen import __version__, interface
 from amb_codegen.config import Config
+from amb_codegen.emit.manifest import manifest
 from amb_codegen.emit.shell import FIRMWARE, board_context, firmware_dir
+from amb_codegen.interface import CURRENTS, SENSORS
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
@@ -42,8 +44,6 @@ TEMPLATES: tuple[tuple[str, str, str], ...] = (
 #: The controller's portable sources (``sources`` of manifest.json: C99, no other files).
 SOURCES: tuple[str, ...] = tuple(sorted(out for _, out, _ in TEMPLATES if out.endswith(".c")))
 
-SENSORS = interface.SENSORS
-CURRENTS = interface.CURRENTS
 
 _C_RESERVED = frozenset(
     "auto break case char const continue default do double else enum extern float for goto if "
@@ -355,74 +355,8 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------------------------
-# Manifest and output
+# Output
 # ---------------------------------------------------------------------------------------------
-def _field_json(f: interface.Field) -> dict[str, Any]:
-    d: dict[str, Any] = {"name": f.name, "ctype": f.ctype, "count": f.count, "doc": f.doc}
-    if f.scale is not None:
-        d.update(scale=f.scale, offset=0, unit=f.unit)
-    return d
-
-
-def manifest(cfg: Config, qz: Quantized) -> dict[str, Any]:
-    """``manifest.json`` (the C interface, README "C API") plus the build's formats and sizes."""
-    lim = qz.limits
-    return {
-        "api_version": interface.API_VERSION,
-        "tool_version": __version__,
-        "config_sha256": cfg.digest,
-        "sources": list(SOURCES),
-        "include_dirs": ["."],
-        "firmware": {
-            "files": sorted(FIRMWARE),
-            "board_header": "amb_board.h",
-            "needs": "TI's cl2000 and C2000Ware (firmware/Makefile)",
-        },
-        "header": "amb_controller.h",
-        "structs": {
-            "amb_input_t": [_field_json(f) for f in interface.INPUT_FIELDS],
-            "amb_output_t": [_field_json(f) for f in interface.OUTPUT_FIELDS],
-        },
-        "modes": dict(interface.MODE_CODES),
-        "flags": {f.name: f.mask for f in interface.FLAGS},
-        "flag_docs": {f.name: f.doc for f in interface.FLAGS},
-        "Ts": cfg.Ts,
-        "schedule": {
-            "method": qz.sched.method,
-            "points": qz.sched.points,
-            "update_divider": lim.divider,
-            "speeds_rad_s": [float(w) for w in qz.speeds],
-        },
-        "fixed_point": {
-            "law_frac_bits": lim.frac_bits,
-            "gains": {
-                f.name: {
-                    "frac_bits": f.frac_bits,
-                    "shift": f.shift,
-                    "lsb": f.lsb,
-                    "unit": f.unit,
-                    "max_raw": f.max_raw,
-                    "rel_error": f.rel_error,
-                }
-                for t in qz.modes.values()
-                for f in t.formats
-            },
-        },
-        "limits_raw": {
-            "pos_max": lim.pos_max,
-            "cur_max": lim.cur_max,
-            "omega_max": lim.omega_max,
-            "iref_max": lim.iref_max,
-            "integrator_max": lim.s_max,
-            "residual_threshold": lim.threshold,
-            "residual_periods": lim.periods,
-            "transfer_shift": lim.transfer_shift,
-            "transfer_max": lim.transfer_max,
-        },
-        "table_words": qz.table_words,
-    }
-
-
 def render(cfg: Config, qz: Quantized) -> dict[str, bytes]:
     """Every file of the output folder: relative name -> content."""
     env = environment()
@@ -431,7 +365,7 @@ def render(cfg: Config, qz: Quantized) -> dict[str, bytes]:
     for template, out, purpose in TEMPLATES:
         text = env.get_template(template).render(ctx, file=out, purpose=purpose)
         files[out] = text.encode("utf-8")
-    doc = json.dumps(manifest(cfg, qz), indent=2, sort_keys=True, allow_nan=False) + "\n"
+    doc = json.dumps(manifest(cfg, qz, SOURCES), indent=2, sort_keys=True, allow_nan=False) + "\n"
     files["manifest.json"] = doc.encode("utf-8")
     shell = firmware_dir()
     for name in FIRMWARE:

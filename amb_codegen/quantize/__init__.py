@@ -15,25 +15,19 @@ from the integer tables themselves and every one is checked here: a configuratio
 do not fit is rejected with the bound that fails.
 
 Modules: :mod:`.arith` (integer primitives, limits, unit scales, the transfer's decay),
-:mod:`.gains` (Q formats, gain tables, bounds, the stage :func:`quantize` and
-:func:`dequantize`), :mod:`.thresholds` (scheduler thresholds), :mod:`.board` (the firmware
-shell's numbers), :mod:`.memory` (the tables' memory budget). The package exports the stage
+:mod:`.gains` (Q formats, gain tables, the stage :func:`quantize` and :func:`dequantize`),
+:mod:`.limits` (raw ranges, the law's format, the proven bounds), :mod:`.thresholds`
+(scheduler thresholds), :mod:`.board` (the firmware shell's numbers), :mod:`.memory` (the
+tables' memory budget). The package exports the stage
 (:func:`quantize`, :func:`dequantize` and their results); the primitives, the board's numbers
 and the thresholds are imported from the module that owns them.
 """
 
 from __future__ import annotations
 
-from amb_codegen.quantize import arith, board, gains, memory, thresholds
-from amb_codegen.quantize.gains import (
-    Bound,
-    Limits,
-    ModeTable,
-    QFormat,
-    Quantized,
-    dequantize,
-    quantize,
-)
+from amb_codegen.quantize import arith, board, gains, limits, memory, thresholds
+from amb_codegen.quantize.gains import ModeTable, QFormat, Quantized, dequantize, quantize
+from amb_codegen.quantize.limits import Bound, Limits
 from amb_codegen.quantize.memory import TABLE_WORDS_MAX, points_max, table_words
 
 __all__ = [
@@ -47,6 +41,7 @@ __all__ = [
     "board",
     "dequantize",
     "gains",
+    "limits",
     "memory",
     "points_max",
     "quantize",

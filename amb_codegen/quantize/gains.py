@@ -18,8 +18,7 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
-from amb_codegen.errors import ConfigError, DesignRejected
-from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S, POS_PER_M
+from amb_codegen.errors import DesignRejected
 from amb_codegen.law.term import BoundContext
 from amb_codegen.quantize.arith import (
     ACC_SUM_MAX,
@@ -28,12 +27,16 @@ from amb_codegen.quantize.arith import (
     INT32_MAX,
     Q_CAP,
     T_BITS,
-    UINT16_MAX,
-    raw_limit,
     round_half_up,
-    transfer_shift,
 )
 from amb_codegen.quantize.board import BoardConsts, board
+from amb_codegen.quantize.limits import (
+    Bound,
+    Limits,
+    declared_limits,
+    law_bounds,
+    range_bounds,
+)
 from amb_codegen.quantize.memory import WORDS_PER_ENTRY
 from amb_codegen.quantize.thresholds import SchedTables, sched_tables
 
@@ -153,49 +156,6 @@ class ModeTable:
 
 
 @dataclass(frozen=True)
-class Limits:
-    """Declared ranges in raw counts and the law's fixed-point format.
-
-    ``pos_max``, ``cur_max``, ``omega_max`` clamp the inputs; ``iref_max`` saturates the
-    references [uA]; ``s_max`` clamps the integrators (uA with ``frac_bits`` fraction bits);
-    ``threshold`` [uA] and ``periods`` drive the residual detector; ``divider`` the scheduler;
-    ``transfer_shift`` n sets the switchover transfer's decay ``x -= rshr(x, n)`` per period
-    (time constant ~ Ts 2^n), ``transfer_max`` [uA] its clamp.
-    """
-
-    pos_max: int
-    cur_max: int
-    omega_max: int
-    iref_max: int
-    frac_bits: int
-    s_max: int
-    threshold: int
-    periods: int
-    divider: int
-    transfer_shift: int
-    transfer_max: int
-
-
-@dataclass(frozen=True)
-class Bound:
-    """One proven bound: the largest magnitude ``value`` a quantity can take, and its limit.
-
-    ``key`` names the configuration key that sets ``value`` when the configuration alone does
-    (:func:`range_bounds`, checked when the configuration is loaded).
-    """
-
-    what: str
-    value: int
-    limit: int
-    key: str = ""
-
-    @property
-    def ok(self) -> bool:
-        """``value <= limit``."""
-        return self.value <= self.limit
-
-
-@dataclass(frozen=True)
 class Quantized:
     """Everything the C needs, as integers, plus the formats and bounds behind them."""
 
@@ -256,68 +216,6 @@ def _max_abs(ints: list[list[list[int]]]) -> int:
     return max(abs(v) for s in ints for row in s for v in row)
 
 
-def integrator_format(integrator_max: float, name: str) -> tuple[int, int]:
-    """``(s_max_ua, frac)``: the integrator clamp in uA and the most fraction bits it allows.
-
-    The integrators hold uA with ``frac`` fraction bits in an int32, so ``s_max_ua << frac``
-    must fit :data:`INT32_MAX`.
-
-    Raises
-    ------
-    ConfigError
-        ``limits.integrator_max`` is below one uA or does not fit an int32 in uA.
-    """
-    s_max_ua = raw_limit(integrator_max, CUR_PER_A)
-    if s_max_ua < 1:
-        raise ConfigError(name, "limits.integrator_max", f"is below one uA, got {integrator_max:g}")
-    frac = math.floor(math.log2(INT32_MAX / s_max_ua))
-    if frac < 0:
-        raise ConfigError(
-            name,
-            "limits.integrator_max",
-            f"must fit an int32 in uA (<= {INT32_MAX / CUR_PER_A:g} A), got {integrator_max:g}",
-        )
-    return s_max_ua, frac
-
-
-def declared_limits(cfg: Config) -> Limits:
-    """The declared ranges of ``cfg`` in raw counts and the law's fixed-point format.
-
-    Raises
-    ------
-    ConfigError
-        ``limits.integrator_max`` has no int32 format (:func:`integrator_format`).
-    """
-    lim, f = cfg.limits, cfg.fault
-    s_max_ua, frac = integrator_format(lim.integrator_max, cfg.source)
-    return Limits(
-        pos_max=raw_limit(lim.sensor_range, POS_PER_M),
-        cur_max=raw_limit(lim.current_sensor_range, CUR_PER_A),
-        omega_max=raw_limit(cfg.speed_max, OMEGA_PER_RAD_S),
-        iref_max=raw_limit(lim.current_max, CUR_PER_A),
-        frac_bits=frac,
-        s_max=s_max_ua << frac,
-        threshold=raw_limit(f.residual_threshold, CUR_PER_A),
-        periods=f.residual_periods,
-        divider=cfg.schedule.update_divider,
-        transfer_shift=transfer_shift(f.transfer_time, cfg.Ts),
-        transfer_max=2 * raw_limit(lim.current_max, CUR_PER_A),
-    )
-
-
-def range_bounds(lim: Limits) -> tuple[Bound, ...]:
-    """The bounds that the declared ranges alone set (no gain involved), each with its key."""
-    return (
-        Bound("pos range [nm]", lim.pos_max, INT32_MAX, "limits.sensor_range"),
-        Bound("|pos_k - pos_k-1| [nm]", 2 * lim.pos_max, INT32_MAX, "limits.sensor_range"),
-        Bound("cur range [uA]", lim.cur_max, INT32_MAX, "limits.current_sensor_range"),
-        Bound("|cur - i_ref| [uA]", lim.cur_max + lim.iref_max, INT32_MAX, "limits.current_max"),
-        Bound("omega range [mrad/s]", lim.omega_max, INT32_MAX, "speed.max"),
-        Bound("integrator range (Q)", lim.s_max, INT32_MAX, "limits.integrator_max"),
-        Bound("residual periods", lim.periods, UINT16_MAX - 1, "fault.residual_periods"),
-    )
-
-
 def _mode_table(
     ms: ModeSchedule, Ts: float, lim: Limits, frac: int
 ) -> tuple[ModeTable, tuple[Bound, ...]]:
@@ -373,19 +271,6 @@ def _mode_table(
         sets=sets,
     )
     return table, tuple(bounds)
-
-
-def law_bounds(name: str, law: ModeLaw, c: BoundContext) -> list[Bound]:
-    """The accumulator's bound (the sum of every term's) and each term's own bounds."""
-    parts = [t.acc_bound(law, c) for t in law.terms]
-    total = sum(parts)
-    what = " + ".join(t.symbol for t in law.terms if t.symbol)
-    out = [Bound(f"{name}: |{what}| (int64)", total, ACC_SUM_MAX)]
-    for term, part in zip(law.terms, parts, strict=True):
-        out += [
-            Bound(f"{name}: {w}", v, lim) for w, v, lim in term.own_bounds(law, c, total - part)
-        ]
-    return out
 
 
 # ---------------------------------------------------------------------------------------------

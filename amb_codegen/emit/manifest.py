@@ -1,0 +1,91 @@
+"""``manifest.json``: the C interface as data, so that any host program can drive the library.
+
+Fields in declaration order with C type, count, scale and unit (:mod:`amb_codegen.interface`),
+the mode codes and flag bits, and the build's formats and sizes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from amb_codegen import __version__, interface
+from amb_codegen.config import Config
+from amb_codegen.emit.shell import FIRMWARE
+from amb_codegen.quantize import Quantized
+
+
+def _field_json(f: interface.Field) -> dict[str, Any]:
+    d: dict[str, Any] = {"name": f.name, "ctype": f.ctype, "count": f.count, "doc": f.doc}
+    if f.scale is not None:
+        d.update(scale=f.scale, offset=0, unit=f.unit)
+    return d
+
+
+def manifest(cfg: Config, qz: Quantized, sources: Sequence[str]) -> dict[str, Any]:
+    """``manifest.json`` (the C interface, README "C API") plus the build's formats and sizes.
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration (digest, Ts).
+    qz : Quantized
+        The tables and formats the C holds.
+    sources : sequence of str
+        The controller's portable C sources.
+    """
+    lim = qz.limits
+    return {
+        "api_version": interface.API_VERSION,
+        "tool_version": __version__,
+        "config_sha256": cfg.digest,
+        "sources": list(sources),
+        "include_dirs": ["."],
+        "firmware": {
+            "files": sorted(FIRMWARE),
+            "board_header": "amb_board.h",
+            "needs": "TI's cl2000 and C2000Ware (firmware/Makefile)",
+        },
+        "header": "amb_controller.h",
+        "structs": {
+            "amb_input_t": [_field_json(f) for f in interface.INPUT_FIELDS],
+            "amb_output_t": [_field_json(f) for f in interface.OUTPUT_FIELDS],
+        },
+        "modes": dict(interface.MODE_CODES),
+        "flags": {f.name: f.mask for f in interface.FLAGS},
+        "flag_docs": {f.name: f.doc for f in interface.FLAGS},
+        "Ts": cfg.Ts,
+        "schedule": {
+            "method": qz.sched.method,
+            "points": qz.sched.points,
+            "update_divider": lim.divider,
+            "speeds_rad_s": [float(w) for w in qz.speeds],
+        },
+        "fixed_point": {
+            "law_frac_bits": lim.frac_bits,
+            "gains": {
+                f.name: {
+                    "frac_bits": f.frac_bits,
+                    "shift": f.shift,
+                    "lsb": f.lsb,
+                    "unit": f.unit,
+                    "max_raw": f.max_raw,
+                    "rel_error": f.rel_error,
+                }
+                for t in qz.modes.values()
+                for f in t.formats
+            },
+        },
+        "limits_raw": {
+            "pos_max": lim.pos_max,
+            "cur_max": lim.cur_max,
+            "omega_max": lim.omega_max,
+            "iref_max": lim.iref_max,
+            "integrator_max": lim.s_max,
+            "residual_threshold": lim.threshold,
+            "residual_periods": lim.periods,
+            "transfer_shift": lim.transfer_shift,
+            "transfer_max": lim.transfer_max,
+        },
+        "table_words": qz.table_words,
+    }
