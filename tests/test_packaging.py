@@ -9,8 +9,6 @@ import sys
 import zipfile
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -65,8 +63,8 @@ def test_wheel_contains_templates_firmware(tmp_path: Path) -> None:
 
 def _make_dry_run(tmp_path: Path, target: str) -> list[str]:
     """The commands ``make TARGET`` would run in a fresh clone (``make -n``)."""
-    if shutil.which("make") is None:
-        pytest.skip("make is not installed")
+    # make runs the README's two commands (and .ci/run): it is always there when tests run
+    assert shutil.which("make") is not None, "make is not installed"
     clone = tmp_path / target
     clone.mkdir()
     for name in ("Makefile", "pyproject.toml", "setup.cfg"):
