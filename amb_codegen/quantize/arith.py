@@ -91,3 +91,7 @@ def transfer_shift(tau: float, Ts: float) -> int:
 def decay(x: int, n: int) -> int:
     """One period of the transfer's decay: ``x - rshr(x, n)``, and exactly 0 once |x| < 2^n."""
     return 0 if -(1 << n) < x < (1 << n) else x - rshr(x, n)
+
+
+#: 16-bit words of one table entry (an int32; the C28x's char is 16 bit).
+WORDS_PER_ENTRY = 2

@@ -27,6 +27,7 @@ from amb_codegen.quantize.arith import (
     INT32_MAX,
     Q_CAP,
     T_BITS,
+    WORDS_PER_ENTRY,
     round_half_up,
 )
 from amb_codegen.quantize.board import BoardConsts, board
@@ -37,7 +38,6 @@ from amb_codegen.quantize.limits import (
     law_bounds,
     range_bounds,
 )
-from amb_codegen.quantize.memory import WORDS_PER_ENTRY
 from amb_codegen.quantize.thresholds import SchedTables, sched_tables
 
 if TYPE_CHECKING:

@@ -9,15 +9,12 @@ is checked against :data:`TABLE_WORDS_MAX` when the configuration is loaded.
 from __future__ import annotations
 
 from amb_codegen.interface import LAW_MODES
+from amb_codegen.quantize.arith import WORDS_PER_ENTRY
+from amb_codegen.quantize.thresholds import THRESHOLD_ARRAYS
 
 #: Budget of the const tables in 16-bit words: one 8K-word block of flash, or the two SARAM
 #: blocks L0-L1 of the F28335 (SPRS439, memory map).
 TABLE_WORDS_MAX = 8192
-#: 16-bit words of one table entry (an int32).
-WORDS_PER_ENTRY = 2
-#: int32 entries per table speed of the ``nearest`` scheduler's thresholds (mid, hold_lo,
-#: hold_hi); ``interpolate`` computes its position and has no table.
-SCHED_ENTRIES = {"nearest": 3, "interpolate": 0}
 
 
 def table_words(points: int, method: str) -> int:
@@ -34,7 +31,8 @@ def table_words(points: int, method: str) -> int:
     from amb_codegen.law.description import describe
 
     per_point = sum(describe(m).stride for m in LAW_MODES.values())
-    return WORDS_PER_ENTRY * points * (per_point + SCHED_ENTRIES[method])
+    sched = len(THRESHOLD_ARRAYS) if method == "nearest" else 0  # interpolate: no table
+    return WORDS_PER_ENTRY * points * (per_point + sched)
 
 
 def points_max(method: str) -> int:

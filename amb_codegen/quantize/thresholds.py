@@ -20,10 +20,19 @@ from amb_codegen.config import Config
 from amb_codegen.errors import DesignRejected
 from amb_codegen.interface import OMEGA_PER_RAD_S
 from amb_codegen.law.scheduler import Scheduler
-from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, T_BITS, round_half_up
-from amb_codegen.quantize.memory import WORDS_PER_ENTRY
+from amb_codegen.quantize.arith import (
+    ACC_SUM_MAX,
+    INT32_MAX,
+    T_BITS,
+    WORDS_PER_ENTRY,
+    round_half_up,
+)
 
 Array = NDArray[np.float64]
+
+#: The ``nearest`` scheduler's threshold tables, one int32 per table speed each
+#: (``interpolate`` computes its position and has none).
+THRESHOLD_ARRAYS: tuple[str, ...] = ("mid", "hold_lo", "hold_hi")
 
 
 @dataclass(frozen=True)
@@ -53,7 +62,7 @@ class SchedTables:
     @property
     def words(self) -> int:
         """16-bit words of the threshold tables."""
-        return WORDS_PER_ENTRY * (len(self.mid) + len(self.hold_lo) + len(self.hold_hi))
+        return WORDS_PER_ENTRY * sum(len(getattr(self, a)) for a in THRESHOLD_ARRAYS)
 
 
 # ---------------------------------------------------------------------------------------------
