@@ -65,13 +65,18 @@ def rotor_matrices(cfg: Config) -> RotorMatrices:
 
 @dataclass(frozen=True)
 class ContinuousPlant:
-    """``z' = A z + B u``, ``y = C z`` with ``z = [x, x']`` (8 states) for one mode."""
+    """``z' = A z + B u + E f``, ``y = C z`` with ``z = [x, x']`` (8 states) for one mode.
+
+    ``f`` is the generalized load on the COG coordinates, ``[torque_beta N m, F_x N,
+    torque_alpha N m, F_y N]`` (``M x'' = ... + f``): static load, unbalance, current noise.
+    """
 
     A0: Array
     A1: Array
     B: Array
     C: Array
     mode: ModeSpec
+    E: Array
 
     def A(self, omega: float) -> Array:
         """Dynamic matrix at speed ``omega``: ``A0 + omega * A1`` (affine in Omega)."""
@@ -89,14 +94,16 @@ def continuous_plant(cfg: Config, mode: str) -> ContinuousPlant:
     Bfull = np.vstack([Z, Minv @ rm.B @ rm.Ki])
     Bu = Bfull[:, list(spec.actuators)]
     Cs = np.hstack([rm.C, Z])
-    return ContinuousPlant(A0=A0, A1=A1, B=Bu, C=Cs, mode=spec)
+    E = np.vstack([Z, Minv])
+    return ContinuousPlant(A0=A0, A1=A1, B=Bu, C=Cs, mode=spec, E=E)
 
 
 @dataclass(frozen=True)
 class DiscretePlants:
     """Zero-order-hold discretizations at period ``Ts`` for a vector of speeds.
 
-    ``Phi[k]``, ``Gamma[k]`` belong to ``speeds[k]``; ``C`` is speed-independent.
+    ``Phi[k]``, ``Gamma[k]`` (currents) and ``Gd[k]`` (COG load ``f`` held over the period)
+    belong to ``speeds[k]``; ``C`` is speed-independent.
     """
 
     speeds: Array
@@ -105,6 +112,7 @@ class DiscretePlants:
     C: Array
     Ts: float
     mode: ModeSpec
+    Gd: Array
 
 
 def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlants:
@@ -114,15 +122,18 @@ def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlan
     """
     speeds = np.asarray(speeds, dtype=float).reshape(-1)
     n, m = plant.B.shape
-    aug = np.zeros((speeds.size, n + m, n + m))
+    inputs = np.hstack([plant.B, plant.E])
+    w = inputs.shape[1]
+    aug = np.zeros((speeds.size, n + w, n + w))
     aug[:, :n, :n] = plant.A0[None] + speeds[:, None, None] * plant.A1[None]
-    aug[:, :n, n:] = plant.B[None]
+    aug[:, :n, n:] = inputs[None]
     E = scipy.linalg.expm(aug * Ts)
     return DiscretePlants(
         speeds=speeds,
         Phi=np.ascontiguousarray(E[:, :n, :n]),
-        Gamma=np.ascontiguousarray(E[:, :n, n:]),
+        Gamma=np.ascontiguousarray(E[:, :n, n : n + m]),
         C=plant.C,
         Ts=Ts,
         mode=plant.mode,
+        Gd=np.ascontiguousarray(E[:, :n, n + m :]),
     )

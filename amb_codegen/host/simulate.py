@@ -38,7 +38,7 @@ from amb_codegen.host.harness import (
     StepOutput,
 )
 from amb_codegen.interface import BEARINGS
-from amb_codegen.model import MODES, ContinuousPlant, continuous_plant, discretize, rotor_matrices
+from amb_codegen.model import MODES, ContinuousPlant, continuous_plant, discretize
 
 __all__ = [
     "COILS",
@@ -155,10 +155,8 @@ class Plant:
     def from_config(cls, cfg: Config) -> Plant:
         """Build the plant of ``cfg``."""
         p = continuous_plant(cfg, "normal")
-        Minv = np.linalg.inv(rotor_matrices(cfg).M)
-        Bf = np.vstack([np.zeros((4, 4)), Minv])
         cont = ContinuousPlant(
-            A0=p.A0, A1=p.A1, B=np.hstack([p.B, Bf]), C=p.C, mode=MODES["normal"]
+            A0=p.A0, A1=p.A1, B=np.hstack([p.B, p.E]), C=p.C, mode=MODES["normal"], E=p.E[:, :0]
         )
         axial = (cfg.bearing_a.position, cfg.bearing_b.position, cfg.sensor_a, cfg.sensor_b)
         return cls(cfg=cfg, continuous=cont, axial=axial)

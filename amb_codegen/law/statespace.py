@@ -80,13 +80,35 @@ def controller(law: ModeLaw, gains: Mapping[str, Array], Ts: float) -> Controlle
     return Controller(A, B, C, D)
 
 
-def closed_loop(Phi: Array, Gamma: Array, Cy: Array, ctl: Controller, delay: int) -> Array:
-    """Closed-loop matrices of the plant with the controller (stacked over the first axis).
+@dataclass(frozen=True)
+class ClosedLoop:
+    """The implemented loop with its inputs and outputs, batched over L loops.
+
+    ``X+ = A X + Bd d + Bv v + Bi w``; the reference computed in the period is
+    ``u = Cu X + Dv v`` and the sensors read ``y = Cy X + v``. ``d`` is the plant's disturbance
+    input (the columns of ``Gd``, held over the period), ``v`` noise added to the four sensor
+    signals the law reads, ``w`` noise added to the currents the coils carry (the working
+    coils, order of ``Gamma``'s columns). State ``X = [z, xi, u_{k-1} (delay 1 only)]``.
+    """
+
+    A: Array
+    Bd: Array
+    Bv: Array
+    Bi: Array
+    Cy: Array
+    Cu: Array
+    Dv: Array
+
+
+def closed_loop_io(
+    Phi: Array, Gamma: Array, Gd: Array, Cy: Array, ctl: Controller, delay: int
+) -> ClosedLoop:
+    """The plant closed with the controller, with disturbance, noise and output matrices.
 
     Parameters
     ----------
-    Phi, Gamma : ndarray, shapes (L, n, n) and (L, n, nu)
-        ZOH plant of each loop.
+    Phi, Gamma, Gd : ndarray, shapes (L, n, n), (L, n, nu) and (L, n, nd)
+        ZOH plant of each loop: state, currents, disturbance.
     Cy : ndarray, shape (4, n)
         Sensor matrix, ``y = Cy z``.
     ctl : Controller
@@ -94,11 +116,6 @@ def closed_loop(Phi: Array, Gamma: Array, Cy: Array, ctl: Controller, delay: int
     delay : int
         0: the reference acts in the period it is computed; 1: in the next one (state then
         also holds the pending reference ``u_{k-1}``).
-
-    Returns
-    -------
-    ndarray, shape (L, N, N)
-        State ``[z (n), xi (controller), u_{k-1} (nu, delay 1 only)]``.
     """
     L, n, _ = Phi.shape
     nu = Gamma.shape[2]
@@ -106,16 +123,49 @@ def closed_loop(Phi: Array, Gamma: Array, Cy: Array, ctl: Controller, delay: int
     size = n + nc + (nu if delay else 0)
     A = np.zeros((L, size, size))
     ic, iu = n, n + nc
-    Uz = -np.einsum("kij,jl->kil", ctl.D, Cy)  # u_k in terms of z_k
-    Uc = -ctl.C  # ... and of the controller's state
+    Cu = np.zeros((L, nu, size))
+    Cu[:, :, :n] = -np.einsum("kij,jl->kil", ctl.D, Cy)  # u_k in terms of z_k
+    Cu[:, :, ic:iu] = -ctl.C  # ... and of the controller's state
+    Dv = -ctl.D
+    Bv = np.zeros((L, size, 4))
+    Bi = np.zeros((L, size, nu))
+    Bd = np.zeros((L, size, Gd.shape[2]))
+    Bd[:, :n] = Gd
     if delay == 0:
-        A[:, :n, :n] = Phi + Gamma @ Uz
-        A[:, :n, ic:iu] = Gamma @ Uc
+        A[:, :n] = _padded(Phi, size) + Gamma @ Cu
+        Bv[:, :n] = Gamma @ Dv
+        Bi[:, :n] = Gamma
     else:
         A[:, :n, :n] = Phi
         A[:, :n, iu:] = Gamma
-        A[:, iu:, :n] = Uz
-        A[:, iu:, ic:iu] = Uc
+        A[:, iu:] = Cu
+        Bv[:, iu:] = Dv
+        Bi[:, :n] = Gamma
     A[:, ic:iu, :n] = np.einsum("kij,jl->kil", ctl.B, Cy)
     A[:, ic:iu, ic:iu] = ctl.A
-    return A
+    Bv[:, ic:iu] = ctl.B
+    CyX = np.zeros((4, size))
+    CyX[:, :n] = Cy
+    return ClosedLoop(A=A, Bd=Bd, Bv=Bv, Bi=Bi, Cy=CyX, Cu=Cu, Dv=Dv)
+
+
+def _padded(Phi: Array, size: int) -> Array:
+    """``Phi`` padded with zero columns to the closed loop's ``size`` (the plant's rows)."""
+    L, n, _ = Phi.shape
+    out = np.zeros((L, n, size))
+    out[:, :, :n] = Phi
+    return out
+
+
+def closed_loop(Phi: Array, Gamma: Array, Cy: Array, ctl: Controller, delay: int) -> Array:
+    """Closed-loop matrices of the plant with the controller (stacked over the first axis).
+
+    The ``A`` of :func:`closed_loop_io` without a disturbance input.
+
+    Returns
+    -------
+    ndarray, shape (L, N, N)
+        State ``[z (n), xi (controller), u_{k-1} (nu, delay 1 only)]``.
+    """
+    Gd = np.zeros((*Phi.shape[:2], 0))
+    return closed_loop_io(Phi, Gamma, Gd, Cy, ctl, delay).A

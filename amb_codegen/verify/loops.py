@@ -18,7 +18,13 @@ from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.law.description import ModeLaw, describe
 from amb_codegen.law.scheduler import Scheduler, fine_grid
-from amb_codegen.law.statespace import Controller, closed_loop, controller
+from amb_codegen.law.statespace import (
+    ClosedLoop,
+    Controller,
+    closed_loop,
+    closed_loop_io,
+    controller,
+)
 from amb_codegen.model import continuous_plant, discretize
 from amb_codegen.threads import cores
 
@@ -41,8 +47,9 @@ class Loops:
     rows : ndarray of int, shape (L,)
         Grid index of each loop (one or two loops per speed, see
         :meth:`amb_codegen.law.scheduler.Scheduler.gain_sets`).
-    Phi, Gamma : ndarray, shapes (L, 8, 8) and (L, 8, nu)
-        ZOH plant at each loop's speed.
+    Phi, Gamma, Gd : ndarray, shapes (L, 8, 8), (L, 8, nu) and (L, 8, 4)
+        ZOH plant at each loop's speed: state, currents, COG load
+        (:class:`amb_codegen.model.ContinuousPlant`).
     C : ndarray, shape (4, 8)
         Sensor matrix.
     gains : dict
@@ -58,6 +65,7 @@ class Loops:
     rows: NDArray[np.intp]
     Phi: Array
     Gamma: Array
+    Gd: Array
     C: Array
     gains: dict[str, Array]
     finite: NDArray[np.bool_]
@@ -98,6 +106,7 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
         rows=idx,
         Phi=plants.Phi[idx],
         Gamma=plants.Gamma[idx],
+        Gd=plants.Gd[idx],
         C=plants.C,
         gains=gains,
         finite=np.all(np.isfinite(G), axis=1),
@@ -110,6 +119,11 @@ def loop_matrices(loops: Loops, Ts: float, delay: int) -> Array:
     A = closed_loop(loops.Phi, loops.Gamma, loops.C, loops.controller(Ts), delay)
     A[~loops.finite] = 0.0
     return A
+
+
+def loop_io(loops: Loops, Ts: float, delay: int) -> ClosedLoop:
+    """:func:`closed_loop_io` of every loop: with its load, noise inputs and outputs."""
+    return closed_loop_io(loops.Phi, loops.Gamma, loops.Gd, loops.C, loops.controller(Ts), delay)
 
 
 def loop_poles(loops: Loops, Ts: float, delay: int) -> CArray:

@@ -1,0 +1,75 @@
+"""The closed loop with its inputs and outputs (:func:`amb_codegen.law.statespace.closed_loop_io`)
+against the loop written out period by period."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from amb_codegen import config, design, model
+from amb_codegen.law import statespace
+from amb_codegen.law.description import describe
+
+#: Same arithmetic in another order (matrix powers against a step-by-step loop).
+RTOL = 1e-9
+#: The negative stiffness accelerates the free rotor by (w Ts)^2 / 6 relative in one period,
+#: w^2 = (k_xA + k_xB) / m = 2.2e4 1/s^2: 4e-5.
+NEG_STIFFNESS_REL = 1e-4
+#: Periods compared.
+STEPS = 40
+
+
+@pytest.mark.parametrize("mode", model.MODE_NAMES)
+@pytest.mark.parametrize("delay", [0, 1])
+def test_inputs_and_outputs_are_the_loop_written_out(mode: str, delay: int) -> None:
+    cfg = config.load(None)
+    ms = design.design(cfg).modes[mode]
+    k = 7
+    p = model.discretize(model.continuous_plant(cfg, mode), ms.speeds[k : k + 1], cfg.Ts)
+    gains = {"P": ms.P[k : k + 1], "D": ms.D[k : k + 1], "I": ms.I[k : k + 1]}
+    ctl = statespace.controller(describe(ms.mode), gains, cfg.Ts)
+    cl = statespace.closed_loop_io(p.Phi, p.Gamma, p.Gd, p.C, ctl, delay)
+    rng = np.random.default_rng(11)
+    nu = p.Gamma.shape[2]
+    d = rng.normal(size=(STEPS, 4)) * np.array([1e-3, 1.0, 1e-3, 1.0])
+    v = rng.normal(size=(STEPS, 4)) * 1e-6
+    w = rng.normal(size=(STEPS, nu)) * 0.02
+    # written out: the plant, the sensors with noise, the controller, the current with noise
+    z = np.zeros(8)
+    xi = np.zeros(ctl.A.shape[1])
+    pending = np.zeros(nu)
+    X = np.zeros(cl.A.shape[1])
+    for j in range(STEPS):
+        y = p.C @ z + v[j]
+        u = -(ctl.C[0] @ xi + ctl.D[0] @ y)
+        assert np.allclose(cl.Cu[0] @ X + cl.Dv[0] @ v[j], u, rtol=RTOL, atol=1e-12)
+        assert np.allclose(cl.Cy @ X + v[j], y, rtol=RTOL, atol=1e-15)
+        applied = u if delay == 0 else pending
+        z = p.Phi[0] @ z + p.Gamma[0] @ (applied + w[j]) + p.Gd[0] @ d[j]
+        xi = ctl.A[0] @ xi + ctl.B[0] @ y
+        pending = u
+        X = cl.A[0] @ X + cl.Bd[0] @ d[j] + cl.Bv[0] @ v[j] + cl.Bi[0] @ w[j]
+        assert np.allclose(X[:8], z, rtol=RTOL, atol=1e-15)
+
+
+def test_closed_loop_is_the_io_loop_without_inputs() -> None:
+    cfg = config.load(None)
+    ms = design.design(cfg).modes["fault_A"]
+    p = model.discretize(model.continuous_plant(cfg, "fault_A"), ms.speeds[:3], cfg.Ts)
+    ctl = statespace.controller(
+        describe(ms.mode), {"P": ms.P[:3], "D": ms.D[:3], "I": ms.I[:3]}, cfg.Ts
+    )
+    for delay in (0, 1):
+        A = statespace.closed_loop(p.Phi, p.Gamma, p.C, ctl, delay)
+        assert np.array_equal(A, statespace.closed_loop_io(p.Phi, p.Gamma, p.Gd, p.C, ctl, delay).A)
+
+
+def test_load_input_is_the_cog_force() -> None:
+    """A constant F_x on the free rotor: x_s'' = F/m, so after one period x_s = F Ts^2 / (2 m)
+    and x_s' = F Ts / m, to within the negative stiffness's share (:data:`NEG_STIFFNESS_REL`)."""
+    cfg = config.load(None)
+    p = model.discretize(model.continuous_plant(cfg, "normal"), np.array([0.0]), cfg.Ts)
+    dx = p.Gd[0] @ np.array([0.0, 1.0, 0.0, 0.0])
+    expected = cfg.Ts**2 / (2 * cfg.rotor.mass)
+    assert dx[1] == pytest.approx(expected, rel=NEG_STIFFNESS_REL)
+    assert dx[5] == pytest.approx(cfg.Ts / cfg.rotor.mass, rel=NEG_STIFFNESS_REL)
