@@ -69,7 +69,7 @@ def plain_loop(cfg: config.Config, mode: str, speeds: np.ndarray) -> np.ndarray:
     """The straightforward design: per speed, control.c2d then control.dlqr."""
     plant = model.continuous_plant(cfg, mode)
     sensors = list(model.MODES[mode].integrator_sensors)
-    Q, R = design.fault_weights(cfg)
+    Q, R = design.fault_weights(cfg, mode)
     r = cfg.fault_design.radius
     out = []
     for w in speeds:

@@ -53,7 +53,9 @@ def fault_lqr(cfg: Config, omega: float, mode: str) -> tuple[Array, Array, Array
     Pe = np.block([[Phi, np.zeros((8, 2))], [-C2, np.eye(2)]])
     Ge = np.vstack([Gam, np.zeros((2, 2))])
     r = cfg.fault_design.radius
-    K, _, _ = control.dlqr(Pe / r, Ge / r, np.diag(cfg.fault_design.q), np.diag(cfg.fault_design.r))
+    q = np.array(cfg.fault_design.q)
+    q[8:] *= cfg.fault_design.integral_weight_factor[["fault_A", "fault_B"].index(mode)]
+    K, _, _ = control.dlqr(Pe / r, Ge / r, np.diag(q), np.diag(cfg.fault_design.r))
     return np.asarray(K), Pe, Ge
 
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import random
 import re
 import tomllib
@@ -73,9 +75,34 @@ def test_required_keys_are_the_physical_data() -> None:
             assert key.help and "\n" not in key.help
 
 
+#: Keys added since the hand-kept file, with their defaults: the static load and unbalance the
+#: build checks, and the fault modes' integral-weight factor.
+ADDED_SINCE_HAND_KEPT = {
+    "load": {"force": 0.0, "direction_deg": 0.0},
+    "unbalance": {"eccentricity": 2e-6, "couple": 20e-6, "grade": 0.0},
+    "fault_design.integral_weight_factor": (1.0, 1e5),
+}
+
+
+def _hand_kept_digest(cfg: Config) -> str:
+    """SHA-256 of ``cfg``'s canonical values without :data:`ADDED_SINCE_HAND_KEPT`."""
+    values = dataclasses.asdict(cfg)
+    values.pop("source")
+    for dotted, default in ADDED_SINCE_HAND_KEPT.items():
+        *path, last = dotted.split(".")
+        parent = values
+        for p in path:
+            parent = parent[p]
+        assert parent.pop(last) == default
+    canon = json.dumps(values, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canon.encode()).hexdigest()
+
+
 def test_default_file_loads_the_hand_kept_values() -> None:
-    assert config.load(None).digest == HAND_KEPT_DEFAULT_DIGEST
-    assert config.parse(config.default_text(), "init.toml").digest == HAND_KEPT_DEFAULT_DIGEST
+    """The hand-kept values are unchanged; the keys added since have the defaults named above."""
+    assert _hand_kept_digest(config.load(None)) == HAND_KEPT_DEFAULT_DIGEST
+    parsed = config.parse(config.default_text(), "init.toml")
+    assert _hand_kept_digest(parsed) == HAND_KEPT_DEFAULT_DIGEST
 
 
 def test_default_file_writes_every_key_once_with_its_value() -> None:

@@ -172,7 +172,7 @@ def test_warm_started_sequence_equals_direct_solver() -> None:
     speeds = np.linspace(0.0, cfg.speed_max, 64)
     p = model.discretize(model.continuous_plant(cfg, "fault_B"), speeds, cfg.Ts)
     Pe, Ge = design.extend_with_integrators(p.Phi, p.Gamma, p.C, (0, 2))
-    Q, R = design.fault_weights(cfg)
+    Q, R = design.fault_weights(cfg, "fault_B")
     res = riccati.dlqr_sequence(Pe, Ge, Q, R)
     assert res.ok.all() and res.fallbacks == 0
     for k in range(0, 64, 9):

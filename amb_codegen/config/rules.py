@@ -126,6 +126,17 @@ def _initial_offset(cfg: Config) -> None:
         )
 
 
+def _grade(cfg: Config) -> None:
+    u = cfg.unbalance
+    if u.grade > 0.0 and u.eccentricity > 0.0:
+        raise ConfigError(
+            cfg.source,
+            "unbalance.grade",
+            f"a grade ({u.grade:g} m/s) sets the eccentricity: set unbalance.eccentricity to 0, "
+            f"got {u.eccentricity:g}",
+        )
+
+
 def _memory(cfg: Config) -> None:
     s = cfg.schedule
     words = quantize.table_words(s.points, s.method)
@@ -203,6 +214,7 @@ RULES: tuple[Rule, ...] = (
     # the other range bounds follow from the rules above; checked all the same
     Rule("", "", _ranges()),
     Rule("fault.initial_offset", "< fault.touchdown_clearance", _initial_offset),
+    Rule("unbalance.grade", "> 0 only with unbalance.eccentricity = 0", _grade),
     Rule(
         "schedule.points",
         f"the tables fit {quantize.TABLE_WORDS_MAX} 16-bit words: at most "

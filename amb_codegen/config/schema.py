@@ -24,9 +24,11 @@ from amb_codegen.config.sections import (
     FaultConfig,
     FaultDesign,
     LimitsConfig,
+    LoadConfig,
     NormalDesign,
     Rotor,
     ScheduleConfig,
+    UnbalanceConfig,
     VerifyConfig,
 )
 from amb_codegen.interface import CURRENTS, SENSORS
@@ -207,6 +209,13 @@ SCHEMA: dict[str, Section] = {
                 "r of eqs. 41-42: closed-loop poles inside |z| < r",
                 0.9998,
             ),
+            "integral_weight_factor": Key(
+                vector(2, lambda x: x > 0.0, "> 0"),
+                "",
+                "per fault mode (fault_A, fault_B): factor on q's z_I weights (1 is eq. 47); "
+                "fault_B's faster integrators hold a static radial load closer to the centre",
+                [1.0, 1e5],
+            ),
         },
     ),
     "design.normal": Section(
@@ -297,6 +306,40 @@ SCHEMA: dict[str, Section] = {
                 "switchover: time constant (rounded to Ts 2^n) of the fading difference between "
                 "the working bearing's old and new references",
                 1e-3,
+            ),
+        },
+    ),
+    "load": Section(
+        "load",
+        LoadConfig,
+        "constant radial load at the COG (0: the vertical machine of the papers; the rotor's "
+        "weight m g for a horizontal one); every mode must hold it inside half the clearance",
+        {
+            "force": Key(_NONNEG, "N", "magnitude of the constant radial force at the COG", 0.0),
+            "direction_deg": Key(_ANY, "deg", "its direction, from x towards y", 0.0),
+        },
+    ),
+    "unbalance": Section(
+        "unbalance",
+        UnbalanceConfig,
+        "residual unbalance: every mode's synchronous orbit must stay inside half the "
+        "clearance and its synchronous current below limits.current_max",
+        {
+            "eccentricity": Key(
+                _NONNEG, "m", "static unbalance: COG distance from the axis of rotation", 2e-6
+            ),
+            "couple": Key(
+                _NONNEG,
+                "rad",
+                "couple unbalance: principal axis tilt from the rotation axis",
+                20e-6,
+            ),
+            "grade": Key(
+                _NONNEG,
+                "m/s",
+                "ISO 21940-11 balance grade G (2.5e-3 = G 2.5); > 0 sets the eccentricity to "
+                "G / speed.max (then unbalance.eccentricity must be 0)",
+                0.0,
             ),
         },
     ),

@@ -48,6 +48,7 @@ class FaultDesign:
     q: tuple[float, ...]
     r: tuple[float, float]
     radius: float
+    integral_weight_factor: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,23 @@ class FaultConfig:
 
 
 @dataclass(frozen=True)
+class LoadConfig:
+    """Constant radial force at the COG [N] and its direction [deg, from x towards y]."""
+
+    force: float
+    direction_deg: float
+
+
+@dataclass(frozen=True)
+class UnbalanceConfig:
+    """Residual unbalance: static eccentricity [m], couple [rad], or an ISO 21940 grade [m/s]."""
+
+    eccentricity: float
+    couple: float
+    grade: float
+
+
+@dataclass(frozen=True)
 class BoardConfig:
     """The F28335 board around the controller, for the firmware shell (``amb_board.h``).
 
@@ -131,6 +149,8 @@ class Config:
     verify: VerifyConfig
     limits: LimitsConfig
     fault: FaultConfig
+    load: LoadConfig
+    unbalance: UnbalanceConfig
     board: BoardConfig
     source: str = DEFAULT_NAME
 

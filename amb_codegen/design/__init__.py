@@ -43,6 +43,9 @@ from amb_codegen.model import (
 
 Array = NDArray[np.float64]
 
+#: The fault modes, in the order of ``design.fault.integral_weight_factor``.
+FAULT_MODES: tuple[str, ...] = tuple(n for n in MODE_NAMES if n != "normal")
+
 #: Units of the sensor-coordinate gains. ``I`` is per period: the integrator adds ``I e`` once
 #: every ``Ts`` (``s_{k+1} = s_k + I e_k``), so ``I / Ts`` is the gain in A/(m s).
 GAIN_UNITS: dict[str, str] = {"P": "A/m", "D": "A s/m", "I": "A/m per period"}
@@ -100,9 +103,18 @@ def table_speeds(cfg: Config) -> Array:
     return np.linspace(0.0, cfg.speed_max, cfg.schedule.points)
 
 
-def fault_weights(cfg: Config) -> tuple[Array, Array]:
-    """Q (10x10) and R (2x2) of the fault-mode LQR (eq. 47 by default)."""
-    return np.diag(cfg.fault_design.q), np.diag(cfg.fault_design.r)
+def fault_weights(cfg: Config, mode: str) -> tuple[Array, Array]:
+    """Q (10x10) and R (2x2) of the fault-mode LQR of ``mode`` (eq. 47 by default).
+
+    The integral-state weights (q's z_I entries) are multiplied by the mode's
+    ``design.fault.integral_weight_factor``: faster integrators on the working bearing's
+    sensors shorten the excursion of a static radial load (:mod:`amb_codegen.verify.load`).
+    """
+    fd = cfg.fault_design
+    factor = fd.integral_weight_factor[FAULT_MODES.index(mode)]
+    q = np.array(fd.q, dtype=float)
+    q[8:] *= factor
+    return np.diag(q), np.diag(fd.r)
 
 
 def extend_with_integrators(
@@ -152,7 +164,7 @@ def design_fault_mode(
     plants = discretize(continuous_plant(cfg, mode), speeds, cfg.Ts)
     Pe, Ge = extend_with_integrators(plants.Phi, plants.Gamma, plants.C, spec.integrator_sensors)
     r = cfg.fault_design.radius
-    Q, R = fault_weights(cfg)
+    Q, R = fault_weights(cfg, mode)
     res = dlqr_sequence(Pe / r, Ge / r, Q, R)
     P, D, I = sensor_gains(res.K, plants.C)
     sched = ModeSchedule(mode=spec, speeds=speeds, K=res.K, P=P, D=D, I=I, ok=res.ok)
