@@ -1,5 +1,5 @@
 """The pipeline as one function: config -> analysis -> design -> verification -> timing ->
-quantization -> re-verification -> C -> cycle costs, returned as one frozen :class:`Run`.
+static load and unbalance -> quantization -> re-verification -> C -> cycle costs, returned as one frozen :class:`Run`.
 
 Pure functions only: :func:`run` never raises for a refused design (the refusal is a value,
 :class:`Rejection`); the CLI writes the files or prints the refusal, the report draws the same
@@ -16,8 +16,9 @@ from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
+from amb_codegen.verify import load as static_load
 from amb_codegen.verify import text as verify_text
-from amb_codegen.verify import touchdown
+from amb_codegen.verify import touchdown, unbalance
 
 #: The stages, in order; :func:`run` stops after the one it is given.
 STAGES: tuple[str, ...] = (
@@ -25,6 +26,7 @@ STAGES: tuple[str, ...] = (
     "design",
     "verification",
     "timing",
+    "loads",
     "quantization",
     "re-verification",
     "render",
@@ -41,7 +43,8 @@ class Rejection:
     source : str
         The configuration file.
     stage : str
-        The refusing stage: ``verification``, ``timing``, ``quantization`` (a number does not
+        The refusing stage: ``verification``, ``timing``, ``loads`` (a static load or the
+        unbalance the modes cannot hold), ``quantization`` (a number does not
         fit its format) or ``re-verification``.
     summary : str
         One short line: what fails, where, the worst figure.
@@ -79,6 +82,10 @@ class Run:
         The verification of the floating-point gains.
     timing : Timing or None
         Fault detection against the touchdown budget.
+    load : LoadCheck or None
+        Every mode's static compliance and the verdict for ``[load]``.
+    unbalance : UnbalanceCheck or None
+        Every mode's synchronous response to ``[unbalance]`` over the speed range.
     quantized : Quantized or None
         The integer tables (None also when the gains do not quantize).
     implemented : dict of str to ModeSchedule, or None
@@ -99,6 +106,8 @@ class Run:
     design: design.Design | None = None
     verification: verify.Verification | None = None
     timing: touchdown.Timing | None = None
+    load: static_load.LoadCheck | None = None
+    unbalance: unbalance.UnbalanceCheck | None = None
     quantized: quantize.Quantized | None = None
     implemented: dict[str, ModeSchedule] | None = None
     requantized: verify.Verification | None = None
@@ -259,6 +268,15 @@ def run(
     r = replace(r, timing=timing)
     if not timing.ok:
         rej.append(Rejection(cfg.source, "timing", timing.text))
+    if not go("loads"):
+        return done(r)
+    extra = {n: tuple(c.speed_rad_s for c in cs) for n, cs in crit.items()}
+    lc = static_load.check(cfg, des, extra)
+    uc = unbalance.check(cfg, des, extra)
+    r = replace(r, load=lc, unbalance=uc)
+    for lines in (lc.refusals(), uc.refusals()):
+        if lines:
+            rej.append(Rejection(cfg.source, "loads", lines[0], lines[1:]))
     if not go("quantization"):
         return done(r)
     try:
@@ -317,6 +335,7 @@ def build_summary(b: Run) -> str:
     )
     assert qz is not None and ver is not None and qver is not None
     assert timing is not None and costs is not None
+    assert b.load is not None and b.unbalance is not None
     lim = qz.limits
     f = lim.frac_bits
     lines = [
@@ -328,6 +347,8 @@ def build_summary(b: Run) -> str:
             for n, m in qver.modes.items()
         ),
         timing.text,
+        static_load.text(b.load),
+        unbalance.text(b.unbalance),
         "modes: "
         + ", ".join(
             f"{m.macro} {m.code}" + ("" if m.has_law else " (every reference 0)")
