@@ -1,5 +1,6 @@
 """The pipeline as one function: config -> analysis -> design -> verification -> timing ->
-static load and unbalance -> quantization -> re-verification -> C -> cycle costs, returned as one frozen :class:`Run`.
+static load and unbalance -> quantization -> re-verification -> C -> cycle costs, returned as
+one frozen :class:`Run`.
 
 Pure functions only: :func:`run` never raises for a refused design (the refusal is a value,
 :class:`Rejection`); the CLI writes the files or prints the refusal, the report draws the same

@@ -144,14 +144,14 @@ def mode_compliance(cfg: Config, mode: str, loops: Loops) -> Compliance:
     final = np.zeros((len(keep), 4))
     current = np.zeros(len(keep))
     signed = np.zeros(4)
-    steps = int(round(STEP_HORIZON_S / cfg.Ts)) // STEP_STRIDE
-    step_t = np.arange(steps + 1) * STEP_STRIDE * cfg.Ts
+    steps = round(STEP_HORIZON_S / cfg.Ts) // STEP_STRIDE
+    step_t: Array = np.arange(steps + 1, dtype=np.float64) * (STEP_STRIDE * cfg.Ts)
     step = np.zeros((steps + 1, 4))
     for delay in delays:
         cl = loop_io(loops, cfg.Ts, delay)
         A, b = cl.A[keep], cl.Bd[keep] @ d
         n = A.shape[1]
-        X = np.linalg.solve(np.eye(n)[None] - A, b[..., None])[..., 0]
+        X = np.asarray(np.linalg.solve(np.eye(n)[None] - A, b[..., None])[..., 0], dtype=float)
         fin = radial(cfg, cl.Cy, X)
         final = np.maximum(final, fin)
         peak = np.maximum(peak, fin)

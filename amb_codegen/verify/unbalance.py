@@ -103,8 +103,12 @@ def phasors(cfg: Config, loops: Loops, delay: int, load: CArray) -> tuple[CArray
     b = np.einsum("lij,lj->li", cl.Bd.astype(np.complex128), load)
     X = np.linalg.solve(M, b[..., None])[..., 0]
     Rx, Ry = plane_outputs(cfg, cl.Cy)
-    U = np.einsum("lij,lj->li", cl.Cu, X)
-    return X @ Rx.T, X @ Ry.T, U
+    U: CArray = np.einsum("lij,lj->li", cl.Cu, X)
+    return (
+        np.asarray(X @ Rx.T, dtype=np.complex128),
+        np.asarray(X @ Ry.T, dtype=np.complex128),
+        U,
+    )
 
 
 def mode_response(cfg: Config, mode: str, loops: Loops) -> SyncResponse:
@@ -149,10 +153,10 @@ class UnbalanceCheck:
                     "touchdown clearance"
                 )
             if r.current_max > self.current_max:
-                lk = int(np.argmax(r.current))
+                at = float(r.speeds[int(np.argmax(r.current))])
                 out.append(
                     f"{r.mode}: synchronous current {r.current_max:.2f} A "
-                    f"({r.speeds[lk]:.1f} rad/s) > limits.current_max {self.current_max:g} A"
+                    f"({at:.1f} rad/s) > limits.current_max {self.current_max:g} A"
                 )
         return tuple(out)
 
