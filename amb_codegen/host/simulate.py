@@ -39,6 +39,7 @@ from amb_codegen.host.harness import (
 )
 from amb_codegen.interface import BEARINGS
 from amb_codegen.model import MODES, ContinuousPlant, continuous_plant, discretize
+from amb_codegen.verify.unbalance import unbalance_load
 
 __all__ = [
     "COILS",
@@ -54,6 +55,7 @@ __all__ = [
     "Result",
     "Scenario",
     "StepOutput",
+    "Unbalance",
     "run",
 ]
 
@@ -99,6 +101,20 @@ class Disturbance:
 
 
 @dataclass(frozen=True)
+class Unbalance:
+    """A rotating unbalance: static ``eccentricity`` [m] and ``couple`` [rad], in phase.
+
+    Its load on the COG (:func:`amb_codegen.verify.unbalance.unbalance_load`) turns with the
+    rotor's angle ``phi(t)``, the integral of the speed profile from ``phi(0) = phase``; like
+    every load it is sampled at the start of a period and held over it.
+    """
+
+    eccentricity: float
+    couple: float
+    phase: float = 0.0
+
+
+@dataclass(frozen=True)
 class Scenario:
     """What happens in one closed-loop run.
 
@@ -112,6 +128,8 @@ class Scenario:
         Initial sensor positions ``[x_seA, x_seB, y_seA, y_seB]`` [m], rotor at rest.
     faults, disturbances : tuples
         Events, see :class:`Fault` and :class:`Disturbance` (disturbances add up).
+    unbalance : Unbalance or None
+        A rotating unbalance, added to the disturbances.
     off : (start, end) or None
         Window [s] in which the harness switches the controller off: all coils 0, the controller
         is not stepped, and it is re-initialized (``init``) before the first period after it.
@@ -124,6 +142,7 @@ class Scenario:
     y0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     faults: tuple[Fault, ...] = ()
     disturbances: tuple[Disturbance, ...] = ()
+    unbalance: Unbalance | None = None
     off: tuple[float, float] | None = None
     delay: int = 0
 
@@ -132,6 +151,16 @@ class Scenario:
         ts = np.array([p[0] for p in self.speed], dtype=float)
         ws = np.array([p[1] for p in self.speed], dtype=float)
         return np.asarray(np.interp(t, ts, ws), dtype=float)
+
+    def angle_at(self, t: Array) -> Array:
+        """The rotor's angle [rad] at times ``t`` (ascending, from 0): the integral of the
+        speed profile (exact for the piecewise-linear profile at the points ``t``, trapezoids
+        between them), plus the unbalance's phase."""
+        fine = np.union1d(t, [p[0] for p in self.speed if 0.0 < p[0] < t[-1]])
+        w = self.speed_at(fine)
+        phi = np.concatenate([[0.0], np.cumsum(np.diff(fine) * (w[1:] + w[:-1]) / 2.0)])
+        phase = self.unbalance.phase if self.unbalance is not None else 0.0
+        return np.asarray(np.interp(t, fine, phi) + phase, dtype=float)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -280,6 +309,10 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     load = np.zeros((n, 4))
     for d in scenario.disturbances:
         load[t >= d.t - eps] += np.asarray(d.force, dtype=float)
+    if scenario.unbalance is not None and n:
+        u = scenario.unbalance
+        static, couple = unbalance_load(plant.cfg.rotor, u.eccentricity, u.couple, omega)
+        load += np.real((static + couple) * np.exp(1j * scenario.angle_at(t))[:, None])
     off = np.zeros(n, dtype=bool)
     if scenario.off is not None:
         off = (t >= scenario.off[0] - eps) & (t < scenario.off[1] - eps)

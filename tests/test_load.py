@@ -1,0 +1,165 @@
+"""Static radial load and unbalance: eq. 25, the refusal of what a mode cannot hold, config."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from amb_codegen import config, design
+from amb_codegen.cli import main
+from amb_codegen.verify import load, unbalance
+from amb_codegen.verify.loops import mode_loops
+from amb_codegen.verify.points import POINTS
+
+#: The loop's steady state is a linear solve of a well-conditioned (I - A) and the ZOH's static
+#: gain is exact: the closed form of eq. 25 agrees to round-off.
+EQ25_RTOL = 1e-6
+#: "Zero" at an integrator's sensor: round-off of a solve whose other entries are ~1e-5 m/N.
+ZERO_M_PER_N = 1e-12
+#: The rotor's weight [N] (4.5 kg): the radial load of a horizontal machine.
+WEIGHT = 4.5 * 9.81
+
+
+@pytest.fixture(scope="module")
+def cfg() -> config.Config:
+    return config.load(None)
+
+
+@pytest.fixture(scope="module")
+def des(cfg: config.Config) -> design.Design:
+    return design.design(cfg)
+
+
+def eq25(cfg: config.Config, mode: str, axis: int) -> float:
+    """Final offset [m/N] at the dead bearing under 1 N at the COG (2020 paper, eq. 25).
+
+    ``x_dead = (M_d - a f_d) / (k_x,dead (a - b))`` with ``a`` the working bearing's position,
+    ``b`` the dead one's, ``M_d = 0`` and ``f_d = 1 N`` (the load acts at the COG).
+    """
+    work, dead = (
+        (cfg.bearing_b, cfg.bearing_a) if mode == "fault_A" else (cfg.bearing_a, cfg.bearing_b)
+    )
+    a, b = work.position, dead.position
+    return (0.0 - a * 1.0) / (dead.kx[axis] * (a - b))
+
+
+@pytest.mark.parametrize("direction, axis", [(0.0, 0), (90.0, 1)])
+@pytest.mark.parametrize("mode", ["fault_A", "fault_B"])
+def test_fault_mode_final_offset_is_eq25(
+    cfg: config.Config, des: design.Design, mode: str, direction: float, axis: int
+) -> None:
+    c = config.parse(
+        config.default_text().replace("direction_deg = 0.0", f"direction_deg = {direction}"),
+        "dir.toml",
+    )
+    comp = load.mode_compliance(c, mode, mode_loops(c, des.modes[mode]))
+    dead = POINTS.index(f"bearing {'A' if mode == 'fault_A' else 'B'}")
+    work_sensor = POINTS.index(f"sensor {'B' if mode == 'fault_A' else 'A'}")
+    assert comp.final_signed[dead] == pytest.approx(eq25(c, mode, axis), rel=EQ25_RTOL)
+    assert abs(comp.final_signed[work_sensor]) < ZERO_M_PER_N
+    assert comp.peak[dead] >= comp.final[dead]
+
+
+def test_normal_mode_has_no_final_offset(cfg: config.Config, des: design.Design) -> None:
+    comp = load.mode_compliance(cfg, "normal", mode_loops(cfg, des.modes["normal"]))
+    assert np.all(comp.final < ZERO_M_PER_N)
+
+
+#: The target: the default holds a 1 N side load within 50 um in both fault modes.
+SIDE_LOAD_PEAK_TARGET = 50e-6
+
+
+@pytest.mark.xfail(
+    reason="fault_B peaks at ~105 um/N at standstill (RHP zero of the tilt "
+    "about bearing A); see the README, Static load",
+    strict=True,
+)
+def test_fault_modes_hold_a_1N_side_load_within_target(
+    cfg: config.Config, des: design.Design
+) -> None:
+    lc = load.check(cfg, des, {})
+    for m in ("fault_A", "fault_B"):
+        assert lc.modes[m].peak.max() < SIDE_LOAD_PEAK_TARGET, m
+
+
+def test_fault_B_integral_weight_factor_shortens_the_excursion(cfg: config.Config) -> None:
+    """The default factor (1e5 on fault_B's z_I weights) halves eq. 47's 1 N excursion."""
+    eq47 = config.parse(
+        config.default_text().replace(
+            "integral_weight_factor = [1.0, 100e3]", "integral_weight_factor = [1.0, 1.0]"
+        ),
+        "eq47.toml",
+    )
+    peaks = {}
+    for c in (eq47, cfg):
+        ms = design.design(c).modes["fault_B"]
+        peaks[c.source] = load.mode_compliance(c, "fault_B", mode_loops(c, ms)).peak.max()
+    assert peaks["<default>"] < 0.6 * peaks["eq47.toml"]
+
+
+def _build(tmp_path: Path, text: str) -> tuple[int, str, Path]:
+    f = tmp_path / "c.toml"
+    f.write_text(text)
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["build", str(f), "-o", str(out)])
+    return res.exit_code, res.stderr, f
+
+
+def test_horizontal_machine_is_refused_naming_mode_and_offset(tmp_path: Path) -> None:
+    """The weight, eq. 25: ~366 um at bearing A (fault_A, k_x 30 500 N/m in y) and ~826 um at
+    bearing B (fault_B), more than half the 250 um clearance for any controller."""
+    text = (
+        config.default_text()
+        .replace("force = 0.0", f"force = {WEIGHT}")
+        .replace("direction_deg = 0.0", "direction_deg = 270.0")
+    )
+    code, err, f = _build(tmp_path, text)
+    assert code == 1
+    first, *rest = err.splitlines()
+    assert first.startswith(f"error: {f}: design rejected: fault_A cannot hold the {WEIGHT:g} N")
+    assert " um at " in first and "half the touchdown clearance" in first
+    assert any(line.startswith("  fault_B cannot hold") for line in rest)
+    assert not (tmp_path / "out").exists()
+
+
+def test_small_load_is_accepted_and_printed(tmp_path: Path) -> None:
+    code, _, _ = _build(tmp_path, config.default_text().replace("force = 0.0", "force = 0.5"))
+    assert code == 0
+
+
+def test_large_unbalance_is_refused(tmp_path: Path) -> None:
+    code, err, f = _build(
+        tmp_path, config.default_text().replace("eccentricity = 2e-6", "eccentricity = 1e-4")
+    )
+    assert code == 1
+    assert err.startswith(f"error: {f}: design rejected: ")
+    assert "unbalance orbit" in err or "synchronous current" in err
+
+
+@pytest.mark.parametrize(
+    "old, new, key",
+    [
+        ("force = 0.0", "force = -1.0", "load.force"),
+        ("grade = 0.0", "grade = 2.5e-3", "unbalance.grade"),
+        ("couple = 20e-6", "couple = true", "unbalance.couple"),
+    ],
+)
+def test_config_errors_name_file_and_key(tmp_path: Path, old: str, new: str, key: str) -> None:
+    text = config.default_text()
+    assert old in text
+    code, err, f = _build(tmp_path, text.replace(old, new))
+    assert code == 2
+    assert len(err.splitlines()) == 1 and err.startswith(f"error: {f}: {key}: ")
+
+
+def test_grade_sets_the_eccentricity() -> None:
+    c = config.parse(
+        config.default_text()
+        .replace("eccentricity = 2e-6", "eccentricity = 0.0")
+        .replace("grade = 0.0", "grade = 2.5e-3"),
+        "g.toml",
+    )
+    assert unbalance.eccentricity(c) == pytest.approx(2.5e-3 / c.speed_max)
