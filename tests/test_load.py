@@ -10,6 +10,7 @@ from click.testing import CliRunner
 
 from amb_codegen import config, design
 from amb_codegen.cli import main
+from amb_codegen.model import rotor_matrices
 from amb_codegen.verify import load, unbalance
 from amb_codegen.verify.loops import mode_loops
 from amb_codegen.verify.points import POINTS
@@ -163,3 +164,25 @@ def test_grade_sets_the_eccentricity() -> None:
         "g.toml",
     )
     assert unbalance.eccentricity(c) == pytest.approx(2.5e-3 / c.speed_max)
+
+
+#: A 4x4 complex solve of the free rotor: agreement to round-off.
+FREE_RTOL = 1e-9
+
+
+@pytest.mark.parametrize("omega", [100.0, 1047.2])
+def test_unbalance_forcing_leaves_a_free_rotor_on_its_principal_axis(
+    cfg: config.Config, omega: float
+) -> None:
+    """Without bearings (eq. 9 with K = 0: ``M x'' + G(Omega) x' = f``) the forced steady state
+    keeps the COG and the principal axis still: the shaft's centre moves by ``-e`` and its
+    axis tilts by ``-chi`` along the unbalance (the phasors ``-e, +j e`` and ``-chi, +j chi``).
+    A couple moment with the wrong inertia (``I_e + I_p``, say) moves the axis."""
+    rm = rotor_matrices(cfg)
+    e, chi = 2e-6, 20e-6
+    static, couple = unbalance.unbalance_load(cfg.rotor, e, chi, np.array([omega]))
+    H = -(omega**2) * rm.M + 1j * omega * rm.G(omega)
+    xs = np.linalg.solve(H, static[0])
+    xc = np.linalg.solve(H, couple[0])
+    np.testing.assert_allclose(xs, [0, -e, 0, 1j * e], rtol=FREE_RTOL, atol=1e-18)
+    np.testing.assert_allclose(xc, [-chi, 0, 1j * chi, 0], rtol=FREE_RTOL, atol=1e-18)
