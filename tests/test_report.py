@@ -42,6 +42,8 @@ FIGURES = (
     "root_locus_normal.png",
     "sensitivity_functions.png",
     "sensitivity_peaks.png",
+    "static_load.png",
+    "unbalance.png",
 )
 #: A figure is "non-empty" if this share of its pixels is not background white (axes, text and
 #: data of the sparsest figure cover ~10 %).

@@ -13,9 +13,11 @@ from dataclasses import dataclass
 from amb_codegen.host.simulate import MODE_CODES
 from amb_codegen.report import guide, rows
 from amb_codegen.report.data import ReportData
+from amb_codegen.report.figures_load import MEASURED_NORMAL_ORBIT_UM
 from amb_codegen.report.responses import Response
 from amb_codegen.report.rows import Table
 from amb_codegen.verify import fmt_bands
+from amb_codegen.verify.points import POINTS
 
 CAMPBELL_CAPTION = (
     "Closed-loop damped natural frequencies of the slow poles against speed (colour: damping "
@@ -246,6 +248,7 @@ def sections(d: ReportData) -> list[Section]:
         Block("table", table=peaks_table(d)),
     ]
     out.append(Section("sensitivity", "Sensitivity (ISO 14839-3)", tuple(sens_blocks)))
+    out += load_sections(d)
     resp: list[Block] = []
     for r in d.responses:
         if r.result is not None:
@@ -279,6 +282,71 @@ def sections(d: ReportData) -> list[Section]:
     out.append(Section("tables", "Tables", tuple(tab)))
     return [
         Section(s.key, s.title, (Block("guide", text=guide.text(s.key)), *s.blocks)) for s in out
+    ]
+
+
+def load_sections(d: ReportData) -> list[Section]:
+    """The static-load and unbalance sections (figure and table each)."""
+    if d.load is None or d.unbalance is None:
+        return []
+    lc, uc = d.load, d.unbalance
+    head = ("mode", *(f"{p} peak / final [um/N]" for p in POINTS), "final current [A/N]")
+    load_rows = tuple(
+        (
+            c.mode,
+            *(f"{p * 1e6:.1f} / {f * 1e6:.1f}" for p, f in zip(c.peak, c.final, strict=True)),
+            f"{c.current:.3f}",
+        )
+        for c in lc.modes.values()
+    )
+    unb_rows = tuple(
+        (r.mode, f"{r.orbit_max * 1e6:.1f}", f"{r.current_max:.3f}") for r in uc.modes.values()
+    )
+    return [
+        Section(
+            "static-load",
+            "Static radial load",
+            (
+                Block(
+                    "figure",
+                    image="static_load.png",
+                    text=f"1 N at the COG towards {lc.direction_deg:g} deg: step response at "
+                    "standstill per point (dotted: final offset) and the worst point over speed.",
+                ),
+                Block(
+                    "table",
+                    table=Table(
+                        "static-load",
+                        "Static compliance per mode (worst over speed)",
+                        head,
+                        load_rows,
+                    ),
+                ),
+            ),
+        ),
+        Section(
+            "unbalance",
+            "Unbalance response",
+            (
+                Block(
+                    "figure",
+                    image="unbalance.png",
+                    text=f"{uc.eccentricity * 1e6:g} um + {uc.couple * 1e6:g} urad, worst "
+                    "relative phase: orbit radius at the worst point and synchronous coil "
+                    f"current over speed; dotted: the normal-mode orbit measured with the C in "
+                    f"the loop (<= {MEASURED_NORMAL_ORBIT_UM} um).",
+                ),
+                Block(
+                    "table",
+                    table=Table(
+                        "unbalance",
+                        "Synchronous response per mode (worst over speed)",
+                        ("mode", "largest orbit [um]", "largest current [A]"),
+                        unb_rows,
+                    ),
+                ),
+            ),
+        ),
     ]
 
 

@@ -27,7 +27,9 @@ from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.loci import ModeLocus, mode_locus
 from amb_codegen.report.responses import Response, simulate
 from amb_codegen.verify import ModeVerification, Verification, bands, fmt_bands, touchdown
+from amb_codegen.verify.load import LoadCheck
 from amb_codegen.verify.loops import Loops, mode_loops
+from amb_codegen.verify.unbalance import UnbalanceCheck
 
 Array = NDArray[np.float64]
 
@@ -138,6 +140,8 @@ class ReportData:
     responses: tuple[Response, ...]
     gains_quantized: bool
     delay: int
+    load: LoadCheck | None = None
+    unbalance: UnbalanceCheck | None = None
 
 
 def mode_sensitivity(
@@ -261,4 +265,6 @@ def derive(
         responses=responses,
         gains_quantized=accepted,
         delay=d,
+        load=run.load,
+        unbalance=run.unbalance,
     )

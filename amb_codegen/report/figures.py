@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FormatStrFormatter
 from numpy.typing import NDArray
 
+from amb_codegen.report import figures_load
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.canvas import REFUSED, figure_legend, png, rpm_axis
 from amb_codegen.report.data import ModeReport, ReportData
@@ -313,6 +314,9 @@ def render_all(data: ReportData) -> dict[str, bytes]:
     out["campbell.png"] = campbell(data)
     out["sensitivity_peaks.png"] = sensitivity_peaks(data)
     out["sensitivity_functions.png"] = sensitivity_functions(data)
+    if data.load is not None and data.unbalance is not None:
+        out["static_load.png"] = figures_load.compliance_figure(data.load)
+        out["unbalance.png"] = figures_load.unbalance_figure(data.unbalance)
     for r in data.responses:
         if r.result is not None:
             out[f"response_{r.key}.png"] = response_figure(r, data.timing)

@@ -80,6 +80,25 @@ PARAGRAPHS: dict[str, str] = {
         "measured sensitivity (amplifier bandwidth, sensor filters, bending modes) peaks higher "
         "— read these figures as a lower bound."
     ),
+    "static-load": (
+        "**Static radial load.** Left panels: each mode's response at standstill to a 1 N step "
+        "load at the COG in `load.direction_deg` (the implemented loop, firmware delay), radial "
+        "offset per newton at both sensors and both bearings; dotted: the final offset the "
+        "integrators leave. In a fault mode the dead bearing keeps the 2020 paper's eq. 25 "
+        "offset for any controller, the working bearing's sensors return to 0. Right: the "
+        "largest peak and final offset over speed (worst point, delays 0 and 1); the dashed "
+        "line is half the touchdown clearance divided by `load.force`: a mode above it is "
+        "refused. A horizontal machine (`load.force` = m g) cannot run in a fault mode."
+    ),
+    "unbalance": (
+        "**Unbalance response.** The synchronous steady state of the implemented loop at "
+        "z = e^(jΩTs) under the forward-whirling forces m e Ω² and moments (I_e − I_p) χ Ω² "
+        "of `[unbalance]` (static and couple parts added: the worst relative phase). Left: "
+        "the orbit radius at the worst sensor or bearing per speed; dotted grey: the "
+        "normal-mode orbit the team measured with the generated C in the loop (≤ 10.2 µm for "
+        "2 µm + 20 µrad); dashed red: half the touchdown clearance. Right: the largest coil "
+        "current amplitude against `limits.current_max`. A mode above either line is refused."
+    ),
     "responses": (
         "**Time responses**, the generated C in the loop (the host-test harness, the firmware's "
         "delay): a 40 N x-force step at the COG at 3000 r/min (2014 Fig. 5); and a fault of "
