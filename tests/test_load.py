@@ -6,11 +6,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.linalg
 from click.testing import CliRunner
 
-from amb_codegen import config, design
+from amb_codegen import config, design, model
 from amb_codegen.cli import main
-from amb_codegen.model import rotor_matrices
 from amb_codegen.verify import load, unbalance
 from amb_codegen.verify.loops import mode_loops
 from amb_codegen.verify.points import POINTS
@@ -84,6 +84,46 @@ def test_fault_modes_hold_a_1N_side_load_within_target(
     lc = load.check(cfg, des, {})
     for m in ("fault_A", "fault_B"):
         assert lc.modes[m].peak.max() < SIDE_LOAD_PEAK_TARGET, m
+
+
+def rhp_zero_bound(cfg: config.Config, mode: str, sensor: int) -> float:
+    """Least step-response peak [m/N] at ``sensor`` of any stabilizing linear controller.
+
+    In one plane at standstill the working bearing's force reaches the sensor through a
+    transfer with a right-half-plane zero ``z`` (the rotor pivoting about the sensor under
+    the dead bearing's negative stiffness); there the loop cannot act, so the closed-loop
+    load response equals the open-loop one, ``T(z) = P_d(z)``. The step response's Laplace
+    transform gives ``P_d(z) / z = integral y e^(-z t) dt <= max|y| / z``: ``max|y| >= |P_d(z)|``.
+    """
+    p = model.continuous_plant(cfg, mode)
+    plane = [0, 1, 4, 5]  # beta, x_s and their rates
+    A = p.A(0.0)[np.ix_(plane, plane)]
+    b = p.B[plane][:, [0]]
+    c = p.C[[sensor]][:, plane]
+    e = p.E[plane][:, [1]]
+    n = A.shape[0]
+    # transmission zeros of (A, b, c): generalized eigenvalues of the Rosenbrock pencil
+    R = np.block([[A, b], [c, np.zeros((1, 1))]])
+    Ei = np.zeros((n + 1, n + 1))
+    Ei[:n, :n] = np.eye(n)
+    zs = scipy.linalg.eigvals(R, Ei)
+    zs = zs[np.isfinite(zs) & (zs.real > 0)]
+    return max(abs((c @ np.linalg.solve(z * np.eye(n) - A, e))[0, 0]) for z in zs)
+
+
+#: Round-off and the 0.5 ms sampling of the step response (load.STEP_STRIDE).
+BOUND_SLACK = 0.99
+
+
+@pytest.mark.parametrize("mode, sensor", [("fault_A", 1), ("fault_B", 0)])
+def test_peak_respects_the_rhp_zero_bound(
+    cfg: config.Config, des: design.Design, mode: str, sensor: int
+) -> None:
+    """The computed peak at the working sensor is no smaller than the linear limit (43.8 um/N
+    for fault_B: the 50 um target leaves little room for any design)."""
+    comp = load.mode_compliance(cfg, mode, mode_loops(cfg, des.modes[mode]))
+    bound = rhp_zero_bound(cfg, mode, sensor)
+    assert comp.peak[sensor] >= BOUND_SLACK * bound
 
 
 def test_fault_B_integral_weight_factor_shortens_the_excursion(cfg: config.Config) -> None:
@@ -178,7 +218,7 @@ def test_unbalance_forcing_leaves_a_free_rotor_on_its_principal_axis(
     keeps the COG and the principal axis still: the shaft's centre moves by ``-e`` and its
     axis tilts by ``-chi`` along the unbalance (the phasors ``-e, +j e`` and ``-chi, +j chi``).
     A couple moment with the wrong inertia (``I_e + I_p``, say) moves the axis."""
-    rm = rotor_matrices(cfg)
+    rm = model.rotor_matrices(cfg)
     e, chi = 2e-6, 20e-6
     static, couple = unbalance.unbalance_load(cfg.rotor, e, chi, np.array([omega]))
     H = -(omega**2) * rm.M + 1j * omega * rm.G(omega)
