@@ -21,8 +21,8 @@ from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
 
 __all__ = ["c_controller", "default_cfg", "default_design", "plant"]
 
-#: Simulated time per run [s]. The fast modes (>= 100 1/s) decay within 50 ms; the fault modes'
-#: slowest pole (their integrators, 4.05 1/s per the verification) keeps e^-1.2 = 30 % of its
+#: Simulated time per run [s]. The fast modes (>= 100 1/s) decay within 50 ms; fault_A's
+#: slowest pole (its integrators, 4.05 1/s per the verification) keeps e^-1.2 = 30 % of its
 #: excitation at the end, so "settled" is judged on the fast modes: see FAST_RIPPLE.
 RUN = 0.3
 #: Final window in which settling is judged [s]: at least 0.5 cycle of the slowest oscillatory
@@ -60,12 +60,18 @@ def ripple(res: simulate.Result, window: float) -> float:
     return float(np.max(dev.max(axis=0) - dev.min(axis=0)))
 
 
+#: A displacement at this level has settled: ten LSBs of the C's position input (1 nm), where
+#: its rounding, not a decaying tail, sets the last digits (fault_B's integrators, 22.6 1/s,
+#: leave less than that after RUN).
+SETTLED_FLOOR = 10e-9
+
+
 def settled(res: simulate.Result) -> None:
-    """Fast modes decayed (FAST_RIPPLE) and the remaining slow tail shrinking."""
+    """Fast modes decayed (FAST_RIPPLE) and the remaining slow tail shrinking (or gone)."""
     m = res.t >= res.t[-1] - WINDOW
     assert ripple(res, WINDOW) <= FAST_RIPPLE
     r = res.radial[m].max(axis=1)
-    assert r[-1] <= r[0]
+    assert r[-1] <= max(r[0], SETTLED_FLOOR)
 
 
 def final_level(res: simulate.Result, window: float) -> float:

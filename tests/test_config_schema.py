@@ -80,7 +80,7 @@ def test_required_keys_are_the_physical_data() -> None:
 ADDED_SINCE_HAND_KEPT = {
     "load": {"force": 0.0, "direction_deg": 0.0},
     "unbalance": {"eccentricity": 2e-6, "couple": 20e-6, "grade": 0.0},
-    "fault_design.integral_weight_factor": (1.0, 1e5),
+    "fault_design.integral_weight_factor": (1.0, 3e4),
 }
 
 

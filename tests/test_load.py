@@ -74,7 +74,7 @@ SIDE_LOAD_PEAK_TARGET = 50e-6
 
 
 @pytest.mark.xfail(
-    reason="fault_B peaks at ~105 um/N at standstill (RHP zero of the tilt "
+    reason="fault_B peaks at ~113 um/N at standstill (RHP zero of the tilt "
     "about bearing A); see the README, Static load",
     strict=True,
 )
@@ -127,10 +127,10 @@ def test_peak_respects_the_rhp_zero_bound(
 
 
 def test_fault_B_integral_weight_factor_shortens_the_excursion(cfg: config.Config) -> None:
-    """The default factor (1e5 on fault_B's z_I weights) halves eq. 47's 1 N excursion."""
+    """The default factor (3e4 on fault_B's z_I weights) nearly halves eq. 47's 1 N excursion."""
     eq47 = config.parse(
         config.default_text().replace(
-            "integral_weight_factor = [1.0, 100e3]", "integral_weight_factor = [1.0, 1.0]"
+            "integral_weight_factor = [1.0, 30000.0]", "integral_weight_factor = [1.0, 1.0]"
         ),
         "eq47.toml",
     )

@@ -88,10 +88,14 @@ def test_default_design_passes_with_eq47_integrator_slowest() -> None:
     assert ver.delays == (0, 1)
     for name in ("fault_A", "fault_B"):
         m = ver.modes[name]
-        # slowest pole real (the integrator), decaying at a few 1/s: eq. 47's weak I part
-        assert m.worst.freq_rad_s < 1.0
-        assert cfg.verify.decay_rate_min <= m.worst.decay_rate < 10.0
         assert m.n_speeds >= cfg.verify.grid_factor * (cfg.schedule.points - 1) + 1
+    # fault_A keeps eq. 47: slowest pole real (the integrator), decaying at a few 1/s
+    m = ver.modes["fault_A"]
+    assert m.worst.freq_rad_s < 1.0
+    assert cfg.verify.decay_rate_min <= m.worst.decay_rate < 10.0
+    # fault_B's integral weights are 3e4 times eq. 47's (design.fault.integral_weight_factor):
+    # its slowest pole is well above eq. 47's 4 1/s
+    assert ver.modes["fault_B"].worst.decay_rate > 10.0
 
 
 def test_isotropic_table_i_is_refused_in_fault_a_near_611() -> None:

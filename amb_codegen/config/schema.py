@@ -214,7 +214,7 @@ SCHEMA: dict[str, Section] = {
                 "",
                 "per fault mode (fault_A, fault_B): factor on q's z_I weights (1 is eq. 47); "
                 "fault_B's faster integrators hold a static radial load closer to the centre",
-                [1.0, 1e5],
+                [1.0, 3e4],
             ),
         },
     ),
