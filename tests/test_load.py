@@ -95,12 +95,19 @@ def rhp_zero_bound(cfg: config.Config, mode: str, sensor: int) -> float:
     load response equals the open-loop one, ``T(z) = P_d(z)``. The step response's Laplace
     transform gives ``P_d(z) / z = integral y e^(-z t) dt <= max|y| / z``: ``max|y| >= |P_d(z)|``.
     """
-    p = model.continuous_plant(cfg, mode)
-    plane = [0, 1, 4, 5]  # beta, x_s and their rates
-    A = p.A(0.0)[np.ix_(plane, plane)]
-    b = p.B[plane][:, [0]]
-    c = p.C[[sensor]][:, plane]
-    e = p.E[plane][:, [1]]
+    r = cfg.rotor
+    work = cfg.bearing_b if mode == "fault_A" else cfg.bearing_a
+    pos = [cfg.bearing_a.position, cfg.bearing_b.position]
+    kx = [cfg.bearing_a.kx[0], cfg.bearing_b.kx[0]]
+    # x plane, coordinates (beta, x_s): M q'' = sum_j k_j (x_s + p_j beta) [p_j, 1] + f
+    M = np.diag([r.Ie, r.mass])
+    K = sum(k * np.outer([p, 1.0], [p, 1.0]) for k, p in zip(kx, pos, strict=True))
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [Minv @ K, np.zeros((2, 2))]])
+    b = np.concatenate([[0.0, 0.0], Minv @ [work.position, 1.0]])[:, None]
+    e = np.concatenate([[0.0, 0.0], Minv @ [0.0, 1.0]])[:, None]  # F_x at the COG
+    p_s = cfg.sensor_b if sensor == 1 else cfg.sensor_a
+    c = np.array([[p_s, 1.0, 0.0, 0.0]])
     n = A.shape[0]
     # transmission zeros of (A, b, c): generalized eigenvalues of the Rosenbrock pencil
     R = np.block([[A, b], [c, np.zeros((1, 1))]])

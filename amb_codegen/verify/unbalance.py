@@ -99,23 +99,26 @@ class SyncResponse:
 
 
 def phasors(cfg: Config, loops: Loops, delay: int, load: CArray) -> tuple[CArray, CArray, CArray]:
-    """Steady state of every loop of ``loops`` under the load phasors ``load`` (L, 4).
+    """Steady state of every loop of ``loops`` under the load phasors ``load``.
 
-    Returns the x and y displacement phasors at every point (each (L, 4)) and the coil
-    current phasors (L, nu).
+    ``load`` has shape (L, 4), or (L, 4, P) for P loads solved together. Returns the x and y
+    displacement phasors at every point (each (L, 4) or (L, 4, P)) and the coil current
+    phasors ((L, nu) or (L, nu, P)).
     """
+    D = load if load.ndim == 3 else load[..., None]
     cl = loop_io(loops, cfg.Ts, delay)
     z = np.exp(1j * loops.speeds * cfg.Ts)
     n = cl.A.shape[1]
     M = z[:, None, None] * np.eye(n)[None] - cl.A
-    b = np.einsum("lij,lj->li", cl.Bd.astype(np.complex128), load)
-    X = np.linalg.solve(M, b[..., None])[..., 0]
+    X = np.linalg.solve(M, cl.Bd.astype(np.complex128) @ D)
     Rx, Ry = plane_outputs(cfg, cl.Cy)
-    U: CArray = np.einsum("lij,lj->li", cl.Cu, X)
+    out = (Rx @ X, Ry @ X, cl.Cu @ X)
+    if load.ndim == 2:
+        out = tuple(a[..., 0] for a in out)  # type: ignore[assignment]
     return (
-        np.asarray(X @ Rx.T, dtype=np.complex128),
-        np.asarray(X @ Ry.T, dtype=np.complex128),
-        U,
+        np.asarray(out[0], dtype=np.complex128),
+        np.asarray(out[1], dtype=np.complex128),
+        np.asarray(out[2], dtype=np.complex128),
     )
 
 
@@ -123,17 +126,13 @@ def mode_response(cfg: Config, mode: str, loops: Loops) -> SyncResponse:
     """:class:`SyncResponse` of one mode (delays 0 and ``verify.delay_periods``)."""
     keep = loops.finite
     static, couple = forcing(cfg, loops.speeds)
+    parts = np.stack([static, couple], axis=2)
     orbit = np.zeros((loops.rows.size, 4))
     current = np.zeros(loops.rows.size)
     for delay in sorted({0, cfg.verify.delay_periods}):
-        o = np.zeros_like(orbit)
-        c = np.zeros((loops.rows.size, loops.Gamma.shape[2]))
-        for part in (static, couple):
-            Xp, Yp, U = phasors(cfg, loops, delay, part)
-            o += orbit_radius(Xp, Yp)
-            c += np.abs(U)
-        orbit = np.maximum(orbit, o)
-        current = np.maximum(current, c.max(axis=1))
+        Xp, Yp, U = phasors(cfg, loops, delay, parts)
+        orbit = np.maximum(orbit, orbit_radius(Xp, Yp).sum(axis=2))
+        current = np.maximum(current, np.abs(U).sum(axis=2).max(axis=1))
     return SyncResponse(
         mode=mode, speeds=loops.speeds[keep], orbit=orbit[keep], current=current[keep]
     )
