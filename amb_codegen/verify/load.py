@@ -158,16 +158,18 @@ def mode_compliance(cfg: Config, mode: str, loops: Loops) -> Compliance:
         U = np.einsum("lij,lj->li", cl.Cu[keep], X)
         current = np.maximum(current, np.abs(U).max(axis=1))
         As, bs = _strided(A, b, STEP_STRIDE)
-        x = np.zeros_like(b)
+        x = np.zeros((*b.shape, 1))
         rest = int(np.argmin(speeds)) if speeds.size else 0
+        Rx, Ry = plane_outputs(cfg, cl.Cy)
+        R = np.vstack([Rx, Ry])
         for k in range(steps):
-            x = np.einsum("lij,lj->li", As, x) + bs
-            r = radial(cfg, cl.Cy, x)
-            peak = np.maximum(peak, r)
+            x = As @ x + bs[..., None]
+            xy = x[..., 0] @ R.T
+            r = np.hypot(xy[:, :4], xy[:, 4:])
+            np.maximum(peak, r, out=peak)
             if delay == cfg.verify.delay_periods:
                 step[k + 1] = r[rest]
         if delay == cfg.verify.delay_periods and speeds.size:
-            Rx, Ry = plane_outputs(cfg, cl.Cy)
             signed = (Rx * d[1] + Ry * d[3]) @ X[rest]
     ip = int(np.argmax(peak.max(axis=1))) if speeds.size else 0
     jf = int(np.argmax(final.max(axis=1))) if speeds.size else 0
