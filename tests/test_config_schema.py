@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import random
 import re
 import tomllib
@@ -20,6 +22,10 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 #: Digest of the embedded default configuration as the hand-kept ``default.toml`` gave it
 #: (commit 79bf107): the generated default must load the very same values.
 HAND_KEPT_DEFAULT_DIGEST = "a2c7d67be8280b1d4f5777e7c46ab69d942ba70c67db14d2deb22e4247c59d83"
+#: Sections added since then (left out of the comparison) with their default values.
+ADDED_SINCE = {
+    "tolerance": {"mass": 0.1, "Ie": 0.1, "Ip": 0.0, "ki": (0.1, 0.1), "kx": (0.2, 0.2)},
+}
 
 #: The physical keys the file format fixes as required (no default).
 REQUIRED = {
@@ -73,9 +79,20 @@ def test_required_keys_are_the_physical_data() -> None:
             assert key.help and "\n" not in key.help
 
 
+def _hand_kept_digest(cfg: Config) -> str:
+    """``Config.digest`` over the sections the hand-kept file had (the added ones checked)."""
+    values = dataclasses.asdict(cfg)
+    values.pop("source")
+    for field, expected in ADDED_SINCE.items():
+        assert values.pop(field) == expected, field
+    canon = json.dumps(values, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canon.encode()).hexdigest()
+
+
 def test_default_file_loads_the_hand_kept_values() -> None:
-    assert config.load(None).digest == HAND_KEPT_DEFAULT_DIGEST
-    assert config.parse(config.default_text(), "init.toml").digest == HAND_KEPT_DEFAULT_DIGEST
+    assert _hand_kept_digest(config.load(None)) == HAND_KEPT_DEFAULT_DIGEST
+    parsed = config.parse(config.default_text(), "init.toml")
+    assert _hand_kept_digest(parsed) == HAND_KEPT_DEFAULT_DIGEST
 
 
 def test_default_file_writes_every_key_once_with_its_value() -> None:

@@ -29,6 +29,7 @@ from amb_codegen.config.sections import (
     NormalDesign,
     Rotor,
     ScheduleConfig,
+    ToleranceConfig,
     VerifyConfig,
 )
 from amb_codegen.config.text import default_text
@@ -50,6 +51,7 @@ __all__ = [
     "Rotor",
     "ScheduleConfig",
     "Section",
+    "ToleranceConfig",
     "VerifyConfig",
     "default_text",
     "load",

@@ -27,6 +27,7 @@ from amb_codegen.config.sections import (
     NormalDesign,
     Rotor,
     ScheduleConfig,
+    ToleranceConfig,
     VerifyConfig,
 )
 from amb_codegen.interface import CURRENTS, SENSORS
@@ -84,6 +85,9 @@ class Section:
 _POS = number(lambda x: x > 0.0, "> 0")
 _NONNEG = number(lambda x: x >= 0.0, ">= 0")
 _ANY = number()
+#: A relative parameter error: at most half the value, so that every corner stays physical.
+_TOL = number(lambda x: 0.0 <= x < 0.5, "in [0, 0.5)")
+_TOL2 = vector(2, lambda x: 0.0 <= x < 0.5, "in [0, 0.5)")
 _ADC_ZERO = four(lambda x: 0.0 <= x <= 4095.0, "in [0, 4095]")
 
 
@@ -247,6 +251,31 @@ SCHEMA: dict[str, Section] = {
                 "computation delay of the firmware: references act this many periods after the "
                 "sample (0 is always checked too)",
                 1,
+            ),
+        },
+    ),
+    "tolerance": Section(
+        "tolerance",
+        ToleranceConfig,
+        "relative parameter errors: the loop is verified, and the fault modes designed, at "
+        "every corner of this box",
+        {
+            "mass": Key(_TOL, "", "relative error of rotor.mass", 0.1),
+            "Ie": Key(_TOL, "", "relative error of rotor.Ie", 0.1),
+            "Ip": Key(
+                _TOL,
+                "",
+                "relative error of rotor.Ip (0: the polar moment follows from the geometry, "
+                "and each nonzero tolerance doubles the corners)",
+                0.0,
+            ),
+            "ki": Key(_TOL2, "", "relative error of bearing.A.ki, bearing.B.ki", [0.1, 0.1]),
+            "kx": Key(
+                _TOL2,
+                "",
+                "relative error of bearing.A.kx, bearing.B.kx (both directions of a bearing "
+                "alike: its anisotropy ratio is kept)",
+                [0.2, 0.2],
             ),
         },
     ),

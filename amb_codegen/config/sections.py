@@ -70,6 +70,21 @@ class VerifyConfig:
 
 
 @dataclass(frozen=True)
+class ToleranceConfig:
+    """Relative parameter errors the design must hold: each value +- this fraction.
+
+    ``ki`` and ``kx`` per bearing (A, B); a bearing's ``kx`` error scales both its directions,
+    so its anisotropy ratio is kept.
+    """
+
+    mass: float
+    Ie: float
+    Ip: float
+    ki: tuple[float, float]
+    kx: tuple[float, float]
+
+
+@dataclass(frozen=True)
 class LimitsConfig:
     """Declared signal ranges: inputs are clamped to them, outputs saturated at them."""
 
@@ -129,6 +144,7 @@ class Config:
     fault_design: FaultDesign
     normal_design: NormalDesign
     verify: VerifyConfig
+    tolerance: ToleranceConfig
     limits: LimitsConfig
     fault: FaultConfig
     board: BoardConfig
