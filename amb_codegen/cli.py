@@ -122,7 +122,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
     assert run.design is not None and run.verification is not None
     if json_file is not None:
         doc = design.to_json(run.design)
-        doc["verification"] = verify_text.to_json(run.verification)
+        doc["verification"] = verify_text.to_json(run.verification, run.corners)
         text = _dumps(doc)
         if json_file == "-":
             click.echo(text, nl=False)
@@ -131,7 +131,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
             click.echo(f"wrote {json_file}", err=True)
     if json_file != "-":
         click.echo(design.to_text(run.design))
-        click.echo(verify_text.to_text(run.verification))
+        click.echo(verify_text.to_text(run.verification, run.corners))
     _refuse(run)
 
 

@@ -16,6 +16,7 @@ from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
+from amb_codegen.verify import corners as verify_corners
 from amb_codegen.verify import text as verify_text
 from amb_codegen.verify import touchdown
 
@@ -41,7 +42,8 @@ class Rejection:
     source : str
         The configuration file.
     stage : str
-        The refusing stage: ``verification``, ``timing``, ``quantization`` (a number does not
+        The refusing stage: ``verification``, ``tolerance`` (a mode misses its margins at a
+        corner of the tolerance box), ``timing``, ``quantization`` (a number does not
         fit its format) or ``re-verification``.
     summary : str
         One short line: what fails, where, the worst figure.
@@ -77,6 +79,8 @@ class Run:
         The floating-point gain schedules.
     verification : Verification or None
         The verification of the floating-point gains.
+    corners : dict of str to CornerVerification, or None
+        The same at every corner of the tolerance box (:mod:`amb_codegen.verify.corners`).
     timing : Timing or None
         Fault detection against the touchdown budget.
     quantized : Quantized or None
@@ -98,6 +102,7 @@ class Run:
     critical: dict[str, tuple[verify.Critical, ...]] | None = None
     design: design.Design | None = None
     verification: verify.Verification | None = None
+    corners: dict[str, verify_corners.CornerVerification] | None = None
     timing: touchdown.Timing | None = None
     quantized: quantize.Quantized | None = None
     implemented: dict[str, ModeSchedule] | None = None
@@ -142,6 +147,20 @@ def _verification_rejection(
     details = [d for m in bad for d in (m.summary, *(f"  {x}" for x in m.details))]
     summary = "; ".join(f"{m.mode} at {verify.fmt_bands(m.bands)}" for m in bad)
     return Rejection(cfg.source, stage, f"{lead}{summary} miss their margins", tuple(details))
+
+
+def _corner_rejection(cfg: Config, cv: dict[str, verify_corners.CornerVerification]) -> Rejection:
+    bad = [m for m in cv.values() if not m.passed]
+    if len(bad) == 1:
+        return Rejection(cfg.source, "tolerance", bad[0].summary, bad[0].details)
+    details = [d for m in bad for d in (m.summary, *(f"  {x}" for x in m.details))]
+    summary = "; ".join(f"{m.mode} at {verify.fmt_bands(m.bands)}" for m in bad)
+    return Rejection(
+        cfg.source,
+        "tolerance",
+        f"{summary} miss their margins at tolerance corners",
+        tuple(details),
+    )
 
 
 def verify_implemented(
@@ -253,6 +272,10 @@ def run(
         if remedies_:
             rj = replace(rj, details=rj.details + checked_remedies(cfg, ver, an))
         rej.append(rj)
+    cv = verify_corners.verify_corners(cfg, des, crit)
+    r = replace(r, corners=cv)
+    if ver.passed and not all(m.passed for m in cv.values()):
+        rej.append(_corner_rejection(cfg, cv))
     if not go("timing"):
         return done(r)
     timing = touchdown.timing(cfg)
@@ -321,7 +344,7 @@ def build_summary(b: Run) -> str:
     f = lim.frac_bits
     lines = [
         f"amb-codegen {__version__}: {cfg.source} (configuration sha256 {cfg.digest[:16]})",
-        verify_text.to_text(ver),
+        verify_text.to_text(ver, b.corners),
         "quantized gains re-verified: "
         + ", ".join(
             f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {_abs_z(m):.7f})"

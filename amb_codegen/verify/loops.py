@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -72,6 +72,28 @@ class Loops:
         """Speed of each loop [rad/s]."""
         return self.grid[self.rows]
 
+    def take(self, keep: NDArray[np.intp] | NDArray[np.bool_]) -> Loops:
+        """The loops ``keep`` (indices or mask) of these, on the same grid."""
+        return replace(
+            self,
+            rows=self.rows[keep],
+            Phi=self.Phi[keep],
+            Gamma=self.Gamma[keep],
+            gains={k: g[keep] for k, g in self.gains.items()},
+            finite=self.finite[keep],
+        )
+
+    def with_gains(self, cfg: Config, sched: ModeSchedule) -> Loops:
+        """The same plants with the gain sets of ``sched`` in force (the same grid and rows).
+
+        Raises ``ValueError`` if the scheduler holds a different number of sets (``sched``
+        must be a table of the same speeds).
+        """
+        rows, gains, finite = gains_in_force(cfg, sched, self.grid)
+        if not np.array_equal(rows, self.rows):
+            raise ValueError("the schedule's gain sets are not those of these loops")
+        return replace(self, gains=gains, finite=finite)
+
 
 def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) -> Loops:
     """Every gain set in force on the fine grid (plus the ``extra`` speeds) of one mode.
@@ -79,10 +101,30 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
     The loops :func:`amb_codegen.verify.verify_mode` closes, with the critical speeds of the
     analysis as ``extra``.
     """
-    v = cfg.verify
-    scheduler = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
-    grid = fine_grid(sched.speeds, v.grid_factor, tuple(extra))
+    grid = fine_grid(sched.speeds, cfg.verify.grid_factor, tuple(extra))
     plants = discretize(continuous_plant(cfg, sched.name), grid, cfg.Ts)
+    idx, gains, finite = gains_in_force(cfg, sched, grid)
+    return Loops(
+        grid=grid,
+        rows=idx,
+        Phi=plants.Phi[idx],
+        Gamma=plants.Gamma[idx],
+        C=plants.C,
+        gains=gains,
+        finite=finite,
+        law=describe(sched.mode),
+    )
+
+
+def gains_in_force(
+    cfg: Config, sched: ModeSchedule, grid: Array
+) -> tuple[NDArray[np.intp], dict[str, Array], NDArray[np.bool_]]:
+    """Every gain set the scheduler can hold on ``grid``, by block of the mode's law.
+
+    Returns the grid index of each set, the sets by block (``"P"``: shape (L, nu, 4), ...) and
+    whether all gains of a set are finite.
+    """
+    scheduler = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
     law = describe(sched.mode)
     blocks = [np.asarray(getattr(sched, str(b.block))) for b in law.blocks]
     flat = np.concatenate([g.reshape(g.shape[0], -1) for g in blocks], axis=1)
@@ -93,16 +135,19 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
         width = g.shape[1] * g.shape[2]
         gains[str(b.block)] = G[:, col : col + width].reshape(-1, *g.shape[1:])
         col += width
-    return Loops(
-        grid=grid,
-        rows=idx,
-        Phi=plants.Phi[idx],
-        Gamma=plants.Gamma[idx],
-        C=plants.C,
-        gains=gains,
-        finite=np.all(np.isfinite(G), axis=1),
-        law=law,
-    )
+    return idx, gains, np.all(np.isfinite(G), axis=1)
+
+
+def influence(cfg: Config, sched: ModeSchedule, grid: Array) -> Array:
+    """How much each table point's gains enter each gain set on ``grid``: shape (L, N).
+
+    Row ``l`` is the weight of every table point in the ``l``-th set of :func:`gains_in_force`
+    (one 1 for ``nearest``; ``1 - t`` and ``t`` for ``interpolate``), so the sets a table
+    point can change are the rows where its column is nonzero.
+    """
+    scheduler = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
+    _, W = scheduler.gain_sets(np.eye(sched.speeds.size), grid)
+    return np.asarray(W, dtype=np.float64)
 
 
 def loop_matrices(loops: Loops, Ts: float, delay: int) -> Array:
@@ -130,3 +175,22 @@ def eigvals(A: Array) -> CArray:
     with ThreadPoolExecutor(n) as pool:
         parts = list(pool.map(np.linalg.eigvals, np.array_split(A, n)))
     return np.concatenate([np.asarray(z, dtype=np.complex128) for z in parts])
+
+
+def eigvals_stacks(stacks: Sequence[Array]) -> list[CArray]:
+    """:func:`eigvals` of several stacks at once: one call per matrix size.
+
+    The stacks of one size (say every corner's loops of one mode and delay) are concatenated
+    into one :func:`eigvals` call, so the chunks per core are as large as they can be; the
+    eigenvalues come back split as given.
+    """
+    out: list[CArray | None] = [None] * len(stacks)
+    for size in sorted({a.shape[1] for a in stacks}):
+        which = [k for k, a in enumerate(stacks) if a.shape[1] == size]
+        z = eigvals(np.concatenate([stacks[k] for k in which]))
+        at = 0
+        for k in which:
+            n = stacks[k].shape[0]
+            out[k] = z[at : at + n]
+            at += n
+    return [z for z in out if z is not None]

@@ -2,33 +2,68 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from amb_codegen import jsondoc
 from amb_codegen.verify import (
     Pole,
     Verification,
     worst_text,
 )
+from amb_codegen.verify.corners import Corner, CornerVerification
 
 
-def to_json(ver: Verification) -> dict[str, object]:
-    """Per-mode verdict, worst |z| with its decay rate, and the least damped pole.
+def _pole(p: Pole | None) -> object:
+    if p is None:
+        return None
+    return {
+        "speed_rad_s": jsondoc.number(round(p.speed_rad_s, 3)),
+        "delay": p.delay,
+        "abs_z": jsondoc.number(p.abs_z),
+        "decay_rate": jsondoc.number(p.decay_rate),
+        "damping": jsondoc.number(p.damping),
+        "freq_rad_s": jsondoc.number(p.freq_rad_s),
+    }
+
+
+def _corner(c: Corner | None) -> object:
+    return None if c is None else {n: jsondoc.number(e) for n, e in c.errors}
+
+
+def corners_json(cv: Mapping[str, CornerVerification]) -> dict[str, object]:
+    """Per mode: the verdict at the tolerance corners, the parameters varied and the worst
+    pole (smallest margin), the slowest and the least damped pole, each with its corner (the
+    signed relative error of every varied parameter)."""
+    return {
+        n: {
+            "passed": m.passed,
+            "varied": {p: jsondoc.number(t) for p, t in m.varied},
+            "corners": m.n_corners,
+            "loops": m.n_loops,
+            "worst": _pole(m.worst),
+            "worst_corner": _corner(m.worst_corner),
+            "slowest": _pole(m.slowest),
+            "slowest_corner": _corner(m.slowest_corner),
+            "least_damped": _pole(m.least_damped),
+            "least_damped_corner": _corner(m.least_corner),
+            "failing_bands_rad_s": [[jsondoc.number(x) for x in b] for b in m.bands],
+            "message": m.message,
+        }
+        for n, m in cv.items()
+    }
+
+
+def to_json(
+    ver: Verification, corners: Mapping[str, CornerVerification] | None = None
+) -> dict[str, object]:
+    """Per-mode verdict, worst |z| with its decay rate, and the least damped pole; with
+    ``corners``, the verdict at the tolerance corners under ``"tolerance"`` and ``passed``
+    only when both pass.
 
     A non-finite number (the infinite decay rate of a deadbeat pole) is ``null``.
     """
-
-    def pole(p: Pole | None) -> object:
-        if p is None:
-            return None
-        return {
-            "speed_rad_s": jsondoc.number(round(p.speed_rad_s, 3)),
-            "delay": p.delay,
-            "abs_z": jsondoc.number(p.abs_z),
-            "decay_rate": jsondoc.number(p.decay_rate),
-            "damping": jsondoc.number(p.damping),
-            "freq_rad_s": jsondoc.number(p.freq_rad_s),
-        }
-
-    return {
+    pole = _pole
+    out: dict[str, object] = {
         "passed": ver.passed,
         "decay_rate_min": jsondoc.number(ver.decay_rate_min),
         "damping_min": jsondoc.number(ver.damping_min),
@@ -47,10 +82,14 @@ def to_json(ver: Verification) -> dict[str, object]:
             for n, m in ver.modes.items()
         },
     }
+    if corners is not None:
+        out["passed"] = ver.passed and all(m.passed for m in corners.values())
+        out["tolerance"] = corners_json(corners)
+    return out
 
 
-def to_text(ver: Verification) -> str:
-    """Human-readable verdict: one block per mode."""
+def to_text(ver: Verification, corners: Mapping[str, CornerVerification] | None = None) -> str:
+    """Human-readable verdict: one block per mode, then the tolerance corners (if given)."""
     lines = [
         f"verification (implemented loop, delays {', '.join(map(str, ver.delays))} periods; "
         f"decay >= {ver.decay_rate_min:g} 1/s, damping >= {ver.damping_min:g}):"
@@ -68,4 +107,30 @@ def to_text(ver: Verification) -> str:
             )
         if m.summary:  # the details (cause, remedy) follow the error line of the refusal
             lines.append(f"           {m.summary}")
+    if corners:
+        lines += corners_text(corners)
     return "\n".join(lines)
+
+
+def corners_text(corners: Mapping[str, CornerVerification]) -> list[str]:
+    """The tolerance corners' verdict: per mode, the worst pole and its corner."""
+    lines = [
+        "tolerance corners (nominal and every corner of the parameter box, same grid, gain "
+        "sets and delays):"
+    ]
+    for name, m in corners.items():
+        verdict = "PASS" if m.passed else "FAIL"
+        varied = ", ".join(f"{p} +-{100 * t:.3g} %" for p, t in m.varied) or "none"
+        lines.append(f"  {name:8s} {verdict}  {m.n_corners} points ({varied}), {m.n_loops} loops")
+        for what, p, c in (
+            ("slowest", m.slowest, m.slowest_corner),
+            ("least damped", m.least_damped, m.least_corner),
+        ):
+            if p is not None and c is not None:
+                lines.append(
+                    f"           {what}: |z| = {p.abs_z:.7f} at {p.speed_rad_s:.1f} rad/s "
+                    f"(decay {p.decay_rate:.3g} 1/s, zeta = {p.damping:.3f}) with {c.label}"
+                )
+        if m.summary:
+            lines.append(f"           {m.summary}")
+    return lines
