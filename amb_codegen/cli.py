@@ -16,6 +16,7 @@ import click
 from click.exceptions import NoArgsIsHelpError
 
 from amb_codegen import __version__, analysis, config, design, pipeline
+from amb_codegen.design import robust
 from amb_codegen.errors import AmbError, ConfigError, DesignRejected
 from amb_codegen.files import check_file, check_output, write_file, write_output
 from amb_codegen.verify import text as verify_text
@@ -131,6 +132,8 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
             click.echo(f"wrote {json_file}", err=True)
     if json_file != "-":
         click.echo(design.to_text(run.design))
+        if run.search is not None:
+            click.echo("\n".join(["tolerance weight search:", *robust.search_text(run.search)]))
         click.echo(verify_text.to_text(run.verification, run.corners))
     _refuse(run)
 

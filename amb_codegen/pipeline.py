@@ -12,12 +12,12 @@ from dataclasses import dataclass, replace
 
 from amb_codegen import __version__, analysis, design, interface, quantize, remedies, verify
 from amb_codegen.config import Config
-from amb_codegen.design import ModeSchedule
+from amb_codegen.design import ModeSchedule, robust
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
-from amb_codegen.verify import corners as verify_corners
 from amb_codegen.verify import text as verify_text
+from amb_codegen.verify import tolerance as verify_corners
 from amb_codegen.verify import touchdown
 
 #: The stages, in order; :func:`run` stops after the one it is given.
@@ -76,7 +76,10 @@ class Run:
         Per mode, the speeds where the analysis found reachability lost (added to the
         verification grid, with cause and remedy).
     design : Design or None
-        The floating-point gain schedules.
+        The floating-point gain schedules (fault-mode weights that hold the tolerances where
+        the configured ones do not, :mod:`amb_codegen.design.robust`).
+    search : dict of str to ModeSearch, or None
+        The fault modes' weight search.
     verification : Verification or None
         The verification of the floating-point gains.
     corners : dict of str to CornerVerification, or None
@@ -101,6 +104,7 @@ class Run:
     analysis: analysis.Analysis | None = None
     critical: dict[str, tuple[verify.Critical, ...]] | None = None
     design: design.Design | None = None
+    search: dict[str, robust.ModeSearch] | None = None
     verification: verify.Verification | None = None
     corners: dict[str, verify_corners.CornerVerification] | None = None
     timing: touchdown.Timing | None = None
@@ -261,8 +265,8 @@ def run(
     r = Run(cfg=cfg, analysis=an, critical=crit)
     if not go("design"):
         return done(r)
-    des = design.design(cfg)
-    r = replace(r, design=des)
+    des, search = robust.harden(cfg, design.design(cfg), crit)
+    r = replace(r, design=des, search=search)
     if not go("verification"):
         return done(r)
     ver = verify.verify(cfg, des, crit)
@@ -272,7 +276,8 @@ def run(
         if remedies_:
             rj = replace(rj, details=rj.details + checked_remedies(cfg, ver, an))
         rej.append(rj)
-    cv = verify_corners.verify_corners(cfg, des, crit)
+    prior = {n: s.screen for n, s in search.items()}
+    cv = verify_corners.verify_corners(cfg, des, crit, prior)
     r = replace(r, corners=cv)
     if ver.passed and not all(m.passed for m in cv.values()):
         rej.append(_corner_rejection(cfg, cv))

@@ -49,6 +49,21 @@ GAIN_UNITS: dict[str, str] = {"P": "A/m", "D": "A s/m", "I": "A/m per period"}
 
 
 @dataclass(frozen=True)
+class LqrWeights:
+    """The LQR weights of one fault-mode table point: Q and R diagonals, the radius r, and why.
+
+    ``source`` is ``"configured"`` ([design.fault], eq. 47 by default) or ``"tolerance"``
+    (chosen by :mod:`amb_codegen.design.robust` because the configured ones miss the margins at
+    a corner of the tolerance box).
+    """
+
+    q: tuple[float, ...]
+    r: tuple[float, ...]
+    radius: float
+    source: str = "configured"
+
+
+@dataclass(frozen=True)
 class ModeSchedule:
     """Gain schedule of one mode over the table speeds.
 
@@ -69,6 +84,8 @@ class ModeSchedule:
         Integral gain per period on ``e = -y_int`` [A/m per period]: ``s += I e`` every period.
     ok : ndarray of bool, shape (N,)
         False where no stabilizing LQR exists (gains NaN there).
+    weights : tuple of LqrWeights, or None
+        Fault modes: the weights of each table point (None: the normal mode's per-axis target).
     """
 
     mode: ModeSpec
@@ -78,6 +95,7 @@ class ModeSchedule:
     D: Array
     I: Array
     ok: NDArray[np.bool_]
+    weights: tuple[LqrWeights, ...] | None = None
 
     @property
     def name(self) -> str:
@@ -140,12 +158,12 @@ def sensor_gains(K: Array, C: Array, n_pos: int = 4) -> tuple[Array, Array, Arra
 
 
 def design_fault_mode(
-    cfg: Config, mode: str, speeds: Array | None = None
+    cfg: Config, mode: str, speeds: Array | None = None, source: str = "configured"
 ) -> tuple[ModeSchedule, int, int]:
     """LQR-PID schedule of a fault mode (eqs. 39-44) at the table speeds (or ``speeds``).
 
-    Returns the schedule, the number of warm-started Riccati steps and of fallbacks to the
-    direct solver.
+    The weights are ``cfg.fault_design``'s, recorded per point with ``source``. Returns the
+    schedule, the number of warm-started Riccati steps and of fallbacks to the direct solver.
     """
     spec = MODES[mode]
     speeds = table_speeds(cfg) if speeds is None else np.asarray(speeds, dtype=float)
@@ -155,7 +173,11 @@ def design_fault_mode(
     Q, R = fault_weights(cfg)
     res = dlqr_sequence(Pe / r, Ge / r, Q, R)
     P, D, I = sensor_gains(res.K, plants.C)
-    sched = ModeSchedule(mode=spec, speeds=speeds, K=res.K, P=P, D=D, I=I, ok=res.ok)
+    fd = cfg.fault_design
+    w = LqrWeights(fd.q, fd.r, fd.radius, source)
+    sched = ModeSchedule(
+        mode=spec, speeds=speeds, K=res.K, P=P, D=D, I=I, ok=res.ok, weights=(w,) * speeds.size
+    )
     return sched, res.warm_steps, res.fallbacks
 
 
@@ -266,6 +288,16 @@ def to_json(d: Design) -> dict[str, object]:
             "integrator_sensors": ints,
             "stabilizable": [bool(x) for x in ms.ok],
         }
+        if ms.weights is not None:
+            out[name]["weights"] = [  # type: ignore[index]
+                {
+                    "q": [jsondoc.number(x) for x in w.q],
+                    "r": [jsondoc.number(x) for x in w.r],
+                    "radius": jsondoc.number(w.radius),
+                    "source": w.source,
+                }
+                for w in ms.weights
+            ]
     return {"Ts": jsondoc.number(d.Ts), "modes": out}
 
 
@@ -283,4 +315,30 @@ def to_text(d: Design) -> str:
             unit = GAIN_UNITS[label]
             vals = np.abs(arr[good]) if good.any() else np.zeros(1)
             lines.append(f"           |{label}| <= {float(vals.max()):.4g} {unit}")
+        lines += weights_text(ms)
     return "\n".join(lines)
+
+
+def weights_text(ms: ModeSchedule) -> list[str]:
+    """The LQR weights of a fault schedule: the configured ones, and every point that differs."""
+    if ms.weights is None:
+        return []
+    conf = [w for w in ms.weights if w.source == "configured"]
+    lines = []
+    if conf:
+        w = conf[0]
+        lines.append(
+            f"           weights ({len(conf)} points, configured): Q {_fmt(w.q)}, "
+            f"R {_fmt(w.r)}, radius {w.radius:g}"
+        )
+    for speed, w in zip(ms.speeds, ms.weights, strict=True):
+        if w.source != "configured":
+            lines.append(
+                f"           weights at {float(speed):.1f} rad/s ({w.source}): Q {_fmt(w.q)}, "
+                f"R {_fmt(w.r)}, radius {w.radius:g}"
+            )
+    return lines
+
+
+def _fmt(v: tuple[float, ...]) -> str:
+    return "[" + ", ".join(f"{x:g}" for x in v) + "]"

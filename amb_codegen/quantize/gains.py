@@ -323,4 +323,6 @@ def dequantize(table: ModeTable, ms: ModeSchedule) -> ModeSchedule:
         for t in law.blocks
         for w in (law.width(str(t.block)),)
     }
-    return ModeSchedule(mode=ms.mode, speeds=ms.speeds, K=ms.K, ok=ms.ok, **blocks)
+    return ModeSchedule(
+        mode=ms.mode, speeds=ms.speeds, K=ms.K, ok=ms.ok, weights=ms.weights, **blocks
+    )

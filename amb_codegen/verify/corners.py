@@ -22,9 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from amb_codegen.config import Config, VerifyConfig
-from amb_codegen.design import Design, ModeSchedule
+from amb_codegen.design import ModeSchedule
 from amb_codegen.model import continuous_plant
-from amb_codegen.verify import REAL_POLE, Critical, Pole, bands, fmt_bands, pole_metrics, pole_text
+from amb_codegen.verify import pole_metrics
 from amb_codegen.verify.loops import Loops, eigvals_stacks, loop_matrices, mode_loops
 
 Array = NDArray[np.float64]
@@ -162,139 +162,63 @@ def judge(items: Sequence[tuple[Loops, int]], cfg: Config) -> Judged:
 
 
 @dataclass(frozen=True)
-class CornerVerification:
-    """Verdict for one mode at the nominal point and every corner of its tolerance box.
+class Screen:
+    """One mode's schedule judged at every corner: the loops per corner and, per ``(corner,
+    delay)`` item (corner-major), the :class:`Judged` figures of every loop.
 
-    ``worst`` is the pole of the smallest :func:`margin` (the one that names a failure) and
-    ``worst_corner`` its corner; ``slowest`` the slowest-decaying pole and ``least_damped`` the
-    least damped one, each with its corner; ``bands`` the speeds failing at some corner.
+    A later schedule of the same table reuses it (:func:`rescreen`): a loop whose gains are
+    equal has equal poles, so only the loops whose gains changed are closed again.
     """
 
-    mode: str
-    passed: bool
-    varied: tuple[tuple[str, float], ...]
-    n_corners: int
-    n_loops: int
-    worst: Pole | None
-    worst_corner: Corner | None
-    slowest: Pole | None
-    slowest_corner: Corner | None
-    least_damped: Pole | None
-    least_corner: Corner | None
-    bands: tuple[tuple[float, float], ...]
-    summary: str = ""
-    details: tuple[str, ...] = ()
+    box: tuple[Corner, ...]
+    delays: tuple[int, ...]
+    loops: tuple[Loops, ...]
+    judged: Judged
 
     @property
-    def message(self) -> str:
-        """The summary, then the details on indented lines (empty when passed)."""
-        return self.summary + "".join(f"\n  {d}" for d in self.details)
+    def items(self) -> list[tuple[Loops, int]]:
+        """The ``(loops, delay)`` items in the order of :attr:`judged`."""
+        return [(lp, d) for lp in self.loops for d in self.delays]
 
 
-def _pole_at(
-    lp: Loops, delay: int, z: NDArray[np.complex128], row: int, cfg: Config, by: str
-) -> Pole:
-    """The pole of loop ``row`` that is worst by ``by`` (``margin``, ``decay``, ``damping``)."""
-    zr = z[row : row + 1]
-    decay, damping, freq = pole_metrics(zr, cfg.Ts)
-    key = {
-        "margin": margin(decay, damping, cfg.verify),
-        "decay": decay,
-        "damping": np.where(freq >= REAL_POLE, damping, np.inf),
-    }[by]
-    c = int(np.argmin(key[0]))
-    return Pole(
-        float(lp.speeds[row]),
-        delay,
-        complex(zr[0, c]),
-        float(decay[0, c]),
-        float(damping[0, c]),
-        float(freq[0, c]),
-    )
+def delays(cfg: Config) -> tuple[int, ...]:
+    """The delays every loop is closed with: 0 and ``verify.delay_periods``."""
+    return tuple(sorted({0, cfg.verify.delay_periods}))
 
 
-def verify_mode_corners(
-    cfg: Config, sched: ModeSchedule, critical: Sequence[Critical] = ()
-) -> CornerVerification:
-    """Close the implemented loop of one mode at every corner and judge it (module docstring)."""
+def screen(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) -> Screen:
+    """Judge ``sched`` at the nominal point and every corner of its mode's box."""
     box = corners(cfg, sched.name)
-    extra = [c.speed_rad_s for c in critical]
-    delays = tuple(sorted({0, cfg.verify.delay_periods}))
-    loops = corner_loops(cfg, sched, extra, box)
-    items = [(lp, d) for lp in loops for d in delays]
-    J = judge(items, cfg)
-    grid = loops[0].grid
-    bad = np.zeros(grid.size, dtype=bool)
-    for (lp, _), s in zip(items, J.score, strict=True):
-        np.logical_or.at(bad, lp.rows, s < 1.0)
-
-    def pick(values: list[Array], by: str) -> tuple[Pole | None, Corner | None]:
-        k = int(np.argmin([v.min() for v in values]))
-        if not np.isfinite(values[k].min()) or not loops[k // len(delays)].finite.any():
-            return None, None
-        row = int(np.argmin(values[k]))
-        lp, d = items[k]
-        return _pole_at(lp, d, J.z[k], row, cfg, by), box[k // len(delays)]
-
-    worst, wc = pick(J.score, "margin")
-    slowest, sc = pick(J.decay, "decay")
-    osc = [np.where(d < 1.0, d, np.inf) for d in J.damping]  # damping 1: real poles only
-    least, lc = pick(osc, "damping") if any(np.isfinite(o).any() for o in osc) else (None, None)
-    out = CornerVerification(
-        mode=sched.name,
-        passed=not bad.any(),
-        varied=varied(cfg, sched.name),
-        n_corners=len(box),
-        n_loops=sum(lp.rows.size for lp, _ in items),
-        worst=worst,
-        worst_corner=wc,
-        slowest=slowest,
-        slowest_corner=sc,
-        least_damped=least,
-        least_corner=lc,
-        bands=bands(grid, bad),
-    )
-    if out.passed:
-        return out
-    return replace(out, summary=_summary(cfg, out), details=_details(cfg, out))
+    loops = tuple(corner_loops(cfg, sched, extra, box))
+    ds = delays(cfg)
+    return Screen(box, ds, loops, judge([(lp, d) for lp in loops for d in ds], cfg))
 
 
-def _summary(cfg: Config, m: CornerVerification) -> str:
-    where = f"at {fmt_bands(m.bands)}"
-    if m.worst is None or m.worst_corner is None:
-        return f"{m.mode}: no gains to verify at the tolerance corners {where}"
-    w = m.worst
-    return (
-        f"{m.mode}: the implemented loop misses its margins at a tolerance corner {where}; "
-        f"worst at {w.speed_rad_s:.1f} rad/s with {m.worst_corner.label} "
-        f"(decay {w.decay_rate:.3g} 1/s, damping {w.damping:.3f})"
-    )
+def _changed(a: Loops, b: Loops) -> NDArray[np.bool_]:
+    """Loops whose gain sets differ between ``a`` and ``b`` (NaN equal to NaN)."""
+    out = a.finite != b.finite
+    for k, g in a.gains.items():
+        h = b.gains[k]
+        same = (g == h) | (np.isnan(g) & np.isnan(h))
+        out |= ~same.reshape(same.shape[0], -1).all(axis=1)
+    return np.asarray(out)
 
 
-#: What to change when a mode fails at a corner.
-CORNER_REMEDY = (
-    "may help: anisotropy of the dead bearing (see `amb-codegen analyze`), smaller "
-    "[tolerance] errors (measure the rotor), or relaxed verify.decay_rate_min / "
-    "verify.damping_min"
-)
-
-
-def _details(cfg: Config, m: CornerVerification) -> tuple[str, ...]:
-    v = cfg.verify
-    out = []
-    if m.worst is not None:
-        out.append(
-            f"worst pole: {pole_text(m.worst)} (decay min {v.decay_rate_min:g}, damping min "
-            f"{v.damping_min:g})"
-        )
-    out.append(f"at the corner: {m.worst_corner.label if m.worst_corner else '-'}")
-    out.append(f"remedy: {CORNER_REMEDY}")
-    return tuple(out)
-
-
-def verify_corners(
-    cfg: Config, design: Design, critical: Mapping[str, Sequence[Critical]] | None = None
-) -> dict[str, CornerVerification]:
-    """:func:`verify_mode_corners` of every mode of ``design``."""
-    crit = critical or {}
-    return {n: verify_mode_corners(cfg, ms, crit.get(n, ())) for n, ms in design.modes.items()}
+def rescreen(cfg: Config, prior: Screen, sched: ModeSchedule) -> Screen:
+    """:func:`screen` of ``sched``, a schedule of the same table as ``prior``'s, closing again
+    only the loops whose gain sets changed."""
+    g = prior.loops[0].with_gains(cfg, sched)
+    loops = tuple(replace(lp, gains=g.gains, finite=g.finite) for lp in prior.loops)
+    changed = _changed(prior.loops[0], g)
+    if not changed.any():
+        return replace(prior, loops=loops)
+    part = judge([(lp.take(changed), d) for lp in loops for d in prior.delays], cfg)
+    old, merged = prior.judged, []
+    for name in ("decay", "damping", "score", "z"):
+        rows = []
+        for a, b in zip(getattr(old, name), getattr(part, name), strict=True):
+            a = a.copy()
+            a[changed] = b
+            rows.append(a)
+        merged.append(rows)
+    return Screen(prior.box, prior.delays, loops, Judged(*merged))

@@ -10,7 +10,8 @@ from amb_codegen.verify import (
     Verification,
     worst_text,
 )
-from amb_codegen.verify.corners import Corner, CornerVerification
+from amb_codegen.verify.corners import Corner
+from amb_codegen.verify.tolerance import CornerVerification
 
 
 def _pole(p: Pole | None) -> object:

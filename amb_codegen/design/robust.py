@@ -1,0 +1,212 @@
+"""Fault-mode weights that hold the tolerances: where eq. 47 misses the margins at a corner.
+
+The configured weights ([design.fault], the paper's eq. 47 by default) are kept at every table
+point whose gain sets pass the verification's margins at every corner of the tolerance box
+(:mod:`amb_codegen.verify.corners`). At a point where they do not, the LQR is designed again
+with the Q weights of the four rates (beta', x_s', alpha', y_s') multiplied by each of
+:data:`RATE_SCALES`, and the weights whose gains have the largest worst-corner margin
+(:func:`amb_codegen.verify.corners.margin`: decay and damping, each against its minimum) are
+used there. A candidate is judged on the loops its gains enter: every fine-grid speed the
+scheduler can hold that point at (with the hysteresis band), at every corner, both delays.
+
+Why the rates: what fails at the corners is the weakly reachable whirl of the dead bearing
+(2020 paper, Sec. VI-B), whose damping the rate weights set; measured on the default rotor,
+the worst corner (mass -10 %, I_e +10 %, k_iB -10 %, k_x +20 % at both bearings) grows at
+21.2 1/s at 652 rad/s with eq. 47, at 34 1/s with the radius r = 0.999 and 18 1/s with r = 1
+(a smaller or larger radius does not help), and every corner holds with the rate weights 300 to
+3000 times eq. 47's (10^4 times is too fast for the delay).
+
+With ``interpolate`` a loop between two table points has both points' gains: each point is
+chosen with its neighbours at the configured weights, and the verification judges the result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from amb_codegen.config import Config
+from amb_codegen.design import Design, LqrWeights, ModeSchedule, design_fault_mode
+from amb_codegen.verify import Critical
+from amb_codegen.verify.corners import Screen, judge, rescreen, screen
+from amb_codegen.verify.loops import influence
+
+Array = NDArray[np.float64]
+
+#: Multipliers of the configured Q weights of the rates tried at a failing point: decades, from
+#: where the default's whirl is still undamped at a corner (10) to where every corner holds.
+RATE_SCALES: tuple[float, ...] = (10.0, 100.0, 1000.0)
+#: The rates in the Q diagonal (eq. 44 layout: beta, x_s, alpha, y_s, their rates, z_I1, z_I2).
+RATE_STATES = slice(4, 8)
+
+
+@dataclass(frozen=True)
+class PointChoice:
+    """The search at one table point where the configured weights miss a corner.
+
+    ``before`` / ``after``: worst-corner margin (>= 1 holds) with the configured and with the
+    chosen weights; ``decay_*`` the worst-corner decay rate [1/s]; ``corner_*`` the corner of
+    the smallest margin.
+    """
+
+    index: int
+    speed_rad_s: float
+    before: float
+    after: float
+    decay_before: float
+    decay_after: float
+    corner_before: str
+    corner_after: str
+    weights: LqrWeights
+
+    @property
+    def holds(self) -> bool:
+        """The chosen weights meet the margins at every corner."""
+        return self.after >= 1.0
+
+
+@dataclass(frozen=True)
+class ModeSearch:
+    """The weight search of one fault mode: the points searched and the final :class:`Screen`
+    (the verification reuses its loops)."""
+
+    mode: str
+    points: tuple[PointChoice, ...]
+    screen: Screen
+
+    @property
+    def holds(self) -> bool:
+        """Every searched point holds the tolerances."""
+        return all(p.holds for p in self.points)
+
+
+def scaled(cfg: Config, scale: float) -> Config:
+    """``cfg`` with the Q weights of the rates times ``scale``."""
+    fd = cfg.fault_design
+    q = list(fd.q)
+    q[RATE_STATES] = [x * scale for x in q[RATE_STATES]]
+    return replace(cfg, fault_design=replace(fd, q=tuple(q)))
+
+
+def _with_point(sched: ModeSchedule, j: int, other: ModeSchedule, k: int) -> ModeSchedule:
+    """``sched`` with table point ``j`` taken from point ``k`` of ``other``."""
+    arrays = {}
+    for name in ("K", "P", "D", "I", "ok"):
+        a = np.array(getattr(sched, name), copy=True)
+        a[j] = getattr(other, name)[k]
+        arrays[name] = a
+    assert sched.weights is not None and other.weights is not None
+    weights = list(sched.weights)
+    weights[j] = other.weights[k]
+    return replace(sched, weights=tuple(weights), **arrays)
+
+
+def _worst(values: Sequence[Array], n_delays: int) -> tuple[float, int]:
+    """Smallest value over the items and the corner it belongs to."""
+    mins = [float(v.min()) if v.size else np.inf for v in values]
+    k = int(np.argmin(mins))
+    return mins[k], k // n_delays
+
+
+def harden_mode(
+    cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()
+) -> tuple[ModeSchedule, ModeSearch]:
+    """The schedule with weights that hold the tolerances where the configured ones do not."""
+    scr = screen(cfg, sched, extra)
+    W = influence(cfg, sched, scr.loops[0].grid) > 0.0
+    nd = len(scr.delays)
+    labels = [c.label for c in scr.box]
+
+    def point_figures(sc: Screen, j: int) -> tuple[float, float, str]:
+        sel = W[:, j]
+        s, c = _worst([v[sel] for v in sc.judged.score], nd)
+        d, _ = _worst([v[sel] for v in sc.judged.decay], nd)
+        return s, d, labels[c]
+
+    failing = [
+        j for j in range(sched.speeds.size) if sched.ok[j] and point_figures(scr, j)[0] < 1.0
+    ]
+    if not failing:
+        return sched, ModeSearch(sched.name, (), scr)
+    cands = [
+        design_fault_mode(scaled(cfg, s), sched.name, sched.speeds[failing], "tolerance")[0]
+        for s in RATE_SCALES
+    ]
+    items, owner = [], []
+    for i, j in enumerate(failing):
+        sel = W[:, j]
+        for c, cand in enumerate(cands):
+            g = scr.loops[0].with_gains(cfg, _with_point(sched, j, cand, i)).take(sel)
+            for lp in scr.loops:
+                sub = replace(lp.take(sel), gains=g.gains, finite=g.finite)
+                items += [(sub, d) for d in scr.delays]
+                owner += [(i, c)] * nd
+    J = judge(items, cfg)
+    choices, final = [], sched
+    per = len(scr.loops) * nd
+    for i, j in enumerate(failing):
+        before, decay_before, corner_before = point_figures(scr, j)
+        best = (before, decay_before, corner_before, -1)
+        for c in range(len(cands)):
+            at = (i * len(cands) + c) * per
+            s, k = _worst(J.score[at : at + per], nd)
+            d, _ = _worst(J.decay[at : at + per], nd)
+            if s > best[0]:
+                best = (s, d, labels[k], c)
+        chosen = sched if best[3] < 0 else _with_point(sched, j, cands[best[3]], i)
+        assert chosen.weights is not None
+        final = _with_point(final, j, chosen, j)
+        choices.append(
+            PointChoice(
+                j,
+                float(sched.speeds[j]),
+                before,
+                best[0],
+                decay_before,
+                best[1],
+                corner_before,
+                best[2],
+                chosen.weights[j],
+            )
+        )
+    return final, ModeSearch(sched.name, tuple(choices), rescreen(cfg, scr, final))
+
+
+def harden(
+    cfg: Config, des: Design, critical: Mapping[str, Sequence[Critical]] | None = None
+) -> tuple[Design, dict[str, ModeSearch]]:
+    """:func:`harden_mode` of every fault mode of ``des`` (the normal mode is kept)."""
+    crit = critical or {}
+    modes, searches = dict(des.modes), {}
+    for name, ms in des.modes.items():
+        if ms.weights is None:
+            continue
+        modes[name], searches[name] = harden_mode(
+            cfg, ms, [c.speed_rad_s for c in crit.get(name, ())]
+        )
+    return replace(des, modes=modes), searches
+
+
+def search_text(searches: Mapping[str, ModeSearch]) -> list[str]:
+    """One line per searched point: speed, margins and decay before and after, the weights."""
+    lines = []
+    for name, s in searches.items():
+        if not s.points:
+            lines.append(f"  {name:8s} configured weights hold every tolerance corner")
+            continue
+        lines.append(
+            f"  {name:8s} configured weights miss a tolerance corner at {len(s.points)} table "
+            "points; rate weights searched (margin >= 1 holds):"
+        )
+        for p in s.points:
+            scale = p.weights.q[RATE_STATES.start] if p.weights.source != "configured" else None
+            lines.append(
+                f"           {p.speed_rad_s:7.1f} rad/s: margin {p.before:.3g} -> {p.after:.3g}, "
+                f"worst-corner decay {p.decay_before:.3g} -> {p.decay_after:.3g} 1/s"
+                + (f", rate weight {scale:g}" if scale is not None else ", kept")
+                + ("" if p.holds else f"; NO weights hold it (worst: {p.corner_after})")
+            )
+    return lines
