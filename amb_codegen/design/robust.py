@@ -93,7 +93,7 @@ def scaled(cfg: Config, scale: float) -> Config:
 
 def _with_point(sched: ModeSchedule, j: int, other: ModeSchedule, k: int) -> ModeSchedule:
     """``sched`` with table point ``j`` taken from point ``k`` of ``other``."""
-    arrays = {}
+    arrays: dict[str, Array] = {}
     for name in ("K", "P", "D", "I", "ok"):
         a = np.array(getattr(sched, name), copy=True)
         a[j] = getattr(other, name)[k]
@@ -101,7 +101,15 @@ def _with_point(sched: ModeSchedule, j: int, other: ModeSchedule, k: int) -> Mod
     assert sched.weights is not None and other.weights is not None
     weights = list(sched.weights)
     weights[j] = other.weights[k]
-    return replace(sched, weights=tuple(weights), **arrays)
+    return replace(
+        sched,
+        K=arrays["K"],
+        P=arrays["P"],
+        D=arrays["D"],
+        I=arrays["I"],
+        ok=arrays["ok"].astype(bool),
+        weights=tuple(weights),
+    )
 
 
 def _worst(values: Sequence[Array], n_delays: int) -> tuple[float, int]:

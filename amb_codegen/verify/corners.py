@@ -147,17 +147,32 @@ class Judged:
 
 
 def judge(items: Sequence[tuple[Loops, int]], cfg: Config) -> Judged:
-    """Close every loop of every ``(loops, delay)`` item and judge it; one eigenvalue call per
-    matrix size for all of them. Loops without finite gains score ``-inf``."""
-    zs = eigvals_stacks([loop_matrices(lp, cfg.Ts, d) for lp, d in items])
-    dec, dam, score = [], [], []
-    for (lp, _), z in zip(items, zs, strict=True):
+    """Close every loop of every ``(loops, delay)`` item and judge it. The items of one delay
+    are closed as one stack and all go into one eigenvalue call per matrix size. Loops without
+    finite gains score ``-inf``."""
+    by_delay: dict[int, list[int]] = {}
+    for k, (_, d) in enumerate(items):
+        by_delay.setdefault(d, []).append(k)
+    stacks = [
+        loop_matrices(Loops.concat([items[k][0] for k in ks]), cfg.Ts, d)
+        for d, ks in by_delay.items()
+    ]
+    dec: list[Array] = [np.empty(0)] * len(items)
+    dam, score = list(dec), list(dec)
+    zs: list[NDArray[np.complex128]] = [np.empty((0, 0), dtype=np.complex128)] * len(items)
+    for ks, z in zip(by_delay.values(), eigvals_stacks(stacks), strict=True):
         decay, damping, _ = pole_metrics(z, cfg.Ts)
-        d, m = decay.min(axis=1), damping.min(axis=1)
-        s = margin(d, m, cfg.verify)
-        dec.append(np.where(lp.finite, d, -np.inf))
-        dam.append(np.where(lp.finite, m, -np.inf))
-        score.append(np.where(lp.finite, s, -np.inf))
+        dmin, mmin = decay.min(axis=1), damping.min(axis=1)
+        smin = margin(dmin, mmin, cfg.verify)
+        at = 0
+        for k in ks:
+            lp = items[k][0]
+            part = slice(at, at + lp.rows.size)
+            dec[k] = np.where(lp.finite, dmin[part], -np.inf)
+            dam[k] = np.where(lp.finite, mmin[part], -np.inf)
+            score[k] = np.where(lp.finite, smin[part], -np.inf)
+            zs[k] = z[part]
+            at += lp.rows.size
     return Judged(dec, dam, score, zs)
 
 

@@ -83,6 +83,19 @@ class Loops:
             finite=self.finite[keep],
         )
 
+    @staticmethod
+    def concat(parts: Sequence[Loops]) -> Loops:
+        """The loops of ``parts`` (one mode, one grid: say every corner's) as one stack."""
+        first = parts[0]
+        return replace(
+            first,
+            rows=np.concatenate([p.rows for p in parts]),
+            Phi=np.concatenate([p.Phi for p in parts]),
+            Gamma=np.concatenate([p.Gamma for p in parts]),
+            gains={k: np.concatenate([p.gains[k] for p in parts]) for k in first.gains},
+            finite=np.concatenate([p.finite for p in parts]),
+        )
+
     def with_gains(self, cfg: Config, sched: ModeSchedule) -> Loops:
         """The same plants with the gain sets of ``sched`` in force (the same grid and rows).
 
