@@ -1,0 +1,224 @@
+"""Parameter tolerances: the corner verification, the robust weight search, the [tolerance]
+section and the weights in the design JSON."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from amb_codegen import cli, config, design, pipeline
+from amb_codegen.design import robust
+from amb_codegen.law.scheduler import Scheduler
+from amb_codegen.verify import corners, tolerance
+from tests import reference
+
+#: The fault mode of the default that the tolerances break (bearing A dead, B alone).
+MODE = "fault_A"
+#: Its working bearing and integrator sensors (x_seB, y_seB), for the hand-written loop.
+WORKING, SENSORS = "B", (1, 3)
+
+
+def _only(cfg: config.Config, **tol: object) -> config.Config:
+    """``cfg`` with every tolerance 0 except ``tol``."""
+    zero = config.ToleranceConfig(0.0, 0.0, 0.0, (0.0, 0.0), (0.0, 0.0))
+    return replace(cfg, tolerance=replace(zero, **tol))
+
+
+def _hand_loop(
+    cfg: config.Config, omega: float, P: np.ndarray, D: np.ndarray, I: np.ndarray, delay: int
+) -> np.ndarray:
+    """The firmware's law closed with the hand-typed plant of ``tests.reference``, state
+    ``[z, y_prev, s, u_prev]``: ``u = -(P y + D (y - y_prev) / Ts + s)``, ``s+ = s - I y_int``."""
+    A, B, C = reference.plant(cfg, omega, WORKING)
+    Phi, Gam = reference.zoh(A, B, cfg.Ts)
+    Ts, nu, ni = cfg.Ts, 2, len(SENSORS)
+    Ci = C[list(SENSORS)]
+    # u = Uz z + Up y_prev + Us s
+    Uz = -(P + D / Ts) @ C
+    Up = D / Ts
+    Us = -np.eye(nu)
+    n = 8 + 4 + ni + (nu if delay else 0)
+    M = np.zeros((n, n))
+    z, yp, s, up = slice(0, 8), slice(8, 12), slice(12, 12 + ni), slice(12 + ni, n)
+    if delay == 0:
+        M[z, z] = Phi + Gam @ Uz
+        M[z, yp] = Gam @ Up
+        M[z, s] = Gam @ Us
+    else:
+        M[z, z] = Phi
+        M[z, up] = Gam
+        M[up, z], M[up, yp], M[up, s] = Uz, Up, Us
+    M[yp, z] = C
+    M[s, z] = -I @ Ci
+    M[s, s] = np.eye(ni)
+    return M
+
+
+def _decay_damping(M: np.ndarray, Ts: float) -> tuple[float, float]:
+    """Slowest decay rate [1/s] and least damping of the oscillatory poles of ``M``."""
+    z = np.linalg.eigvals(M)
+    z = z[np.abs(z) > 1e-9]
+    s = np.log(z) / Ts
+    osc = np.abs(s.imag) > 1.0  # every rotor mode here is far above 1 rad/s
+    damping = -s.real[osc] / np.abs(s[osc])
+    return float(-s.real.max()), float(damping.min()) if osc.any() else 1.0
+
+
+def test_corner_verification_refuses_a_rotor_that_fails_only_at_one_corner() -> None:
+    """I_e +-10 % alone: the eq. 47 design passes nominally and at I_e +10 %, and fails at
+    I_e -10 % near the weakly reachable whirl (the hand-written loop agrees)."""
+    cfg = _only(config.load(None), Ie=0.1)
+    des = design.design(cfg)
+    ms = des.modes[MODE]
+    assert pipeline.verify.verify_mode(cfg, ms).passed
+    m = tolerance.verify_mode_corners(cfg, ms)
+    assert not m.passed and m.n_corners == 3
+    assert m.worst is not None and m.worst_corner is not None
+    assert m.worst_corner.label == "Ie -10 %"
+    assert 560.0 < m.worst.speed_rad_s < 720.0
+    # independently: the gain sets the scheduler can hold at that speed, on the hand plant
+    sch = Scheduler(ms.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
+    w = m.worst.speed_rad_s
+    v = cfg.verify
+    low = corners.perturb(cfg, {"Ie": -0.1})
+    high = corners.perturb(cfg, {"Ie": 0.1})
+    worst_low = min(
+        _decay_damping(_hand_loop(low, w, ms.P[j], ms.D[j], ms.I[j], d), cfg.Ts)[0]
+        for j in sch.candidates(w)
+        for d in (0, 1)
+    )
+    assert worst_low < v.decay_rate_min
+    for c in (cfg, high):
+        for j in sch.candidates(w):
+            for d in (0, 1):
+                decay, damping = _decay_damping(
+                    _hand_loop(c, w, ms.P[j], ms.D[j], ms.I[j], d), cfg.Ts
+                )
+                assert decay >= v.decay_rate_min and damping >= v.damping_min
+
+
+def test_corner_count_and_the_dead_actuators_ki_not_varied() -> None:
+    cfg = config.load(None)
+    t = cfg.tolerance
+    # fault A: bearing A is dead, its k_i does not enter the plant; every other nonzero one does
+    nonzero = [t.mass, t.Ie, t.Ip, t.ki[1], t.kx[0], t.kx[1]]
+    k = sum(x > 0.0 for x in nonzero)
+    box = corners.corners(cfg, MODE)
+    assert len(box) == 2**k + 1
+    assert "ki_A" not in dict(box[1].errors)
+    assert len(corners.corners(cfg, "normal")) == 2 ** (k + 1) + 1
+    # a corner's rotor: the configured values times 1 +- the tolerance, anisotropy kept
+    c = corners.perturb(cfg, {"kx_A": 0.2, "mass": -0.1})
+    assert c.bearing_a.kx == pytest.approx((36600.0 * 1.2, 30500.0 * 1.2))
+    assert c.rotor.mass == pytest.approx(4.5 * 0.9)
+
+
+@pytest.fixture(scope="module")
+def hardened() -> tuple[design.Design, design.Design, dict[str, robust.ModeSearch]]:
+    """The default's eq. 47 design, the hardened one and the search."""
+    cfg = config.load(None)
+    crit = pipeline.critical_speeds(pipeline.analysis.analyze(cfg))
+    des = design.design(cfg)
+    return (des, *robust.harden(cfg, des, crit))
+
+
+def test_search_keeps_eq47_gains_exactly_where_they_hold(
+    hardened: tuple[design.Design, design.Design, dict[str, robust.ModeSearch]],
+) -> None:
+    cfg = config.load(None)
+    crit = pipeline.critical_speeds(pipeline.analysis.analyze(cfg))
+    des, hard, searches = hardened
+    searched = {p.index for p in searches[MODE].points}
+    assert searched  # the default needs the search in fault A
+    for name, ms in hard.modes.items():
+        ref = des.modes[name]
+        keep = [j for j in range(ms.speeds.size) if j not in (searched if name == MODE else ())]
+        for block in ("K", "P", "D", "I"):
+            assert np.array_equal(getattr(ms, block)[keep], getattr(ref, block)[keep]), name
+    # and the kept gains are eq. 47's LQR (control.dlqr point by point)
+    ms = hard.modes[MODE]
+    j = min(set(range(ms.speeds.size)) - searched)
+    K, _, _ = reference.fault_lqr(cfg, float(ms.speeds[j]), MODE)
+    assert np.allclose(ms.K[j], K, rtol=1e-9, atol=0.0)
+    # no tolerance: nothing is searched, the design is eq. 47's everywhere
+    none = _only(cfg)
+    hard0, s0 = robust.harden(none, design.design(none), crit)
+    assert all(not s.points for s in s0.values())
+    assert np.array_equal(hard0.modes[MODE].K, des.modes[MODE].K, equal_nan=True)
+
+
+def test_searched_weights_are_the_rate_weights_scaled_and_hold_the_corners(
+    hardened: tuple[design.Design, design.Design, dict[str, robust.ModeSearch]],
+) -> None:
+    cfg = config.load(None)
+    _, hard, searches = hardened
+    q = np.array(cfg.fault_design.q)
+    for p in searches[MODE].points:
+        assert p.holds and p.before < 1.0
+        w = np.array(p.weights.q)
+        scale = w[4] / q[4]
+        assert scale in robust.RATE_SCALES
+        assert np.array_equal(w[:4], q[:4]) and np.array_equal(w[8:], q[8:])
+        assert np.allclose(w[4:8], scale * q[4:8])
+        # the gain at that point is the LQR of those weights (control.dlqr)
+        c = replace(cfg, fault_design=replace(cfg.fault_design, q=tuple(w)))
+        K, _, _ = reference.fault_lqr(c, p.speed_rad_s, MODE)
+        assert np.allclose(hard.modes[MODE].K[p.index], K, rtol=1e-8, atol=0.0)
+
+
+def test_default_passes_at_every_corner() -> None:
+    run = pipeline.run(config.load(None), until="verification")
+    assert run.rejection is None
+    assert run.corners is not None
+    for name, m in run.corners.items():
+        assert m.passed, name
+        assert m.slowest is not None and m.slowest.decay_rate >= 1.0
+
+
+@pytest.mark.parametrize(
+    ("line", "key"),
+    [
+        ("mass = 0.5", "tolerance.mass"),
+        ("Ie = -0.1", "tolerance.Ie"),
+        ("ki = [0.1]", "tolerance.ki"),
+        ('kx = [0.2, "a"]', "tolerance.kx"),
+        ("Ip = true", "tolerance.Ip"),
+    ],
+)
+def test_bad_tolerance_is_one_error_line(tmp_path: Path, line: str, key: str) -> None:
+    text = config.default_text()
+    name = line.split(" = ")[0]
+    head, tail = text.split("[tolerance]")
+    lines = tail.split("\n")
+    lines = [line if x.startswith(f"{name} = ") else x for x in lines]
+    path = tmp_path / "bad.toml"
+    path.write_text(head + "[tolerance]" + "\n".join(lines))
+    res = CliRunner().invoke(cli.main, ["design", str(path)])
+    assert res.exit_code == 2
+    err = res.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {path}: {key}: ")
+
+
+def test_design_json_records_weights_per_point() -> None:
+    res = CliRunner().invoke(cli.main, ["design", "--json", "-"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    cfg = config.load(None)
+    fd = cfg.fault_design
+    for name in ("fault_A", "fault_B"):
+        weights = doc["modes"][name]["weights"]
+        assert len(weights) == cfg.schedule.points
+        for w in weights:
+            assert w["r"] == list(fd.r) and w["radius"] == fd.radius
+            assert (w["q"] == list(fd.q)) == (w["source"] == "configured")
+    sources = [w["source"] for w in doc["modes"][MODE]["weights"]]
+    assert "tolerance" in sources
+    assert "weights" not in doc["modes"]["normal"]
+    tol = doc["verification"]["tolerance"]
+    assert all(tol[n]["passed"] for n in tol)
+    assert doc["verification"]["passed"]
