@@ -33,6 +33,7 @@ test: $(TEST_STAMP)
 ## instructions (callgrind) and the cycles of one amb_step per mode on simavr (16-bit int)
 bench: $(TEST_STAMP)
 	$(BIN)/python bench/bench_design.py
+	$(BIN)/python bench/bench_tolerance.py
 	$(BIN)/python bench/bench_c.py
 	$(BIN)/python bench/bench_avr.py
 

@@ -42,6 +42,7 @@ FIGURES = (
     "root_locus_normal.png",
     "sensitivity_functions.png",
     "sensitivity_peaks.png",
+    "worst_corner_loci.png",
 )
 #: A figure is "non-empty" if this share of its pixels is not background white (axes, text and
 #: data of the sparsest figure cover ~10 %).

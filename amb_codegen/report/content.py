@@ -220,6 +220,21 @@ def sections(d: ReportData) -> list[Section]:
     )
     out.append(
         Section(
+            "tolerance",
+            "Worst tolerance corner",
+            (
+                Block(
+                    "figure",
+                    image="worst_corner_loci.png",
+                    text="Slow closed-loop poles s = ln(z)/Ts of every gain set in force, at the "
+                    "tolerance corner of the smallest margin of each mode (named above each "
+                    "panel), coloured by speed; grey: the nominal rotor.",
+                ),
+            ),
+        )
+    )
+    out.append(
+        Section(
             "campbell",
             "Campbell diagram",
             (

@@ -105,7 +105,9 @@ class ModeSensitivity:
 
 @dataclass(frozen=True)
 class ModeReport:
-    """One mode: its gains, verdict, unreachable speeds, poles and sensitivity."""
+    """One mode: its gains, verdict, unreachable speeds, poles and sensitivity; ``corner`` /
+    ``corner_locus``: the tolerance corner of the smallest margin and the poles there (the
+    same gain sets and grid on that corner's rotor), empty / None without a corner verdict."""
 
     name: str
     schedule: ModeSchedule
@@ -113,6 +115,8 @@ class ModeReport:
     unreachable: tuple[Unreachable, ...]
     locus: ModeLocus
     sensitivity: ModeSensitivity
+    corner: str = ""
+    corner_locus: ModeLocus | None = None
 
 
 @dataclass(frozen=True)
@@ -227,6 +231,20 @@ def derive(
         for n, ms in schedules.items()
     }
     loci = {n: mode_locus(n, lp, cfg.Ts, d) for n, lp in loops.items()}
+    worst = {
+        n: m.worst_corner
+        for n, m in (run.corners or {}).items()
+        if m.worst_corner is not None and n in schedules
+    }
+    corner_loci = {
+        n: mode_locus(
+            n,
+            mode_loops(c.cfg, schedules[n], [x.speed_rad_s for x in crit.get(n, ())]),
+            cfg.Ts,
+            d,
+        )
+        for n, c in worst.items()
+    }
     step(STEPS[2])
     modes = {
         n: ModeReport(
@@ -236,6 +254,8 @@ def derive(
             unreachable=run.analysis.modes[n].unreachable,
             locus=loci[n],
             sensitivity=mode_sensitivity(cfg, ms, loops[n], loci[n], opts),
+            corner=worst[n].label if n in worst else "",
+            corner_locus=corner_loci.get(n),
         )
         for n, ms in schedules.items()
     }

@@ -19,6 +19,7 @@ from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.canvas import REFUSED, figure_legend, png, rpm_axis
 from amb_codegen.report.data import ModeReport, ReportData
 from amb_codegen.report.figures_time import response_figure
+from amb_codegen.report.figures_tolerance import corner_loci
 from amb_codegen.report.loci import (
     SLOW_FRACTION,
     campbell_points,
@@ -310,6 +311,7 @@ def render_all(data: ReportData) -> dict[str, bytes]:
         f"root_locus_{n}.png": root_locus(m, cfg.speed_max, data.delay, cfg.verify.damping_min)
         for n, m in data.modes.items()
     }
+    out["worst_corner_loci.png"] = corner_loci(data)
     out["campbell.png"] = campbell(data)
     out["sensitivity_peaks.png"] = sensitivity_peaks(data)
     out["sensitivity_functions.png"] = sensitivity_functions(data)

@@ -53,6 +53,18 @@ PARAGRAPHS: dict[str, str] = {
         "limit. A pole pair drifting to the imaginary axis over a speed band is lost "
         "reachability (Fig. 6); anisotropic bearings keep it damped (Fig. 7)."
     ),
+    "tolerance": (
+        "**Worst tolerance corner.** The gains are designed for the configured rotor, but the "
+        "machine's mass, inertias, k_i and k_x are known only to `[tolerance]`; the loop is "
+        "verified at every corner of that box (each nonzero tolerance at + and −) as well as "
+        "nominally. One panel per mode shows the slow poles at the corner with the smallest "
+        "margin (its parameters above the panel), coloured by speed, over the nominal rotor's "
+        "poles in grey: how far the mismatch moves each pole. Every pole must stay left of the "
+        "dashed red line (`verify.decay_rate_min`) and inside the dotted damping rays "
+        "(`verify.damping_min`). In fault mode A of the default the corner moves the weakly "
+        "reachable whirl near 170 rad/s towards the axis; where eq. 47 would let it cross, the "
+        "design raised the rate weights (`design --json`, `weights`)."
+    ),
     "campbell": (
         "**Campbell diagram** (2014 Figs. 6–7): closed-loop damped natural frequencies Im s/2π "
         "of the slow poles against speed, coloured by damping ratio. With gyroscopic "
