@@ -182,15 +182,20 @@ def verify_implemented(
 
 
 def checked_remedies(
-    cfg: Config, ver: verify.Verification, an: analysis.Analysis
+    cfg: Config,
+    ver: verify.Verification,
+    an: analysis.Analysis,
+    cands: list[remedies.Candidate] | None = None,
 ) -> tuple[str, ...]:
-    """Design and verify the :func:`amb_codegen.remedies.candidates` of a refused ``ver``.
+    """Design and verify the :func:`amb_codegen.remedies.candidates` of a refused ``ver``
+    (or the ``cands`` given).
 
-    In each group the candidates are tried in order until one passes, at most
-    :data:`amb_codegen.remedies.MAX_TRIALS` in all. Returns the lines that say which change
-    passes (the only ones printed as configuration changes) and which were tried and refused.
+    In each group the candidates are tried in order until one passes the verification and the
+    tolerance corners, at most :data:`amb_codegen.remedies.MAX_TRIALS` in all. Returns the
+    lines that say which change passes (the only ones printed as configuration changes) and
+    which were tried and refused.
     """
-    cands = remedies.candidates(cfg, ver, an)
+    cands = remedies.candidates(cfg, ver, an) if cands is None else cands
     if not cands:
         return ()
     lines: list[str] = []
@@ -205,9 +210,10 @@ def checked_remedies(
             lines.append(f"stopped after {n} trials; not tried: {', '.join(rest)}")
             break
         n += 1
-        v2 = run(c.cfg, until="verification", remedies_=False).verification
+        r2 = run(c.cfg, until="verification", remedies_=False)
+        v2, cv2 = r2.verification, r2.corners or {}
         assert v2 is not None
-        if v2.passed:
+        if v2.passed and all(m.passed for m in cv2.values()):
             passed.add(c.group)
             lines.append(
                 f"remedy (checked: design and verification pass): {c.toml}"
@@ -215,9 +221,16 @@ def checked_remedies(
             )
         else:
             bad = "; ".join(
-                f"{m.mode} at {verify.fmt_bands(m.bands)}, {verify.worst_text(m)}"
-                for m in v2.modes.values()
-                if not m.passed
+                [
+                    f"{m.mode} at {verify.fmt_bands(m.bands)}, {verify.worst_text(m)}"
+                    for m in v2.modes.values()
+                    if not m.passed
+                ]
+                + [
+                    f"{m.mode} at a tolerance corner at {verify.fmt_bands(m.bands)}"
+                    for m in cv2.values()
+                    if not m.passed and v2.modes[m.mode].passed
+                ]
             )
             tried.setdefault(c.group, []).append(f"{c.label}: {bad}")
     for group, fails in tried.items():
@@ -280,7 +293,12 @@ def run(
     cv = verify_corners.verify_corners(cfg, des, crit, prior)
     r = replace(r, corners=cv)
     if ver.passed and not all(m.passed for m in cv.values()):
-        rej.append(_corner_rejection(cfg, cv))
+        rj = _corner_rejection(cfg, cv)
+        if remedies_:
+            bad = [n for n, m in cv.items() if not m.passed and des.modes[n].weights is not None]
+            cands = remedies.tolerance_candidates(cfg, bad)
+            rj = replace(rj, details=rj.details + checked_remedies(cfg, ver, an, cands))
+        rej.append(rj)
     if not go("timing"):
         return done(r)
     timing = touchdown.timing(cfg)

@@ -8,6 +8,9 @@ and prints only a change that passes, with the ones it tried.
   remedy trials): that bearing made anisotropic by :data:`ANISOTROPY_STEPS` in turn (the
   least step that restores reachability is not always enough for the verification margins).
 * A failure away from every flagged speed: twice the table points, linear interpolation.
+* A fault mode that misses its margins at a tolerance corner (:func:`tolerance_candidates`):
+  the dead bearing made anisotropic by :data:`ANISOTROPY_STEPS` in turn, so that the first
+  step that passes is the least anisotropy (of those steps) that holds the tolerances.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from dataclasses import dataclass, replace
 from amb_codegen.analysis import Analysis, kx_step
 from amb_codegen.config import Config, rules
 from amb_codegen.errors import ConfigError
+from amb_codegen.model import MODES
 from amb_codegen.verify import Verification
 
 #: Relative anisotropy steps of a bearing's stiffer direction tried in turn.
@@ -83,6 +87,25 @@ def candidates(cfg: Config, ver: Verification, an: Analysis) -> list[Candidate]:
                     '[schedule] method = "interpolate"',
                     "interpolate",
                     replace(cfg, schedule=replace(sc, method="interpolate")),
+                )
+            )
+    return [c for c in out if _loads(c.cfg)]
+
+
+def tolerance_candidates(cfg: Config, modes: list[str]) -> list[Candidate]:
+    """The dead bearing of each fault mode in ``modes`` made more anisotropic, step by step."""
+    out: list[Candidate] = []
+    dead = dict.fromkeys(b.name for m in modes for b in MODES[m].dead)
+    for which in dead:
+        for frac in ANISOTROPY_STEPS:
+            c2, _, _ = kx_step(cfg, which, frac)
+            kx = (c2.bearing_a if which == "A" else c2.bearing_b).kx
+            out.append(
+                Candidate(
+                    f"anisotropy_{which}",
+                    f"[bearing.{which}] kx = {_kx_toml(kx)}",
+                    f"+{100 * frac:.0f} %",
+                    c2,
                 )
             )
     return [c for c in out if _loads(c.cfg)]

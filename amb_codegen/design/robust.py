@@ -6,8 +6,10 @@ point whose gain sets pass the verification's margins at every corner of the tol
 with the Q weights of the four rates (beta', x_s', alpha', y_s') multiplied by each of
 :data:`RATE_SCALES`, and the weights whose gains have the largest worst-corner margin
 (:func:`amb_codegen.verify.corners.margin`: decay and damping, each against its minimum) are
-used there. A candidate is judged on the loops its gains enter: every fine-grid speed the
-scheduler can hold that point at (with the hysteresis band), at every corner, both delays.
+used there, if they hold every corner; where none does, the configured weights stay (the
+verification then refuses the band and names the corner). A candidate is judged on the loops
+its gains enter: every fine-grid speed the scheduler can hold that point at (with the
+hysteresis band), at every corner, both delays.
 
 Why the rates: what fails at the corners is the weakly reachable whirl of the dead bearing
 (2020 paper, Sec. VI-B), whose damping the rate weights set; measured on the default rotor,
@@ -164,6 +166,8 @@ def harden_mode(
             d, _ = _worst(J.decay[at : at + per], nd)
             if s > best[0]:
                 best = (s, d, labels[k], c)
+        if best[0] < 1.0:  # nothing holds: keep the configured weights (the build refuses)
+            best = (before, decay_before, corner_before, -1)
         chosen = sched if best[3] < 0 else _with_point(sched, j, cands[best[3]], i)
         assert chosen.weights is not None
         final = _with_point(final, j, chosen, j)
