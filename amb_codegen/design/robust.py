@@ -34,7 +34,7 @@ from amb_codegen.config import Config
 from amb_codegen.design import Design, LqrWeights, ModeSchedule, design_fault_mode
 from amb_codegen.verify import Critical
 from amb_codegen.verify.corners import Screen, judge, rescreen, screen
-from amb_codegen.verify.loops import influence
+from amb_codegen.verify.loops import Loops, influence
 
 Array = NDArray[np.float64]
 
@@ -124,51 +124,92 @@ def _worst(values: Sequence[Array], n_delays: int) -> tuple[float, int]:
 def harden_mode(
     cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()
 ) -> tuple[ModeSchedule, ModeSearch]:
-    """The schedule with weights that hold the tolerances where the configured ones do not."""
+    """The schedule with weights that hold the tolerances where the configured ones do not.
+
+    The maximum over the candidates is found by bounding: a candidate's margin at one corner
+    bounds its worst-corner margin from above, so every candidate is first judged at the
+    corner where the configured weights are worst, then at every corner in the order of that
+    bound, until no remaining candidate's bound beats the best worst-corner margin found (or
+    reaches 1). The result is the exhaustive maximum at a fraction of the loops.
+    """
     scr = screen(cfg, sched, extra)
     W = influence(cfg, sched, scr.loops[0].grid) > 0.0
     nd = len(scr.delays)
     labels = [c.label for c in scr.box]
+    everywhere = list(range(len(scr.box)))
 
-    def point_figures(sc: Screen, j: int) -> tuple[float, float, str]:
+    def point_figures(j: int) -> tuple[float, float, int]:
         sel = W[:, j]
-        s, c = _worst([v[sel] for v in sc.judged.score], nd)
-        d, _ = _worst([v[sel] for v in sc.judged.decay], nd)
-        return s, d, labels[c]
+        s, c = _worst([v[sel] for v in scr.judged.score], nd)
+        d, _ = _worst([v[sel] for v in scr.judged.decay], nd)
+        return s, d, c
 
-    failing = [
-        j for j in range(sched.speeds.size) if sched.ok[j] and point_figures(scr, j)[0] < 1.0
-    ]
+    figures = {j: point_figures(j) for j in range(sched.speeds.size) if sched.ok[j]}
+    failing = [j for j, f in figures.items() if f[0] < 1.0]
     if not failing:
         return sched, ModeSearch(sched.name, (), scr)
     cands = [
         design_fault_mode(scaled(cfg, s), sched.name, sched.speeds[failing], "tolerance")[0]
         for s in RATE_SCALES
     ]
-    items, owner = [], []
-    for i, j in enumerate(failing):
-        sel = W[:, j]
-        for c, cand in enumerate(cands):
-            g = scr.loops[0].with_gains(cfg, _with_point(sched, j, cand, i)).take(sel)
-            for lp in scr.loops:
-                sub = replace(lp.take(sel), gains=g.gains, finite=g.finite)
+
+    def evaluate(
+        pairs: Sequence[tuple[int, int]], where: Sequence[Sequence[int]]
+    ) -> list[tuple[float, float, int]]:
+        """(worst margin, worst decay, its corner) of candidate ``c`` at failing point ``i``
+        for each pair ``(i, c)``, over the corners ``where``; one eigenvalue batch."""
+        items: list[tuple[Loops, int]] = []
+        spans: list[tuple[int, int, Sequence[int]]] = []
+        for (i, c), ks in zip(pairs, where, strict=True):
+            j, sel = failing[i], W[:, failing[i]]
+            g = scr.loops[0].with_gains(cfg, _with_point(sched, j, cands[c], i)).take(sel)
+            start = len(items)
+            for k in ks:
+                sub = replace(scr.loops[k].take(sel), gains=g.gains, finite=g.finite)
                 items += [(sub, d) for d in scr.delays]
-                owner += [(i, c)] * nd
-    J = judge(items, cfg)
+            spans.append((start, len(items), ks))
+        J = judge(items, cfg)
+        out = []
+        for start, end, ks in spans:
+            sc, k = _worst(J.score[start:end], nd)
+            dc, _ = _worst(J.decay[start:end], nd)
+            out.append((sc, dc, ks[k]))
+        return out
+
+    pairs = [(i, c) for i in range(len(failing)) for c in range(len(cands))]
+    bounds = dict(
+        zip(
+            pairs,
+            (b[0] for b in evaluate(pairs, [[figures[failing[i]][2]] for i, _ in pairs])),
+            strict=True,
+        )
+    )
+    best: dict[int, tuple[float, float, int, int]] = {}
+    queue = {
+        i: sorted(
+            (c for c in range(len(cands)) if bounds[i, c] >= 1.0), key=lambda c: -bounds[i, c]
+        )
+        for i in range(len(failing))
+    }
+    while True:
+        batch = []
+        for i, q in queue.items():
+            while q and i in best and bounds[i, q[0]] <= best[i][0]:
+                q.pop(0)
+            if q:
+                batch.append((i, q.pop(0)))
+        if not batch:
+            break
+        for (i, c), (sc, dc, k) in zip(
+            batch, evaluate(batch, [everywhere] * len(batch)), strict=True
+        ):
+            if sc >= 1.0 and (i not in best or sc > best[i][0]):
+                best[i] = (sc, dc, k, c)
     choices, final = [], sched
-    per = len(scr.loops) * nd
     for i, j in enumerate(failing):
-        before, decay_before, corner_before = point_figures(scr, j)
-        best = (before, decay_before, corner_before, -1)
-        for c in range(len(cands)):
-            at = (i * len(cands) + c) * per
-            s, k = _worst(J.score[at : at + per], nd)
-            d, _ = _worst(J.decay[at : at + per], nd)
-            if s > best[0]:
-                best = (s, d, labels[k], c)
-        if best[0] < 1.0:  # nothing holds: keep the configured weights (the build refuses)
-            best = (before, decay_before, corner_before, -1)
-        chosen = sched if best[3] < 0 else _with_point(sched, j, cands[best[3]], i)
+        before, decay_before, corner_before = figures[j]
+        after, decay_after, corner_after, c = best.get(i, (before, decay_before, corner_before, -1))
+        chosen = sched if c < 0 else _with_point(sched, j, cands[c], i)
         assert chosen.weights is not None
         final = _with_point(final, j, chosen, j)
         choices.append(
@@ -176,11 +217,11 @@ def harden_mode(
                 j,
                 float(sched.speeds[j]),
                 before,
-                best[0],
+                after,
                 decay_before,
-                best[1],
-                corner_before,
-                best[2],
+                decay_after,
+                labels[corner_before],
+                labels[corner_after],
                 chosen.weights[j],
             )
         )
