@@ -265,8 +265,8 @@ SCHEMA: dict[str, Section] = {
             "Ip": Key(
                 _TOL,
                 "",
-                "relative error of rotor.Ip (0: the polar moment follows from the geometry, "
-                "and each nonzero tolerance doubles the corners)",
+                "relative error of rotor.Ip (0 by default: measure it, e.g. from the nutation "
+                "frequency; every nonzero tolerance doubles the corners)",
                 0.0,
             ),
             "ki": Key(_TOL2, "", "relative error of bearing.A.ki, bearing.B.ki", [0.1, 0.1]),
