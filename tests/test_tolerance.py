@@ -3,6 +3,7 @@ section and the weights in the design JSON."""
 
 from __future__ import annotations
 
+import itertools
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -222,3 +223,28 @@ def test_design_json_records_weights_per_point() -> None:
     tol = doc["verification"]["tolerance"]
     assert all(tol[n]["passed"] for n in tol)
     assert doc["verification"]["passed"]
+
+
+def test_no_weights_hold_refuses_naming_band_and_corner() -> None:
+    """I_p +-10 % on top of the defaults: fault A cannot be held (README); the refusal is the
+    tolerance stage's, names a band and a corner with I_p in it, and eq. 47 stays there."""
+    cfg = config.load(None)
+    cfg = replace(cfg, tolerance=replace(cfg.tolerance, Ip=0.1))
+    run = pipeline.run(cfg, until="verification", remedies_=False)
+    rej = run.rejection
+    assert rej is not None and rej.stage == "tolerance"
+    assert rej.summary.startswith("fault_A: ") and "rad/s" in rej.summary
+    assert "Ip " in rej.summary and "with mass " in rej.summary
+    assert run.search is not None
+    kept = [p for p in run.search[MODE].points if not p.holds]
+    assert kept and all(p.weights.source == "configured" for p in kept)
+
+
+def test_tolerance_remedies_are_the_dead_bearing_more_anisotropic() -> None:
+    cfg = config.load(None)
+    cands = pipeline.remedies.tolerance_candidates(cfg, [MODE])
+    assert [c.group for c in cands] == ["anisotropy_A"] * len(pipeline.remedies.ANISOTROPY_STEPS)
+    kx = [c.cfg.bearing_a.kx for c in cands]
+    assert all(k[1] == 30500.0 for k in kx)  # the softer direction is kept
+    assert all(a[0] < b[0] for a, b in itertools.pairwise(kx))  # least first
+    assert kx[0][0] == pytest.approx(36600.0 * 1.05)
