@@ -124,10 +124,12 @@ def corners_text(corners: Mapping[str, CornerVerification]) -> list[str]:
         varied = ", ".join(f"{p} +-{100 * t:.3g} %" for p, t in m.varied) or "none"
         lines.append(f"  {name:8s} {verdict}  {m.n_corners} points ({varied}), {m.n_loops} loops")
         for what, p, c in (
+            ("worst (smallest margin)", m.worst, m.worst_corner),
             ("slowest", m.slowest, m.slowest_corner),
             ("least damped", m.least_damped, m.least_corner),
         ):
-            if p is not None and c is not None:
+            repeated = what.startswith("worst") and p in (m.slowest, m.least_damped)
+            if p is not None and c is not None and not repeated:
                 lines.append(
                     f"           {what}: |z| = {p.abs_z:.7f} at {p.speed_rad_s:.1f} rad/s "
                     f"(decay {p.decay_rate:.3g} 1/s, zeta = {p.damping:.3f}) with {c.label}"
