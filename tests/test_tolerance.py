@@ -248,3 +248,18 @@ def test_tolerance_remedies_are_the_dead_bearing_more_anisotropic() -> None:
     assert all(k[1] == 30500.0 for k in kx)  # the softer direction is kept
     assert all(a[0] < b[0] for a, b in itertools.pairwise(kx))  # least first
     assert kx[0][0] == pytest.approx(36600.0 * 1.05)
+
+
+def test_reused_loops_equal_a_fresh_corner_screen(
+    hardened: tuple[design.Design, design.Design, dict[str, robust.ModeSearch]],
+) -> None:
+    """The verification reuses the search's loops: the figures equal closing all of them anew."""
+    cfg = config.load(None)
+    crit = pipeline.critical_speeds(pipeline.analysis.analyze(cfg))
+    _, hard, searches = hardened
+    fresh = corners.screen(cfg, hard.modes[MODE], [c.speed_rad_s for c in crit[MODE]])
+    reused = searches[MODE].screen.judged
+    for a, b in zip(
+        reused.score + reused.decay, fresh.judged.score + fresh.judged.decay, strict=True
+    ):
+        assert np.array_equal(a, b)

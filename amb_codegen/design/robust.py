@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import Design, LqrWeights, ModeSchedule, design_fault_mode
 from amb_codegen.verify import Critical
-from amb_codegen.verify.corners import Screen, judge, rescreen, screen
+from amb_codegen.verify.corners import Judged, Screen, judge, rescreen, screen
 from amb_codegen.verify.loops import Loops, influence
 
 Array = NDArray[np.float64]
@@ -170,12 +170,16 @@ def harden_mode(
             spans.append((start, len(items), ks))
         J = judge(items, cfg)
         out = []
-        for start, end, ks in spans:
+        for (i, c), (start, end, ks) in zip(pairs, spans, strict=True):
             sc, k = _worst(J.score[start:end], nd)
             dc, _ = _worst(J.decay[start:end], nd)
             out.append((sc, dc, ks[k]))
+            if len(ks) == len(everywhere):  # every corner, in the screen's item order
+                part = slice(start, end)
+                seen[i, c] = Judged(J.decay[part], J.damping[part], J.score[part], J.z[part])
         return out
 
+    seen: dict[tuple[int, int], Judged] = {}
     pairs = [(i, c) for i in range(len(failing)) for c in range(len(cands))]
     bounds = dict(
         zip(
@@ -225,7 +229,30 @@ def harden_mode(
                 chosen.weights[j],
             )
         )
-    return final, ModeSearch(sched.name, tuple(choices), rescreen(cfg, scr, final))
+    picked = {i: b[3] for i, b in best.items()}
+    known = _known(scr, W, [failing[i] for i in picked], [seen[i, c] for i, c in picked.items()])
+    return final, ModeSearch(sched.name, tuple(choices), rescreen(cfg, scr, final, known))
+
+
+def _known(scr: Screen, W: NDArray[np.bool_], points: list[int], parts: list[Judged]) -> Judged:
+    """The search's figures of the chosen candidates as full-length arrays per screen item
+    (NaN elsewhere, and on loops more than one changed point enters: those are closed again)."""
+    alone = W[:, points].sum(axis=1) == 1 if points else np.zeros(W.shape[0], dtype=bool)
+    old = scr.judged
+    dec = [np.full_like(x, np.nan) for x in old.decay]
+    dam = [np.full_like(x, np.nan) for x in old.damping]
+    score = [np.full_like(x, np.nan) for x in old.score]
+    z = [np.full_like(x, np.nan) for x in old.z]
+    for j, part in zip(points, parts, strict=True):
+        sel = W[:, j]
+        ok = alone[sel]
+        rows = np.flatnonzero(sel)[ok]
+        for t in range(len(score)):
+            dec[t][rows] = part.decay[t][ok]
+            dam[t][rows] = part.damping[t][ok]
+            score[t][rows] = part.score[t][ok]
+            z[t][rows] = part.z[t][ok]
+    return Judged(dec, dam, score, z)
 
 
 def harden(

@@ -219,15 +219,30 @@ def _changed(a: Loops, b: Loops) -> NDArray[np.bool_]:
     return np.asarray(out)
 
 
-def rescreen(cfg: Config, prior: Screen, sched: ModeSchedule) -> Screen:
+def rescreen(
+    cfg: Config, prior: Screen, sched: ModeSchedule, known: Judged | None = None
+) -> Screen:
     """:func:`screen` of ``sched``, a schedule of the same table as ``prior``'s, closing again
-    only the loops whose gain sets changed."""
+    only the loops whose gain sets changed.
+
+    ``known``: the figures of loops already closed with ``sched``'s gains (every item's arrays
+    over all of ``prior``'s loops, NaN where not known); used when they cover every changed
+    loop.
+    """
     g = prior.loops[0].with_gains(cfg, sched)
     loops = tuple(replace(lp, gains=g.gains, finite=g.finite) for lp in prior.loops)
     changed = _changed(prior.loops[0], g)
     if not changed.any():
         return replace(prior, loops=loops)
-    part = judge([(lp.take(changed), d) for lp in loops for d in prior.delays], cfg)
+    if known is not None and not any(np.isnan(x[changed]).any() for x in known.score):
+        part = Judged(
+            [x[changed] for x in known.decay],
+            [x[changed] for x in known.damping],
+            [x[changed] for x in known.score],
+            [x[changed] for x in known.z],
+        )
+    else:
+        part = judge([(lp.take(changed), d) for lp in loops for d in prior.delays], cfg)
     old, merged = prior.judged, []
     for name in ("decay", "damping", "score", "z"):
         rows = []
