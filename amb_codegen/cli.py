@@ -95,8 +95,14 @@ def main() -> None:
 @main.command("analyze")
 @CONFIG_ARG
 @click.option("--json", "as_json", is_flag=True, help="Print the analysis as JSON.")
+@click.option(
+    "--tolerances",
+    is_flag=True,
+    help="Also design and verify at every [tolerance] corner; where a fault mode cannot hold "
+    "them, recommend the least anisotropy of the dead bearing that does (checked).",
+)
 @_errors
-def analyze_cmd(config_file: str | None, as_json: bool) -> None:
+def analyze_cmd(config_file: str | None, as_json: bool, tolerances: bool) -> None:
     """Reachability and observability of every mode over the speed range.
 
     The text ends with a verdict line. Exit status 0 once the analysis is printed, also when a
@@ -105,7 +111,13 @@ def analyze_cmd(config_file: str | None, as_json: bool) -> None:
     """
     cfg = config.load(config_file)
     an = analysis.analyze(cfg)
-    click.echo(_dumps(analysis.to_json(an)) if as_json else analysis.to_text(an), nl=not as_json)
+    doc = analysis.to_json(an)
+    text = analysis.to_text(an)
+    if tolerances:
+        holds, lines = pipeline.tolerance_advice(pipeline.run(cfg, until="verification"))
+        doc["tolerance"] = {"holds": holds, "lines": list(lines)}
+        text += "\ntolerances: " + "\n  ".join(lines) + "\n"
+    click.echo(_dumps(doc) if as_json else text, nl=not as_json)
 
 
 @main.command("design")

@@ -329,6 +329,21 @@ def run(
     return done(replace(r, costs=tuple(cycles.mode_costs(qz))))
 
 
+def tolerance_advice(r: Run) -> tuple[bool, tuple[str, ...]]:
+    """Whether ``r``'s design holds every mode at every tolerance corner, and what to change.
+
+    For a refused design the lines are the refusal's summary and its checked remedies (the
+    least anisotropy of the dead bearing, of :data:`amb_codegen.remedies.ANISOTROPY_STEPS`,
+    whose design passes nominally and at every corner, and the steps tried and refused).
+    """
+    rej = next((x for x in r.rejections if x.stage in ("verification", "tolerance")), None)
+    if rej is None:
+        n = sum(m.n_corners for m in (r.corners or {}).values())
+        return True, (f"every mode meets its margins at every tolerance corner ({n} points)",)
+    keep = ("remedy (checked", "tried and refused", "no checked remedy", "stopped after")
+    return False, (rej.summary, *(d for d in rej.details if d.startswith(keep)))
+
+
 def build(cfg: Config) -> Run:
     """:func:`run` for a library user: the whole pipeline, a refusal raised.
 

@@ -263,3 +263,26 @@ def test_reused_loops_equal_a_fresh_corner_screen(
         reused.score + reused.decay, fresh.judged.score + fresh.judged.decay, strict=True
     ):
         assert np.array_equal(a, b)
+
+
+def test_analyze_recommends_the_checked_least_anisotropy() -> None:
+    """The isotropic Table I rotor at the default tolerances: ``analyze --tolerances`` names an
+    anisotropy of the dead bearing A as checked, the steps below it as refused, and the
+    recommended rotor passes nominally and at every corner when designed again here."""
+    iso = config.default_text().replace("kx = [36600.0, 30500.0]", "kx = 30500.0")
+    path = Path("iso_tol.toml")
+    with CliRunner().isolated_filesystem():
+        path.write_text(iso)
+        res = CliRunner().invoke(cli.main, ["analyze", str(path), "--tolerances", "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)["tolerance"]
+    assert not doc["holds"]
+    checked = [x for x in doc["lines"] if x.startswith("remedy (checked")]
+    assert len(checked) == 1 and "[bearing.A] kx = [" in checked[0]
+    assert any(x.startswith("tried and refused (anisotropy_A)") for x in doc["lines"])
+    kx = checked[0].split("kx = ")[1].split("]")[0] + "]"
+    fixed = config.parse(iso.replace("kx = 30500.0", f"kx = {kx}", 1), "fixed.toml")
+    assert fixed.bearing_a.kx[1] == 30500.0 and fixed.bearing_a.kx[0] > 30500.0
+    run = pipeline.run(fixed, until="verification", remedies_=False)
+    assert run.rejection is None and run.corners is not None
+    assert all(m.passed for m in run.corners.values())
