@@ -1,0 +1,80 @@
+"""The summary ``amb-codegen build`` prints for an accepted configuration (:class:`Run`)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from amb_codegen import __version__, interface, quantize, verify
+from amb_codegen.law import cycles
+from amb_codegen.verify import text as verify_text
+
+if TYPE_CHECKING:
+    from amb_codegen.pipeline import Run
+
+
+def _abs_z(m: verify.ModeVerification) -> float:
+    assert m.worst is not None  # a passing mode has gains, hence poles
+    return m.worst.abs_z
+
+
+def build_summary(b: Run) -> str:
+    """Modes, table sizes, Q formats, memory, worst-case operations and cycles, timing."""
+    cfg, qz, ver, qver, timing, costs = (
+        b.cfg,
+        b.quantized,
+        b.verification,
+        b.requantized,
+        b.timing,
+        b.costs,
+    )
+    assert qz is not None and ver is not None and qver is not None
+    assert timing is not None and costs is not None
+    lim = qz.limits
+    f = lim.frac_bits
+    lines = [
+        f"amb-codegen {__version__}: {cfg.source} (configuration sha256 {cfg.digest[:16]})",
+        verify_text.to_text(ver, b.corners),
+        "quantized gains re-verified: "
+        + ", ".join(
+            f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {_abs_z(m):.7f})"
+            for n, m in qver.modes.items()
+        ),
+        timing.text,
+        "modes: "
+        + ", ".join(
+            f"{m.macro} {m.code}" + ("" if m.has_law else " (every reference 0)")
+            for m in interface.MODES
+        ),
+    ]
+    for t in sorted(qz.modes.values(), key=lambda t: t.code):
+        words = 2 * len(t.sets) * t.stride
+        lines.append(
+            f"  {t.name:8s} {t.rows} currents x ("
+            + " + ".join(f"{b.block} {t.law.width(str(b.block))}" for b in t.law.blocks)
+            + f"): {len(t.sets)} sets x "
+            f"{t.stride} int32 = {words} words; "
+            + ", ".join(f"{x.name.split('.')[1]} Q{x.frac_bits}" for x in t.formats)
+            + f"; relative gain error <= "
+            f"{max(x.rel_error for x in t.formats):.1e}"
+        )
+    lines += [
+        f"fixed point: int32 signals (pos nm, cur uA, omega mrad/s), int64 products and sums; "
+        f"law and integrators in uA Q{f} (|s| <= {lim.s_max}); {len(qz.bounds)} bounds proven, "
+        f"largest bounded value {max(x.value for x in qz.bounds):.3g} < 2^62",
+        f"scheduler: {qz.sched.method}, {qz.sched.points} points, every {lim.divider} periods"
+        + (f", {qz.sched.search_steps}-step search" if qz.sched.method == "nearest" else ""),
+        f"memory: tables {qz.table_words} words (gains {qz.gain_words}, scheduler "
+        f"{qz.sched.words}; budget {quantize.TABLE_WORDS_MAX}), "
+        f"state {cycles.state_words(qz)} words RAM",
+        "worst-case operations per amb_step (by construction) and C28x cycle estimate "
+        f"(target {cycles.cycle_target(cfg.Ts)}, period {cycles.period_cycles(cfg.Ts)}):",
+    ]
+    for mc in costs:
+        ops = ", ".join(f"{k} {mc.ops[k]}" for k in cycles.OP_CYCLES if mc.ops[k])
+        lines.append(
+            f"  {mc.mode:8s} {ops}: ~{mc.cycles} cycles (switch period ~{mc.switch_cycles})"
+        )
+    lines.append(
+        "  cycle costs: " + "; ".join(f"{k} {c.cycles}" for k, c in cycles.OP_CYCLES.items())
+    )
+    return "\n".join(lines)
