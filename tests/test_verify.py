@@ -294,11 +294,14 @@ def test_refusal_is_a_short_line_then_details_and_a_checked_remedy() -> None:
     fixed = table_i(kx="kx = 30500.0 => kx = " + kx)
     ver = pipeline.run(fixed, until="verification", remedies_=False).verification
     assert ver is not None and ver.passed
-    # the analysis's 5 % (reachability only) is refused by the verification, and said so
+    # the analysis's 5 % restores reachability only: eq. 47 alone is still refused there; the
+    # rate weights of the tolerance search (the nominal point is in the box) hold it, so it is
+    # the remedy printed
     five = table_i(kx="kx = 30500.0 => kx = [32025.0, 30500.0]")
-    v5 = pipeline.run(five, until="verification", remedies_=False).verification
-    assert v5 is not None and not v5.passed
-    assert any(d.startswith("tried and refused") and "5 %" in d for d in rej.details)
+    crit = pipeline.critical_speeds(pipeline.analysis.analyze(five))["fault_A"]
+    eq47 = design.design(five).modes["fault_A"]
+    assert not verify.verify_mode(five, eq47, crit).passed
+    assert kx == "[32025.0, 30500.0]" and "(5 %)" in fix
     assert "restore reachability only" in rej.text
 
 
