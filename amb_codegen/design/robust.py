@@ -18,8 +18,9 @@ the worst corner (mass -10 %, I_e +10 %, k_iB -10 %, k_x +20 % at both bearings)
 (a smaller or larger radius does not help), and every corner holds with the rate weights 300 to
 3000 times eq. 47's (10^4 times is too fast for the delay).
 
-With ``interpolate`` a loop between two table points has both points' gains: each point is
-chosen with its neighbours at the configured weights, and the verification judges the result.
+With ``interpolate`` a loop between two table points has both points' gains: a candidate is
+judged with every failing point at the same candidate weights (the band switched together),
+each point keeps its best, and the verification judges the result.
 """
 
 from __future__ import annotations
@@ -153,6 +154,15 @@ def harden_mode(
         for s in RATE_SCALES
     ]
 
+    # candidate c at every failing point: with ``interpolate`` a loop between two failing points
+    # sees both; with ``nearest`` the loops of point j see point j alone, as in the final design
+    banded = []
+    for cand in cands:
+        b = sched
+        for i, j in enumerate(failing):
+            b = _with_point(b, j, cand, i)
+        banded.append(b)
+
     def evaluate(
         pairs: Sequence[tuple[int, int]], where: Sequence[Sequence[int]]
     ) -> list[tuple[float, float, int]]:
@@ -161,8 +171,8 @@ def harden_mode(
         items: list[tuple[Loops, int]] = []
         spans: list[tuple[int, int, Sequence[int]]] = []
         for (i, c), ks in zip(pairs, where, strict=True):
-            j, sel = failing[i], W[:, failing[i]]
-            g = scr.loops[0].with_gains(cfg, _with_point(sched, j, cands[c], i)).take(sel)
+            sel = W[:, failing[i]]
+            g = scr.loops[0].with_gains(cfg, banded[c]).take(sel)
             start = len(items)
             for k in ks:
                 sub = replace(scr.loops[k].take(sel), gains=g.gains, finite=g.finite)
@@ -230,14 +240,19 @@ def harden_mode(
             )
         )
     picked = {i: b[3] for i, b in best.items()}
-    known = _known(scr, W, [failing[i] for i in picked], [seen[i, c] for i, c in picked.items()])
+    known = _known(
+        scr, W, failing, [failing[i] for i in picked], [seen[i, c] for i, c in picked.items()]
+    )
     return final, ModeSearch(sched.name, tuple(choices), rescreen(cfg, scr, final, known))
 
 
-def _known(scr: Screen, W: NDArray[np.bool_], points: list[int], parts: list[Judged]) -> Judged:
+def _known(
+    scr: Screen, W: NDArray[np.bool_], failing: list[int], points: list[int], parts: list[Judged]
+) -> Judged:
     """The search's figures of the chosen candidates as full-length arrays per screen item
-    (NaN elsewhere, and on loops more than one changed point enters: those are closed again)."""
-    alone = W[:, points].sum(axis=1) == 1 if points else np.zeros(W.shape[0], dtype=bool)
+    (NaN elsewhere, and on loops more than one failing point enters, whose neighbour the search
+    held at its own candidate: those are closed again)."""
+    alone = W[:, failing].sum(axis=1) == 1
     old = scr.judged
     dec = [np.full_like(x, np.nan) for x in old.decay]
     dam = [np.full_like(x, np.nan) for x in old.damping]
