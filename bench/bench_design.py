@@ -1,13 +1,14 @@
 """Benchmark of the design half of the pipeline (prints figures; not a test).
 
-1. The ``design`` command on the embedded default, wall time (target < 2 s on 2 cores).
-2. The whole ``design`` command after loading (analysis, the three schedules and the
-   verification on the fine grid: :func:`amb_codegen.pipeline.run` up to the verification, what
-   ``amb-codegen design`` runs) with tables of 64, 256 and 1024 points, against a plain
-   per-point loop of ``control.c2d`` + ``control.dlqr`` that designs only the two fault
-   schedules and verifies nothing (target: ratio >= 1, the command as fast as the plain loop
-   although it also designs the normal mode and verifies every loop; fault gains equal to the
-   plain loop's to 1e-9 relative).
+1. The ``design`` command on the embedded default, wall time (target < 2 s on 2 cores before
+   the tolerance corners; with them the target is the build's 5 s, ``bench_tolerance.py``).
+2. The whole ``design`` command after loading, at exact parameters (analysis, the three
+   schedules and the verification on the fine grid: :func:`amb_codegen.pipeline.run` up to
+   the verification, what ``amb-codegen design`` runs) with tables of 64, 256 and 1024
+   points, against a plain per-point loop of ``control.c2d`` + ``control.dlqr`` that
+   designs only the two fault schedules and verifies nothing (target: ratio >= 1, the
+   command as fast as the plain loop although it also designs the normal mode and verifies
+   every loop; fault gains equal to the plain loop's to 1e-9 relative).
 3. Beside it, the design stage alone for the same two fault schedules (the batched,
    warm-started :func:`amb_codegen.design.design_fault_mode`) against the same plain loop
    (target >= 3x).
@@ -50,14 +51,17 @@ def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> tuple[float, ob
 
 
 def with_points(points: int) -> config.Config:
-    """The embedded default with ``[schedule] points = points``.
+    """The embedded default with ``[schedule] points = points`` and exact parameters.
 
     Tables of more than 45 points exceed the C's memory budget, which the loader refuses
     (``schedule.points``); the benchmark measures how the design command scales beyond it, so
-    it sets the table size on the loaded configuration.
+    it sets the table size on the loaded configuration. Every ``[tolerance]`` is 0 here: the
+    comparison with the plain loop is of the nominal design and verification; the tolerance
+    corners and the weight search are measured by ``bench_tolerance.py``.
     """
     cfg = config.load(None)
-    return replace(cfg, schedule=replace(cfg.schedule, points=points))
+    zero = config.ToleranceConfig(0.0, 0.0, 0.0, (0.0, 0.0), (0.0, 0.0))
+    return replace(cfg, schedule=replace(cfg.schedule, points=points), tolerance=zero)
 
 
 def design_command(cfg: config.Config) -> pipeline.Run:
