@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -74,27 +75,12 @@ class Loops:
 
     def take(self, keep: NDArray[np.intp] | NDArray[np.bool_]) -> Loops:
         """The loops ``keep`` (indices or mask) of these, on the same grid."""
-        return replace(
-            self,
-            rows=self.rows[keep],
-            Phi=self.Phi[keep],
-            Gamma=self.Gamma[keep],
-            gains={k: g[keep] for k, g in self.gains.items()},
-            finite=self.finite[keep],
-        )
+        return replace(self, **{f: _index(getattr(self, f), keep) for f in _per_loop()})
 
     @staticmethod
     def concat(parts: Sequence[Loops]) -> Loops:
         """The loops of ``parts`` (one mode, one grid: say every corner's) as one stack."""
-        first = parts[0]
-        return replace(
-            first,
-            rows=np.concatenate([p.rows for p in parts]),
-            Phi=np.concatenate([p.Phi for p in parts]),
-            Gamma=np.concatenate([p.Gamma for p in parts]),
-            gains={k: np.concatenate([p.gains[k] for p in parts]) for k in first.gains},
-            finite=np.concatenate([p.finite for p in parts]),
-        )
+        return replace(parts[0], **{f: _stack([getattr(p, f) for p in parts]) for f in _per_loop()})
 
     def with_gains(self, cfg: Config, sched: ModeSchedule) -> Loops:
         """The same plants with the gain sets of ``sched`` in force (the same grid and rows).
@@ -106,6 +92,25 @@ class Loops:
         if not np.array_equal(rows, self.rows):
             raise ValueError("the schedule's gain sets are not those of these loops")
         return replace(self, gains=gains, finite=finite)
+
+
+#: The fields of :class:`Loops` common to all its loops; every other field is per loop (its
+#: arrays, or a dict of arrays, indexed by loop first).
+SHARED_FIELDS = ("grid", "C", "law")
+
+
+def _per_loop() -> list[str]:
+    return [f.name for f in fields(Loops) if f.name not in SHARED_FIELDS]
+
+
+def _index(v: Any, keep: NDArray[np.intp] | NDArray[np.bool_]) -> Any:
+    return {k: g[keep] for k, g in v.items()} if isinstance(v, dict) else v[keep]
+
+
+def _stack(vs: list[Any]) -> Any:
+    if isinstance(vs[0], dict):
+        return {k: np.concatenate([v[k] for v in vs]) for k in vs[0]}
+    return np.concatenate(vs)
 
 
 def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) -> Loops:
