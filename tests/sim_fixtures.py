@@ -12,7 +12,7 @@ from typing import Any
 
 import pytest
 
-from amb_codegen import config, design
+from amb_codegen import config, design, pipeline
 from amb_codegen.host import simulate
 from tests.floatref import ReferenceController
 
@@ -25,8 +25,11 @@ def default_cfg() -> config.Config:
 
 @pytest.fixture(scope="session")
 def default_design(default_cfg: config.Config) -> design.Design:
-    """Its floating-point gain schedules."""
-    return design.design(default_cfg)
+    """Its floating-point gain schedules, as the build designs them (the pipeline's design
+    stage: eq. 47, and the tolerance search's weights where eq. 47 misses a corner)."""
+    des = pipeline.run(default_cfg, until="design").design
+    assert des is not None
+    return des
 
 
 @pytest.fixture(scope="session")
