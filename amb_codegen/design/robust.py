@@ -4,10 +4,10 @@ The configured weights ([design.fault], the paper's eq. 47 by default) are kept 
 point whose gain sets pass the verification's margins at every corner of the tolerance box
 (:mod:`amb_codegen.verify.corners`). At a point where they do not, the LQR is designed again
 with the Q weights of the four rates (beta', x_s', alpha', y_s') multiplied by each of
-:data:`RATE_SCALES`, and the weights whose gains have the largest worst-corner margin
-(:func:`amb_codegen.verify.corners.margin`: decay and damping, each against its minimum) are
-used there, if they hold every corner; where none does, the configured weights stay (the
-verification then refuses the band and names the corner). A candidate is judged on the loops
+:data:`RATE_SCALES`; of the weights whose gains meet both margins at every corner
+(:func:`amb_codegen.verify.corners.margin` >= 1), those with the largest worst-corner decay
+rate are used there. Where none holds, the configured weights stay (the verification then
+refuses the band and names the corner). A candidate is judged on the loops
 its gains enter: every fine-grid speed the scheduler can hold that point at (with the
 hysteresis band), at every corner, both delays.
 
@@ -39,9 +39,10 @@ from amb_codegen.verify.loops import Loops, influence
 
 Array = NDArray[np.float64]
 
-#: Multipliers of the configured Q weights of the rates tried at a failing point: decades, from
-#: where the default's whirl is still undamped at a corner (10) to where every corner holds.
-RATE_SCALES: tuple[float, ...] = (10.0, 100.0, 1000.0)
+#: Multipliers of the configured Q weights of the rates tried at a failing point, in half
+#: decades up to where every corner of the default holds (3000 holds too, 10^4 is too fast for
+#: the delay); the finer the ladder, the smaller the gain step to a neighbour at eq. 47.
+RATE_SCALES: tuple[float, ...] = (3.0, 10.0, 30.0, 100.0, 300.0, 1000.0)
 #: The rates in the Q diagonal (eq. 44 layout: beta, x_s, alpha, y_s, their rates, z_I1, z_I2).
 RATE_STATES = slice(4, 8)
 
@@ -127,11 +128,12 @@ def harden_mode(
 ) -> tuple[ModeSchedule, ModeSearch]:
     """The schedule with weights that hold the tolerances where the configured ones do not.
 
-    The maximum over the candidates is found by bounding: a candidate's margin at one corner
-    bounds its worst-corner margin from above, so every candidate is first judged at the
-    corner where the configured weights are worst, then at every corner in the order of that
-    bound, until no remaining candidate's bound beats the best worst-corner margin found (or
-    reaches 1). The result is the exhaustive maximum at a fraction of the loops.
+    The maximum over the candidates is found by bounding: a candidate's decay and margin at one
+    corner bound its worst-corner ones from above, so every candidate is first judged at the
+    corner where the configured weights are worst; those with a margin >= 1 there are judged
+    at every corner in the order of their decay there, until no remaining one's bound beats
+    the best worst-corner decay found. The result is the exhaustive maximum at a fraction of
+    the loops.
     """
     scr = screen(cfg, sched, extra)
     W = influence(cfg, sched, scr.loops[0].grid) > 0.0
@@ -191,24 +193,21 @@ def harden_mode(
 
     seen: dict[tuple[int, int], Judged] = {}
     pairs = [(i, c) for i in range(len(failing)) for c in range(len(cands))]
-    bounds = dict(
-        zip(
-            pairs,
-            (b[0] for b in evaluate(pairs, [[figures[failing[i]][2]] for i, _ in pairs])),
-            strict=True,
-        )
-    )
+    one = evaluate(pairs, [[figures[failing[i]][2]] for i, _ in pairs])
+    # at one corner: a necessary margin and an upper bound of the worst-corner decay
+    bounds = {p: (m, d) for p, (m, d, _) in zip(pairs, one, strict=True)}
     best: dict[int, tuple[float, float, int, int]] = {}
     queue = {
         i: sorted(
-            (c for c in range(len(cands)) if bounds[i, c] >= 1.0), key=lambda c: -bounds[i, c]
+            (c for c in range(len(cands)) if bounds[i, c][0] >= 1.0),
+            key=lambda c: -bounds[i, c][1],
         )
         for i in range(len(failing))
     }
     while True:
         batch = []
         for i, q in queue.items():
-            while q and i in best and bounds[i, q[0]] <= best[i][0]:
+            while q and i in best and bounds[i, q[0]][1] <= best[i][1]:
                 q.pop(0)
             if q:
                 batch.append((i, q.pop(0)))
@@ -217,7 +216,7 @@ def harden_mode(
         for (i, c), (sc, dc, k) in zip(
             batch, evaluate(batch, [everywhere] * len(batch)), strict=True
         ):
-            if sc >= 1.0 and (i not in best or sc > best[i][0]):
+            if sc >= 1.0 and (i not in best or dc > best[i][1]):
                 best[i] = (sc, dc, k, c)
     choices, final = [], sched
     for i, j in enumerate(failing):
