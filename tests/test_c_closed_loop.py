@@ -22,14 +22,17 @@ from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
 __all__ = ["c_controller", "default_cfg", "default_design", "plant"]
 
 #: Simulated time per run [s]. The fast modes (>= 100 1/s) decay within 50 ms; the fault modes'
-#: slowest pole (their integrators, 4.05 1/s per the verification) keeps e^-1.2 = 30 % of its
-#: excitation at the end, so "settled" is judged on the fast modes: see FAST_RIPPLE.
-RUN = 0.3
+#: slowest pole (their integrators, about 4 1/s per the verification) keeps e^-4 = 2 % of its
+#: excitation at the end, so "settled" is judged on the fast modes: see FAST_RIPPLE. 1 s, not
+#: 0.3 s: at the table points where the tolerance search raised the rate weights (507-811
+#: rad/s in fault mode A of the default) the rotor recovers more slowly after a fault (at
+#: 5000 r/min its displacement peaks again near 0.3 s, 4.8 um, and is below 1 um at 1 s).
+RUN = 1.0
 #: Final window in which settling is judged [s]: at least 0.5 cycle of the slowest oscillatory
 #: rigid-body mode at the test speeds (27 Hz), 2 % of the slow time constant (0.25 s).
 WINDOW = 0.02
 #: Normal mode: its slowest pole (the 2 Hz integral corner, 12.6 1/s) leaves e^-3.8 = 2.3 % of
-#: its excitation after RUN; 5 % of the initial offset allows twice that.
+#: its excitation after 0.3 s (less after RUN); 5 % of the initial offset allows twice that.
 NORMAL_FINAL = 0.05
 #: Fault modes, fast modes settled: peak-to-peak of every sensor over WINDOW after removing a
 #: straight line [m]. A line follows the slow integrator tail to (W / tau)^2 / 8 = 0.08 % of its
