@@ -16,6 +16,7 @@ import click
 from click.exceptions import NoArgsIsHelpError
 
 from amb_codegen import __version__, analysis, config, design, pipeline
+from amb_codegen.design import robust
 from amb_codegen.errors import AmbError, ConfigError, DesignRejected
 from amb_codegen.files import check_file, check_output, write_file, write_output
 from amb_codegen.verify import text as verify_text
@@ -94,8 +95,14 @@ def main() -> None:
 @main.command("analyze")
 @CONFIG_ARG
 @click.option("--json", "as_json", is_flag=True, help="Print the analysis as JSON.")
+@click.option(
+    "--tolerances",
+    is_flag=True,
+    help="Also design and verify at every [tolerance] corner; where a fault mode cannot hold "
+    "them, recommend the least anisotropy of the dead bearing that does (checked).",
+)
 @_errors
-def analyze_cmd(config_file: str | None, as_json: bool) -> None:
+def analyze_cmd(config_file: str | None, as_json: bool, tolerances: bool) -> None:
     """Reachability and observability of every mode over the speed range.
 
     The text ends with a verdict line. Exit status 0 once the analysis is printed, also when a
@@ -104,7 +111,13 @@ def analyze_cmd(config_file: str | None, as_json: bool) -> None:
     """
     cfg = config.load(config_file)
     an = analysis.analyze(cfg)
-    click.echo(_dumps(analysis.to_json(an)) if as_json else analysis.to_text(an), nl=not as_json)
+    doc = analysis.to_json(an)
+    text = analysis.to_text(an)
+    if tolerances:
+        holds, lines = pipeline.tolerance_advice(pipeline.run(cfg, until="verification"))
+        doc["tolerance"] = {"holds": holds, "lines": list(lines)}
+        text += "\ntolerances: " + "\n  ".join(lines) + "\n"
+    click.echo(_dumps(doc) if as_json else text, nl=not as_json)
 
 
 @main.command("design")
@@ -122,7 +135,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
     assert run.design is not None and run.verification is not None
     if json_file is not None:
         doc = design.to_json(run.design)
-        doc["verification"] = verify_text.to_json(run.verification)
+        doc["verification"] = verify_text.to_json(run.verification, run.corners)
         text = _dumps(doc)
         if json_file == "-":
             click.echo(text, nl=False)
@@ -131,7 +144,9 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
             click.echo(f"wrote {json_file}", err=True)
     if json_file != "-":
         click.echo(design.to_text(run.design))
-        click.echo(verify_text.to_text(run.verification))
+        if run.search is not None:
+            click.echo("\n".join(["tolerance weight search:", *robust.search_text(run.search)]))
+        click.echo(verify_text.to_text(run.verification, run.corners))
     _refuse(run)
 
 

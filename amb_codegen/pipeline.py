@@ -1,6 +1,6 @@
 """The pipeline as one function: config -> analysis -> design -> verification -> timing ->
-static load and unbalance -> quantization -> re-verification -> C -> cycle costs, returned as
-one frozen :class:`Run`.
+static load and unbalance ->
+quantization -> re-verification -> C -> cycle costs, returned as one frozen :class:`Run`.
 
 Pure functions only: :func:`run` never raises for a refused design (the refusal is a value,
 :class:`Rejection`); the CLI writes the files or prints the refusal, the report draws the same
@@ -11,14 +11,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from amb_codegen import __version__, analysis, design, interface, quantize, remedies, verify
+from amb_codegen import analysis, design, quantize, remedies, verify
 from amb_codegen.config import Config
-from amb_codegen.design import ModeSchedule
+from amb_codegen.design import ModeSchedule, robust
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
 from amb_codegen.verify import load as static_load
-from amb_codegen.verify import text as verify_text
+from amb_codegen.verify import tolerance as verify_corners
 from amb_codegen.verify import touchdown, unbalance
 
 #: The stages, in order; :func:`run` stops after the one it is given.
@@ -44,8 +44,9 @@ class Rejection:
     source : str
         The configuration file.
     stage : str
-        The refusing stage: ``verification``, ``timing``, ``loads`` (a static load or the
-        unbalance the modes cannot hold), ``quantization`` (a number does not
+        The refusing stage: ``verification``, ``tolerance`` (a mode misses its margins at a
+        corner of the tolerance box), ``timing``, ``loads`` (a static load or the unbalance the
+        modes cannot hold), ``quantization`` (a number does not
         fit its format) or ``re-verification``.
     summary : str
         One short line: what fails, where, the worst figure.
@@ -78,9 +79,14 @@ class Run:
         Per mode, the speeds where the analysis found reachability lost (added to the
         verification grid, with cause and remedy).
     design : Design or None
-        The floating-point gain schedules.
+        The floating-point gain schedules (fault-mode weights that hold the tolerances where
+        the configured ones do not, :mod:`amb_codegen.design.robust`).
+    search : dict of str to ModeSearch, or None
+        The fault modes' weight search.
     verification : Verification or None
         The verification of the floating-point gains.
+    corners : dict of str to CornerVerification, or None
+        The same at every corner of the tolerance box (:mod:`amb_codegen.verify.corners`).
     timing : Timing or None
         Fault detection against the touchdown budget.
     load : LoadCheck or None
@@ -105,7 +111,9 @@ class Run:
     analysis: analysis.Analysis | None = None
     critical: dict[str, tuple[verify.Critical, ...]] | None = None
     design: design.Design | None = None
+    search: dict[str, robust.ModeSearch] | None = None
     verification: verify.Verification | None = None
+    corners: dict[str, verify_corners.CornerVerification] | None = None
     timing: touchdown.Timing | None = None
     load: static_load.LoadCheck | None = None
     unbalance: unbalance.UnbalanceCheck | None = None
@@ -124,6 +132,8 @@ class Run:
     @property
     def summary(self) -> str:
         """The text ``amb-codegen build`` prints for an accepted configuration."""
+        from amb_codegen.summary import build_summary  # it formats a Run: imported on use
+
         return build_summary(self)
 
 
@@ -154,6 +164,20 @@ def _verification_rejection(
     return Rejection(cfg.source, stage, f"{lead}{summary} miss their margins", tuple(details))
 
 
+def _corner_rejection(cfg: Config, cv: dict[str, verify_corners.CornerVerification]) -> Rejection:
+    bad = [m for m in cv.values() if not m.passed]
+    if len(bad) == 1:
+        return Rejection(cfg.source, "tolerance", bad[0].summary, bad[0].details)
+    details = [d for m in bad for d in (m.summary, *(f"  {x}" for x in m.details))]
+    summary = "; ".join(f"{m.mode} at {verify.fmt_bands(m.bands)}" for m in bad)
+    return Rejection(
+        cfg.source,
+        "tolerance",
+        f"{summary} miss their margins at tolerance corners",
+        tuple(details),
+    )
+
+
 def verify_implemented(
     cfg: Config,
     implemented: dict[str, ModeSchedule],
@@ -169,15 +193,20 @@ def verify_implemented(
 
 
 def checked_remedies(
-    cfg: Config, ver: verify.Verification, an: analysis.Analysis
+    cfg: Config,
+    ver: verify.Verification,
+    an: analysis.Analysis,
+    cands: list[remedies.Candidate] | None = None,
 ) -> tuple[str, ...]:
-    """Design and verify the :func:`amb_codegen.remedies.candidates` of a refused ``ver``.
+    """Design and verify the :func:`amb_codegen.remedies.candidates` of a refused ``ver``
+    (or the ``cands`` given).
 
-    In each group the candidates are tried in order until one passes, at most
-    :data:`amb_codegen.remedies.MAX_TRIALS` in all. Returns the lines that say which change
-    passes (the only ones printed as configuration changes) and which were tried and refused.
+    In each group the candidates are tried in order until one passes the verification and the
+    tolerance corners, at most :data:`amb_codegen.remedies.MAX_TRIALS` in all. Returns the
+    lines that say which change passes (the only ones printed as configuration changes) and
+    which were tried and refused.
     """
-    cands = remedies.candidates(cfg, ver, an)
+    cands = remedies.candidates(cfg, ver, an) if cands is None else cands
     if not cands:
         return ()
     lines: list[str] = []
@@ -192,9 +221,10 @@ def checked_remedies(
             lines.append(f"stopped after {n} trials; not tried: {', '.join(rest)}")
             break
         n += 1
-        v2 = run(c.cfg, until="verification", remedies_=False).verification
+        r2 = run(c.cfg, until="verification", remedies_=False)
+        v2, cv2 = r2.verification, r2.corners or {}
         assert v2 is not None
-        if v2.passed:
+        if v2.passed and all(m.passed for m in cv2.values()):
             passed.add(c.group)
             lines.append(
                 f"remedy (checked: design and verification pass): {c.toml}"
@@ -202,9 +232,16 @@ def checked_remedies(
             )
         else:
             bad = "; ".join(
-                f"{m.mode} at {verify.fmt_bands(m.bands)}, {verify.worst_text(m)}"
-                for m in v2.modes.values()
-                if not m.passed
+                [
+                    f"{m.mode} at {verify.fmt_bands(m.bands)}, {verify.worst_text(m)}"
+                    for m in v2.modes.values()
+                    if not m.passed
+                ]
+                + [
+                    f"{m.mode} at a tolerance corner at {verify.fmt_bands(m.bands)}"
+                    for m in cv2.values()
+                    if not m.passed and v2.modes[m.mode].passed
+                ]
             )
             tried.setdefault(c.group, []).append(f"{c.label}: {bad}")
     for group, fails in tried.items():
@@ -252,8 +289,8 @@ def run(
     r = Run(cfg=cfg, analysis=an, critical=crit)
     if not go("design"):
         return done(r)
-    des = design.design(cfg)
-    r = replace(r, design=des)
+    des, search = robust.harden(cfg, design.design(cfg), crit)
+    r = replace(r, design=des, search=search)
     if not go("verification"):
         return done(r)
     ver = verify.verify(cfg, des, crit)
@@ -262,6 +299,16 @@ def run(
         rj = _verification_rejection(cfg, "verification", ver)
         if remedies_:
             rj = replace(rj, details=rj.details + checked_remedies(cfg, ver, an))
+        rej.append(rj)
+    prior = {n: s.screen for n, s in search.items()}
+    cv = verify_corners.verify_corners(cfg, des, crit, prior)
+    r = replace(r, corners=cv)
+    if ver.passed and not all(m.passed for m in cv.values()):
+        rj = _corner_rejection(cfg, cv)
+        if remedies_:
+            bad = [n for n, m in cv.items() if not m.passed and des.modes[n].weights is not None]
+            cands = remedies.tolerance_candidates(cfg, bad)
+            rj = replace(rj, details=rj.details + checked_remedies(cfg, ver, an, cands))
         rej.append(rj)
     if not go("timing"):
         return done(r)
@@ -302,6 +349,21 @@ def run(
     return done(replace(r, costs=tuple(cycles.mode_costs(qz))))
 
 
+def tolerance_advice(r: Run) -> tuple[bool, tuple[str, ...]]:
+    """Whether ``r``'s design holds every mode at every tolerance corner, and what to change.
+
+    For a refused design the lines are the refusal's summary and its checked remedies (the
+    least anisotropy of the dead bearing, of :data:`amb_codegen.remedies.ANISOTROPY_STEPS`,
+    whose design passes nominally and at every corner, and the steps tried and refused).
+    """
+    rej = next((x for x in r.rejections if x.stage in ("verification", "tolerance")), None)
+    if rej is None:
+        n = sum(m.n_corners for m in (r.corners or {}).values())
+        return True, (f"every mode meets its margins at every tolerance corner ({n} points)",)
+    keep = ("remedy (checked", "tried and refused", "no checked remedy", "stopped after")
+    return False, (rej.summary, *(d for d in rej.details if d.startswith(keep)))
+
+
 def build(cfg: Config) -> Run:
     """:func:`run` for a library user: the whole pipeline, a refusal raised.
 
@@ -317,74 +379,3 @@ def build(cfg: Config) -> Run:
     if r.rejection is not None:
         raise DesignRejected(r.rejection.text)
     return r
-
-
-def _abs_z(m: verify.ModeVerification) -> float:
-    assert m.worst is not None  # a passing mode has gains, hence poles
-    return m.worst.abs_z
-
-
-def build_summary(b: Run) -> str:
-    """Modes, table sizes, Q formats, memory, worst-case operations and cycles, timing."""
-    cfg, qz, ver, qver, timing, costs = (
-        b.cfg,
-        b.quantized,
-        b.verification,
-        b.requantized,
-        b.timing,
-        b.costs,
-    )
-    assert qz is not None and ver is not None and qver is not None
-    assert timing is not None and costs is not None
-    assert b.load is not None and b.unbalance is not None
-    lim = qz.limits
-    f = lim.frac_bits
-    lines = [
-        f"amb-codegen {__version__}: {cfg.source} (configuration sha256 {cfg.digest[:16]})",
-        verify_text.to_text(ver),
-        "quantized gains re-verified: "
-        + ", ".join(
-            f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {_abs_z(m):.7f})"
-            for n, m in qver.modes.items()
-        ),
-        timing.text,
-        static_load.text(b.load),
-        unbalance.text(b.unbalance),
-        "modes: "
-        + ", ".join(
-            f"{m.macro} {m.code}" + ("" if m.has_law else " (every reference 0)")
-            for m in interface.MODES
-        ),
-    ]
-    for t in sorted(qz.modes.values(), key=lambda t: t.code):
-        words = 2 * len(t.sets) * t.stride
-        lines.append(
-            f"  {t.name:8s} {t.rows} currents x ("
-            + " + ".join(f"{b.block} {t.law.width(str(b.block))}" for b in t.law.blocks)
-            + f"): {len(t.sets)} sets x "
-            f"{t.stride} int32 = {words} words; "
-            + ", ".join(f"{x.name.split('.')[1]} Q{x.frac_bits}" for x in t.formats)
-            + f"; relative gain error <= "
-            f"{max(x.rel_error for x in t.formats):.1e}"
-        )
-    lines += [
-        f"fixed point: int32 signals (pos nm, cur uA, omega mrad/s), int64 products and sums; "
-        f"law and integrators in uA Q{f} (|s| <= {lim.s_max}); {len(qz.bounds)} bounds proven, "
-        f"largest bounded value {max(x.value for x in qz.bounds):.3g} < 2^62",
-        f"scheduler: {qz.sched.method}, {qz.sched.points} points, every {lim.divider} periods"
-        + (f", {qz.sched.search_steps}-step search" if qz.sched.method == "nearest" else ""),
-        f"memory: tables {qz.table_words} words (gains {qz.gain_words}, scheduler "
-        f"{qz.sched.words}; budget {quantize.TABLE_WORDS_MAX}), "
-        f"state {cycles.state_words(qz)} words RAM",
-        "worst-case operations per amb_step (by construction) and C28x cycle estimate "
-        f"(target {cycles.cycle_target(cfg.Ts)}, period {cycles.period_cycles(cfg.Ts)}):",
-    ]
-    for mc in costs:
-        ops = ", ".join(f"{k} {mc.ops[k]}" for k in cycles.OP_CYCLES if mc.ops[k])
-        lines.append(
-            f"  {mc.mode:8s} {ops}: ~{mc.cycles} cycles (switch period ~{mc.switch_cycles})"
-        )
-    lines.append(
-        "  cycle costs: " + "; ".join(f"{k} {c.cycles}" for k, c in cycles.OP_CYCLES.items())
-    )
-    return "\n".join(lines)

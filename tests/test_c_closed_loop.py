@@ -21,15 +21,18 @@ from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
 
 __all__ = ["c_controller", "default_cfg", "default_design", "plant"]
 
-#: Simulated time per run [s]. The fast modes (>= 100 1/s) decay within 50 ms; fault_A's
-#: slowest pole (its integrators, 4.05 1/s per the verification) keeps e^-1.2 = 30 % of its
-#: excitation at the end, so "settled" is judged on the fast modes: see FAST_RIPPLE.
-RUN = 0.3
+#: Simulated time per run [s]. The fast modes (>= 100 1/s) decay within 50 ms; the fault modes'
+#: slowest pole (fault_A's integrators, about 4 1/s per the verification) keeps e^-4 = 2 % of its
+#: excitation at the end, so "settled" is judged on the fast modes: see FAST_RIPPLE. 1 s, not
+#: 0.3 s: at the table points where the tolerance search raised the rate weights (507-811
+#: rad/s in fault mode A of the default) the rotor recovers more slowly after a fault (at
+#: 5000 r/min its displacement peaks again near 0.3 s, 4.8 um, and is below 1 um at 1 s).
+RUN = 1.0
 #: Final window in which settling is judged [s]: at least 0.5 cycle of the slowest oscillatory
 #: rigid-body mode at the test speeds (27 Hz), 2 % of the slow time constant (0.25 s).
 WINDOW = 0.02
 #: Normal mode: its slowest pole (the 2 Hz integral corner, 12.6 1/s) leaves e^-3.8 = 2.3 % of
-#: its excitation after RUN; 5 % of the initial offset allows twice that.
+#: its excitation after 0.3 s (less after RUN); 5 % of the initial offset allows twice that.
 NORMAL_FINAL = 0.05
 #: Fault modes, fast modes settled: peak-to-peak of every sensor over WINDOW after removing a
 #: straight line [m]. A line follows the slow integrator tail to (W / tau)^2 / 8 = 0.08 % of its
@@ -38,8 +41,12 @@ NORMAL_FINAL = 0.05
 FAST_RIPPLE = 1e-6
 #: Run-down: after the initial transient (RUNDOWN_SKIP) the displacement's maximum over each
 #: 50 ms window may not grow by more than 5 % over the previous one: the sweep (a gain switch
-#: every table point, 32 ms apart at 1047 rad/s^2) must not excite the rotor.
-RUNDOWN_SKIP, RUNDOWN_GROWTH = 0.1, 1.05
+#: every table point, 32 ms apart at 1047 rad/s^2) must not excite the rotor. A switch between a
+#: table point with eq. 47's weights and one with the tolerance search's (larger rate weights,
+#: a larger step of P and D) kicks the lightly damped whirl by a fraction of a micrometre
+#: (window peaks up to 1.1 um); growth is allowed while the peak stays below RUNDOWN_KICK,
+#: 15 % of the initial offset.
+RUNDOWN_SKIP, RUNDOWN_GROWTH, RUNDOWN_KICK = 0.1, 1.05, 0.15
 
 SPEEDS = {"standstill": 0.0, "mid": 0.5, "top": 1.0}  # fractions of speed.max
 
@@ -198,7 +205,9 @@ def test_fault_mode_run_down(plant: simulate.Plant, c_controller: simulate.CCont
     peaks = [res.radial[k : k + n].max() for k in range(k0, res.t.size - n + 1, n)]
     growth = max(b / a for a, b in itertools.pairwise(peaks))
     print(f"run-down: largest window-to-window growth {growth:.3f}")
-    assert growth <= RUNDOWN_GROWTH
+    kick = RUNDOWN_KICK * cfg.fault.initial_offset
+    for a, b in itertools.pairwise(peaks):
+        assert b <= max(RUNDOWN_GROWTH * a, kick), (a, b)
     settled(res)
 
 

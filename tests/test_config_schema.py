@@ -22,7 +22,6 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 #: Digest of the embedded default configuration as the hand-kept ``default.toml`` gave it
 #: (commit 79bf107): the generated default must load the very same values.
 HAND_KEPT_DEFAULT_DIGEST = "a2c7d67be8280b1d4f5777e7c46ab69d942ba70c67db14d2deb22e4247c59d83"
-
 #: The physical keys the file format fixes as required (no default).
 REQUIRED = {
     "rotor.mass",
@@ -76,11 +75,12 @@ def test_required_keys_are_the_physical_data() -> None:
 
 
 #: Keys added since the hand-kept file, with their defaults: the static load and unbalance the
-#: build checks, and the fault modes' integral-weight factor.
+#: build checks, the fault modes' integral-weight factor and the tolerance box.
 ADDED_SINCE_HAND_KEPT = {
     "load": {"force": 0.0, "direction_deg": 0.0},
     "unbalance": {"eccentricity": 2e-6, "couple": 20e-6, "grade": 0.0},
     "fault_design.integral_weight_factor": (1.0, 3e4),
+    "tolerance": {"mass": 0.1, "Ie": 0.1, "Ip": 0.0, "ki": (0.1, 0.1), "kx": (0.2, 0.2)},
 }
 
 
@@ -93,7 +93,7 @@ def _hand_kept_digest(cfg: Config) -> str:
         parent = values
         for p in path:
             parent = parent[p]
-        assert parent.pop(last) == default
+        assert parent.pop(last) == default, dotted
     canon = json.dumps(values, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canon.encode()).hexdigest()
 

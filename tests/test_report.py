@@ -44,6 +44,7 @@ FIGURES = (
     "sensitivity_peaks.png",
     "static_load.png",
     "unbalance.png",
+    "worst_corner_loci.png",
 )
 #: A figure is "non-empty" if this share of its pixels is not background white (axes, text and
 #: data of the sparsest figure cover ~10 %).

@@ -14,6 +14,7 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 SECTION_KEYS = (
     "verification",
     "root-locus",
+    "tolerance",
     "campbell",
     "sensitivity",
     "static-load",

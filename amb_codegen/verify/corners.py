@@ -1,0 +1,254 @@
+"""Verification at the corners of the tolerance box: the implemented loop on a perturbed rotor.
+
+The gains are designed for the configured (nominal) rotor; the machine's parameters are only
+known to ``[tolerance]``: mass, I_e, I_p, and k_i and k_x of each bearing, each within +- its
+relative error (a bearing's k_x error scales both its directions, keeping its anisotropy).
+Every corner of that box (each nonzero tolerance at + and -, 2^k corners) and the nominal
+point are checked for every mode like the nominal verification (:mod:`amb_codegen.verify`):
+the same gain sets in force on the same fine grid (:func:`~amb_codegen.verify.loops.mode_loops`),
+both delays, the same margins. A corner's plant is the configuration with the perturbed values
+(:func:`perturb`) through the plant builders of :mod:`amb_codegen.model`, so anything those
+model is perturbed too. A parameter that does not enter a mode's plant (the dead actuator's
+k_i) is not varied for that mode: its corners would repeat.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from amb_codegen.config import Config, VerifyConfig
+from amb_codegen.design import ModeSchedule
+from amb_codegen.model import continuous_plant
+from amb_codegen.verify import pole_metrics
+from amb_codegen.verify.loops import Loops, eigvals_stacks, loop_matrices, mode_loops
+
+Array = NDArray[np.float64]
+
+
+def _scale_rotor(field: str) -> Callable[[Config, float], Config]:
+    def apply(cfg: Config, f: float) -> Config:
+        r = cfg.rotor
+        return replace(cfg, rotor=replace(r, **{field: getattr(r, field) * f}))
+
+    return apply
+
+
+def _scale_bearing(which: str, field: str) -> Callable[[Config, float], Config]:
+    attr = f"bearing_{which.lower()}"
+
+    def apply(cfg: Config, f: float) -> Config:
+        b = getattr(cfg, attr)
+        v = getattr(b, field)
+        new = tuple(x * f for x in v) if isinstance(v, tuple) else v * f
+        return replace(cfg, **{attr: replace(b, **{field: new})})
+
+    return apply
+
+
+#: Each toleranced parameter: its tolerance in ``[tolerance]`` and how it perturbs a Config
+#: (the configured value times ``1 + error``).
+PARAMETERS: dict[str, tuple[Callable[[Config], float], Callable[[Config, float], Config]]] = {
+    "mass": (lambda c: c.tolerance.mass, _scale_rotor("mass")),
+    "Ie": (lambda c: c.tolerance.Ie, _scale_rotor("Ie")),
+    "Ip": (lambda c: c.tolerance.Ip, _scale_rotor("Ip")),
+    "ki_A": (lambda c: c.tolerance.ki[0], _scale_bearing("A", "ki")),
+    "ki_B": (lambda c: c.tolerance.ki[1], _scale_bearing("B", "ki")),
+    "kx_A": (lambda c: c.tolerance.kx[0], _scale_bearing("A", "kx")),
+    "kx_B": (lambda c: c.tolerance.kx[1], _scale_bearing("B", "kx")),
+}
+
+
+def perturb(cfg: Config, errors: Mapping[str, float]) -> Config:
+    """``cfg`` with each parameter of ``errors`` (a :data:`PARAMETERS` name) times 1 + error."""
+    for name, e in errors.items():
+        cfg = PARAMETERS[name][1](cfg, 1.0 + e)
+    return cfg
+
+
+@dataclass(frozen=True)
+class Corner:
+    """One point of the tolerance box: the signed relative error of each varied parameter."""
+
+    errors: tuple[tuple[str, float], ...]
+    cfg: Config
+
+    @property
+    def label(self) -> str:
+        """``"mass +10 %, Ie -10 %, ..."``; ``"nominal"`` for the configured values."""
+        if all(e == 0.0 for _, e in self.errors):
+            return "nominal"
+        return ", ".join(f"{n} {100 * e:+.3g} %" for n, e in self.errors)
+
+
+def _same_plant(a: object, b: object) -> bool:
+    for f in fields(a):  # type: ignore[arg-type]
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        same = np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y
+        if not same:
+            return False
+    return True
+
+
+def varied(cfg: Config, mode: str) -> tuple[tuple[str, float], ...]:
+    """The parameters varied for ``mode``: nonzero tolerance, and entering the mode's plant."""
+    nominal = continuous_plant(cfg, mode)
+    out = []
+    for name, (tol, _) in PARAMETERS.items():
+        t = tol(cfg)
+        if t > 0.0 and not _same_plant(continuous_plant(perturb(cfg, {name: t}), mode), nominal):
+            out.append((name, t))
+    return tuple(out)
+
+
+def corners(cfg: Config, mode: str) -> tuple[Corner, ...]:
+    """The nominal point, then every corner of the tolerance box of ``mode`` (2^k)."""
+    params = varied(cfg, mode)
+    out = [Corner(tuple((n, 0.0) for n, _ in params), cfg)]
+    for signs in itertools.product((-1.0, 1.0), repeat=len(params)):
+        errors = tuple((n, s * t) for (n, t), s in zip(params, signs, strict=True))
+        out.append(Corner(errors, perturb(cfg, dict(errors))))
+    return tuple(out)
+
+
+def corner_loops(
+    cfg: Config, sched: ModeSchedule, extra: Sequence[float], box: Sequence[Corner]
+) -> list[Loops]:
+    """The loops of :func:`~amb_codegen.verify.loops.mode_loops` at every corner of ``box``:
+    ``sched``'s gain sets in force on the plant of the corner's rotor."""
+    return [mode_loops(c.cfg, sched, extra) for c in box]
+
+
+def margin(decay: Array, damping: Array, v: VerifyConfig) -> Array:
+    """The verification's two margins on one scale: ``min(decay / decay_min, damping /
+    damping_min)``, >= 1 exactly where both are met (a zero minimum counts only the sign)."""
+
+    def ratio(x: Array, lo: float) -> Array:
+        if lo > 0.0:
+            return np.asarray(x / lo, dtype=np.float64)
+        return np.where(x >= 0.0, np.inf, -np.inf)
+
+    return np.minimum(ratio(decay, v.decay_rate_min), ratio(damping, v.damping_min))
+
+
+@dataclass(frozen=True)
+class Judged:
+    """Per loop of each (loops, delay) item: the slowest decay and least damping of its poles,
+    their normalized :func:`margin` and the poles."""
+
+    decay: list[Array]
+    damping: list[Array]
+    score: list[Array]
+    z: list[NDArray[np.complex128]]
+
+
+def judge(items: Sequence[tuple[Loops, int]], cfg: Config) -> Judged:
+    """Close every loop of every ``(loops, delay)`` item and judge it. The items of one delay
+    are closed as one stack and all go into one eigenvalue call per matrix size. Loops without
+    finite gains score ``-inf``."""
+    by_delay: dict[int, list[int]] = {}
+    for k, (_, d) in enumerate(items):
+        by_delay.setdefault(d, []).append(k)
+    stacks = [
+        loop_matrices(Loops.concat([items[k][0] for k in ks]), cfg.Ts, d)
+        for d, ks in by_delay.items()
+    ]
+    dec: list[Array] = [np.empty(0)] * len(items)
+    dam, score = list(dec), list(dec)
+    zs: list[NDArray[np.complex128]] = [np.empty((0, 0), dtype=np.complex128)] * len(items)
+    for ks, z in zip(by_delay.values(), eigvals_stacks(stacks), strict=True):
+        decay, damping, _ = pole_metrics(z, cfg.Ts)
+        dmin, mmin = decay.min(axis=1), damping.min(axis=1)
+        smin = margin(dmin, mmin, cfg.verify)
+        at = 0
+        for k in ks:
+            lp = items[k][0]
+            part = slice(at, at + lp.rows.size)
+            dec[k] = np.where(lp.finite, dmin[part], -np.inf)
+            dam[k] = np.where(lp.finite, mmin[part], -np.inf)
+            score[k] = np.where(lp.finite, smin[part], -np.inf)
+            zs[k] = z[part]
+            at += lp.rows.size
+    return Judged(dec, dam, score, zs)
+
+
+@dataclass(frozen=True)
+class Screen:
+    """One mode's schedule judged at every corner: the loops per corner and, per ``(corner,
+    delay)`` item (corner-major), the :class:`Judged` figures of every loop.
+
+    A later schedule of the same table reuses it (:func:`rescreen`): a loop whose gains are
+    equal has equal poles, so only the loops whose gains changed are closed again.
+    """
+
+    box: tuple[Corner, ...]
+    delays: tuple[int, ...]
+    loops: tuple[Loops, ...]
+    judged: Judged
+
+    @property
+    def items(self) -> list[tuple[Loops, int]]:
+        """The ``(loops, delay)`` items in the order of :attr:`judged`."""
+        return [(lp, d) for lp in self.loops for d in self.delays]
+
+
+def delays(cfg: Config) -> tuple[int, ...]:
+    """The delays every loop is closed with: 0 and ``verify.delay_periods``."""
+    return tuple(sorted({0, cfg.verify.delay_periods}))
+
+
+def screen(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) -> Screen:
+    """Judge ``sched`` at the nominal point and every corner of its mode's box."""
+    box = corners(cfg, sched.name)
+    loops = tuple(corner_loops(cfg, sched, extra, box))
+    ds = delays(cfg)
+    return Screen(box, ds, loops, judge([(lp, d) for lp in loops for d in ds], cfg))
+
+
+def _changed(a: Loops, b: Loops) -> NDArray[np.bool_]:
+    """Loops whose gain sets differ between ``a`` and ``b`` (NaN equal to NaN)."""
+    out = a.finite != b.finite
+    for k, g in a.gains.items():
+        h = b.gains[k]
+        same = (g == h) | (np.isnan(g) & np.isnan(h))
+        out |= ~same.reshape(same.shape[0], -1).all(axis=1)
+    return np.asarray(out)
+
+
+def rescreen(
+    cfg: Config, prior: Screen, sched: ModeSchedule, known: Judged | None = None
+) -> Screen:
+    """:func:`screen` of ``sched``, a schedule of the same table as ``prior``'s, closing again
+    only the loops whose gain sets changed.
+
+    ``known``: the figures of loops already closed with ``sched``'s gains (every item's arrays
+    over all of ``prior``'s loops, NaN where not known); used when they cover every changed
+    loop.
+    """
+    g = prior.loops[0].with_gains(cfg, sched)
+    loops = tuple(replace(lp, gains=g.gains, finite=g.finite) for lp in prior.loops)
+    changed = _changed(prior.loops[0], g)
+    if not changed.any():
+        return replace(prior, loops=loops)
+    if known is not None and not any(np.isnan(x[changed]).any() for x in known.score):
+        part = Judged(
+            [x[changed] for x in known.decay],
+            [x[changed] for x in known.damping],
+            [x[changed] for x in known.score],
+            [x[changed] for x in known.z],
+        )
+    else:
+        part = judge([(lp.take(changed), d) for lp in loops for d in prior.delays], cfg)
+    old, merged = prior.judged, []
+    for name in ("decay", "damping", "score", "z"):
+        rows = []
+        for a, b in zip(getattr(old, name), getattr(part, name), strict=True):
+            a = a.copy()
+            a[changed] = b
+            rows.append(a)
+        merged.append(rows)
+    return Screen(prior.box, prior.delays, loops, Judged(*merged))
