@@ -265,15 +265,14 @@ def test_reused_loops_equal_a_fresh_corner_screen(
         assert np.array_equal(a, b)
 
 
-def test_analyze_recommends_the_checked_least_anisotropy() -> None:
+def test_analyze_recommends_the_checked_least_anisotropy(tmp_path: Path) -> None:
     """The isotropic Table I rotor at the default tolerances: ``analyze --tolerances`` names an
     anisotropy of the dead bearing A as checked, the steps below it as refused, and the
     recommended rotor passes nominally and at every corner when designed again here."""
     iso = config.default_text().replace("kx = [36600.0, 30500.0]", "kx = 30500.0")
-    path = Path("iso_tol.toml")
-    with CliRunner().isolated_filesystem():
-        path.write_text(iso)
-        res = CliRunner().invoke(cli.main, ["analyze", str(path), "--tolerances", "--json"])
+    path = tmp_path / "iso_tol.toml"
+    path.write_text(iso)
+    res = CliRunner().invoke(cli.main, ["analyze", str(path), "--tolerances", "--json"])
     assert res.exit_code == 0, res.output
     doc = json.loads(res.stdout)["tolerance"]
     assert not doc["holds"]
