@@ -5,10 +5,16 @@ Coordinates follow the paper: COG state ``x = [beta, x_s, alpha, y_s]``, sensor 
 plant of every mode is ``z' = A(Omega) z + B_u u`` with ``z = [x, x']`` and ``y = C_s z``; a
 mode keeps the columns of the currents whose actuator works, and a dead actuator keeps its
 negative stiffness (hybrid/bias-flux bearings, paper Sec. V).
+
+The loop the firmware closes also holds the current amplifiers: :func:`with_amplifier` extends a
+plant with one first-order lag per working coil (``amplifier.bandwidth_hz``), and
+:func:`loop_plant` is the plant every consumer of the implemented loop uses (verification,
+sensitivity, noise, simulation).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,10 +71,14 @@ def rotor_matrices(cfg: Config) -> RotorMatrices:
 
 @dataclass(frozen=True)
 class ContinuousPlant:
-    """``z' = A z + B u + E f``, ``y = C z`` with ``z = [x, x']`` (8 states) for one mode.
+    """``z' = A z + B u + E f + W w``, ``y = C z`` for one mode.
 
+    ``z = [x, x']`` (8 states) for the rotor of :func:`continuous_plant`, followed by the coil
+    currents once :func:`with_amplifier` adds them (then ``u`` is the current reference).
     ``f`` is the generalized load on the COG coordinates, ``[torque_beta N m, F_x N,
-    torque_alpha N m, F_y N]`` (``M x'' = ... + f``): static load, unbalance, current noise.
+    torque_alpha N m, F_y N]`` (``M x'' = ... + f``): static load, unbalance. ``w`` is noise on
+    the current each working coil carries (around what its amplifier delivers): its input
+    ``W`` is the rotor's current input; ``None`` means ``B`` (no amplifier states).
     """
 
     A0: Array
@@ -77,6 +87,12 @@ class ContinuousPlant:
     C: Array
     mode: ModeSpec
     E: Array
+    W: Array | None = None
+
+    @property
+    def current_input(self) -> Array:
+        """Input matrix of the noise on the coil currents, ``W`` (``B`` without amplifier)."""
+        return self.B if self.W is None else self.W
 
     def A(self, omega: float) -> Array:
         """Dynamic matrix at speed ``omega``: ``A0 + omega * A1`` (affine in Omega)."""
@@ -98,12 +114,44 @@ def continuous_plant(cfg: Config, mode: str) -> ContinuousPlant:
     return ContinuousPlant(A0=A0, A1=A1, B=Bu, C=Cs, mode=spec, E=E)
 
 
+def with_amplifier(plant: ContinuousPlant, bandwidth_hz: float) -> ContinuousPlant:
+    """``plant`` with a first-order current loop per working coil: ``i' = w_a (u - i)``.
+
+    The coil currents ``i`` are appended to the state; the reference ``u`` becomes the input,
+    ``C`` and ``E`` get zero columns / rows, and the current noise ``w`` keeps acting where the
+    current acts (``W``). ``bandwidth_hz = 0`` is the ideal amplifier: ``plant`` unchanged.
+    """
+    if bandwidth_hz == 0.0:
+        return plant
+    wa = 2.0 * math.pi * bandwidth_hz
+    n, m = plant.B.shape
+    A0 = np.zeros((n + m, n + m))
+    A0[:n, :n] = plant.A0
+    A0[:n, n:] = plant.B
+    A0[n:, n:] = -wa * np.eye(m)
+    A1 = np.zeros((n + m, n + m))
+    A1[:n, :n] = plant.A1
+    B = np.vstack([np.zeros((n, m)), wa * np.eye(m)])
+    C = np.hstack([plant.C, np.zeros((plant.C.shape[0], m))])
+    E = np.vstack([plant.E, np.zeros((m, plant.E.shape[1]))])
+    W = np.vstack([plant.current_input, np.zeros((m, m))])
+    return ContinuousPlant(A0=A0, A1=A1, B=B, C=C, mode=plant.mode, E=E, W=W)
+
+
+def loop_plant(cfg: Config, mode: str) -> ContinuousPlant:
+    """The plant of the implemented loop of ``mode``: the rotor (:func:`continuous_plant`)
+    with the amplifiers of its working coils (:func:`with_amplifier`,
+    ``amplifier.bandwidth_hz``)."""
+    return with_amplifier(continuous_plant(cfg, mode), cfg.amplifier.bandwidth_hz)
+
+
 @dataclass(frozen=True)
 class DiscretePlants:
     """Zero-order-hold discretizations at period ``Ts`` for a vector of speeds.
 
-    ``Phi[k]``, ``Gamma[k]`` (currents) and ``Gd[k]`` (COG load ``f`` held over the period)
-    belong to ``speeds[k]``; ``C`` is speed-independent.
+    ``Phi[k]``, ``Gamma[k]`` (currents, or current references with amplifier states),
+    ``Gd[k]`` (COG load ``f`` held over the period) and ``Gw[k]`` (current noise held over the
+    period) belong to ``speeds[k]``; ``C`` is speed-independent.
     """
 
     speeds: Array
@@ -113,6 +161,7 @@ class DiscretePlants:
     Ts: float
     mode: ModeSpec
     Gd: Array
+    Gw: Array
 
 
 def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlants:
@@ -122,8 +171,9 @@ def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlan
     """
     speeds = np.asarray(speeds, dtype=float).reshape(-1)
     n, m = plant.B.shape
-    inputs = np.hstack([plant.B, plant.E])
+    inputs = np.hstack([plant.B, plant.E, plant.current_input])
     w = inputs.shape[1]
+    nd = plant.E.shape[1]
     aug = np.zeros((speeds.size, n + w, n + w))
     aug[:, :n, :n] = plant.A0[None] + speeds[:, None, None] * plant.A1[None]
     aug[:, :n, n:] = inputs[None]
@@ -135,5 +185,6 @@ def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlan
         C=plant.C,
         Ts=Ts,
         mode=plant.mode,
-        Gd=np.ascontiguousarray(E[:, :n, n + m :]),
+        Gd=np.ascontiguousarray(E[:, :n, n + m : n + m + nd]),
+        Gw=np.ascontiguousarray(E[:, :n, n + m + nd :]),
     )

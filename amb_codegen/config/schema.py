@@ -19,11 +19,14 @@ from typing import Any
 
 from amb_codegen.config.checks import Check, choice, four, integer, kx, number, vector
 from amb_codegen.config.sections import (
+    AmplifierConfig,
     Bearing,
     BoardConfig,
     FaultConfig,
     FaultDesign,
+    LawConfig,
     LimitsConfig,
+    NoiseConfig,
     NormalDesign,
     Rotor,
     ScheduleConfig,
@@ -348,6 +351,47 @@ SCHEMA: dict[str, Section] = {
                 "s",
                 "a speed older than this is flagged stale (held)",
                 0.1,
+            ),
+        },
+    ),
+    "law": Section(
+        "law",
+        LawConfig,
+        "the law's derivative: a first-order low-pass on each sensor's backward difference",
+        {
+            "derivative_cutoff_hz": Key(
+                number(lambda x: x == 0.0 or 1.0 <= x <= 1e6, "0 or in [1, 1e6]"),
+                "Hz",
+                "cutoff of the derivative's low-pass (beyond Nyquist: the raw difference); 0: "
+                "the tool chooses the lowest that meets the noise target with the margins",
+                0.0,
+            ),
+        },
+    ),
+    "amplifier": Section(
+        "amplifier",
+        AmplifierConfig,
+        "the current amplifiers in the verified loop",
+        {
+            "bandwidth_hz": Key(
+                _NONNEG,
+                "Hz",
+                "bandwidth of each coil's current loop, a first-order lag (0: ideal amplifier)",
+                1500.0,
+            ),
+        },
+    ),
+    "noise": Section(
+        "noise",
+        NoiseConfig,
+        "white noise for the noise propagation through the implemented loop",
+        {
+            "sensor_rms": Key(_NONNEG, "m", "rms noise of each position sensor", 1e-6),
+            "current_rms": Key(
+                _NONNEG,
+                "A",
+                "rms noise of the current each coil carries around what its amplifier delivers",
+                0.02,
             ),
         },
     ),

@@ -70,6 +70,29 @@ class VerifyConfig:
 
 
 @dataclass(frozen=True)
+class LawConfig:
+    """The law's derivative: the cutoff of its per-sensor low-pass [Hz]; 0 = chosen by the tool."""
+
+    derivative_cutoff_hz: float
+
+
+@dataclass(frozen=True)
+class AmplifierConfig:
+    """The current amplifiers: first-order lag of each coil current [Hz]; 0 = ideal."""
+
+    bandwidth_hz: float
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    """White noise the noise propagation assumes: on each sensor [m rms] and on the current
+    each coil carries around what its amplifier delivers [A rms]."""
+
+    sensor_rms: float
+    current_rms: float
+
+
+@dataclass(frozen=True)
 class LimitsConfig:
     """Declared signal ranges: inputs are clamped to them, outputs saturated at them."""
 
@@ -132,6 +155,9 @@ class Config:
     limits: LimitsConfig
     fault: FaultConfig
     board: BoardConfig
+    law: LawConfig
+    amplifier: AmplifierConfig
+    noise: NoiseConfig
     source: str = DEFAULT_NAME
 
     @property

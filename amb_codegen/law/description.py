@@ -30,17 +30,26 @@ from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from amb_codegen.config import Config
 from amb_codegen.interface import SENSORS, Mode
 from amb_codegen.law.term import CLAMP, RSHR_CONST, StateVar, Term, ops
-from amb_codegen.law.terms import Difference, Integrator, Proportional, Transfer
+from amb_codegen.law.terms import (
+    Difference,
+    FilteredDifference,
+    Integrator,
+    Proportional,
+    Transfer,
+)
 
 __all__ = [
     "OUTPUT_OPS",
     "Difference",
+    "FilteredDifference",
     "Integrator",
     "ModeLaw",
     "Proportional",
     "Transfer",
+    "configured",
     "describe",
     "state_vars",
 ]
@@ -138,18 +147,46 @@ class ModeLaw:
         return sum(t.n_states(self) for t in self.terms)
 
 
-def describe(mode: Mode, terms: Sequence[Term] | None = None) -> ModeLaw:
-    """The firmware's law of ``mode``: P, backward-difference D, integrators; a fault mode
-    (entered by the switchover) adds the fading transfer.
+def describe(
+    mode: Mode, terms: Sequence[Term] | None = None, derivative: Term | None = None
+) -> ModeLaw:
+    """The law of ``mode``: P, the derivative, integrators; a fault mode (entered by the
+    switchover) adds the fading transfer.
 
-    ``terms`` replaces the standard terms (tests describe variants of the law this way).
+    ``derivative`` is the D term (default: the raw backward difference; the firmware's is
+    :func:`configured`'s). ``terms`` replaces the standard terms (tests describe variants of
+    the law this way).
     """
     if terms is None:
-        std: list[Term] = [Proportional(), Difference(), Integrator()]
+        std: list[Term] = [Proportional(), derivative or Difference(), Integrator()]
         if mode.entered_by_switch:
             std.append(Transfer())
         terms = std
     return ModeLaw(mode, tuple(terms))
+
+
+def configured(cfg: Config, mode: Mode) -> ModeLaw:
+    """The firmware's law of ``mode`` for ``cfg``: the derivative low-passed at
+    ``law.derivative_cutoff_hz`` (:func:`amb_codegen.quantize.filter.derivative_term`; the
+    pipeline resolves a cutoff of 0, chosen by the tool, before it builds a law)."""
+    from amb_codegen.quantize.filter import derivative_term
+
+    fc = cfg.law.derivative_cutoff_hz
+    if fc == 0.0:
+        raise ValueError("law.derivative_cutoff_hz = 0 (chosen by the tool) is not resolved yet")
+    return describe(mode, derivative=derivative_term(fc, cfg.Ts, cfg.limits.sensor_range))
+
+
+def configured(cfg: Config, mode: Mode) -> ModeLaw:
+    """The firmware's law of ``mode`` for ``cfg``: the derivative low-passed at
+    ``law.derivative_cutoff_hz`` (:func:`amb_codegen.quantize.filter.derivative_term`; the
+    pipeline resolves a cutoff of 0, chosen by the tool, before it builds a law)."""
+    from amb_codegen.quantize.filter import derivative_term
+
+    fc = cfg.law.derivative_cutoff_hz
+    if fc == 0.0:
+        raise ValueError("law.derivative_cutoff_hz = 0 (chosen by the tool) is not resolved yet")
+    return describe(mode, derivative=derivative_term(fc, cfg.Ts, cfg.limits.sensor_range))
 
 
 def state_vars(laws: Sequence[ModeLaw]) -> tuple[StateVar, ...]:

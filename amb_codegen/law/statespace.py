@@ -88,7 +88,8 @@ class ClosedLoop:
     ``u = Cu X + Dv v`` and the sensors read ``y = Cy X + v``. ``d`` is the plant's disturbance
     input (the columns of ``Gd``, held over the period), ``v`` noise added to the four sensor
     signals the law reads, ``w`` noise added to the currents the coils carry (the working
-    coils, order of ``Gamma``'s columns). State ``X = [z, xi, u_{k-1} (delay 1 only)]``.
+    coils, order of ``Gamma``'s columns; input ``Gw``, which is ``Gamma`` without amplifier
+    states). State ``X = [z, xi, u_{k-1} (delay 1 only)]``.
     """
 
     A: Array
@@ -101,7 +102,13 @@ class ClosedLoop:
 
 
 def closed_loop_io(
-    Phi: Array, Gamma: Array, Gd: Array, Cy: Array, ctl: Controller, delay: int
+    Phi: Array,
+    Gamma: Array,
+    Gd: Array,
+    Cy: Array,
+    ctl: Controller,
+    delay: int,
+    Gw: Array | None = None,
 ) -> ClosedLoop:
     """The plant closed with the controller, with disturbance, noise and output matrices.
 
@@ -116,7 +123,11 @@ def closed_loop_io(
     delay : int
         0: the reference acts in the period it is computed; 1: in the next one (state then
         also holds the pending reference ``u_{k-1}``).
+    Gw : ndarray, shape (L, n, nu), optional
+        ZOH input of the current noise (:attr:`amb_codegen.model.DiscretePlants.Gw`);
+        ``Gamma`` when omitted (the plant's input is the coil current itself).
     """
+    Gw = Gamma if Gw is None else Gw
     L, n, _ = Phi.shape
     nu = Gamma.shape[2]
     nc = ctl.A.shape[1]
@@ -134,17 +145,17 @@ def closed_loop_io(
     if delay == 0:
         A[:, :n] = _padded(Phi, size) + Gamma @ Cu
         Bv[:, :n] = Gamma @ Dv
-        Bi[:, :n] = Gamma
+        Bi[:, :n] = Gw
     else:
         A[:, :n, :n] = Phi
         A[:, :n, iu:] = Gamma
         A[:, iu:] = Cu
         Bv[:, iu:] = Dv
-        Bi[:, :n] = Gamma
+        Bi[:, :n] = Gw
     A[:, ic:iu, :n] = np.einsum("kij,jl->kil", ctl.B, Cy)
     A[:, ic:iu, ic:iu] = ctl.A
     Bv[:, ic:iu] = ctl.B
-    CyX = np.zeros((4, size))
+    CyX = np.zeros((Cy.shape[0], size))
     CyX[:, :n] = Cy
     return ClosedLoop(A=A, Bd=Bd, Bv=Bv, Bi=Bi, Cy=CyX, Cu=Cu, Dv=Dv)
 

@@ -219,6 +219,10 @@ class Term:
     def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
         """Once per period after the law, whatever the mode: update the term's history."""
 
+    def constants(self) -> tuple[tuple[str, str, str], ...]:
+        """The term's ``amb_config.h`` constants: name, C literal, comment (ready-made)."""
+        return ()
+
     # -- operation count ------------------------------------------------------------------
     def row_ops(self, law: ModeLaw) -> Counter[str]:
         """Operations per row and period."""

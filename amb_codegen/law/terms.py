@@ -1,5 +1,6 @@
-"""The terms of the firmware's law: P, the backward-difference D, the integrator, the
-switchover transfer (see :class:`amb_codegen.law.term.Term` for what each one owns)."""
+"""The terms of the firmware's law: P, the derivative (the backward difference, or the filtered
+difference the firmware runs), the integrator, the switchover transfer (see
+:class:`amb_codegen.law.term.Term` for what each one owns)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from amb_codegen.law.term import (
     Term,
     ops,
 )
-from amb_codegen.quantize.arith import ACC_SUM_MAX, decay, rshr, sat
+from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, decay, rshr, sat
 
 if TYPE_CHECKING:
     from amb_codegen.law.description import ModeLaw
@@ -122,6 +123,129 @@ class Difference(Term):
         o, dy = c.offsets["D"], c.sig["dy"]
         g = c.g
         dot = g[o] * dy[0] + g[o + 1] * dy[1] + g[o + 2] * dy[2] + g[o + 3] * dy[3]
+        return acc + rshr(dot, c.shifts["D"])
+
+    def int_acc(self, c: RowEval, acc: int) -> int:
+        return self.int_contribution(c, acc)
+
+    def row_ops(self, law: ModeLaw) -> Counter[str]:
+        return DOT4 + RSHR_CONST + ops(add64=1)
+
+    def switch_ops(self, law: ModeLaw) -> Counter[str]:
+        return DOT4 + RSHR_CONST + ops(add64=1)
+
+    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
+        return {"g": law.offset("D", r)}
+
+
+@dataclass(frozen=True)
+class FilteredDifference(Term):
+    """``(D/Ts) f_k``: the derivative on the sensors' backward differences low-pass filtered,
+    ``f_k = f_k-1 + a (y_k - y_k-1 - f_k-1)`` per sensor, [A s/m].
+
+    ``a = coef / 2^coef_bits`` (quantized by :func:`amb_codegen.quantize.filter.derivative_term`
+    from ``law.derivative_cutoff_hz``, ``a = 1 - exp(-2 pi f_c Ts)``); ``f`` is held in nm
+    with ``frac_bits`` fraction bits (``amb_st.df``), and the D table holds the gain per count
+    of it, ``D / (Ts 2^frac_bits)``. Owns the sensor history ``y_prev`` and ``df``; in the
+    linear view a state of eight (the four delays, the four filters).
+
+    With ``|y| <= pos_max`` the difference is at most ``M = 2 pos_max 2^frac_bits`` in
+    magnitude and so is ``f`` (a convex combination rounded half up never leaves ``[-M, M]``).
+    """
+
+    coef: int = 1
+    coef_bits: int = 0
+    frac_bits: int = 0
+
+    kind: ClassVar[str] = "D"
+    symbol: ClassVar[str] = "D"
+    formula: ClassVar[str] = "D f_k/Ts"
+    update: ClassVar[str] = "f_k = f_k-1 + a (y_k - y_k-1 - f_k-1)"
+    block: ClassVar[str | None] = "D"
+    fragment: ClassVar[str] = "_term_filtered.j2"
+    state: ClassVar[tuple[StateVar, ...]] = (
+        StateVar("y_prev", 4, "clamped positions of the last period [nm]"),
+        StateVar("df", 4, "low-passed position differences [nm, AMB_DF_FRAC fraction bits]"),
+    )
+
+    @property
+    def alpha(self) -> float:
+        """The filter's coefficient ``a`` (the implemented, quantized one)."""
+        return self.coef / 2.0**self.coef_bits
+
+    def cutoff_hz(self, Ts: float) -> float:
+        """The cutoff the quantized coefficient implements, ``-ln(1 - a) / (2 pi Ts)``."""
+        return float(-np.log1p(-self.alpha) / (2.0 * np.pi * Ts)) if self.alpha < 1 else np.inf
+
+    def columns(self, law: ModeLaw) -> tuple[int, ...]:
+        return (0, 1, 2, 3)
+
+    def table_scale(self, Ts: float) -> float:
+        return 1.0 / (Ts * 2.0**self.frac_bits)
+
+    def input_factor(self) -> int:
+        return 2 << self.frac_bits
+
+    def n_states(self, law: ModeLaw) -> int:
+        return 8
+
+    def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
+        A, B, C, D = super().linear(law, gains, Ts, loops)
+        assert gains is not None
+        a, eye = self.alpha, np.eye(4)
+        A[:, 4:, :4] = -a * eye  # xi = [y_prev, f]
+        A[:, 4:, 4:] = (1.0 - a) * eye
+        B[:, :4] = eye
+        B[:, 4:] = a * eye
+        G = gains / Ts
+        C[:, :, :4] = -a * G
+        C[:, :, 4:] = (1.0 - a) * G
+        return A, B, C, D + a * G
+
+    def _m(self, pos_max: int) -> int:
+        return (2 * pos_max) << self.frac_bits
+
+    def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
+        m = self._m(c.lim.pos_max)
+        return (
+            ("|df| (int32)", m, INT32_MAX),
+            ("|dy 2^frac - df| (int32)", 2 * m, INT32_MAX),
+            ("|coef (dy 2^frac - df)| (int64)", 2 * m * self.coef, ACC_SUM_MAX),
+        )
+
+    def constants(self) -> tuple[tuple[str, str, str], ...]:
+        a = self.alpha
+        return (
+            ("AMB_DF_COEF", f"INT64_C({self.coef})", f"derivative low-pass coefficient a = {a:.9g}"),
+            ("AMB_DF_COEF_BITS", f"{self.coef_bits}u", "fraction bits of AMB_DF_COEF"),
+            ("AMB_DF_FRAC", f"{self.frac_bits}u", "fraction bits of the filtered differences"),
+            ("AMB_DF_ONE", f"INT64_C({1 << self.frac_bits})", "1 nm in the filtered differences"),
+        )
+
+    def int_prepare(
+        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool
+    ) -> None:
+        y, y_prev, df = sig["y"], state["y_prev"], state["df"]
+        if first:  # no derivative kick in the first period after amb_init
+            y_prev[:] = y
+        for k in range(4):
+            e = ((y[k] - y_prev[k]) << self.frac_bits) - df[k]
+            df[k] = df[k] + rshr(self.coef * e, self.coef_bits)
+
+    def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
+        state["y_prev"][:] = sig["y"]
+
+    def period_ops(self) -> Counter[str]:
+        # per sensor: seed y_prev (select, load, store), the difference scaled to the filter's
+        # format, its error, the product with a, the rounding shift and the sum (load, store of
+        # df), the history's store at the end
+        lowpass = ops(mul=2, add64=2, move=2) + RSHR_CONST
+        return ops(move=4 * 4, select=4, alu=4) + ops(**{k: 4 * v for k, v in lowpass.items()})
+
+    def int_contribution(self, c: RowEval, acc: int) -> int:
+        o, df = c.offsets["D"], c.state["df"]
+        g = c.g
+        dot = g[o] * df[0] + g[o + 1] * df[1] + g[o + 2] * df[2] + g[o + 3] * df[3]
         return acc + rshr(dot, c.shifts["D"])
 
     def int_acc(self, c: RowEval, acc: int) -> int:

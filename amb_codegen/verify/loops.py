@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
-from amb_codegen.law.description import ModeLaw, describe
+from amb_codegen.law.description import ModeLaw, configured
 from amb_codegen.law.scheduler import Scheduler, fine_grid
 from amb_codegen.law.statespace import (
     ClosedLoop,
@@ -25,7 +25,7 @@ from amb_codegen.law.statespace import (
     closed_loop_io,
     controller,
 )
-from amb_codegen.model import continuous_plant, discretize
+from amb_codegen.model import discretize, loop_plant
 from amb_codegen.threads import cores
 
 Array = NDArray[np.float64]
@@ -47,10 +47,10 @@ class Loops:
     rows : ndarray of int, shape (L,)
         Grid index of each loop (one or two loops per speed, see
         :meth:`amb_codegen.law.scheduler.Scheduler.gain_sets`).
-    Phi, Gamma, Gd : ndarray, shapes (L, 8, 8), (L, 8, nu) and (L, 8, 4)
-        ZOH plant at each loop's speed: state, currents, COG load
-        (:class:`amb_codegen.model.ContinuousPlant`).
-    C : ndarray, shape (4, 8)
+    Phi, Gamma, Gd : ndarray, shapes (L, n, n), (L, n, nu) and (L, n, 4)
+        ZOH plant at each loop's speed (:func:`amb_codegen.model.loop_plant`: the rotor's 8
+        states and, with amplifiers, the nu coil currents): state, current references, COG load.
+    C : ndarray, shape (4, n)
         Sensor matrix.
     gains : dict
         The gains in force by block of :attr:`law` (``"P"``: shape (L, nu, 4), ...; NaN
@@ -58,7 +58,9 @@ class Loops:
     finite : ndarray of bool, shape (L,)
         All gains of the loop are finite.
     law : ModeLaw
-        The mode's law (:func:`amb_codegen.law.description.describe`).
+        The mode's law (:func:`amb_codegen.law.description.configured`).
+    Gw : ndarray, shape (L, n, nu), optional
+        ZOH input of the noise on the coil currents (``Gamma`` when omitted).
     """
 
     grid: Array
@@ -70,6 +72,7 @@ class Loops:
     gains: dict[str, Array]
     finite: NDArray[np.bool_]
     law: ModeLaw
+    Gw: Array | None = None
 
     def controller(self, Ts: float) -> Controller:
         """The law of every loop as a state-space controller."""
@@ -90,8 +93,8 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
     v = cfg.verify
     scheduler = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
     grid = fine_grid(sched.speeds, v.grid_factor, tuple(extra))
-    plants = discretize(continuous_plant(cfg, sched.name), grid, cfg.Ts)
-    law = describe(sched.mode)
+    plants = discretize(loop_plant(cfg, sched.name), grid, cfg.Ts)
+    law = configured(cfg, sched.mode)
     blocks = [np.asarray(getattr(sched, str(b.block))) for b in law.blocks]
     flat = np.concatenate([g.reshape(g.shape[0], -1) for g in blocks], axis=1)
     idx, G = scheduler.gain_sets(flat, grid)
@@ -111,6 +114,7 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
         gains=gains,
         finite=np.all(np.isfinite(G), axis=1),
         law=law,
+        Gw=plants.Gw[idx],
     )
 
 
@@ -123,7 +127,9 @@ def loop_matrices(loops: Loops, Ts: float, delay: int) -> Array:
 
 def loop_io(loops: Loops, Ts: float, delay: int) -> ClosedLoop:
     """:func:`closed_loop_io` of every loop: with its load, noise inputs and outputs."""
-    return closed_loop_io(loops.Phi, loops.Gamma, loops.Gd, loops.C, loops.controller(Ts), delay)
+    return closed_loop_io(
+        loops.Phi, loops.Gamma, loops.Gd, loops.C, loops.controller(Ts), delay, loops.Gw
+    )
 
 
 def loop_poles(loops: Loops, Ts: float, delay: int) -> CArray:

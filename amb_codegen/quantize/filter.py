@@ -1,0 +1,40 @@
+"""The derivative's low-pass in fixed point: its coefficient and its state's format.
+
+Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion. The law's
+derivative (:class:`amb_codegen.law.terms.FilteredDifference`) filters each sensor's backward
+difference with ``f_k = f_k-1 + a (dy_k - f_k-1)``, ``a = 1 - exp(-2 pi f_c Ts)`` (the ZOH
+equivalent of a first-order low-pass of cutoff ``f_c``). This module rounds ``a`` to
+:data:`COEF_BITS` fraction bits and chooses the fraction bits of ``f`` so that the filter's
+error ``dy 2^frac - f`` fits an int32.
+"""
+
+from __future__ import annotations
+
+import math
+
+from amb_codegen.interface import POS_PER_M
+from amb_codegen.law.term import Term
+from amb_codegen.law.terms import Difference, FilteredDifference
+from amb_codegen.quantize.arith import INT32_MAX, raw_limit, round_half_up
+
+#: Fraction bits of the coefficient ``a``: a resolution of 1.5e-5, so the implemented cutoff
+#: is within 0.01 % of the requested one down to 3 Hz at 10 kHz.
+COEF_BITS = 16
+
+
+def filter_frac_bits(pos_max: int) -> int:
+    """Most fraction bits of the filtered difference ``f`` [nm]: the error ``dy 2^q - f``,
+    up to ``4 pos_max 2^q`` in magnitude, must fit an int32."""
+    return max(0, math.floor(math.log2(INT32_MAX / (4 * pos_max))))
+
+
+def derivative_term(cutoff_hz: float, Ts: float, sensor_range: float) -> Term:
+    """The derivative term for ``cutoff_hz``: the filtered difference with its quantized
+    coefficient, or the raw backward difference at or beyond the Nyquist frequency (where
+    the coefficient rounds to 1)."""
+    coef = round_half_up((1.0 - math.exp(-2.0 * math.pi * cutoff_hz * Ts)) * 2**COEF_BITS)
+    coef = max(1, coef)
+    if cutoff_hz * Ts >= 0.5 or coef >= 1 << COEF_BITS:
+        return Difference()
+    frac = filter_frac_bits(raw_limit(sensor_range, POS_PER_M))
+    return FilteredDifference(coef=coef, coef_bits=COEF_BITS, frac_bits=frac)
