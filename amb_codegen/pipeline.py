@@ -16,6 +16,9 @@ from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
+from amb_codegen.law.terms import FilteredDifference
+from amb_codegen.verify import cutoff as cutoff_choice
+from amb_codegen.verify import noise as loop_noise
 from amb_codegen.verify import text as verify_text
 from amb_codegen.verify import touchdown
 
@@ -75,8 +78,16 @@ class Run:
         verification grid, with cause and remedy).
     design : Design or None
         The floating-point gain schedules.
+    cutoff : CutoffChoice or None
+        The derivative's cutoff (chosen with the design when ``law.derivative_cutoff_hz`` is
+        0, :func:`amb_codegen.verify.cutoff.resolve`).
     verification : Verification or None
         The verification of the floating-point gains.
+    noise : dict of str to ModeNoise, or None
+        The noise of the implemented loop per mode at ``noise.sensor_rms`` and
+        ``noise.current_rms`` (:mod:`amb_codegen.verify.noise`).
+    noise_lsb : dict of str to ModeNoise, or None
+        The same for uniform noise of +-1 position ADC step and no current noise.
     timing : Timing or None
         Fault detection against the touchdown budget.
     quantized : Quantized or None
@@ -97,7 +108,10 @@ class Run:
     analysis: analysis.Analysis | None = None
     critical: dict[str, tuple[verify.Critical, ...]] | None = None
     design: design.Design | None = None
+    cutoff: cutoff_choice.CutoffChoice | None = None
     verification: verify.Verification | None = None
+    noise: dict[str, loop_noise.ModeNoise] | None = None
+    noise_lsb: dict[str, loop_noise.ModeNoise] | None = None
     timing: touchdown.Timing | None = None
     quantized: quantize.Quantized | None = None
     implemented: dict[str, ModeSchedule] | None = None
@@ -243,11 +257,15 @@ def run(
     if not go("design"):
         return done(r)
     des = design.design(cfg)
-    r = replace(r, design=des)
+    choice = cutoff_choice.resolve(cfg)  # the cutoff every law of cfg uses from here on
+    r = replace(r, design=des, cutoff=choice)
+    if choice.problem:
+        rej.append(Rejection(cfg.source, "design", choice.problem))
     if not go("verification"):
         return done(r)
     ver = verify.verify(cfg, des, crit)
-    r = replace(r, verification=ver)
+    nz, nz_lsb = _noise(cfg, des)
+    r = replace(r, verification=ver, noise=nz, noise_lsb=nz_lsb)
     if not ver.passed:
         rj = _verification_rejection(cfg, "verification", ver)
         if remedies_:
@@ -283,6 +301,23 @@ def run(
     return done(replace(r, costs=tuple(cycles.mode_costs(qz))))
 
 
+NoiseByMode = dict[str, loop_noise.ModeNoise]
+
+
+def _noise(cfg: Config, des: design.Design) -> tuple[NoiseByMode | None, NoiseByMode | None]:
+    """The noise of every mode at the configured noise and at +-1 ADC step (None: a mode's
+    loop is unstable somewhere, which the verification refuses)."""
+    try:
+        lsb = loop_noise.adc_step_rms(cfg)
+        ms = des.modes.items()
+        return (
+            {n: loop_noise.mode_noise(cfg, m) for n, m in ms},
+            {n: loop_noise.mode_noise(cfg, m, lsb, 0.0) for n, m in ms},
+        )
+    except ValueError:
+        return None, None
+
+
 def build(cfg: Config) -> Run:
     """:func:`run` for a library user: the whole pipeline, a refusal raised.
 
@@ -298,6 +333,41 @@ def build(cfg: Config) -> Run:
     if r.rejection is not None:
         raise DesignRejected(r.rejection.text)
     return r
+
+
+def _cutoff_text(b: Run) -> str:
+    """The derivative's filter and the amplifier in the loop, one line."""
+    assert b.cutoff is not None and b.quantized is not None
+    term = next(iter(b.quantized.modes.values())).law.terms[1]
+    how = "chosen for the noise target" if b.cutoff.chosen else "law.derivative_cutoff_hz"
+    amp = b.cfg.amplifier.bandwidth_hz
+    if isinstance(term, FilteredDifference):
+        law = (
+            f"derivative low-passed at {term.cutoff_hz(b.cfg.Ts):.1f} Hz ({how}; a = "
+            f"{term.alpha:.6f})"
+        )
+    else:
+        law = f"derivative as the raw backward difference ({how})"
+    ampl = f"amplifier lag {amp:g} Hz per coil" if amp > 0.0 else "ideal amplifier"
+    return f"law: {law}; {ampl} in the verified loop"
+
+
+def _noise_text(b: Run) -> list[str]:
+    """The worst reference and position noise per mode (both noise cases)."""
+    if b.noise is None or b.noise_lsb is None:
+        return []
+    n = b.cfg.noise
+    lines = [
+        f"noise (exact, delay {b.cfg.verify.delay_periods}): reference rms per coil at "
+        f"{n.sensor_rms * 1e6:g} um + {n.current_rms * 1e3:g} mA rms (max "
+        f"{n.reference_rms_max:g} A) and at +-1 ADC step uniform; rotor rms at the sensors"
+    ]
+    for name, m in b.noise.items():
+        lines.append(
+            f"  {name:8s} {m.worst_ref:.3f} A, {b.noise_lsb[name].worst_ref:.3f} A; "
+            f"{m.worst_pos * 1e6:.2f} um"
+        )
+    return lines
 
 
 def _abs_z(m: verify.ModeVerification) -> float:
@@ -321,7 +391,9 @@ def build_summary(b: Run) -> str:
     f = lim.frac_bits
     lines = [
         f"amb-codegen {__version__}: {cfg.source} (configuration sha256 {cfg.digest[:16]})",
+        _cutoff_text(b),
         verify_text.to_text(ver),
+        *_noise_text(b),
         "quantized gains re-verified: "
         + ", ".join(
             f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {_abs_z(m):.7f})"

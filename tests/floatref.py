@@ -3,7 +3,11 @@
 :class:`ReferenceController` implements, in SI units and double precision, the law of
 :mod:`amb_codegen.design`::
 
-    u_k = -(P y_k + D (y_k - y_{k-1}) / Ts + s_k),    s_{k+1} = s_k - I y_int,k
+    u_k = -(P y_k + D f_k / Ts + s_k),    s_{k+1} = s_k - I y_int,k,
+    f_k = f_{k-1} + a (y_k - y_{k-1} - f_{k-1}),    a = 1 - exp(-2 pi f_c Ts)
+
+(``f_c`` the derivative's cutoff; at or beyond the Nyquist frequency ``a = 1``: the raw
+difference)
 
 and the semantics around it that the generated C documents: inputs clamped to the declared
 ranges (``limits.*``, ``[0, speed.max]``) with their flags; no derivative kick at the first
@@ -24,6 +28,7 @@ the tests compare the two to check that the C implements the design.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -35,6 +40,7 @@ from amb_codegen.host.harness import StepOutput
 from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
 from amb_codegen.law.scheduler import Scheduler
 from amb_codegen.quantize.arith import transfer_shift
+from amb_codegen.verify import cutoff
 
 Array = NDArray[np.float64]
 
@@ -70,6 +76,9 @@ class ReferenceController:
         self.bumpless = bumpless
         #: per-period factor of the switchover transfer, the same 1 - 2^-n as the firmware
         self.transfer_decay = 1.0 - 2.0 ** -transfer_shift(cfg.fault.transfer_time, cfg.Ts)
+        fc = cutoff.resolve(cfg).cutoff_hz
+        #: the derivative's low-pass coefficient, exact (the C rounds it to 16 fraction bits)
+        self.alpha = 1.0 if fc * cfg.Ts >= 0.5 else 1.0 - math.exp(-2.0 * math.pi * fc * cfg.Ts)
         self.modes: dict[int, ModeSchedule] = {ms.mode.code: ms for ms in design.modes.values()}
         speeds = next(iter(design.modes.values())).speeds
         self.scheduler = Scheduler(speeds, cfg.schedule.method, cfg.schedule.hysteresis)
@@ -81,6 +90,7 @@ class ReferenceController:
         self.mode = 0
         self.dead = 0
         self.y_prev = np.zeros(4)
+        self.f = np.zeros(4)
         self.s = np.zeros(4)
         self.x = np.zeros(4)
         self.count = [0, 0]
@@ -155,7 +165,8 @@ class ReferenceController:
             flags |= FLAG_MASK["SPEED_RANGE"]
         if self.first:
             self.y_prev = y.copy()
-        dy = (y - self.y_prev) / Ts
+        self.f = self.f + self.alpha * (y - self.y_prev - self.f)
+        dy = self.f / Ts
 
         dead, f = self._detect(cc, int(amp_fault) & 0xFFFF)
         flags |= f

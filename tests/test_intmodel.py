@@ -7,11 +7,14 @@ interface (README, C API), the scheduler's sub-rate and the flags.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from amb_codegen import config, design, interface, quantize
 from amb_codegen.law.intmodel import IntController, IntOutput
+from amb_codegen.verify import cutoff
 
 F = interface.FLAG_MASK
 M = interface.MODE_CODES
@@ -70,7 +73,10 @@ def test_first_period_has_no_derivative_kick_and_then_follows_the_law(
     o0 = ctl.step(list(y0), [0, 0, 0, 0], 0, 0)
     o1 = ctl.step(list(y1), list(o0.i_ref), 0, 0)
     u0 = physical_law(des, "normal", 0, y0 * 1e-9, np.zeros(4), cfg.Ts)
-    u1 = physical_law(des, "normal", 0, y1 * 1e-9, (y1 - y0) * 1e-9, cfg.Ts)
+    # the derivative's low-pass passes the fraction a of the first difference
+    fc = cutoff.resolve(cfg).cutoff_hz
+    a = 1.0 if fc * cfg.Ts >= 0.5 else 1.0 - math.exp(-2.0 * math.pi * fc * cfg.Ts)
+    u1 = physical_law(des, "normal", 0, y1 * 1e-9, a * (y1 - y0) * 1e-9, cfg.Ts)
     s1 = -(des.modes["normal"].I[0] @ (y0 * 1e-9)) * interface.CUR_PER_A  # s after one period
     assert np.abs(np.array(o0.i_ref) - u0).max() <= LAW_TOL_UA
     assert np.abs(np.array(o1.i_ref) - (u1 - s1)).max() <= LAW_TOL_UA

@@ -119,6 +119,7 @@ def test_a_new_element_changes_every_view_together(
     loops = mode_loops(cfg, ms)
     leaky = replace(loops, law=describe(ms.mode, (*loops.law.terms, Leak())))
     n = loops.Phi.shape[1]
+    nc = loops.law.n_states()  # the pending references follow the controller's state
     for delay in (0, 1):
         dA = loop_matrices(leaky, cfg.Ts, delay) - loop_matrices(loops, cfg.Ts, delay)
         du = -LEAK_GAIN * np.ones((ms.P.shape[1], 1)) @ loops.C[:1]  # u change per z
@@ -129,10 +130,10 @@ def test_a_new_element_changes_every_view_together(
             )
         else:
             np.testing.assert_allclose(
-                dA[:, n + 8 :, :n], np.broadcast_to(du, dA[:, n + 8 :, :n].shape)
+                dA[:, n + nc :, :n], np.broadcast_to(du, dA[:, n + nc :, :n].shape)
             )
         dA[:, :n, :n] = 0.0
-        dA[:, n + 8 :, :n] = 0.0
+        dA[:, n + nc :, :n] = 0.0
         assert not dA.any()
 
     # operation count: exactly rows x the element's own count per period

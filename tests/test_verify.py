@@ -219,7 +219,7 @@ def test_mode_loops_close_every_candidate_in_order() -> None:
     assert loops.rows.tolist() == [k for k, _ in pairs]
     assert np.array_equal(loops.gains["P"], sched.P[[j for _, j in pairs]])
     assert np.array_equal(loops.gains["I"], sched.I[[j for _, j in pairs]])
-    plants = model.discretize(model.continuous_plant(cfg, "fault_A"), loops.grid, cfg.Ts)
+    plants = model.discretize(model.loop_plant(cfg, "fault_A"), loops.grid, cfg.Ts)
     assert np.array_equal(loops.Phi, plants.Phi[loops.rows])
 
 

@@ -362,8 +362,9 @@ SCHEMA: dict[str, Section] = {
             "derivative_cutoff_hz": Key(
                 number(lambda x: x == 0.0 or 1.0 <= x <= 1e6, "0 or in [1, 1e6]"),
                 "Hz",
-                "cutoff of the derivative's low-pass (beyond Nyquist: the raw difference); 0: "
-                "the tool chooses the lowest that meets the noise target with the margins",
+                "cutoff of the derivative's low-pass (at or beyond Nyquist: the raw difference); "
+                "0: the tool chooses the highest that meets noise.reference_rms_max and keeps "
+                "the ISO 14839-3 zone",
                 0.0,
             ),
         },
@@ -392,6 +393,13 @@ SCHEMA: dict[str, Section] = {
                 "A",
                 "rms noise of the current each coil carries around what its amplifier delivers",
                 0.02,
+            ),
+            "reference_rms_max": Key(
+                _POS,
+                "A",
+                "largest admissible rms noise of a current reference at these noises (the "
+                "target of the chosen derivative cutoff)",
+                0.5,
             ),
         },
     ),

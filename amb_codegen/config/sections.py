@@ -86,10 +86,12 @@ class AmplifierConfig:
 @dataclass(frozen=True)
 class NoiseConfig:
     """White noise the noise propagation assumes: on each sensor [m rms] and on the current
-    each coil carries around what its amplifier delivers [A rms]."""
+    each coil carries around what its amplifier delivers [A rms]; the largest admissible
+    reference noise [A rms]."""
 
     sensor_rms: float
     current_rms: float
+    reference_rms_max: float
 
 
 @dataclass(frozen=True)

@@ -299,6 +299,13 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
                 "largest gain set [int32]",
             ),
         ]
+    seen: dict[str, None] = {}
+    for t in sorted(qz.modes.values(), key=lambda t: t.code):
+        for term in t.law.terms:
+            for c in term.constants():
+                if c[0] not in seen:
+                    seen[c[0]] = None
+                    out.append(c)
     return [{"name": n, "literal": lit, "doc": doc} for n, lit, doc in out]
 
 

@@ -16,8 +16,11 @@ floating-point reference of the law, which lives with them).
 interface (README, "C API"):
 at period ``k`` the controller gets the positions sampled at ``k Ts`` and the coil currents of
 period ``k - 1``; its references drive the coils for the rest of period ``k`` (``delay = 0``), or
-from period ``k + 1`` on (``delay = 1``, the F28335's computation delay). A dead actuator's coils
-carry no current whatever their reference.
+from period ``k + 1`` on (``delay = 1``, the F28335's computation delay). With
+``amplifier.bandwidth_hz`` > 0 each coil current follows its reference through the amplifier's
+first-order lag (:func:`amb_codegen.model.with_amplifier`). A dead actuator's coils carry no
+current whatever their reference. A scenario may add seeded white noise to the sensor signals
+the controller reads and to the currents the coils carry (held over the period).
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ from amb_codegen.host.harness import (
     StepOutput,
 )
 from amb_codegen.interface import BEARINGS
-from amb_codegen.model import MODES, ContinuousPlant, continuous_plant, discretize
+from amb_codegen.model import MODES, ContinuousPlant, continuous_plant, discretize, with_amplifier
 
 __all__ = [
     "COILS",
@@ -117,6 +120,11 @@ class Scenario:
         is not stepped, and it is re-initialized (``init``) before the first period after it.
     delay : int
         Actuation delay of the current loop in periods (0 host timing, 1 firmware timing).
+    sensor_noise, current_noise : float
+        rms of white noise [m] added to each sensor signal the controller reads, and [A] to
+        the current each working coil carries (held over the period).
+    seed : int
+        Seed of the noise.
     """
 
     duration: float
@@ -126,6 +134,9 @@ class Scenario:
     disturbances: tuple[Disturbance, ...] = ()
     off: tuple[float, float] | None = None
     delay: int = 0
+    sensor_noise: float = 0.0
+    current_noise: float = 0.0
+    seed: int = 0
 
     def speed_at(self, t: Array) -> Array:
         """The speed profile at times ``t``."""
@@ -141,8 +152,10 @@ class Scenario:
 class Plant:
     """The rotor of eq. (9) driven by all four currents and a COG load, at period ``Ts``.
 
-    ``continuous.B`` has eight columns: the currents ``i`` (mode ``normal``'s B) then the COG
-    load ``f`` (``M x'' = ... + f``). ``axial`` holds the axial positions of bearing A, bearing B,
+    The state is the rotor's 8 followed, with amplifiers (``amplifier.bandwidth_hz`` > 0), by
+    the four coil currents. ``continuous.B`` has twelve columns: the current references (the
+    currents themselves with ideal amplifiers), the COG load ``f`` (``M x'' = ... + f``), then
+    the noise on the coil currents. ``axial`` holds the axial positions of bearing A, bearing B,
     sensor A and sensor B, where :meth:`radial` measures the displacement.
     """
 
@@ -154,9 +167,14 @@ class Plant:
     @classmethod
     def from_config(cls, cfg: Config) -> Plant:
         """Build the plant of ``cfg``."""
-        p = continuous_plant(cfg, "normal")
+        p = with_amplifier(continuous_plant(cfg, "normal"), cfg.amplifier.bandwidth_hz)
         cont = ContinuousPlant(
-            A0=p.A0, A1=p.A1, B=np.hstack([p.B, p.E]), C=p.C, mode=MODES["normal"], E=p.E[:, :0]
+            A0=p.A0,
+            A1=p.A1,
+            B=np.hstack([p.B, p.E, p.current_input]),
+            C=p.C,
+            mode=MODES["normal"],
+            E=p.E[:, :0],
         )
         axial = (cfg.bearing_a.position, cfg.bearing_b.position, cfg.sensor_a, cfg.sensor_b)
         return cls(cfg=cfg, continuous=cont, axial=axial)
@@ -166,10 +184,21 @@ class Plant:
         """The sampling period [s]."""
         return self.cfg.Ts
 
+    @property
+    def n_states(self) -> int:
+        """Rotor states and, with amplifiers, the four coil currents."""
+        return int(self.continuous.A0.shape[0])
+
+    @property
+    def amplified(self) -> bool:
+        """The coil currents are states (amplifiers with a lag)."""
+        return self.n_states > 8
+
     def discrete(self, omega: float) -> tuple[Array, Array]:
         """``(Phi, Gamma)`` at ``omega`` rounded to :data:`SPEED_RESOLUTION`, cached.
 
-        ``z_{k+1} = Phi z_k + Gamma [i_k, f_k]`` with ``i_k``, ``f_k`` held over the period.
+        ``z_{k+1} = Phi z_k + Gamma [u_k, f_k, w_k]`` with the references (currents) ``u_k``,
+        the load ``f_k`` and the current noise ``w_k`` held over the period.
         """
         return self.prepare(np.array([omega]))[0]
 
@@ -185,13 +214,13 @@ class Plant:
         return [self._cache[k] for k in keys]
 
     def sensors(self, z: Array) -> Array:
-        """Sensor outputs ``y = C z`` [m] of one state (8,) or a stack (n, 8)."""
+        """Sensor outputs ``y = C z`` [m] of one state (n,) or a stack (k, n)."""
         return np.asarray(z @ self.continuous.C.T, dtype=float)
 
     def state_at_rest(self, y: Sequence[float]) -> Array:
-        """The state with sensor outputs ``y`` and zero velocity."""
+        """The state with sensor outputs ``y``, zero velocity and no coil current."""
         x = np.linalg.solve(self.continuous.C[:, :4], np.asarray(y, dtype=float))
-        return np.concatenate([x, np.zeros(4)])
+        return np.concatenate([x, np.zeros(self.n_states - 4)])
 
     def radial(self, z: Array) -> Array:
         """Radial displacement [m] at bearing A, bearing B, sensor A, sensor B, shape (..., 4).
@@ -289,7 +318,11 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     C4 = plant.continuous.C[:, :4]
     zero = np.zeros(4)
     gate = ~(dead | off[:, None])  # coils that carry their applied reference
-    Z = np.zeros((n, 8))
+    rng = np.random.default_rng(scenario.seed)
+    v = rng.standard_normal((n, 4)) * scenario.sensor_noise if scenario.sensor_noise else None
+    w = rng.standard_normal((n, 4)) * scenario.current_noise if scenario.current_noise else None
+    amp = plant.amplified
+    Z = np.zeros((n, plant.n_states))
     i_ref = np.zeros((n, 4))
     coil = np.zeros((n, 4))
     mode = np.full(n, NOT_RUNNING, dtype=np.int64)
@@ -297,7 +330,7 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     prev_coil = np.zeros(4)
     pending = np.zeros(4)
     controller.init()
-    forced = [Gamma[:, 4:] @ load[j] for j, (_, Gamma) in enumerate(matrices)]
+    forced = [Gamma[:, 4:8] @ load[j] for j, (_, Gamma) in enumerate(matrices)]
     omegas = omega.tolist()
     flag_list = flag.tolist()
     for k in range(n):
@@ -307,18 +340,27 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
         else:
             if k > 0 and off[k - 1]:
                 controller.init()
-            out = controller.step(
-                (C4 @ z[:4]).tolist(), prev_coil.tolist(), omegas[k], flag_list[k]
-            )
+            y = C4 @ z[:4] if v is None else C4 @ z[:4] + v[k]
+            out = controller.step(y.tolist(), prev_coil.tolist(), omegas[k], flag_list[k])
             ref = np.array(out.i_ref)
             mode[k], flags[k] = out.mode, out.flags
         applied = pending if scenario.delay else ref
         pending = zero if off[k] else ref
-        cur = applied * gate[k]
+        g = gate[k]
+        noise = zero if w is None else w[k] * g
         Phi, Gamma = matrices[k]
-        z = Phi @ z + Gamma[:, :4] @ cur + forced[k]
+        if amp:
+            z[8:] *= g  # a dead coil carries no current whatever its reference
+            cur = z[8:] + noise
+            z = Phi @ z + Gamma[:, :4] @ (applied * g) + forced[k]
+            prev_coil = z[8:] * g + noise
+        else:
+            cur = applied * g + noise
+            z = Phi @ z + Gamma[:, :4] @ (applied * g) + forced[k]
+            prev_coil = cur
+        if w is not None:
+            z = z + Gamma[:, 8:] @ noise
         i_ref[k], coil[k] = ref, cur
-        prev_coil = cur
     return Result(
         t=t,
         y=plant.sensors(Z),

@@ -167,25 +167,16 @@ def describe(
 
 def configured(cfg: Config, mode: Mode) -> ModeLaw:
     """The firmware's law of ``mode`` for ``cfg``: the derivative low-passed at
-    ``law.derivative_cutoff_hz`` (:func:`amb_codegen.quantize.filter.derivative_term`; the
-    pipeline resolves a cutoff of 0, chosen by the tool, before it builds a law)."""
+    ``law.derivative_cutoff_hz`` (:func:`amb_codegen.quantize.filter.derivative_term`); a
+    cutoff of 0 is the one the tool chooses for ``cfg``
+    (:func:`amb_codegen.verify.cutoff.resolve`, once per configuration)."""
     from amb_codegen.quantize.filter import derivative_term
 
     fc = cfg.law.derivative_cutoff_hz
     if fc == 0.0:
-        raise ValueError("law.derivative_cutoff_hz = 0 (chosen by the tool) is not resolved yet")
-    return describe(mode, derivative=derivative_term(fc, cfg.Ts, cfg.limits.sensor_range))
+        from amb_codegen.verify.cutoff import resolve
 
-
-def configured(cfg: Config, mode: Mode) -> ModeLaw:
-    """The firmware's law of ``mode`` for ``cfg``: the derivative low-passed at
-    ``law.derivative_cutoff_hz`` (:func:`amb_codegen.quantize.filter.derivative_term`; the
-    pipeline resolves a cutoff of 0, chosen by the tool, before it builds a law)."""
-    from amb_codegen.quantize.filter import derivative_term
-
-    fc = cfg.law.derivative_cutoff_hz
-    if fc == 0.0:
-        raise ValueError("law.derivative_cutoff_hz = 0 (chosen by the tool) is not resolved yet")
+        fc = resolve(cfg).cutoff_hz
     return describe(mode, derivative=derivative_term(fc, cfg.Ts, cfg.limits.sensor_range))
 
 

@@ -216,7 +216,11 @@ class FilteredDifference(Term):
     def constants(self) -> tuple[tuple[str, str, str], ...]:
         a = self.alpha
         return (
-            ("AMB_DF_COEF", f"INT64_C({self.coef})", f"derivative low-pass coefficient a = {a:.9g}"),
+            (
+                "AMB_DF_COEF",
+                f"INT64_C({self.coef})",
+                f"derivative low-pass coefficient a = {a:.9g}",
+            ),
             ("AMB_DF_COEF_BITS", f"{self.coef_bits}u", "fraction bits of AMB_DF_COEF"),
             ("AMB_DF_FRAC", f"{self.frac_bits}u", "fraction bits of the filtered differences"),
             ("AMB_DF_ONE", f"INT64_C({1 << self.frac_bits})", "1 nm in the filtered differences"),
@@ -239,7 +243,7 @@ class FilteredDifference(Term):
         # per sensor: seed y_prev (select, load, store), the difference scaled to the filter's
         # format, its error, the product with a, the rounding shift and the sum (load, store of
         # df), the history's store at the end
-        lowpass = ops(mul=2, add64=2, move=2) + RSHR_CONST
+        lowpass = ops(shift64=1, mul=1, add64=2, move=2) + RSHR_CONST  # x 2^frac: a shift
         return ops(move=4 * 4, select=4, alu=4) + ops(**{k: 4 * v for k, v in lowpass.items()})
 
     def int_contribution(self, c: RowEval, acc: int) -> int:

@@ -217,13 +217,10 @@ def _max_abs(ints: list[list[list[int]]]) -> int:
 
 
 def _mode_table(
-    ms: ModeSchedule, Ts: float, lim: Limits, frac: int
+    ms: ModeSchedule, law: ModeLaw, Ts: float, lim: Limits, frac: int
 ) -> tuple[ModeTable, tuple[Bound, ...]]:
     if not np.all(np.isfinite(ms.P)) or not ms.ok.all():
         raise DesignRejected(f"{ms.name}: the schedule has no gains at some speed")
-    from amb_codegen.law.description import describe
-
-    law = describe(ms.mode)
     g = float(GAIN_PER_A_M)
     fmts: dict[str, QFormat] = {}
     ints: dict[str, list[list[list[int]]]] = {}
@@ -287,12 +284,15 @@ def quantize(cfg: Config, des: Design) -> Quantized:
         The board's rates cannot be made from the F28335's clocks (:func:`board`), or
         ``limits.integrator_max`` has no int32 format (:func:`integrator_format`).
     """
+    from amb_codegen.law.description import configured
+
     lim = declared_limits(cfg)
     bounds = list(range_bounds(lim))
     frac = lim.frac_bits
     modes: dict[str, ModeTable] = {}
     for name, ms in des.modes.items():
-        modes[name], proven = _mode_table(ms, cfg.Ts, lim, frac)
+        law = configured(cfg, ms.mode)
+        modes[name], proven = _mode_table(ms, law, cfg.Ts, lim, frac)
         bounds.extend(proven)
     speeds = next(iter(des.modes.values())).speeds
     sched = sched_tables(cfg, speeds, lim.omega_max)

@@ -246,6 +246,29 @@ def sections(d: ReportData) -> list[Section]:
         Block("table", table=peaks_table(d)),
     ]
     out.append(Section("sensitivity", "Sensitivity (ISO 14839-3)", tuple(sens_blocks)))
+    n = cfg.noise
+    out.append(
+        Section(
+            "noise",
+            "Noise",
+            (
+                Block(
+                    "figure",
+                    image="noise.png",
+                    text=f"rms of each current reference and of the rotor at each sensor "
+                    f"against speed, {n.sensor_rms * 1e6:g} um on each sensor and "
+                    f"{n.current_rms * 1e3:g} mA on each coil current; dashed red: "
+                    "noise.reference_rms_max.",
+                ),
+                Block(
+                    "figure",
+                    image="noise_tradeoff.png",
+                    text="Worst reference noise, slowest decay and highest sensitivity peak "
+                    "per mode against the derivative's cutoff; dash-dot: the cutoff in force.",
+                ),
+            ),
+        )
+    )
     resp: list[Block] = []
     for r in d.responses:
         if r.result is not None:

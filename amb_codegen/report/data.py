@@ -23,11 +23,14 @@ from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.interface import CURRENTS
 from amb_codegen.law import cycles
+from amb_codegen.report import noise as report_noise
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.loci import ModeLocus, mode_locus
+from amb_codegen.report.noise import Tradeoff
 from amb_codegen.report.responses import Response, simulate
 from amb_codegen.verify import ModeVerification, Verification, bands, fmt_bands, touchdown
 from amb_codegen.verify.loops import Loops, mode_loops
+from amb_codegen.verify.noise import ModeNoise
 
 Array = NDArray[np.float64]
 
@@ -36,6 +39,7 @@ STEPS: tuple[str, ...] = (
     "design, verification, build",
     "root loci",
     "sensitivity",
+    "noise",
     "C in the loop",
 )
 
@@ -138,6 +142,8 @@ class ReportData:
     responses: tuple[Response, ...]
     gains_quantized: bool
     delay: int
+    noise: dict[str, ModeNoise | None]
+    tradeoff: Tradeoff
 
 
 def mode_sensitivity(
@@ -240,6 +246,10 @@ def derive(
         for n, ms in schedules.items()
     }
     step(STEPS[3])
+    noise = {n: report_noise.mode_noise(cfg, lp) for n, lp in loops.items()}
+    assert run.cutoff is not None
+    trade = report_noise.tradeoff(cfg, loops, run.cutoff.cutoff_hz)
+    step(STEPS[4])
     refused = {
         n: fmt_bands(m.verification.bands) or "some speeds"
         for n, m in modes.items()
@@ -261,4 +271,6 @@ def derive(
         responses=responses,
         gains_quantized=accepted,
         delay=d,
+        noise=noise,
+        tradeoff=trade,
     )

@@ -25,6 +25,7 @@ from amb_codegen.report.loci import (
     nutation_asymptote_hz,
     open_loop_split,
 )
+from amb_codegen.report.noise import noise_figure, tradeoff_figure
 
 #: ISO 14839-3 zone colours (A good ... D bad).
 ZONE_COLOURS = {"A": "#2ca02c", "B": "#e5c100", "C": "#ff7f0e", "D": "#d62728"}
@@ -313,6 +314,8 @@ def render_all(data: ReportData) -> dict[str, bytes]:
     out["campbell.png"] = campbell(data)
     out["sensitivity_peaks.png"] = sensitivity_peaks(data)
     out["sensitivity_functions.png"] = sensitivity_functions(data)
+    out["noise.png"] = noise_figure(cfg, data.noise)
+    out["noise_tradeoff.png"] = tradeoff_figure(cfg, data.tradeoff)
     for r in data.responses:
         if r.result is not None:
             out[f"response_{r.key}.png"] = response_figure(r, data.timing)

@@ -65,7 +65,7 @@ PARAGRAPHS: dict[str, str] = {
     "sensitivity": (
         "**Sensitivity (ISO 14839-3).** The loop broken at one coil-current reference with the "
         "other axes closed: |S_jj| = 1/(1 + G_o,j), the diagonal of (I + L)⁻¹ of the "
-        "implemented discrete loop (ZOH plant at each speed, backward-difference D, "
+        "implemented discrete loop (ZOH plant with the amplifiers' lag at each speed, filtered D, "
         "integrate-after-gain I, `verify.delay_periods` of delay), on 600 log-spaced "
         "frequencies from 1 Hz to Nyquist with each maximum refined. The first figure shows per "
         "axis and verification speed the peak over frequency for the worst gain set in force, "
@@ -79,6 +79,24 @@ PARAGRAPHS: dict[str, str] = {
         "verification); and the model is a rigid rotor with ideal amplifiers and sensors, so a "
         "measured sensitivity (amplifier bandwidth, sensor filters, bending modes) peaks higher "
         "— read these figures as a lower bound."
+    ),
+    "noise": (
+        "**Noise**, computed exactly: white noise of `noise.sensor_rms` on each sensor signal "
+        "the law reads and of `noise.current_rms` on the current each coil carries (held over "
+        "the period) drives the implemented loop (ZOH plant with the amplifiers' lag, the "
+        "filtered derivative, the firmware's delay); its stationary covariance solves a "
+        "discrete Lyapunov equation for every gain set in force on the verification grid. The "
+        "first figure gives, per mode and speed, the rms of each current reference (left; the "
+        "dashed red line is `noise.reference_rms_max`, the target of the chosen cutoff) and of "
+        "the rotor's position at each sensor (right), for the worst gain set in force: a "
+        "reference near `limits.current_max` / 4 saturates now and then. The second is the "
+        "trade-off of the derivative's low-pass with the gains fixed: going left (lower cutoff) "
+        "the reference noise falls, roughly with the cutoff, while the filter's lag lowers the "
+        "damping of the fast poles, raises the sensitivity peak (dotted: the ISO zone limits) "
+        "and at last destabilizes the loop (no point drawn); the right end is Nyquist, the raw "
+        "difference. The dash-dot line is the cutoff in force: with "
+        "`law.derivative_cutoff_hz = 0` the highest at which every mode meets the target while "
+        "no mode leaves the raw difference's ISO zone."
     ),
     "responses": (
         "**Time responses**, the generated C in the loop (the host-test harness, the firmware's "

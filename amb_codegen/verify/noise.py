@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.law.statespace import ClosedLoop
-from amb_codegen.verify.loops import Loops, loop_io, mode_loops
+from amb_codegen.verify.loops import Loops, eigvals, loop_io, mode_loops
 
 Array = NDArray[np.float64]
 
@@ -42,15 +42,18 @@ def lyapunov(A: Array, Q: Array) -> Array:
     ValueError
         A loop whose sum does not converge (an unstable or marginally stable loop).
     """
+    if A.shape[0] and float(np.abs(eigvals(A)).max()) >= 1.0:
+        raise ValueError("the noise of an unstable loop has no stationary variance")
     S = np.array(Q, dtype=float)
     Ak = np.array(A, dtype=float)
     for _ in range(MAX_DOUBLINGS):
         add = Ak @ S @ np.swapaxes(Ak, 1, 2)
         S = S + add
         Ak = Ak @ Ak
-        if np.all(np.abs(add) <= REL_TOL * np.maximum(np.abs(S).max(axis=(1, 2), keepdims=True), 1e-300)):
-            return S
-    raise ValueError("the noise of an unstable loop has no stationary variance")
+        scale = np.abs(S).max(axis=(1, 2), keepdims=True)
+        if np.all(np.abs(add) <= REL_TOL * scale):
+            return np.asarray(S, dtype=np.float64)
+    raise ValueError("the noise of a loop did not converge (a pole too close to |z| = 1)")
 
 
 @dataclass(frozen=True)
@@ -126,6 +129,13 @@ def mode_noise(
     sv = cfg.noise.sensor_rms if sensor_rms is None else sensor_rms
     sw = cfg.noise.current_rms if current_rms is None else current_rms
     return loops_noise(mode_loops(cfg, sched), cfg.Ts, cfg.verify.delay_periods, sv, sw)
+
+
+def adc_step_rms(cfg: Config) -> float:
+    """rms of uniform noise of +-1 step of the coarsest position ADC channel,
+    ``2 LSB / sqrt(12)`` [m] (``board.position_gain``)."""
+    lsb = max(abs(g) for g in cfg.board.position_gain)
+    return float(2.0 * lsb / np.sqrt(12.0))
 
 
 def _subset(cl: ClosedLoop, keep: NDArray[np.bool_]) -> ClosedLoop:

@@ -1,0 +1,162 @@
+"""The derivative's cutoff the tool chooses (``law.derivative_cutoff_hz = 0``).
+
+The noise on the references falls with the cutoff of the derivative's low-pass (a
+derivative's noise is roughly ``D sigma`` times the filter's bandwidth) while the phase the
+filter takes from the loop grows. The choice is the **highest** cutoff at which every mode's
+reference noise (:mod:`amb_codegen.verify.noise`, at ``noise.sensor_rms`` and
+``noise.current_rms``, on the fine grid, at ``verify.delay_periods``) is at most
+``noise.reference_rms_max``: the least phase that meets the target. It is found by bisection
+on a log scale to :data:`REL_RESOLUTION` (below the target's cutoff the noise keeps falling
+until the filter's lag destabilizes the loop), and then held to what the raw difference's loop
+has: the ISO 14839-3 zone of every mode's sensitivity peak on the fine grid
+(:func:`amb_codegen.report.sensitivity.iso_zone`); the margins are the verification's.
+
+The plants do not depend on the cutoff: the fine grid's loops are built once and only the law
+is swapped per candidate.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, replace
+
+from amb_codegen.config import Config
+from amb_codegen.design import Design, design
+from amb_codegen.law.description import describe
+from amb_codegen.quantize.filter import derivative_term
+from amb_codegen.verify.loops import Loops, mode_loops
+from amb_codegen.verify.noise import loops_noise
+
+#: Lowest cutoff the search considers [Hz]: far below the loop's bandwidth (100 Hz natural
+#: frequency), where the filter's lag has long destabilized every mode.
+F_LOW_HZ = 10.0
+#: Relative resolution of the chosen cutoff: 1 %, far finer than the noise target's meaning.
+REL_RESOLUTION = 0.01
+#: Frequency points of the sensitivity check (with the refinement of
+#: :func:`~amb_codegen.report.sensitivity.sweep`): a third of the report's grid, 4 % apart; a
+#: resonance of damping 0.02 or more is 4 % wide at half power, and the refinement finds its
+#: top.
+ISO_POINTS = 200
+
+
+@dataclass(frozen=True)
+class CutoffChoice:
+    """The derivative's cutoff and why.
+
+    ``cutoff_hz`` is the cutoff the law uses (the Nyquist frequency: the raw difference);
+    ``chosen`` says the tool chose it; ``worst_ref`` the largest reference rms per mode there
+    [A]; ``zones`` the ISO zone per mode there and ``raw_zones`` the raw difference's (only
+    when chosen); ``problem`` is non-empty when no cutoff meets the target and the zones.
+    """
+
+    cutoff_hz: float
+    chosen: bool
+    worst_ref: dict[str, float]
+    zones: dict[str, str]
+    raw_zones: dict[str, str]
+    problem: str = ""
+
+
+def with_cutoff(cfg: Config, cutoff_hz: float) -> Config:
+    """``cfg`` with ``law.derivative_cutoff_hz`` set."""
+    return replace(cfg, law=replace(cfg.law, derivative_cutoff_hz=cutoff_hz))
+
+
+def at_cutoff(cfg: Config, loops: Loops, cutoff_hz: float) -> Loops:
+    """``loops`` (plants and gains of one mode) with the law of derivative cutoff
+    ``cutoff_hz`` in place of its own."""
+    term = derivative_term(cutoff_hz, cfg.Ts, cfg.limits.sensor_range)
+    return replace(loops, law=describe(loops.law.mode, derivative=term))
+
+
+class _Candidates:
+    """The fine grid's loops of every mode, with the law of any cutoff swapped in."""
+
+    def __init__(self, cfg: Config, des: Design) -> None:
+        self.cfg = cfg
+        base = with_cutoff(cfg, 0.5 / cfg.Ts)  # any resolved cutoff: the plants are the same
+        self.loops = {n: mode_loops(base, ms) for n, ms in des.modes.items()}
+
+    def at(self, f: float) -> dict[str, Loops]:
+        return {n: at_cutoff(self.cfg, lo, f) for n, lo in self.loops.items()}
+
+    def worst_reference(self, f: float) -> dict[str, float]:
+        """Largest reference rms per mode at cutoff ``f`` (``inf``: unstable somewhere)."""
+        c, out = self.cfg, {}
+        for name, lo in self.at(f).items():
+            try:
+                n = loops_noise(
+                    lo, c.Ts, c.verify.delay_periods, c.noise.sensor_rms, c.noise.current_rms
+                )
+                out[name] = n.worst_ref if math.isfinite(n.worst_ref) else math.inf
+            except ValueError:
+                out[name] = math.inf
+        return out
+
+    def zones(self, f: float) -> dict[str, str]:
+        """The ISO 14839-3 zone of each mode's worst sensitivity peak at cutoff ``f``."""
+        from amb_codegen.report import sensitivity as sens
+
+        c, out = self.cfg, {}
+        grid = sens.frequency_grid(c.Ts, ISO_POINTS)
+        for name, lo in self.at(f).items():
+            loop = sens.ImplementedLoop(lo, c.Ts, c.verify.delay_periods)
+            peak = sens.sweep(loop, c.Ts, grid).peak[lo.finite]
+            top = float(peak.max()) if peak.size else math.inf
+            out[name] = sens.iso_zone(top) if math.isfinite(top) else sens.WORST_ZONE
+        return out
+
+
+def choose(cfg: Config, des: Design) -> CutoffChoice:
+    """The cutoff of ``cfg`` if it gives one, else the one the tool chooses (module doc)."""
+    fc = cfg.law.derivative_cutoff_hz
+    cand = _Candidates(cfg, des)
+    if fc != 0.0:
+        return CutoffChoice(fc, False, cand.worst_reference(fc), {}, {})
+    target = cfg.noise.reference_rms_max
+    nyquist = 0.5 / cfg.Ts
+    ref = cand.worst_reference(nyquist)
+    if not all(math.isfinite(v) for v in ref.values()):
+        # the raw difference's loop is unstable somewhere: the verification refuses it (with
+        # its cause and remedies); no filter is chosen for a loop that does not stand
+        return CutoffChoice(nyquist, True, ref, {}, {})
+    raw_zones = cand.zones(nyquist)
+    if max(ref.values()) <= target:
+        return CutoffChoice(nyquist, True, ref, raw_zones, raw_zones)
+    lo, hi = math.log(F_LOW_HZ), math.log(nyquist)
+    while hi - lo > math.log1p(REL_RESOLUTION):
+        mid = 0.5 * (lo + hi)
+        w = max(cand.worst_reference(math.exp(mid)).values())
+        lo, hi = (mid, hi) if (w <= target or not math.isfinite(w)) else (lo, mid)
+    f = math.floor(math.exp(lo) * 10.0) / 10.0  # 0.1 Hz, rounded down: still meets
+    ref = cand.worst_reference(f)
+    if not max(ref.values()) <= target:
+        return CutoffChoice(
+            f,
+            True,
+            ref,
+            {},
+            raw_zones,
+            "no derivative cutoff brings the reference noise to noise.reference_rms_max = "
+            f"{target:g} A with a stable loop (at {f:g} Hz: "
+            + ", ".join(f"{n} {v:.3g} A" for n, v in ref.items())
+            + ")",
+        )
+    zones = cand.zones(f)
+    worse = [n for n in zones if zones[n] > raw_zones[n]]
+    problem = ""
+    if worse:
+        problem = (
+            f"the derivative cutoff {f:g} Hz that brings the reference noise to "
+            f"noise.reference_rms_max = {target:g} A moves "
+            + ", ".join(f"{n} from ISO zone {raw_zones[n]} to {zones[n]}" for n in worse)
+            + "; set law.derivative_cutoff_hz or relax noise.reference_rms_max"
+        )
+    return CutoffChoice(f, True, ref, zones, raw_zones, problem)
+
+
+@functools.lru_cache(maxsize=16)
+def resolve(cfg: Config) -> CutoffChoice:
+    """:func:`choose` for ``cfg`` and its design, once per configuration (cached)."""
+    return choose(cfg, design(cfg))

@@ -1,0 +1,99 @@
+"""The current amplifier as a first-order lag in the loop (:func:`amb_codegen.model.with_amplifier`)
+and in the simulation, against the lag's own discrete pole."""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+
+import numpy as np
+import pytest
+
+from amb_codegen import config, model
+from amb_codegen.errors import ConfigError
+from amb_codegen.host import simulate
+from amb_codegen.host.harness import StepOutput
+
+#: ZOH of the lag by expm against the closed form: round-off of a 12 x 12 matrix exponential.
+ZOH_TOL = 1e-12
+
+
+def _with(key: str, value: str) -> str:
+    """The default file with the line of ``key`` (a unique key name) set to ``value``."""
+    return re.sub(rf"^{key} = .*$", f"{key} = {value}", config.default_text(), count=1, flags=re.M)
+
+
+def _cfg(bandwidth_hz: float) -> config.Config:
+    return config.parse(_with("bandwidth_hz", repr(bandwidth_hz)), "amp.toml")
+
+
+@pytest.mark.parametrize("mode", ["normal", "fault_A"])
+def test_lag_pole_is_exp_of_minus_omega_ts(mode: str) -> None:
+    cfg = _cfg(1500.0)
+    rigid = model.continuous_plant(cfg, mode)
+    plant = model.loop_plant(cfg, mode)
+    n, nu = rigid.A0.shape[0], rigid.B.shape[1]
+    assert plant.A0.shape == (n + nu, n + nu) and plant.C.shape == (4, n + nu)
+    d = model.discretize(plant, np.array([0.0, 800.0]), cfg.Ts)
+    pole = math.exp(-2.0 * math.pi * 1500.0 * cfg.Ts)
+    for k in range(2):
+        np.testing.assert_allclose(d.Phi[k, n:, n:], pole * np.eye(nu), atol=ZOH_TOL)
+        np.testing.assert_allclose(d.Phi[k, n:, :n], 0.0, atol=ZOH_TOL)
+        np.testing.assert_allclose(d.Gamma[k, n:], (1.0 - pole) * np.eye(nu), atol=ZOH_TOL)
+    # the current noise acts where the current acts: on the rotor, as the ideal plant's input
+    ideal = model.discretize(rigid, np.array([0.0, 800.0]), cfg.Ts)
+    np.testing.assert_allclose(d.Gw[:, :n], ideal.Gamma, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(d.Gw[:, n:], 0.0)
+
+
+def test_zero_bandwidth_is_the_ideal_amplifier() -> None:
+    cfg = _cfg(0.0)
+    lp, rigid = model.loop_plant(cfg, "normal"), model.continuous_plant(cfg, "normal")
+    for name in ("A0", "A1", "B", "C", "E"):
+        assert np.array_equal(getattr(lp, name), getattr(rigid, name)), name
+
+
+class _Constant:
+    """A controller that asks every coil for the same current from the first period on."""
+
+    def __init__(self, amps: float) -> None:
+        self.amps = amps
+
+    def init(self) -> None:
+        pass
+
+    def step(
+        self, pos: Sequence[float], cur: Sequence[float], omega: float, amp_fault: int
+    ) -> StepOutput:
+        return StepOutput((self.amps,) * 4, 0, 0)
+
+
+def test_simulated_coil_follows_the_lag_and_a_dead_coil_carries_nothing() -> None:
+    cfg = _cfg(1500.0)
+    plant = simulate.Plant.from_config(cfg)
+    res = simulate.run(
+        plant, _Constant(1.0), simulate.Scenario(0.0005, faults=(simulate.Fault("B", 0.0),))
+    )
+    pole = math.exp(-2.0 * math.pi * 1500.0 * cfg.Ts)
+    k = np.arange(res.t.size)
+    np.testing.assert_allclose(res.current[:, 0], 1.0 - pole**k, atol=ZOH_TOL)  # i_xA
+    np.testing.assert_allclose(res.current[:, [1, 3]], 0.0)  # bearing B dead
+
+
+@pytest.mark.parametrize(
+    ("section", "key", "value", "why"),
+    [
+        ("amplifier", "bandwidth_hz", "-1.0", ">= 0"),
+        ("law", "derivative_cutoff_hz", "0.5", "0 or in [1, 1e6]"),
+        ("noise", "sensor_rms", '"loud"', "number"),
+        ("noise", "reference_rms_max", "0.0", "> 0"),
+    ],
+)
+def test_new_keys_are_checked_by_name(section: str, key: str, value: str, why: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        config.parse(_with(key, value), "bad.toml")
+    err = info.value
+    assert (err.file, err.key) == ("bad.toml", f"{section}.{key}")
+    assert why in err.why and "\n" not in str(err)
+    assert str(err).startswith(f"bad.toml: {section}.{key}: ")

@@ -1,0 +1,124 @@
+"""Noise through the implemented loop (:mod:`amb_codegen.verify.noise`) and the derivative's
+chosen cutoff (:mod:`amb_codegen.verify.cutoff`), against scipy and the C in the loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from amb_codegen import config, design, interface
+from amb_codegen.host import simulate
+from amb_codegen.verify import cutoff, noise
+from amb_codegen.verify.loops import loop_io, mode_loops
+from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
+
+__all__ = ["c_controller", "default_cfg", "default_design", "plant"]
+
+#: The doubling iteration against scipy's direct solver: both exact up to round-off in a
+#: covariance whose entries span ~12 decades (um^2 positions, A^2 references).
+LYAP_RTOL = 1e-7
+#: Simulated time per mode [s] and the initial part left out (the start from rest, 50 ms is
+#: 5 time constants of the normal mode's slowest fast pole).
+RUN, SKIP = 2.0, 0.05
+#: The simulated rms against the Lyapunov rms: the reference noise is nearly white (the
+#: derivative of white noise), so 2 s hold ~2e4 independent samples and an rms estimate
+#: within 1 % (1 / sqrt(2 N)); 5 % leaves room for the C's rounding to 1 uA and 1 nm.
+RMS_TOL = 0.05
+#: The fault modes' positions carry a lightly damped mode (damping 0.03 at 27 Hz, a 0.2 s
+#: correlation time): 2 s hold only ~10 independent samples of it, so their position rms is
+#: compared in the normal mode only, whose position noise decorrelates within ~10 ms.
+POS_MODES = ("normal",)
+#: Mode -> the dead bearing of the run (flagged by its amplifier from t = 0).
+RUNS = {"normal": None, "fault_A": "A", "fault_B": "B"}
+
+
+def test_doubling_lyapunov_is_scipys() -> None:
+    cfg = config.load(None)
+    des = design.design(cfg)
+    for name in ("normal", "fault_A"):
+        lo = mode_loops(cfg, des.modes[name])
+        cl = loop_io(lo, cfg.Ts, 1)
+        pick = [0, lo.rows.size // 2, lo.rows.size - 1]
+        Q = np.einsum("lij,lkj->lik", cl.Bv[pick], cl.Bv[pick]) * 1e-12
+        S = noise.lyapunov(cl.A[pick], Q)
+        for k, j in enumerate(pick):
+            ref = scipy.linalg.solve_discrete_lyapunov(cl.A[j], Q[k])
+            np.testing.assert_allclose(
+                S[k], ref, rtol=LYAP_RTOL, atol=LYAP_RTOL * np.abs(ref).max()
+            )
+
+
+def test_unstable_loop_has_no_noise_figure() -> None:
+    with pytest.raises(ValueError, match="unstable"):
+        noise.lyapunov(np.array([[[1.01]]]), np.eye(1)[None])
+
+
+@pytest.fixture(scope="module")
+def noisy_runs(
+    plant: simulate.Plant, c_controller: simulate.CController, default_cfg: config.Config
+) -> dict[str, simulate.Result]:
+    """The C in the loop at standstill with the configured noise, one run per mode."""
+    out = {}
+    for k, (name, dead) in enumerate(RUNS.items()):
+        faults = () if dead is None else (simulate.Fault(dead, 0.0, dead=True, flag=True),)
+        sc = simulate.Scenario(
+            duration=RUN,
+            delay=default_cfg.verify.delay_periods,
+            faults=faults,
+            sensor_noise=default_cfg.noise.sensor_rms,
+            current_noise=default_cfg.noise.current_rms,
+            seed=11 + k,
+        )
+        out[name] = simulate.run(plant, c_controller, sc)
+    return out
+
+
+@pytest.mark.slow
+def test_lyapunov_rms_is_the_c_in_the_loop(
+    noisy_runs: dict[str, simulate.Result],
+    default_cfg: config.Config,
+    default_design: design.Design,
+) -> None:
+    for name, res in noisy_runs.items():
+        ms = default_design.modes[name]
+        assert set(res.mode.tolist()) == {interface.MODE_CODES[ms.mode.macro]}
+        n = noise.mode_noise(default_cfg, ms)
+        assert n.speeds[0] == 0.0  # the runs are at standstill
+        keep = res.t >= SKIP
+        sim_ref = res.i_ref[keep][:, list(ms.mode.actuators)].std(axis=0)
+        np.testing.assert_allclose(sim_ref, n.ref[0], rtol=RMS_TOL, err_msg=name)
+        if name in POS_MODES:
+            np.testing.assert_allclose(res.y[keep].std(axis=0), n.pos[0], rtol=RMS_TOL)
+
+
+@pytest.mark.slow
+def test_no_saturated_period_at_the_target_noise(noisy_runs: dict[str, simulate.Result]) -> None:
+    sat = interface.FLAG_MASK["OUTPUT_SAT"]
+    for name, res in noisy_runs.items():
+        assert int(np.count_nonzero(res.flags & sat)) == 0, name
+
+
+def test_chosen_cutoff_is_the_highest_that_meets_the_target() -> None:
+    cfg = config.load(None)
+    des = design.design(cfg)
+    choice = cutoff.resolve(cfg)
+    target = cfg.noise.reference_rms_max
+    assert choice.chosen and not choice.problem
+    assert 1.0 < choice.cutoff_hz < 0.5 / cfg.Ts
+
+    def worst(f: float) -> float:
+        c = cutoff.with_cutoff(cfg, f)
+        return max(noise.mode_noise(c, ms).worst_ref for ms in des.modes.values())
+
+    assert worst(choice.cutoff_hz) <= target
+    assert worst(choice.cutoff_hz * (1.0 + 2.0 * cutoff.REL_RESOLUTION)) > target
+    # the raw difference misses the target by far: the filter is what meets it
+    assert worst(0.5 / cfg.Ts) > 2.0 * target
+    assert all(choice.zones[n] <= choice.raw_zones[n] for n in choice.zones)
+
+
+def test_adc_step_noise_is_that_of_uniform_steps() -> None:
+    cfg = config.load(None)
+    lsb = 1e-3 / 4096  # the default position ADC: 1 mm over 4096 counts
+    assert noise.adc_step_rms(cfg) == pytest.approx(lsb / np.sqrt(3.0), rel=1e-12)
