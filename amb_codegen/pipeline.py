@@ -16,7 +16,6 @@ from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
-from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.verify import cutoff as cutoff_choice
 from amb_codegen.verify import noise as loop_noise
 from amb_codegen.verify import text as verify_text
@@ -335,41 +334,6 @@ def build(cfg: Config) -> Run:
     return r
 
 
-def _cutoff_text(b: Run) -> str:
-    """The derivative's filter and the amplifier in the loop, one line."""
-    assert b.cutoff is not None and b.quantized is not None
-    term = next(iter(b.quantized.modes.values())).law.terms[1]
-    how = "chosen for the noise target" if b.cutoff.chosen else "law.derivative_cutoff_hz"
-    amp = b.cfg.amplifier.bandwidth_hz
-    if isinstance(term, FilteredDifference):
-        law = (
-            f"derivative low-passed at {term.cutoff_hz(b.cfg.Ts):.1f} Hz ({how}; a = "
-            f"{term.alpha:.6f})"
-        )
-    else:
-        law = f"derivative as the raw backward difference ({how})"
-    ampl = f"amplifier lag {amp:g} Hz per coil" if amp > 0.0 else "ideal amplifier"
-    return f"law: {law}; {ampl} in the verified loop"
-
-
-def _noise_text(b: Run) -> list[str]:
-    """The worst reference and position noise per mode (both noise cases)."""
-    if b.noise is None or b.noise_lsb is None:
-        return []
-    n = b.cfg.noise
-    lines = [
-        f"noise (exact, delay {b.cfg.verify.delay_periods}): reference rms per coil at "
-        f"{n.sensor_rms * 1e6:g} um + {n.current_rms * 1e3:g} mA rms (max "
-        f"{n.reference_rms_max:g} A) and at +-1 ADC step uniform; rotor rms at the sensors"
-    ]
-    for name, m in b.noise.items():
-        lines.append(
-            f"  {name:8s} {m.worst_ref:.3f} A, {b.noise_lsb[name].worst_ref:.3f} A; "
-            f"{m.worst_pos * 1e6:.2f} um"
-        )
-    return lines
-
-
 def _abs_z(m: verify.ModeVerification) -> float:
     assert m.worst is not None  # a passing mode has gains, hence poles
     return m.worst.abs_z
@@ -386,14 +350,14 @@ def build_summary(b: Run) -> str:
         b.costs,
     )
     assert qz is not None and ver is not None and qver is not None
-    assert timing is not None and costs is not None
+    assert timing is not None and costs is not None and b.cutoff is not None
     lim = qz.limits
     f = lim.frac_bits
     lines = [
         f"amb-codegen {__version__}: {cfg.source} (configuration sha256 {cfg.digest[:16]})",
-        _cutoff_text(b),
+        verify_text.law_text(cfg, next(iter(qz.modes.values())).law, b.cutoff),
         verify_text.to_text(ver),
-        *_noise_text(b),
+        *(verify_text.noise_lines(cfg, b.noise, b.noise_lsb) if b.noise and b.noise_lsb else []),
         "quantized gains re-verified: "
         + ", ".join(
             f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {_abs_z(m):.7f})"

@@ -6,8 +6,8 @@
     u_k = -(P y_k + D f_k / Ts + s_k),    s_{k+1} = s_k - I y_int,k,
     f_k = f_{k-1} + a (y_k - y_{k-1} - f_{k-1}),    a = 1 - exp(-2 pi f_c Ts)
 
-(``f_c`` the derivative's cutoff; at or beyond the Nyquist frequency ``a = 1``: the raw
-difference)
+(``f_c`` the derivative's cutoff, ``a`` rounded as the firmware rounds it; at or beyond the
+Nyquist frequency ``a = 1``: the raw difference)
 
 and the semantics around it that the generated C documents: inputs clamped to the declared
 ranges (``limits.*``, ``[0, speed.max]``) with their flags; no derivative kick at the first
@@ -28,7 +28,6 @@ the tests compare the two to check that the C implements the design.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -39,7 +38,9 @@ from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.host.harness import StepOutput
 from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
 from amb_codegen.law.scheduler import Scheduler
+from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.quantize.arith import transfer_shift
+from amb_codegen.quantize.filter import derivative_term
 from amb_codegen.verify import cutoff
 
 Array = NDArray[np.float64]
@@ -76,9 +77,11 @@ class ReferenceController:
         self.bumpless = bumpless
         #: per-period factor of the switchover transfer, the same 1 - 2^-n as the firmware
         self.transfer_decay = 1.0 - 2.0 ** -transfer_shift(cfg.fault.transfer_time, cfg.Ts)
-        fc = cutoff.resolve(cfg).cutoff_hz
-        #: the derivative's low-pass coefficient, exact (the C rounds it to 16 fraction bits)
-        self.alpha = 1.0 if fc * cfg.Ts >= 0.5 else 1.0 - math.exp(-2.0 * math.pi * fc * cfg.Ts)
+        #: the derivative's low-pass coefficient, the firmware's (rounded to COEF_BITS like
+        #: its transfer exponent: a worst-case bound on the rounding's effect would swamp the
+        #: comparison); 1 for the raw difference
+        term = derivative_term(cutoff.resolve(cfg).cutoff_hz, cfg.Ts, cfg.limits.sensor_range)
+        self.alpha = term.alpha if isinstance(term, FilteredDifference) else 1.0
         self.modes: dict[int, ModeSchedule] = {ms.mode.code: ms for ms in design.modes.values()}
         speeds = next(iter(design.modes.values())).speeds
         self.scheduler = Scheduler(speeds, cfg.schedule.method, cfg.schedule.hysteresis)

@@ -45,7 +45,11 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
     range, ``F`` the law's fraction bits and ``lsb_X`` the Q format of block X in SI units:
 
     * ``e_P = 4 * y_max * lsb_P / 2``: four P entries rounded to half an LSB, times |y| <= y_max;
-    * ``e_D = 4 * 2 y_max * (lsb_D / Ts) / 2``: the table holds D / Ts, |y_k - y_k-1| <= 2 y_max;
+    * ``e_D = 4 * 2 y_max * (lsb_D / Ts) / 2``: four D entries rounded, times the filtered
+      difference |f| <= 2 y_max (over Ts);
+    * ``e_f = 4 * |D|_max / Ts * 2^-q / (2 a)``: the filter's state ``f`` is rounded to
+      ``2^-q`` nm each period and the filter ``f += a (dy - f)`` keeps at most ``1 / a`` of
+      those half-counts (``a`` the same in both, see ``tests/floatref.py``);
     * ``e_sh = 2 * 2^-F / 2`` uA: the P and D sums each rounded into the law's format;
     * ``e_out = 1/2`` uA: the reference rounded to uA (the float is not rounded);
     * ``e_I = n_int * y_max * lsb_I / 2 + 2^-F / 2`` uA per period: the integrator increment,
@@ -56,7 +60,7 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
       1/2 uA a period, which the decay itself bounds at ``2^(n-1)`` uA, and the C zeroes a
       transfer below ``2^n`` uA: ``e_x = 1.5 * 2^n`` uA per switch.
 
-    With ``X = e_P + e_D + e_sh + e_out + periods * e_I`` the error after ``S`` switches is at
+    With ``X = e_P + e_D + e_f + e_sh + e_out + periods * e_I`` the error after ``S`` switches is at
     most ``(2 S + 1) X + S e_x``; saturation is 1-Lipschitz and cannot add either. The largest
     value over the modes is returned. (Conditional integration is discontinuous at the
     saturation limit; the test stops comparing a segment once the float law comes within the
@@ -67,14 +71,19 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
     y_max = float(manifest["limits_raw"]["pos_max"]) * 1e-9
     ua = 1e-6
     worst = 0.0
+    d = manifest["law"]["derivative"]
+    a = d["coef"] / 2.0 ** d["coef_bits"] if "coef" in d else 1.0
+    f_count = 2.0 ** -d["state_frac_bits"] * 1e-9 if "coef" in d else 0.0
     for mode, n_int in (("normal", 4), ("fault_A", 2), ("fault_B", 2)):
         g = fp["gains"]
         e_p = 4 * y_max * float(g[f"{mode}.P"]["lsb"]) / 2
         e_d = 4 * 2 * y_max * float(g[f"{mode}.D"]["lsb"]) / Ts / 2
+        d_max = float(g[f"{mode}.D"]["lsb"]) * int(g[f"{mode}.D"]["max_raw"])
+        e_f = 4 * d_max / Ts * f_count / (2 * a)
         e_sh = 2 * 2.0**-F / 2 * ua
         e_out = ua / 2
         e_i = n_int * y_max * float(g[f"{mode}.I"]["lsb"]) / 2 + 2.0**-F / 2 * ua
-        x = e_p + e_d + e_sh + e_out + periods * e_i
+        x = e_p + e_d + e_f + e_sh + e_out + periods * e_i
         e_x = 1.5 * 2.0 ** int(manifest["limits_raw"]["transfer_shift"]) * ua
         worst = max(worst, (2 * switches + 1) * x + switches * e_x)
     return worst

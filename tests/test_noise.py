@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.linalg
 
 from amb_codegen import config, design, interface
 from amb_codegen.host import simulate
@@ -15,9 +14,13 @@ from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
 
 __all__ = ["c_controller", "default_cfg", "default_design", "plant"]
 
-#: The doubling iteration against scipy's direct solver: both exact up to round-off in a
-#: covariance whose entries span ~12 decades (um^2 positions, A^2 references).
-LYAP_RTOL = 1e-7
+#: The doubling iteration against the plain sum of the series: both exact up to round-off.
+#: (scipy's default bilinear solver is off by 3e-6 relative on these loops, whose slowest
+#: poles lie within 1e-3 of |z| = 1; its direct Kronecker solve agrees to 1e-12.)
+LYAP_RTOL = 1e-9
+#: Periods of the plain sum: 60 time constants of the slowest pole checked (|z| = 0.99959,
+#: fault_A's integrators), so the tail left out is below e^-100 of the sum.
+SERIES_PERIODS = 150_000
 #: Simulated time per mode [s] and the initial part left out (the start from rest, 50 ms is
 #: 5 time constants of the normal mode's slowest fast pole).
 RUN, SKIP = 2.0, 0.05
@@ -33,19 +36,25 @@ POS_MODES = ("normal",)
 RUNS = {"normal": None, "fault_A": "A", "fault_B": "B"}
 
 
-def test_doubling_lyapunov_is_scipys() -> None:
+def test_doubling_lyapunov_is_the_sum_of_the_series() -> None:
     cfg = config.load(None)
     des = design.design(cfg)
     for name in ("normal", "fault_A"):
         lo = mode_loops(cfg, des.modes[name])
         cl = loop_io(lo, cfg.Ts, 1)
-        pick = [0, lo.rows.size // 2, lo.rows.size - 1]
-        Q = np.einsum("lij,lkj->lik", cl.Bv[pick], cl.Bv[pick]) * 1e-12
+        pick = [0, int(np.argmax(np.abs(np.linalg.eigvals(cl.A)).max(axis=1)))]
+        Q = (
+            np.einsum("lij,lkj->lik", cl.Bv[pick], cl.Bv[pick]) * 1e-12
+            + np.einsum("lij,lkj->lik", cl.Bi[pick], cl.Bi[pick]) * 4e-4
+        )
         S = noise.lyapunov(cl.A[pick], Q)
         for k, j in enumerate(pick):
-            ref = scipy.linalg.solve_discrete_lyapunov(cl.A[j], Q[k])
+            A, total, term = cl.A[j], Q[k].copy(), Q[k].copy()
+            for _ in range(SERIES_PERIODS):
+                term = A @ term @ A.T
+                total += term
             np.testing.assert_allclose(
-                S[k], ref, rtol=LYAP_RTOL, atol=LYAP_RTOL * np.abs(ref).max()
+                S[k], total, rtol=LYAP_RTOL, atol=LYAP_RTOL * np.abs(total).max()
             )
 
 

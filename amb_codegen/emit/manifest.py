@@ -12,6 +12,7 @@ from typing import Any
 from amb_codegen import __version__, interface
 from amb_codegen.config import Config
 from amb_codegen.emit.shell import FIRMWARE
+from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.quantize import Quantized
 
 
@@ -20,6 +21,25 @@ def _field_json(f: interface.Field) -> dict[str, Any]:
     if f.scale is not None:
         d.update(scale=f.scale, offset=0, unit=f.unit)
     return d
+
+
+def _law_json(cfg: Config, qz: Quantized) -> dict[str, Any]:
+    """The derivative in force (the cutoff the coefficient implements) and the amplifier the
+    verified loop holds."""
+    term = next(t for t in next(iter(qz.modes.values())).law.terms if t.block == "D")
+    d: dict[str, Any] = {
+        "kind": type(term).__name__,
+        "cutoff_hz_configured": cfg.law.derivative_cutoff_hz,
+        "cutoff_chosen_by_tool": cfg.law.derivative_cutoff_hz == 0.0,
+    }
+    if isinstance(term, FilteredDifference):
+        d.update(
+            cutoff_hz=term.cutoff_hz(cfg.Ts),
+            coef=term.coef,
+            coef_bits=term.coef_bits,
+            state_frac_bits=term.frac_bits,
+        )
+    return {"derivative": d, "amplifier_bandwidth_hz": cfg.amplifier.bandwidth_hz}
 
 
 def manifest(cfg: Config, qz: Quantized, sources: Sequence[str]) -> dict[str, Any]:
@@ -55,6 +75,7 @@ def manifest(cfg: Config, qz: Quantized, sources: Sequence[str]) -> dict[str, An
         "flags": {f.name: f.mask for f in interface.FLAGS},
         "flag_docs": {f.name: f.doc for f in interface.FLAGS},
         "Ts": cfg.Ts,
+        "law": _law_json(cfg, qz),
         "schedule": {
             "method": qz.sched.method,
             "points": qz.sched.points,

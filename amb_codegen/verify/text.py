@@ -1,13 +1,21 @@
-"""The verification's verdict as the ``design --json`` document and as text."""
+"""The verification's verdict as the ``design --json`` document and as text; the law's
+filter, the amplifier and the noise figures ``build`` prints."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from amb_codegen import jsondoc
+from amb_codegen.config import Config
+from amb_codegen.law.description import ModeLaw
+from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.verify import (
     Pole,
     Verification,
     worst_text,
 )
+from amb_codegen.verify.cutoff import CutoffChoice
+from amb_codegen.verify.noise import ModeNoise
 
 
 def to_json(ver: Verification) -> dict[str, object]:
@@ -69,3 +77,36 @@ def to_text(ver: Verification) -> str:
         if m.summary:  # the details (cause, remedy) follow the error line of the refusal
             lines.append(f"           {m.summary}")
     return "\n".join(lines)
+
+
+def law_text(cfg: Config, law: ModeLaw, choice: CutoffChoice) -> str:
+    """The derivative's filter in force and the amplifier in the verified loop, one line."""
+    term = next(t for t in law.terms if t.block == "D")
+    how = "chosen for the noise target" if choice.chosen else "law.derivative_cutoff_hz"
+    amp = cfg.amplifier.bandwidth_hz
+    if isinstance(term, FilteredDifference):
+        fc = term.cutoff_hz(cfg.Ts)
+        d = f"derivative low-passed at {fc:.1f} Hz ({how}; a = {term.alpha:.6f})"
+    else:
+        d = f"derivative as the raw backward difference ({how})"
+    ampl = f"amplifier lag {amp:g} Hz per coil" if amp > 0.0 else "ideal amplifier"
+    return f"law: {d}; {ampl} in the verified loop"
+
+
+def noise_lines(
+    cfg: Config, noise: Mapping[str, ModeNoise], noise_lsb: Mapping[str, ModeNoise]
+) -> list[str]:
+    """The worst reference and position noise per mode, at the configured noise and at +-1
+    ADC step."""
+    n = cfg.noise
+    lines = [
+        f"noise (exact, delay {cfg.verify.delay_periods}): worst reference rms at "
+        f"{n.sensor_rms * 1e6:g} um + {n.current_rms * 1e3:g} mA rms (max "
+        f"{n.reference_rms_max:g} A) and at +-1 ADC step uniform; worst rotor rms at a sensor"
+    ]
+    for name, m in noise.items():
+        lines.append(
+            f"  {name:8s} {m.worst_ref:.3f} A, {noise_lsb[name].worst_ref:.3f} A; "
+            f"{m.worst_pos * 1e6:.2f} um"
+        )
+    return lines
