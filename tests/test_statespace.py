@@ -8,7 +8,7 @@ import pytest
 
 from amb_codegen import config, design, model
 from amb_codegen.law import statespace
-from amb_codegen.law.description import describe
+from amb_codegen.law.description import configured, describe
 
 #: Same arithmetic in another order (matrix powers against a step-by-step loop).
 RTOL = 1e-9
@@ -21,21 +21,27 @@ STEPS = 40
 
 @pytest.mark.parametrize("mode", model.MODE_NAMES)
 @pytest.mark.parametrize("delay", [0, 1])
-def test_inputs_and_outputs_are_the_loop_written_out(mode: str, delay: int) -> None:
+@pytest.mark.parametrize("firmware", [False, True])
+def test_inputs_and_outputs_are_the_loop_written_out(mode: str, delay: int, firmware: bool) -> None:
+    """``firmware``: the loop the verification closes (amplifier lag, filtered derivative),
+    else the rigid plant with the raw difference."""
     cfg = config.load(None)
     ms = design.design(cfg).modes[mode]
     k = 7
-    p = model.discretize(model.continuous_plant(cfg, mode), ms.speeds[k : k + 1], cfg.Ts)
+    plant = model.loop_plant(cfg, mode) if firmware else model.continuous_plant(cfg, mode)
+    p = model.discretize(plant, ms.speeds[k : k + 1], cfg.Ts)
     gains = {"P": ms.P[k : k + 1], "D": ms.D[k : k + 1], "I": ms.I[k : k + 1]}
-    ctl = statespace.controller(describe(ms.mode), gains, cfg.Ts)
-    cl = statespace.closed_loop_io(p.Phi, p.Gamma, p.Gd, p.C, ctl, delay)
+    law = configured(cfg, ms.mode) if firmware else describe(ms.mode)
+    ctl = statespace.controller(law, gains, cfg.Ts)
+    cl = statespace.closed_loop_io(p.Phi, p.Gamma, p.Gd, p.C, ctl, delay, p.Gw)
+    n = p.Phi.shape[1]
     rng = np.random.default_rng(11)
     nu = p.Gamma.shape[2]
     d = rng.normal(size=(STEPS, 4)) * np.array([1e-3, 1.0, 1e-3, 1.0])
     v = rng.normal(size=(STEPS, 4)) * 1e-6
     w = rng.normal(size=(STEPS, nu)) * 0.02
     # written out: the plant, the sensors with noise, the controller, the current with noise
-    z = np.zeros(8)
+    z = np.zeros(n)
     xi = np.zeros(ctl.A.shape[1])
     pending = np.zeros(nu)
     X = np.zeros(cl.A.shape[1])
@@ -45,11 +51,11 @@ def test_inputs_and_outputs_are_the_loop_written_out(mode: str, delay: int) -> N
         assert np.allclose(cl.Cu[0] @ X + cl.Dv[0] @ v[j], u, rtol=RTOL, atol=1e-12)
         assert np.allclose(cl.Cy @ X + v[j], y, rtol=RTOL, atol=1e-15)
         applied = u if delay == 0 else pending
-        z = p.Phi[0] @ z + p.Gamma[0] @ (applied + w[j]) + p.Gd[0] @ d[j]
+        z = p.Phi[0] @ z + p.Gamma[0] @ applied + p.Gw[0] @ w[j] + p.Gd[0] @ d[j]
         xi = ctl.A[0] @ xi + ctl.B[0] @ y
         pending = u
         X = cl.A[0] @ X + cl.Bd[0] @ d[j] + cl.Bv[0] @ v[j] + cl.Bi[0] @ w[j]
-        assert np.allclose(X[:8], z, rtol=RTOL, atol=1e-15)
+        assert np.allclose(X[:n], z, rtol=RTOL, atol=1e-15)
 
 
 def test_closed_loop_is_the_io_loop_without_inputs() -> None:
