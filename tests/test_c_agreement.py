@@ -134,11 +134,12 @@ def segments(cfg: config.Config) -> list[Segment]:
 
 
 def test_bound_is_tight_enough(built_c: tuple[Path, Path, dict[str, Any]]) -> None:
-    """The bound must stay far below what it checks: < 2e-5 of the 4 A range (about 80 uA;
-    the switchover transfer's 2^n uA zeroing is the largest single term after two switches)."""
+    """The bound must stay far below what it checks: < 5e-5 of the 4 A range (200 uA; the
+    derivative filter's state rounding, which the filter keeps up to 1 / (2 a) counts of, is
+    the largest single term, then the switchover transfer's 2^n uA zeroing)."""
     _, _, manifest = built_c
     cfg = config.load(None)
-    assert agreement_bound(manifest, cfg.Ts, LENGTH, MAX_SWITCHES) < 2e-5 * cfg.limits.current_max
+    assert agreement_bound(manifest, cfg.Ts, LENGTH, MAX_SWITCHES) < 5e-5 * cfg.limits.current_max
 
 
 def test_c_matches_float_law_in_every_mode(

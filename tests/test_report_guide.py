@@ -11,7 +11,15 @@ from amb_codegen.report import guide
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 #: The sections the report has, by anchor, in the page's order.
-SECTION_KEYS = ("verification", "root-locus", "campbell", "sensitivity", "responses", "tables")
+SECTION_KEYS = (
+    "verification",
+    "root-locus",
+    "campbell",
+    "sensitivity",
+    "noise",
+    "responses",
+    "tables",
+)
 
 
 def test_readme_guide_is_the_generated_text() -> None:

@@ -20,19 +20,19 @@ from amb_codegen.quantize.arith import INT32_MAX, raw_limit, round_half_up
 #: Fraction bits of the coefficient ``a``: a resolution of 1.5e-5, so the implemented cutoff
 #: is within 0.01 % of the requested one down to 3 Hz at 10 kHz.
 COEF_BITS = 16
-#: Fraction bits of the filtered difference ``f`` [nm] at most. Its rounding, half a count a
-#: period, the filter keeps at most ``1 / (2 a)`` of: 0.16 nm at a 20 Hz cutoff, far below an
-#: ADC step (244 nm). More bits cost the D block as many bits of its format: its dot product's
-#: bound (the l1 norm of a row times ``2 pos_max 2^q``) sets it, so each bit of ``f`` is one
-#: bit less of the gains' resolution per nm; with 8 the D block keeps the precision it has on
-#: the raw difference at the default gains.
-STATE_FRAC_BITS = 8
 
 
 def filter_frac_bits(pos_max: int) -> int:
-    """Fraction bits of the filtered difference ``f`` [nm]: :data:`STATE_FRAC_BITS`, fewer if
-    the error ``dy 2^q - f``, up to ``4 pos_max 2^q`` in magnitude, would not fit an int32."""
-    return max(0, min(STATE_FRAC_BITS, math.floor(math.log2(INT32_MAX / (4 * pos_max)))))
+    """Most fraction bits of the filtered difference ``f`` [nm]: the error ``dy 2^q - f``, up
+    to ``4 pos_max 2^q`` in magnitude, must fit an int32 (10 for the +-500 um default).
+
+    The state's rounding, half a count a period, is what the filter adds to the law's error:
+    the filter keeps up to ``1 / (2 a)`` counts of it, which ``D / Ts`` turns into current
+    (0.7 uA per sensor at the default's 368 Hz with 10 bits). It outweighs what the bits cost
+    the D block, whose dot product's bound (the row's l1 norm times ``2 pos_max 2^q``) takes
+    a fraction bit of its format for each bit of ``f`` beyond the entries' int32 range.
+    """
+    return max(0, math.floor(math.log2(INT32_MAX / (4 * pos_max))))
 
 
 def derivative_term(cutoff_hz: float, Ts: float, sensor_range: float) -> Term:
