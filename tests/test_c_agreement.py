@@ -47,9 +47,9 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
     * ``e_P = 4 * y_max * lsb_P / 2``: four P entries rounded to half an LSB, times |y| <= y_max;
     * ``e_D = 4 * 2 y_max * (lsb_D / Ts) / 2``: four D entries rounded, times the filtered
       difference |f| <= 2 y_max (over Ts);
-    * ``e_f = 4 * |D|_max / Ts * 2^-q / (2 a)``: the filter's state ``f`` is rounded to
-      ``2^-q`` nm each period and the filter ``f += a (dy - f)`` keeps at most ``1 / a`` of
-      those half-counts (``a`` the same in both, see ``tests/floatref.py``);
+    * ``e_f = 4 * |D|_max / Ts * 2^-q / a``: the filter's state ``f`` is truncated to
+      ``2^-q`` nm each period (less than a count) and the filter ``f += a (dy - f)`` keeps at
+      most ``1 / a`` of those counts (``a`` the same in both, see ``tests/floatref.py``);
     * ``e_sh = 2 * 2^-F / 2`` uA: the P and D sums each rounded into the law's format;
     * ``e_out = 1/2`` uA: the reference rounded to uA (the float is not rounded);
     * ``e_I = n_int * y_max * lsb_I / 2 + 2^-F / 2`` uA per period: the integrator increment,
@@ -79,7 +79,7 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
         e_p = 4 * y_max * float(g[f"{mode}.P"]["lsb"]) / 2
         e_d = 4 * 2 * y_max * float(g[f"{mode}.D"]["lsb"]) / Ts / 2
         d_max = float(g[f"{mode}.D"]["lsb"]) * int(g[f"{mode}.D"]["max_raw"])
-        e_f = 4 * d_max / Ts * f_count / (2 * a)
+        e_f = 4 * d_max / Ts * f_count / a
         e_sh = 2 * 2.0**-F / 2 * ua
         e_out = ua / 2
         e_i = n_int * y_max * float(g[f"{mode}.I"]["lsb"]) / 2 + 2.0**-F / 2 * ua
@@ -134,12 +134,13 @@ def segments(cfg: config.Config) -> list[Segment]:
 
 
 def test_bound_is_tight_enough(built_c: tuple[Path, Path, dict[str, Any]]) -> None:
-    """The bound must stay far below what it checks: < 5e-5 of the 4 A range (200 uA; the
-    derivative filter's state rounding, which the filter keeps up to 1 / (2 a) counts of, is
-    the largest single term, then the switchover transfer's 2^n uA zeroing)."""
+    """The bound must stay far below what it checks: < 1e-4 of the 4 A range (400 uA, a
+    thousandth of the reference noise; the derivative filter's state truncation, which the
+    filter keeps up to 1 / a counts of, is the largest single term, then the switchover
+    transfer's 2^n uA zeroing)."""
     _, _, manifest = built_c
     cfg = config.load(None)
-    assert agreement_bound(manifest, cfg.Ts, LENGTH, MAX_SWITCHES) < 5e-5 * cfg.limits.current_max
+    assert agreement_bound(manifest, cfg.Ts, LENGTH, MAX_SWITCHES) < 1e-4 * cfg.limits.current_max
 
 
 def test_c_matches_float_law_in_every_mode(

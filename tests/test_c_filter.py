@@ -55,9 +55,9 @@ def test_filter_is_bit_exact_in_every_mode(pair: tuple[CController, IntControlle
 
 @pytest.mark.parametrize("cutoff_hz", CUTOFFS)
 def test_integer_filter_is_the_first_order_low_pass(cutoff_hz: float) -> None:
-    """A step of the positions: the filtered difference is a^1 (1 - a)^(k-1) of the step in
-    period k (the difference is the step once), up to the state's rounding of half a count a
-    period, which the filter keeps at most 1 / (2 a) of."""
+    """A step of the positions: the filtered difference is a (1 - a)^(k-1) of the step in
+    period k (the difference is the step once), up to the state's truncation of less than a
+    count a period, which the filter keeps at most 1 / a of (always downwards)."""
     cfg = _cfg(cutoff_hz)
     q = quantize.quantize(cfg, design.design(cfg))
     term = next(t for t in q.modes["normal"].law.terms if isinstance(t, FilteredDifference))
@@ -71,7 +71,7 @@ def test_integer_filter_is_the_first_order_low_pass(cutoff_hz: float) -> None:
         ctl.step((step, -step, step // 2, 0), (0, 0, 0, 0), 0, 0)
         expect = step * one * term.alpha * (1.0 - term.alpha) ** (k - 1)
         got = ctl.state["df"][0]
-        assert abs(got - expect) <= 1.0 / (2.0 * term.alpha) + 0.5, (k, got, expect)
+        assert -1.0 / term.alpha <= got - expect <= 0.0, (k, got, expect)
         assert ctl.state["df"][3] == 0
 
 

@@ -81,9 +81,9 @@ def test_first_period_has_no_derivative_kick_and_then_follows_the_law(
     s1 = -(des.modes["normal"].I[0] @ (y0 * 1e-9)) * interface.CUR_PER_A  # s after one period
     assert np.abs(np.array(o0.i_ref) - u0).max() <= LAW_TOL_UA
     # plus the filter's rounding: its coefficient (half an LSB of COEF_BITS times the
-    # difference) and its state (half a count of 2^-frac nm), through |D| / Ts per sensor
+    # difference) and its state's truncation (under a count of 2^-frac nm), through |D| / Ts
     frac = max(getattr(t, "frac_bits", 0) for t in q.modes["normal"].law.terms)
-    err_nm = 2.0 ** -(COEF_BITS + 1) * np.abs(y1 - y0) + 2.0 ** -(frac + 1)
+    err_nm = 2.0 ** -(COEF_BITS + 1) * np.abs(y1 - y0) + 2.0**-frac
     filt = np.abs(des.modes["normal"].D[0]) / cfg.Ts @ (err_nm * 1e-9) * interface.CUR_PER_A
     assert np.all(np.abs(np.array(o1.i_ref) - (u1 - s1)) <= LAW_TOL_UA + filt)
     assert o0.mode == o1.mode == M["NORMAL"] and o0.flags == o1.flags == 0

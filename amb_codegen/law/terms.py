@@ -23,7 +23,7 @@ from amb_codegen.law.term import (
     Term,
     ops,
 )
-from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, decay, rshr, sat
+from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, asr, decay, rshr, sat
 
 if TYPE_CHECKING:
     from amb_codegen.law.description import ModeLaw
@@ -149,8 +149,11 @@ class FilteredDifference(Term):
     of it, ``D / (Ts 2^frac_bits)``. Owns the sensor history ``y_prev`` and ``df``; in the
     linear view a state of eight (the four delays, the four filters).
 
-    With ``|y| <= pos_max`` the difference is at most ``M = 2 pos_max 2^frac_bits`` in
-    magnitude and so is ``f`` (a convex combination rounded half up never leaves ``[-M, M]``).
+    The step is ``df += asr(coef e, coef_bits)``, ``e = dy 2^frac_bits - df`` in int32 (the
+    shift truncates: one 64-bit shift instead of a rounding one, four times a period; the bias,
+    below ``1 / a`` counts of ``2^-frac_bits`` nm, is far below a nanometre). With
+    ``|y| <= pos_max`` the difference is at most ``M = 2 pos_max 2^frac_bits`` in magnitude and
+    ``f`` at most ``M + 1`` (a convex combination, truncated: it stays above ``-M - 2``).
     """
 
     coef: int = 1
@@ -184,7 +187,8 @@ class FilteredDifference(Term):
         return 1.0 / (Ts * 2.0**self.frac_bits)
 
     def input_factor(self) -> int:
-        return 2 << self.frac_bits
+        # |f| <= M + 1 with M = 2 pos_max 2^frac: one position range more covers the 1
+        return (2 << self.frac_bits) + 1
 
     def n_states(self, law: ModeLaw) -> int:
         return 8
@@ -208,9 +212,9 @@ class FilteredDifference(Term):
     def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
         m = self._m(c.lim.pos_max)
         return (
-            ("|df| (int32)", m, INT32_MAX),
-            ("|dy 2^frac - df| (int32)", 2 * m, INT32_MAX),
-            ("|coef (dy 2^frac - df)| (int64)", 2 * m * self.coef, ACC_SUM_MAX),
+            ("|df| (int32)", m + 1, INT32_MAX),
+            ("|dy 2^frac - df| (int32)", 2 * m + 1, INT32_MAX),
+            ("|coef (dy 2^frac - df)| (int64)", (2 * m + 1) * self.coef, ACC_SUM_MAX),
         )
 
     def constants(self) -> tuple[tuple[str, str, str], ...]:
@@ -223,7 +227,7 @@ class FilteredDifference(Term):
             ),
             ("AMB_DF_COEF_BITS", f"{self.coef_bits}u", "fraction bits of AMB_DF_COEF"),
             ("AMB_DF_FRAC", f"{self.frac_bits}u", "fraction bits of the filtered differences"),
-            ("AMB_DF_ONE", f"INT64_C({1 << self.frac_bits})", "1 nm in the filtered differences"),
+            ("AMB_DF_ONE", f"INT32_C({1 << self.frac_bits})", "1 nm in the filtered differences"),
         )
 
     def int_prepare(
@@ -234,17 +238,17 @@ class FilteredDifference(Term):
             y_prev[:] = y
         for k in range(4):
             e = ((y[k] - y_prev[k]) << self.frac_bits) - df[k]
-            df[k] = df[k] + rshr(self.coef * e, self.coef_bits)
+            df[k] = df[k] + asr(self.coef * e, self.coef_bits)
 
     def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
         state["y_prev"][:] = sig["y"]
 
     def period_ops(self) -> Counter[str]:
-        # per sensor: seed y_prev (select, load, store), the difference scaled to the filter's
-        # format, its error, the product with a, the rounding shift and the sum (load, store of
-        # df), the history's store at the end
-        lowpass = ops(shift64=1, mul=1, add64=2, move=2) + RSHR_CONST  # x 2^frac: a shift
-        return ops(move=4 * 4, select=4, alu=4) + ops(**{k: 4 * v for k, v in lowpass.items()})
+        # per sensor: seed y_prev (select, load, store), the difference, scaled to the filter's
+        # format (a shift) and less df (load): 32-bit; the product with a and its shift, the
+        # 32-bit sum and the store of df, the history's store at the end
+        per = ops(select=1, move=2) + ops(alu=3, move=1) + ops(mul=1, shift64=1, alu=1, move=2)
+        return ops(**{k: 4 * v for k, v in per.items()})
 
     def int_contribution(self, c: RowEval, acc: int) -> int:
         o, df = c.offsets["D"], c.state["df"]

@@ -24,15 +24,15 @@ COEF_BITS = 16
 
 def filter_frac_bits(pos_max: int) -> int:
     """Most fraction bits of the filtered difference ``f`` [nm]: the error ``dy 2^q - f``, up
-    to ``4 pos_max 2^q`` in magnitude, must fit an int32 (10 for the +-500 um default).
+    to ``4 pos_max 2^q + 1`` in magnitude, must fit an int32 (10 for the +-500 um default).
 
-    The state's rounding, half a count a period, is what the filter adds to the law's error:
-    the filter keeps up to ``1 / (2 a)`` counts of it, which ``D / Ts`` turns into current
-    (0.7 uA per sensor at the default's 368 Hz with 10 bits). It outweighs what the bits cost
+    The state's truncation, under a count a period, is what the filter adds to the law's
+    error: the filter keeps up to ``1 / a`` counts of it, which ``D / Ts`` turns into current
+    (at most 10 uA per sensor at the default's 368 Hz with 10 bits). It outweighs what the bits cost
     the D block, whose dot product's bound (the row's l1 norm times ``2 pos_max 2^q``) takes
     a fraction bit of its format for each bit of ``f`` beyond the entries' int32 range.
     """
-    return max(0, math.floor(math.log2(INT32_MAX / (4 * pos_max))))
+    return max(0, math.floor(math.log2((INT32_MAX - 1) / (4 * pos_max))))
 
 
 def derivative_term(cutoff_hz: float, Ts: float, sensor_range: float) -> Term:

@@ -5,9 +5,11 @@ verification: the ZOH plant at the loop's speed, ``G(z) = C (zI - Phi)^-1 Gamma`
 firmware's law ``u = -K(z) y``, its frequency response assembled from the law's terms
 (:meth:`amb_codegen.law.statespace.Controller.response`); for the firmware's terms::
 
-    K(z) = P + D (1 - z^-1) / Ts - I E / (z - 1),
+    K(z) = P + D H(z) (1 - z^-1) / Ts - I E / (z - 1),   H(z) = a / (1 - (1 - a) z^-1),
 
-``E`` selecting the integrator sensors, and the computation delay ``z^-d``. Broken at the
+``H`` the derivative's low-pass (1 for the raw difference), ``E`` selecting the integrator
+sensors, and the computation delay ``z^-d``; the plant is the loop's
+(:func:`amb_codegen.model.loop_plant`, with the amplifiers' lag). Broken at the
 current references the loop transfer is ``L(z) = z^-d K(z) G(z)`` (``nu x nu``) and the input
 sensitivity ``S_i(z) = (I + L(z))^-1``. Its diagonal entry ``j`` is the sensitivity of actuator
 axis ``j`` with every other axis closed: ``1 / (1 + G_o,j)`` with ``G_o,j`` the open loop seen
@@ -119,7 +121,7 @@ class ImplementedLoop:
 
     def controller(self, batch: slice, z: CArray) -> CArray:
         """``K(z)`` of the law (:meth:`amb_codegen.law.statespace.Controller.response`) ->
-        (b, F, nu, 4); for the firmware's law ``P + D (1 - 1/z)/Ts - I E/(z - 1)``."""
+        (b, F, nu, 4); for the firmware's law ``P + D H(z) (1 - 1/z)/Ts - I E/(z - 1)``."""
         c = self._law
         part = Controller(c.A[batch], c.B[batch], c.C[batch], c.D[batch])
         return part.response(z)

@@ -2,8 +2,9 @@
 
 For each mode, each speed of the fine grid (both ends, plus every speed where the analysis
 found reachability lost) and each gain set the scheduler can have in force there
-(:mod:`amb_codegen.law.scheduler`), the discrete plant at that speed is closed with the firmware's
-control law: backward-difference derivative, integrators that integrate after the gain, and a
+(:mod:`amb_codegen.law.scheduler`), the discrete plant at that speed (with the amplifiers' lag,
+:func:`amb_codegen.model.loop_plant`) is closed with the firmware's control law: the derivative
+on low-passed differences, integrators that integrate after the gain, and a
 computation delay of 0 and of ``verify.delay_periods`` periods (the host harness applies the
 references in the same period, the F28335 at the next PWM period). Every eigenvalue must decay at
 least at ``decay_rate_min`` and every oscillatory one be damped at least ``damping_min``.
