@@ -100,8 +100,15 @@ def test_entries_within_half_lsb_of_the_design(
             assert np.abs(ints).max() <= quantize.arith.INT32_MAX
             err_lsb = np.abs(ints - designed / fmt.lsb)
             assert err_lsb.max() <= HALF_LSB, fmt.name
-            # the format is the finest possible: one more bit would overflow an entry
-            assert np.abs(designed / fmt.lsb).max() * 2 > quantize.arith.INT32_MAX, fmt.name
+            # the format is the finest possible: one more bit would overflow an entry, or the
+            # dot product's bound (inputs up to the term's input range) would pass 2^60
+            term = next(b for b in t.law.blocks if str(b.block) == fmt.name.split(".")[1])
+            in_max = term.input_factor() * q.limits.pos_max
+            l1 = np.abs(ints).reshape(len(t.sets), r, -1).sum(axis=2).max()
+            assert (
+                np.abs(designed / fmt.lsb).max() * 2 > quantize.arith.INT32_MAX
+                or 2 * l1 * in_max > quantize.arith.ACC_TERM_MAX
+            ), fmt.name
             assert fmt.rel_error <= REL_GAIN_ERROR_MAX
             assert fmt.shift == fmt.frac_bits - q.limits.frac_bits >= 0
 

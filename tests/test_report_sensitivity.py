@@ -17,6 +17,7 @@ import pytest
 
 from amb_codegen import config, design, model, verify
 from amb_codegen.design import ModeSchedule
+from amb_codegen.law.description import configured
 from amb_codegen.report import sensitivity as sens
 
 #: |S| from the two constructions: both are exact to round-off (expm vs c2d's expm, one LU
@@ -52,19 +53,21 @@ def des(cfg: config.Config) -> design.Design:
 def control_sensitivity(cfg: config.Config, ms: ModeSchedule, j: int) -> control.StateSpace:
     """``S = (I + z^-d K G)^-1`` of table speed ``j``, built with python-control alone."""
     Ts, d = cfg.Ts, cfg.verify.delay_periods
-    cont = model.continuous_plant(cfg, ms.name)
+    cont = model.continuous_plant(cfg, ms.name)  # the rigid rotor
     nu = cont.B.shape[1]
-    G = control.c2d(
-        control.ss(cont.A(float(ms.speeds[j])), cont.B, cont.C, np.zeros((4, nu))), Ts, "zoh"
-    )
+    rotor = control.ss(cont.A(float(ms.speeds[j])), cont.B, cont.C, np.zeros((4, nu)))
+    wa = 2.0 * np.pi * cfg.amplifier.bandwidth_hz  # each coil: wa / (s + wa)
+    amp = control.ss(-wa * np.eye(nu), wa * np.eye(nu), np.eye(nu), np.zeros((nu, nu)))
+    G = control.c2d(control.series(amp, rotor), Ts, "zoh")
     P, D, I = ms.P[j], ms.D[j], ms.I[j]
     E = np.eye(4)[list(ms.mode.integrator_sensors)]
-    # the law v = K(z) y (u = -v): states y_{k-1} and s; s_{k+1} = s_k - I E y_k,
-    # v = (P + D/Ts) y_k - (D/Ts) y_{k-1} + s_k
-    Ak = np.block([[np.zeros((4, 4)), np.zeros((4, nu))], [np.zeros((nu, 4)), np.eye(nu)]])
-    K = control.ss(
-        Ak, np.vstack([np.eye(4), -I @ E]), np.hstack([-D / Ts, np.eye(nu)]), P + D / Ts, Ts
-    )
+    # the law v = K(z) y (u = -v): P y + (D/Ts) H(z) (1 - 1/z) y + s, s_{k+1} = s_k - I E y_k,
+    # H the derivative's low-pass a / (1 - (1 - a)/z) with the firmware's a
+    a = next(t for t in configured(cfg, ms.mode).terms if t.block == "D").alpha
+    H = control.append(*[control.ss(control.tf([a, -a], [1.0, a - 1.0], Ts)) for _ in range(4)])
+    Kd = control.ss([], [], [], D / Ts, Ts) * H
+    Ki = control.ss(np.eye(nu), -I @ E, np.eye(nu), np.zeros((nu, 4)), Ts)
+    K = control.parallel(control.parallel(control.ss([], [], [], P, Ts), Kd), Ki)
     delay = control.ss(np.zeros((nu, nu)), np.eye(nu), np.eye(nu), np.zeros((nu, nu)), Ts)
     L = K * G * delay if d else K * G
     return control.feedback(control.ss([], [], [], np.eye(nu), Ts), L)

@@ -46,7 +46,11 @@ class Recorder:
 
 @pytest.fixture(scope="module")
 def cfg() -> config.Config:
-    return config.load(None)
+    """The default with ideal amplifiers: these tests check the rotor against the paper's
+    equations and the host timing; the amplifiers' lag is tests/test_amplifier.py's."""
+    return config.parse(
+        config.default_text().replace("bandwidth_hz = 1500.0", "bandwidth_hz = 0.0"), "ideal.toml"
+    )
 
 
 @pytest.fixture(scope="module")

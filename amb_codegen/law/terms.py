@@ -147,7 +147,8 @@ class FilteredDifference(Term):
     from ``law.derivative_cutoff_hz``, ``a = 1 - exp(-2 pi f_c Ts)``); ``f`` is held in nm
     with ``frac_bits`` fraction bits (``amb_st.df``), and the D table holds the gain per count
     of it, ``D / (Ts 2^frac_bits)``. Owns the sensor history ``y_prev`` and ``df``; in the
-    linear view a state of eight (the four delays, the four filters).
+    linear view a state of four, ``w = (1 - a) f - a y_prev`` per sensor (minimal: the
+    filtered difference is first order), ``f_k = w_k-1 + a y_k``.
 
     The step is ``df += asr(coef e, coef_bits)``, ``e = dy 2^frac_bits - df`` in int32 (the
     shift truncates: one 64-bit shift instead of a rounding one, four times a period; the bias,
@@ -191,20 +192,17 @@ class FilteredDifference(Term):
         return (2 << self.frac_bits) + 1
 
     def n_states(self, law: ModeLaw) -> int:
-        return 8
+        return 4
 
     def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
         A, B, C, D = super().linear(law, gains, Ts, loops)
         assert gains is not None
         a, eye = self.alpha, np.eye(4)
-        A[:, 4:, :4] = -a * eye  # xi = [y_prev, f]
-        A[:, 4:, 4:] = (1.0 - a) * eye
-        B[:, :4] = eye
-        B[:, 4:] = a * eye
+        # w+ = (1 - a) f_k - a y_k = (1 - a) w + (a (1 - a) - a) y; contribution D/Ts f_k
+        A[:] = (1.0 - a) * eye
+        B[:] = -(a * a) * eye
         G = gains / Ts
-        C[:, :, :4] = -a * G
-        C[:, :, 4:] = (1.0 - a) * G
-        return A, B, C, D + a * G
+        return A, B, C + G, D + a * G
 
     def _m(self, pos_max: int) -> int:
         return (2 * pos_max) << self.frac_bits
