@@ -33,10 +33,12 @@ from amb_codegen.verify import touchdown
 from tests.helpers import TABLE_I
 
 #: Coarse numerics for the tests: 150 log points (5.6 % apart) and one refinement pass.
-COARSE = Options(freq_points=150, refine_passes=1)
+COARSE = Options(freq_points=150, refine_passes=1, tradeoff_points=3)
 #: The figures every report has (besides the time responses).
 FIGURES = (
     "campbell.png",
+    "noise.png",
+    "noise_tradeoff.png",
     "root_locus_fault_A.png",
     "root_locus_fault_B.png",
     "root_locus_normal.png",

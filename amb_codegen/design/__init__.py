@@ -16,7 +16,9 @@ Every mode ends as the gains the firmware applies to the raw sensor signals::
 
     u_k = -(P y_k + D (y_k - y_{k-1}) / Ts + s_k),    s_{k+1} = s_k + I e_k,  e_k = -y_int,k
 
-with ``y_int`` the integrator sensors. ``K`` is the equivalent state feedback ``u = -K z``.
+with ``y_int`` the integrator sensors (the firmware low-passes the difference,
+:class:`amb_codegen.law.terms.FilteredDifference`, with the cutoff of ``law.derivative_cutoff_hz``).
+``K`` is the equivalent state feedback ``u = -K z``.
 """
 
 from __future__ import annotations

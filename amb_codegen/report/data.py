@@ -59,11 +59,14 @@ class Options:
         Local refinements of every sensitivity maximum.
     simulate : bool
         Run the C-in-the-loop time responses.
+    tradeoff_points : int
+        Cutoffs of the derivative's trade-off (:func:`amb_codegen.report.noise.tradeoff`).
     """
 
     freq_points: int = sens.FREQ_POINTS
     refine_passes: int = sens.REFINE_PASSES
     simulate: bool = True
+    tradeoff_points: int = report_noise.TRADEOFF_POINTS
 
 
 @dataclass(frozen=True)
@@ -248,7 +251,13 @@ def derive(
     step(STEPS[3])
     noise = {n: report_noise.mode_noise(cfg, lp) for n, lp in loops.items()}
     assert run.cutoff is not None
-    trade = report_noise.tradeoff(cfg, loops, run.cutoff.cutoff_hz)
+    trade = report_noise.tradeoff(
+        cfg,
+        loops,
+        run.cutoff.cutoff_hz,
+        opts.tradeoff_points,
+        min(opts.freq_points, report_noise.TRADEOFF_FREQ_POINTS),
+    )
     step(STEPS[4])
     refused = {
         n: fmt_bands(m.verification.bands) or "some speeds"

@@ -55,13 +55,20 @@ def mode_noise(cfg: Config, loops: Loops) -> ModeNoise | None:
         return None
 
 
-def tradeoff(cfg: Config, loops: dict[str, Loops], in_force_hz: float) -> Tradeoff:
-    """The trade-off of the derivative's cutoff around ``in_force_hz`` (see the module)."""
+def tradeoff(
+    cfg: Config,
+    loops: dict[str, Loops],
+    in_force_hz: float,
+    points: int = TRADEOFF_POINTS,
+    freq_points: int = TRADEOFF_FREQ_POINTS,
+) -> Tradeoff:
+    """The trade-off of the derivative's cutoff around ``in_force_hz`` (see the module):
+    ``points`` cutoffs and the one in force, sensitivity peaks on ``freq_points``."""
     nyq = 0.5 / cfg.Ts
     lo = min(in_force_hz, nyq) / 4.0
-    cuts = np.unique(np.append(np.geomspace(lo, nyq, TRADEOFF_POINTS), min(in_force_hz, nyq)))
+    cuts = np.unique(np.append(np.geomspace(lo, nyq, points), min(in_force_hz, nyq)))
     d = cfg.verify.delay_periods
-    grid = sens.frequency_grid(cfg.Ts, TRADEOFF_FREQ_POINTS)
+    grid = sens.frequency_grid(cfg.Ts, freq_points)
     ref = {n: np.full(cuts.size, np.nan) for n in loops}
     decay = {n: np.full(cuts.size, np.nan) for n in loops}
     iso = {n: np.full(cuts.size, np.nan) for n in loops}
