@@ -17,7 +17,9 @@ from amb_codegen.design import ModeSchedule, robust
 from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
+from amb_codegen.verify import cutoff as cutoff_choice
 from amb_codegen.verify import load as static_load
+from amb_codegen.verify import noise as loop_noise
 from amb_codegen.verify import tolerance as verify_corners
 from amb_codegen.verify import touchdown, unbalance
 
@@ -83,8 +85,16 @@ class Run:
         the configured ones do not, :mod:`amb_codegen.design.robust`).
     search : dict of str to ModeSearch, or None
         The fault modes' weight search.
+    cutoff : CutoffChoice or None
+        The derivative's cutoff (chosen with the design when ``law.derivative_cutoff_hz`` is
+        0, :func:`amb_codegen.verify.cutoff.resolve`).
     verification : Verification or None
         The verification of the floating-point gains.
+    noise : dict of str to ModeNoise, or None
+        The noise of the implemented loop per mode at ``noise.sensor_rms`` and
+        ``noise.current_rms`` (:mod:`amb_codegen.verify.noise`).
+    noise_lsb : dict of str to ModeNoise, or None
+        The same for uniform noise of +-1 position ADC step and no current noise.
     corners : dict of str to CornerVerification, or None
         The same at every corner of the tolerance box (:mod:`amb_codegen.verify.corners`).
     timing : Timing or None
@@ -112,8 +122,11 @@ class Run:
     critical: dict[str, tuple[verify.Critical, ...]] | None = None
     design: design.Design | None = None
     search: dict[str, robust.ModeSearch] | None = None
+    cutoff: cutoff_choice.CutoffChoice | None = None
     verification: verify.Verification | None = None
     corners: dict[str, verify_corners.CornerVerification] | None = None
+    noise: dict[str, loop_noise.ModeNoise] | None = None
+    noise_lsb: dict[str, loop_noise.ModeNoise] | None = None
     timing: touchdown.Timing | None = None
     load: static_load.LoadCheck | None = None
     unbalance: unbalance.UnbalanceCheck | None = None
@@ -289,12 +302,16 @@ def run(
     r = Run(cfg=cfg, analysis=an, critical=crit)
     if not go("design"):
         return done(r)
+    choice = cutoff_choice.resolve(cfg)  # the cutoff every law of cfg uses from here on
+    if choice.problem:
+        rej.append(Rejection(cfg.source, "design", choice.problem))
     des, search = robust.harden(cfg, design.design(cfg), crit)
-    r = replace(r, design=des, search=search)
+    r = replace(r, design=des, search=search, cutoff=choice)
     if not go("verification"):
         return done(r)
     ver = verify.verify(cfg, des, crit)
-    r = replace(r, verification=ver)
+    nz, nz_lsb = _noise(cfg, des)
+    r = replace(r, verification=ver, noise=nz, noise_lsb=nz_lsb)
     if not ver.passed:
         rj = _verification_rejection(cfg, "verification", ver)
         if remedies_:
@@ -362,6 +379,23 @@ def tolerance_advice(r: Run) -> tuple[bool, tuple[str, ...]]:
         return True, (f"every mode meets its margins at every tolerance corner ({n} points)",)
     keep = ("remedy (checked", "tried and refused", "no checked remedy", "stopped after")
     return False, (rej.summary, *(d for d in rej.details if d.startswith(keep)))
+
+
+NoiseByMode = dict[str, loop_noise.ModeNoise]
+
+
+def _noise(cfg: Config, des: design.Design) -> tuple[NoiseByMode | None, NoiseByMode | None]:
+    """The noise of every mode at the configured noise and at +-1 ADC step (None: a mode's
+    loop is unstable somewhere, which the verification refuses)."""
+    try:
+        lsb = loop_noise.adc_step_rms(cfg)
+        ms = des.modes.items()
+        return (
+            {n: loop_noise.mode_noise(cfg, m) for n, m in ms},
+            {n: loop_noise.mode_noise(cfg, m, lsb, 0.0) for n, m in ms},
+        )
+    except ValueError:
+        return None, None
 
 
 def build(cfg: Config) -> Run:

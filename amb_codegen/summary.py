@@ -31,12 +31,14 @@ def build_summary(b: Run) -> str:
     )
     assert qz is not None and ver is not None and qver is not None
     assert timing is not None and costs is not None
-    assert b.load is not None and b.unbalance is not None
+    assert b.load is not None and b.unbalance is not None and b.cutoff is not None
     lim = qz.limits
     f = lim.frac_bits
     lines = [
         f"amb-codegen {__version__}: {cfg.source} (configuration sha256 {cfg.digest[:16]})",
+        verify_text.law_text(cfg, next(iter(qz.modes.values())).law, b.cutoff),
         verify_text.to_text(ver, b.corners),
+        *(verify_text.noise_lines(cfg, b.noise, b.noise_lsb) if b.noise and b.noise_lsb else []),
         "quantized gains re-verified: "
         + ", ".join(
             f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {_abs_z(m):.7f})"

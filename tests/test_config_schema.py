@@ -75,12 +75,16 @@ def test_required_keys_are_the_physical_data() -> None:
 
 
 #: Keys added since the hand-kept file, with their defaults: the static load and unbalance the
-#: build checks, the fault modes' integral-weight factor and the tolerance box.
+#: build checks, the fault modes' integral-weight factor, the tolerance box, the derivative's
+#: filter, the amplifier and the noise.
 ADDED_SINCE_HAND_KEPT = {
     "load": {"force": 0.0, "direction_deg": 0.0},
     "unbalance": {"eccentricity": 2e-6, "couple": 20e-6, "grade": 0.0},
-    "fault_design.integral_weight_factor": (1.0, 3e4),
+    "fault_design.integral_weight_factor": (1.0, 1.0),
     "tolerance": {"mass": 0.1, "Ie": 0.1, "Ip": 0.0, "ki": (0.1, 0.1), "kx": (0.2, 0.2)},
+    "law": {"derivative_cutoff_hz": 0.0},
+    "amplifier": {"bandwidth_hz": 1500.0},
+    "noise": {"sensor_rms": 1e-6, "current_rms": 0.02, "reference_rms_max": 0.5},
 }
 
 

@@ -8,10 +8,11 @@ from amb_codegen.law import cycles
 
 def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     ops = {m.mode: m.ops for m in default_build.costs}
-    # a row multiplies 4 positions (P), 4 differences (D/Ts) and its integrator inputs (I)
-    assert ops["NORMAL"]["mul"] == 4 * (4 + 4 + 4)
-    assert ops["FAULT_A"]["mul"] == ops["FAULT_B"]["mul"] == 2 * (4 + 4 + 2)
-    assert ops["OFF"]["mul"] == 0
+    # a row multiplies 4 positions (P), 4 differences (D/Ts) and its integrator inputs (I);
+    # every period, whatever the mode, the derivative's low-pass multiplies 4 errors by a
+    assert ops["NORMAL"]["mul"] == 4 * (4 + 4 + 4) + 4
+    assert ops["FAULT_A"]["mul"] == ops["FAULT_B"]["mul"] == 2 * (4 + 4 + 2) + 4
+    assert ops["OFF"]["mul"] == 4
     # the nearest scheduler searches ceil(log2(32)) = 5 steps in its worst period
     assert default_build.quantized.sched.search_steps == 5
 
@@ -31,9 +32,9 @@ def test_cycle_budget_follows_the_period() -> None:
 
 
 def test_state_words(default_build: pipeline.Run) -> None:
-    # first, mode; y_prev[4], s[4], x[4] (int32); fault: dead, primed, count[2], ref1[4],
-    # ref2[4]; scheduler: tick, idx  ->  2 + 8 + 8 + 8 + 20 + 2 words
-    assert cycles.state_words(default_build.quantized) == 48
+    # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, count[2],
+    # ref1[4], ref2[4]; scheduler: tick, idx  ->  2 + 8 + 8 + 8 + 8 + 20 + 2 words
+    assert cycles.state_words(default_build.quantized) == 56
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

@@ -134,18 +134,19 @@ def test_peak_respects_the_rhp_zero_bound(
 
 
 def test_fault_B_integral_weight_factor_shortens_the_excursion(cfg: config.Config) -> None:
-    """The default factor (3e4 on fault_B's z_I weights) nearly halves eq. 47's 1 N excursion."""
-    eq47 = config.parse(
+    """A factor of 3e4 on fault_B's z_I weights nearly halves eq. 47's 1 N excursion."""
+    fast = config.parse(
         config.default_text().replace(
-            "integral_weight_factor = [1.0, 30000.0]", "integral_weight_factor = [1.0, 1.0]"
+            "integral_weight_factor = [1.0, 1.0]", "integral_weight_factor = [1.0, 30000.0]"
         ),
-        "eq47.toml",
+        "fast.toml",
     )
+    assert fast.fault_design.integral_weight_factor == (1.0, 3e4)
     peaks = {}
-    for c in (eq47, cfg):
+    for c in (cfg, fast):
         ms = design.design(c).modes["fault_B"]
         peaks[c.source] = load.mode_compliance(c, "fault_B", mode_loops(c, ms)).peak.max()
-    assert peaks["<default>"] < 0.6 * peaks["eq47.toml"]
+    assert peaks["fast.toml"] < 0.6 * peaks["<default>"]
 
 
 def _build(tmp_path: Path, text: str) -> tuple[int, str, Path]:

@@ -17,6 +17,7 @@ SECTION_KEYS = (
     "tolerance",
     "campbell",
     "sensitivity",
+    "noise",
     "static-load",
     "unbalance",
     "responses",

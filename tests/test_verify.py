@@ -89,13 +89,11 @@ def test_default_design_passes_with_eq47_integrator_slowest() -> None:
     for name in ("fault_A", "fault_B"):
         m = ver.modes[name]
         assert m.n_speeds >= cfg.verify.grid_factor * (cfg.schedule.points - 1) + 1
-    # fault_A keeps eq. 47: slowest pole real (the integrator), decaying at a few 1/s
-    m = ver.modes["fault_A"]
-    assert m.worst.freq_rad_s < 1.0
-    assert cfg.verify.decay_rate_min <= m.worst.decay_rate < 10.0
-    # fault_B's integral weights are 3e4 times eq. 47's (design.fault.integral_weight_factor):
-    # its slowest pole is well above eq. 47's 4 1/s
-    assert ver.modes["fault_B"].worst.decay_rate > 10.0
+    # eq. 47: the slowest pole is real (the integrator), decaying at a few 1/s
+    for name in ("fault_A", "fault_B"):
+        m = ver.modes[name]
+        assert m.worst.freq_rad_s < 1.0
+        assert cfg.verify.decay_rate_min <= m.worst.decay_rate < 10.0
 
 
 def test_isotropic_table_i_is_refused_in_fault_a_near_611() -> None:
@@ -223,7 +221,7 @@ def test_mode_loops_close_every_candidate_in_order() -> None:
     assert loops.rows.tolist() == [k for k, _ in pairs]
     assert np.array_equal(loops.gains["P"], sched.P[[j for _, j in pairs]])
     assert np.array_equal(loops.gains["I"], sched.I[[j for _, j in pairs]])
-    plants = model.discretize(model.continuous_plant(cfg, "fault_A"), loops.grid, cfg.Ts)
+    plants = model.discretize(model.loop_plant(cfg, "fault_A"), loops.grid, cfg.Ts)
     assert np.array_equal(loops.Phi, plants.Phi[loops.rows])
 
 

@@ -19,12 +19,15 @@ from typing import Any
 
 from amb_codegen.config.checks import Check, choice, four, integer, kx, number, vector
 from amb_codegen.config.sections import (
+    AmplifierConfig,
     Bearing,
     BoardConfig,
     FaultConfig,
     FaultDesign,
+    LawConfig,
     LimitsConfig,
     LoadConfig,
+    NoiseConfig,
     NormalDesign,
     Rotor,
     ScheduleConfig,
@@ -217,8 +220,9 @@ SCHEMA: dict[str, Section] = {
                 vector(2, lambda x: x > 0.0, "> 0"),
                 "",
                 "per fault mode (fault_A, fault_B): factor on q's z_I weights (1 is eq. 47); "
-                "fault_B's faster integrators hold a static radial load closer to the centre",
-                [1.0, 3e4],
+                "faster integrators hold a static radial load closer to the centre (fault_B: "
+                "3e4 holds 1 N at 113 um instead of 202 um) at the price of reference noise",
+                [1.0, 1.0],
             ),
         },
     ),
@@ -420,6 +424,55 @@ SCHEMA: dict[str, Section] = {
                 "s",
                 "a speed older than this is flagged stale (held)",
                 0.1,
+            ),
+        },
+    ),
+    "law": Section(
+        "law",
+        LawConfig,
+        "the law's derivative: a first-order low-pass on each sensor's backward difference",
+        {
+            "derivative_cutoff_hz": Key(
+                number(lambda x: x == 0.0 or 1.0 <= x <= 1e6, "0 or in [1, 1e6]"),
+                "Hz",
+                "cutoff of the derivative's low-pass (at or beyond Nyquist: the raw difference); "
+                "0: the tool chooses the highest that meets noise.reference_rms_max and keeps "
+                "the ISO 14839-3 zone",
+                0.0,
+            ),
+        },
+    ),
+    "amplifier": Section(
+        "amplifier",
+        AmplifierConfig,
+        "the current amplifiers in the verified loop",
+        {
+            "bandwidth_hz": Key(
+                _NONNEG,
+                "Hz",
+                "bandwidth of each coil's current loop, a first-order lag (0: ideal amplifier)",
+                1500.0,
+            ),
+        },
+    ),
+    "noise": Section(
+        "noise",
+        NoiseConfig,
+        "white noise for the noise propagation through the implemented loop",
+        {
+            "sensor_rms": Key(_NONNEG, "m", "rms noise of each position sensor", 1e-6),
+            "current_rms": Key(
+                _NONNEG,
+                "A",
+                "rms noise of the current each coil carries around what its amplifier delivers",
+                0.02,
+            ),
+            "reference_rms_max": Key(
+                _POS,
+                "A",
+                "largest admissible rms noise of a current reference at these noises (the "
+                "target of the chosen derivative cutoff)",
+                0.5,
             ),
         },
     ),

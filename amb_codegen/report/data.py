@@ -23,12 +23,15 @@ from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.interface import CURRENTS
 from amb_codegen.law import cycles
+from amb_codegen.report import noise as report_noise
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.loci import ModeLocus, mode_locus
+from amb_codegen.report.noise import Tradeoff
 from amb_codegen.report.responses import Response, simulate
 from amb_codegen.verify import ModeVerification, Verification, bands, fmt_bands, touchdown
 from amb_codegen.verify.load import LoadCheck
 from amb_codegen.verify.loops import Loops, mode_loops
+from amb_codegen.verify.noise import ModeNoise
 from amb_codegen.verify.unbalance import UnbalanceCheck
 
 Array = NDArray[np.float64]
@@ -38,6 +41,7 @@ STEPS: tuple[str, ...] = (
     "design, verification, build",
     "root loci",
     "sensitivity",
+    "noise",
     "C in the loop",
 )
 
@@ -57,11 +61,14 @@ class Options:
         Local refinements of every sensitivity maximum.
     simulate : bool
         Run the C-in-the-loop time responses.
+    tradeoff_points : int
+        Cutoffs of the derivative's trade-off (:func:`amb_codegen.report.noise.tradeoff`).
     """
 
     freq_points: int = sens.FREQ_POINTS
     refine_passes: int = sens.REFINE_PASSES
     simulate: bool = True
+    tradeoff_points: int = report_noise.TRADEOFF_POINTS
 
 
 @dataclass(frozen=True)
@@ -144,6 +151,8 @@ class ReportData:
     responses: tuple[Response, ...]
     gains_quantized: bool
     delay: int
+    noise: dict[str, ModeNoise | None]
+    tradeoff: Tradeoff
     load: LoadCheck | None = None
     unbalance: UnbalanceCheck | None = None
 
@@ -264,6 +273,16 @@ def derive(
         for n, ms in schedules.items()
     }
     step(STEPS[3])
+    noise = {n: report_noise.mode_noise(cfg, lp) for n, lp in loops.items()}
+    assert run.cutoff is not None
+    trade = report_noise.tradeoff(
+        cfg,
+        loops,
+        run.cutoff.cutoff_hz,
+        opts.tradeoff_points,
+        min(opts.freq_points, report_noise.TRADEOFF_FREQ_POINTS),
+    )
+    step(STEPS[4])
     refused = {
         n: fmt_bands(m.verification.bands) or "some speeds"
         for n, m in modes.items()
@@ -285,6 +304,8 @@ def derive(
         responses=responses,
         gains_quantized=accepted,
         delay=d,
+        noise=noise,
+        tradeoff=trade,
         load=run.load,
         unbalance=run.unbalance,
     )

@@ -27,6 +27,7 @@ from amb_codegen.report.loci import (
     nutation_asymptote_hz,
     open_loop_split,
 )
+from amb_codegen.report.noise import noise_figure, tradeoff_figure
 
 #: ISO 14839-3 zone colours (A good ... D bad).
 ZONE_COLOURS = {"A": "#2ca02c", "B": "#e5c100", "C": "#ff7f0e", "D": "#d62728"}
@@ -319,6 +320,8 @@ def render_all(data: ReportData) -> dict[str, bytes]:
     if data.load is not None and data.unbalance is not None:
         out["static_load.png"] = figures_load.compliance_figure(data.load)
         out["unbalance.png"] = figures_load.unbalance_figure(data.unbalance)
+    out["noise.png"] = noise_figure(cfg, data.noise)
+    out["noise_tradeoff.png"] = tradeoff_figure(cfg, data.tradeoff)
     for r in data.responses:
         if r.result is not None:
             out[f"response_{r.key}.png"] = response_figure(r, data.timing)

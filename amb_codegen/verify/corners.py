@@ -6,7 +6,8 @@ relative error (a bearing's k_x error scales both its directions, keeping its an
 Every corner of that box (each nonzero tolerance at + and -, 2^k corners) and the nominal
 point are checked for every mode like the nominal verification (:mod:`amb_codegen.verify`):
 the same gain sets in force on the same fine grid (:func:`~amb_codegen.verify.loops.mode_loops`),
-both delays, the same margins. A corner's plant is the configuration with the perturbed values
+at the firmware's delay ``verify.delay_periods`` (the nominal verification also closes
+them at delay 0), the same margins. A corner's plant is the configuration with the perturbed values
 (:func:`perturb`) through the plant builders of :mod:`amb_codegen.model`, so anything those
 model is perturbed too. A parameter that does not enter a mode's plant (the dead actuator's
 k_i) is not varied for that mode: its corners would repeat.
@@ -25,6 +26,7 @@ from amb_codegen.config import Config, VerifyConfig
 from amb_codegen.design import ModeSchedule
 from amb_codegen.model import continuous_plant
 from amb_codegen.verify import pole_metrics
+from amb_codegen.verify.cutoff import pinned
 from amb_codegen.verify.loops import Loops, eigvals_stacks, loop_matrices, mode_loops
 
 Array = NDArray[np.float64]
@@ -109,9 +111,10 @@ def corners(cfg: Config, mode: str) -> tuple[Corner, ...]:
     """The nominal point, then every corner of the tolerance box of ``mode`` (2^k)."""
     params = varied(cfg, mode)
     out = [Corner(tuple((n, 0.0) for n, _ in params), cfg)]
+    firmware = pinned(cfg)  # every corner runs the nominal rotor's law (its filter)
     for signs in itertools.product((-1.0, 1.0), repeat=len(params)):
         errors = tuple((n, s * t) for (n, t), s in zip(params, signs, strict=True))
-        out.append(Corner(errors, perturb(cfg, dict(errors))))
+        out.append(Corner(errors, perturb(firmware, dict(errors))))
     return tuple(out)
 
 
@@ -197,8 +200,12 @@ class Screen:
 
 
 def delays(cfg: Config) -> tuple[int, ...]:
-    """The delays every loop is closed with: 0 and ``verify.delay_periods``."""
-    return tuple(sorted({0, cfg.verify.delay_periods}))
+    """The delay the corners' loops are closed with: ``verify.delay_periods``, the firmware's.
+
+    The machine whose parameters are off is the one on the target; the host timing (delay 0)
+    of the nominal rotor is the nominal verification's. One delay halves the corners' work.
+    """
+    return (cfg.verify.delay_periods,)
 
 
 def screen(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) -> Screen:

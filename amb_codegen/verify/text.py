@@ -1,16 +1,22 @@
-"""The verification's verdict as the ``design --json`` document and as text."""
+"""The verification's verdict as the ``design --json`` document and as text; the law's
+filter, the amplifier and the noise figures ``build`` prints."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
 from amb_codegen import jsondoc
+from amb_codegen.config import Config
+from amb_codegen.law.description import ModeLaw
+from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.verify import (
     Pole,
     Verification,
     worst_text,
 )
 from amb_codegen.verify.corners import Corner
+from amb_codegen.verify.cutoff import CutoffChoice
+from amb_codegen.verify.noise import ModeNoise
 from amb_codegen.verify.tolerance import CornerVerification
 
 
@@ -136,4 +142,44 @@ def corners_text(corners: Mapping[str, CornerVerification]) -> list[str]:
                 )
         if m.summary:
             lines.append(f"           {m.summary}")
+    return lines
+
+
+def law_text(cfg: Config, law: ModeLaw, choice: CutoffChoice) -> str:
+    """The derivative's filter in force and the amplifier in the verified loop, one line."""
+    term = next(t for t in law.terms if t.block == "D")
+    how = "chosen for the noise target" if choice.chosen else "law.derivative_cutoff_hz"
+    amp = cfg.amplifier.bandwidth_hz
+    if isinstance(term, FilteredDifference):
+        fc = term.cutoff_hz(cfg.Ts)
+        d = f"derivative low-passed at {fc:.1f} Hz ({how}; a = {term.alpha:.6f})"
+    else:
+        d = f"derivative as the raw backward difference ({how})"
+    ampl = f"amplifier lag {amp:g} Hz per coil" if amp > 0.0 else "ideal amplifier"
+    return f"law: {d}; {ampl} in the verified loop"
+
+
+def noise_lines(
+    cfg: Config, noise: Mapping[str, ModeNoise], noise_lsb: Mapping[str, ModeNoise]
+) -> list[str]:
+    """The worst reference and position noise per mode, at the configured noise and at +-1
+    ADC step."""
+    n = cfg.noise
+    lines = [
+        f"noise (exact, delay {cfg.verify.delay_periods}): worst reference rms at "
+        f"{n.sensor_rms * 1e6:g} um + {n.current_rms * 1e3:g} mA rms (max "
+        f"{n.reference_rms_max:g} A) and at +-1 ADC step uniform; worst rotor rms at a sensor"
+    ]
+    for name, m in noise.items():
+        over = m.speeds[m.ref.max(axis=1) > n.reference_rms_max]
+        where = (
+            f" (over the {n.reference_rms_max:g} A target between {over.min():.0f} and "
+            f"{over.max():.0f} rad/s)"
+            if over.size
+            else ""
+        )
+        lines.append(
+            f"  {name:8s} {m.worst_ref:.3f} A, {noise_lsb[name].worst_ref:.3f} A; "
+            f"{m.worst_pos * 1e6:.2f} um{where}"
+        )
     return lines

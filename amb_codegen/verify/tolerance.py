@@ -1,8 +1,8 @@
 """The verdict at the corners of the tolerance box (:mod:`amb_codegen.verify.corners`).
 
 For every mode, the implemented loop at the nominal point and every corner of the box, with the
-same gain sets on the same fine grid and both delays, must meet the verification's margins; a
-failure names the speed band and the corner.
+same gain sets on the same fine grid at the firmware's delay, must meet the verification's
+margins; a failure names the speed band and the corner.
 """
 
 from __future__ import annotations
