@@ -134,13 +134,14 @@ def segments(cfg: config.Config) -> list[Segment]:
 
 
 def test_bound_is_tight_enough(built_c: tuple[Path, Path, dict[str, Any]]) -> None:
-    """The bound must stay far below what it checks: < 1e-4 of the 4 A range (400 uA, a
-    thousandth of the reference noise; the derivative filter's state truncation, which the
-    filter keeps up to 1 / a counts of, is the largest single term, then the switchover
+    """The bound must stay far below what it checks: < 2e-4 of the 4 A range (800 uA, a
+    five-hundredth of the reference noise; the derivative filter's state truncation, which the
+    filter keeps up to 1 / a counts of, is the largest single term and scales with |D|, which
+    the tolerance weights raise up to sevenfold in fault mode A; then the switchover
     transfer's 2^n uA zeroing)."""
     _, _, manifest = built_c
     cfg = config.load(None)
-    assert agreement_bound(manifest, cfg.Ts, LENGTH, MAX_SWITCHES) < 1e-4 * cfg.limits.current_max
+    assert agreement_bound(manifest, cfg.Ts, LENGTH, MAX_SWITCHES) < 2e-4 * cfg.limits.current_max
 
 
 def test_c_matches_float_law_in_every_mode(

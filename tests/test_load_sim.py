@@ -26,11 +26,13 @@ SIM_COLUMNS = [2, 3, 0, 1]
 #: a 20-100 um response that is < 0.1 %; 1 % of the peak plus 0.05 um (the nm rounding of the
 #: integrators' input, accumulated) bounds the difference.
 STEP_RTOL, STEP_ATOL = 0.01, 0.05e-6
-#: Unbalance: the start from rest leaves a transient of the slowest excited pole (>= 12.6 1/s)
-#: of < 1 % after UNB_SETTLE; samples every Omega Ts <= 0.105 rad see the ellipse's maximum to
-#: 0.14 %; 2 % bounds both and the fixed-point rounding.
+#: Unbalance: the start from rest leaves a transient of the slowest excited pole of < 1 % after
+#: the settling time (normal mode >= 12.6 1/s: 0.4 s; fault_B's eq. 47 integrators 4.06 1/s:
+#: 1.6 s, e^-6.5); samples every Omega Ts <= 0.105 rad see the ellipse's maximum to 0.14 %;
+#: 2 % bounds both and the fixed-point rounding.
 ORBIT_RTOL = 0.02
-UNB_SETTLE, UNB_WINDOW = 0.4, 0.05
+UNB_SETTLE = {"normal": 0.4, "fault_B": 1.6}
+UNB_WINDOW = 0.05
 #: Side load of the step test [N].
 SIDE_LOAD = 1.0
 LOAD_AT, LOAD_RUN = 0.02, load.STEP_HORIZON_S
@@ -93,12 +95,12 @@ def test_unbalance_orbit_matches_the_harmonic_response(
     pred = unbalance.orbit_radius(Xp[row], Yp[row])
     faults = () if mode == "normal" else (simulate.Fault("B", 0.0, flag=True),)
     scen = simulate.Scenario(
-        UNB_SETTLE + UNB_WINDOW,
+        UNB_SETTLE[mode] + UNB_WINDOW,
         speed=((0.0, w),),
         faults=faults,
         unbalance=simulate.Unbalance(cfg.unbalance.eccentricity, cfg.unbalance.couple),
         delay=cfg.verify.delay_periods,
     )
     res = simulate.run(plant, c_controller, scen)
-    got = res.radial[res.t >= UNB_SETTLE][:, SIM_COLUMNS].max(axis=0)
+    got = res.radial[res.t >= UNB_SETTLE[mode]][:, SIM_COLUMNS].max(axis=0)
     np.testing.assert_allclose(got, pred, rtol=ORBIT_RTOL)

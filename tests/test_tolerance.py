@@ -72,8 +72,14 @@ def _decay_damping(M: np.ndarray, Ts: float) -> tuple[float, float]:
 
 def test_corner_verification_refuses_a_rotor_that_fails_only_at_one_corner() -> None:
     """I_e +-10 % alone: the eq. 47 design passes nominally and at I_e +10 %, and fails at
-    I_e -10 % near the weakly reachable whirl (the hand-written loop agrees)."""
-    cfg = _only(config.load(None), Ie=0.1)
+    I_e -10 % near the weakly reachable whirl (the hand-written loop agrees). The law is the
+    raw difference on an ideal amplifier, the loop the hand-written one types."""
+    base = config.load(None)
+    cfg = replace(
+        _only(base, Ie=0.1),
+        law=replace(base.law, derivative_cutoff_hz=0.5 / base.Ts),
+        amplifier=replace(base.amplifier, bandwidth_hz=0.0),
+    )
     des = design.design(cfg)
     ms = des.modes[MODE]
     assert pipeline.verify.verify_mode(cfg, ms).passed
