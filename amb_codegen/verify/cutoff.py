@@ -35,6 +35,9 @@ from amb_codegen.verify.noise import loops_noise
 F_LOW_HZ = 10.0
 #: Relative resolution of the chosen cutoff: 1 %, far finer than the noise target's meaning.
 REL_RESOLUTION = 0.01
+#: Steps of REL_RESOLUTION down from the bisection's cutoff (on the table speeds) that the fine
+#: grid may ask for; the noise between table speeds is within a few % of theirs.
+FINE_STEPS = 10
 #: Frequency points of the sensitivity check (with the refinement of
 #: :func:`~amb_codegen.report.sensitivity.sweep`): a third of the report's grid, 4 % apart; a
 #: resonance of damping 0.02 or more is 4 % wide at half power, and the refinement finds its
@@ -93,10 +96,13 @@ class _Candidates:
     def at(self, f: float) -> dict[str, Loops]:
         return {n: at_cutoff(self.cfg, lo, f) for n, lo in self.loops.items()}
 
-    def worst_reference(self, f: float) -> dict[str, float]:
-        """Largest reference rms per mode at cutoff ``f`` (``inf``: unstable somewhere)."""
+    def worst_reference(self, f: float, coarse: bool = False) -> dict[str, float]:
+        """Largest reference rms per mode at cutoff ``f`` (``inf``: unstable somewhere), on
+        the fine grid or (``coarse``) at the table speeds."""
         c, out = self.cfg, {}
         for name, lo in self.at(f).items():
+            if coarse:
+                lo = lo.take(np.isin(lo.speeds, self.table_speeds[name]))
             try:
                 n = loops_noise(
                     lo, c.Ts, c.verify.delay_periods, c.noise.sensor_rms, c.noise.current_rms
@@ -145,10 +151,17 @@ def choose(cfg: Config, des: Design) -> CutoffChoice:
     lo, hi = math.log(F_LOW_HZ), math.log(nyquist)
     while hi - lo > math.log1p(REL_RESOLUTION):
         mid = 0.5 * (lo + hi)
-        w = max(cand.worst_reference(math.exp(mid)).values())
+        w = max(cand.worst_reference(math.exp(mid), coarse=True).values())
         lo, hi = (mid, hi) if (w <= target or not math.isfinite(w)) else (lo, mid)
+    # the bisection closes the table speeds' loops (a tenth of the fine grid's); the fine grid
+    # confirms, stepping down by the resolution where a speed between them is noisier
     f = math.floor(math.exp(lo) * 10.0) / 10.0  # 0.1 Hz, rounded down: still meets
     ref = cand.worst_reference(f)
+    for _ in range(FINE_STEPS):
+        if max(ref.values()) <= target:
+            break
+        f = math.floor(f * (1.0 - REL_RESOLUTION) * 10.0) / 10.0
+        ref = cand.worst_reference(f)
     if not max(ref.values()) <= target:
         return CutoffChoice(
             f,
