@@ -17,8 +17,10 @@ from click.exceptions import NoArgsIsHelpError
 
 from amb_codegen import __version__, analysis, config, design, pipeline
 from amb_codegen.design import robust
+from amb_codegen.emit.manifest import law_json
 from amb_codegen.errors import AmbError, ConfigError, DesignRejected
 from amb_codegen.files import check_file, check_output, write_file, write_output
+from amb_codegen.law.description import configured
 from amb_codegen.verify import text as verify_text
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -131,10 +133,13 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
     cfg = config.load(config_file)
     if json_file not in (None, "-"):
         check_file(Path(str(json_file)))
-    run = pipeline.run(cfg, until="verification")
+    # through the static load and unbalance: what build refuses before quantizing, design
+    # refuses too
+    run = pipeline.run(cfg, until="loads")
     assert run.design is not None and run.verification is not None
     if json_file is not None:
         doc = design.to_json(run.design)
+        doc["law"] = law_json(cfg, configured(cfg, run.design.modes["normal"].mode))
         doc["verification"] = verify_text.to_json(run.verification, run.corners)
         text = _dumps(doc)
         if json_file == "-":

@@ -341,7 +341,9 @@ def run(
     r = replace(r, load=lc, unbalance=uc)
     for lines in (lc.refusals(), uc.refusals()):
         if lines:
-            rej.append(Rejection(cfg.source, "loads", lines[0], lines[1:]))
+            more = sorted({x.split()[0] for x in lines[1:]} - {lines[0].split()[0]})
+            also = f" (also {', '.join(more)}: below)" if more else ""
+            rej.append(Rejection(cfg.source, "loads", lines[0] + also, lines[1:]))
     if not go("quantization"):
         return done(r)
     try:

@@ -74,7 +74,7 @@ SIDE_LOAD_PEAK_TARGET = 50e-6
 
 
 @pytest.mark.xfail(
-    reason="fault_B peaks at ~113 um/N at standstill (RHP zero of the tilt "
+    reason="fault_B peaks at ~202 um/N near standstill (RHP zero of the tilt "
     "about bearing A); see the README, Static load",
     strict=True,
 )
@@ -234,3 +234,31 @@ def test_unbalance_forcing_leaves_a_free_rotor_on_its_principal_axis(
     xc = np.linalg.solve(H, couple[0])
     np.testing.assert_allclose(xs, [0, -e, 0, 1j * e], rtol=FREE_RTOL, atol=1e-18)
     np.testing.assert_allclose(xc, [-chi, 0, 1j * chi, 0], rtol=FREE_RTOL, atol=1e-18)
+
+
+def _with_force(tmp_path: Path, force: float) -> Path:
+    f = tmp_path / f"load_{force:g}.toml"
+    text = config.default_text()
+    assert text.count("\nforce = 0.0 ") == 1
+    f.write_text(text.replace("\nforce = 0.0 ", f"\nforce = {force!r} ", 1))
+    return f
+
+
+def test_design_refuses_a_load_build_refuses_naming_every_mode(tmp_path: Path) -> None:
+    """The horizontal machine: ``design`` exits 1 like ``build``, and the first line names both
+    fault modes (fault_B's offset follows on its own line)."""
+    res = CliRunner().invoke(main, ["design", str(_with_force(tmp_path, 44.1))])
+    assert res.exit_code == 1
+    first = res.stderr.splitlines()[0]
+    assert first.startswith("error: ") and "fault_A cannot hold" in first and "fault_B" in first
+    assert any(line.strip().startswith("fault_B cannot hold") for line in res.stderr.splitlines())
+
+
+def test_refusal_gives_the_final_offset_of_the_point_it_names(tmp_path: Path) -> None:
+    """1 N in fault_B peaks at sensor A; the integrators of the working bearing A zero its
+    sensors (eq. 25 leaves the offset at the dead bearing), so sensor A settles at 0."""
+    code, err, _ = _build(tmp_path, _with_force(tmp_path, 1.0).read_text())
+    assert code == 1
+    first = err.splitlines()[0]
+    assert "fault_B cannot hold the 1 N static load" in first and "at sensor A" in first
+    assert "final 0.0 um there" in first

@@ -3,10 +3,14 @@ chosen cutoff (:mod:`amb_codegen.verify.cutoff`), against scipy and the C in the
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 from amb_codegen import config, design, interface
+from amb_codegen.cli import main
 from amb_codegen.host import simulate
 from amb_codegen.verify import cutoff, noise
 from amb_codegen.verify.loops import loop_io, mode_loops
@@ -131,3 +135,15 @@ def test_adc_step_noise_is_that_of_uniform_steps() -> None:
     cfg = config.load(None)
     lsb = 1e-3 / 4096  # the default position ADC: 1 mm over 4096 counts
     assert noise.adc_step_rms(cfg) == pytest.approx(lsb / np.sqrt(3.0), rel=1e-12)
+
+
+def test_design_json_names_the_derivative_filter_in_force() -> None:
+    """``design --json``'s ``law``: the cutoff is the one the quantized coefficient implements,
+    a = coef / 2^coef_bits = 1 - exp(-2 pi f_c Ts)."""
+    res = CliRunner().invoke(main, ["design", "--json", "-"])
+    assert res.exit_code == 0, res.stderr
+    d = json.loads(res.stdout)["law"]["derivative"]
+    cfg = config.load(None)
+    a = d["coef"] / 2.0 ** d["coef_bits"]
+    assert a == pytest.approx(1.0 - np.exp(-2.0 * np.pi * d["cutoff_hz"] * cfg.Ts), rel=1e-12)
+    assert d["cutoff_chosen_by_tool"] is True

@@ -221,7 +221,7 @@ SCHEMA: dict[str, Section] = {
                 "",
                 "per fault mode (fault_A, fault_B): factor on q's z_I weights (1 is eq. 47); "
                 "faster integrators hold a static radial load closer to the centre (fault_B: "
-                "3e4 holds 1 N at 113 um instead of 202 um) at the price of reference noise",
+                "3e4 holds 1 N at 115 um instead of 202 um) at the price of reference noise",
                 [1.0, 1.0],
             ),
         },

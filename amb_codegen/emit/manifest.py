@@ -12,6 +12,7 @@ from typing import Any
 from amb_codegen import __version__, interface
 from amb_codegen.config import Config
 from amb_codegen.emit.shell import FIRMWARE
+from amb_codegen.law.description import ModeLaw
 from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.quantize import Quantized
 
@@ -23,10 +24,10 @@ def _field_json(f: interface.Field) -> dict[str, Any]:
     return d
 
 
-def _law_json(cfg: Config, qz: Quantized) -> dict[str, Any]:
-    """The derivative in force (the cutoff the coefficient implements) and the amplifier the
-    verified loop holds."""
-    term = next(t for t in next(iter(qz.modes.values())).law.terms if t.block == "D")
+def law_json(cfg: Config, law: ModeLaw) -> dict[str, Any]:
+    """The derivative in force in ``law`` (the cutoff the coefficient implements) and the
+    amplifier the verified loop holds (``manifest.json`` and ``design --json``: ``law``)."""
+    term = next(t for t in law.terms if t.block == "D")
     d: dict[str, Any] = {
         "kind": type(term).__name__,
         "cutoff_hz_configured": cfg.law.derivative_cutoff_hz,
@@ -75,7 +76,7 @@ def manifest(cfg: Config, qz: Quantized, sources: Sequence[str]) -> dict[str, An
         "flags": {f.name: f.mask for f in interface.FLAGS},
         "flag_docs": {f.name: f.doc for f in interface.FLAGS},
         "Ts": cfg.Ts,
-        "law": _law_json(cfg, qz),
+        "law": law_json(cfg, next(iter(qz.modes.values())).law),
         "schedule": {
             "method": qz.sched.method,
             "points": qz.sched.points,

@@ -105,7 +105,7 @@ class LoadCheck:
                 out.append(
                     f"{c.mode} cannot hold the {self.force:g} N static load: offset "
                     f"{offset * 1e6:.1f} um at {POINTS[k]} ({c.peak_speed:.1f} rad/s; final "
-                    f"{self.force * float(c.final.max()) * 1e6:.1f} um) >= "
+                    f"{self.force * float(c.final[k]) * 1e6:.1f} um there) >= "
                     f"{self.limit * 1e6:.1f} um, half the touchdown clearance"
                 )
             if self.force * c.current > self.current_max:
