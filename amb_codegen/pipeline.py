@@ -48,7 +48,8 @@ class Rejection:
     stage : str
         The refusing stage: ``verification``, ``tolerance`` (a mode misses its margins at a
         corner of the tolerance box), ``timing``, ``loads`` (a static load or the unbalance the
-        modes cannot hold), ``quantization`` (a number does not
+        modes cannot hold), ``noise`` (the reference noise saturates the references),
+        ``quantization`` (a number does not
         fit its format) or ``re-verification``.
     summary : str
         One short line: what fails, where, the worst figure.
@@ -312,6 +313,9 @@ def run(
     ver = verify.verify(cfg, des, crit)
     nz, nz_lsb = _noise(cfg, des)
     r = replace(r, verification=ver, noise=nz, noise_lsb=nz_lsb)
+    saturating = loop_noise.saturation_refusals(cfg, nz) if nz is not None else ()
+    if saturating:
+        rej.append(Rejection(cfg.source, "noise", saturating[0], saturating[1:]))
     if not ver.passed:
         rj = _verification_rejection(cfg, "verification", ver)
         if remedies_:

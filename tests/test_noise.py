@@ -4,6 +4,7 @@ chosen cutoff (:mod:`amb_codegen.verify.cutoff`), against scipy and the C in the
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -147,3 +148,24 @@ def test_design_json_names_the_derivative_filter_in_force() -> None:
     a = d["coef"] / 2.0 ** d["coef_bits"]
     assert a == pytest.approx(1.0 - np.exp(-2.0 * np.pi * d["cutoff_hz"] * cfg.Ts), rel=1e-12)
     assert d["cutoff_chosen_by_tool"] is True
+
+
+def test_saturating_reference_noise_is_refused(tmp_path: Path) -> None:
+    """The raw difference (cutoff beyond Nyquist): fault_A's rate-weighted points carry far
+    more than half of current_max in rms at 1 um + 20 mA (each reference about 2.2 A rms per
+    um through D/Ts alone), so build refuses, naming the mode; no output is written."""
+    text = config.default_text()
+    assert text.count("\nderivative_cutoff_hz = 0.0 ") == 1
+    f = tmp_path / "raw.toml"
+    f.write_text(text.replace("\nderivative_cutoff_hz = 0.0 ", "\nderivative_cutoff_hz = 1e6 ", 1))
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["build", str(f), "-o", str(out)])
+    assert res.exit_code == 1
+    first = res.stderr.splitlines()[0]
+    assert "reference noise" in first and "half of limits.current_max" in first
+    assert not out.exists()
+    cfg = config.load(str(f))
+    sat = noise.saturation_refusals(
+        cfg, {"x": noise.mode_noise(cfg, design.design(cfg).modes["normal"])}
+    )
+    assert sat and sat[0].startswith("x: ")  # the normal mode's 2.2 A rms alone is over 2 A

@@ -148,3 +148,26 @@ def _subset(cl: ClosedLoop, keep: NDArray[np.bool_]) -> ClosedLoop:
         Cu=cl.Cu[keep],
         Dv=cl.Dv[keep],
     )
+
+
+#: A reference whose noise reaches this share of ``limits.current_max`` (rms) saturates in
+#: 4.6 % of its periods (a Gaussian beyond 2 sigma): the verified loop, which is the
+#: unsaturated one, no longer describes the machine, and ``build`` refuses.
+SATURATION_SHARE = 0.5
+
+
+def saturation_refusals(cfg: Config, noise: dict[str, ModeNoise]) -> tuple[str, ...]:
+    """One line per mode whose reference noise reaches :data:`SATURATION_SHARE` of
+    ``limits.current_max`` somewhere on the grid, with the speed band (empty: none does)."""
+    limit = SATURATION_SHARE * cfg.limits.current_max
+    out = []
+    for name, m in noise.items():
+        over = m.speeds[m.ref.max(axis=1) >= limit]
+        if over.size:
+            out.append(
+                f"{name}: reference noise {m.worst_ref:.2f} A rms at {cfg.noise.sensor_rms * 1e6:g}"
+                f" um + {cfg.noise.current_rms * 1e3:g} mA between {over.min():.0f} and "
+                f"{over.max():.0f} rad/s reaches {limit:g} A, half of limits.current_max: the "
+                "references saturate in more than 4.6 % of the periods there"
+            )
+    return tuple(out)
