@@ -139,7 +139,7 @@ class Difference(Term):
 
 
 @dataclass(frozen=True)
-class FilteredDifference(Term):
+class FilteredDifference(Difference):
     """``(D/Ts) f_k``: the derivative on the sensors' backward differences low-pass filtered,
     ``f_k = f_k-1 + a (y_k - y_k-1 - f_k-1)`` per sensor, [A s/m].
 
@@ -163,6 +163,7 @@ class FilteredDifference(Term):
 
     kind: ClassVar[str] = "D"
     symbol: ClassVar[str] = "D"
+    signals: ClassVar[tuple[str, ...]] = ()
     formula: ClassVar[str] = "D f_k/Ts"
     update: ClassVar[str] = "f_k = f_k-1 + a (y_k - y_k-1 - f_k-1)"
     block: ClassVar[str | None] = "D"
@@ -181,9 +182,6 @@ class FilteredDifference(Term):
         """The cutoff the quantized coefficient implements, ``-ln(1 - a) / (2 pi Ts)``."""
         return float(-np.log1p(-self.alpha) / (2.0 * np.pi * Ts)) if self.alpha < 1 else np.inf
 
-    def columns(self, law: ModeLaw) -> tuple[int, ...]:
-        return (0, 1, 2, 3)
-
     def table_scale(self, Ts: float) -> float:
         return 1.0 / (Ts * 2.0**self.frac_bits)
 
@@ -191,11 +189,8 @@ class FilteredDifference(Term):
         # |f| <= M + 1 with M = 2 pos_max 2^frac: one position range more covers the 1
         return (2 << self.frac_bits) + 1
 
-    def n_states(self, law: ModeLaw) -> int:
-        return 4
-
     def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
-        A, B, C, D = super().linear(law, gains, Ts, loops)
+        A, B, C, D = Term.linear(self, law, gains, Ts, loops)  # not the raw difference's
         assert gains is not None
         a, eye = self.alpha, np.eye(4)
         # w+ = (1 - a) f_k - a y_k = (1 - a) w + (a (1 - a) - a) y; contribution D/Ts f_k
@@ -238,9 +233,6 @@ class FilteredDifference(Term):
             e = ((y[k] - y_prev[k]) << self.frac_bits) - df[k]
             df[k] = df[k] + asr(self.coef * e, self.coef_bits)
 
-    def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
-        state["y_prev"][:] = sig["y"]
-
     def period_ops(self) -> Counter[str]:
         # per sensor: seed y_prev (select, load, store), the difference, scaled to the filter's
         # format (a shift) and less df (load): 32-bit; the product with a and its shift, the
@@ -253,18 +245,6 @@ class FilteredDifference(Term):
         g = c.g
         dot = g[o] * df[0] + g[o + 1] * df[1] + g[o + 2] * df[2] + g[o + 3] * df[3]
         return acc + rshr(dot, c.shifts["D"])
-
-    def int_acc(self, c: RowEval, acc: int) -> int:
-        return self.int_contribution(c, acc)
-
-    def row_ops(self, law: ModeLaw) -> Counter[str]:
-        return DOT4 + RSHR_CONST + ops(add64=1)
-
-    def switch_ops(self, law: ModeLaw) -> Counter[str]:
-        return DOT4 + RSHR_CONST + ops(add64=1)
-
-    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
-        return {"g": law.offset("D", r)}
 
 
 @dataclass(frozen=True)
