@@ -49,6 +49,15 @@ INPUT_FIELDS: tuple[Field, ...] = (
     ),
     Field("omega", "int32_t", 1, OMEGA_PER_RAD_S, "rad/s", "rotor speed [mrad/s]"),
     Field("amp_fault", "uint16_t", 1, 0, "", "bit 0: amplifier A reports a fault, bit 1: B"),
+    Field(
+        "speed_ok",
+        "uint16_t",
+        1,
+        0,
+        "",
+        "nonzero: omega is fresh and plausible; 0: stale or invalid, not to be trusted",
+    ),
+    Field("command", "uint16_t", 1, 0, "", "AMB_CMD_* bits; 0: nothing asked"),
 )
 
 OUTPUT_FIELDS: tuple[Field, ...] = (
@@ -203,3 +212,23 @@ FLAGS: tuple[Flag, ...] = (
 )
 
 FLAG_MASK: dict[str, int] = {f.name: f.mask for f in FLAGS}
+
+
+@dataclass(frozen=True)
+class Command:
+    """One bit of ``amb_input_t.command`` (``AMB_CMD_<name>`` in the C)."""
+
+    name: str
+    mask: int
+    doc: str
+
+
+COMMANDS: tuple[Command, ...] = (
+    Command(
+        "CLEAR_FAULT",
+        0x0001,
+        "leave a fault mode, or OFF, for NORMAL once the amplifiers report no fault",
+    ),
+)
+
+COMMAND_MASK: dict[str, int] = {c.name: c.mask for c in COMMANDS}

@@ -74,6 +74,7 @@ def manifest(cfg: Config, qz: Quantized, sources: Sequence[str]) -> dict[str, An
         },
         "modes": dict(interface.MODE_CODES),
         "flags": {f.name: f.mask for f in interface.FLAGS},
+        "commands": {c.name: c.mask for c in interface.COMMANDS},
         "flag_docs": {f.name: f.doc for f in interface.FLAGS},
         "Ts": cfg.Ts,
         "law": law_json(cfg, next(iter(qz.modes.values())).law),

@@ -336,6 +336,10 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "flags": [
             {"name": f.name, "literal": f"0x{f.mask:04X}u", "doc": f.doc} for f in interface.FLAGS
         ],
+        "commands": [
+            {"name": c.name, "literal": f"0x{c.mask:04X}u", "doc": c.doc}
+            for c in interface.COMMANDS
+        ],
         "inputs": _fields(interface.INPUT_FIELDS),
         "outputs": _fields(interface.OUTPUT_FIELDS),
         "constants": _constants(qz),

@@ -53,9 +53,16 @@ class Controller(Protocol):
         """Reset every state."""
 
     def step(
-        self, pos: Sequence[float], cur: Sequence[float], omega: float, amp_fault: int
+        self,
+        pos: Sequence[float],
+        cur: Sequence[float],
+        omega: float,
+        amp_fault: int,
+        speed_ok: int = 1,
+        command: int = 0,
     ) -> StepOutput:
-        """One period: positions [m], measured currents [A], speed [rad/s], fault bits."""
+        """One period: positions [m], measured currents [A], speed [rad/s], fault bits, speed
+        validity and command bits."""
         ...
 
 
@@ -164,9 +171,10 @@ class CController:
         self.lib.amb_init()
 
     def step_raw(self, raw: Mapping[str, int | Sequence[int]]) -> dict[str, tuple[int, ...]]:
-        """``amb_step`` with raw input integers (missing fields 0); every output field, raw."""
+        """``amb_step`` with raw input integers (missing fields 0, except ``speed_ok``: 1, a
+        valid speed); every output field, raw."""
         for f in self.inputs:
-            v = raw.get(f.name, 0)
+            v = raw.get(f.name, 1 if f.name == "speed_ok" else 0)
             if f.count == 1:
                 setattr(self._in, f.name, int(v) if not isinstance(v, Sequence) else int(v[0]))
             else:
@@ -182,7 +190,13 @@ class CController:
         return out
 
     def step(
-        self, pos: Sequence[float], cur: Sequence[float], omega: float, amp_fault: int
+        self,
+        pos: Sequence[float],
+        cur: Sequence[float],
+        omega: float,
+        amp_fault: int,
+        speed_ok: int = 1,
+        command: int = 0,
     ) -> StepOutput:
         """One period with the C interface's fields in physical units (see :class:`Controller`).
 
@@ -199,6 +213,8 @@ class CController:
             arr[j] = sc.to_raw(float(cur[j]))
         ins.omega = so.to_raw(float(omega))
         ins.amp_fault = int(amp_fault) & 0xFFFF
+        ins.speed_ok = int(speed_ok) & 0xFFFF
+        ins.command = int(command) & 0xFFFF
         self.lib.amb_step(ctypes.byref(ins), ctypes.byref(outs))
         si = self._iref
         i = outs.i_ref

@@ -185,8 +185,17 @@ class IntController:
         )
 
     # -----------------------------------------------------------------------------------------
-    def step(self, pos: Sequence[int], cur: Sequence[int], omega: int, amp_fault: int) -> IntOutput:
-        """``amb_step`` on raw inputs (pos [nm], cur [uA], omega [mrad/s], fault bits)."""
+    def step(
+        self,
+        pos: Sequence[int],
+        cur: Sequence[int],
+        omega: int,
+        amp_fault: int,
+        speed_ok: int = 1,
+        command: int = 0,
+    ) -> IntOutput:
+        """``amb_step`` on raw inputs (pos [nm], cur [uA], omega [mrad/s], fault bits, speed
+        validity, command bits)."""
         lim = self.q.limits
         flags = 0
         y = [0, 0, 0, 0]
