@@ -6,7 +6,8 @@
  * which places the peripheral register files (AdcRegs, EPwm1Regs, ... PieVectTable).
  * Addresses: SPRS439 (F28335 memory map), lengths in 16-bit words.
  *
- *   codestart   the boot ROM's flash entry 0x33FFF6 (amb_codestart.asm: LB to c_int00)
+ *   codestart   the boot ROM's flash entry 0x33FFF6 (amb_codestart.asm: watchdog off, .ebss
+ *               zeroed through _AmbEbssStart / _AmbEbssSize, LB to c_int00)
  *   ramfuncs    loaded into flash D, copied to L0/L1 by main(): the control ISR, amb_step
  *               and everything it calls (#pragma CODE_SECTION in the generated and the
  *               shell's sources), and the flash wait-state set-up
@@ -61,7 +62,9 @@ SECTIONS
     .econst     : > FLASHA,     PAGE = 0
     amb_tables  : > FLASHB,     PAGE = 0
     .stack      : > RAMM1,      PAGE = 1
-    .ebss       : > RAML4L7,    PAGE = 1
+    .ebss       : > RAML4L7,    PAGE = 1,
+                  START(_AmbEbssStart),     /* amb_codestart.asm zeroes .ebss */
+                  SIZE(_AmbEbssSize)
     .esysmem    : > RAMM0,      PAGE = 1
     .reset      : > RESET,      PAGE = 0, TYPE = DSECT    /* the boot ROM owns the reset vector */
 }

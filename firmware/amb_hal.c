@@ -19,6 +19,8 @@
 #pragma CODE_SECTION(amb_hal_soc_seen, "ramfuncs")
 #pragma CODE_SECTION(amb_hal_adc_done, "ramfuncs")
 #pragma CODE_SECTION(amb_hal_wd_key_aa, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_amp_enable, "ramfuncs")
+#pragma CODE_SECTION(amb_hal_command_pin, "ramfuncs")
 #endif
 
 /* TI's ADC calibration routine in the reserved OTP (0x380080; the linker command file
@@ -39,6 +41,24 @@ extern void ADC_cal(void);
 /* Action qualifier values (SPRUG04A, AQCTLA/AQCTLB). */
 #define AMB_HAL_AQ_CLEAR 1u
 #define AMB_HAL_AQ_SET 2u
+
+/* ePWM emulation mode (SPRUG04A, TBCTL.FREE_SOFT): 0 stops the counter at once when a
+ * debugger halts the CPU, 2 runs free. */
+#define AMB_HAL_EMU_STOP 0u
+#define AMB_HAL_EMU_FREE 2u
+/* Trip-zone action (SPRUG04A, TZCTL.TZA/TZB): 0 = high impedance, which the board's
+ * mid-scale bias of the amplifier reference input turns into 0 A (amb_hal.h). */
+#define AMB_HAL_TZ_HIGH_Z 0u
+/* GPIO input qualification (SPRUFB0, GPxQSELn / GPxCTRL): 6 samples, QUALPRD = 255 samples
+ * every 2 * 255 SYSCLKOUT = 3.4 us, so a level counts once it held for 5 sampling periods,
+ * 17 us: shorter glitches on the amplifiers' lines neither trip nor reach the controller. */
+#define AMB_HAL_QSEL_6_SAMPLES 2u
+#define AMB_HAL_QUALPRD 255u
+/* GPAMUX1 option 1 of GPIO12 / GPIO13: TZ1 / TZ2; of GPIO0, 2..5: EPWM1A, 2A, 2B, 3A, 3B. */
+#define AMB_HAL_MUX_PERIPHERAL_1 1u
+/* TZSEL: TZ1 / TZ2 as cycle-by-cycle trip sources (bits CBC1, CBC2). */
+#define AMB_HAL_TZSEL_CBC1 0x0001u
+#define AMB_HAL_TZSEL_CBC2 0x0002u
 
 static const int32_t amb_pos_gain[4] = AMB_BOARD_POS_GAIN;
 static const int64_t amb_pos_offset[4] = AMB_BOARD_POS_OFFSET;
@@ -90,22 +110,46 @@ void amb_hal_refs(const int32_t i_ref[4], uint16_t cmp[4])
 void amb_hal_init_gpio(void)
 {
     EALLOW;
-    /* reference PWM outputs, pull-ups off (SPRUFB0, GPIO MUX: GPIO2..5 option 1) */
+    /* amplifier enable: low before it becomes an output; the external pull-down holds it low
+     * through reset and boot (every GPIO is an input then) */
+    GpioDataRegs.GPACLEAR.bit.GPIO15 = 1u;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO15 = 0u;
+    GpioCtrlRegs.GPAPUD.bit.GPIO15 = 1u;
+    GpioCtrlRegs.GPADIR.bit.GPIO15 = 1u;
+    /* reference and heartbeat pins stay GPIO inputs (high impedance = 0 A at the amplifier)
+     * until amb_hal_mux_pwm, after the duty for 0 A is loaded; pull-ups off */
+    GpioCtrlRegs.GPAPUD.bit.GPIO0 = 1u;
     GpioCtrlRegs.GPAPUD.bit.GPIO2 = 1u;
     GpioCtrlRegs.GPAPUD.bit.GPIO3 = 1u;
     GpioCtrlRegs.GPAPUD.bit.GPIO4 = 1u;
     GpioCtrlRegs.GPAPUD.bit.GPIO5 = 1u;
-    GpioCtrlRegs.GPAMUX1.bit.GPIO2 = 1u; /* EPWM2A: i_xA */
-    GpioCtrlRegs.GPAMUX1.bit.GPIO3 = 1u; /* EPWM2B: i_xB */
-    GpioCtrlRegs.GPAMUX1.bit.GPIO4 = 1u; /* EPWM3A: i_yA */
-    GpioCtrlRegs.GPAMUX1.bit.GPIO5 = 1u; /* EPWM3B: i_yB */
-    /* amplifier fault inputs: open drain, active low, internal pull-ups on */
-    GpioCtrlRegs.GPAMUX1.bit.GPIO12 = 0u;
-    GpioCtrlRegs.GPAMUX1.bit.GPIO13 = 0u;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO0 = 0u;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO2 = 0u;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO3 = 0u;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO4 = 0u;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO5 = 0u;
+    GpioCtrlRegs.GPADIR.bit.GPIO0 = 0u;
+    GpioCtrlRegs.GPADIR.bit.GPIO2 = 0u;
+    GpioCtrlRegs.GPADIR.bit.GPIO3 = 0u;
+    GpioCtrlRegs.GPADIR.bit.GPIO4 = 0u;
+    GpioCtrlRegs.GPADIR.bit.GPIO5 = 0u;
+    /* amplifier OK lines and the command input: inputs, internal pull-ups OFF (the external
+     * pull-downs make an open line read "fault" / "no command"), 6-sample qualification */
+    GpioCtrlRegs.GPACTRL.bit.QUALPRD1 = AMB_HAL_QUALPRD; /* GPIO8..15 */
+    GpioCtrlRegs.GPAQSEL1.bit.GPIO12 = AMB_HAL_QSEL_6_SAMPLES;
+    GpioCtrlRegs.GPAQSEL1.bit.GPIO13 = AMB_HAL_QSEL_6_SAMPLES;
+    GpioCtrlRegs.GPAQSEL1.bit.GPIO14 = AMB_HAL_QSEL_6_SAMPLES;
+    GpioCtrlRegs.GPAPUD.bit.GPIO12 = 1u;
+    GpioCtrlRegs.GPAPUD.bit.GPIO13 = 1u;
+    GpioCtrlRegs.GPAPUD.bit.GPIO14 = 1u;
     GpioCtrlRegs.GPADIR.bit.GPIO12 = 0u;
     GpioCtrlRegs.GPADIR.bit.GPIO13 = 0u;
-    GpioCtrlRegs.GPAPUD.bit.GPIO12 = 0u;
-    GpioCtrlRegs.GPAPUD.bit.GPIO13 = 0u;
+    GpioCtrlRegs.GPADIR.bit.GPIO14 = 0u;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO14 = 0u;
+    /* the OK lines also drive the trip zones TZ1 (A) and TZ2 (B), through the same
+     * qualification; GPADAT reads the pin whatever its mux (SPRUFB0, GPIO data registers) */
+    GpioCtrlRegs.GPAMUX1.bit.GPIO12 = AMB_HAL_MUX_PERIPHERAL_1;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO13 = AMB_HAL_MUX_PERIPHERAL_1;
     /* SCI-B: GPIO19 = SCIRXDB, GPIO18 = SCITXDB (option 2); receive input asynchronous */
     GpioCtrlRegs.GPAPUD.bit.GPIO19 = 0u;
     GpioCtrlRegs.GPAQSEL2.bit.GPIO19 = 3u;
@@ -115,6 +159,19 @@ void amb_hal_init_gpio(void)
     GpioCtrlRegs.GPBMUX1.bit.GPIO34 = 0u;
     GpioCtrlRegs.GPBDIR.bit.GPIO34 = 1u;
     GpioDataRegs.GPBCLEAR.bit.GPIO34 = 1u;
+    EDIS;
+}
+
+/* The pins go to the ePWMs only now: the duty for 0 A is loaded, the time bases run, and the
+ * trip zones are armed (amb_hal_init_pwm), so no pin ever drives another duty. */
+void amb_hal_mux_pwm(void)
+{
+    EALLOW;
+    GpioCtrlRegs.GPAMUX1.bit.GPIO2 = AMB_HAL_MUX_PERIPHERAL_1; /* EPWM2A: i_xA */
+    GpioCtrlRegs.GPAMUX1.bit.GPIO3 = AMB_HAL_MUX_PERIPHERAL_1; /* EPWM2B: i_yA */
+    GpioCtrlRegs.GPAMUX1.bit.GPIO4 = AMB_HAL_MUX_PERIPHERAL_1; /* EPWM3A: i_xB */
+    GpioCtrlRegs.GPAMUX1.bit.GPIO5 = AMB_HAL_MUX_PERIPHERAL_1; /* EPWM3B: i_yB */
+    GpioCtrlRegs.GPAMUX1.bit.GPIO0 = AMB_HAL_MUX_PERIPHERAL_1; /* EPWM1A: heartbeat */
     EDIS;
 }
 
@@ -157,8 +214,9 @@ void amb_hal_init_adc(void)
     AdcRegs.ADCTRL2.bit.INT_ENA_SEQ1 = 1u;
 }
 
-/* One reference PWM: up-down count, synchronised to ePWM1, A and B high while CTR < CMP. */
-static void amb_hal_init_ref_pwm(volatile struct EPWM_REGS *p)
+/* One reference PWM: up-down count, synchronised to ePWM1, A and B high while CTR < CMP;
+ * trip zone TZn (the amplifier's OK line) holds both outputs high-Z (0 A) cycle by cycle. */
+static void amb_hal_init_ref_pwm(volatile struct EPWM_REGS *p, uint16_t tz)
 {
     p->TBPRD = AMB_BOARD_REF_TBPRD;
     p->TBPHS.half.TBPHS = 0u;
@@ -170,8 +228,16 @@ static void amb_hal_init_ref_pwm(volatile struct EPWM_REGS *p)
     p->TBCTL.bit.SYNCOSEL = 0u;  /* pass EPWMxSYNCI on (ePWM2 -> ePWM3) */
     p->TBCTL.bit.HSPCLKDIV = 0u; /* TBCLK = SYSCLKOUT */
     p->TBCTL.bit.CLKDIV = 0u;
-    p->TBCTL.bit.FREE_SOFT = 2u; /* keep running when the debugger halts the CPU */
-    p->CMPCTL.bit.SHDWAMODE = 0u; /* CMPA, CMPB shadowed, loaded at CTR = 0 */
+    /* free run on a debugger halt: the amplifiers are disabled then by the stopped heartbeat
+     * (ePWM1), and a running carrier keeps the last duty rather than a full-scale level */
+    p->TBCTL.bit.FREE_SOFT = AMB_HAL_EMU_FREE;
+    /* the duty for 0 A straight into the active compare registers (the counter is stopped,
+     * a shadow would not load), then into the shadows, loaded at CTR = 0 from now on */
+    p->CMPCTL.bit.SHDWAMODE = 1u;
+    p->CMPCTL.bit.SHDWBMODE = 1u;
+    p->CMPA.half.CMPA = AMB_BOARD_REF_ZERO;
+    p->CMPB = AMB_BOARD_REF_ZERO;
+    p->CMPCTL.bit.SHDWAMODE = 0u;
     p->CMPCTL.bit.SHDWBMODE = 0u;
     p->CMPCTL.bit.LOADAMODE = 0u;
     p->CMPCTL.bit.LOADBMODE = 0u;
@@ -182,6 +248,19 @@ static void amb_hal_init_ref_pwm(volatile struct EPWM_REGS *p)
     p->AQCTLB.bit.CBU = AMB_HAL_AQ_CLEAR; /* duty = CMPB / TBPRD */
     p->AQCTLB.bit.CBD = AMB_HAL_AQ_SET;
     p->DBCTL.bit.OUT_MODE = 0u; /* no dead band: A and B are independent references */
+    /* Trip zone, cycle by cycle (SPRUG04A): while the amplifier's OK line is low both outputs
+     * are high-Z; the trip ends by itself at the first CTR = 0 after the line is high again,
+     * so a glitch that passed the qualification costs one carrier period, it does not latch
+     * (the controller debounces amp_fault and decides the mode) */
+    EALLOW;
+    p->TZSEL.all = tz;
+    p->TZCTL.bit.TZA = AMB_HAL_TZ_HIGH_Z;
+    p->TZCTL.bit.TZB = AMB_HAL_TZ_HIGH_Z;
+    p->TZEINT.all = 0u;
+    p->TZCLR.bit.CBC = 1u;
+    p->TZCLR.bit.OST = 1u;
+    p->TZCLR.bit.INT = 1u;
+    EDIS;
 }
 
 void amb_hal_init_pwm(void)
@@ -202,12 +281,17 @@ void amb_hal_init_pwm(void)
     EPwm1Regs.TBCTL.bit.SYNCOSEL = 1u;  /* sync out at CTR = 0, to ePWM2 and ePWM3 */
     EPwm1Regs.TBCTL.bit.HSPCLKDIV = 0u;
     EPwm1Regs.TBCTL.bit.CLKDIV = 0u;
-    EPwm1Regs.TBCTL.bit.FREE_SOFT = 2u;
+    /* a debugger halt stops ePWM1 at once: no SOCA, and its heartbeat on EPWM1A stops, which
+     * drops the amplifier enable (the board's retriggerable monostable, amb_hal.h) */
+    EPwm1Regs.TBCTL.bit.FREE_SOFT = AMB_HAL_EMU_STOP;
+    EPwm1Regs.CMPA.half.CMPA = (uint16_t)((AMB_BOARD_ADC_TBPRD + 1u) / 2u);
+    EPwm1Regs.AQCTLA.bit.ZRO = AMB_HAL_AQ_SET;  /* heartbeat: high for the first half of Ts */
+    EPwm1Regs.AQCTLA.bit.CAU = AMB_HAL_AQ_CLEAR;
     EPwm1Regs.ETSEL.bit.SOCASEL = 1u;   /* SOCA at CTR = 0 */
     EPwm1Regs.ETPS.bit.SOCAPRD = 1u;    /* on every event */
     EPwm1Regs.ETSEL.bit.SOCAEN = 1u;
-    amb_hal_init_ref_pwm(&EPwm2Regs);
-    amb_hal_init_ref_pwm(&EPwm3Regs);
+    amb_hal_init_ref_pwm(&EPwm2Regs, AMB_HAL_TZSEL_CBC1); /* amplifier A */
+    amb_hal_init_ref_pwm(&EPwm3Regs, AMB_HAL_TZSEL_CBC2); /* amplifier B */
     EALLOW;
     SysCtrlRegs.PCLKCR0.bit.TBCLKSYNC = 1u; /* all time bases start on the same clock edge */
     EDIS;
@@ -228,6 +312,7 @@ void amb_hal_read_adc(uint16_t pos_code[4], uint16_t cur_code[4])
     cur_code[3] = AdcMirror.ADCRESULT7;
 }
 
+/* Bit 0: amplifier A's OK line is low (fault, not ready, or a broken wire), bit 1: B. */
 uint16_t amb_hal_amp_fault(void)
 {
     const uint32_t dat = GpioDataRegs.GPADAT.all;
@@ -239,8 +324,8 @@ uint16_t amb_hal_amp_fault(void)
 void amb_hal_write_refs(const uint16_t cmp[4])
 {
     EPwm2Regs.CMPA.half.CMPA = cmp[0]; /* i_xA; the shadow loads at the next CTR = 0 */
-    EPwm2Regs.CMPB = cmp[1];           /* i_xB */
-    EPwm3Regs.CMPA.half.CMPA = cmp[2]; /* i_yA */
+    EPwm2Regs.CMPB = cmp[2];           /* i_yA */
+    EPwm3Regs.CMPA.half.CMPA = cmp[1]; /* i_xB */
     EPwm3Regs.CMPB = cmp[3];           /* i_yB */
 }
 
@@ -249,6 +334,20 @@ void amb_hal_refs_zero(void)
     static const uint16_t zero[4] = {AMB_BOARD_REF_ZERO, AMB_BOARD_REF_ZERO, AMB_BOARD_REF_ZERO,
                                      AMB_BOARD_REF_ZERO};
     amb_hal_write_refs(zero);
+}
+
+void amb_hal_amp_enable(uint16_t on)
+{
+    if (on != 0u) {
+        GpioDataRegs.GPASET.bit.GPIO15 = 1u;
+    } else {
+        GpioDataRegs.GPACLEAR.bit.GPIO15 = 1u;
+    }
+}
+
+uint16_t amb_hal_command_pin(void)
+{
+    return ((GpioDataRegs.GPADAT.all & AMB_HAL_GPIO_COMMAND) != 0UL) ? 1u : 0u;
 }
 
 void amb_hal_test_pin(uint16_t on)

@@ -3,26 +3,51 @@
  *
  * ePWM1 starts the ADC every Ts (SOCA at CTR = 0); the end of the conversion sequence raises
  * ADCINT (PIE group 1, INT1.6), and this ISR runs one period of the generated controller:
- * ADC codes -> amb_input_t (board calibration), amb_step, references -> PWM compare
- * registers (loaded at the carrier's next zero, within 20 us at 50 kHz), watchdog key.
+ * ADC codes -> amb_input_t (board calibration, speed and its validity, command), amb_step,
+ * references -> PWM compare registers (loaded at the carrier's next zero, within 20 us at
+ * 50 kHz), watchdog key.
  *
  * Timing as the C interface defines it: the positions and currents of period k are sampled at the
  * period's start, the references computed from them act for the rest of period k, and the
  * currents sampled at the start of period k+1 are the ones the references of period k
  * produced (plus the amplifier's own current-loop lag). Budget: 15 000 SYSCLKOUT per period;
  * amb_fw_status.isr_clocks shows the time used.
+ *
+ * Start-up (amb_fw_status.state):
+ *   AMB_SHELL_WAIT       references at 0 A, amplifiers disabled, amb_step not run, until
+ *                        both amplifiers' OK lines are high in one period; then amb_init
+ *                        (the controller from its initial state) and RUN. An amplifier still
+ *                        powering up is "not ready", not "failed": the controller never sees it.
+ *   AMB_SHELL_RUN        amb_step every period; the amplifier enable goes high at the end of
+ *                        the first period that ran amb_step without an overrun.
+ *   AMB_SHELL_NOT_READY  not ready within board.ready_timeout (or RAM at any other value):
+ *                        stays at 0 A with the amplifiers disabled until a reset.
+ * The watchdog gets its second key in every state: the shell reports, it does not reset.
  */
 #include "amb_hal.h"
+#include "amb_board.h"
 #include "amb_speed.h"
 
 #ifdef __TMS320C28XX__
 #pragma CODE_SECTION(amb_adc_isr, "ramfuncs")
+#pragma CODE_SECTION(amb_isr_wait, "ramfuncs")
+#pragma CODE_SECTION(amb_isr_command, "ramfuncs")
 #endif
 
 volatile amb_fw_status_t amb_fw_status;
 
-static amb_input_t amb_in;
-static amb_output_t amb_out;
+amb_input_t amb_isr_in;
+amb_output_t amb_isr_out;
+
+/* The shell's state, the periods waited for the amplifiers, the enable output's state and
+ * the command pin's level in the last period. */
+static uint16_t amb_isr_state;
+static uint32_t amb_isr_waited;
+static uint16_t amb_isr_enabled;
+static uint16_t amb_isr_command_pin;
+
+static void amb_isr_wait(uint16_t amp_fault);
+static uint16_t amb_isr_command(void);
 
 void amb_fw_status_reset(void)
 {
@@ -34,6 +59,46 @@ void amb_fw_status_reset(void)
     amb_fw_status.overruns = 0u;
     amb_fw_status.speed_stale = 0u;
     amb_fw_status.watchdog_reset = 0u;
+    amb_fw_status.state = AMB_SHELL_WAIT;
+    amb_fw_status.speed_ok = 0u;
+    amb_fw_status.enabled = 0u;
+}
+
+void amb_isr_reset(void)
+{
+    amb_hal_amp_enable(0u);
+    amb_isr_state = AMB_SHELL_WAIT;
+    amb_isr_waited = 0UL;
+    amb_isr_enabled = 0u;
+    amb_isr_command_pin = 1u; /* a line already high at start is not a command */
+}
+
+/* Not running: references at 0 A, amplifiers disabled; from WAIT, start the controller once
+ * both amplifiers report ready, or give up after AMB_BOARD_READY_TIMEOUT periods. */
+static void amb_isr_wait(uint16_t amp_fault)
+{
+    amb_hal_refs_zero();
+    amb_hal_amp_enable(0u);
+    amb_isr_enabled = 0u;
+    if (amb_isr_state != AMB_SHELL_WAIT) {
+        amb_isr_state = AMB_SHELL_NOT_READY;
+    } else if (amp_fault == 0u) {
+        amb_init();
+        amb_isr_state = AMB_SHELL_RUN;
+    } else if (amb_isr_waited >= AMB_BOARD_READY_TIMEOUT) {
+        amb_isr_state = AMB_SHELL_NOT_READY;
+    } else {
+        amb_isr_waited = amb_isr_waited + 1UL;
+    }
+}
+
+/* AMB_CMD_CLEAR_FAULT in the one period the (qualified) command line goes high. */
+static uint16_t amb_isr_command(void)
+{
+    const uint16_t pin = amb_hal_command_pin();
+    const uint16_t rising = ((pin != 0u) && (amb_isr_command_pin == 0u)) ? 1u : 0u;
+    amb_isr_command_pin = pin;
+    return (rising != 0u) ? (uint16_t)AMB_CMD_CLEAR_FAULT : 0u;
 }
 
 interrupt void amb_adc_isr(void)
@@ -41,34 +106,55 @@ interrupt void amb_adc_isr(void)
     uint16_t pos_code[4];
     uint16_t cur_code[4];
     uint16_t cmp[4];
-    uint16_t stale = 0u;
-    int32_t omega;
+    amb_speed_sample_t speed;
+    uint16_t amp_fault;
+    uint16_t command;
+    uint16_t stepped = 0u;
+    uint16_t overrun = 0u;
     uint16_t clocks;
 
     amb_hal_test_pin(1u);
     (void)amb_hal_soc_seen(); /* the SOCA that started this conversion */
 
     amb_hal_read_adc(pos_code, cur_code);
-    omega = amb_speed_isr(&stale);
-    amb_hal_inputs(pos_code, cur_code, amb_hal_amp_fault(), omega, &amb_in);
-    amb_step(&amb_in, &amb_out);
-    amb_hal_refs(amb_out.i_ref, cmp);
-    amb_hal_write_refs(cmp);
+    amb_speed_isr(&speed);
+    amp_fault = amb_hal_amp_fault();
+    command = amb_isr_command();
+    if (amb_isr_state == AMB_SHELL_RUN) {
+        amb_hal_inputs(pos_code, cur_code, amp_fault, speed.omega, &amb_isr_in);
+        amb_isr_in.speed_ok = speed.ok;
+        amb_isr_in.command = command;
+        amb_step(&amb_isr_in, &amb_isr_out);
+        amb_hal_refs(amb_isr_out.i_ref, cmp);
+        amb_hal_write_refs(cmp);
+        stepped = 1u;
+    } else {
+        amb_isr_wait(amp_fault);
+    }
 
     /* second half of the watchdog key (the background loop writes the first) */
     amb_hal_wd_key_aa();
 
     clocks = amb_hal_isr_clocks();
     amb_fw_status.periods = amb_fw_status.periods + 1UL;
-    amb_fw_status.mode = amb_out.mode;
-    amb_fw_status.flags_seen = (uint16_t)(amb_fw_status.flags_seen | amb_out.flags);
-    amb_fw_status.speed_stale = stale;
+    amb_fw_status.mode = amb_isr_out.mode;
+    amb_fw_status.flags_seen = (uint16_t)(amb_fw_status.flags_seen | amb_isr_out.flags);
+    amb_fw_status.speed_stale = speed.stale;
+    amb_fw_status.speed_ok = speed.ok;
     amb_fw_status.isr_clocks = clocks;
     amb_fw_status.isr_clocks_max =
         (clocks > amb_fw_status.isr_clocks_max) ? clocks : amb_fw_status.isr_clocks_max;
     if (amb_hal_soc_seen() != 0u) {
         amb_fw_status.overruns = (uint16_t)(amb_fw_status.overruns + 1u);
+        overrun = 1u;
     }
+    /* the first good period: the controller ran and its references are in place in time */
+    if ((stepped != 0u) && (overrun == 0u) && (amb_isr_enabled == 0u)) {
+        amb_hal_amp_enable(1u);
+        amb_isr_enabled = 1u;
+    }
+    amb_fw_status.state = amb_isr_state;
+    amb_fw_status.enabled = amb_isr_enabled;
 
     amb_hal_test_pin(0u);
     amb_hal_adc_done();

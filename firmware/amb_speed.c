@@ -3,7 +3,9 @@
  *
  * Hand-written, the same for every design. The parser runs in the background loop; the only
  * data shared with the control ISR is the newest value and its "fresh" mark, written with
- * interrupts disabled (DINT/EINT) so that the ISR never sees half of a 32-bit value.
+ * interrupts disabled (DINT/EINT) so that the ISR never sees half of a 32-bit value, and the
+ * "bad frame" mark (one 16-bit word). The control ISR judges the value: plausible range,
+ * rate limit and age, the three tests behind amb_input_t.speed_ok.
  */
 #include "amb_speed.h"
 
@@ -12,11 +14,14 @@
 
 #ifdef __TMS320C28XX__
 #pragma CODE_SECTION(amb_speed_isr, "ramfuncs")
+#pragma CODE_SECTION(amb_speed_plausible, "ramfuncs")
 #endif
 
 #define AMB_SPEED_SYNC1 0x00A5u
 #define AMB_SPEED_SYNC2 0x005Au
 #define AMB_SPEED_POLY 0x0007u
+/* One in the Q16 of AMB_BOARD_SPEED_RATE_Q16 (an unsigned division, a shift for cl2000). */
+#define AMB_SPEED_Q16 65536ULL
 /* SCIRXBUF: FIFO framing error (bit 15) and parity error (bit 14) of this word. */
 #define AMB_SPEED_RX_ERRORS 0xC000u
 
@@ -31,13 +36,22 @@ typedef struct {
 
 static amb_speed_parser_t amb_parser;
 
+static uint16_t amb_speed_plausible(int32_t w);
+
 /* Shared with the ISR (written with interrupts disabled). */
 static volatile int32_t amb_speed_value;
 static volatile uint16_t amb_speed_fresh;
+/* Set by the parser when a frame is lost (CRC, framing, overflow); cleared by the ISR. */
+static volatile uint16_t amb_speed_bad;
 
-/* ISR-only: the held value and the periods since the last fresh one. */
+/* ISR-only: the last accepted value, the periods since it (saturating at the timeout, and at
+ * AMB_BOARD_SPEED_RATE_FULL for the rate test), whether any frame was accepted since start,
+ * and whether a frame was lost or rejected since the last accepted one. */
 static int32_t amb_speed_held;
 static uint16_t amb_speed_age;
+static uint32_t amb_speed_since;
+static uint16_t amb_speed_have;
+static uint16_t amb_speed_invalid;
 
 volatile amb_speed_stats_t amb_speed_stats;
 
@@ -77,6 +91,7 @@ static void amb_speed_drop(void)
 {
     amb_parser.state = AMB_SPEED_HUNT;
     amb_speed_stats.errors = (uint16_t)(amb_speed_stats.errors + 1u);
+    amb_speed_bad = 1u; /* the speed is not to be trusted until the next valid frame */
 }
 
 void amb_speed_byte(uint16_t rx)
@@ -120,10 +135,15 @@ void amb_speed_init(void)
     amb_parser.crc = 0u;
     amb_speed_value = 0;
     amb_speed_fresh = 0u;
+    amb_speed_bad = 0u;
     amb_speed_held = 0;
-    amb_speed_age = 0u;
+    amb_speed_age = AMB_BOARD_SPEED_TIMEOUT; /* no frame yet: stale from the start */
+    amb_speed_since = AMB_BOARD_SPEED_RATE_FULL;
+    amb_speed_have = 0u;
+    amb_speed_invalid = 0u;
     amb_speed_stats.frames = 0u;
     amb_speed_stats.errors = 0u;
+    amb_speed_stats.rejected = 0u;
 
     EALLOW;
     SysCtrlRegs.PCLKCR0.bit.SCIBENCLK = 1u;
@@ -157,18 +177,55 @@ void amb_speed_poll(void)
     }
 }
 
-int32_t amb_speed_isr(uint16_t *stale)
+/* The frame w [mrad/s] is plausible: in [0, speed.max], and no further from the last
+ * accepted value than the rate limit allows over the periods since it (plus one count of the
+ * frame's resolution); the allowance covers the whole range after AMB_BOARD_SPEED_RATE_FULL
+ * periods, and the first frame after start is judged by its range only. */
+static uint16_t amb_speed_plausible(int32_t w)
+{
+    uint32_t diff;
+    uint32_t allowed;
+    if ((w < 0) || (w > AMB_BOARD_SPEED_MAX)) {
+        return 0u;
+    }
+    if ((amb_speed_have == 0u) || (amb_speed_since >= AMB_BOARD_SPEED_RATE_FULL)) {
+        return 1u;
+    }
+    /* both in [0, speed.max]: the difference fits int32; since < RATE_FULL keeps the product
+     * below speed.max * 2^16 + RATE_Q16 (amb-codegen checks RATE_FULL <= 2^31) */
+    diff = (w >= amb_speed_held) ? (uint32_t)(w - amb_speed_held) : (uint32_t)(amb_speed_held - w);
+    allowed = (uint32_t)(((uint64_t)amb_speed_since * AMB_BOARD_SPEED_RATE_Q16) / AMB_SPEED_Q16)
+              + 1UL;
+    return (diff <= allowed) ? 1u : 0u;
+}
+
+void amb_speed_isr(amb_speed_sample_t *out)
 {
     /* interrupts are disabled inside the ISR: value and mark are read together */
-    if (amb_speed_fresh != 0u) {
-        amb_speed_held = amb_speed_value;
-        amb_speed_fresh = 0u;
-        amb_speed_age = 0u;
-    } else if (amb_speed_age < AMB_BOARD_SPEED_TIMEOUT) {
-        amb_speed_age = (uint16_t)(amb_speed_age + 1u);
-    } else {
-        /* stays at the timeout until the next frame */
+    amb_speed_age = (amb_speed_age < AMB_BOARD_SPEED_TIMEOUT) ? (uint16_t)(amb_speed_age + 1u)
+                                                               : AMB_BOARD_SPEED_TIMEOUT;
+    amb_speed_since = (amb_speed_since < AMB_BOARD_SPEED_RATE_FULL) ? (amb_speed_since + 1UL)
+                                                                     : AMB_BOARD_SPEED_RATE_FULL;
+    if (amb_speed_bad != 0u) {
+        amb_speed_bad = 0u;
+        amb_speed_invalid = 1u;
     }
-    *stale = (amb_speed_age >= AMB_BOARD_SPEED_TIMEOUT) ? 1u : 0u;
-    return amb_speed_held;
+    if (amb_speed_fresh != 0u) {
+        const int32_t w = amb_speed_value;
+        amb_speed_fresh = 0u;
+        if (amb_speed_plausible(w) != 0u) {
+            amb_speed_held = w;
+            amb_speed_age = 0u;
+            amb_speed_since = 0UL;
+            amb_speed_have = 1u;
+            amb_speed_invalid = 0u;
+        } else {
+            amb_speed_invalid = 1u; /* held value unchanged, not to be trusted */
+            amb_speed_stats.rejected = (uint16_t)(amb_speed_stats.rejected + 1u);
+        }
+    }
+    out->omega = amb_speed_held;
+    out->stale = (amb_speed_age >= AMB_BOARD_SPEED_TIMEOUT) ? 1u : 0u;
+    out->ok = ((amb_speed_have != 0u) && (amb_speed_invalid == 0u) && (out->stale == 0u)) ? 1u
+                                                                                         : 0u;
 }

@@ -3,15 +3,19 @@
  *
  * Hand-written, the same for every design. The order follows TI's F2833x start-up
  * (SPRUFB0; C2000Ware InitSysCtrl / InitFlash / InitPieCtrl), written out here:
+ *   0. amb_codestart.asm: watchdog off, .ebss zeroed, then the C start-up (.cinit);
  *   1. watchdog off, PLL to 150 MHz (30 MHz crystal, PLLCR = 10, DIVSEL = /2), peripheral
  *      clocks;
  *   2. copy the "ramfuncs" section (control ISR, amb_step and its callees, the flash set-up)
  *      from flash to RAM L0/L1, then set the flash wait states from RAM;
  *   3. PIE: everything off, every CPU trap and group 1 vector to amb_trap_isr, ADCINT to the
  *      control ISR;
- *   4. GPIO, SCI-B (speed), ADC, ePWM1 (10 kHz SOCA) and ePWM2/3 (references at 0 A);
- *   5. amb_init, watchdog on, interrupts on; the background loop polls the speed link and
- *      writes the first watchdog key.
+ *   4. amb_start, in the fail-safe order: GPIO (amplifier enable low, the amplifiers' OK
+ *      lines qualified and routed to the trip zones, the reference pins still high-Z inputs);
+ *      ePWM1 (10 kHz SOCA, heartbeat) and ePWM2/3 with the duty for 0 A loaded and the trip
+ *      zones armed; only then the reference pins to the ePWMs; SCI-B (speed), ADC, amb_init,
+ *      the control ISR in state WAIT (amb_isr.c), watchdog on, interrupts on;
+ *   5. the background loop polls the speed link and writes the first watchdog key.
  */
 #include <stddef.h>
 #include <string.h>
@@ -44,10 +48,12 @@ extern uint16_t RamfuncsRunStart;
 static void amb_flash_init(void);
 interrupt void amb_trap_isr(void);
 
-/* A trap or an interrupt that must not happen: references to 0 A (the rotor lands on its
- * touchdown bearings), stop for the debugger, and let the watchdog reset the device. */
+/* A trap or an interrupt that must not happen: references to 0 A and amplifiers disabled
+ * (the rotor lands on its touchdown bearings), stop for the debugger, and let the watchdog
+ * reset the device. */
 interrupt void amb_trap_isr(void)
 {
+    amb_hal_amp_enable(0u);
     amb_hal_refs_zero();
     ESTOP0;
     for (;;) {
@@ -176,6 +182,23 @@ static void amb_pie_init(void)
     PieCtrlRegs.PIECTRL.bit.ENPIE = 1u;
 }
 
+void amb_start(void)
+{
+    amb_hal_init_gpio(); /* enable low, OK lines -> TZ1/TZ2, reference pins high-Z */
+    amb_hal_init_pwm();  /* duty for 0 A loaded, trip zones armed, time bases running */
+    amb_hal_mux_pwm();   /* only now the reference pins to the ePWMs */
+    amb_speed_init();
+    amb_hal_init_adc();
+    amb_init();
+    amb_isr_reset(); /* WAIT: no levitation before both amplifiers report ready */
+
+    PieCtrlRegs.PIEIER1.bit.INTx6 = 1u; /* ADCINT */
+    IER |= M_INT1;
+    amb_hal_wd_enable(); /* from here a period without the ISR's key resets the device */
+    EINT;
+    ERTM;
+}
+
 void main(void)
 {
     amb_sys_init();
@@ -187,17 +210,7 @@ void main(void)
     amb_flash_init();
 
     amb_pie_init();
-    amb_hal_init_gpio();
-    amb_speed_init();
-    amb_hal_init_adc();
-    amb_hal_init_pwm(); /* references at 0 A from here on */
-    amb_init();
-
-    PieCtrlRegs.PIEIER1.bit.INTx6 = 1u; /* ADCINT */
-    IER |= M_INT1;
-    amb_hal_wd_enable();
-    EINT;
-    ERTM;
+    amb_start();
 
     for (;;) {
         amb_hal_wd_key_55(); /* first half of the key; the control ISR writes 0xAA */

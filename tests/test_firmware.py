@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from amb_codegen import config, pipeline, quantize
+from amb_codegen import config, interface, pipeline, quantize
 from amb_codegen.emit import render
 from amb_codegen.files import write_tree
 from amb_codegen.law.intmodel import IntController
@@ -39,9 +39,19 @@ FLAGS = [*cbuild.STRICT, "-ffreestanding", "-Wmissing-prototypes", "-Wstrict-pro
 SEED = 4
 #: SCIRXBUF bits of a FIFO framing error (a corrupted byte).
 RX_FRAMING_ERROR = 0x8000
-#: GPADAT with every input high: no amplifier reports a fault (active low on GPIO12/13).
-GPADAT_IDLE = 0xFFFFFFFF
+#: GPADAT with every amplifier OK line high (GPIO12 A, GPIO13 B: high = ready, no fault) and
+#: the command input (GPIO14) low.
 GPIO_FAULT = (1 << 12, 1 << 13)
+GPIO_COMMAND = 1 << 14
+GPADAT_IDLE = 0xFFFFFFFF & ~GPIO_COMMAND
+#: GPADAT of an unpowered amplifier, a broken wire or a fault: the external pull-downs read 0.
+GPADAT_NOT_READY = GPADAT_IDLE & ~(GPIO_FAULT[0] | GPIO_FAULT[1])
+#: The amplifier enable output (GPIO15) and the reference / heartbeat pins (GPIO2..5, GPIO0).
+GPIO_ENABLE = 15
+GPIO_REFS = (2, 3, 4, 5)
+GPIO_HEARTBEAT = 0
+#: States of the shell (amb_hal.h).
+SHELL_WAIT, SHELL_RUN, SHELL_NOT_READY = 0x0000, 0x5AC3, 0x00E1
 
 
 def compile_shell(out_dir: Path, cc: str, tmp: Path, extra: Sequence[str] = ()) -> str:
@@ -156,6 +166,57 @@ class Input(ctypes.Structure):
         ("cur", ctypes.c_int32 * 4),
         ("omega", ctypes.c_int32),
         ("amp_fault", ctypes.c_uint16),
+        ("speed_ok", ctypes.c_uint16),
+        ("command", ctypes.c_uint16),
+    ]
+
+
+class Sample(ctypes.Structure):
+    """amb_speed_sample_t."""
+
+    _fields_ = [("omega", ctypes.c_int32), ("ok", ctypes.c_uint16), ("stale", ctypes.c_uint16)]
+
+
+class Status(ctypes.Structure):
+    """amb_fw_status_t."""
+
+    _fields_ = [
+        ("periods", ctypes.c_uint32),
+        *[
+            (n, ctypes.c_uint16)
+            for n in (
+                "mode",
+                "flags_seen",
+                "isr_clocks",
+                "isr_clocks_max",
+                "overruns",
+                "speed_stale",
+                "watchdog_reset",
+                "state",
+                "speed_ok",
+                "enabled",
+            )
+        ],
+    ]
+
+
+class Snapshot(ctypes.Structure):
+    """One entry of the stub's register log (c28x_snapshot_t in tests/c28x/c28x_stub.c)."""
+
+    _fields_ = [
+        ("gpamux1", ctypes.c_uint32),
+        ("gpadir", ctypes.c_uint32),
+        ("gpapud", ctypes.c_uint32),
+        ("gpaqsel1", ctypes.c_uint32),
+        ("gpactrl", ctypes.c_uint32),
+        ("cmp", ctypes.c_uint32 * 4),
+        ("tzsel", ctypes.c_uint32 * 2),
+        ("tzctl", ctypes.c_uint32 * 2),
+        ("tbclksync", ctypes.c_uint32),
+        ("wdcr", ctypes.c_uint32),
+        ("gpaset", ctypes.c_uint32),
+        ("gpaclear", ctypes.c_uint32),
+        ("free_soft", ctypes.c_uint32 * 3),
     ]
 
 
@@ -180,12 +241,37 @@ class Shell:
     def var(self, name: str) -> int:
         return int(ctypes.c_int32.in_dll(self.lib, name).value)
 
+    def status(self) -> Status:
+        return Status.in_dll(self.lib, "amb_fw_status")
+
+    def isr_input(self) -> Input:
+        return Input.in_dll(self.lib, "amb_isr_in")
+
+    def log(self) -> list[Snapshot]:
+        entries = (Snapshot * 256).in_dll(self.lib, "c28x_log")
+        return [entries[k] for k in range(self.var("c28x_log_count"))]
+
+    def period(self, gpadat: int, adc: Sequence[int] = (2048,) * 8) -> tuple[int, ...]:
+        """One control ISR with these pins and ADC codes: the references it wrote (C order)."""
+        self.lib.probe_set_adc(U16x8(*adc))
+        self.lib.probe_set_gpadat(gpadat)
+        self.lib.amb_adc_isr()
+        refs = U16x4()
+        self.lib.probe_get_refs(refs)
+        return tuple(refs)
+
+    def boot(self) -> None:
+        """Registers back to reset, then the shell's start-up as main() runs it."""
+        self.lib.c28x_regs_reset()
+        self.lib.amb_fw_status_reset()
+        self.lib.amb_start()
+
 
 def build_shell(files: dict[str, bytes], q: quantize.Quantized, work: Path) -> Shell:
     out = work / "amb"
     write_tree(out, files)
     manifest = json.loads(files["manifest.json"])
-    srcs = [out / s for s in manifest["sources"]] + [out / s for s in SHELL_C if s != "main.c"]
+    srcs = [out / s for s in manifest["sources"]] + [out / s for s in SHELL_C]
     srcs += [STUBS / "c28x_stub.c", STUBS / "fw_probe.c"]
     lib_path = work / "shell.so"
     cmd = [cbuild.require("gcc"), *FLAGS, "-O1", "-fPIC", "-shared", f"-isystem{STUBS}"]
@@ -208,13 +294,20 @@ def build_shell(files: dict[str, bytes], q: quantize.Quantized, work: Path) -> S
     lib.amb_hal_refs.restype = None
     lib.amb_speed_byte.argtypes = [ctypes.c_uint16]
     lib.amb_speed_byte.restype = None
-    lib.amb_speed_isr.argtypes = [ctypes.POINTER(ctypes.c_uint16)]
-    lib.amb_speed_isr.restype = ctypes.c_int32
+    lib.amb_speed_isr.argtypes = [ctypes.POINTER(Sample)]
+    lib.amb_speed_isr.restype = None
+    lib.amb_hal_amp_fault.argtypes = []
+    lib.amb_hal_amp_fault.restype = ctypes.c_uint16
+    lib.amb_hal_write_refs.argtypes = [U16x4]
+    lib.amb_hal_write_refs.restype = None
+    lib.probe_get_trip.argtypes = [ctypes.c_uint16 * 12]
+    lib.probe_get_cmp_raw.argtypes = [U16x4]
+    lib.probe_set_soca_flag.argtypes = [ctypes.c_uint16]
     lib.probe_set_adc.argtypes = [U16x8]
     lib.probe_set_gpadat.argtypes = [ctypes.c_uint32]
     lib.probe_get_refs.argtypes = [U16x4]
     lib.probe_get_pwm.argtypes = [U16x16]
-    for name in ("probe_wdkey", "probe_pieack", "probe_rst_seq1"):
+    for name in ("probe_wdkey", "probe_pieack", "probe_rst_seq1", "probe_enable_writes"):
         getattr(lib, name).restype = ctypes.c_uint16
     for name in (
         "amb_init",
@@ -224,6 +317,9 @@ def build_shell(files: dict[str, bytes], q: quantize.Quantized, work: Path) -> S
         "amb_hal_init_gpio",
         "amb_hal_wd_enable",
         "amb_fw_status_reset",
+        "amb_isr_reset",
+        "amb_start",
+        "c28x_regs_reset",
         "probe_clear",
     ):
         getattr(lib, name).argtypes = []
@@ -319,50 +415,105 @@ def feed(s: Shell, data: bytes, errors: Sequence[int] = ()) -> None:
         s.lib.amb_speed_byte(b | (RX_FRAMING_ERROR if k in errors else 0))
 
 
-def speed(s: Shell) -> tuple[int, int]:
-    stale = ctypes.c_uint16()
-    w = s.lib.amb_speed_isr(ctypes.byref(stale))
-    return int(w), stale.value
+def speed(s: Shell) -> tuple[int, int, int]:
+    """One ISR period of the speed link: (omega [mrad/s], speed_ok, stale)."""
+    out = Sample()
+    s.lib.amb_speed_isr(ctypes.byref(out))
+    return int(out.omega), int(out.ok), int(out.stale)
 
 
 def test_crc8_check_value() -> None:
     assert crc8(b"123456789") == 0xF4  # the catalogued check value of CRC-8/SMBUS
 
 
-def test_speed_frames(shell: Shell) -> None:
+def idle(s: Shell, periods: int) -> tuple[int, int, int]:
+    """``periods`` ISR periods without a frame; the last one's speed."""
+    got = (0, 0, 0)
+    for _ in range(periods):
+        got = speed(s)
+    return got
+
+
+def test_speed_frames_and_their_validity(shell: Shell) -> None:
     s = shell
     s.lib.amb_speed_init()
-    assert speed(s) == (0, 0)
+    assert speed(s) == (0, 0, 1)  # no frame since start: omega 0 is not the rotor's speed
     feed(s, frame(523_600))
-    assert speed(s) == (523_600, 0)
-    feed(s, b"\x00\xa5\x13" + frame(-42) + b"\xa5")  # garbage before, a stray sync after
-    assert speed(s) == (-42, 0)
-    bad = bytearray(frame(1000))
+    assert speed(s) == (523_600, 1, 0)
+    feed(s, b"\x00\xa5\x13" + frame(523_601) + b"\xa5")  # garbage before, a stray sync after
+    assert speed(s) == (523_601, 1, 0)
+    bad = bytearray(frame(523_602))
     bad[-1] ^= 0x01
-    feed(s, bytes(bad))  # wrong CRC: dropped, the value is held
-    assert speed(s) == (-42, 0)
-    feed(s, frame(2000), errors=(3,))  # a framing error inside the frame: dropped
-    assert speed(s) == (-42, 0)
-    feed(s, b"\xa5" + frame(2**31 - 1))  # a repeated first sync byte resynchronises
-    assert speed(s) == (2**31 - 1, 0)
-    feed(s, frame(-(2**31)))
-    assert speed(s) == (-(2**31), 0)
-    stats = (ctypes.c_uint16 * 2).in_dll(s.lib, "amb_speed_stats")
-    assert (stats[0], stats[1]) == (4, 2)
+    feed(s, bytes(bad))  # wrong CRC: dropped, the value held but not to be trusted
+    assert speed(s) == (523_601, 0, 0)
+    feed(s, frame(523_603))
+    assert speed(s) == (523_603, 1, 0)
+    feed(s, frame(523_604), errors=(3,))  # a framing error inside the frame: dropped
+    assert speed(s) == (523_603, 0, 0)
+    feed(s, b"\xa5" + frame(523_605))  # a repeated first sync byte resynchronises
+    assert speed(s) == (523_605, 1, 0)
+    stats = (ctypes.c_uint16 * 3).in_dll(s.lib, "amb_speed_stats")
+    assert (stats[0], stats[1], stats[2]) == (4, 2, 0)
     timeout = s.board.speed_timeout
-    for _ in range(timeout - 1):  # periods 1 .. timeout - 1 after the last frame
-        assert speed(s) == (-(2**31), 0)
-    assert speed(s) == (-(2**31), 1)  # stale: no frame for speed_timeout periods, still held
-    feed(s, frame(7))
-    assert speed(s) == (7, 0)
+    assert idle(s, timeout - 1) == (523_605, 1, 0)  # periods 1 .. timeout - 1 after the frame
+    assert speed(s) == (523_605, 0, 1)  # stale after speed_timeout: held, not ok
+    feed(s, frame(523_606))
+    assert speed(s) == (523_606, 1, 0)
+
+
+#: Rate-limit test margins: a ramp at this fraction of speed.rate_limit must pass, one at
+#: the second must be rejected (the allowance adds one count of 1 mrad/s and rounds the
+#: limit to 2^-16 mrad/s per period, far inside both).
+RATE_PASS, RATE_FAIL = 0.99, 1.1
+
+
+def test_speed_plausibility_and_rate_limit(shell: Shell, default_build: pipeline.Run) -> None:
+    """speed_ok = 0 for a frame outside [0, speed.max] or changing faster than
+    speed.rate_limit; the value in force stays the last accepted one."""
+    s, cfg = shell, default_build.cfg
+    top = round(cfg.speed_max * interface.OMEGA_PER_RAD_S)
+    gap = 100  # periods between frames (10 ms at 10 kHz)
+    step = cfg.speed_rate_limit * gap * cfg.Ts * interface.OMEGA_PER_RAD_S  # mrad/s per frame
+    s.lib.amb_speed_init()
+    for bad in (-1, -(2**31), top + 1, 2**31 - 1):  # implausible as the very first frame
+        feed(s, frame(bad))
+        assert speed(s)[:2] == (0, 0), bad
+    w = 500_000
+    feed(s, frame(w))
+    assert speed(s) == (w, 1, 0)
+    for _ in range(20):  # a run-up just inside the rate limit: every frame accepted
+        idle(s, gap - 1)
+        w += int(RATE_PASS * step)
+        feed(s, frame(w))
+        assert speed(s) == (w, 1, 0)
+    idle(s, gap - 1)
+    feed(s, frame(w + int(RATE_FAIL * step)))  # too fast: rejected, w held
+    assert speed(s) == (w, 0, 0)
+    idle(s, gap - 1)
+    feed(s, frame(w - int(RATE_FAIL * 2 * step)))  # too fast downwards over 2 gaps
+    assert speed(s) == (w, 0, 0)
+    feed(s, frame(w - int(RATE_PASS * 2 * step)))  # inside the limit over the same time
+    assert speed(s) == (w - int(RATE_PASS * 2 * step), 1, 0)
+    w = w - int(RATE_PASS * 2 * step)
+    for bad in (-1, top + 1):  # implausible: rejected, w held
+        feed(s, frame(bad))
+        assert speed(s) == (w, 0, 0), bad
+    feed(s, frame(top))
+    assert speed(s)[1] == 0  # in range, but a jump the rate limit forbids
+    # after an outage the allowance has grown with the time: the speed reached meanwhile
+    # (a coast-down at the rate limit over 2 s) is accepted again
+    outage = round(2.0 / cfg.Ts)
+    assert idle(s, outage)[1:] == (0, 1)
+    w2 = w - int(RATE_PASS * cfg.speed_rate_limit * 2.0 * interface.OMEGA_PER_RAD_S)
+    feed(s, frame(w2))
+    assert speed(s) == (w2, 1, 0)
+    stats = (ctypes.c_uint16 * 3).in_dll(s.lib, "amb_speed_stats")
+    assert stats[2] == 4 + 2 + 2 + 1  # first-frame range, two rates, two ranges, the jump
 
 
 def test_init_writes_the_documented_registers(shell: Shell) -> None:
     s = shell
-    s.lib.amb_hal_init_gpio()
-    s.lib.amb_speed_init()
-    s.lib.amb_hal_init_pwm()
-    s.lib.amb_hal_wd_enable()
+    s.boot()
     pwm = U16x16()
     s.lib.probe_get_pwm(pwm)
     b = s.board
@@ -372,9 +523,211 @@ def test_init_writes_the_documented_registers(shell: Shell) -> None:
     assert list(pwm[6:]) == [b.ref_tbprd, 2, 1, 1, 2, b.ref_tbprd, 2, 1, 2, 1]
     refs = U16x4()
     s.lib.probe_get_refs(refs)
-    assert list(refs) == [b.ref.apply(0, 0)] * 4  # 0 A until the controller runs
+    assert list(refs) == [b.ref_tbprd // 2] * 4  # 50 % duty = 0 A until the controller runs
     assert s.var("c28x_eallow_count") > 0
     assert (s.var("c28x_eallow_depth"), s.var("c28x_eallow_misuse")) == (0, 0)
+
+
+def bit(value: int, n: int, width: int = 1) -> int:
+    """Field ``n`` (of ``width`` bits, fields of that width) of a register value."""
+    return (value >> (n * width)) & ((1 << width) - 1)
+
+
+def test_boot_loads_zero_current_and_arms_the_trip_before_the_pins(shell: Shell) -> None:
+    """The reference pins reach the ePWMs only after the duty for 0 A is in the compare
+    registers, the time bases run, the trip zones are armed and the OK lines are routed to
+    them; the enable is low throughout; the watchdog comes on last."""
+    s = shell
+    s.boot()
+    log = s.log()
+    muxed = [k for k, e in enumerate(log) if any(bit(e.gpamux1, g, 2) for g in GPIO_REFS)]
+    assert muxed, "the reference pins are never muxed to the ePWMs"
+    first = log[muxed[0]]
+    assert all(bit(first.gpamux1, g, 2) == 1 for g in GPIO_REFS)  # all four at once
+    assert list(first.cmp) == [s.board.ref_tbprd // 2] * 4  # 50 % duty: 0 A
+    assert first.tbclksync == 1  # the carriers run, so the duty is on the pins at once
+    assert list(first.tzsel) == [0x1, 0x2]  # TZ1 (amplifier A) -> ePWM2, TZ2 (B) -> ePWM3
+    assert list(first.tzctl) == [0, 0]  # both outputs high-Z on a trip
+    assert [bit(first.gpamux1, g, 2) for g in (12, 13)] == [1, 1]  # GPIO12/13 = TZ1/TZ2
+    # the enable: an output driven low before any pin drives, never set during the boot
+    assert bit(first.gpadir, GPIO_ENABLE) == 1 and bit(first.gpaclear, GPIO_ENABLE) == 1
+    assert not any(bit(e.gpaset, GPIO_ENABLE) for e in log)
+    # the watchdog is enabled (WDDIS = 0, WDCHK = 101) after everything else
+    on = [k for k, e in enumerate(log) if e.wdcr == 0x0028]
+    assert on and on[0] > muxed[0]
+    assert bit(log[on[0]].gpamux1, GPIO_HEARTBEAT, 2) == 1
+
+
+def test_trip_zone_and_debugger_halt(shell: Shell) -> None:
+    """Cycle-by-cycle trips, high-Z (0 A through the board's mid-scale bias); a debugger halt
+    stops ePWM1 and its heartbeat (the enable drops), the references run free."""
+    s = shell
+    s.boot()
+    got = (ctypes.c_uint16 * 12)()
+    s.lib.probe_get_trip(got)
+    tbprd = s.board.adc_tbprd
+    assert list(got) == [0x1, 0, 0, 0x2, 0, 0, 0, 2, 2, 2, 1, (tbprd + 1) // 2]
+
+
+def test_each_amplifier_trips_only_its_own_coils(shell: Shell) -> None:
+    """ePWM2 carries bearing A's coils and ePWM3 bearing B's, so one amplifier's trip zone
+    leaves the other bearing running (the fault modes need it)."""
+    s = shell
+    s.boot()
+    a, b = interface.BEARING["A"].coils, interface.BEARING["B"].coils
+    cmp = [0] * 4
+    for k in a:
+        cmp[k] = 100 + k
+    s.lib.amb_hal_write_refs(U16x4(*cmp))
+    raw = U16x4()
+    s.lib.probe_get_cmp_raw(raw)
+    assert sorted(raw[:2]) == sorted(100 + k for k in a) and list(raw[2:]) == [0, 0]
+    cmp = [0] * 4
+    for k in b:
+        cmp[k] = 200 + k
+    s.lib.amb_hal_write_refs(U16x4(*cmp))
+    s.lib.probe_get_cmp_raw(raw)
+    assert list(raw[:2]) == [0, 0] and sorted(raw[2:]) == sorted(200 + k for k in b)
+
+
+#: The amplifier lines' qualification window must reject glitches of a few microseconds
+#: (10 us) and still act well within one control period (Ts / 2).
+QUAL_MIN_S = 10e-6
+
+
+def test_fault_inputs_are_qualified_and_a_broken_wire_is_a_fault(
+    shell: Shell, default_build: pipeline.Run
+) -> None:
+    s = shell
+    s.boot()
+    e = s.log()[-1]
+    for g in (12, 13, 14):
+        assert bit(e.gpaqsel1, g, 2) == 2, g  # 6 samples
+        assert bit(e.gpapud, g) == 1, g  # internal pull-up off: the external pull-down decides
+        assert bit(e.gpadir, g) == 0, g
+    qualprd = bit(e.gpactrl, 1, 8)  # GPIO8..15
+    window = 5 * 2 * qualprd / quantize.board.SYSCLK_HZ  # 6 samples span 5 sampling periods
+    assert QUAL_MIN_S <= window <= default_build.cfg.Ts / 2
+    # a line at 0 V (fault, unpowered amplifier, broken wire pulled down) reads as a fault
+    for pins, fault in ((GPADAT_IDLE, 0), (GPADAT_NOT_READY, 3)):
+        s.lib.probe_set_gpadat(pins)
+        assert s.lib.amb_hal_amp_fault() == fault
+    s.lib.probe_set_gpadat(GPADAT_IDLE & ~GPIO_FAULT[0])
+    assert s.lib.amb_hal_amp_fault() == interface.BEARING["A"].bit
+    s.lib.probe_set_gpadat(GPADAT_IDLE & ~GPIO_FAULT[1])
+    assert s.lib.amb_hal_amp_fault() == interface.BEARING["B"].bit
+
+
+def test_no_levitation_before_both_amplifiers_are_ready(shell: Shell) -> None:
+    """Not ready at power-up: references at 0 A, enable low, the controller not run (so it
+    latches no fault); once both are ready the controller starts from amb_init, and the
+    enable goes high after its first good period."""
+    s = shell
+    s.boot()
+    s.lib.probe_enable_writes()
+    zero = (s.board.ref_tbprd // 2,) * 4
+    off_centre = (2048 + 200, 2048, 2048 - 200, 2048, 2048, 2048, 2048, 2048)
+    for pins in (GPADAT_NOT_READY, GPADAT_IDLE & ~GPIO_FAULT[1], GPADAT_IDLE & ~GPIO_FAULT[0]):
+        for _ in range(50):
+            s.lib.probe_clear()
+            assert s.period(pins, off_centre) == zero
+            assert s.lib.probe_wdkey() == 0xAA  # the watchdog is serviced while waiting
+            assert s.lib.probe_enable_writes() & 1 == 0
+        assert s.status().state == SHELL_WAIT and s.status().enabled == 0
+    assert s.period(GPADAT_IDLE, off_centre) == zero  # ready: amb_init, not yet a step
+    assert s.status().state == SHELL_RUN
+    assert s.lib.probe_enable_writes() & 1 == 0
+    s.lib.probe_set_soca_flag(1)  # an overrun: not a good period
+    s.period(GPADAT_IDLE, off_centre)
+    assert s.lib.probe_enable_writes() & 1 == 0 and s.status().enabled == 0
+    s.lib.probe_set_soca_flag(0)
+    assert s.period(GPADAT_IDLE, off_centre) != zero  # the controller acts on the offset
+    assert s.lib.probe_enable_writes() == 1 and s.status().enabled == 1
+    assert s.status().mode == 0  # NORMAL: the not-ready lines latched nothing
+    s.period(GPADAT_IDLE, off_centre)
+    assert s.lib.probe_enable_writes() == 0  # asserted once
+
+
+def test_not_ready_within_the_timeout_stays_off(shell: Shell, default_build: pipeline.Run) -> None:
+    s = shell
+    s.boot()
+    s.lib.probe_enable_writes()
+    timeout = round(default_build.cfg.board.ready_timeout / default_build.cfg.Ts)
+    zero = (s.board.ref_tbprd // 2,) * 4
+    for _ in range(timeout):
+        s.period(GPADAT_NOT_READY)
+    assert s.status().state == SHELL_WAIT
+    s.period(GPADAT_NOT_READY)
+    assert s.status().state == SHELL_NOT_READY
+    for _ in range(20):  # ready too late: stays off until a reset, and says so
+        s.lib.probe_clear()
+        assert s.period(GPADAT_IDLE) == zero and s.lib.probe_wdkey() == 0xAA
+    assert s.status().state == SHELL_NOT_READY and s.lib.probe_enable_writes() & 1 == 0
+
+
+def test_watchdog_needs_the_isr() -> None:
+    """The background loop writes only the first key (0x55); the reset-counter sequence is
+    completed only by the ISR's 0xAA (SPRUFB0, WDKEY), so a stopped or hung ISR resets."""
+    main = (render.firmware_dir() / "main.c").read_text()
+    loop = main[main.index("for (;;) {\n        amb_hal_wd_key_55") :]
+    loop = loop[: loop.index("}")]
+    assert "amb_hal_wd_key_55" in loop and "amb_hal_wd_key_aa" not in loop
+    isr = (render.firmware_dir() / "amb_isr.c").read_text()
+    body = isr[isr.index("interrupt void amb_adc_isr(void)") :]
+    assert body.count("amb_hal_wd_key_aa();") == 1 and "amb_hal_wd_key_55" not in isr
+
+
+def test_command_is_a_rising_edge_of_the_command_line(shell: Shell) -> None:
+    s = shell
+    s.boot()
+    clear = interface.COMMAND_MASK["CLEAR_FAULT"]
+    s.period(GPADAT_IDLE | GPIO_COMMAND)  # high at start: not a command; WAIT -> RUN
+    got = []
+    for pins in (
+        [GPADAT_IDLE | GPIO_COMMAND] * 3 + [GPADAT_IDLE] * 2 + [GPADAT_IDLE | GPIO_COMMAND] * 3
+    ):
+        s.period(pins)
+        got.append(s.isr_input().command)
+    assert got == [0, 0, 0, 0, 0, clear, 0, 0]
+
+
+def test_speed_ok_reaches_the_controller(shell: Shell) -> None:
+    s = shell
+    s.boot()
+    s.period(GPADAT_IDLE)  # WAIT -> RUN
+    s.period(GPADAT_IDLE)
+    assert s.isr_input().speed_ok == 0  # no frame yet
+    feed(s, frame(100_000))
+    s.period(GPADAT_IDLE)
+    assert (s.isr_input().speed_ok, s.isr_input().omega, s.status().speed_ok) == (1, 100_000, 1)
+    feed(s, frame(-5))
+    s.period(GPADAT_IDLE)
+    assert (s.isr_input().speed_ok, s.isr_input().omega) == (0, 100_000)
+
+
+def test_startup_zeroes_ebss_before_the_c_start_up() -> None:
+    """COFF: the C start-up copies only .cinit; amb_codestart.asm clears .ebss before it,
+    over the words the linker command file delimits."""
+    fw = render.firmware_dir()
+    asm = [
+        line.split(";")[0].split()
+        for line in (fw / "amb_codestart.asm").read_text().splitlines()
+        if line.split(";")[0].strip()
+    ]
+    flat = [" ".join(t) for t in asm]
+
+    def at(text: str) -> int:
+        return next(k for k, line in enumerate(flat) if line.replace(" ", "") == text)
+
+    start, size = at("MOVLXAR4,#_AmbEbssStart"), at("MOVLXAR5,#_AmbEbssSize")
+    store, loop = at("MOV*XAR4++,#0"), at("BANZamb_ebss_word,AR5--")
+    wd_off, c_init = at("MOV@7029h,#0068h"), at("LB_c_int00")
+    assert wd_off < start < size < store < loop < c_init
+    assert flat[store - 1] == "amb_ebss_word:" and flat[loop - 1] == "amb_ebss_next:"
+    cmd = (fw / "F28335_amb.cmd").read_text()
+    ebss = cmd[cmd.index("    .ebss") :]
+    ebss = ebss[: ebss.index("\n    .esysmem")]
+    assert "START(_AmbEbssStart)" in ebss and "SIZE(_AmbEbssSize)" in ebss
 
 
 def test_isr_runs_the_controller_like_the_model(shell: Shell) -> None:
@@ -383,18 +736,23 @@ def test_isr_runs_the_controller_like_the_model(shell: Shell) -> None:
     s = shell
     model = IntController(s.quantized)
     rng = np.random.default_rng(SEED + 2)
-    s.lib.amb_speed_init()
-    s.lib.amb_fw_status_reset()
-    s.lib.amb_init()
+    s.boot()
+    s.period(GPADAT_IDLE)  # both amplifiers ready: WAIT -> RUN (amb_init)
     model.init()
     b = helpers.from_text(config.default_text()).board
     omega = 0
+    speed_ok = 0
+    last_frame = 0
     i_ref = (0, 0, 0, 0)
     modes = set()
+    oks = set()
     for k in range(3000):
-        if k % 10 == 0:
-            omega = int(rng.integers(-1000, 1_100_000))
+        if k % 10 == 0 and k < 1500:  # a run-up within the rate limit, then the link is lost
+            omega = 300_000 + 10 * k
             feed(s, frame(omega))
+            speed_ok, last_frame = 1, k
+        elif k >= last_frame + s.board.speed_timeout:  # stale: speed_timeout periods old
+            speed_ok = 0
         pos = [int(c) for c in rng.integers(2048 - 120, 2048 + 121, size=4)]
         # a healthy current loop: the monitors read the last references, +-2 counts of noise
         cur = [
@@ -410,26 +768,26 @@ def test_isr_runs_the_controller_like_the_model(shell: Shell) -> None:
         ]
         amp = 0 if k < 2000 else (1 if k < 2500 else 3)
         gpadat = GPADAT_IDLE & ~sum(m for bit, m in enumerate(GPIO_FAULT) if amp >> bit & 1)
-        s.lib.probe_set_adc(U16x8(*[v for pair in zip(pos, cur, strict=True) for v in pair]))
-        s.lib.probe_set_gpadat(gpadat)
         s.lib.probe_clear()
-        s.lib.amb_adc_isr()
+        refs = s.period(gpadat, [v for pair in zip(pos, cur, strict=True) for v in pair])
         exp = model.step(
             [s.board.pos.apply(j, pos[j]) for j in range(4)],
             [s.board.cur.apply(j, cur[j]) for j in range(4)],
             omega,
             amp,
+            speed_ok=speed_ok,
+            command=0,
         )
-        refs = U16x4()
-        s.lib.probe_get_refs(refs)
-        assert tuple(refs) == quantize.board.board_refs(s.board, exp.i_ref), f"period {k}"
+        assert refs == quantize.board.board_refs(s.board, exp.i_ref), f"period {k}"
         assert (s.lib.probe_wdkey(), s.lib.probe_pieack(), s.lib.probe_rst_seq1()) == (
             0xAA,
             1,
             1,
         )
+        assert s.isr_input().speed_ok == speed_ok, f"period {k}"
         modes.add(exp.mode)
+        oks.add(speed_ok)
         i_ref = exp.i_ref
     assert modes == {0, 1, 3}  # normal, then amplifier A's fault pin, then both
-    status = (ctypes.c_uint16 * 4).in_dll(s.lib, "amb_fw_status")
-    assert status[0] == 3000  # periods (low half of the uint32)
+    assert oks == {0, 1}
+    assert s.status().periods == 3001

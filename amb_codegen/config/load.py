@@ -103,7 +103,7 @@ def _build(values: dict[str, dict[str, Any]], name: str) -> Config:
     fields: dict[str, Any] = {}
     for section, sec in SCHEMA.items():
         if sec.cls is None:
-            (fields[sec.field],) = values[section].values()
+            fields.update(zip(sec.fields, values[section].values(), strict=True))
         else:
             fields[sec.field] = sec.cls(**values[section])
     return Config(**fields, source=name)

@@ -187,6 +187,16 @@ RULES: tuple[Rule, ...] = (
         lambda cfg: _call(board.timeout_periods, cfg.board.speed_timeout, cfg.Ts, cfg.source),
     ),
     Rule(
+        "board.ready_timeout",
+        "at most 2^31 periods",
+        lambda cfg: _call(board.ready_periods, cfg.board.ready_timeout, cfg.Ts, cfg.source),
+    ),
+    Rule(
+        "speed.rate_limit",
+        "covers speed.max within 2^31 periods (the firmware's rate test)",
+        lambda cfg: _call(board.speed_check, cfg),
+    ),
+    Rule(
         "limits.sensor_range",
         "<= the widest |position| the ADC reads with board.position_gain and board.position_zero",
         _within_adc("sensor_range", "position"),

@@ -78,13 +78,21 @@ class Section:
     """One TOML table and the :class:`~amb_codegen.config.sections.Config` field it fills.
 
     ``cls`` is the frozen dataclass built from the keys (keyword per key); with ``cls`` None the
-    section has one key whose value is the field itself (``sampling.Ts`` -> ``Config.Ts``).
+    section has one key whose value is the field itself (``sampling.Ts`` -> ``Config.Ts``), or,
+    when ``more`` names them, further keys whose values are further ``Config`` fields
+    (``speed.rate_limit`` -> ``Config.speed_rate_limit``).
     """
 
     field: str
     cls: Callable[..., Any] | None
     help: str
     keys: dict[str, Key]
+    more: tuple[str, ...] = ()
+
+    @property
+    def fields(self) -> tuple[str, ...]:
+        """The ``Config`` fields this section fills, in order (one per key when ``cls`` is None)."""
+        return (self.field,) if self.cls is not None else (self.field, *self.more)
 
 
 _POS = number(lambda x: x > 0.0, "> 0")
@@ -156,7 +164,20 @@ SCHEMA: dict[str, Section] = {
         "speed_max",
         None,
         "",
-        {"max": Key(_POS, "rad/s", "top of the speed range (1047.2 = 10 000 r/min)", None, 1047.2)},
+        {
+            "max": Key(
+                _POS, "rad/s", "top of the speed range (1047.2 = 10 000 r/min)", None, 1047.2
+            ),
+            # a pump's run-up or coast-down takes minutes: 1047 rad/s in 2 min is 9 rad/s^2
+            "rate_limit": Key(
+                number(lambda x: 0.0 < x <= 1e5, "in (0, 1e5]"),
+                "rad/s^2",
+                "largest plausible |dOmega/dt|: a speed frame further from the last valid one "
+                "is rejected (the firmware's speed_ok)",
+                100.0,
+            ),
+        },
+        more=("speed_rate_limit",),
     ),
     "sampling": Section(
         "Ts",
@@ -424,6 +445,13 @@ SCHEMA: dict[str, Section] = {
                 "s",
                 "a speed older than this is flagged stale (held)",
                 0.1,
+            ),
+            "ready_timeout": Key(
+                number(lambda x: 0.0 < x <= 60.0, "in (0, 60]"),
+                "s",
+                "after start-up the shell waits this long for both amplifiers to report ready, "
+                "then stays off (amplifiers disabled, references at 0 A)",
+                2.0,
             ),
         },
     ),

@@ -166,6 +166,7 @@ class BoardConfig:
     reference_pwm_frequency: float
     speed_baud: int
     speed_timeout: float
+    ready_timeout: float
 
 
 @dataclass(frozen=True)
@@ -182,6 +183,7 @@ class Config:
     sensor_a: float
     sensor_b: float
     speed_max: float
+    speed_rate_limit: float
     Ts: float
     schedule: ScheduleConfig
     fault_design: FaultDesign

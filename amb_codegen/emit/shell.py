@@ -62,6 +62,36 @@ def _entry_c(literal: str, comment: str) -> dict[str, str]:
     return {"literal": literal, "comment": comment}
 
 
+def _speed_and_ready(cfg: Config, bc: BoardConsts) -> list[tuple[str, str, str]]:
+    """The speed link's plausibility and rate test, the start-up wait (amb_speed.c, amb_isr.c)."""
+    sc = bc.speed_check
+    per_period = cfg.speed_rate_limit * cfg.Ts * interface.OMEGA_PER_RAD_S
+    return [
+        (
+            "AMB_BOARD_SPEED_MAX",
+            f"INT32_C({sc.omega_max})",
+            f"plausible speeds: 0 ... this [mrad/s] (speed.max = {cfg.speed_max:g} rad/s)",
+        ),
+        (
+            "AMB_BOARD_SPEED_RATE_Q16",
+            f"UINT32_C({sc.rate_q16})",
+            f"speed.rate_limit {cfg.speed_rate_limit:g} rad/s^2 = {per_period:.6g} mrad/s per "
+            "period, Q16",
+        ),
+        (
+            "AMB_BOARD_SPEED_RATE_FULL",
+            f"UINT32_C({sc.rate_full})",
+            "periods after the last accepted frame from which any plausible speed is accepted",
+        ),
+        (
+            "AMB_BOARD_READY_TIMEOUT",
+            f"UINT32_C({bc.ready_timeout})",
+            f"periods the shell waits for both amplifiers to report ready: "
+            f"{cfg.board.ready_timeout:g} s",
+        ),
+    ]
+
+
 def board_context(cfg: Config, bc: BoardConsts) -> dict[str, Any]:
     """What ``amb_board.h.j2`` prints: the ADC conversions and the shell's constants."""
     b = cfg.board
@@ -115,6 +145,7 @@ def board_context(cfg: Config, bc: BoardConsts) -> dict[str, Any]:
             f"{bc.speed_timeout}u",
             f"periods without a speed frame before it is stale: {b.speed_timeout:g} s",
         ),
+        *_speed_and_ready(cfg, bc),
     ]
     return {
         "pos": _affine(bc.pos, adc_a, interface.POS_PER_M, "m", b.position_zero),

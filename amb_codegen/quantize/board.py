@@ -15,7 +15,7 @@ from fractions import Fraction
 
 from amb_codegen.config import Config
 from amb_codegen.errors import ConfigError
-from amb_codegen.interface import CUR_PER_A, POS_PER_M
+from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S, POS_PER_M
 from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, UINT16_MAX, asr, round_half_up
 
 
@@ -44,6 +44,8 @@ class BoardConsts:
     compare count of the reference PWM (then clamped to ``[0, ref_tbprd]``). ``adc_tbprd``: the
     ePWM1 period (up count) that starts the ADC every Ts; ``ref_tbprd``: the reference PWM's
     period (up-down count); ``speed_brr``: SCI-B's baud register; ``speed_timeout``: periods.
+    The speed link's validity (:class:`SpeedCheck`) and ``ready_timeout`` [periods], the
+    start-up wait for the amplifiers, are the shell's too.
     """
 
     pos: Affine
@@ -56,6 +58,27 @@ class BoardConsts:
     speed_brr: int
     speed_baud: float
     speed_timeout: int
+    speed_check: SpeedCheck
+    ready_timeout: int
+
+
+@dataclass(frozen=True)
+class SpeedCheck:
+    """The shell's plausibility and rate test of a speed frame (``amb_speed.c``), in integers.
+
+    A frame ``w`` [mrad/s] is plausible in ``[0, omega_max]``; ``n`` periods after the last
+    accepted frame ``w0`` it is accepted when ``|w - w0| <= (n * rate_q16 >> 16) + 1`` (the
+    rate limit in mrad/s per period, Q16, and one count of the frame's resolution), and
+    always once ``n >= rate_full`` (the allowance then covers the whole range).
+    """
+
+    omega_max: int
+    rate_q16: int
+    rate_full: int
+
+    def allowed(self, n: int) -> int | None:
+        """The largest accepted ``|w - w0|`` ``n`` periods after ``w0``; None: any."""
+        return None if n >= self.rate_full else ((n * self.rate_q16) >> 16) + 1
 
 
 #: SYSCLKOUT of the F28335: 30 MHz crystal, PLLCR = 10, DIVSEL = /2 (SPRUFB0, system control).
@@ -161,6 +184,42 @@ def timeout_periods(timeout: float, Ts: float, name: str) -> int:
     return periods
 
 
+def speed_check(cfg: Config) -> SpeedCheck:
+    """:class:`SpeedCheck` from ``speed.max``, ``speed.rate_limit`` and ``sampling.Ts``.
+
+    Raises
+    ------
+    ConfigError
+        ``speed.rate_limit`` is below one 2^-16 mrad/s per period, or so small that the
+        allowance needs more than 2^31 periods to cover the speed range.
+    """
+    omega_max = round_half_up(Fraction(cfg.speed_max) * OMEGA_PER_RAD_S)
+    q16 = round_half_up(Fraction(cfg.speed_rate_limit) * Fraction(cfg.Ts) * OMEGA_PER_RAD_S * 2**16)
+    full = -(-omega_max * 2**16 // q16) if q16 > 0 else 0
+    if q16 < 1 or full > 2**31:
+        raise ConfigError(
+            cfg.source,
+            "speed.rate_limit",
+            f"{cfg.speed_rate_limit:g} rad/s^2 is too small for the firmware's rate test "
+            "(it needs more than 2^31 periods to cover the speed range)",
+        )
+    return SpeedCheck(omega_max=omega_max, rate_q16=q16, rate_full=full)
+
+
+def ready_periods(timeout: float, Ts: float, name: str) -> int:
+    """Sampling periods of ``board.ready_timeout`` (the firmware's uint32 period counter).
+
+    Raises
+    ------
+    ConfigError
+        ``board.ready_timeout`` is more than 2^31 periods.
+    """
+    periods = math.ceil(timeout / Ts - 1e-9)
+    if periods > 2**31:
+        raise ConfigError(name, "board.ready_timeout", f"is {periods} periods (> 2^31)")
+    return periods
+
+
 def adc_span(gain: tuple[float, ...], zero: tuple[float, ...]) -> float:
     """Widest ``|value|`` the ADC channels read: ``|code - zero[k]| * |gain[k]|`` at its largest.
 
@@ -212,6 +271,8 @@ def board(cfg: Config) -> BoardConsts:
         speed_brr=brr,
         speed_baud=baud,
         speed_timeout=timeout,
+        speed_check=speed_check(cfg),
+        ready_timeout=ready_periods(b.ready_timeout, cfg.Ts, name),
     )
 
 

@@ -6,7 +6,8 @@
  * clang compile the shell unchanged; the field layout is simplified (no reserved gaps) and
  * the objects are plain memory (tests/c28x/c28x_stub.c). The C28x keywords and intrinsic
  * macros become host C: interrupt and cregister vanish, EALLOW/EDIS/DINT/EINT/ESTOP0 call
- * recorders the tests read, __asm(...) does nothing. Never used for the target.
+ * recorders the tests read (EDIS also logs a snapshot of the registers that make the start-up
+ * fail-safe, in order, c28x_stub.c), __asm(...) does nothing. Never used for the target.
  */
 #ifndef DSP2833x_DEVICE_H
 #define DSP2833x_DEVICE_H
@@ -365,12 +366,20 @@ struct GPBDAT_BITS {
     Uint32 GPIO62 : 1;
     Uint32 GPIO63 : 1;
 };
+struct GPACTRL_BITS {
+    Uint32 QUALPRD0 : 8;
+    Uint32 QUALPRD1 : 8;
+    Uint32 QUALPRD2 : 8;
+    Uint32 QUALPRD3 : 8;
+};
+union GPACTRL_REG { Uint32 all; struct GPACTRL_BITS bit; };
 union GPA1_REG { Uint32 all; struct GPA1_BITS bit; };
 union GPA2_REG { Uint32 all; struct GPA2_BITS bit; };
 union GPB1_REG { Uint32 all; struct GPB1_BITS bit; };
 union GPADAT_REG { Uint32 all; struct GPADAT_BITS bit; };
 union GPBDAT_REG { Uint32 all; struct GPBDAT_BITS bit; };
 struct GPIO_CTRL_REGS {
+    union GPACTRL_REG GPACTRL;
     union GPA1_REG GPAQSEL1;
     union GPA2_REG GPAQSEL2;
     union GPA1_REG GPAMUX1;
@@ -526,6 +535,30 @@ union ETPS_REG { Uint16 all; struct ETPS_BITS bit; };
 struct ETFLG_BITS { Uint16 INT : 1; Uint16 rsvd1 : 1; Uint16 SOCA : 1; Uint16 SOCB : 1; Uint16 rsvd2 : 12; };
 union ETFLG_REG { Uint16 all; struct ETFLG_BITS bit; };
 union ETCLR_REG { Uint16 all; struct ETFLG_BITS bit; };
+struct TZSEL_BITS {
+    Uint16 CBC1 : 1;
+    Uint16 CBC2 : 1;
+    Uint16 CBC3 : 1;
+    Uint16 CBC4 : 1;
+    Uint16 CBC5 : 1;
+    Uint16 CBC6 : 1;
+    Uint16 rsvd1 : 2;
+    Uint16 OSHT1 : 1;
+    Uint16 OSHT2 : 1;
+    Uint16 OSHT3 : 1;
+    Uint16 OSHT4 : 1;
+    Uint16 OSHT5 : 1;
+    Uint16 OSHT6 : 1;
+    Uint16 rsvd2 : 2;
+};
+union TZSEL_REG { Uint16 all; struct TZSEL_BITS bit; };
+struct TZCTL_BITS { Uint16 TZA : 2; Uint16 TZB : 2; Uint16 rsvd : 12; };
+union TZCTL_REG { Uint16 all; struct TZCTL_BITS bit; };
+struct TZEINT_BITS { Uint16 rsvd1 : 1; Uint16 CBC : 1; Uint16 OST : 1; Uint16 rsvd2 : 13; };
+union TZEINT_REG { Uint16 all; struct TZEINT_BITS bit; };
+struct TZFLG_BITS { Uint16 INT : 1; Uint16 CBC : 1; Uint16 OST : 1; Uint16 rsvd2 : 13; };
+union TZFLG_REG { Uint16 all; struct TZFLG_BITS bit; };
+union TZCLR_REG { Uint16 all; struct TZFLG_BITS bit; };
 struct TBPHS_HRPWM_REG { Uint16 TBPHSHR; Uint16 TBPHS; };
 union TBPHS_HRPWM_GROUP { Uint32 all; struct TBPHS_HRPWM_REG half; };
 struct CMPA_HRPWM_REG { Uint16 CMPAHR; Uint16 CMPA; };
@@ -541,6 +574,11 @@ struct EPWM_REGS {
     union AQCTL_REG AQCTLA;
     union AQCTL_REG AQCTLB;
     union DBCTL_REG DBCTL;
+    union TZSEL_REG TZSEL;
+    union TZCTL_REG TZCTL;
+    union TZEINT_REG TZEINT;
+    union TZFLG_REG TZFLG;
+    union TZCLR_REG TZCLR;
     union ETSEL_REG ETSEL;
     union ETPS_REG ETPS;
     union ETFLG_REG ETFLG;

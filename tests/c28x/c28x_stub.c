@@ -1,7 +1,12 @@
 /* Host definitions of the register files and intrinsics that tests/c28x/DSP2833x_Device.h
  * declares: plain memory, and recorders of EALLOW/EDIS and DINT/EINT that the tests read
- * through ctypes. Never used for the target. */
+ * through ctypes. Never used for the target.
+ *
+ * Every EDIS also appends a snapshot of the registers that make the start-up fail-safe to
+ * c28x_log (protected registers are written between EALLOW and EDIS, so the log shows the
+ * order in which the shell configured them). */
 #include <stdint.h>
+#include <string.h>
 
 #include "DSP2833x_Device.h"
 
@@ -42,10 +47,87 @@ void c28x_stub_eallow(void)
     c28x_eallow_count += 1;
 }
 
+/* One snapshot; tests/test_firmware.py mirrors the layout. */
+typedef struct {
+    uint32_t gpamux1;
+    uint32_t gpadir;
+    uint32_t gpapud;
+    uint32_t gpaqsel1;
+    uint32_t gpactrl;
+    uint32_t cmp[4]; /* ePWM2 CMPA, CMPB, ePWM3 CMPA, CMPB */
+    uint32_t tzsel[2];
+    uint32_t tzctl[2];
+    uint32_t tbclksync;
+    uint32_t wdcr;
+    uint32_t gpaset;
+    uint32_t gpaclear;
+    uint32_t free_soft[3]; /* ePWM1, 2, 3 */
+} c28x_snapshot_t;
+
+#define C28X_LOG_SIZE 256
+c28x_snapshot_t c28x_log[C28X_LOG_SIZE];
+int32_t c28x_log_count;
+
+void c28x_log_reset(void);
+void c28x_log_reset(void)
+{
+    c28x_log_count = 0;
+}
+
+/* Every register file back to 0 (the stub's "reset"), and the log and recorders cleared. */
+void c28x_regs_reset(void);
+void c28x_regs_reset(void)
+{
+    memset((void *)&SysCtrlRegs, 0, sizeof SysCtrlRegs);
+    memset((void *)&PieCtrlRegs, 0, sizeof PieCtrlRegs);
+    memset((void *)&GpioCtrlRegs, 0, sizeof GpioCtrlRegs);
+    memset((void *)&GpioDataRegs, 0, sizeof GpioDataRegs);
+    memset((void *)&AdcRegs, 0, sizeof AdcRegs);
+    memset((void *)&EPwm1Regs, 0, sizeof EPwm1Regs);
+    memset((void *)&EPwm2Regs, 0, sizeof EPwm2Regs);
+    memset((void *)&EPwm3Regs, 0, sizeof EPwm3Regs);
+    memset((void *)&ScibRegs, 0, sizeof ScibRegs);
+    c28x_eallow_depth = 0;
+    c28x_eallow_misuse = 0;
+    c28x_eallow_count = 0;
+    c28x_log_count = 0;
+}
+
+static void c28x_log_snapshot(void)
+{
+    c28x_snapshot_t *e;
+    if (c28x_log_count >= C28X_LOG_SIZE) {
+        return;
+    }
+    e = &c28x_log[c28x_log_count];
+    e->gpamux1 = GpioCtrlRegs.GPAMUX1.all;
+    e->gpadir = GpioCtrlRegs.GPADIR.all;
+    e->gpapud = GpioCtrlRegs.GPAPUD.all;
+    e->gpaqsel1 = GpioCtrlRegs.GPAQSEL1.all;
+    e->gpactrl = GpioCtrlRegs.GPACTRL.all;
+    e->cmp[0] = EPwm2Regs.CMPA.half.CMPA;
+    e->cmp[1] = EPwm2Regs.CMPB;
+    e->cmp[2] = EPwm3Regs.CMPA.half.CMPA;
+    e->cmp[3] = EPwm3Regs.CMPB;
+    e->tzsel[0] = EPwm2Regs.TZSEL.all;
+    e->tzsel[1] = EPwm3Regs.TZSEL.all;
+    e->tzctl[0] = EPwm2Regs.TZCTL.all;
+    e->tzctl[1] = EPwm3Regs.TZCTL.all;
+    e->tbclksync = SysCtrlRegs.PCLKCR0.bit.TBCLKSYNC;
+    e->wdcr = SysCtrlRegs.WDCR;
+    e->gpaset = GpioDataRegs.GPASET.all;
+    e->gpaclear = GpioDataRegs.GPACLEAR.all;
+    e->free_soft[0] = EPwm1Regs.TBCTL.bit.FREE_SOFT;
+    e->free_soft[1] = EPwm2Regs.TBCTL.bit.FREE_SOFT;
+    e->free_soft[2] = EPwm3Regs.TBCTL.bit.FREE_SOFT;
+    c28x_log_count += 1;
+}
+
 void c28x_stub_edis(void)
 {
     c28x_eallow_misuse += (c28x_eallow_depth != 1) ? 1 : 0;
     c28x_eallow_depth = 0;
+    c28x_log_snapshot();
 }
 
 void c28x_stub_dint(void)

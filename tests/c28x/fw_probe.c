@@ -7,6 +7,10 @@
 void probe_set_adc(const uint16_t r[8]);
 void probe_set_gpadat(uint32_t v);
 void probe_get_refs(uint16_t out[4]);
+uint16_t probe_enable_writes(void);
+void probe_get_trip(uint16_t out[12]);
+void probe_get_cmp_raw(uint16_t out[4]);
+void probe_set_soca_flag(uint16_t v);
 void probe_get_pwm(uint16_t out[16]);
 uint16_t probe_wdkey(void);
 uint16_t probe_pieack(void);
@@ -30,12 +34,43 @@ void probe_set_gpadat(uint32_t v)
     GpioDataRegs.GPADAT.all = v;
 }
 
+/* The compare values in the C interface's order i_xA, i_xB, i_yA, i_yB, read through the
+ * wiring of amb_hal.h: ePWM2 = amplifier A (2A xA, 2B yA), ePWM3 = amplifier B (3A xB, 3B yB). */
 void probe_get_refs(uint16_t out[4])
 {
     out[0] = EPwm2Regs.CMPA.half.CMPA;
-    out[1] = EPwm2Regs.CMPB;
-    out[2] = EPwm3Regs.CMPA.half.CMPA;
+    out[1] = EPwm3Regs.CMPA.half.CMPA;
+    out[2] = EPwm2Regs.CMPB;
     out[3] = EPwm3Regs.CMPB;
+}
+
+/* What the shell wrote to the amplifier enable (GPIO15) since the last call: bit 0 GPASET,
+ * bit 1 GPACLEAR. */
+uint16_t probe_enable_writes(void)
+{
+    const uint16_t set = (uint16_t)GpioDataRegs.GPASET.bit.GPIO15;
+    const uint16_t clear = (uint16_t)GpioDataRegs.GPACLEAR.bit.GPIO15;
+    GpioDataRegs.GPASET.all = 0UL;
+    GpioDataRegs.GPACLEAR.all = 0UL;
+    return (uint16_t)(set | (uint16_t)(clear << 1));
+}
+
+/* Trip zone and emulation set-up: ePWM2 TZSEL, TZCTL.TZA, TZB, ePWM3 TZSEL, TZA, TZB, then
+ * FREE_SOFT of ePWM1, 2, 3, and ePWM1's heartbeat action qualifier ZRO, CAU and CMPA. */
+void probe_get_trip(uint16_t out[12])
+{
+    out[0] = EPwm2Regs.TZSEL.all;
+    out[1] = EPwm2Regs.TZCTL.bit.TZA;
+    out[2] = EPwm2Regs.TZCTL.bit.TZB;
+    out[3] = EPwm3Regs.TZSEL.all;
+    out[4] = EPwm3Regs.TZCTL.bit.TZA;
+    out[5] = EPwm3Regs.TZCTL.bit.TZB;
+    out[6] = EPwm1Regs.TBCTL.bit.FREE_SOFT;
+    out[7] = EPwm2Regs.TBCTL.bit.FREE_SOFT;
+    out[8] = EPwm3Regs.TBCTL.bit.FREE_SOFT;
+    out[9] = EPwm1Regs.AQCTLA.bit.ZRO;
+    out[10] = EPwm1Regs.AQCTLA.bit.CAU;
+    out[11] = EPwm1Regs.CMPA.half.CMPA;
 }
 
 /* ePWM1 TBPRD, CTRMODE, SYNCOSEL, SOCAEN, SOCASEL, SOCAPRD; ePWM2 and ePWM3 TBPRD, CTRMODE,
@@ -80,4 +115,19 @@ void probe_clear(void)
     SysCtrlRegs.WDKEY = 0u;
     PieCtrlRegs.PIEACK.all = 0u;
     AdcRegs.ADCTRL2.bit.RST_SEQ1 = 0u;
+}
+
+/* The compare registers as they are: ePWM2 CMPA, CMPB, ePWM3 CMPA, CMPB. */
+void probe_get_cmp_raw(uint16_t out[4])
+{
+    out[0] = EPwm2Regs.CMPA.half.CMPA;
+    out[1] = EPwm2Regs.CMPB;
+    out[2] = EPwm3Regs.CMPA.half.CMPA;
+    out[3] = EPwm3Regs.CMPB;
+}
+
+/* ePWM1 ETFLG.SOCA: 1 makes the ISR see the next SOCA before its end (an overrun). */
+void probe_set_soca_flag(uint16_t v)
+{
+    EPwm1Regs.ETFLG.bit.SOCA = (uint16_t)(v & 1u);
 }
