@@ -91,7 +91,7 @@ static void amb_pll_init(void)
 
 static void amb_sys_init(void)
 {
-    amb_fw_status_reset(); /* the COFF ABI does not zero .ebss at start-up (SPRU514) */
+    amb_fw_status_reset(); /* explicit, although amb_codestart.asm zeroed .ebss */
     amb_fw_status.watchdog_reset = ((SysCtrlRegs.WDCR & AMB_WDCR_WDFLAG) != 0u) ? 1u : 0u;
     EALLOW;
     SysCtrlRegs.WDCR = (uint16_t)(AMB_WDCR_OFF | AMB_WDCR_WDFLAG);

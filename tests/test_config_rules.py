@@ -32,6 +32,10 @@ REFUSED = [
     ("Ts = 100e-6", "Ts = 100.003e-6", "sampling.Ts"),
     ("speed_baud = 115200", "speed_baud = 2000000", "board.speed_baud"),
     ("max = 1047.2", "max = 3e6", "speed.max"),
+    # the firmware's rate test would need more than 2^31 periods to cover the speed range
+    ("rate_limit = 100.0", "rate_limit = 1e-3", "speed.rate_limit"),
+    ("rate_limit = 100.0", "rate_limit = 0.0", "speed.rate_limit"),
+    ("ready_timeout = 2.0", "ready_timeout = 0.0", "board.ready_timeout"),
 ]
 
 

@@ -46,11 +46,12 @@ def test_dataclass_fields_correspond_to_schema_keys() -> None:
     """One field per key, same names, same order, same types; one Config field per section."""
     hints = typing.get_type_hints(Config)
     fields = [f.name for f in dataclasses.fields(Config) if f.name != "source"]
-    assert fields == [sec.field for sec in config.SCHEMA.values()]
+    assert fields == [f for sec in config.SCHEMA.values() for f in sec.fields]
     for section, sec in config.SCHEMA.items():
         if sec.cls is None:
-            ((_, key),) = sec.keys.items()
-            assert hints[sec.field] == key.check.annotation, section
+            assert len(sec.fields) == len(sec.keys), section
+            for field, key in zip(sec.fields, sec.keys.values(), strict=True):
+                assert hints[field] == key.check.annotation, f"{section}: {field}"
             continue
         assert hints[sec.field] is sec.cls, section
         assert isinstance(sec.cls, type) and dataclasses.is_dataclass(sec.cls)
@@ -76,7 +77,7 @@ def test_required_keys_are_the_physical_data() -> None:
 
 #: Keys added since the hand-kept file, with their defaults: the static load and unbalance the
 #: build checks, the fault modes' integral-weight factor, the tolerance box, the derivative's
-#: filter, the amplifier and the noise.
+#: filter, the amplifier, the noise, the speed link's rate limit and the amplifiers' ready wait.
 ADDED_SINCE_HAND_KEPT = {
     "load": {"force": 0.0, "direction_deg": 0.0},
     "unbalance": {"eccentricity": 2e-6, "couple": 20e-6, "grade": 0.0},
@@ -85,6 +86,8 @@ ADDED_SINCE_HAND_KEPT = {
     "law": {"derivative_cutoff_hz": 0.0},
     "amplifier": {"bandwidth_hz": 1500.0},
     "noise": {"sensor_rms": 1e-6, "current_rms": 0.02, "reference_rms_max": 0.5},
+    "speed_rate_limit": 100.0,
+    "board.ready_timeout": 2.0,
 }
 
 
