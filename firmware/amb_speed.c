@@ -191,9 +191,10 @@ static uint16_t amb_speed_plausible(int32_t w)
     if ((amb_speed_have == 0u) || (amb_speed_since >= AMB_BOARD_SPEED_RATE_FULL)) {
         return 1u;
     }
-    /* both in [0, speed.max]: the difference fits int32; since < RATE_FULL keeps the product
+    /* both in [0, speed.max]: their uint32 difference is exact; since < RATE_FULL keeps the product
      * below speed.max * 2^16 + RATE_Q16 (amb-codegen checks RATE_FULL <= 2^31) */
-    diff = (w >= amb_speed_held) ? (uint32_t)(w - amb_speed_held) : (uint32_t)(amb_speed_held - w);
+    diff = (w >= amb_speed_held) ? ((uint32_t)w - (uint32_t)amb_speed_held)
+                                 : ((uint32_t)amb_speed_held - (uint32_t)w);
     allowed = (uint32_t)(((uint64_t)amb_speed_since * AMB_BOARD_SPEED_RATE_Q16) / AMB_SPEED_Q16)
               + 1UL;
     return (diff <= allowed) ? 1u : 0u;
