@@ -98,6 +98,12 @@ def test_board_header_has_physical_comments(default_build: pipeline.Run) -> None
     assert "2.44140625e-07 m per count" in text and "0.00390625 A per count" in text
     assert f"#define AMB_BOARD_REF_TBPRD {bc.ref_tbprd}u" in text and "50000 Hz" in text
     assert "114329 baud" in text
+    # the speed link's limits and the ready wait, from speed.max = 1047.2 rad/s,
+    # speed.rate_limit = 100 rad/s^2 (10 mrad/s per 100 us period), board.ready_timeout = 2 s
+    assert "#define AMB_BOARD_SPEED_MAX INT32_C(1047200)" in text
+    assert f"#define AMB_BOARD_SPEED_RATE_Q16 UINT32_C({10 * 2**16})" in text
+    assert "100 rad/s^2 = 10 mrad/s per period" in text
+    assert "#define AMB_BOARD_READY_TIMEOUT UINT32_C(20000)" in text and ": 2 s" in text
 
 
 # ---------------------------------------------------------------------------------------------
