@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from amb_codegen.host.library import STRICT
+from amb_codegen.interface import INPUT_FIELDS, OUTPUT_FIELDS
 from amb_codegen.law.intmodel import IntOutput
 
 HERE = Path(__file__).resolve().parent / "avr"
@@ -52,8 +53,18 @@ MAX_CYCLES = 20_000_000_000
 
 CTRL_INIT = 0x0001
 CTRL_STEP = 0x0002
-IN_RECORD = struct.Struct("<H4i4iiH")  # ctrl + amb_input_t as avr-gcc lays it out: 40 bytes
-OUT_RECORD = struct.Struct("<4iHH")  # amb_output_t: 20 bytes
+#: struct letter of each C type of the interface (AVR: little endian, no padding)
+_LETTER = {"int16_t": "h", "uint16_t": "H", "int32_t": "i", "uint32_t": "I"}
+
+
+def _layout(fields: Sequence[Any]) -> str:
+    return "".join(f"{f.count}{_LETTER[f.ctype]}" for f in fields)
+
+
+IN_RECORD = struct.Struct("<H" + _layout(INPUT_FIELDS))  # ctrl + amb_input_t as avr-gcc lays it out
+OUT_RECORD = struct.Struct("<" + _layout(OUTPUT_FIELDS))  # amb_output_t
+#: The inputs the rig does not vary: a valid speed, no command.
+_SPEED_OK, _COMMAND = 1, 0
 UART_LINE = re.compile(r"AMB-AVR steps=(\d+) crc32=([0-9A-F]{8})")
 
 Output = tuple[tuple[int, int, int, int], int, int]
@@ -147,10 +158,10 @@ def encode(events: Sequence[Event]) -> bytes:
     for e in events:
         ctrl = (CTRL_INIT if e.init else 0) | (CTRL_STEP if e.inputs is not None else 0)
         if e.inputs is None:
-            chunks.append(IN_RECORD.pack(ctrl, *[0] * 10))
+            chunks.append(IN_RECORD.pack(ctrl, *[0] * 12))
             continue
         pos, cur, omega, amp = e.inputs
-        chunks.append(IN_RECORD.pack(ctrl, *pos, *cur, omega, amp))
+        chunks.append(IN_RECORD.pack(ctrl, *pos, *cur, omega, amp, _SPEED_OK, _COMMAND))
     return b"".join(chunks)
 
 

@@ -34,7 +34,7 @@
 #define CMD_OUT 0x05u
 #define CTRL_END 0x8000u
 
-#define AVR_IN_BYTES 40u  /* ctrl 2 + amb_input_t 38 */
+#define AVR_IN_BYTES 44u  /* ctrl 2 + amb_input_t 42 */
 #define AVR_OUT_BYTES 20u /* amb_output_t 20 */
 
 /* Data-space addresses of GPIOR0..2 on the ATmega164/324/644/1284 and 640/1280/2560

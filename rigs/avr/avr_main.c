@@ -38,9 +38,9 @@ typedef struct {
 
 _Static_assert(sizeof(int) == 2 && sizeof(long) == 4 && sizeof(long long) == 8,
                "avr-gcc: int 16, long 32, long long 64 bit");
-_Static_assert(offsetof(avr_port_t, in) == 2 && sizeof(amb_input_t) == 38,
-               "mailbox input layout (avr_host.c AVR_IN_BYTES = 40)");
-_Static_assert(offsetof(avr_port_t, out) == 40 && sizeof(amb_output_t) == 20,
+_Static_assert(offsetof(avr_port_t, in) == 2 && sizeof(amb_input_t) == 42,
+               "mailbox input layout (avr_host.c AVR_IN_BYTES = 44)");
+_Static_assert(offsetof(avr_port_t, out) == 44 && sizeof(amb_output_t) == 20,
                "mailbox output layout (avr_host.c AVR_OUT_BYTES = 20)");
 
 static avr_port_t port;
