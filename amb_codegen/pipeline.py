@@ -14,9 +14,8 @@ from dataclasses import dataclass, replace
 from amb_codegen import analysis, design, quantize, remedies, verify
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule, robust
-from amb_codegen.emit import render
+from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
-from amb_codegen.law import cycles
 from amb_codegen.verify import cutoff as cutoff_choice
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import noise as loop_noise
@@ -112,8 +111,8 @@ class Run:
         The verification of ``implemented`` (only for a design whose floating-point gains pass).
     files : dict of str to bytes, or None
         The rendered C, the firmware shell and the manifest.
-    costs : tuple of ModeCost, or None
-        Worst-case operations and cycles per mode.
+    costs : IsrCost, or None
+        The control ISR's worst-case C28x cycles per mode and path, counted from ``files``.
     rejections : tuple of Rejection
         Every refusal met, in pipeline order (empty: ``build`` accepts the configuration).
     """
@@ -135,7 +134,7 @@ class Run:
     implemented: dict[str, ModeSchedule] | None = None
     requantized: verify.Verification | None = None
     files: dict[str, bytes] | None = None
-    costs: tuple[cycles.ModeCost, ...] | None = None
+    costs: cost.IsrCost | None = None
     rejections: tuple[Rejection, ...] = ()
 
     @property
@@ -369,7 +368,7 @@ def run(
     r = replace(r, files=render.render(cfg, qz))
     if not go("costs"):
         return done(r)
-    return done(replace(r, costs=tuple(cycles.mode_costs(qz))))
+    return done(replace(r, costs=cost.isr_costs(r.files)))
 
 
 def tolerance_advice(r: Run) -> tuple[bool, tuple[str, ...]]:

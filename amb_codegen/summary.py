@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from amb_codegen import __version__, interface, quantize, verify
+from amb_codegen.emit import cost
 from amb_codegen.law import cycles
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import text as verify_text
@@ -73,15 +74,15 @@ def build_summary(b: Run) -> str:
         f"memory: tables {qz.table_words} words (gains {qz.gain_words}, scheduler "
         f"{qz.sched.words}; budget {quantize.TABLE_WORDS_MAX}), "
         f"state {cycles.state_words(qz)} words RAM",
-        "worst-case operations per amb_step (by construction) and C28x cycle estimate "
-        f"(target {cycles.cycle_target(cfg.Ts)}, period {cycles.period_cycles(cfg.Ts)}):",
+        f"control ISR {costs.isr} worst case on the C28x (counted from the generated C and the "
+        f"shell, memories from F28335_amb.cmd; target {cycles.cycle_target(cfg.Ts)}, period "
+        f"{cycles.period_cycles(cfg.Ts)}; run-time library calls: "
+        f"{', '.join(costs.helpers) if costs.helpers else 'none'}):",
     ]
-    for mc in costs:
-        ops = ", ".join(f"{k} {mc.ops[k]}" for k in cycles.OP_CYCLES if mc.ops[k])
-        lines.append(
-            f"  {mc.mode:8s} {ops}: ~{mc.cycles} cycles (switch period ~{mc.switch_cycles})"
-        )
-    lines.append(
-        "  cycle costs: " + "; ".join(f"{k} {c.cycles}" for k, c in cycles.OP_CYCLES.items())
-    )
+    for mc in costs.modes:
+        paths = ", ".join(f"{p} ~{pc.cycles}" for p, pc in mc.paths.items())
+        worst = max(mc.paths.values(), key=lambda pc: pc.cycles)
+        top = ", ".join(f"{n} {c}" for n, c in worst.parts[:4])
+        lines.append(f"  {mc.mode:8s} ~{mc.worst} cycles ({paths}); largest parts: {top}")
+    lines.append("  cycle prices: " + "; ".join(f"{k} {p.cycles}" for k, p in cost.PRICES.items()))
     return "\n".join(lines)

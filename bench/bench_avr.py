@@ -79,7 +79,7 @@ def main(argv: list[str]) -> int:
         return 0
     cfg = config.load(argv[0] if argv else None)
     b = pipeline.build(cfg)
-    costs = {c.mode: c for c in b.costs}
+    costs = {c.mode: c for c in b.costs.modes}
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         out = work / "amb"
@@ -92,7 +92,7 @@ def main(argv: list[str]) -> int:
             f"amb_step cycles, {PERIODS} periods per mode (simavr {avr_sim.MCU}, avr-gcc -O2, "
             "exact; generator: C28x worst-case estimate)"
         )
-        print(f"{'mode':8s} {'AVR mean':>9s} {'AVR max':>8s} {'C28x est.':>10s} {'switch':>7s}")
+        print(f"{'mode':8s} {'AVR mean':>9s} {'AVR max':>8s} {'C28x ISR':>10s} {'switch':>7s}")
         for mode in MODES:
             code = int(manifest["modes"][mode])
             events = trace(model, cfg, code)
@@ -103,8 +103,8 @@ def main(argv: list[str]) -> int:
                 )
                 return 1
             c = costs.get(mode)
-            est = c.cycles if c else 0
-            sw = c.switch_cycles if c else 0
+            est = c.paths["update"].cycles if c else 0
+            sw = c.paths["switch"].cycles if c else 0
             print(
                 f"{mode:8s} {float(run.cycles.mean()):9.0f} {int(run.cycles.max()):8d} "
                 f"{est:10d} {sw:7d}"

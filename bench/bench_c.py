@@ -8,9 +8,9 @@ inputs are a healthy closed loop's: positions of tens of micrometres, a speed ra
 table (so the scheduler updates and searches), coil currents equal to the previous references,
 and the mode held by the amplifier bits from the first period.
 
-Host x86-64 instructions are not C28x cycles: they are printed next to the generator's
-worst-case operation counts and C28x cycle estimate (:mod:`amb_codegen.law.cycles`) as a cross-check
-of the relative cost of the modes, not as a timing of the target.
+Host x86-64 instructions are not C28x cycles: they are printed next to the whole control
+ISR's worst-case operations and C28x cycles (:mod:`amb_codegen.emit.cost`) as a cross-check of
+the relative cost of the modes, not as a timing of the target.
 
 Usage: ``python bench/bench_c.py [CONFIG]``.
 """
@@ -79,7 +79,7 @@ def main(argv: list[str]) -> int:
         return 2
     cfg = config.load(argv[0] if argv else None)
     b = pipeline.build(cfg)
-    costs = {c.mode: c for c in b.costs}
+    costs = {c.mode: c for c in b.costs.modes}
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         for name, data in b.files.items():
@@ -93,7 +93,8 @@ def main(argv: list[str]) -> int:
         )
         print(
             f"amb_step cost, {PERIODS} periods per mode (host gcc -O2 x86-64, callgrind Ir; "
-            "generator: worst case by construction, C28x estimate)"
+            "generator: the whole ISR's worst case on the C28x counted from the C, scheduler "
+            "update and switch period)"
         )
         print(
             f"{'mode':8s} {'Ir/period':>10s} {'ops (gen)':>10s} {'C28x cycles':>12s} {'switch':>7s}"
@@ -104,9 +105,9 @@ def main(argv: list[str]) -> int:
             inp.write_bytes(records(cfg, code, PERIODS).tobytes())
             ir = callgrind_ir(exe, inp, work)
             c = costs.get(mode)
-            ops = sum(c.ops.values()) if c else 0
-            cyc = c.cycles if c else 0
-            sw = c.switch_cycles if c else 0
+            ops = sum(c.paths["update"].ops.values()) if c else 0
+            cyc = c.paths["update"].cycles if c else 0
+            sw = c.paths["switch"].cycles if c else 0
             print(f"{mode:8s} {ir / PERIODS:10.1f} {ops:10d} {cyc:12d} {sw:7d}")
     return 0
 

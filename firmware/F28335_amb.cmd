@@ -9,15 +9,17 @@
  *   codestart   the boot ROM's flash entry 0x33FFF6 (amb_codestart.asm: LB to c_int00)
  *   ramfuncs    loaded into flash D, copied to L0/L1 by main(): the control ISR, amb_step
  *               and everything it calls (#pragma CODE_SECTION in the generated and the
- *               shell's sources), and the flash wait-state set-up
+ *               shell's sources), the flash wait-state set-up, and the run-time library's
+ *               64-bit helpers should the ISR ever call one (cl2000 calls LL$$CMP/ULL$$CMP of
+ *               ll_cmp28 for a 64-bit compare and LL$$MPY of ll_mpy28 for a 64x64 product,
+ *               SPRU514; 64-bit shifts and 32x32->64 products are inline ASR64/LSL64 and
+ *               IMPYL/QMPYL, SPRU430). The generated ISR calls none: check the map file for
+ *               LL$$ symbols.
  *   amb_tables  the generated gain tables and scheduler thresholds (#pragma DATA_SECTION in
- *               amb_tables.c), read from flash B (5824 words for the default design; a
- *               design that needs zero-wait-state reads can LOAD them here and RUN them in
- *               L2/L3 like ramfuncs)
- *
- * The run-time library's helpers that amb_step may call (64-bit shifts) stay in .text, in
- * flash; to run them from RAM too, add e.g. "-l rts2800_fpu32.lib<ll_aox28.obj> (.text)" to
- * the ramfuncs input list after checking the map file for the helpers actually linked.
+ *               amb_tables.c), loaded into flash B and copied to L2/L3 by main()
+ *   .econst     the constants (gain-table descriptors, coil lists, board calibration):
+ *               loaded into flash A and copied to L2/L3 by main(), so that the ISR reads
+ *               nothing from flash (5 wait states at 150 MHz, SPRS439)
  */
 
 MEMORY
@@ -30,8 +32,8 @@ PAGE 0 :    /* program */
     FLASHE      : origin = 0x318000, length = 0x008000
     FLASHD      : origin = 0x320000, length = 0x008000    /* ramfuncs' load image */
     FLASHC      : origin = 0x328000, length = 0x008000
-    FLASHB      : origin = 0x330000, length = 0x008000    /* amb_tables */
-    FLASHA      : origin = 0x338000, length = 0x007F80    /* code, constants, .cinit */
+    FLASHB      : origin = 0x330000, length = 0x008000    /* amb_tables' load image */
+    FLASHA      : origin = 0x338000, length = 0x007F80    /* code, .cinit, .econst's load image */
     CSM_RSVD    : origin = 0x33FF80, length = 0x000076    /* program with 0x0000 when the CSM is used */
     BEGIN       : origin = 0x33FFF6, length = 0x000002    /* boot to flash jumps here */
     CSM_PWL     : origin = 0x33FFF8, length = 0x000008    /* code security passwords (left erased) */
@@ -41,14 +43,18 @@ PAGE 1 :    /* data */
     BOOT_RSVD   : origin = 0x000000, length = 0x000050    /* boot ROM stack */
     RAMM0       : origin = 0x000050, length = 0x0003B0
     RAMM1       : origin = 0x000400, length = 0x000400    /* stack */
-    RAML2L3     : origin = 0x00A000, length = 0x002000
+    RAML2L3     : origin = 0x00A000, length = 0x002000    /* .econst, amb_tables run here */
     RAML4L7     : origin = 0x00C000, length = 0x004000    /* .ebss (DMA-accessible) */
 }
 
 SECTIONS
 {
     codestart   : > BEGIN,      PAGE = 0
-    ramfuncs    : LOAD = FLASHD,
+    ramfuncs    : {
+                      *(ramfuncs)
+                      -l rts2800_fpu32.lib<ll_cmp28*, ll_mpy28*> (.text)
+                  }
+                  LOAD = FLASHD,
                   RUN = RAML0L1,
                   LOAD_START(_RamfuncsLoadStart),
                   LOAD_SIZE(_RamfuncsLoadSize),
@@ -58,8 +64,16 @@ SECTIONS
     .cinit      : > FLASHA,     PAGE = 0
     .pinit      : > FLASHA,     PAGE = 0
     .switch     : > FLASHA,     PAGE = 0
-    .econst     : > FLASHA,     PAGE = 0
-    amb_tables  : > FLASHB,     PAGE = 0
+    .econst     : LOAD = FLASHA, PAGE = 0,
+                  RUN = RAML2L3, PAGE = 1,
+                  LOAD_START(_EconstLoadStart),
+                  LOAD_SIZE(_EconstLoadSize),
+                  RUN_START(_EconstRunStart)
+    amb_tables  : LOAD = FLASHB, PAGE = 0,
+                  RUN = RAML2L3, PAGE = 1,
+                  LOAD_START(_TablesLoadStart),
+                  LOAD_SIZE(_TablesLoadSize),
+                  RUN_START(_TablesRunStart)
     .stack      : > RAMM1,      PAGE = 1
     .ebss       : > RAML4L7,    PAGE = 1
     .esysmem    : > RAMM0,      PAGE = 1

@@ -70,18 +70,27 @@ void amb_hal_inputs(const uint16_t pos_code[4], const uint16_t cur_code[4], uint
     in->amp_fault = amp_fault;
 }
 
+/* An int64 x (|x| < 2^62) as an int32, saturated at +-INT32_MAX: the high word of x + 2^31
+ * is 0 exactly when x fits. One 64-bit add and shift and 32-bit compares: cl2000 calls the
+ * run-time library (LL$$CMP, SPRU514) for a 64-bit compare, so the shell never makes one. */
+static inline int32_t amb_hal_narrow32(int64_t x)
+{
+    const int32_t h = (int32_t)amb_hal_asr64(x + INT64_C(2147483648), 32u);
+    return (h == 0) ? (int32_t)x : ((h > 0) ? INT32_MAX : -INT32_MAX);
+}
+
 void amb_hal_refs(const int32_t i_ref[4], uint16_t cmp[4])
 {
     uint16_t k;
     for (k = 0u; k < 4u; k++) {
-        const int64_t c = amb_hal_asr64((int64_t)i_ref[k] * AMB_BOARD_REF_GAIN
-                                            + AMB_BOARD_REF_OFFSET,
-                                        AMB_BOARD_REF_SHIFT);
+        /* one 32x32 product (IMPYL/QMPYL), then 32-bit MINL/MAXL */
+        const int32_t c = amb_hal_narrow32(amb_hal_asr64((int64_t)i_ref[k] * AMB_BOARD_REF_GAIN
+                                                             + AMB_BOARD_REF_OFFSET,
+                                                         AMB_BOARD_REF_SHIFT));
         /* |i_ref| <= limits.current_max <= board.reference_full_scale keeps c inside
          * [0, TBPRD]; the clamp only guards the PWM against any other value */
-        cmp[k] = (uint16_t)((c < 0) ? 0
-                            : ((c > (int64_t)AMB_BOARD_REF_TBPRD) ? (int64_t)AMB_BOARD_REF_TBPRD
-                                                                  : c));
+        const int32_t tbprd = (int32_t)AMB_BOARD_REF_TBPRD;
+        cmp[k] = (uint16_t)((c < 0) ? 0 : ((c > tbprd) ? tbprd : c));
     }
 }
 

@@ -6,7 +6,8 @@
  *   1. watchdog off, PLL to 150 MHz (30 MHz crystal, PLLCR = 10, DIVSEL = /2), peripheral
  *      clocks;
  *   2. copy the "ramfuncs" section (control ISR, amb_step and its callees, the flash set-up)
- *      from flash to RAM L0/L1, then set the flash wait states from RAM;
+ *      from flash to RAM L0/L1 and the constants (.econst, amb_tables) to L2/L3, then set
+ *      the flash wait states from RAM;
  *   3. PIE: everything off, every CPU trap and group 1 vector to amb_trap_isr, ADCINT to the
  *      control ISR;
  *   4. GPIO, SCI-B (speed), ADC, ePWM1 (10 kHz SOCA) and ePWM2/3 (references at 0 A);
@@ -40,6 +41,24 @@ extern uint16_t RamfuncsRunStart;
 #ifdef __TMS320C28XX__
 #pragma CODE_SECTION(amb_flash_init, "ramfuncs")
 #endif
+
+/* --- constants to RAM ------------------------------------------------------------------
+ * Linker symbols of .econst and amb_tables (F28335_amb.cmd): both LOAD in flash and RUN in
+ * L2/L3, so that the control ISR reads its gain tables, descriptors and calibration without
+ * flash wait states (5 at 150 MHz, SPRS439). Copied before anything reads a constant. */
+extern uint16_t EconstLoadStart;
+extern uint16_t EconstLoadSize;
+extern uint16_t EconstRunStart;
+extern uint16_t TablesLoadStart;
+extern uint16_t TablesLoadSize;
+extern uint16_t TablesRunStart;
+
+static void amb_copy_consts(void)
+{
+    (void)memcpy(&EconstRunStart, &EconstLoadStart, (size_t)&EconstLoadSize);
+    (void)memcpy(&TablesRunStart, &TablesLoadStart, (size_t)&TablesLoadSize);
+}
+/* --- end of constants to RAM ----------------------------------------------------------- */
 
 static void amb_flash_init(void);
 interrupt void amb_trap_isr(void);
@@ -184,6 +203,7 @@ void main(void)
      * whose address is the value (LOAD_SIZE), in 16-bit words = C28x chars; reading it needs
      * the pointer-to-integer cast (MISRA C:2012 11.4, advisory: TI's documented idiom). */
     (void)memcpy(&RamfuncsRunStart, &RamfuncsLoadStart, (size_t)&RamfuncsLoadSize);
+    amb_copy_consts(); /* .econst and amb_tables: LOAD in flash, RUN in L2/L3 */
     amb_flash_init();
 
     amb_pie_init();

@@ -7,7 +7,6 @@ implies; and the standard description must give the firmware's law in each view.
 
 from __future__ import annotations
 
-from collections import Counter
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
@@ -15,12 +14,11 @@ import numpy as np
 import pytest
 
 from amb_codegen import config, design, model, quantize
-from amb_codegen.interface import CUR_PER_A, LAW_MODES, MODE_CODES, POS_PER_M
-from amb_codegen.law import cycles
+from amb_codegen.interface import CUR_PER_A, LAW_MODES, POS_PER_M
 from amb_codegen.law.description import ModeLaw, describe
 from amb_codegen.law.intmodel import IntController
 from amb_codegen.law.statespace import controller
-from amb_codegen.law.term import BoundContext, Linear, RowEval, Term, ops
+from amb_codegen.law.term import BoundContext, Linear, RowEval, Term
 from amb_codegen.law.terms import Difference, Integrator, Proportional, Transfer
 from amb_codegen.verify.loops import loop_matrices, mode_loops
 
@@ -55,9 +53,6 @@ class Leak(Term):
 
     def int_acc(self, c: RowEval, acc: int) -> int:
         return self.int_contribution(c, acc)
-
-    def row_ops(self, law: ModeLaw) -> Counter[str]:
-        return ops(shift64=1, add64=1, move=1)
 
 
 def _with_leak(q: quantize.Quantized) -> quantize.Quantized:
@@ -136,11 +131,6 @@ def test_a_new_element_changes_every_view_together(
         dA[:, n + nc :, :n] = 0.0
         assert not dA.any()
 
-    # operation count: exactly rows x the element's own count per period
-    for mode in ("NORMAL", "FAULT_A"):
-        t = next(t for t in q.modes.values() if t.code == MODE_CODES[mode])
-        diff = cycles.step_ops(q2, mode, switch=False) - cycles.step_ops(q, mode, switch=False)
-        assert diff == Counter({k: v * t.rows for k, v in Leak().row_ops(t.law).items()})
     assert model.MODES["normal"] is LAW_MODES["normal"]
 
     # proven bounds: the accumulator's grows by the element's own bound, nothing else changes

@@ -22,10 +22,9 @@ from matplotlib import image as mpimg
 
 from amb_codegen import analysis, config, design, pipeline, quantize, report, verify
 from amb_codegen.cli import main
-from amb_codegen.emit import render
+from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.files import write_tree
-from amb_codegen.law import cycles
 from amb_codegen.report import content, guide
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.data import Options
@@ -65,7 +64,7 @@ STAGE_FUNCTIONS = (
     (touchdown, "timing"),
     (quantize, "quantize"),
     (render, "render"),
-    (cycles, "mode_costs"),
+    (cost, "isr_costs"),
 )
 
 
@@ -73,7 +72,7 @@ def counted_report(cfg: config.Config) -> tuple[report.Report, Counter[str]]:
     """The report of ``cfg`` and how often each of :data:`STAGE_FUNCTIONS` ran for ``cfg``.
 
     Calls on another configuration (the modified ones a refusal's remedies are checked on)
-    are not counted; ``mode_costs`` takes the quantized tables, not a configuration.
+    are not counted; ``isr_costs`` takes the rendered files, not a configuration.
     """
     calls: Counter[str] = Counter()
 

@@ -48,25 +48,37 @@ class Price:
 
 #: Cycles per operation class.
 PRICES: dict[str, Price] = {
-    "mul64": Price(4, "32x32->64 product: MOVL XT; IMPYL P,XT; QMPYL ACC,XT", "SPRU430 IMPYL, QMPYL"),
+    "mul64": Price(
+        4, "32x32->64 product: MOVL XT; IMPYL P,XT; QMPYL ACC,XT", "SPRU430 IMPYL, QMPYL"
+    ),
     "mul32": Price(2, "32x32->32 product: MOVL XT; IMPYL ACC,XT", "SPRU430 IMPYL"),
     "mul16": Price(1, "16x16 product: MPY", "SPRU430 MPY"),
     "add64": Price(
-        3, "64-bit add, subtract, negate: ADDUL P + ADDCL ACC (SUBUL/SUBBL, NEG64) + MOVL",
+        3,
+        "64-bit add, subtract, negate: ADDUL P + ADDCL ACC (SUBUL/SUBBL, NEG64) + MOVL",
         "SPRU430 ADDUL, ADDCL, NEG64",
     ),
     "shift64": Price(2, "64-bit shift: MOV T + ASR64/LSL64/LSR64 ACC:P", "SPRU430 ASR64, LSL64"),
-    "widen": Price(1, "int32 to int64: sign extension into ACC:P (MOVL + ASR64 #31 folded)",
-                   "SPRU430 MOVL"),
-    "alu": Price(1, "16/32-bit add, subtract, logic, shift, compare: ADDL, SUBL, AND, OR, "
-                 "LSL, ASRL, CMPL", "SPRU430"),
+    "widen": Price(
+        1, "int32 to int64: sign extension into ACC:P (MOVL + ASR64 #31 folded)", "SPRU430 MOVL"
+    ),
+    "alu": Price(
+        1,
+        "16/32-bit add, subtract, logic, shift, compare: ADDL, SUBL, AND, OR, LSL, ASRL, CMPL",
+        "SPRU430",
+    ),
     "select": Price(2, "choice after a compare: MINL/MAXL or MOVL cond", "SPRU430 MINL, MAXL"),
-    "branch": Price(7, "conditional branch or loop test, counted taken (SB/B: 7; 4 not)",
-                    "SPRU430 B, SB"),
+    "branch": Price(7, "conditional branch, counted taken (B/SB cond: 7; 4 not)", "SPRU430 B, SB"),
+    "loop": Price(
+        4, "counted loop: BANZ with its auxiliary-register count (4 taken, 2 not)", "SPRU430 BANZ"
+    ),
     "load": Price(1, "16/32-bit read: MOV/MOVL (64 bit: two)", "SPRU430 MOVL"),
     "store": Price(1, "16/32-bit write: MOV/MOVL (64 bit: two)", "SPRU430 MOVL"),
-    "call": Price(12, "call and return: LCR 4 + LRETR 4 + argument and register set-up ~4",
-                  "SPRU430 LCR, LRETR; SPRU514 calling conventions"),
+    "call": Price(
+        12,
+        "call and return: LCR 4 + LRETR 4 + argument and register set-up ~4",
+        "SPRU430 LCR, LRETR; SPRU514 calling conventions",
+    ),
     "asm": Price(1, "one inline instruction (EALLOW, EDIS)", "SPRU430"),
     "isr": Price(
         54,
@@ -81,16 +93,29 @@ PRICES: dict[str, Price] = {
         "8 instructions, FFCRET 4, test of AL and the branch",
         "SPRU514 run-time-support arithmetic (64-bit compare)",
     ),
-    "mul64x64": Price(40, "64x64 product: run-time library LL$$MPY",
-                      "SPRU514 run-time-support arithmetic (64-bit multiply)"),
-    "logic64": Price(16, "64-bit AND/OR/XOR: run-time library LL$$AND/OR/XOR",
-                     "SPRU514 run-time-support arithmetic (64-bit bitwise)"),
-    "div": Price(40, "division or modulo: run-time library (L$$DIV, LL$$DIV, ...)",
-                 "SPRU514 run-time-support arithmetic (divide, modulus)"),
-    "wait_flash": Price(5, "data read from flash at 150 MHz (FBANKWAIT: 5 random wait states)",
-                        "SPRS439 flash timing"),
-    "wait_periph": Price(2, "access to peripheral frames 1/2 (ePWM, GPIO, ADC, SCI)",
-                         "SPRS439 peripheral frames"),
+    "mul64x64": Price(
+        40,
+        "64x64 product: run-time library LL$$MPY",
+        "SPRU514 run-time-support arithmetic (64-bit multiply)",
+    ),
+    "logic64": Price(
+        16,
+        "64-bit AND/OR/XOR: run-time library LL$$AND/OR/XOR",
+        "SPRU514 run-time-support arithmetic (64-bit bitwise)",
+    ),
+    "div": Price(
+        40,
+        "division or modulo: run-time library (L$$DIV, LL$$DIV, ...)",
+        "SPRU514 run-time-support arithmetic (divide, modulus)",
+    ),
+    "wait_flash": Price(
+        5,
+        "data read from flash at 150 MHz (FBANKWAIT: 5 random wait states)",
+        "SPRS439 flash timing",
+    ),
+    "wait_periph": Price(
+        2, "access to peripheral frames 1/2 (ePWM, GPIO, ADC, SCI)", "SPRS439 peripheral frames"
+    ),
     "wait_otp": Price(8, "read from OTP (FOTPWAIT 8)", "SPRS439 flash timing"),
     "fetch_flash": Price(
         1,
@@ -268,7 +293,7 @@ class Walker:
                 v = env.values.get(e.name)
                 if isinstance(v, Ptr):
                     return v.root
-                return "stack" if env.scope[e.name].kind == "array" else None
+                return None if env.scope[e.name].kind == "ptr" else "stack"
             return e.name
         if isinstance(e, c_ast.ArrayRef):
             t = self.prog.type_of(e.name, env.scope)
@@ -441,7 +466,12 @@ class Walker:
         if isinstance(v, int):
             folded = {"-": -v, "+": v, "~": ~v, "!": int(not v)}[e.op]
             return c, _mask(folded, t) if e.op != "!" else folded
-        c += self._op("add64" if (t.wide and e.op == "-") else ("logic64" if t.wide and e.op == "~" else "alu"), env)
+        c += self._op(
+            "add64"
+            if (t.wide and e.op == "-")
+            else ("logic64" if t.wide and e.op == "~" else "alu"),
+            env,
+        )
         return c, None
 
     def _binary(self, e: c_ast.BinaryOp, env: _Env) -> tuple[Counter[str], Value]:
@@ -523,7 +553,11 @@ class Walker:
             wide = t.wide
             cls = {"+": "add64", "-": "add64", "<<": "shift64", ">>": "shift64"}.get(op, "alu")
             c += self._op(cls if wide else ("mul32" if op == "*" else "alu"), env)
-            rv = _mask(_FOLD[op](old, rv), t) if isinstance(old, int) and isinstance(rv, int) else None
+            rv = (
+                _mask(_FOLD[op](old, rv), t)
+                if isinstance(old, int) and isinstance(rv, int)
+                else None
+            )
         elif not (isinstance(lv, c_ast.ID) and lv.name in env.scope):
             c += self._address(lv, env)
             kind = self._mem(lv, env)
@@ -570,7 +604,9 @@ class Walker:
 
     part_owners: tuple[str, ...] = ()
 
-    def function(self, f: Function, values: dict[str, Value], flash: bool) -> tuple[Counter[str], Value]:
+    def function(
+        self, f: Function, values: dict[str, Value], flash: bool
+    ) -> tuple[Counter[str], Value]:
         """Cost of one activation of ``f`` with the known argument ``values``."""
         env = _Env(f, self.prog.locals_of(f), dict(values), flash, self.pins)
         c = self.stmt(f.node.body, env)
@@ -649,7 +685,7 @@ class Walker:
         for key in _assigned(s.stmt) | {var}:
             env.values.pop(key, None)
         body = self.stmt(s.stmt, env.copy())
-        step = self._op("alu", env) + self._op("branch", env)
+        step = self._op("loop", env)
         for key in _assigned(s.stmt):
             env.values.pop(key, None)
         env.values[var] = bound if cond.op == "<" else bound + 1

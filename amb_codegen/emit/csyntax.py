@@ -284,8 +284,8 @@ def usual(a: CType, b: CType) -> CType:
     if a.kind != "int" or b.kind != "int":
         return a if a.kind != "int" else b
     if a.bits != b.bits:
-        wide, narrow = (a, b) if a.bits > b.bits else (b, a)
-        return wide if wide.signed or not narrow.signed else wide
+        # the wider type holds every value of the narrower one (16/32/64 bit)
+        return a if a.bits > b.bits else b
     return int_type(a.bits, a.signed and b.signed)
 
 

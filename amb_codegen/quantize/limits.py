@@ -128,7 +128,10 @@ def range_bounds(lim: Limits) -> tuple[Bound, ...]:
         Bound("cur range [uA]", lim.cur_max, INT32_MAX, "limits.current_sensor_range"),
         Bound("|cur - i_ref| [uA]", lim.cur_max + lim.iref_max, INT32_MAX, "limits.current_max"),
         Bound("omega range [mrad/s]", lim.omega_max, INT32_MAX, "speed.max"),
-        Bound("integrator range (Q)", lim.s_max, INT32_MAX, "limits.integrator_max"),
+        # below INT32_MAX: the C saturates an int64 by narrowing it to +-INT32_MAX first
+        # (amb_sat32), which is exact for a limit below it
+        Bound("integrator range (Q)", lim.s_max, INT32_MAX - 1, "limits.integrator_max"),
+        Bound("transfer clamp [uA]", lim.transfer_max, INT32_MAX - 1, "limits.current_max"),
         Bound("residual periods", lim.periods, UINT16_MAX - 1, "fault.residual_periods"),
     )
 

@@ -21,8 +21,8 @@ from amb_codegen import __version__, pipeline, quantize
 from amb_codegen.analysis import Unreachable
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
+from amb_codegen.emit import cost
 from amb_codegen.interface import CURRENTS
-from amb_codegen.law import cycles
 from amb_codegen.report import noise as report_noise
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.loci import ModeLocus, mode_locus
@@ -147,7 +147,7 @@ class ReportData:
     quantized: quantize.Quantized | None
     quantize_error: str
     timing: touchdown.Timing
-    costs: tuple[cycles.ModeCost, ...] | None
+    costs: cost.IsrCost | None
     responses: tuple[Response, ...]
     gains_quantized: bool
     delay: int

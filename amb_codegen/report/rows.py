@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from amb_codegen.design import ModeSchedule
+from amb_codegen.emit import cost
 from amb_codegen.interface import CURRENTS
 from amb_codegen.law import cycles
 from amb_codegen.law.description import describe
@@ -139,27 +139,34 @@ def memory(qz: Quantized) -> Table:
     )
 
 
-def operations(costs: Sequence[cycles.ModeCost], Ts: float) -> Table:
-    """Worst-case operation counts and the C28x cycle estimate per mode."""
-    classes = list(cycles.OP_CYCLES)
-    rows = [
-        (
-            mc.mode,
-            *(str(mc.ops[k]) for k in classes),
-            str(mc.cycles),
-            str(mc.switch_cycles),
-        )
-        for mc in costs
+def operations(costs: cost.IsrCost, Ts: float) -> Table:
+    """The control ISR's worst-case C28x cycles per mode and path, with the operations of the
+    worst path by class."""
+    classes = [
+        k for k in cost.PRICES if any(p.ops[k] for m in costs.modes for p in m.paths.values())
     ]
-    rows.append(("cycles each", *(str(cycles.OP_CYCLES[k].cycles) for k in classes), "", ""))
+    rows = []
+    for mc in costs.modes:
+        worst = max(mc.paths.values(), key=lambda pc: pc.cycles)
+        rows.append(
+            (
+                mc.mode,
+                *(str(worst.ops[k]) for k in classes),
+                *(str(mc.paths[p].cycles) for p in cost.PATHS),
+            )
+        )
+    rows.append(
+        ("cycles each", *(str(cost.PRICES[k].cycles) for k in classes), *("" for _ in cost.PATHS))
+    )
     return Table(
         "operations",
-        "Worst-case operations per amb_step and C28x cycles (estimate)",
-        ("mode", *classes, "cycles", "switch period"),
+        "Worst case of the control ISR on the C28x (operations of the worst path, cycles per path)",
+        ("mode", *classes, *cost.PATHS),
         tuple(rows),
-        f"Counted by construction from the generated C; target {cycles.cycle_target(Ts)} cycles, "
-        f"{cycles.period_cycles(Ts)} per {1e-3 / Ts:g} kHz period. Confirm on the target with a "
-        "CPU timer around amb_step.",
+        f"Counted from the generated C and the shell's syntax tree, memories from "
+        f"F28335_amb.cmd; target {cycles.cycle_target(Ts)} cycles, "
+        f"{cycles.period_cycles(Ts)} per {1e-3 / Ts:g} kHz period. Confirm on the target: "
+        "amb_fw_status.isr_cycles_max (CPU timer 2).",
     )
 
 

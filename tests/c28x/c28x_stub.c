@@ -25,6 +25,13 @@ volatile struct SCI_REGS ScibRegs;
 uint16_t RamfuncsLoadStart;
 uint16_t RamfuncsLoadSize;
 uint16_t RamfuncsRunStart;
+/* ... and of .econst and amb_tables (LOAD in flash, RUN in L2/L3). */
+uint16_t EconstLoadStart;
+uint16_t EconstLoadSize;
+uint16_t EconstRunStart;
+uint16_t TablesLoadStart;
+uint16_t TablesLoadSize;
+uint16_t TablesRunStart;
 
 /* Recorders: EALLOW depth (1 while protected registers are writable), misuse count
  * (EALLOW inside EALLOW, EDIS without EALLOW), interrupt mask state and ESTOP0 count. */
