@@ -365,10 +365,11 @@ def run(
             )
     if not go("render"):
         return done(r)
-    r = replace(r, files=render.render(cfg, qz))
+    files = render.render(cfg, qz)
+    r = replace(r, files=files)
     if not go("costs"):
         return done(r)
-    return done(replace(r, costs=cost.isr_costs(r.files)))
+    return done(replace(r, costs=cost.isr_costs(files)))
 
 
 def tolerance_advice(r: Run) -> tuple[bool, tuple[str, ...]]:

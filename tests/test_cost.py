@@ -1,4 +1,4 @@
-"""The control ISR's cost counted from the generated C, its placement in RAM, the RAM of the state."""
+"""The control ISR's cost counted from the generated C, its placement in RAM, the state's RAM."""
 
 from __future__ import annotations
 
@@ -129,8 +129,7 @@ def test_everything_the_isr_touches_runs_from_ram(default_build: pipeline.Run) -
     flash_code = [
         n
         for n in reach
-        if not prog.functions[n].inline
-        and place.section_kind(place.code_section(n)) != "ram"
+        if not prog.functions[n].inline and place.section_kind(place.code_section(n)) != "ram"
     ]
     assert flash_code == []
     objects = set()

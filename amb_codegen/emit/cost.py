@@ -22,7 +22,7 @@ target (README: ``--keep_asm`` and the CPU-timer measurement of the ISR).
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from pycparser import c_ast, c_generator
@@ -195,7 +195,7 @@ _GEN = c_generator.CGenerator()
 
 
 def _text(e: c_ast.Node) -> str:
-    return _GEN.visit(e)
+    return str(_GEN.visit(e))
 
 
 @dataclass
@@ -234,7 +234,7 @@ def _mask(v: int, t: CType) -> int:
     return v - (1 << t.bits) if t.signed and v >> (t.bits - 1) else v
 
 
-_FOLD = {
+_FOLD: dict[str, Callable[[int, int], int]] = {
     "+": lambda a, b: a + b,
     "-": lambda a, b: a - b,
     "*": lambda a, b: a * b,
@@ -294,7 +294,7 @@ class Walker:
                 if isinstance(v, Ptr):
                     return v.root
                 return None if env.scope[e.name].kind == "ptr" else "stack"
-            return e.name
+            return str(e.name)
         if isinstance(e, c_ast.ArrayRef):
             t = self.prog.type_of(e.name, env.scope)
             return self._root(e.name, env) if t.kind == "array" else self._ptr(e.name, env)
@@ -408,11 +408,11 @@ class Walker:
         if isinstance(e, c_ast.FuncCall):
             return self.call(e, env)
         if isinstance(e, c_ast.ExprList):
-            v: Value = None
+            last: Value = None
             for x in e.exprs:
-                cx, v = self.expr(x, env)
+                cx, last = self.expr(x, env)
                 c += cx
-            return c, v
+            return c, last
         if isinstance(e, c_ast.InitList):
             for x in e.exprs:
                 cx, _ = self.expr(x, env)
@@ -747,7 +747,7 @@ def isr_name(prog: Program) -> str:
                 and isinstance(n.rvalue, c_ast.UnaryOp)
                 and isinstance(n.rvalue.expr, c_ast.ID)
             ):
-                return n.rvalue.expr.name
+                return str(n.rvalue.expr.name)
     raise CostError("no function is put on PieVectTable.ADCINT")
 
 
