@@ -150,7 +150,8 @@ PARAGRAPHS: dict[str, str] = {
     "tables": (
         "**Tables**: detection time against time to touchdown with the required margin; memory "
         "(const tables against the 8K-word budget, RAM state); Q format, LSB and rounding error "
-        "of every gain block; worst-case operation counts and the C28x cycle estimate per mode; "
+        "of every gain block; the control ISR's worst-case C28x cycles per mode and path, with "
+        "the operations of the worst path; "
         "the gains per table speed in SI units (P [A/m], D [A s/m], I [A/m per period]: the "
         "integrator adds I e once every Ts, so I / Ts is the gain in A/(m s)), also as CSV."
     ),
