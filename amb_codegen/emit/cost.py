@@ -263,7 +263,11 @@ class Walker:
         self.pins = pins
         self.parts: Counter[str] = Counter()
         self.helpers: set[str] = set()
+        #: the functions whose calls :attr:`parts` records (the ISR and amb_step)
+        self.part_owners: tuple[str, ...] = ()
         self.unknown_wait = self._unknown_wait()
+        #: ids of the operands of every product met (their casts to int64 cost nothing)
+        self._product_operands: set[int] = set()
 
     # -- memory -------------------------------------------------------------------------
     def _kind_of_global(self, name: str) -> str:
@@ -385,7 +389,7 @@ class Walker:
             frm = self.prog.type_of(e.expr, env.scope)
             if isinstance(v, int):
                 return ci, _mask(v, to)
-            if to.wide and frm.kind == "int" and not frm.wide:
+            if to.wide and frm.kind == "int" and not frm.wide and not self._in_product(e, env):
                 ci += self._op("widen", env)
             if isinstance(v, Ptr):
                 return ci, v
@@ -484,6 +488,8 @@ class Walker:
             if isinstance(av, int) and isinstance(bv, int):
                 return c, _FOLD[e.op](av, bv)
             return c + self._op("branch", env), None
+        if e.op == "*":
+            self._product_operands |= {id(e.left), id(e.right)}
         ca, av = self.expr(e.left, env)
         cb, bv = self.expr(e.right, env)
         c = ca + cb
@@ -518,6 +524,11 @@ class Walker:
         if e.op in ("&", "|", "^"):
             return c + self._op("logic64" if wide else "alu", env), None
         raise CostError(f"{env.func.name}: cannot price operator {e.op}")
+
+    def _in_product(self, e: c_ast.Node, env: _Env) -> bool:
+        """``e`` (a cast to int64) is an operand of a widening product: IMPYL/QMPYL take the
+        32-bit operand as it is, the cast costs nothing."""
+        return id(e) in self._product_operands
 
     def _narrow(self, e: c_ast.Node, v: Value, env: _Env) -> bool:
         """``e`` is a 32-bit value widened for a product (a cast of one, or a constant that
@@ -601,8 +612,6 @@ class Walker:
         if env.func.name in self.part_owners:
             self.parts[f.name] += cycles(total)
         return total, rv
-
-    part_owners: tuple[str, ...] = ()
 
     def function(
         self, f: Function, values: dict[str, Value], flash: bool

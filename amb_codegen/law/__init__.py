@@ -2,6 +2,6 @@
 
 The law of each mode is described once (:mod:`amb_codegen.law.description`); the scheduler's
 semantics (:mod:`.scheduler`), the bit-exact integer model (:mod:`.intmodel`), the closed-loop
-state-space matrices and frequency response (:mod:`.statespace`) and the operation count
-(:mod:`.cycles`) are derived from it.
+state-space matrices and frequency response (:mod:`.statespace`) are derived from it; its cost
+is counted from the C it renders to (:mod:`amb_codegen.emit.cost`).
 """

@@ -16,7 +16,6 @@ element of the law and gives every view of it:
   loop the verification judges and the frequency response the report draws;
 * its **integer** view: what it adds to the accumulator and how it updates its state, in the
   exact arithmetic of the C, which :mod:`amb_codegen.law.intmodel` runs;
-* its **operation count** per row (:mod:`amb_codegen.law.cycles`);
 * its **C**: one template fragment (``templates/_term_<kind>.j2``) with the macros ``acc``,
   ``after`` and ``switch``, fed by :meth:`Term.row_context`.
 
@@ -26,13 +25,12 @@ in :func:`describe`.
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from amb_codegen.config import Config
 from amb_codegen.interface import SENSORS, Mode
-from amb_codegen.law.term import CLAMP, RSHR_CONST, StateVar, Term, ops
+from amb_codegen.law.term import StateVar, Term
 from amb_codegen.law.terms import (
     Difference,
     FilteredDifference,
@@ -42,7 +40,6 @@ from amb_codegen.law.terms import (
 )
 
 __all__ = [
-    "OUTPUT_OPS",
     "Difference",
     "FilteredDifference",
     "Integrator",
@@ -53,9 +50,6 @@ __all__ = [
     "describe",
     "state_vars",
 ]
-
-#: Operations of one row's output: negate, rounding shift into uA, saturation with its flag.
-OUTPUT_OPS = ops(add64=1) + RSHR_CONST + CLAMP
 
 
 @dataclass(frozen=True)
@@ -115,27 +109,6 @@ class ModeLaw:
         return tuple(SENSORS[s] for s in self._term(block).columns(self))
 
     # -- views ----------------------------------------------------------------------------
-    def row_ops(self) -> Counter[str]:
-        """Operations of one row per period: every term and the output."""
-        c = OUTPUT_OPS.copy()
-        for t in self.terms:
-            c += t.row_ops(self)
-        return c
-
-    def switch_ops(self) -> Counter[str]:
-        """Operations of one row's handover in the switchover period."""
-        c: Counter[str] = Counter()
-        for t in self.terms:
-            c += t.switch_ops(self)
-        return c
-
-    def switch_prologue_ops(self) -> Counter[str]:
-        """Operations of the handover's prologue in the switchover period."""
-        c: Counter[str] = Counter()
-        for t in self.terms:
-            c += t.switch_prologue_ops(self)
-        return c
-
     def formula(self) -> str:
         """The law in one line, e.g. ``u = -(P y + D (y_k - y_k-1)/Ts + s), s += I (-y_int)``."""
         acc = " + ".join(t.formula for t in self.terms if t.formula)

@@ -6,7 +6,6 @@ firmware's terms and :mod:`.description` puts them together per mode (:class:`Mo
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
@@ -74,19 +73,6 @@ class BoundContext:
 
 #: One proven bound: what, the largest value, its limit.
 BoundSpec = tuple[str, int, int]
-
-
-def ops(**counts: int) -> Counter[str]:
-    """An operation count (see :data:`amb_codegen.law.cycles.OP_CYCLES` for the classes)."""
-    return Counter(counts)
-
-
-#: One rounding right shift by a constant (amb_rshr64): add the half, shift.
-RSHR_CONST = ops(add64=1, shift64=1)
-#: amb_dot4: four widening products and their sum, eight loads.
-DOT4 = ops(mul=4, add64=3, move=8)
-#: Saturation of one value with its flag (amb_sat64 / amb_clamp32).
-CLAMP = ops(select=3, alu=1, move=2)
 
 
 @dataclass(frozen=True)
@@ -222,23 +208,6 @@ class Term:
     def constants(self) -> tuple[tuple[str, str, str], ...]:
         """The term's ``amb_config.h`` constants: name, C literal, comment (ready-made)."""
         return ()
-
-    # -- operation count ------------------------------------------------------------------
-    def row_ops(self, law: ModeLaw) -> Counter[str]:
-        """Operations per row and period."""
-        return Counter()
-
-    def period_ops(self) -> Counter[str]:
-        """Operations of :meth:`int_prepare` and :meth:`int_commit` per period."""
-        return Counter()
-
-    def switch_ops(self, law: ModeLaw) -> Counter[str]:
-        """Operations per row of the switchover period's handover."""
-        return Counter()
-
-    def switch_prologue_ops(self, law: ModeLaw) -> Counter[str]:
-        """Operations of the handover's prologue (once per switch, before the rows)."""
-        return Counter()
 
     # -- C --------------------------------------------------------------------------------
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:

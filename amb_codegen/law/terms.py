@@ -4,7 +4,6 @@ difference the firmware runs), the integrator, the switchover transfer (see
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -12,16 +11,12 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from amb_codegen.law.term import (
-    CLAMP,
-    DOT4,
-    RSHR_CONST,
     BoundContext,
     BoundSpec,
     Linear,
     RowEval,
     StateVar,
     Term,
-    ops,
 )
 from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, asr, decay, rshr, sat
 
@@ -57,12 +52,6 @@ class Proportional(Term):
 
     def int_acc(self, c: RowEval, acc: int) -> int:
         return self.int_contribution(c, acc)
-
-    def row_ops(self, law: ModeLaw) -> Counter[str]:
-        return DOT4 + RSHR_CONST
-
-    def switch_ops(self, law: ModeLaw) -> Counter[str]:
-        return DOT4 + RSHR_CONST
 
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
         return {"g": law.offset("P", r)}
@@ -114,11 +103,6 @@ class Difference(Term):
     def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
         state["y_prev"][:] = sig["y"]
 
-    def period_ops(self) -> Counter[str]:
-        # per sensor: seed y_prev in the first period (select, load, store), the difference
-        # and its store, and the history's store at the end
-        return ops(move=4 * 4, select=4, alu=4)
-
     def int_contribution(self, c: RowEval, acc: int) -> int:
         o, dy = c.offsets["D"], c.sig["dy"]
         g = c.g
@@ -127,12 +111,6 @@ class Difference(Term):
 
     def int_acc(self, c: RowEval, acc: int) -> int:
         return self.int_contribution(c, acc)
-
-    def row_ops(self, law: ModeLaw) -> Counter[str]:
-        return DOT4 + RSHR_CONST + ops(add64=1)
-
-    def switch_ops(self, law: ModeLaw) -> Counter[str]:
-        return DOT4 + RSHR_CONST + ops(add64=1)
 
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
         return {"g": law.offset("D", r)}
@@ -233,13 +211,6 @@ class FilteredDifference(Difference):
             e = ((y[k] - y_prev[k]) << self.frac_bits) - df[k]
             df[k] = df[k] + asr(self.coef * e, self.coef_bits)
 
-    def period_ops(self) -> Counter[str]:
-        # per sensor: seed y_prev (select, load, store), the difference, scaled to the filter's
-        # format (a shift) and less df (load): 32-bit; the product with a and its shift, the
-        # 32-bit sum and the store of df, the history's store at the end
-        per = ops(select=1, move=2) + ops(alu=3, move=1) + ops(mul=1, shift64=1, alu=1, move=2)
-        return ops(**{k: 4 * v for k, v in per.items()})
-
     def int_contribution(self, c: RowEval, acc: int) -> int:
         o, df = c.offsets["D"], c.state["df"]
         g = c.g
@@ -313,18 +284,6 @@ class Integrator(Term):
         c.state["s"][c.row] = old["s"][c.coil]
         return self.int_contribution(c, acc)
 
-    def row_ops(self, law: ModeLaw) -> Counter[str]:
-        n = len(law.mode.integrator_sensors)
-        idot = ops(mul=n, add64=n - 1, move=2 * n)
-        ds = ops(add64=1) + RSHR_CONST + ops(select=4, alu=3) + ops(add64=1) + CLAMP
-        return ops(add64=1) + idot + ds + ops(select=2, alu=1, move=2)
-
-    def switch_ops(self, law: ModeLaw) -> Counter[str]:
-        return ops(move=4, add64=1)
-
-    def switch_prologue_ops(self, law: ModeLaw) -> Counter[str]:
-        return ops(move=8)  # old[4] = s[0..3]: four int32 loads and stores
-
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
         base = law.offset("I", r)
         return {
@@ -375,14 +334,6 @@ class Transfer(Term):
         u = rshr(-acc, c.lim.frac_bits)
         c.state["x"][c.row] = sat(u - old["ref"][c.coil], c.lim.transfer_max)
         return acc
-
-    def row_ops(self, law: ModeLaw) -> Counter[str]:
-        transfer = ops(shift64=1, add64=1, move=1)
-        fade = ops(select=3, alu=1, add64=1, move=2) + RSHR_CONST
-        return transfer + fade
-
-    def switch_ops(self, law: ModeLaw) -> Counter[str]:
-        return ops(add64=1, select=2) + RSHR_CONST
 
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
         return {"index": r, "coil": law.mode.actuators[r]}
