@@ -49,6 +49,8 @@ typedef struct {
     uint16_t overruns;       /* ISRs still running when the next SOCA started the ADC */
     uint16_t speed_stale;    /* 1: no valid speed frame for AMB_BOARD_SPEED_TIMEOUT periods */
     uint16_t watchdog_reset; /* 1: the last reset came from the watchdog (WDCR.WDFLAG) */
+    uint32_t isr_cycles;     /* CPU cycles of the last ISR, first to last statement (CPU timer 2) */
+    uint32_t isr_cycles_max; /* the largest isr_cycles: compare with amb-codegen's worst case */
 } amb_fw_status_t;
 
 extern volatile amb_fw_status_t amb_fw_status;
@@ -58,6 +60,10 @@ void amb_fw_status_reset(void);
 
 /* The control ISR (PIE group 1, INT1.6 ADCINT), in amb_isr.c. */
 interrupt void amb_adc_isr(void);
+
+/* CPU timer 2 free running at SYSCLKOUT, for the ISR's cycle count (amb_isr.c); once from
+ * main() before interrupts are enabled. */
+void amb_isr_timer_init(void);
 
 /* --- conversions (no register access) ------------------------------------------------ */
 

@@ -10,7 +10,8 @@
  * period's start, the references computed from them act for the rest of period k, and the
  * currents sampled at the start of period k+1 are the ones the references of period k
  * produced (plus the amplifier's own current-loop lag). Budget: 15 000 SYSCLKOUT per period;
- * amb_fw_status.isr_clocks shows the time used.
+ * amb_fw_status.isr_clocks shows the time used since the SOCA, amb_fw_status.isr_cycles the
+ * ISR's own cycles (CPU timer 2).
  */
 #include "amb_hal.h"
 #include "amb_speed.h"
@@ -20,6 +21,34 @@
 #endif
 
 volatile amb_fw_status_t amb_fw_status;
+
+/* --- the ISR's cycle count (CPU timer 2) ------------------------------------------------
+ * CPU timer 2 counts SYSCLKOUT down from 0xFFFFFFFF and reloads (SPRUFB0, CPU timers;
+ * prescaler 1): the difference of two reads, modulo 2^32, is the CPU cycles between them.
+ * The ISR reads it first and last and keeps the largest difference in
+ * amb_fw_status.isr_cycles_max, the figure to compare with the worst case amb-codegen counts
+ * from the generated C (which adds the ISR's entry and exit, about 54 cycles). */
+void amb_isr_timer_init(void)
+{
+    EALLOW;
+    SysCtrlRegs.PCLKCR3.bit.CPUTIMER2ENCLK = 1u;
+    EDIS;
+    CpuTimer2Regs.TCR.bit.TSS = 1u;
+    CpuTimer2Regs.PRD.all = 0xFFFFFFFFUL;
+    CpuTimer2Regs.TPR.all = 0u;
+    CpuTimer2Regs.TPRH.all = 0u;
+    CpuTimer2Regs.TCR.bit.TRB = 1u;
+    CpuTimer2Regs.TCR.bit.TSS = 0u;
+}
+
+static inline void amb_isr_cycles(uint32_t start)
+{
+    const uint32_t used = start - CpuTimer2Regs.TIM.all; /* down counter, modulo 2^32 */
+    amb_fw_status.isr_cycles = used;
+    amb_fw_status.isr_cycles_max =
+        (used > amb_fw_status.isr_cycles_max) ? used : amb_fw_status.isr_cycles_max;
+}
+/* --- end of the ISR's cycle count ------------------------------------------------------ */
 
 static amb_input_t amb_in;
 static amb_output_t amb_out;
@@ -34,6 +63,8 @@ void amb_fw_status_reset(void)
     amb_fw_status.overruns = 0u;
     amb_fw_status.speed_stale = 0u;
     amb_fw_status.watchdog_reset = 0u;
+    amb_fw_status.isr_cycles = 0UL;
+    amb_fw_status.isr_cycles_max = 0UL;
 }
 
 interrupt void amb_adc_isr(void)
@@ -44,6 +75,7 @@ interrupt void amb_adc_isr(void)
     uint16_t stale = 0u;
     int32_t omega;
     uint16_t clocks;
+    const uint32_t start = CpuTimer2Regs.TIM.all; /* the ISR's cycle count (CPU timer 2) */
 
     amb_hal_test_pin(1u);
     (void)amb_hal_soc_seen(); /* the SOCA that started this conversion */
@@ -72,4 +104,5 @@ interrupt void amb_adc_isr(void)
 
     amb_hal_test_pin(0u);
     amb_hal_adc_done();
+    amb_isr_cycles(start);
 }

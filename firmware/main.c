@@ -212,6 +212,7 @@ void main(void)
     amb_hal_init_adc();
     amb_hal_init_pwm(); /* references at 0 A from here on */
     amb_init();
+    amb_isr_timer_init(); /* CPU timer 2: the ISR's cycle count */
 
     PieCtrlRegs.PIEIER1.bit.INTx6 = 1u; /* ADCINT */
     IER |= M_INT1;

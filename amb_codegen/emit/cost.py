@@ -184,9 +184,11 @@ class IsrCost:
 
 @dataclass(frozen=True)
 class Ptr:
-    """A pointer value: the object it points into (``"stack"``: a local array)."""
+    """A pointer value: the object it points into (``"stack"``: a local array) and, for the
+    address of an element of a const array of structs, the element's index."""
 
     root: str
+    index: int | None = None
 
 
 Value = int | Ptr | None
@@ -380,9 +382,10 @@ class Walker:
                 root = self._root(e, env)
                 return c, Ptr(root) if root else None
             c += self._access(self._mem(e, env), t.words, "load", env)
-            if t.kind == "reg" and self._mem(e, env) != "periph":
-                pass
-            return c, self._pin(_text(e), env)
+            known = self._pin(_text(e), env)
+            if known is None and isinstance(e, c_ast.StructRef) and e.type == "->":
+                known = self._const_field(e, env)
+            return c, known
         if isinstance(e, c_ast.Cast):
             ci, v = self.expr(e.expr, env)
             to = self.prog.type_of(e, env.scope)
@@ -452,7 +455,11 @@ class Walker:
     def _unary(self, e: c_ast.UnaryOp, env: _Env) -> tuple[Counter[str], Value]:
         if e.op == "&":
             root = self._root(e.expr, env)
-            return self._address(e.expr, env), Ptr(root) if root else None
+            index = None
+            if isinstance(e.expr, c_ast.ArrayRef) and isinstance(e.expr.name, c_ast.ID):
+                _, iv = self.expr(e.expr.subscript, env)
+                index = iv if isinstance(iv, int) else None
+            return self._address(e.expr, env), Ptr(root, index) if root else None
         if e.op == "sizeof":
             return Counter(), None
         if e.op in ("++", "--", "p++", "p--"):
@@ -524,6 +531,26 @@ class Walker:
         if e.op in ("&", "|", "^"):
             return c + self._op("logic64" if wide else "alu", env), None
         raise CostError(f"{env.func.name}: cannot price operator {e.op}")
+
+    def _const_field(self, e: c_ast.StructRef, env: _Env) -> Value:
+        """``p->field`` where ``p`` points to a known element of a const array of structs
+        with an initializer (the gain-table descriptors): the initializer's value."""
+        if not isinstance(e.name, c_ast.ID):
+            return None
+        p = env.values.get(e.name.name)
+        if not isinstance(p, Ptr) or p.index is None:
+            return None
+        g = self.prog.globals.get(p.root)
+        if g is None or not g.const or not isinstance(g.init, c_ast.InitList):
+            return None
+        if g.type.inner is None or not 0 <= p.index < len(g.init.exprs):
+            return None
+        item = g.init.exprs[p.index]
+        fields = [n for n, _ in self.prog.structs.get(g.type.inner.name, [])]
+        if not isinstance(item, c_ast.InitList) or e.field.name not in fields:
+            return None
+        _, v = self.expr(item.exprs[fields.index(e.field.name)], env)
+        return v if isinstance(v, int) else None
 
     def _in_product(self, e: c_ast.Node, env: _Env) -> bool:
         """``e`` (a cast to int64) is an operand of a widening product: IMPYL/QMPYL take the
@@ -818,8 +845,9 @@ def isr_costs(files: Mapping[str, bytes]) -> IsrCost:
             ops, _ = w.function(f, {}, flash)
             ops += Counter({"isr": 1})
             helpers |= w.helpers
-            parts = [("isr entry/exit", PRICES["isr"].cycles)]
-            parts += sorted(w.parts.items(), key=lambda kv: -kv[1])
+            parts = sorted(
+                [("isr entry/exit", PRICES["isr"].cycles), *w.parts.items()], key=lambda kv: -kv[1]
+            )
             paths[path] = PathCost(ops, cycles(ops), tuple(parts))
         modes.append(ModeCost(mode, paths))
     return IsrCost(isr, tuple(modes), call_graph(prog, isr), tuple(sorted(helpers)))

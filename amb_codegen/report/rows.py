@@ -166,7 +166,7 @@ def operations(costs: cost.IsrCost, Ts: float) -> Table:
         f"Counted from the generated C and the shell's syntax tree, memories from "
         f"F28335_amb.cmd; target {cycles.cycle_target(Ts)} cycles, "
         f"{cycles.period_cycles(Ts)} per {1e-3 / Ts:g} kHz period. Confirm on the target: "
-        "amb_fw_status.isr_clocks_max (ePWM1 TBCTR at the end of the ISR).",
+        "amb_fw_status.isr_cycles_max (CPU timer 2).",
     )
 
 

@@ -241,6 +241,7 @@ struct CPUTIMER_REGS {
     union TPRH_REG TPRH;
 };
 extern volatile struct CPUTIMER_REGS CpuTimer0Regs;
+extern volatile struct CPUTIMER_REGS CpuTimer2Regs;
 
 /* ---- DSP2833x_Gpio.h ------------------------------------------------------------------ */
 struct GPA1_BITS {

@@ -12,6 +12,7 @@ volatile struct FLASH_REGS FlashRegs;
 volatile struct PIE_CTRL_REGS PieCtrlRegs;
 struct PIE_VECT_TABLE PieVectTable;
 volatile struct CPUTIMER_REGS CpuTimer0Regs;
+volatile struct CPUTIMER_REGS CpuTimer2Regs;
 volatile struct GPIO_CTRL_REGS GpioCtrlRegs;
 volatile struct GPIO_DATA_REGS GpioDataRegs;
 volatile struct ADC_REGS AdcRegs;
