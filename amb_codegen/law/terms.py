@@ -258,7 +258,8 @@ class Integrator(Term):
 
     def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
         step = c.dot_bound("I", c.lim.pos_max)
-        return (("|s + ds| (int64)", c.lim.s_max + step, ACC_SUM_MAX),)
+        # the C forms the step and the sum in int32 (no 64-bit compare in the ISR)
+        return (("|s + ds| (int32)", c.lim.s_max + step, INT32_MAX),)
 
     def int_contribution(self, c: RowEval, acc: int) -> int:
         return acc + c.state["s"][c.row]
