@@ -7,11 +7,12 @@ from collections.abc import Mapping
 import pytest
 from pycparser import c_ast
 
-from amb_codegen import pipeline
-from amb_codegen.emit import cost, csyntax
+from amb_codegen import config, pipeline, quantize
+from amb_codegen.emit import cost, csyntax, render
 from amb_codegen.emit.placement import Placement, placement
 from amb_codegen.interface import MODE_CODES
 from amb_codegen.law import cycles
+from tests import helpers
 
 #: A linker command file with one flash and one RAM block, for the synthetic programs.
 CMD = """
@@ -157,6 +158,25 @@ def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
         assert paths["steady"].cycles < paths["update"].cycles <= paths["switch"].cycles, mode
     assert by["FAULT_A"]["switch"].cycles > by["FAULT_A"]["update"].cycles
     assert by["OFF"]["update"].cycles < by["FAULT_A"]["update"].cycles
+
+
+def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
+    """The interpolating scheduler's fill loop runs the stride of the mode's table (read from
+    the const descriptor): two 32x32 products per entry in its update period, no library
+    call."""
+    cfg = helpers.from_text(
+        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
+    )
+    assert default_build.quantized is not None
+    q = quantize.quantize(cfg, default_build.design)
+    files = render.render(cfg, q)
+    got = cost.isr_costs(files)
+    assert got.helpers == ()
+    for mc in got.modes:
+        t = next((t for t in q.modes.values() if t.code == MODE_CODES[mc.mode]), None)
+        fill = 0 if t is None else 2 * t.stride
+        products = mc.paths["update"].ops["mul64"] - mc.paths["steady"].ops["mul64"]
+        assert products == fill, mc.mode
 
 
 @pytest.mark.xfail(strict=True, reason="the whole ISR's worst case is still above 1 500 cycles")
