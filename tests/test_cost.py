@@ -162,8 +162,8 @@ def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
 
 def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
     """The interpolating scheduler's fill loop runs the stride of the mode's table (read from
-    the const descriptor): two 32x32 products per entry in its update period, no library
-    call."""
+    the const descriptor): in its update period one product for the grid position and two
+    32x32 products per entry, no library call."""
     cfg = helpers.from_text(
         config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     )
@@ -174,7 +174,8 @@ def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
     assert got.helpers == ()
     for mc in got.modes:
         t = next((t for t in q.modes.values() if t.code == MODE_CODES[mc.mode]), None)
-        fill = 0 if t is None else 2 * t.stride
+        # the grid position w / spacing (one product), then the fill of the mode's set
+        fill = 1 + (0 if t is None else 2 * t.stride)
         products = mc.paths["update"].ops["mul64"] - mc.paths["steady"].ops["mul64"]
         assert products == fill, mc.mode
 
