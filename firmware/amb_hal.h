@@ -73,6 +73,8 @@ typedef struct {
     uint16_t state;          /* AMB_SHELL_* */
     uint16_t speed_ok;       /* amb_input_t.speed_ok of the last period */
     uint16_t enabled;        /* 1: the amplifier enable output is asserted */
+    uint32_t isr_cycles;     /* CPU cycles of the last ISR, first to last statement (CPU timer 2) */
+    uint32_t isr_cycles_max; /* the largest isr_cycles: compare with amb-codegen's worst case */
 } amb_fw_status_t;
 
 extern volatile amb_fw_status_t amb_fw_status;
@@ -93,6 +95,10 @@ void amb_start(void);
 
 /* The control ISR (PIE group 1, INT1.6 ADCINT), in amb_isr.c. */
 interrupt void amb_adc_isr(void);
+
+/* CPU timer 2 free running at SYSCLKOUT, for the ISR's cycle count (amb_isr.c); once from
+ * main() before interrupts are enabled. */
+void amb_isr_timer_init(void);
 
 /* --- conversions (no register access) ------------------------------------------------ */
 

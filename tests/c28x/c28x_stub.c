@@ -17,6 +17,7 @@ volatile struct FLASH_REGS FlashRegs;
 volatile struct PIE_CTRL_REGS PieCtrlRegs;
 struct PIE_VECT_TABLE PieVectTable;
 volatile struct CPUTIMER_REGS CpuTimer0Regs;
+volatile struct CPUTIMER_REGS CpuTimer2Regs;
 volatile struct GPIO_CTRL_REGS GpioCtrlRegs;
 volatile struct GPIO_DATA_REGS GpioDataRegs;
 volatile struct ADC_REGS AdcRegs;
@@ -30,6 +31,13 @@ volatile struct SCI_REGS ScibRegs;
 uint16_t RamfuncsLoadStart;
 uint16_t RamfuncsLoadSize;
 uint16_t RamfuncsRunStart;
+/* ... and of .econst and amb_tables (LOAD in flash, RUN in L2/L3). */
+uint16_t EconstLoadStart;
+uint16_t EconstLoadSize;
+uint16_t EconstRunStart;
+uint16_t TablesLoadStart;
+uint16_t TablesLoadSize;
+uint16_t TablesRunStart;
 
 /* Recorders: EALLOW depth (1 while protected registers are writable), misuse count
  * (EALLOW inside EALLOW, EDIS without EALLOW), interrupt mask state and ESTOP0 count. */
