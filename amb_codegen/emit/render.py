@@ -25,6 +25,7 @@ from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import T_BITS, describe_raw
+from amb_codegen.quantize.storage import AFFINE, CONST, KINDS, TABLE, ZERO
 
 #: (template, output file, one-line purpose), in the order they are rendered.
 TEMPLATES: tuple[tuple[str, str, str], ...] = (
@@ -107,7 +108,8 @@ def _entry(v: int, comment: str) -> dict[str, str]:
 def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
     rows = [CURRENTS[a] for a in t.actuators]
     ints = [SENSORS[s] for s in t.law.mode.integrator_sensors]
-    law = t.law
+    law, st = t.law, t.storage
+    cname = "amb_gains_" + c_ident(t.name)
     # each entry's meaning, in set order: (format, row, column label), from the law's blocks
     where = [
         (t.format(str(b.block)), r, b.column_label(col))
@@ -115,23 +117,57 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
         for r in range(law.rows)
         for col in law.column_names(str(b.block))
     ]
-    sets = []
-    for k, s in enumerate(t.sets):
-        entries = [
-            _entry(v, f"{fmt.name.split('.')[1]}[{rows[r]}][{col}] {fmt.describe(v)}")
-            for v, (fmt, r, col) in zip(s, where, strict=True)
+
+    def entry(v: int, e: int, what: str = "") -> dict[str, str]:
+        fmt, r, col = where[e]
+        return _entry(v, f"{fmt.name.split('.')[1]}[{rows[r]}][{col}]{what} {fmt.describe(v)}")
+
+    def of_kind(kind: str) -> list[int]:
+        return sorted((e for e, k in enumerate(st.kinds) if k == kind), key=lambda e: st.slots[e])
+
+    arrays = []
+    consts = of_kind(CONST)
+    if consts:
+        entries = [entry(st.consts[st.slots[e]], e) for e in consts]
+        arrays.append(_array(cname + "_const", "entries constant over the speed", [("", entries)]))
+    tab = of_kind(TABLE)
+    if tab:
+        groups = [
+            (f"set {k}: {speeds[k]:.6g} rad/s", [entry(row[st.slots[e]], e) for e in tab])
+            for k, row in enumerate(st.table)
         ]
-        sets.append({"index": k, "speed": f"{speeds[k]:.6g} rad/s", "entries": entries})
+        doc = f"{st.points} rows of the {len(tab)} tabulated entries"
+        arrays.append(_array(cname, doc, groups))
+    aff = of_kind(AFFINE)
+    if aff:
+        spacing = speeds[1] - speeds[0]
+        entries = []
+        for e in aff:
+            fmt = where[e][0]
+            c0, c1 = st.affine[st.slots[e] - st.n_table]
+            slope = c1 / 2.0**st.affine_shift * fmt.lsb / spacing
+            entries.append(entry(c0, e, f" c0 at {speeds[0]:.6g} rad/s:"))
+            entries.append(_entry(c1, f"c1: {slope:.9g} {fmt.unit} per rad/s"))
+        doc = f"affine entries (c0, c1): c0 + rshr(c1 x, AMB_T_BITS + {st.affine_shift})"
+        arrays.append(_array(cname + "_affine", doc, [("", entries)]))
+    counts = ", ".join(f"{st.count(k)} {k}" for k in KINDS)
     return {
-        "cname": "amb_gains_" + c_ident(t.name),
-        "size": str(len(t.sets) * t.stride),
-        "doc": f"{t.name}: {len(t.sets)} sets of {t.stride} int32 (rows {', '.join(rows)})",
+        "cname": cname,
+        "doc": (
+            f"{t.name}: {t.stride} entries per set ({counts}; rows {', '.join(rows)}), "
+            f"{t.words} words"
+        ),
         "formats": [
             f"{f.name}: Q{f.frac_bits} (shift {f.shift}), |max| {f.max_raw}, "
             f"1 LSB = {f.lsb:.6g} {f.unit}"
             for f in t.formats
         ],
-        "sets": sets,
+        "arrays": arrays,
+        "table_ptr": cname if tab else "0",
+        "affine_ptr": cname + "_affine" if aff else "0",
+        "n_table": st.n_table,
+        "n_affine": len(st.affine),
+        "affine_shift": st.affine_shift,
         "mode_macro": c_macro(t.name, "AMB_MODE_"),
         "ident": c_ident(t.name),
         "entered_by_switch": interface.MODE_BY_CODE[t.code].entered_by_switch,
@@ -149,11 +185,45 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
     }
 
 
+def _array(
+    cname: str, doc: str, groups: list[tuple[str, list[dict[str, str]]]]
+) -> dict[str, Any]:
+    """One const int32 array of a mode's gain tables: name, size, comment, entries by group."""
+    size = sum(len(entries) for _, entries in groups)
+    return {
+        "cname": cname,
+        "size": str(size),
+        "doc": doc,
+        "groups": [{"title": title, "entries": entries} for title, entries in groups],
+    }
+
+
+def gain_expr(t: ModeTable, e: int) -> str | None:
+    """The C expression of entry ``e`` of ``t``'s full set in its mode's law: the gain set's
+    ``g[slot]``, the constant array's element, or None for a zero (its product is not written).
+    """
+    kind, slot = t.storage.kinds[e], t.storage.slots[e]
+    if kind == ZERO:
+        return None
+    if kind == CONST:
+        return f"amb_gains_{c_ident(t.name)}_const[{slot}]"
+    return f"g[{slot}]"
+
+
 def _term_context(t: ModeTable, term: Term, r: int) -> dict[str, Any]:
-    """What one term's fragment prints for row ``r``: its indices and its block's shift."""
+    """What one term's fragment prints for row ``r``: its indices, its block's shift and the
+    products of its row (gain expression, input index), the zero entries left out."""
     ctx = {"fragment": term.fragment, **term.row_context(t.law, r)}
     if term.block is not None:
-        ctx["shift"] = t.format(term.block).shift
+        block = str(term.block)
+        ctx["shift"] = t.format(block).shift
+        base = t.law.offset(block, r)
+        ctx["products"] = [
+            {"g": g, "y": col}
+            for k, col in enumerate(term.columns(t.law))
+            for g in (gain_expr(t, base + k),)
+            if g is not None
+        ]
     return ctx
 
 
@@ -282,22 +352,24 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
     ]
     if sc.method == "nearest":
         out.append(("AMB_SCHED_STEPS", f"{sc.search_steps}u", "steps of the index search"))
+    out += [
+        ("AMB_T_BITS", f"{T_BITS}u", "fraction bits of the grid position and weight"),
+        ("AMB_T_ONE", _i32(1 << T_BITS), "one grid interval"),
+        (
+            "AMB_MAX_STRIDE",
+            f"{max(1, *(t.storage.set_size for t in qz.modes.values()))}u",
+            "largest gain set [int32] (at least 1)",
+        ),
+    ]
     if sc.method == "interpolate":
         out += [
             ("AMB_SCHED_LAST_J", _i32(sc.points - 2), "last lower index of an interval"),
-            ("AMB_T_BITS", f"{T_BITS}u", "fraction bits of the interpolation weight"),
-            ("AMB_T_ONE", _i32(1 << T_BITS), "weight 1"),
             (
                 "AMB_SCHED_RECIP",
                 f"INT64_C({sc.recip})",
                 f"grid points per mrad/s, Q{T_BITS + sc.recip_shift}",
             ),
             ("AMB_SCHED_RECIP_SHIFT", f"{sc.recip_shift}u", "shift of w * AMB_SCHED_RECIP"),
-            (
-                "AMB_MAX_STRIDE",
-                f"{max(t.stride for t in qz.modes.values())}u",
-                "largest gain set [int32]",
-            ),
         ]
     seen: dict[str, None] = {}
     for t in sorted(qz.modes.values(), key=lambda t: t.code):

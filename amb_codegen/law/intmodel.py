@@ -155,10 +155,13 @@ class IntController:
         return dead, flags
 
     def _fill(self, table: ModeTable) -> None:
-        """Interpolate the set at the held ``(j, t)`` into the shadow set and swap it in."""
-        g0, g1 = table.sets[self.j], table.sets[self.j + 1]
-        t = self.t
-        self.shadow = [a + rshr((b - a) * t, T_BITS) for a, b in zip(g0, g1, strict=True)]
+        """The gain set of ``table`` at the held grid position into the shadow, swapped in
+        (:meth:`amb_codegen.quantize.storage.Storage.gain_set`: ``nearest`` at the index,
+        ``interpolate`` at ``(j, t)``)."""
+        if self.q.sched.method == "interpolate":
+            self.shadow = table.storage.gain_set(self.j, self.t)
+        else:
+            self.shadow = table.storage.gain_set(self.idx)
 
     def _schedule(self, w: int, mode: int, changed: bool) -> None:
         sc = self.q.sched
@@ -169,13 +172,12 @@ class IntController:
             else:
                 self.idx = select_index(sc, self.idx, w, self.first)
         self.tick = 0 if self.tick + 1 == self.q.limits.divider else self.tick + 1
-        if sc.method == "interpolate" and (ticked or changed) and mode != _OFF:
+        if (ticked or changed) and mode != _OFF:
             self._fill(self.tables[mode])
 
     def _gains(self, table: ModeTable) -> Sequence[int]:
-        if self.q.sched.method == "interpolate":
-            return self.shadow
-        return table.sets[self.idx]
+        """The full set of the law's layout: the shadow with the zeros and constants."""
+        return table.storage.expand(self.shadow)
 
     def _row(self, t: ModeTable, g: Sequence[int], r: int, sig: dict[str, list[int]]) -> RowEval:
         law = t.law

@@ -243,5 +243,6 @@ class Term:
     # -- C --------------------------------------------------------------------------------
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
         """What the fragment prints for row ``r`` (indices, ready-made; the render stage adds
-        the block's rounding ``shift``)."""
+        the block's rounding ``shift`` and the row's ``products``: gain expression and input
+        index of every stored entry, :func:`amb_codegen.emit.render.gain_expr`)."""
         return {}

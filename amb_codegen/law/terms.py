@@ -64,9 +64,6 @@ class Proportional(Term):
     def switch_ops(self, law: ModeLaw) -> Counter[str]:
         return DOT4 + RSHR_CONST
 
-    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
-        return {"g": law.offset("P", r)}
-
 
 @dataclass(frozen=True)
 class Difference(Term):
@@ -133,9 +130,6 @@ class Difference(Term):
 
     def switch_ops(self, law: ModeLaw) -> Counter[str]:
         return DOT4 + RSHR_CONST + ops(add64=1)
-
-    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
-        return {"g": law.offset("D", r)}
 
 
 @dataclass(frozen=True)
@@ -326,12 +320,8 @@ class Integrator(Term):
         return ops(move=8)  # old[4] = s[0..3]: four int32 loads and stores
 
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
-        base = law.offset("I", r)
-        return {
-            "index": r,
-            "coil": law.mode.actuators[r],
-            "products": [{"g": base + k, "y": s} for k, s in enumerate(self.columns(law))],
-        }
+        # the products of the row are the render stage's (its stored entries only)
+        return {"index": r, "coil": law.mode.actuators[r]}
 
 
 @dataclass(frozen=True)

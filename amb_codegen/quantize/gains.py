@@ -27,7 +27,6 @@ from amb_codegen.quantize.arith import (
     INT32_MAX,
     Q_CAP,
     T_BITS,
-    WORDS_PER_ENTRY,
     round_half_up,
 )
 from amb_codegen.quantize.board import BoardConsts, board
@@ -38,6 +37,7 @@ from amb_codegen.quantize.limits import (
     law_bounds,
     range_bounds,
 )
+from amb_codegen.quantize.storage import Storage, compress
 from amb_codegen.quantize.thresholds import SchedTables, sched_tables
 
 if TYPE_CHECKING:
@@ -87,12 +87,15 @@ class QFormat:
 
 @dataclass(frozen=True)
 class ModeTable:
-    """Integer gain sets of one mode: one flat set per table speed.
+    """Integer gain sets of one mode: one flat set per table speed, and how they are stored.
 
     A set holds the gain blocks of ``law`` (:attr:`ModeLaw.blocks`: P (rows x 4), D/Ts
     (rows x 4), I (rows x integrator inputs)), each row-major; row ``r`` drives
     ``i_ref[actuators[r]]``; integrator column ``c`` acts on
-    ``-pos[law.mode.integrator_sensors[c]]``.
+    ``-pos[law.mode.integrator_sensors[c]]``. ``sets`` are the values the C computes at the
+    table speeds from the compressed ``storage`` (:mod:`amb_codegen.quantize.storage`);
+    ``rounded`` are the designed gains rounded to their formats, which ``sets`` equal within
+    :data:`~amb_codegen.quantize.storage.AFFINE_TOLERANCE_LSB`.
     """
 
     name: str
@@ -100,6 +103,8 @@ class ModeTable:
     law: ModeLaw
     formats: tuple[QFormat, ...]
     sets: tuple[tuple[int, ...], ...]
+    storage: Storage
+    rounded: tuple[tuple[int, ...], ...]
 
     def format(self, block: str) -> QFormat:
         """The Q format of gain block ``block``."""
@@ -109,15 +114,7 @@ class ModeTable:
 
     def int_blocks(self) -> dict[str, list[list[list[int]]]]:
         """Each gain block's entries, speeds x rows x columns (read from :attr:`sets`)."""
-        law = self.law
-        out: dict[str, list[list[list[int]]]] = {}
-        for term in law.blocks:
-            b = str(term.block)
-            w, o = law.width(b), law.offset(b)
-            out[b] = [
-                [list(s[o + r * w : o + (r + 1) * w]) for r in range(law.rows)] for s in self.sets
-            ]
-        return out
+        return _block_ints(self.law, self.sets)
 
     @property
     def shifts(self) -> dict[str, int]:
@@ -151,8 +148,13 @@ class ModeTable:
 
     @property
     def stride(self) -> int:
-        """int32 entries per set."""
+        """int32 entries of the full set (the law's layout)."""
         return self.law.stride
+
+    @property
+    def words(self) -> int:
+        """16-bit words of the mode's const gain arrays (the compressed storage)."""
+        return self.storage.words
 
 
 @dataclass(frozen=True)
@@ -169,15 +171,16 @@ class Quantized:
 
     @property
     def gain_words(self) -> int:
-        """16-bit words of the gain tables, counted from the integer sets themselves."""
-        return sum(WORDS_PER_ENTRY * len(s) for t in self.modes.values() for s in t.sets)
+        """16-bit words of the gain tables, counted from the compressed storage."""
+        return sum(t.words for t in self.modes.values())
 
     @property
     def table_words(self) -> int:
         """16-bit words of all const tables (gains and scheduler thresholds).
 
-        Equal to :func:`amb_codegen.quantize.memory.table_words` of the configuration, which
-        is checked against the budget when the configuration is loaded.
+        At most :func:`amb_codegen.quantize.memory.table_words` of the configuration (the
+        tables without compression), which is checked against the budget when the
+        configuration is loaded.
         """
         return self.gain_words + self.sched.words
 
@@ -222,25 +225,76 @@ def _mode_table(
     if not np.all(np.isfinite(ms.P)) or not ms.ok.all():
         raise DesignRejected(f"{ms.name}: the schedule has no gains at some speed")
     g = float(GAIN_PER_A_M)
-    fmts: dict[str, QFormat] = {}
+    qs: dict[str, int] = {}
+    designed: dict[str, Array] = {}
     ints: dict[str, list[list[list[int]]]] = {}
-    bounds: list[Bound] = []
     for term in law.blocks:
         key = str(term.block)
-        scale = term.table_scale(Ts)
-        gains = getattr(ms, key) * (g * scale)
-        in_max = term.input_factor() * lim.pos_max
-        q = frac_bits(gains, in_max)
+        designed[key] = getattr(ms, key) * (g * term.table_scale(Ts))
+        q = frac_bits(designed[key], term.input_factor() * lim.pos_max)
         if q < frac:
             raise DesignRejected(
                 f"{ms.name}: the {key} gains need fewer fraction bits ({q}) than the "
                 f"integrators ({frac}); lower limits.integrator_max"
             )
-        ints[key] = _to_ints(gains, q)
+        qs[key] = q
+        ints[key] = _to_ints(designed[key], q)
+    rounded = _flat_sets(law, ints, ms.speeds.size)
+    # the compressed form's values differ from the rounded ones by at most one LSB; should that
+    # break a bound, the mode is stored without affine entries (exactly the rounded values)
+    for allow_affine in (True, False):
+        storage = compress(rounded, allow_affine)
+        table, bounds = _checked_table(ms, law, Ts, lim, frac, qs, designed, storage, rounded)
+        if all(b.ok for b in bounds):
+            break
+    return table, bounds
+
+
+def _flat_sets(
+    law: ModeLaw, ints: dict[str, list[list[list[int]]]], points: int
+) -> tuple[tuple[int, ...], ...]:
+    """Per table speed, the blocks' entries in the law's layout."""
+    return tuple(
+        tuple(v for t in law.blocks for row in ints[str(t.block)][k] for v in row)
+        for k in range(points)
+    )
+
+
+def _block_ints(law: ModeLaw, sets: tuple[tuple[int, ...], ...]) -> dict[str, list[list[list[int]]]]:
+    """Each block's entries, speeds x rows x columns, read from full sets."""
+    out: dict[str, list[list[list[int]]]] = {}
+    for term in law.blocks:
+        b = str(term.block)
+        w, o = law.width(b), law.offset(b)
+        out[b] = [[list(s[o + r * w : o + (r + 1) * w]) for r in range(law.rows)] for s in sets]
+    return out
+
+
+def _checked_table(
+    ms: ModeSchedule,
+    law: ModeLaw,
+    Ts: float,
+    lim: Limits,
+    frac: int,
+    qs: dict[str, int],
+    designed: dict[str, Array],
+    storage: Storage,
+    rounded: tuple[tuple[int, ...], ...],
+) -> tuple[ModeTable, tuple[Bound, ...]]:
+    """The mode's table in ``storage`` and the bounds of the values it gives."""
+    g = float(GAIN_PER_A_M)
+    sets = storage.value_sets()
+    ints = _block_ints(law, sets)
+    fmts: dict[str, QFormat] = {}
+    bounds: list[Bound] = []
+    for term in law.blocks:
+        key = str(term.block)
+        q, gains = qs[key], designed[key]
+        in_max = term.input_factor() * lim.pos_max
         arr = np.asarray(ints[key], dtype=float) / 2.0**q
         peak = float(np.max(np.abs(gains)))
         err = float(np.max(np.abs(arr - gains))) / peak if peak > 0.0 else 0.0
-        per_gain = 1.0 / (g * scale)
+        per_gain = 1.0 / (g * term.table_scale(Ts))
         flat_max = _max_abs(ints[key])
         fmts[key] = QFormat(
             f"{ms.name}.{key}",
@@ -254,10 +308,7 @@ def _mode_table(
         dot = _l1(ints[key]) * in_max
         bounds.append(Bound(f"{ms.name}.{key}: |entry|", flat_max, INT32_MAX))
         bounds.append(Bound(f"{ms.name}.{key}: |dot product| (int64)", dot, ACC_TERM_MAX))
-    sets = tuple(
-        tuple(v for t in law.blocks for row in ints[str(t.block)][k] for v in row)
-        for k in range(ms.speeds.size)
-    )
+    bounds.extend(_affine_bounds(ms.name, storage))
     shifts = {k: f.shift for k, f in fmts.items()}
     bounds.extend(law_bounds(ms.name, law, BoundContext(ints, shifts, lim)))
     table = ModeTable(
@@ -266,8 +317,25 @@ def _mode_table(
         law=law,
         formats=tuple(fmts[str(t.block)] for t in law.blocks),
         sets=sets,
+        storage=storage,
+        rounded=rounded,
     )
     return table, tuple(bounds)
+
+
+def _affine_bounds(name: str, st: Storage) -> tuple[Bound, ...]:
+    """The affine entries' arithmetic at every grid position ``0 <= x <= (points - 1) 2^T``:
+    the product ``c1 x`` (int64) and its rounded shift (int32); the value itself lies between
+    its values at the ends, which the entries' bound covers."""
+    if not st.affine:
+        return ()
+    x_max = (st.points - 1) << T_BITS
+    c1 = max(abs(c[1]) for c in st.affine)
+    shifted = (c1 * x_max + (1 << (T_BITS + st.affine_shift - 1))) >> (T_BITS + st.affine_shift)
+    return (
+        Bound(f"{name}: |c1 x| of the affine entries (int64)", c1 * x_max, ACC_SUM_MAX),
+        Bound(f"{name}: |rshr(c1 x)| of the affine entries (int32)", shifted, INT32_MAX),
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -298,7 +366,8 @@ def quantize(cfg: Config, des: Design) -> Quantized:
     sched = sched_tables(cfg, speeds, lim.omega_max)
     if sched.method == "interpolate":
         bounds.append(Bound("w * recip (int64)", lim.omega_max * sched.recip, ACC_SUM_MAX))
-        bounds.append(Bound("grid position x (int32)", (speeds.size - 1) << T_BITS, INT32_MAX))
+    # both methods evaluate the affine entries at the grid position x
+    bounds.append(Bound("grid position x (int32)", (speeds.size - 1) << T_BITS, INT32_MAX))
     failed = [b for b in bounds if not b.ok]
     if failed:
         f = failed[0]
