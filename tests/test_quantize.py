@@ -89,7 +89,7 @@ def test_entries_within_half_lsb_of_the_design(
     _, des, q = default_q
     for name, ms in des.modes.items():
         t = q.modes[name]
-        sets = np.asarray(t.sets, dtype=float)
+        sets = np.asarray(t.rounded, dtype=float)
         r = t.rows
         blocks = {
             t.p: (sets[:, : 4 * r], ms.P.reshape(len(t.sets), -1)),
@@ -148,8 +148,10 @@ def test_table_words_of_the_default(
     default_q: tuple[config.Config, design.Design, quantize.Quantized],
 ) -> None:
     _, _, q = default_q
-    # 32 speeds x (normal 16 + 16 + 16, faults 8 + 8 + 4 each) int32, 2 words each
-    assert q.gain_words == 32 * (48 + 20 + 20) * 2
+    # normal: P and I constant over the speed and half of every block 0 (the planes are
+    # coupled only by the gyroscopic D entries, which are proportional to the speed): 24
+    # constants and 8 affine entries of two coefficients; faults: 32 speeds x (8 + 8 + 4)
+    assert q.gain_words == (24 + 8 * 2) * 2 + 2 * 32 * 20 * 2
     # scheduler: mid (32), hold_lo (32), hold_hi (32) int32
     assert q.sched.words == 3 * 32 * 2
     assert q.table_words <= quantize.TABLE_WORDS_MAX

@@ -185,9 +185,7 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
     }
 
 
-def _array(
-    cname: str, doc: str, groups: list[tuple[str, list[dict[str, str]]]]
-) -> dict[str, Any]:
+def _array(cname: str, doc: str, groups: list[tuple[str, list[dict[str, str]]]]) -> dict[str, Any]:
     """One const int32 array of a mode's gain tables: name, size, comment, entries by group."""
     size = sum(len(entries) for _, entries in groups)
     return {

@@ -17,7 +17,8 @@ do not fit is rejected with the bound that fails.
 Modules: :mod:`.arith` (integer primitives, limits, unit scales, the transfer's decay),
 :mod:`.gains` (Q formats, gain tables, the stage :func:`quantize` and :func:`dequantize`),
 :mod:`.limits` (raw ranges, the law's format, the proven bounds), :mod:`.thresholds`
-(scheduler thresholds), :mod:`.board` (the firmware shell's numbers), :mod:`.memory` (the
+(scheduler thresholds), :mod:`.board` (the firmware shell's numbers), :mod:`.storage` (how
+the gain tables are stored: zero, constant, affine or tabulated entries), :mod:`.memory` (the
 tables' memory budget). The package exports the stage
 (:func:`quantize`, :func:`dequantize` and their results); the primitives, the board's numbers
 and the thresholds are imported from the module that owns them.
@@ -25,7 +26,7 @@ and the thresholds are imported from the module that owns them.
 
 from __future__ import annotations
 
-from amb_codegen.quantize import arith, board, gains, limits, memory, thresholds
+from amb_codegen.quantize import arith, board, gains, limits, memory, storage, thresholds
 from amb_codegen.quantize.gains import ModeTable, QFormat, Quantized, dequantize, quantize
 from amb_codegen.quantize.limits import Bound, Limits
 from amb_codegen.quantize.memory import TABLE_WORDS_MAX, points_max, table_words
@@ -45,6 +46,7 @@ __all__ = [
     "memory",
     "points_max",
     "quantize",
+    "storage",
     "table_words",
     "thresholds",
 ]

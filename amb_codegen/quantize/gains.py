@@ -260,7 +260,9 @@ def _flat_sets(
     )
 
 
-def _block_ints(law: ModeLaw, sets: tuple[tuple[int, ...], ...]) -> dict[str, list[list[list[int]]]]:
+def _block_ints(
+    law: ModeLaw, sets: tuple[tuple[int, ...], ...]
+) -> dict[str, list[list[list[int]]]]:
     """Each block's entries, speeds x rows x columns, read from full sets."""
     out: dict[str, list[list[list[int]]]] = {}
     for term in law.blocks:

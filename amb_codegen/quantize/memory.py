@@ -1,9 +1,12 @@
-"""Const-table memory: the layout of a gain set and the 16-bit words of all tables.
+"""Const-table memory: the bound of the 16-bit words of all tables from the configuration.
 
-Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion. The size of
-the tables follows from the configuration alone (points, scheduler method) and the modes'
-law (:func:`amb_codegen.law.description.describe`: the gain set's layout): :func:`table_words`
-is checked against :data:`TABLE_WORDS_MAX` when the configuration is loaded.
+Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion. Before the
+design, the size of the tables is bounded by the configuration alone (points, scheduler
+method) and the modes' law (:func:`amb_codegen.law.description.describe`: the gain set's
+layout): :func:`table_words` counts every entry at every table speed and is checked against
+:data:`TABLE_WORDS_MAX` when the configuration is loaded. The stored tables hold only what
+varies (:mod:`amb_codegen.quantize.storage`) and are never larger
+(:attr:`amb_codegen.quantize.Quantized.table_words`).
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ TABLE_WORDS_MAX = 8192
 
 
 def table_words(points: int, method: str) -> int:
-    """16-bit words of every const table (gain sets of all modes, scheduler thresholds).
+    """Most 16-bit words of every const table (gain sets of all modes, every entry at every
+    table speed; scheduler thresholds).
 
     Parameters
     ----------

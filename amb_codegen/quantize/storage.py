@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from amb_codegen.quantize.arith import INT32_MAX, T_BITS, WORDS_PER_ENTRY, rshr, round_half_up
+from amb_codegen.quantize.arith import INT32_MAX, T_BITS, WORDS_PER_ENTRY, round_half_up, rshr
 
 ZERO, CONST, AFFINE, TABLE = "zero", "const", "affine", "table"
 #: The storage classes, in the order the summary lists them.
@@ -150,8 +150,7 @@ def _affine(values: Sequence[int], k: int) -> tuple[int, int] | None:
         if abs(c0) > INT32_MAX:
             continue
         err = max(
-            abs(c0 + rshr(c1 * (i << T_BITS), T_BITS + k) - int(x))
-            for i, x in enumerate(values)
+            abs(c0 + rshr(c1 * (i << T_BITS), T_BITS + k) - int(x)) for i, x in enumerate(values)
         )
         if best is None or err < best[0]:
             best = (err, (c0, c1))
