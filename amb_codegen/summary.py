@@ -54,12 +54,10 @@ def build_summary(b: Run) -> str:
         ),
     ]
     for t in sorted(qz.modes.values(), key=lambda t: t.code):
-        words = 2 * len(t.sets) * t.stride
         lines.append(
             f"  {t.name:8s} {t.rows} currents x ("
             + " + ".join(f"{b.block} {t.law.width(str(b.block))}" for b in t.law.blocks)
-            + f"): {len(t.sets)} sets x "
-            f"{t.stride} int32 = {words} words; "
+            + f"): {t.storage.text()} = {t.words} words; "
             + ", ".join(f"{x.name.split('.')[1]} Q{x.frac_bits}" for x in t.formats)
             + f"; relative gain error <= "
             f"{max(x.rel_error for x in t.formats):.1e}"

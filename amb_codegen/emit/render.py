@@ -25,7 +25,7 @@ from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import T_BITS, describe_raw
-from amb_codegen.quantize.storage import AFFINE, CONST, KINDS, TABLE, ZERO
+from amb_codegen.quantize.storage import AFFINE, CONST, TABLE, ZERO
 
 #: (template, output file, one-line purpose), in the order they are rendered.
 TEMPLATES: tuple[tuple[str, str, str], ...] = (
@@ -150,13 +150,9 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
             entries.append(_entry(c1, f"c1: {slope:.9g} {fmt.unit} per rad/s"))
         doc = f"affine entries (c0, c1): c0 + rshr(c1 x, AMB_T_BITS + {st.affine_shift})"
         arrays.append(_array(cname + "_affine", doc, [("", entries)]))
-    counts = ", ".join(f"{st.count(k)} {k}" for k in KINDS)
     return {
         "cname": cname,
-        "doc": (
-            f"{t.name}: {t.stride} entries per set ({counts}; rows {', '.join(rows)}), "
-            f"{t.words} words"
-        ),
+        "doc": f"{t.name} (rows {', '.join(rows)}): {st.text()}, {t.words} words",
         "formats": [
             f"{f.name}: Q{f.frac_bits} (shift {f.shift}), |max| {f.max_raw}, "
             f"1 LSB = {f.lsb:.6g} {f.unit}"

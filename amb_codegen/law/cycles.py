@@ -186,11 +186,12 @@ def _struct_words(fields: list[tuple[int, int]]) -> int:
 def state_words(q: Quantized) -> int:
     """RAM of the controller's static state ``amb_st`` in 16-bit words (C28x layout)."""
     fault = _struct_words([(1, 1), (1, 1), (2, 1), (8, 2), (8, 2)])
+    # both methods hold the gain set in force and its shadow (the varying entries)
+    stride = max(1, *(t.storage.set_size for t in q.modes.values()))
     if q.sched.method == "interpolate":
-        stride = max(t.stride for t in q.modes.values())
         sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (4 * stride, 2)])
     else:
-        sched = _struct_words([(1, 1), (1, 1)])
+        sched = _struct_words([(1, 1), (1, 1), (1, 1), (4 * stride, 2)])
     laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]
     terms = [(2 * v.count, 2) for v in state_vars(laws)]  # int32_t arrays
     return _struct_words([(1, 1), (1, 1), *terms, (fault, 2), (sched, 2)])

@@ -91,6 +91,12 @@ class Storage:
         """Entries of the full set stored as ``kind``."""
         return sum(1 for k in self.kinds if k == kind)
 
+    def text(self) -> str:
+        """The storage in a few words: ``"48 entries: 16 zero, 24 const, 8 affine, 0 table
+        (x 32 speeds)"``."""
+        counts = ", ".join(f"{self.count(k)} {k}" for k in KINDS)
+        return f"{len(self.kinds)} entries: {counts} (x {self.points} speeds)"
+
     def affine_value(self, e: int, x: int) -> int:
         """Affine entry ``e`` (index into :attr:`affine`) at grid position ``x``."""
         c0, c1 = self.affine[e]

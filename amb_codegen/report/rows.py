@@ -118,7 +118,7 @@ def q_formats(qz: Quantized) -> Table:
 def memory(qz: Quantized) -> Table:
     """Const tables and RAM state in 16-bit words."""
     rows = [
-        (t.name, f"{len(t.sets)} sets x {t.stride} int32", f"{2 * len(t.sets) * t.stride}")
+        (t.name, t.storage.text(), f"{t.words}")
         for t in sorted(qz.modes.values(), key=lambda t: t.code)
     ]
     rows += [
@@ -135,7 +135,8 @@ def memory(qz: Quantized) -> Table:
         "Memory",
         ("item", "layout", "16-bit words"),
         tuple(rows),
-        "C28x: int32 = 2 words.",
+        "C28x: int32 = 2 words. Entries 0 at every table speed are not stored, constant ones "
+        "once, affine ones as two coefficients; the rest one per table speed.",
     )
 
 
