@@ -165,14 +165,18 @@ class IntController:
 
     def _schedule(self, w: int, mode: int, changed: bool) -> None:
         sc = self.q.sched
-        ticked = self.tick == 0
-        if ticked:
+        refresh = changed
+        if self.tick == 0:
             if sc.method == "interpolate":
                 self.j, self.t = grid_position(sc, w)
+                refresh = True
             else:
+                held = self.idx
                 self.idx = select_index(sc, self.idx, w, self.first)
+                # nearest: a new index (or the first update) refreshes the gain set
+                refresh = refresh or self.first or self.idx != held
         self.tick = 0 if self.tick + 1 == self.q.limits.divider else self.tick + 1
-        if (ticked or changed) and mode != _OFF:
+        if refresh and mode != _OFF:
             self._fill(self.tables[mode])
 
     def _gains(self, table: ModeTable) -> Sequence[int]:
