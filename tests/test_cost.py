@@ -93,7 +93,8 @@ def test_loop_bound_must_be_a_constant() -> None:
 
 
 def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
-    """Every path counts each row's products (P 4, D 4, I per integrator sensor), the
+    """Every path counts each row's products (P 4, D 4, I per integrator sensor, less the
+    entries the rounded design makes 0 at every table speed: never multiplied), the
     derivative filter's 4, the shell's 8 ADC and 4 reference conversions and the speed link's
     rate allowance (time since the last frame x rate limit, amb_speed.c)."""
     assert default_build.costs is not None and default_build.quantized is not None
@@ -101,7 +102,11 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     laws = {t.code: t for t in default_build.quantized.modes.values()}
     for mc in default_build.costs.modes:
         t = laws.get(MODE_CODES[mc.mode])
-        law = 0 if t is None else t.rows * (4 + 4 + len(t.law.mode.integrator_sensors))
+        law = 0
+        if t is not None:
+            width = 4 + 4 + len(t.law.mode.integrator_sensors)
+            assert len(t.rounded[0]) == t.rows * width
+            law = sum(any(g[e] != 0 for g in t.rounded) for e in range(t.rows * width))
         assert mc.paths["steady"].ops["mul64"] == law + shell, mc.mode
 
 
@@ -179,8 +184,9 @@ def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
             # OFF: the shell's start-up period (amb_init from the ISR, no product) costs more
             # than a period that runs amb_step, so it is the worst case of every path
             continue
-        # the grid position w / spacing (one product), then the fill of the mode's set
-        fill = 1 + 2 * t.stride
+        # the grid position w / spacing (one product), then the fill of the mode's set: two
+        # products per tabulated entry, one per affine entry
+        fill = 1 + 2 * t.storage.n_table + t.storage.count("affine")
         products = mc.paths["update"].ops["mul64"] - mc.paths["steady"].ops["mul64"]
         assert products == fill, mc.mode
 
@@ -204,8 +210,10 @@ def test_every_price_cites_a_manual() -> None:
 
 def test_state_words(default_build: pipeline.Run) -> None:
     # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, count[2],
-    # ref1[4], ref2[4]; scheduler: tick, idx  ->  2 + 8 + 8 + 8 + 8 + 20 + 2 words
-    assert cycles.state_words(default_build.quantized) == 56
+    # ref1[4], ref2[4]; scheduler: tick, idx, active (and one word to align the int32),
+    # buf[2][20] (the fault modes' 20 tabulated entries are the largest gain set)
+    # ->  2 + 8 + 8 + 8 + 8 + 20 + (4 + 80) words
+    assert cycles.state_words(default_build.quantized) == 138
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

@@ -494,6 +494,9 @@ class Walker:
             c = ca + cb
             if isinstance(av, int) and isinstance(bv, int):
                 return c, _FOLD[e.op](av, bv)
+            if isinstance(bv, int) and (bool(bv) == (e.op == "||")):
+                # the right operand decides alone (x && 0, x || 1): its value, the left's cost
+                return c + self._op("branch", env), int(bool(bv))
             return c + self._op("branch", env), None
         if e.op == "*":
             self._product_operands |= {id(e.left), id(e.right)}

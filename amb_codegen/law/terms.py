@@ -53,8 +53,6 @@ class Proportional(Term):
     def int_acc(self, c: RowEval, acc: int) -> int:
         return self.int_contribution(c, acc)
 
-    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
-        return {"g": law.offset("P", r)}
 
 
 @dataclass(frozen=True)
@@ -112,8 +110,6 @@ class Difference(Term):
     def int_acc(self, c: RowEval, acc: int) -> int:
         return self.int_contribution(c, acc)
 
-    def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
-        return {"g": law.offset("D", r)}
 
 
 @dataclass(frozen=True)
@@ -286,12 +282,8 @@ class Integrator(Term):
         return self.int_contribution(c, acc)
 
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:
-        base = law.offset("I", r)
-        return {
-            "index": r,
-            "coil": law.mode.actuators[r],
-            "products": [{"g": base + k, "y": s} for k, s in enumerate(self.columns(law))],
-        }
+        # the products of the row are the render stage's (its stored entries only)
+        return {"index": r, "coil": law.mode.actuators[r]}
 
 
 @dataclass(frozen=True)
