@@ -205,8 +205,8 @@ FLAGS: tuple[Flag, ...] = (
     Flag(
         "RESIDUAL_A",
         0x0080,
-        "a coil of A deviates from its reference by more than fault.residual_threshold this "
-        "period (the detector is counting)",
+        "the detector holds evidence against a coil of A this period (its current-residual "
+        "CUSUM is above 0: accumulating towards a declaration)",
     ),
     Flag("RESIDUAL_B", 0x0100, "the same for a coil of B"),
 )

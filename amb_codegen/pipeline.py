@@ -333,7 +333,7 @@ def run(
         rej.append(rj)
     if not go("timing"):
         return done(r)
-    timing = touchdown.timing(cfg)
+    timing = touchdown.timing(cfg, des)
     r = replace(r, timing=timing)
     if not timing.ok:
         rej.append(Rejection(cfg.source, "timing", timing.text))

@@ -13,9 +13,12 @@ and the semantics around it that the generated C documents: inputs clamped to th
 ranges (``limits.*``, ``[0, speed.max]``) with their flags; no derivative kick at the first
 sample (``y_{-1} = y_0``); the scheduler of :class:`amb_codegen.law.scheduler.Scheduler` refreshed
 every ``schedule.update_divider`` periods (first at the first period), one table index shared by
-all modes; fault detection by the amplifier bits (immediate) and by the current residual
-``min(|cur_k - i_ref_{k-1}|, |cur_k - i_ref_{k-2}|) > fault.residual_threshold`` for
-``fault.residual_periods`` consecutive periods, latched; mode = mask of dead bearings; at a
+all modes; fault detection by the amplifier bits (after ``fault.amp_fault_periods``
+consecutive periods) and by the current residual: per coil a linear-lag and a slew-limited
+model of the expected current (started at the first measured current), the residual the
+distance of the measured current from the band of both models now and one period ago, a CUSUM
+``S = min(h, max(0, S + r - kappa))`` declaring at ``h`` (the constants of
+:mod:`amb_codegen.quantize.detector`, in amperes), latched; mode = mask of dead bearings; at a
 switch the new mode's rows keep their coil's integrator and take a transfer term
 ``x = -(P y + D dy + s) - i_ref_{k-1}`` that makes the references continuous and then fades by
 ``1 - 2^-n`` per period (n from ``fault.transfer_time``, the firmware's exponent);
@@ -36,10 +39,11 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.host.harness import StepOutput
-from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
+from amb_codegen.interface import BEARINGS, CUR_PER_A, FLAG_MASK, OFF
 from amb_codegen.law.scheduler import Scheduler
 from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.quantize.arith import transfer_shift
+from amb_codegen.quantize.detector import detector, lag_step
 from amb_codegen.quantize.filter import derivative_term
 from amb_codegen.verify import cutoff
 
@@ -75,6 +79,8 @@ class ReferenceController:
     def __init__(self, cfg: Config, design: Design, bumpless: bool = True) -> None:
         self.cfg = cfg
         self.bumpless = bumpless
+        #: the fault detector's constants (allowance, threshold, slew step, flag periods)
+        self.det = detector(cfg)
         #: per-period factor of the switchover transfer, the same 1 - 2^-n as the firmware
         self.transfer_decay = 1.0 - 2.0 ** -transfer_shift(cfg.fault.transfer_time, cfg.Ts)
         #: the derivative's low-pass coefficient, the firmware's (rounded to COEF_BITS like
@@ -96,9 +102,14 @@ class ReferenceController:
         self.f = np.zeros(4)
         self.s = np.zeros(4)
         self.x = np.zeros(4)
-        self.count = [0, 0]
+        self.amp = [0, 0]
         self.ref1 = np.zeros(4)
-        self.ref2 = np.zeros(4)
+        #: the expected-current models: linear lag and slew-limited, now and a period ago [A]
+        self.lin = np.zeros(4)
+        self.lin1 = np.zeros(4)
+        self.slw = np.zeros(4)
+        self.slw1 = np.zeros(4)
+        self.cusum = np.zeros(4)
         self.tick = 0
         self.idx = 0
         self.j, self.t = 0, 0.0
@@ -115,24 +126,42 @@ class ReferenceController:
         return ms.P[self.idx], ms.D[self.idx], ms.I[self.idx]
 
     def _detect(self, cur: Array, amp_fault: int) -> tuple[int, int]:
-        f = self.cfg.fault
-        dead = self.dead | (amp_fault & 3)
+        det = self.det
+        dead = self.dead
         flags = 0
-        if not self.first:
-            for b, bearing in enumerate(BEARINGS):
-                name, coils, bit = bearing.name, bearing.coils, bearing.bit
-                if dead & bit:
+        for b, bearing in enumerate(BEARINGS):
+            self.amp[b] = min(self.amp[b] + 1, det.amp_periods) if amp_fault & bearing.bit else 0
+            if self.amp[b] >= det.amp_periods:
+                dead |= bearing.bit
+        if self.first:
+            m = self.cfg.limits.current_max
+            start = np.clip(cur, -m, m)
+            self.lin, self.lin1, self.slw, self.slw1 = (start.copy() for _ in range(4))
+        else:
+            band = np.vstack([self.lin, self.lin1, self.slw, self.slw1])
+            r = np.maximum(np.maximum(cur - band.max(axis=0), band.min(axis=0) - cur), 0.0)
+            r = np.minimum(r, det.clip / CUR_PER_A)
+            for bearing in BEARINGS:
+                if dead & bearing.bit:
                     continue
-                res = np.minimum(np.abs(cur - self.ref1), np.abs(cur - self.ref2))[list(coils)]
-                if np.any(res > f.residual_threshold):
-                    flags |= FLAG_MASK["RESIDUAL_" + name]
-                    self.count[b] = min(self.count[b] + 1, f.residual_periods)
-                    if self.count[b] >= f.residual_periods:
-                        dead |= bit
-                else:
-                    self.count[b] = 0
+                c = list(bearing.coils)
+                s = np.clip(self.cusum[c] + r[c] - det.allowance_a, 0.0, det.limit_a)
+                self.cusum[c] = s
+                if np.any(s > 0.0):
+                    flags |= FLAG_MASK["RESIDUAL_" + bearing.name]
+                if np.any(s >= det.limit_a):
+                    dead |= bearing.bit
         self.dead = dead
         return dead, flags
+
+    def _models(self, ref: Array) -> None:
+        """The expected-current models take this period's references."""
+        det = self.det
+        a = lag_step(self.cfg.amplifier.bandwidth_hz, self.cfg.Ts)
+        step = det.slew / CUR_PER_A
+        self.lin1, self.slw1 = self.lin, self.slw
+        self.lin = self.lin + a * (ref - self.lin)
+        self.slw = self.slw + np.clip(a * (ref - self.slw), -step, step)
 
     def _schedule(self, w: float) -> None:
         if self.tick == 0:
@@ -194,7 +223,7 @@ class ReferenceController:
                     self.x[r] = min(max(x, -x_max), x_max)
         if self.mode != _OFF:
             flags |= self._law(y, dy, ref)
-        self.ref2 = self.ref1.copy() if not self.first else ref.copy()
+        self._models(ref)
         self.ref1 = ref.copy()
         self.y_prev = y
         self.first = False

@@ -21,25 +21,35 @@ from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN
 from rigs.avr_sim import Event, Inputs
 
 SEED = 20240607
-#: A healthy current loop's measurement noise: well below the 1 A residual threshold.
-NOISE_UA = 300_000
+#: A healthy current loop's measurement noise [uA]: below the detector's 0.1 A allowance.
+NOISE_UA = 60_000
 
 
 @dataclass
 class Loop:
-    """The current loop: the last references, a one-period extra delay, dead coils."""
+    """The current loop: the amplifier's first-order lag (step ``alpha`` per period) of the
+    references, a one-period extra delay, dead coils. ``model`` is the integer model being
+    compared (:func:`at_threshold` reads its detector state)."""
 
     delay: int = 0
     dead: set[int] = field(default_factory=set)
     refs: list[tuple[int, ...]] = field(default_factory=lambda: [(0, 0, 0, 0)] * 2)
+    alpha: float = 1.0
+    lagged: list[tuple[float, ...]] = field(default_factory=lambda: [(0.0,) * 4] * 2)
+    model: IntController | None = None
 
     def currents(self, rng: np.random.Generator, noise: int = NOISE_UA) -> list[int]:
-        src = self.refs[-1 - self.delay]
+        src = self.lagged[-1 - self.delay]
         n = rng.integers(-noise, noise + 1, size=4) if noise else np.zeros(4, dtype=int)
-        return [0 if c in self.dead else int(src[c] + n[c]) for c in range(4)]
+        return [0 if c in self.dead else round(src[c] + n[c]) for c in range(4)]
 
     def record(self, ref: tuple[int, ...]) -> None:
         self.refs = [self.refs[-1], ref]
+        last = self.lagged[-1]
+        self.lagged = [
+            last,
+            tuple(i + self.alpha * (r - i) for i, r in zip(last, ref, strict=True)),
+        ]
 
 
 Source = Callable[[int, Loop], Inputs | None]
@@ -60,14 +70,14 @@ def compare(
     for n, source in blocks:
         c.init()
         model.init()
-        loop = Loop()
+        loop = Loop(alpha=model.q.limits.detector.alpha, model=model)
         pending_init = True
         for k in range(n):
             inp = source(k, loop)
             if inp is None:  # the source asks for amb_init
                 c.init()
                 model.init()
-                loop = Loop(loop.delay, set())
+                loop = Loop(loop.delay, set(), alpha=loop.alpha, model=model)
                 pending_init = True
                 continue
             pos, cur, omega, amp = inp
@@ -95,11 +105,18 @@ def _extreme(rng: np.random.Generator, lim: int, lo: int = -(2**31)) -> int:
     return int(rng.choice([e for e in edges if INT32_MIN <= e <= INT32_MAX]))
 
 
-def at_threshold(loop: Loop, cur: list[int], coil: int, excess: int, threshold: int) -> None:
-    """Set ``coil``'s current so that its residual is exactly ``threshold + excess``."""
-    ref2, ref1 = loop.refs[-2][coil], loop.refs[-1][coil]
-    step = threshold + excess
-    cur[coil] = ref1 + step if ref1 >= ref2 else ref1 - step
+def at_threshold(loop: Loop, cur: list[int], coil: int, excess: int, at_limit: bool) -> None:
+    """Set ``coil``'s current so that its CUSUM lands exactly ``excess`` uA off a boundary: the
+    threshold (``at_limit``) or 0 (the evidence flag), from the model's detector state."""
+    m = loop.model
+    if m is None or not m.primed:
+        return
+    det = m.q.limits.detector
+    band = (m.lin[coil], m.lin1[coil], m.slw[coil], m.slw1[coil])
+    target = (det.limit if at_limit else 0) + excess
+    r = target - m.cusum[coil] + det.allowance
+    if r > 0:
+        cur[coil] = max(band) + r
 
 
 def random_blocks(q: Quantized, seed: int, periods: int) -> Iterator[tuple[int, Source]]:
@@ -131,9 +148,13 @@ def random_blocks(q: Quantized, seed: int, periods: int) -> Iterator[tuple[int, 
             omega = int(rng.uniform(-0.1, 1.1) * lim.omega_max)
             if healthy:
                 cur = loop.currents(rng)
-                if rng.random() < 0.03:  # a residual exactly at the threshold, or 1 uA off
+                if rng.random() < 0.03:  # a CUSUM exactly at a boundary, or 1 uA off
                     at_threshold(
-                        loop, cur, int(rng.integers(0, 4)), int(rng.integers(-1, 2)), lim.threshold
+                        loop,
+                        cur,
+                        int(rng.integers(0, 4)),
+                        int(rng.integers(-1, 2)),
+                        bool(rng.random() < 0.3),
                     )
             else:
                 cur = [int(v) for v in rng.integers(INT32_MIN, INT32_MAX, size=4, endpoint=True)]

@@ -14,9 +14,10 @@ import itertools
 import numpy as np
 import pytest
 
-from amb_codegen import config
+from amb_codegen import config, design
 from amb_codegen.host import simulate
 from amb_codegen.verify import touchdown
+from amb_codegen.verify.load import CLEARANCE_SHARE
 from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
 
 __all__ = ["c_controller", "default_cfg", "default_design", "plant"]
@@ -86,19 +87,6 @@ def final_level(res: simulate.Result, window: float) -> float:
     return float(res.radial[res.t >= res.t[-1] - window].max())
 
 
-def first_residual(res: simulate.Result, coils: tuple[int, int], threshold: float) -> int | None:
-    """First period whose residual min(|cur - i_ref(k-1)|, |cur - i_ref(k-2)|) > threshold.
-
-    Computed from the run's own signals (cur at k is the coil current of period k-1).
-    """
-    c = list(coils)
-    cur = res.current[1:-1, c]  # measured at k = 2 ... : the current of period k-1
-    r1 = np.abs(cur - res.i_ref[1:-1, c])
-    r2 = np.abs(cur - res.i_ref[:-2, c])
-    over = np.flatnonzero(np.any(np.minimum(r1, r2) > threshold, axis=1))
-    return int(over[0]) + 2 if over.size else None
-
-
 def report(name: str, res: simulate.Result) -> None:
     print(
         f"{name}: peak {res.peak_radial * 1e6:.1f} um (clearance {res.clearance * 1e6:g}), "
@@ -119,11 +107,21 @@ def test_normal_mode_settles(
     assert final_level(res, WINDOW) <= NORMAL_FINAL * cfg.fault.initial_offset
 
 
+@pytest.fixture(scope="module")
+def timing(default_cfg: config.Config, default_design: design.Design) -> touchdown.Timing:
+    """The touchdown budget of the default."""
+    return touchdown.timing(default_cfg, default_design)
+
+
 def check_fault_run(
-    res: simulate.Result, cfg: config.Config, bearing: str, t_fault: float, by_flag: bool
+    res: simulate.Result,
+    cfg: config.Config,
+    bearing: str,
+    t_fault: float,
+    by_flag: bool,
+    timing: touchdown.Timing,
 ) -> None:
     """Switched in time, inside the clearance throughout, settled."""
-    timing = touchdown.timing(cfg)
     mode = simulate.MODE_CODES["FAULT_A" if bearing == "A" else "FAULT_B"]
     ks = res.first_period(mode)
     where = ("bearing A", "bearing B", "sensor A", "sensor B")
@@ -139,13 +137,10 @@ def check_fault_run(
         assert ks is not None
         assert res.t[ks] - t_fault <= timing.flag_detection_time_s + 1e-12
     else:
-        kr = first_residual(res, simulate.COILS[bearing], cfg.fault.residual_threshold)
-        if kr is None:  # the dead coil's references never exceed the threshold: undetectable,
-            assert ks is None  # and the rotor must be safe without the switch
-            return
+        # declared by the residual before the rotor leaves half the clearance
         assert ks is not None
-        # the failure precedes the first residual sample by at most one period
-        assert res.t[ks] - res.t[kr] + cfg.Ts <= timing.detection_time_s + 1e-12
+        limit = CLEARANCE_SHARE * cfg.fault.touchdown_clearance
+        assert res.radial[:ks].max() < limit
     assert np.all(res.mode[ks:] == mode)
     dead = list(simulate.COILS[bearing])
     assert np.all(res.i_ref[ks:, dead] == 0.0)
@@ -161,6 +156,7 @@ def test_actuator_fault(
     by_flag: bool,
     plant: simulate.Plant,
     c_controller: simulate.CController,
+    timing: touchdown.Timing,
 ) -> None:
     """The actuator dies (coils 0) at the start, with the rotor at the initial offset."""
     cfg = plant.cfg
@@ -168,12 +164,15 @@ def test_actuator_fault(
     fault = simulate.Fault(bearing, 0.0, dead=True, flag=by_flag)
     res = simulate.run(plant, c_controller, simulate.Scenario(RUN, ((0.0, w),), y0(cfg), (fault,)))
     report(f"fault {bearing} {'flag' if by_flag else 'residual'} {speed}", res)
-    check_fault_run(res, cfg, bearing, 0.0, by_flag)
+    check_fault_run(res, cfg, bearing, 0.0, by_flag, timing)
 
 
 @pytest.mark.parametrize("bearing", ["A", "B"])
 def test_fault_of_a_centred_rotor(
-    bearing: str, plant: simulate.Plant, c_controller: simulate.CController
+    bearing: str,
+    plant: simulate.Plant,
+    c_controller: simulate.CController,
+    timing: touchdown.Timing,
 ) -> None:
     """Normal operation first (rotor centred), then the actuator dies, at standstill."""
     cfg = plant.cfg
@@ -182,7 +181,7 @@ def test_fault_of_a_centred_rotor(
     scen = simulate.Scenario(RUN + t_fault, ((0.0, 0.0),), y0(cfg), (fault,))
     res = simulate.run(plant, c_controller, scen)
     report(f"centred fault {bearing}", res)
-    check_fault_run(res, cfg, bearing, t_fault, by_flag=False)
+    check_fault_run(res, cfg, bearing, t_fault, False, timing)
 
 
 def test_fault_mode_run_down(plant: simulate.Plant, c_controller: simulate.CController) -> None:
@@ -231,7 +230,10 @@ def test_fig13_off_then_fault_mode(
 
 @pytest.mark.parametrize("second_by_flag", [True, False], ids=["flags", "flag+residual"])
 def test_double_fault_is_off(
-    second_by_flag: bool, plant: simulate.Plant, c_controller: simulate.CController
+    second_by_flag: bool,
+    plant: simulate.Plant,
+    c_controller: simulate.CController,
+    timing: touchdown.Timing,
 ) -> None:
     """A fails (flag), then B: mode OFF, every reference 0 from the switch on."""
     cfg = plant.cfg
@@ -246,7 +248,7 @@ def test_double_fault_is_off(
     assert np.all(res.i_ref[k_off:] == 0.0)
     assert np.all(res.mode[: round(0.05 / cfg.Ts)] == simulate.MODE_CODES["FAULT_A"])
     if second_by_flag:
-        assert res.t[k_off] - 0.05 <= touchdown.timing(cfg).flag_detection_time_s + 1e-12
+        assert res.t[k_off] - 0.05 <= timing.flag_detection_time_s + 1e-12
 
 
 @pytest.mark.parametrize("delay", [0, 1], ids=["host-timing", "firmware-timing"])
@@ -268,5 +270,5 @@ def test_no_false_fault_detection(
     residual = c_controller.flags["RESIDUAL_A"] | c_controller.flags["RESIDUAL_B"]
     assert np.all(res.mode == simulate.MODE_CODES["NORMAL"])
     assert not np.any(res.flags & residual)
-    assert np.abs(res.i_ref).max() > cfg.fault.residual_threshold
+    assert np.abs(res.i_ref).max() > 10 * cfg.fault.residual_allowance
     assert not res.touched_down

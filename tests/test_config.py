@@ -162,7 +162,9 @@ def test_unknown_key_inside_known_section() -> None:
         ("[verify]\ngrid_factor = 5\n", "verify.grid_factor"),
         ("[verify]\ndelay_periods = 2\n", "verify.delay_periods"),
         ("[limits]\ncurrent_max = 0\n", "limits.current_max"),
-        ("[fault]\nresidual_periods = 0\n", "fault.residual_periods"),
+        ("[fault]\nresidual_min_periods = 0\n", "fault.residual_min_periods"),
+        ("[fault]\namp_fault_periods = 0\n", "fault.amp_fault_periods"),
+        ("[fault]\nfalse_alarm_probability = 1.0\n", "fault.false_alarm_probability"),
     ],
 )
 def test_project_keys_are_validated(extra: str, key: str) -> None:

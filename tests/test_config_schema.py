@@ -76,16 +76,24 @@ def test_required_keys_are_the_physical_data() -> None:
 
 #: Keys added since the hand-kept file, with their defaults: the static load and unbalance the
 #: build checks, the fault modes' integral-weight factor, the tolerance box, the derivative's
-#: filter, the amplifier and the noise.
+#: filter, the amplifier and the noise, the fault detector's CUSUM and flag qualification.
 ADDED_SINCE_HAND_KEPT = {
+    "fault.residual_allowance": 0.1,
+    "fault.residual_min_periods": 3,
+    "fault.false_alarm_periods": 1_000_000,
+    "fault.false_alarm_probability": 1e-3,
+    "fault.amp_fault_periods": 3,
     "load": {"force": 0.0, "direction_deg": 0.0},
     "unbalance": {"eccentricity": 2e-6, "couple": 20e-6, "grade": 0.0},
     "fault_design.integral_weight_factor": (1.0, 1.0),
     "tolerance": {"mass": 0.1, "Ie": 0.1, "Ip": 0.0, "ki": (0.1, 0.1), "kx": (0.2, 0.2)},
     "law": {"derivative_cutoff_hz": 0.0},
-    "amplifier": {"bandwidth_hz": 1500.0},
+    "amplifier": {"bandwidth_hz": 1500.0, "slew_rate": 5000.0},
     "noise": {"sensor_rms": 1e-6, "current_rms": 0.02, "reference_rms_max": 0.5},
 }
+#: Hand-kept keys removed since, with their hand-kept values (put back for the digest): the
+#: fixed-threshold residual detector the CUSUM replaced.
+REMOVED_SINCE_HAND_KEPT = {"fault.residual_threshold": 1.0, "fault.residual_periods": 20}
 
 
 def _hand_kept_digest(cfg: Config) -> str:
@@ -98,6 +106,9 @@ def _hand_kept_digest(cfg: Config) -> str:
         for p in path:
             parent = parent[p]
         assert parent.pop(last) == default, dotted
+    for dotted, value in REMOVED_SINCE_HAND_KEPT.items():
+        section, key = dotted.split(".")
+        values[section][key] = value
     canon = json.dumps(values, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canon.encode()).hexdigest()
 
@@ -149,8 +160,8 @@ def test_reference_has_every_key_with_unit_default_and_range() -> None:
     for key in ("schedule.update_divider", "verify.grid_factor", "board.speed_baud"):
         row = next(r for r in table.splitlines() if f"`{key}`" in r)
         assert "..." in row, row  # the range
-    row = next(r for r in table.splitlines() if "`fault.residual_periods`" in r)
-    assert "1 ... 10000" in row
+    row = next(r for r in table.splitlines() if "`fault.residual_min_periods`" in r)
+    assert "1 ... 1000" in row
 
 
 @pytest.mark.parametrize("section", ["rotor", "bearing.A", "design.fault", "board"])

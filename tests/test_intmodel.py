@@ -52,14 +52,18 @@ def ideal_loop(
     dead: tuple[int, ...] = (),
     amp_fault: int = 0,
 ) -> list[IntOutput]:
-    """Run the model with a current loop that follows the reference (``delay`` extra periods);
-    coils in ``dead`` carry no current."""
-    refs = [(0, 0, 0, 0)] * (delay + 1)
+    """Run the model with a current loop that follows the reference through the amplifier's
+    first-order lag (``delay`` extra periods); coils in ``dead`` carry no current. A run that
+    continues a controller's history starts from the current its detector expects."""
+    a = ctl.q.limits.detector.alpha
+    start = tuple(float(v) for v in ctl.lin) if ctl.primed else (0.0,) * 4
+    lagged = [start] * (delay + 1)
     out = []
     for y in pos:
-        cur = [0 if c in dead else refs[-1 - delay][c] for c in range(4)]
+        cur = [0 if c in dead else round(lagged[-1 - delay][c]) for c in range(4)]
         o = ctl.step(y, cur, omega, amp_fault)
-        refs.append(o.i_ref)
+        last = lagged[-1]
+        lagged.append(tuple(i + a * (r - i) for i, r in zip(last, o.i_ref, strict=True)))
         out.append(o)
     return out
 
@@ -72,7 +76,8 @@ def test_first_period_has_no_derivative_kick_and_then_follows_the_law(
     y0 = np.array([SMALL_NM, -SMALL_NM // 2, SMALL_NM // 3, 0])
     y1 = y0 + np.array([50, -20, 10, 30])
     o0 = ctl.step(list(y0), [0, 0, 0, 0], 0, 0)
-    o1 = ctl.step(list(y1), list(o0.i_ref), 0, 0)
+    lag = q.limits.detector.alpha  # the current loop's first-order lag
+    o1 = ctl.step(list(y1), [round(lag * r) for r in o0.i_ref], 0, 0)
     u0 = physical_law(des, "normal", 0, y0 * 1e-9, np.zeros(4), cfg.Ts)
     # the derivative's low-pass passes the fraction a of the first difference
     fc = cutoff.resolve(cfg).cutoff_hz
@@ -104,20 +109,21 @@ def test_healthy_loop_in_either_timing_is_not_a_fault(
 
 
 @pytest.mark.parametrize(("bearing", "coil", "mode"), [("A", 0, "FAULT_A"), ("B", 3, "FAULT_B")])
-def test_dead_coil_declared_after_residual_periods(
+def test_dead_coil_declared_after_residual_min_periods(
     setup: tuple[config.Config, design.Design, quantize.Quantized],
     bearing: str,
     coil: int,
     mode: str,
 ) -> None:
     cfg, _, q = setup
-    n = cfg.fault.residual_periods
-    k_dead = 5
+    n = cfg.fault.residual_min_periods
+    k_dead = 30
     ctl = IntController(q)
     pos = [[LARGE_NM, -LARGE_NM, LARGE_NM, -LARGE_NM]] * (k_dead + n + 5)
     out = ideal_loop(ctl, pos[:k_dead])
-    big = all(abs(r) > q.limits.threshold for r in out[-1].i_ref)
-    assert big, "the references must exceed the residual threshold for this test"
+    # a residual beyond the clip counts the most a period may: declared in exactly n periods
+    big = all(abs(r) > 2 * q.limits.detector.clip for r in out[-1].i_ref)
+    assert big, "the references must exceed the residual clip for this test"
     out += ideal_loop(ctl, pos[k_dead:], dead=(coil,))
     modes = [o.mode for o in out]
     first = k_dead + n - 1  # the n-th consecutive period with a residual
@@ -144,9 +150,12 @@ def test_switchover_is_bumpless(
     # the working bearing's sensors read 0, so its integrators do not move in the switch period;
     # the other sensors feed the normal mode's (cross-coupled) integrators of every coil
     y = [[0 if c in working else SMALL_NM - 7 * k for c in range(4)] for k in range(20)]
-    before = ideal_loop(ctl, y)
-    s_before = list(ctl.s)
     hold = y[-1]
+    # the amplifier flag counts after amp_fault_periods: the normal law runs until then
+    n_amp = q.limits.detector.amp_periods
+    before = ideal_loop(ctl, y) + ideal_loop(ctl, [hold] * (n_amp - 1), amp_fault=bit)
+    assert all(o.mode == M["NORMAL"] for o in before)
+    s_before = list(ctl.s)
     after = ideal_loop(ctl, [hold] * 400, amp_fault=bit)
     assert after[0].mode == bit and not after[0].flags & F["INTEGRATOR_CLAMP"]
     for c in range(4):
@@ -155,7 +164,8 @@ def test_switchover_is_bumpless(
     # the rows start from the integrators of their coils (the static-load estimate)
     twin = IntController(q)
     ideal_loop(twin, y)
-    twin.step(hold, list(before[-1].i_ref), 0, bit)
+    ideal_loop(twin, [hold] * (n_amp - 1), amp_fault=bit)
+    ideal_loop(twin, [hold], amp_fault=bit)
     assert all(s_before[c] != 0 for c in working)
     assert [twin.s[0], twin.s[1]] == [s_before[c] for c in working]
     n = q.limits.transfer_shift
@@ -166,17 +176,23 @@ def test_switchover_is_bumpless(
     assert any(x != 0 for x in twin.x[:2]), "the switch needs a transfer for this test"
 
 
-def test_amplifier_flag_is_immediate_and_latched_until_init(
+def test_amplifier_flag_is_qualified_and_latched_until_init(
     setup: tuple[config.Config, design.Design, quantize.Quantized],
 ) -> None:
-    _, _, q = setup
+    cfg, _, q = setup
+    n = cfg.fault.amp_fault_periods
+    assert n == q.limits.detector.amp_periods >= 2
     ctl = IntController(q)
     y = [SMALL_NM, 0, 0, SMALL_NM]
-    assert ctl.step(y, [0] * 4, 0, 0).mode == M["NORMAL"]
-    o = ctl.step(y, [0] * 4, 0, 0b10 | 0xFF00)  # bits above 1 are ignored
-    assert o.mode == M["FAULT_B"] and o.i_ref[1] == o.i_ref[3] == 0
-    assert ctl.step(y, list(o.i_ref), 0, 0).mode == M["FAULT_B"]
-    o = ctl.step(y, list(o.i_ref), 0, 0b01)
+    assert [o.mode for o in ideal_loop(ctl, [y] * 5)] == [M["NORMAL"]] * 5
+    # a glitch one period shorter than the qualification is ignored
+    assert {o.mode for o in ideal_loop(ctl, [y] * (n - 1), amp_fault=0b10)} == {M["NORMAL"]}
+    assert ideal_loop(ctl, [y])[0].mode == M["NORMAL"]
+    out = ideal_loop(ctl, [y] * n, amp_fault=0b10 | 0xFF00)  # bits above 1 are ignored
+    assert [o.mode for o in out] == [M["NORMAL"]] * (n - 1) + [M["FAULT_B"]]
+    assert out[-1].i_ref[1] == out[-1].i_ref[3] == 0
+    assert ideal_loop(ctl, [y])[0].mode == M["FAULT_B"]  # latched
+    o = ideal_loop(ctl, [y] * n, amp_fault=0b01)[-1]
     assert o.mode == M["OFF"] and o.i_ref == (0, 0, 0, 0)
     assert o.flags & F["FAULT_A_DETECTED"] and o.flags & F["FAULT_B_DETECTED"]
     ctl.init()
@@ -203,7 +219,8 @@ def test_range_flags_and_extreme_inputs(
     _, _, q = setup
     lo, hi = quantize.arith.INT32_MIN, quantize.arith.INT32_MAX
     ctl = IntController(q)
-    o = ctl.step([lo, hi, lo, hi], [hi, lo, hi, lo], lo, 0xFFFF)
+    for _ in range(q.limits.detector.amp_periods):  # the flags count after this many periods
+        o = ctl.step([lo, hi, lo, hi], [hi, lo, hi, lo], lo, 0xFFFF)
     assert o.flags & F["SENSOR_RANGE"] and o.flags & F["CURRENT_RANGE"]
     assert o.flags & F["SPEED_RANGE"] and o.mode == M["OFF"]
     ctl.init()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import replace
 
@@ -75,9 +76,14 @@ def test_limits_of_the_default(
 ) -> None:
     _, _, q = default_q
     lim = q.limits
-    # the default configuration: 500 um, 8 A, 1047.2 rad/s, 4 A, 2 A, 1 A, 20 periods, divider 10
+    # the default configuration: 500 um, 8 A, 1047.2 rad/s, 4 A, 2 A, divider 10
     assert (lim.pos_max, lim.cur_max, lim.omega_max) == (500_000, 8_000_000, 1_047_200)
-    assert (lim.iref_max, lim.threshold, lim.periods, lim.divider) == (4_000_000, 1_000_000, 20, 10)
+    assert (lim.iref_max, lim.divider) == (4_000_000, 10)
+    # the detector: allowance 0.1 A, 3 flag periods, slew 5 kA/s * 100 us = 0.5 A a period,
+    # lag step 1 - exp(-2 pi 1500 Hz 100 us) = 0.61034 in Q16
+    d = lim.detector
+    assert (d.allowance, d.amp_periods, d.slew) == (100_000, 3, 500_000)
+    assert d.alpha_q == round((1.0 - math.exp(-2.0 * math.pi * 1500.0 * 1e-4)) * 65536)
     # the integrator format uses the most fraction bits with which 2 A still fits int32
     assert lim.s_max == 2_000_000 << lim.frac_bits <= quantize.arith.INT32_MAX
     assert 2_000_000 << (lim.frac_bits + 1) > quantize.arith.INT32_MAX

@@ -284,7 +284,7 @@ def test_rejected_build_leaves_the_previous_output(
     # a configuration whose detection is slower than the touchdown budget is refused
     slow = tmp_path / "slow.toml"
     slow.write_text(
-        config.default_text().replace("residual_periods = 20", "residual_periods = 2000")
+        config.default_text().replace("residual_min_periods = 3", "residual_min_periods = 300")
     )
     res = runner.invoke(main, ["build", str(slow), "-o", str(out)])
     assert res.exit_code == 1

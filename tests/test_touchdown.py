@@ -1,4 +1,10 @@
-"""Fault timing: time to touchdown of the floating rotor, detection and switch budget."""
+"""The touchdown budget: a dead coil under the normal law until the detector declares it.
+
+Checked against hand computations (the CUSUM on simple reference sequences) and against an
+independent closed-loop simulation of the same scenario (:mod:`amb_codegen.host.simulate`'s
+plant with the floating-point reference law of ``tests/floatref.py``, not the verification's
+closed-loop matrices).
+"""
 
 from __future__ import annotations
 
@@ -7,118 +13,141 @@ import math
 
 import numpy as np
 import pytest
-import scipy.linalg
 
-from amb_codegen import config
+from amb_codegen import config, design
+from amb_codegen.host import simulate
+from amb_codegen.quantize.detector import ALPHA_BITS, Detector, detector
 from amb_codegen.verify import touchdown
-from tests import helpers, reference
+from amb_codegen.verify.load import CLEARANCE_SHARE
+from tests.floatref import ReferenceController
+from tests.sim_fixtures import default_cfg, default_design
 
-#: Relative agreement of two eigenvalue computations of the same 8x8 (2x2 closed form vs LAPACK):
-#: both are accurate to ~1e-13 relative; 1e-9 leaves room for the bounded search's tolerance.
-EIG_RTOL = 1e-9
+__all__ = ["default_cfg", "default_design"]
 
-
-def closed_form_rate(cfg: config.Config) -> float:
-    """sqrt of the largest eigenvalue of M^-1 B K_x B^T, per plane, for Omega = 0 (2x2 roots).
-
-    Plane x: coordinates (beta, x_s), stiffness matrix [[a^2 kA + b^2 kB, a kA + b kB],
-    [a kA + b kB, kA + kB]] divided row-wise by (I_e, m); the y plane with the y stiffnesses.
-    """
-    m, Ie = cfg.rotor.mass, cfg.rotor.Ie
-    a, b = cfg.bearing_a.position, cfg.bearing_b.position
-    best = 0.0
-    for plane in (0, 1):
-        kA, kB = cfg.bearing_a.kx[plane], cfg.bearing_b.kx[plane]
-        s11 = (a * a * kA + b * b * kB) / Ie
-        s12 = (a * kA + b * kB) / Ie
-        s21 = (a * kA + b * kB) / m
-        s22 = (kA + kB) / m
-        tr, det = s11 + s22, s11 * s22 - s12 * s21
-        lam2 = (tr + math.sqrt(tr * tr - 4.0 * det)) / 2.0
-        best = max(best, math.sqrt(lam2))
-    return best
+#: Periods by which the independent simulation may differ from the budget's: both cross the
+#: same threshold on the same sampled trajectory up to round-off (1e-12 relative), so only a
+#: sample within round-off of the threshold could move; one period covers that.
+PERIOD_SLACK = 1
 
 
-def test_isotropic_growth_rate_matches_closed_form() -> None:
-    cfg = helpers.table_i()
-    t = touchdown.timing(cfg)
-    assert t.growth_rate == pytest.approx(closed_form_rate(cfg), rel=EIG_RTOL)
-    # the gyroscopic coupling only slows the growth: the worst speed is standstill
-    assert t.worst_speed_rad_s == pytest.approx(0.0, abs=1e-6 * cfg.speed_max)
+def _det(alpha_q: int, slew: int, allowance: int, limit: int, clip: int) -> Detector:
+    return Detector(
+        alpha=alpha_q / (1 << ALPHA_BITS),
+        alpha_q=alpha_q,
+        slew=slew,
+        allowance=allowance,
+        limit=limit,
+        clip=clip,
+        amp_periods=3,
+        sigma=0.02,
+        theta=1.0,
+        false_alarm_bound=0.0,
+    )
 
 
-def test_anisotropic_rate_is_max_over_speed_range() -> None:
-    cfg = config.load(None)
-    t = touchdown.timing(cfg)
-    assert t.growth_rate == pytest.approx(closed_form_rate(cfg), rel=EIG_RTOL)
-    dense = np.linspace(0.0, cfg.speed_max, 1001)
-    rates = [np.linalg.eigvals(reference.plant(cfg, float(w), "AB")[0]).real.max() for w in dense]
-    assert max(rates) <= t.growth_rate * (1.0 + EIG_RTOL)
+def test_cusum_ideal_amplifier_by_hand() -> None:
+    """alpha = 1: the models equal the last reference; a constant reference R from period 0 on
+    gives residual 0 at period 1 (the band still holds the 0 before) and min(R, clip) from 2 on:
+    declared at 1 + ceil(h / (min(R, clip) - kappa))."""
+    kappa, h, clip = 100_000, 250_000, 180_000
+    det = _det(1 << ALPHA_BITS, 10**9, kappa, h, clip)
+    R = np.array([150_000.0, 170_000.0, 2_000_000.0, 90_000.0])
+    ref = np.repeat(R[:, None], 40, axis=1)
+    # 150 mA: 50 mA a period, 5 periods; 170 mA: 70, ceil(250/70) = 4; 2 A clipped at
+    # 180 mA: 80, ceil(250/80) = 4; 90 mA is below the allowance: never
+    assert touchdown.declared(ref, det).tolist() == [6, 5, 5, -1]
 
 
-def test_time_to_touchdown_formula() -> None:
-    cfg = config.load(None)
-    t = touchdown.timing(cfg)
-    f = cfg.fault
-    expected = math.log(f.touchdown_clearance / f.initial_offset) / closed_form_rate(cfg)
-    assert t.time_to_touchdown_s == pytest.approx(expected, rel=EIG_RTOL)
+def test_cusum_with_lag_and_slew_by_hand() -> None:
+    """alpha = 1/2, R = 0.4 A: lin = 0.2, 0.3, 0.35 after 1, 2, 3 periods; the band's lower edge
+    at period k is the model one period older. Without slew limit: r = 0, 0.2, 0.3 at k = 1,
+    2, 3, the CUSUM (kappa 0.1 A) 0, 0.1, 0.3: declared at 3 with h = 0.3. A slew limit of
+    0.05 A per period holds the slow model at 0.05 k, which is then the lower edge: r = 0,
+    0.05, 0.1, 0.15, 0.2, 0.25 ...: CUSUM 0, 0, 0, 0.05, 0.15, 0.3: declared at 6."""
+    ref = np.full((1, 20), 400_000.0)
+    fast = _det(1 << (ALPHA_BITS - 1), 10**9, 100_000, 300_000, 10**9)
+    slow = dataclasses.replace(fast, slew=50_000)
+    assert touchdown.declared(ref, fast).tolist() == [3]
+    assert touchdown.declared(ref, slow).tolist() == [6]
 
 
-def test_time_to_touchdown_is_a_lower_bound_of_the_floating_rotor() -> None:
-    """Release the rotor at rest, offset along its fastest unstable mode: it needs longer."""
-    cfg = config.load(None)
-    t = touchdown.timing(cfg)
-    A, _, Cs = reference.plant(cfg, 0.0, "AB")
-    w, V = np.linalg.eig(A)
-    v = np.real(V[:, int(np.argmax(w.real))])
-    # position part scaled so that the largest sensor deviation is the initial offset
-    z0 = np.concatenate([v[:4], np.zeros(4)])
-    z0 *= cfg.fault.initial_offset / np.max(np.abs(Cs @ z0))
-    step = 1e-5
-    Phi = scipy.linalg.expm(A * step)
-    z, time = z0, 0.0
-    while np.max(np.abs(Cs @ z)) < cfg.fault.touchdown_clearance:
-        z = Phi @ z
-        time += step
-    assert time >= t.time_to_touchdown_s
-    # cosh vs exp: the rest start costs at most ln 2 / lambda more
-    assert time <= t.time_to_touchdown_s + math.log(2.0) / t.growth_rate + step
+@pytest.fixture(scope="module")
+def budget(default_cfg: config.Config, default_design: design.Design) -> touchdown.Timing:
+    return touchdown.timing(default_cfg, default_design)
 
 
-def test_detection_and_switch_budget() -> None:
-    cfg = config.load(None)
-    t = touchdown.timing(cfg)
-    Ts, N = cfg.Ts, cfg.fault.residual_periods
-    assert t.detection_time_s == pytest.approx((N + touchdown.DECLARE_PERIODS) * Ts)
-    assert t.flag_detection_time_s == pytest.approx((1 + touchdown.DECLARE_PERIODS) * Ts)
-    assert t.switch_time_s == pytest.approx(cfg.verify.delay_periods * Ts)
-    assert t.margin == pytest.approx(t.time_to_touchdown_s / (t.detection_time_s + t.switch_time_s))
-    assert t.ok
-    assert f"{t.time_to_touchdown_s * 1e3:.2f} ms" in t.text
-    assert f"{t.detection_time_s * 1e3:.2f} ms" in t.text
+def test_default_budget(default_cfg: config.Config, budget: touchdown.Timing) -> None:
+    cfg = default_cfg
+    Ts = cfg.Ts
+    assert budget.ok
+    assert budget.margin == min(c.margin for c in budget.cases)
+    w = budget.worst
+    assert budget.margin == pytest.approx(w.touchdown_s / (w.detection_s + budget.switch_time_s))
+    assert budget.switch_time_s == pytest.approx(cfg.verify.delay_periods * Ts)
+    # the amplifier flag: qualified over amp_fault_periods, then the switch; within 0.5 ms
+    flag = (cfg.fault.amp_fault_periods + touchdown.DECLARE_PERIODS) * Ts
+    assert budget.flag_detection_time_s == pytest.approx(flag)
+    assert budget.flag_detection_time_s + budget.switch_time_s <= 0.5e-3 + 1e-12
+    # every coil and every speed of the fine grid
+    assert {c.coil for c in budget.cases} == {"i_xA", "i_xB", "i_yA", "i_yB"}
+    assert f"margin {budget.margin:.2f}" in budget.text
+    assert f"{w.touchdown_s * 1e3:.2f} ms" in budget.text
 
 
-def test_too_slow_detection_is_not_ok() -> None:
-    cfg = helpers.table_i(n="residual_periods = 20=>residual_periods = 200")
-    t = touchdown.timing(cfg)
+@pytest.mark.parametrize("coil", [0, 3], ids=["i_xA", "i_yB"])
+def test_budget_matches_an_independent_simulation(
+    default_cfg: config.Config, default_design: design.Design, coil: int
+) -> None:
+    """Standstill, one envelope corner: declaration and touchdown period of the budget equal
+    those of a closed-loop simulation with the floating-point law (which never declares in
+    the touchdown run: its allowance is 100 A)."""
+    cfg = default_cfg
+    det = detector(cfg)
+    loops = touchdown.mode_loops(cfg, default_design.modes["normal"])
+    assert loops.speeds[0] == 0.0
+    plant = simulate.Plant.from_config(cfg)
+    ph = touchdown.detection_phase(cfg, loops, coil, plant, det)
+    corner = 5
+    y0 = tuple(touchdown.envelope(cfg.fault.initial_offset)[corner].tolist())
+    bearing = "A" if coil in simulate.COILS["A"] else "B"
+    which = simulate.DIRECTIONS[simulate.COILS[bearing].index(coil)]
+    scen = simulate.Scenario(
+        0.2,
+        ((0.0, 0.0),),
+        y0,
+        (simulate.Fault(bearing, 0.0, coil=which),),
+        delay=cfg.verify.delay_periods,
+    )
+    blind = dataclasses.replace(cfg, fault=dataclasses.replace(cfg.fault, residual_allowance=100.0))
+    res = simulate.run(plant, ReferenceController(blind, default_design), scen)
+    limit = CLEARANCE_SHARE * cfg.fault.touchdown_clearance
+    over = np.flatnonzero(res.radial.max(axis=1) >= limit)
+    assert over.size
+    assert ph.exact[corner] or ph.touchdown[corner] < 0
+    if ph.exact[corner]:
+        assert abs(int(over[0]) - int(ph.touchdown[corner])) <= PERIOD_SLACK
+    res = simulate.run(plant, ReferenceController(cfg, default_design), scen)
+    k = res.first_period(simulate.MODE_CODES[f"FAULT_{bearing}"])
+    assert k is not None
+    assert abs(k - int(ph.declared[corner])) <= PERIOD_SLACK
+
+
+def test_too_slow_detection_is_refused(
+    default_cfg: config.Config, default_design: design.Design
+) -> None:
+    """300 periods before the CUSUM may declare: far beyond the time to touchdown."""
+    cfg = default_cfg
+    slow = dataclasses.replace(cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=300))
+    t = touchdown.timing(slow, default_design)
     assert not t.ok
     assert t.margin < touchdown.TOUCHDOWN_MARGIN
+    assert math.isfinite(t.worst.touchdown_s)
     assert "too late" in t.text
-
-
-def test_offset_beyond_clearance_gives_zero_time() -> None:
-    # the loader refuses it (fault.initial_offset); a Config built without the loader
-    cfg = helpers.table_i()
-    cfg = dataclasses.replace(cfg, fault=dataclasses.replace(cfg.fault, initial_offset=300e-6))
-    t = touchdown.timing(cfg)
-    assert t.time_to_touchdown_s == 0.0
-    assert not t.ok
-
-
-def test_stable_rotor_never_touches_down() -> None:
-    cfg = helpers.table_i(a="kx = 30500.0=>kx = 0.0", b="kx = 67000.0               #=>kx = 0.0 #")
-    t = touchdown.timing(cfg)
-    # rigid-body double poles at 0: only round-off growth, touchdown practically never
-    assert t.growth_rate < 1e-3
-    assert t.time_to_touchdown_s > 1e3
-    assert t.ok
+    assert f"coil {t.worst.coil}" in t.text and "mode NORMAL" in t.text
+    assert "set fault.residual_min_periods = " in t.text and "checked" in t.text
+    # the remedy it names passes
+    value = int(t.text.split("set fault.residual_min_periods = ")[1].split()[0])
+    fixed = dataclasses.replace(
+        cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=value)
+    )
+    assert touchdown.timing(fixed, default_design).ok

@@ -313,16 +313,45 @@ SCHEMA: dict[str, Section] = {
     "fault": Section(
         "fault",
         FaultConfig,
-        "fault detection by amplifier flag and current residual; touchdown geometry",
+        "fault detection by qualified amplifier flag and current-residual CUSUM; touchdown "
+        "geometry and the operating envelope of the touchdown budget",
         {
-            "residual_threshold": Key(
-                _POS, "A", "|i_ref - i_meas| above this counts as a residual fault period", 1.0
+            "residual_allowance": Key(
+                _POS,
+                "A",
+                "CUSUM allowance of the current-residual detector: each period adds a coil's "
+                "distance from its expected-current band minus this to the coil's evidence "
+                "(above the current noise, noise.current_rms, and the amplifier model's error)",
+                0.1,
             ),
-            "residual_periods": Key(
-                integer(1, 10000),
+            "residual_min_periods": Key(
+                integer(1, 1000),
                 "periods",
-                "consecutive residual periods that declare an actuator dead",
-                20,
+                "fewest periods in which the CUSUM can reach its threshold: a period's residual "
+                "counts at most threshold / N above the allowance, so no single corrupted "
+                "current sample declares a fault",
+                3,
+            ),
+            "false_alarm_periods": Key(
+                integer(1, 10**12),
+                "periods",
+                "healthy periods over which the detector may raise no false alarm, with "
+                "probability fault.false_alarm_probability",
+                1_000_000,
+            ),
+            "false_alarm_probability": Key(
+                number(lambda x: 0.0 < x < 1.0, "in (0, 1)"),
+                "",
+                "largest probability of any false declaration in fault.false_alarm_periods "
+                "healthy periods (white Gaussian current noise of noise.current_rms)",
+                1e-3,
+            ),
+            "amp_fault_periods": Key(
+                integer(1, 1000),
+                "periods",
+                "consecutive periods an amp_fault bit must be set before it counts (a shorter "
+                "glitch is ignored); the default 3 switches within 0.5 ms",
+                3,
             ),
             "touchdown_clearance": Key(
                 _POS, "m", "radial clearance of the touchdown (safety) bearings", 250e-6
@@ -452,6 +481,13 @@ SCHEMA: dict[str, Section] = {
                 "Hz",
                 "bandwidth of each coil's current loop, a first-order lag (0: ideal amplifier)",
                 1500.0,
+            ),
+            "slew_rate": Key(
+                _NONNEG,
+                "A/s",
+                "slowest current slew rate a healthy amplifier guarantees; the fault detector "
+                "expects a coil current between the linear lag and this rate limit (0: none)",
+                5000.0,
             ),
         },
     ),

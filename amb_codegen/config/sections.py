@@ -94,9 +94,11 @@ class LawConfig:
 
 @dataclass(frozen=True)
 class AmplifierConfig:
-    """The current amplifiers: first-order lag of each coil current [Hz]; 0 = ideal."""
+    """The current amplifiers: first-order lag of each coil current [Hz] (0 = ideal) and
+    the slowest slew rate of a healthy one [A/s] (0 = none)."""
 
     bandwidth_hz: float
+    slew_rate: float
 
 
 @dataclass(frozen=True)
@@ -122,10 +124,13 @@ class LimitsConfig:
 
 @dataclass(frozen=True)
 class FaultConfig:
-    """Fault detection by amplifier flag and current residual, and the touchdown geometry."""
+    """Fault detection (qualified amplifier flag, current-residual CUSUM), touchdown geometry."""
 
-    residual_threshold: float
-    residual_periods: int
+    residual_allowance: float
+    residual_min_periods: int
+    false_alarm_periods: int
+    false_alarm_probability: float
+    amp_fault_periods: int
     touchdown_clearance: float
     initial_offset: float
     transfer_time: float

@@ -25,6 +25,7 @@ from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import T_BITS, describe_raw
+from amb_codegen.quantize.detector import ALPHA_BITS
 
 #: (template, output file, one-line purpose), in the order they are rendered.
 TEMPLATES: tuple[tuple[str, str, str], ...] = (
@@ -221,6 +222,50 @@ def _sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
     ]
 
 
+def _detector_constants(qz: Quantized) -> list[tuple[str, str, str]]:
+    """The fault detector's constants (:mod:`amb_codegen.quantize.detector`)."""
+    d = qz.limits.detector
+    cur = (interface.CUR_PER_A, "A")
+    return [
+        (
+            "AMB_DET_ALPHA",
+            _i32(d.alpha_q),
+            f"amplifier lag step 1 - exp(-2 pi f_a Ts) = {d.alpha:.6g}: amplifier.bandwidth_hz "
+            f"[Q{ALPHA_BITS}]",
+        ),
+        ("AMB_DET_ALPHA_BITS", f"{ALPHA_BITS}u", "fraction bits of AMB_DET_ALPHA"),
+        (
+            "AMB_DET_SLEW",
+            _i32(d.slew),
+            describe_raw(d.slew, *cur) + " per period: amplifier.slew_rate * Ts [uA]",
+        ),
+        (
+            "AMB_DET_ALLOWANCE",
+            _i32(d.allowance),
+            describe_raw(d.allowance, *cur) + ": CUSUM allowance, fault.residual_allowance [uA]",
+        ),
+        (
+            "AMB_DET_LIMIT",
+            _i32(d.limit),
+            describe_raw(d.limit, *cur)
+            + f" periods: CUSUM threshold, false alarm <= {d.false_alarm_bound:.2g} in "
+            "fault.false_alarm_periods [uA]",
+        ),
+        (
+            "AMB_DET_CLIP",
+            _i32(d.clip),
+            describe_raw(d.clip, *cur)
+            + ": largest residual a period counts, so that the CUSUM needs "
+            "fault.residual_min_periods periods [uA]",
+        ),
+        (
+            "AMB_AMP_FAULT_PERIODS",
+            f"{d.amp_periods}u",
+            "consecutive amp_fault periods that count: fault.amp_fault_periods",
+        ),
+    ]
+
+
 def _constants(qz: Quantized) -> list[dict[str, str]]:
     lim, sc = qz.limits, qz.sched
     f = lim.frac_bits
@@ -255,12 +300,7 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
             describe_raw(lim.s_max, interface.CUR_PER_A << f, "A")
             + f": limits.integrator_max [uA, Q{f}]",
         ),
-        (
-            "AMB_RESIDUAL_THRESHOLD",
-            _i32(lim.threshold),
-            describe_raw(lim.threshold, *cur) + ": fault.residual_threshold [uA]",
-        ),
-        ("AMB_RESIDUAL_PERIODS", f"{lim.periods}u", "fault.residual_periods"),
+        *_detector_constants(qz),
         (
             "AMB_TRANSFER_SHIFT",
             f"{lim.transfer_shift}u",

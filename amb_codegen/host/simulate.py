@@ -46,6 +46,7 @@ from amb_codegen.verify.unbalance import unbalance_load
 
 __all__ = [
     "COILS",
+    "DIRECTIONS",
     "MODE_CODES",
     "NOT_RUNNING",
     "SPEED_RESOLUTION",
@@ -77,22 +78,41 @@ COILS: dict[str, tuple[int, int]] = {b.name: b.coils for b in BEARINGS}
 # ---------------------------------------------------------------------------------------------
 # Scenario
 # ---------------------------------------------------------------------------------------------
+#: The coils of a bearing by direction: ``COILS[b][DIRECTIONS.index(d)]``.
+DIRECTIONS = ("x", "y")
+
+
 @dataclass(frozen=True)
 class Fault:
     """An amplifier failure of one bearing from time ``t`` [s] on.
 
     ``dead``: its coils carry no current (the period starting at or after ``t`` is the first);
-    ``flag``: the amplifier raises its fault bit in ``amp_fault`` (bit 0 A, bit 1 B).
+    ``flag``: the amplifier raises its fault bit in ``amp_fault`` (bit 0 A, bit 1 B) from
+    ``t`` on, or for ``flag_periods`` periods only (a glitch) when that is nonzero.
+    ``coil``: ``"x"`` or ``"y"`` kills only that coil of the bearing (the other one keeps
+    working); ``None`` (default) both.
     """
 
     bearing: str
     t: float
     dead: bool = True
     flag: bool = False
+    coil: str | None = None
+    flag_periods: int = 0
 
     def __post_init__(self) -> None:
         if self.bearing not in COILS:
             raise ValueError(f"bearing must be 'A' or 'B', got {self.bearing!r}")
+        if self.coil is not None and self.coil not in DIRECTIONS:
+            raise ValueError(f"coil must be 'x', 'y' or None, got {self.coil!r}")
+        if self.flag_periods < 0:
+            raise ValueError(f"flag_periods must be >= 0, got {self.flag_periods}")
+
+    @property
+    def coils(self) -> tuple[int, ...]:
+        """Indices into ``i = [i_xA, i_xB, i_yA, i_yB]`` of the coils that die."""
+        both = COILS[self.bearing]
+        return both if self.coil is None else (both[DIRECTIONS.index(self.coil)],)
 
 
 @dataclass(frozen=True)
@@ -143,6 +163,11 @@ class Scenario:
         the current each working coil carries (held over the period).
     seed : int
         Seed of the noise.
+    slew_rate : float
+        With amplifiers, the largest rate of change of each coil current [A/s] (0: none, the
+        linear lag only). Within a period the current follows ``i' = w_a (u - i)`` limited to
+        this rate (a ramp, then the exponential); the rotor is driven by the reference that
+        gives the linear lag the same current at the end of the period.
     """
 
     duration: float
@@ -156,6 +181,7 @@ class Scenario:
     sensor_noise: float = 0.0
     current_noise: float = 0.0
     seed: int = 0
+    slew_rate: float = 0.0
 
     def speed_at(self, t: Array) -> Array:
         """The speed profile at times ``t``."""
@@ -307,6 +333,38 @@ class Result:
         return int(idx[0]) if idx.size else None
 
 
+class _Slew:
+    """A slew-limited first-order amplifier over one period, as a linear lag's input.
+
+    With the error ``e0 = u - i0`` the current ramps at the rate limit ``S`` while
+    ``w_a |e| > S``, then decays exponentially: the error at the end of the period is
+    ``|e0| - S Ts`` (ramp all period), or ``(S / w_a) exp(-w_a (Ts - t_r))`` after a ramp of
+    ``t_r = (|e0| - S / w_a) / S``, or ``e0 exp(-w_a Ts)`` (no ramp). The linear lag reaches
+    the same end current from ``u_eff = (i1 - a i0) / (1 - a)``, ``a = exp(-w_a Ts)``.
+    """
+
+    def __init__(self, cfg: Config, rate: float) -> None:
+        self.wa = 2.0 * np.pi * cfg.amplifier.bandwidth_hz
+        self.Ts = cfg.Ts
+        self.S = rate
+        self.a = float(np.exp(-self.wa * self.Ts))
+
+    def effective(self, i0: Array, u: Array) -> Array:
+        """The reference that drives the linear lag from ``i0`` to the slew-limited end."""
+        e0 = u - i0
+        mag = np.abs(e0)
+        knee = self.S / self.wa
+        tr = np.maximum(mag - knee, 0.0) / self.S
+        ramped = np.where(
+            tr >= self.Ts,
+            mag - self.S * self.Ts,
+            knee * np.exp(-self.wa * np.maximum(self.Ts - tr, 0.0)),
+        )
+        end = np.where(mag > knee, ramped, mag * self.a)
+        i1 = u - np.sign(e0) * end
+        return np.asarray((i1 - self.a * i0) / (1.0 - self.a), dtype=float)
+
+
 def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     """Simulate ``scenario`` with ``controller`` in the loop (host timing, see module doc).
 
@@ -331,10 +389,11 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     for f in scenario.faults:
         on = t >= f.t - eps
         if f.dead:
-            for j in COILS[f.bearing]:
+            for j in f.coils:
                 dead[on, j] = True
         if f.flag:
-            flag[on] |= 1 if f.bearing == "A" else 2
+            raised = on & (t < f.t + (f.flag_periods - 0.5) * Ts) if f.flag_periods else on
+            flag[raised] |= 1 if f.bearing == "A" else 2
     load = np.zeros((n, 4))
     for d in scenario.disturbances:
         load[t >= d.t - eps] += np.asarray(d.force, dtype=float)
@@ -355,6 +414,7 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     v = rng.standard_normal((n, 4)) * scenario.sensor_noise if scenario.sensor_noise else None
     w = rng.standard_normal((n, 4)) * scenario.current_noise if scenario.current_noise else None
     amp = plant.amplified
+    slew = _Slew(plant.cfg, scenario.slew_rate) if amp and scenario.slew_rate > 0.0 else None
     Z = np.zeros((n, plant.n_states))
     i_ref = np.zeros((n, 4))
     coil = np.zeros((n, 4))
@@ -385,6 +445,8 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
         if amp:
             z[8:] *= g  # a dead coil carries no current whatever its reference
             cur = z[8:] + noise
+            if slew is not None:
+                applied = slew.effective(z[8:], applied)
             z = Phi @ z + Gamma[:, :4] @ (applied * g) + forced[k]
             prev_coil = z[8:] * g + noise
         else:

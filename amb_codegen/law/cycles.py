@@ -79,10 +79,13 @@ def _inputs() -> Counter[str]:
 
 
 def _fault(live: int) -> Counter[str]:
-    coil = ops(alu=4, select=4, move=5) + LOOP  # 2 differences, 2 |.|, min, > threshold
-    bearing = ops(branch=1) + _n(coil, 2) + ops(select=4, alu=3, move=3) + LOOP
+    # band of four model values (6 min, 3 negations), distance, CUSUM add, two clamps, tests
+    coil = ops(alu=7, select=10, move=7) + LOOP
+    bearing = ops(branch=1) + _n(coil, 2) + ops(select=2, alu=1, move=2) + LOOP
+    flag = ops(select=3, alu=2, move=2) + LOOP  # qualified amp_fault bit
     return (
         ops(call=1, branch=1, alu=2, move=3)
+        + _n(flag, 2)
         + _n(bearing, live)
         + _n(LOOP + ops(branch=1), 2 - live)
     )
@@ -122,7 +125,9 @@ def _bumpless(t: ModeTable) -> Counter[str]:
 
 
 def _tail() -> Counter[str]:
-    record = ops(call=1, move=1) + _n(ops(select=1, move=4) + LOOP, 4)
+    # per coil: two lag steps (int64 product, rounding shift), the slew clamp, five stores
+    model = ops(mul=2, alu=4, select=2, move=8) + _n(ops(add64=1, shift64=1), 2)
+    record = ops(call=1, move=1) + _n(model + LOOP, 4)
     outputs = _n(ops(move=2) + LOOP, 4) + ops(select=2, alu=2, move=3)
     return record + outputs
 
@@ -185,7 +190,7 @@ def _struct_words(fields: list[tuple[int, int]]) -> int:
 
 def state_words(q: Quantized) -> int:
     """RAM of the controller's static state ``amb_st`` in 16-bit words (C28x layout)."""
-    fault = _struct_words([(1, 1), (1, 1), (2, 1), (8, 2), (8, 2)])
+    fault = _struct_words([(1, 1), (1, 1), (2, 1), *[(8, 2)] * 6])
     if q.sched.method == "interpolate":
         stride = max(t.stride for t in q.modes.values())
         sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (4 * stride, 2)])

@@ -20,12 +20,11 @@ from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import RowEval, Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat
+from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.thresholds import SchedTables
 
 _F = FLAG_MASK
 _OFF = OFF
-#: The bits of ``amp_fault`` the controller reads: one per bearing.
-_AMP_BITS = sum(b.bit for b in BEARINGS)
 
 
 def _i32(x: int) -> int:
@@ -107,10 +106,14 @@ class IntController:
             v.name: [0] * v.count for v in state_vars([t.law for t in self.tables.values()])
         }
         self.dead = 0
-        self.count = [0] * len(BEARINGS)
+        self.amp = [0] * len(BEARINGS)
         self.primed = False
         self.ref1 = [0, 0, 0, 0]
-        self.ref2 = [0, 0, 0, 0]
+        self.lin = [0, 0, 0, 0]
+        self.lin1 = [0, 0, 0, 0]
+        self.slw = [0, 0, 0, 0]
+        self.slw1 = [0, 0, 0, 0]
+        self.cusum = [0, 0, 0, 0]
         self.tick = 0
         self.idx = 0
         self.j = 0
@@ -129,30 +132,45 @@ class IntController:
 
     # -----------------------------------------------------------------------------------------
     def _fault(self, cur: Sequence[int], amp_fault: int) -> tuple[int, int]:
-        lim = self.q.limits
-        dead = self.dead | (amp_fault & _AMP_BITS)
+        """``amb_fault_update``: qualified flags, then each coil's CUSUM of its distance from
+        the band of its expected-current models (:mod:`amb_codegen.quantize.detector`)."""
+        det = self.q.limits.detector
+        dead = self.dead
         flags = 0
-        if self.primed:
-            for b, bearing in enumerate(BEARINGS):
-                name, coils, bit = bearing.name, bearing.coils, bearing.bit
-                if dead & bit:
+        for b, bearing in enumerate(BEARINGS):
+            self.amp[b] = (
+                0 if not amp_fault & bearing.bit else min(self.amp[b] + 1, det.amp_periods)
+            )
+            if self.amp[b] >= det.amp_periods:
+                dead |= bearing.bit
+        if not self.primed:
+            iref = self.q.limits.iref_max
+            for k in range(4):
+                v = sat(cur[k], iref)
+                self.lin[k] = self.lin1[k] = self.slw[k] = self.slw1[k] = v
+        else:
+            for bearing in BEARINGS:
+                if dead & bearing.bit:
                     continue
-                over = False
-                for c in coils:
-                    r1 = abs(cur[c] - self.ref1[c])
-                    r2 = abs(cur[c] - self.ref2[c])
-                    if min(r1, r2) > lim.threshold:
-                        over = True
-                if over:
-                    flags |= _F["RESIDUAL_" + name]
-                    if self.count[b] < lim.periods:
-                        self.count[b] += 1
-                    if self.count[b] >= lim.periods:
-                        dead |= bit
-                else:
-                    self.count[b] = 0
+                evidence = False
+                for k in bearing.coils:
+                    r = min(self._residual(k, cur[k]), det.clip)
+                    s = _i32(self.cusum[k] + r - det.allowance)
+                    s = min(max(s, 0), det.limit)
+                    self.cusum[k] = s
+                    evidence = evidence or s > 0
+                    if s >= det.limit:
+                        dead |= bearing.bit
+                if evidence:
+                    flags |= _F["RESIDUAL_" + bearing.name]
         self.dead = dead
         return dead, flags
+
+    def _residual(self, k: int, cur: int) -> int:
+        """Distance of ``cur`` from the band of coil ``k``'s four model values."""
+        band = (self.lin[k], self.lin1[k], self.slw[k], self.slw1[k])
+        lo, hi = min(band), max(band)
+        return cur - hi if cur > hi else (lo - cur if cur < lo else 0)
 
     def _fill(self, table: ModeTable) -> None:
         """Interpolate the set at the held ``(j, t)`` into the shadow set and swap it in."""
@@ -285,6 +303,14 @@ class IntController:
         return flags
 
     def _record(self, ref: list[int]) -> None:
-        self.ref2 = list(self.ref1) if self.primed else list(ref)
+        """``amb_fault_record``: the models take this period's references."""
+        det = self.q.limits.detector
+        for k in range(4):
+            lin = self.lin[k] + rshr((ref[k] - self.lin[k]) * det.alpha_q, ALPHA_BITS)
+            step = rshr((ref[k] - self.slw[k]) * det.alpha_q, ALPHA_BITS)
+            step = sat(step, det.slew)
+            self.lin1[k], self.slw1[k] = self.lin[k], self.slw[k]
+            self.lin[k] = _i32(lin)
+            self.slw[k] = _i32(self.slw[k] + step)
         self.ref1 = list(ref)
         self.primed = True

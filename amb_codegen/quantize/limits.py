@@ -23,6 +23,7 @@ from amb_codegen.quantize.arith import (
     raw_limit,
     transfer_shift,
 )
+from amb_codegen.quantize.detector import Detector, detector
 
 if TYPE_CHECKING:
     from amb_codegen.law.description import ModeLaw
@@ -34,7 +35,8 @@ class Limits:
 
     ``pos_max``, ``cur_max``, ``omega_max`` clamp the inputs; ``iref_max`` saturates the
     references [uA]; ``s_max`` clamps the integrators (uA with ``frac_bits`` fraction bits);
-    ``threshold`` [uA] and ``periods`` drive the residual detector; ``divider`` the scheduler;
+    ``detector`` holds the fault detector's constants (:mod:`.detector`); ``divider`` the
+    scheduler;
     ``transfer_shift`` n sets the switchover transfer's decay ``x -= rshr(x, n)`` per period
     (time constant ~ Ts 2^n), ``transfer_max`` [uA] its clamp.
     """
@@ -45,8 +47,7 @@ class Limits:
     iref_max: int
     frac_bits: int
     s_max: int
-    threshold: int
-    periods: int
+    detector: Detector
     divider: int
     transfer_shift: int
     transfer_max: int
@@ -112,8 +113,7 @@ def declared_limits(cfg: Config) -> Limits:
         iref_max=raw_limit(lim.current_max, CUR_PER_A),
         frac_bits=frac,
         s_max=s_max_ua << frac,
-        threshold=raw_limit(f.residual_threshold, CUR_PER_A),
-        periods=f.residual_periods,
+        detector=detector(cfg),
         divider=cfg.schedule.update_divider,
         transfer_shift=transfer_shift(f.transfer_time, cfg.Ts),
         transfer_max=2 * raw_limit(lim.current_max, CUR_PER_A),
@@ -129,7 +129,15 @@ def range_bounds(lim: Limits) -> tuple[Bound, ...]:
         Bound("|cur - i_ref| [uA]", lim.cur_max + lim.iref_max, INT32_MAX, "limits.current_max"),
         Bound("omega range [mrad/s]", lim.omega_max, INT32_MAX, "speed.max"),
         Bound("integrator range (Q)", lim.s_max, INT32_MAX, "limits.integrator_max"),
-        Bound("residual periods", lim.periods, UINT16_MAX - 1, "fault.residual_periods"),
+        Bound(
+            "amp_fault periods", lim.detector.amp_periods, UINT16_MAX - 1, "fault.amp_fault_periods"
+        ),
+        Bound(
+            "CUSUM + residual [uA]",
+            lim.detector.limit + lim.cur_max + lim.iref_max,
+            INT32_MAX,
+            "fault.false_alarm_probability",
+        ),
     )
 
 

@@ -173,8 +173,8 @@ def _response_row(r: Response, d: ReportData) -> tuple[str, ...]:
         k = res.first_period(MODE_CODES["FAULT_A"])
         det = "never" if k is None else f"{(res.t[k] - r.event_t) * 1e3:.2f} ms"
         note += (
-            f"; FAULT_A after {det} (budget {d.timing.detection_time_s * 1e3:.2f} ms, "
-            f"uncontrolled touchdown {d.timing.time_to_touchdown_s * 1e3:.2f} ms)"
+            f"; FAULT_A after {det} (budget {d.timing.worst_detection_s * 1e3:.2f} ms, "
+            f"worst time to half the clearance {d.timing.time_to_touchdown_s * 1e3:.2f} ms)"
         )
     return (r.title, "simulated", f"{res.peak_radial * 1e6:.1f}", f"{res.clearance * 1e6:g}", note)
 

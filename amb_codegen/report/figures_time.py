@@ -23,15 +23,15 @@ def _marks(r: Response, timing: Timing) -> list[tuple[float, str, str, str]]:
     out = [(ev, "black", "-", "actuator A dies")]
     if r.residual_t is not None:
         tr = r.residual_t * 1e3
-        out.append((tr, "purple", "--", f"first residual > threshold ({tr - ev:.2f} ms)"))
-        out.append(
-            (
-                tr + timing.detection_time_s * 1e3,
-                "green",
-                ":",
-                f"detection budget from there ({timing.detection_time_s * 1e3:.2f} ms)",
-            )
+        out.append((tr, "purple", "--", f"first evidence against A ({tr - ev:.2f} ms)"))
+    out.append(
+        (
+            ev + timing.worst_detection_s * 1e3,
+            "green",
+            ":",
+            f"worst-case detection budget ({timing.worst_detection_s * 1e3:.2f} ms)",
         )
+    )
     if r.declared_t is not None:
         out.append(
             (r.declared_t * 1e3, "green", "-", f"FAULT_A from {r.declared_t * 1e3 - ev:.2f} ms")
@@ -41,7 +41,7 @@ def _marks(r: Response, timing: Timing) -> list[tuple[float, str, str, str]]:
             ev + timing.time_to_touchdown_s * 1e3,
             "red",
             ":",
-            f"uncontrolled rotor would touch down ({timing.time_to_touchdown_s * 1e3:.1f} ms)",
+            f"worst case at half the clearance ({timing.time_to_touchdown_s * 1e3:.1f} ms)",
         )
     )
     return out

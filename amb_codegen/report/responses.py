@@ -11,8 +11,8 @@ the loop with the ZOH rotor plant at the firmware's timing
 * a fault of actuator A (2020 paper, Fig. 13 style, at 5000 r/min): its coils lose their
   current at t = 0 with the rotor at ``fault.initial_offset`` on every sensor (the deviation the
   touchdown budget assumes); no amplifier flag, so the controller must find the fault by its
-  current residual with the configured ``fault.residual_threshold`` and
-  ``fault.residual_periods``, and switch to FAULT_A.
+  current residual (the CUSUM of its distance from the expected-current band,
+  :mod:`amb_codegen.quantize.detector`), and switch to FAULT_A.
 
 A scenario is run only when every mode it passes through is verified; otherwise it is skipped
 with the reason.
@@ -34,7 +34,6 @@ from amb_codegen.files import write_tree
 from amb_codegen.host.harness import CController
 from amb_codegen.host.library import compile_library
 from amb_codegen.host.simulate import (
-    COILS,
     MODE_CODES,
     Disturbance,
     Fault,
@@ -43,6 +42,7 @@ from amb_codegen.host.simulate import (
     Scenario,
     run,
 )
+from amb_codegen.interface import FLAG_MASK
 
 #: 2014 paper, Sec. IV (Fig. 5): a 40 N disturbance-force step at 3000 r/min.
 DISTURBANCE_FORCE_N = 40.0
@@ -83,8 +83,8 @@ class Response:
     event_t : float
         Instant of the step or the fault [s].
     residual_t : float or None
-        Fault scenario: start of the first period whose current residual on the dead coils
-        exceeds ``fault.residual_threshold`` (the detection budget runs from there).
+        Fault scenario: start of the first period in which the detector holds evidence against
+        A (its ``RESIDUAL_A`` flag).
     declared_t : float or None
         Fault scenario: start of the first period computed in FAULT_A.
     """
@@ -133,7 +133,7 @@ def scenarios(cfg: Config) -> list[tuple[str, str, str, tuple[str, ...], float, 
             f"Fault of actuator A at {w_f:.1f} rad/s",
             f"Actuator A's coils lose their current at t = 0 with the rotor at "
             f"{o * 1e6:g} um on every sensor; no amplifier flag: the residual detector "
-            f"({f.residual_periods} periods above {f.residual_threshold:g} A) must find it and "
+            f"(CUSUM, allowance {f.residual_allowance:g} A) must find it and "
             f"switch to FAULT_A (2020 paper, Fig. 13 style); computation delay {d} period(s).",
             ("normal", "fault_A"),
             w_f,
@@ -142,24 +142,16 @@ def scenarios(cfg: Config) -> list[tuple[str, str, str, tuple[str, ...], float, 
     ]
 
 
-def first_residual(res: Result, coils: tuple[int, int], threshold: float) -> int | None:
-    """First period whose residual ``min(|cur - i_ref(k-1)|, |cur - i_ref(k-2)|)`` on ``coils``
-    exceeds ``threshold`` (the detector's test, from the run's own signals).
-
-    The current measured at period ``k`` is the coil current of period ``k - 1``.
-    """
-    c = list(coils)
-    cur = res.current[1:-1, c]
-    r1 = np.abs(cur - res.i_ref[1:-1, c])
-    r2 = np.abs(cur - res.i_ref[:-2, c])
-    over = np.flatnonzero(np.any(np.minimum(r1, r2) > threshold, axis=1))
-    return int(over[0]) + 2 if over.size else None
+def first_evidence(res: Result, flag: int) -> int | None:
+    """First period whose flags hold ``flag`` (the detector's evidence against an actuator)."""
+    over = np.flatnonzero(res.flags & flag)
+    return int(over[0]) if over.size else None
 
 
 def _marks(cfg: Config, key: str, res: Result | None) -> tuple[float | None, float | None]:
     if res is None or not key.startswith("fault"):
         return None, None
-    kr = first_residual(res, COILS["A"], cfg.fault.residual_threshold)
+    kr = first_evidence(res, FLAG_MASK["RESIDUAL_A"])
     kd = res.first_period(MODE_CODES["FAULT_A"])
     return (
         None if kr is None else float(res.t[kr]),

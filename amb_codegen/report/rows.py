@@ -165,25 +165,24 @@ def operations(costs: Sequence[cycles.ModeCost], Ts: float) -> Table:
 
 def timing(t: Timing) -> Table:
     """Fault detection and switch time against the time to touchdown."""
+    w = t.worst
     rows = (
+        ("worst case", f"coil {w.coil}", f"at {w.speed_rad_s:.1f} rad/s, normal law running"),
         (
-            "growth rate of the uncontrolled rotor",
-            f"{t.growth_rate:.1f} 1/s",
-            f"at {t.worst_speed_rad_s:.1f} rad/s",
-        ),
-        (
-            "time to touchdown",
+            "time to half the clearance",
             f"{t.time_to_touchdown_s * 1e3:.2f} ms",
-            "initial offset to clearance",
+            "from the initial offset, dead coil",
         ),
         ("detection by current residual", f"{t.detection_time_s * 1e3:.2f} ms", "worst case"),
-        ("detection by amplifier flag", f"{t.flag_detection_time_s * 1e3:.2f} ms", "worst case"),
+        ("longest detection (any case)", f"{t.worst_detection_s * 1e3:.2f} ms", ""),
+        ("detection by amplifier flag", f"{t.flag_detection_time_s * 1e3:.2f} ms", "qualified"),
         ("switch (computation delay)", f"{t.switch_time_s * 1e3:.2f} ms", ""),
         (
             "margin",
             f"{t.margin:.2f}",
             f"required >= {TOUCHDOWN_MARGIN:g}: {'ok' if t.ok else 'TOO LATE'}",
         ),
+        ("flag path margin", f"{t.flag_margin:.2f}", "against the shortest time to touchdown"),
     )
     return Table(
         "timing",
