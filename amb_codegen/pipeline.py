@@ -336,7 +336,7 @@ def run(
     timing = touchdown.timing(cfg, des)
     r = replace(r, timing=timing)
     if not timing.ok:
-        rej.append(Rejection(cfg.source, "timing", timing.text))
+        rej.append(Rejection(cfg.source, "timing", timing.refusal))
     if not go("loads"):
         return done(r)
     extra = {n: tuple(c.speed_rad_s for c in cs) for n, cs in crit.items()}

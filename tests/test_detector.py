@@ -42,6 +42,10 @@ AFTER = 0.15
 #: Healthy periods of the false-alarm run (the 100 s of fault.false_alarm_periods), in chunks.
 HEALTHY_PERIODS = 1_000_000
 CHUNKS = 10
+#: Largest share of healthy periods with evidence: the allowance is 5 sigma of the current
+#: noise, which a Gaussian sample exceeds with probability 5.7e-7, so four coils give 2.3e-6
+#: per period; 1e-5 allows four times that (the fixed 1 A threshold flagged 2e-3 of them).
+EVIDENCE_RATE_MAX = 1e-5
 
 
 def _speed(cfg: config.Config, name: str) -> float:
@@ -116,8 +120,8 @@ def test_single_dead_coil_is_declared_inside_half_the_clearance(
 def test_no_false_alarm_in_a_million_healthy_periods(
     corner_plant: simulate.Plant, c_controller: simulate.CController
 ) -> None:
-    """10 runs of 10^5 periods over the three speeds, both firmware timings; no declaration
-    and no evidence at all (the allowance is 5 sigma of the current noise)."""
+    """10 runs of 10^5 periods over the three speeds, both firmware timings; no declaration,
+    and evidence (a CUSUM above 0) only as rarely as the Gaussian noise explains."""
     cfg = corner_plant.cfg
     per = HEALTHY_PERIODS // CHUNKS
     residual = c_controller.flags["RESIDUAL_A"] | c_controller.flags["RESIDUAL_B"]
@@ -134,7 +138,7 @@ def test_no_false_alarm_in_a_million_healthy_periods(
         evidence += int(np.count_nonzero(res.flags & residual))
     print(f"false alarms: 0 in {periods} healthy periods; periods with evidence: {evidence}")
     assert periods == HEALTHY_PERIODS
-    assert evidence == 0
+    assert evidence <= EVIDENCE_RATE_MAX * periods
 
 
 @pytest.mark.parametrize("bits", ["A", "B", "AB"])

@@ -231,9 +231,10 @@ def test_default_report_responses(default_report: report.Report) -> None:
     fault = runs["fault_A"]
     assert fault.result is not None and not fault.result.touched_down
     assert fault.residual_t is not None and fault.declared_t is not None
-    budget = touchdown.timing(d.cfg).detection_time_s
-    # the failure precedes the first residual sample by up to one period (touchdown.Timing)
-    assert fault.declared_t - fault.residual_t + d.cfg.Ts <= budget + 1e-12
+    # the report's scenario is the budget's envelope (at rest at the initial offset, a bearing
+    # dead): declared within the budget's longest detection, counted from the failure
+    assert fault.residual_t <= fault.declared_t
+    assert fault.declared_t - fault.event_t <= d.timing.worst_detection_s + 1e-12
     assert "response_fault_A.png" in default_report.files
 
 

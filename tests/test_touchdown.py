@@ -143,10 +143,13 @@ def test_too_slow_detection_is_refused(
     assert t.margin < touchdown.TOUCHDOWN_MARGIN
     assert math.isfinite(t.worst.touchdown_s)
     assert "too late" in t.text
-    assert f"coil {t.worst.coil}" in t.text and "mode NORMAL" in t.text
-    assert "set fault.residual_min_periods = " in t.text and "checked" in t.text
+    line = t.refusal
+    assert "\n" not in line and line.startswith("fault timing too late: mode NORMAL, dead coil ")
+    assert f"coil {t.worst.coil} at {t.worst.speed_rad_s:.1f} rad/s" in line
+    assert f"margin {t.margin:.2f} < 2" in line
+    assert "set fault.residual_min_periods = " in line and "checked" in line
     # the remedy it names passes
-    value = int(t.text.split("set fault.residual_min_periods = ")[1].split()[0])
+    value = int(line.split("set fault.residual_min_periods = ")[1].split()[0])
     fixed = dataclasses.replace(
         cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=value)
     )

@@ -19,9 +19,10 @@ force, the amplifier lag on the working coils, the firmware's ``verify.delay_per
   residual is the distance of the zero current from their band, and the CUSUM with the
   quantized allowance and threshold declares at period ``k_d``. The time budgeted is
   ``(k_d + DECLARE_PERIODS) Ts`` plus ``delay_periods Ts`` until the fault mode's references
-  drive the coils. Noise is left out: it only adds residual to a dead coil (its model follows
-  the noisy references while the coil carries nothing), so the noiseless figure is the
-  conservative one;
+  drive the coils. Noise is left out: it moves the dead coil's band with the noisy
+  references, which may widen it across 0 as well as push it away, so the noiseless figure is
+  no bound under noise; the closed-loop tests of the generated C under the default noise
+  (``tests/test_detector.py``) cover that case;
 * the **time to touchdown**: the first period at which the detection-phase loop's radial
   displacement at a bearing or sensor reaches half of ``fault.touchdown_clearance``
   (:data:`amb_codegen.verify.load.CLEARANCE_SHARE`): half, not all of it, because every other
@@ -30,7 +31,7 @@ force, the amplifier lag on the working coils, the firmware's ``verify.delay_per
 
 The build refuses a configuration whose worst case has ``time_to_touchdown / (detection +
 switch) < TOUCHDOWN_MARGIN``. The amplifier-flag path (``fault.amp_fault_periods``) is budgeted
-against the same worst time to touchdown. A second failure in a fault mode leaves no working
+against the shortest time to touchdown of any case. A second failure in a fault mode leaves no working
 bearing (mode OFF): the touchdown bearings take the rotor, and no budget applies.
 """
 
@@ -101,7 +102,8 @@ class Timing:
     detection_time_s : float
         The worst case's detection time ``(k_d + DECLARE_PERIODS) Ts`` [s].
     worst_detection_s : float
-        The longest detection time over every case [s].
+        The longest detection time of any coil, speed and initial state that is declared [s]
+        (one that is not never touched down within :data:`HORIZON_S`, else its margin is 0).
     flag_detection_time_s : float
         Through the amplifier's fault flag, ``(amp_fault_periods + DECLARE_PERIODS) Ts``.
     switch_time_s : float
@@ -117,6 +119,8 @@ class Timing:
         Both margins at least ``TOUCHDOWN_MARGIN``.
     text : str
         One paragraph for the build summary (with the checked remedy when not ok).
+    refusal : str
+        One line for a refusal (empty when ok): mode, coil, speed, figures, checked remedy.
     cases : tuple of Case
         The worst initial state of every coil and speed.
     """
@@ -132,6 +136,7 @@ class Timing:
     flag_margin: float
     ok: bool
     text: str
+    refusal: str
     cases: tuple[Case, ...]
 
 
@@ -313,7 +318,11 @@ def timing(cfg: Config, des: Design) -> Timing:
         With ``ok`` False the controller cannot be trusted to switch before touchdown.
     """
     det = detector(cfg)
-    cs = cases(cfg, phases(cfg, des, det))
+    ph = phases(cfg, des, det)
+    cs = cases(cfg, ph)
+    kd = np.concatenate([p.declared for p in ph])
+    # rows never declared did not touch down either (else their margin is 0): not counted
+    longest = (int(kd.max()) + DECLARE_PERIODS) * cfg.Ts if np.any(kd >= 0) else math.inf
     worst = min(cs, key=lambda c: c.margin)
     Ts = cfg.Ts
     t_sw = cfg.verify.delay_periods * Ts
@@ -322,12 +331,12 @@ def timing(cfg: Config, des: Design) -> Timing:
     flag_margin = shortest / (t_flag + t_sw)
     ok = worst.margin >= TOUCHDOWN_MARGIN and flag_margin >= TOUCHDOWN_MARGIN
     remedy = "" if ok else _remedy(cfg, des, det, worst, flag_margin)
-    text = _paragraph(cfg, det, worst, cs, t_flag, t_sw, shortest, flag_margin, ok, remedy)
+    text = _paragraph(cfg, det, worst, cs, longest, t_flag, t_sw, shortest, flag_margin, ok, remedy)
     return Timing(
         worst=worst,
         time_to_touchdown_s=worst.touchdown_s,
         detection_time_s=worst.detection_s,
-        worst_detection_s=max(c.detection_s for c in cs),
+        worst_detection_s=longest,
         flag_detection_time_s=t_flag,
         switch_time_s=t_sw,
         shortest_touchdown_s=shortest,
@@ -335,6 +344,7 @@ def timing(cfg: Config, des: Design) -> Timing:
         flag_margin=flag_margin,
         ok=ok,
         text=text,
+        refusal="" if ok else _refusal(worst, t_flag, t_sw, flag_margin, remedy, cfg),
         cases=tuple(cs),
     )
 
@@ -375,11 +385,33 @@ def _remedy(cfg: Config, des: Design, det: Detector, worst: Case, flag_margin: f
     )
 
 
+def _refusal(
+    worst: Case, t_flag: float, t_sw: float, flag_margin: float, remedy: str, cfg: Config
+) -> str:
+    lim = CLEARANCE_SHARE * cfg.fault.touchdown_clearance
+    if worst.margin >= TOUCHDOWN_MARGIN:  # the flag path fails
+        what = (
+            f"amplifier flag {(t_flag + t_sw) * 1e3:.2f} ms, margin {flag_margin:.2f} < "
+            f"{TOUCHDOWN_MARGIN:g}"
+        )
+    else:
+        det = "never" if math.isinf(worst.detection_s) else f"{worst.detection_s * 1e3:.2f} ms"
+        what = (
+            f"declared {det} + switch {t_sw * 1e3:.2f} ms against {worst.touchdown_s * 1e3:.2f} "
+            f"ms to {lim * 1e6:g} um, margin {worst.margin:.2f} < {TOUCHDOWN_MARGIN:g}"
+        )
+    return (
+        f"fault timing too late: mode NORMAL, dead coil {worst.coil} at "
+        f"{worst.speed_rad_s:.1f} rad/s: {what}; {remedy}"
+    )
+
+
 def _paragraph(
     cfg: Config,
     det: Detector,
     worst: Case,
     cs: list[Case],
+    det_worst: float,
     t_flag: float,
     t_sw: float,
     shortest: float,
@@ -389,7 +421,6 @@ def _paragraph(
 ) -> str:
     f = cfg.fault
     lim = CLEARANCE_SHARE * f.touchdown_clearance
-    det_worst = max(c.detection_s for c in cs)
     head = (
         f"fault timing: a dead coil while the normal law still runs, from the rotor at rest at "
         f"{f.initial_offset * 1e6:g} um on every sensor, every sign and every coil, over "
