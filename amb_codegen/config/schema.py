@@ -359,7 +359,8 @@ SCHEMA: dict[str, Section] = {
             "initial_offset": Key(
                 _POS,
                 "m",
-                "rotor deviation when the fault strikes, for the time to touchdown",
+                "rotor deviation (at rest, on every sensor) when a coil dies: the touchdown "
+                "budget's operating envelope",
                 10e-6,
             ),
             "transfer_time": Key(
