@@ -196,7 +196,10 @@ def test_fault_mode_run_down(plant: simulate.Plant, c_controller: simulate.CCont
     )
     res = simulate.run(plant, c_controller, scen)
     report("run-down fault_A", res)
-    assert np.all(res.mode == simulate.MODE_CODES["FAULT_A"])
+    # the flag counts after fault.amp_fault_periods periods; FAULT_A from then on
+    q = cfg.fault.amp_fault_periods - 1
+    assert np.all(res.mode[:q] == simulate.MODE_CODES["NORMAL"])
+    assert np.all(res.mode[q:] == simulate.MODE_CODES["FAULT_A"])
     assert not res.touched_down
     assert np.all(res.i_ref[:, [0, 2]] == 0.0)
     n = round(0.05 / cfg.Ts)
@@ -223,7 +226,11 @@ def test_fig13_off_then_fault_mode(
     report("fig13", res)
     on = res.t >= off[1] - 1e-12
     assert np.all(res.mode[~on] == simulate.NOT_RUNNING)
-    assert np.all(res.mode[on] == simulate.MODE_CODES["FAULT_A"])
+    k_on = int(np.flatnonzero(on)[0]) + cfg.fault.amp_fault_periods - 1  # the flag qualified
+    assert np.all(
+        res.mode[on][: k_on - int(np.flatnonzero(on)[0])] == simulate.MODE_CODES["NORMAL"]
+    )
+    assert np.all(res.mode[k_on:] == simulate.MODE_CODES["FAULT_A"])
     assert not res.touched_down
     settled(res)
 
@@ -246,7 +253,8 @@ def test_double_fault_is_off(
     assert k_off is not None
     assert np.all(res.mode[k_off:] == simulate.MODE_CODES["OFF"])
     assert np.all(res.i_ref[k_off:] == 0.0)
-    assert np.all(res.mode[: round(0.05 / cfg.Ts)] == simulate.MODE_CODES["FAULT_A"])
+    q = cfg.fault.amp_fault_periods - 1  # the flag counts from then on
+    assert np.all(res.mode[q : round(0.05 / cfg.Ts)] == simulate.MODE_CODES["FAULT_A"])
     if second_by_flag:
         assert res.t[k_off] - 0.05 <= timing.flag_detection_time_s + 1e-12
 

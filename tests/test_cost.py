@@ -10,9 +10,11 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     ops = {m.mode: m.ops for m in default_build.costs}
     # a row multiplies 4 positions (P), 4 differences (D/Ts) and its integrator inputs (I);
     # every period, whatever the mode, the derivative's low-pass multiplies 4 errors by a
-    assert ops["NORMAL"]["mul"] == 4 * (4 + 4 + 4) + 4
-    assert ops["FAULT_A"]["mul"] == ops["FAULT_B"]["mul"] == 2 * (4 + 4 + 2) + 4
-    assert ops["OFF"]["mul"] == 4
+    # and the fault detector's two models (linear and slew-limited lag) multiply each coil's
+    # reference error by the lag's step: 8 more
+    assert ops["NORMAL"]["mul"] == 4 * (4 + 4 + 4) + 4 + 8
+    assert ops["FAULT_A"]["mul"] == ops["FAULT_B"]["mul"] == 2 * (4 + 4 + 2) + 4 + 8
+    assert ops["OFF"]["mul"] == 4 + 8
     # the nearest scheduler searches ceil(log2(32)) = 5 steps in its worst period
     assert default_build.quantized.sched.search_steps == 5
 
