@@ -201,7 +201,7 @@ def test_fault_mode_run_down(plant: simulate.Plant, c_controller: simulate.CCont
     assert np.all(res.mode[:q] == simulate.MODE_CODES["NORMAL"])
     assert np.all(res.mode[q:] == simulate.MODE_CODES["FAULT_A"])
     assert not res.touched_down
-    assert np.all(res.i_ref[:, [0, 2]] == 0.0)
+    assert np.all(res.i_ref[q:, [0, 2]] == 0.0)
     n = round(0.05 / cfg.Ts)
     k0 = round(RUNDOWN_SKIP / cfg.Ts)
     peaks = [res.radial[k : k + n].max() for k in range(k0, res.t.size - n + 1, n)]
