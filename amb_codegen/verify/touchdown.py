@@ -31,8 +31,8 @@ force, the amplifier lag on the working coils, the firmware's ``verify.delay_per
 
 The build refuses a configuration whose worst case has ``time_to_touchdown / (detection +
 switch) < TOUCHDOWN_MARGIN``. The amplifier-flag path (``fault.amp_fault_periods``) is budgeted
-against the shortest time to touchdown of any case. A second failure in a fault mode leaves no working
-bearing (mode OFF): the touchdown bearings take the rotor, and no budget applies.
+against the shortest time to touchdown of any case. A second failure in a fault mode leaves
+no working bearing (mode OFF): the touchdown bearings take the rotor, and no budget applies.
 """
 
 from __future__ import annotations
