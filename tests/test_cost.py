@@ -95,10 +95,12 @@ def test_loop_bound_must_be_a_constant() -> None:
 def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     """Every path counts each row's products (P 4, D 4, I per integrator sensor, less the
     entries the rounded design makes 0 at every table speed: never multiplied), the
-    derivative filter's 4, the shell's 8 ADC and 4 reference conversions and the speed link's
-    rate allowance (time since the last frame x rate limit, amb_speed.c)."""
+    derivative filter's 4, the fault detector's 8 (its linear and slew-limited lag models
+    multiply each coil's reference error by the lag's step), the shell's 8 ADC and 4 reference
+    conversions and the speed link's rate allowance (time since the last frame x rate limit,
+    amb_speed.c)."""
     assert default_build.costs is not None and default_build.quantized is not None
-    shell = 4 + 8 + 4 + 1  # low-pass of 4 sensors; pos, cur conversions; references; rate
+    every = 4 + 8 + 8 + 4 + 1  # low-pass; detector; pos, cur conversions; references; rate
     laws = {t.code: t for t in default_build.quantized.modes.values()}
     for mc in default_build.costs.modes:
         t = laws.get(MODE_CODES[mc.mode])
@@ -107,7 +109,7 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
             width = 4 + 4 + len(t.law.mode.integrator_sensors)
             assert len(t.rounded[0]) == t.rows * width
             law = sum(any(g[e] != 0 for g in t.rounded) for e in range(t.rows * width))
-        assert mc.paths["steady"].ops["mul64"] == law + shell, mc.mode
+        assert mc.paths["steady"].ops["mul64"] == law + every, mc.mode
 
 
 def test_isr_makes_no_64bit_comparison(default_build: pipeline.Run) -> None:
@@ -209,11 +211,12 @@ def test_every_price_cites_a_manual() -> None:
 
 
 def test_state_words(default_build: pipeline.Run) -> None:
-    # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, count[2],
-    # ref1[4], ref2[4]; scheduler: tick, idx, active (and one word to align the int32),
-    # buf[2][20] (the fault modes' 20 tabulated entries are the largest gain set)
-    # ->  2 + 8 + 8 + 8 + 8 + 20 + (4 + 80) words
-    assert cycles.state_words(default_build.quantized) == 138
+    # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, amp[2],
+    # ref1[4], lin[4], lin1[4], slw[4], slw1[4], cusum[4]; scheduler: tick, idx, active (and
+    # one word to align the int32), buf[2][20] (the fault modes' 20 tabulated entries are the
+    # largest gain set)
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 48) + (4 + 80) words
+    assert cycles.state_words(default_build.quantized) == 170
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

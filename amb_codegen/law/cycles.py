@@ -39,7 +39,7 @@ def _struct_words(fields: list[tuple[int, int]]) -> int:
 
 def state_words(q: Quantized) -> int:
     """RAM of the controller's static state ``amb_st`` in 16-bit words (C28x layout)."""
-    fault = _struct_words([(1, 1), (1, 1), (2, 1), (8, 2), (8, 2)])
+    fault = _struct_words([(1, 1), (1, 1), (2, 1), *[(8, 2)] * 6])
     # both methods hold the gain set in force and its shadow (the varying entries)
     stride = max(1, *(t.storage.set_size for t in q.modes.values()))
     if q.sched.method == "interpolate":

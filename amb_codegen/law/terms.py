@@ -54,7 +54,6 @@ class Proportional(Term):
         return self.int_contribution(c, acc)
 
 
-
 @dataclass(frozen=True)
 class Difference(Term):
     """``(D/Ts) (y_k - y_k-1)``: the derivative as a backward difference [A s/m].
@@ -109,7 +108,6 @@ class Difference(Term):
 
     def int_acc(self, c: RowEval, acc: int) -> int:
         return self.int_contribution(c, acc)
-
 
 
 @dataclass(frozen=True)
