@@ -158,6 +158,13 @@ class Mode:
         """A fault mode: entered from NORMAL by the switchover, never at ``amb_init``."""
         return bool(self.dead) and self.has_law
 
+    @property
+    def switched_into(self) -> bool:
+        """Entered by a switch whose first references equal the last ones (a fading transfer
+        term): a fault mode from NORMAL, NORMAL from a recovery (``AMB_CMD_CLEAR_FAULT``).
+        Every mode with a law."""
+        return self.has_law
+
 
 MODES: tuple[Mode, ...] = (
     Mode("NORMAL", 0, "normal", "both actuators work"),
@@ -200,8 +207,18 @@ FLAGS: tuple[Flag, ...] = (
         "anti-windup acted: an integrator was clamped at +-limits.integrator_max or held "
         "because its output is saturated",
     ),
-    Flag("FAULT_A_DETECTED", 0x0020, "actuator A is declared defective (latched until amb_init)"),
-    Flag("FAULT_B_DETECTED", 0x0040, "actuator B is declared defective (latched until amb_init)"),
+    Flag(
+        "FAULT_A_DETECTED",
+        0x0020,
+        "actuator A is declared defective (latched until amb_init or a recovery by "
+        "AMB_CMD_CLEAR_FAULT)",
+    ),
+    Flag(
+        "FAULT_B_DETECTED",
+        0x0040,
+        "actuator B is declared defective (latched until amb_init or a recovery by "
+        "AMB_CMD_CLEAR_FAULT)",
+    ),
     Flag(
         "RESIDUAL_A",
         0x0080,
@@ -227,7 +244,9 @@ COMMANDS: tuple[Command, ...] = (
     Command(
         "CLEAR_FAULT",
         0x0001,
-        "leave a fault mode, or OFF, for NORMAL once the amplifiers report no fault",
+        "leave a fault mode, or OFF, for NORMAL once the amplifiers report no fault: from "
+        "FAULT_A/FAULT_B after the repaired coils carried a probe current, from OFF by a "
+        "ramped lift-off",
     ),
 )
 

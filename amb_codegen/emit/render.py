@@ -25,6 +25,7 @@ from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import T_BITS, describe_raw
+from amb_codegen.quantize.recovery import recovery
 
 #: (template, output file, one-line purpose), in the order they are rendered.
 TEMPLATES: tuple[tuple[str, str, str], ...] = (
@@ -135,6 +136,7 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
         "mode_macro": c_macro(t.name, "AMB_MODE_"),
         "ident": c_ident(t.name),
         "entered_by_switch": interface.MODE_BY_CODE[t.code].entered_by_switch,
+        "switched_into": interface.MODE_BY_CODE[t.code].switched_into,
         "rows_doc": f"drives {', '.join(rows)}; integrators on {', '.join(ints)}",
         "stride": t.stride,
         "law_rows": [
@@ -179,6 +181,8 @@ def _signals(qz: Quantized) -> dict[str, Any]:
         "signals": list(own),
         "signal_params": ", ".join(f"const int32_t {s}[4]" for s in names),
         "signal_args": ", ".join(names),
+        # the law's arguments with the P and I terms' input yl (the lift-off's error)
+        "lift_args": ", ".join(["yl", *own]),
     }
 
 
@@ -299,6 +303,7 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
                 "largest gain set [int32]",
             ),
         ]
+    out += _recovery_constants(qz)
     seen: dict[str, None] = {}
     for t in sorted(qz.modes.values(), key=lambda t: t.code):
         for term in t.law.terms:
@@ -307,6 +312,39 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
                     seen[c[0]] = None
                     out.append(c)
     return [{"name": n, "literal": lit, "doc": doc} for n, lit, doc in out]
+
+
+def _recovery_constants(qz: Quantized) -> list[tuple[str, str, str]]:
+    """The recovery's constants (:mod:`amb_codegen.quantize.recovery`)."""
+    rc = recovery(qz.limits, qz.Ts)
+    cur = (interface.CUR_PER_A, "A")
+    ms = 1e3 * qz.Ts
+    return [
+        ("AMB_PROBE_CURRENT", _i32(rc.probe), describe_raw(rc.probe, *cur) + ": recovery probe"),
+        (
+            "AMB_PROBE_FOLLOW",
+            _i32(rc.follow),
+            describe_raw(rc.follow, *cur) + ": a probed coil carrying less does not follow",
+        ),
+        ("AMB_PROBE_ON", f"{rc.probe_on}u", f"probe on [periods] ({rc.probe_on * ms:g} ms)"),
+        ("AMB_PROBE_CHECK", f"{rc.probe_check}u", "the last periods of the probe checked"),
+        (
+            "AMB_PROBE_TOTAL",
+            f"{rc.probe_total}u",
+            f"probe and release [periods] ({rc.probe_total * ms:g} ms)",
+        ),
+        (
+            "AMB_LIFT_PERIODS",
+            f"{rc.lift_periods}u",
+            f"lift-off ramp [periods] ({rc.lift_periods * qz.Ts:g} s)",
+        ),
+        (
+            "AMB_LIFT_RECIP",
+            f"INT64_C({rc.lift_recip})",
+            "2^AMB_LIFT_SHIFT / AMB_LIFT_PERIODS, rounded",
+        ),
+        ("AMB_LIFT_SHIFT", f"{rc.lift_shift}u", "fraction bits of AMB_LIFT_RECIP"),
+    ]
 
 
 def _fields(fields: tuple[interface.Field, ...]) -> list[dict[str, str]]:

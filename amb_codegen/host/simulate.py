@@ -50,15 +50,19 @@ __all__ = [
     "NOT_RUNNING",
     "SPEED_RESOLUTION",
     "CController",
+    "Command",
+    "Contact",
     "Controller",
     "Disturbance",
     "Fault",
     "FieldSpec",
     "Plant",
+    "Repair",
     "Result",
     "Scenario",
     "StepOutput",
     "Unbalance",
+    "resting",
     "run",
 ]
 
@@ -117,6 +121,79 @@ class Unbalance:
     phase: float = 0.0
 
 
+# -- recovery events: commands, repairs, the touchdown contact --------------------------------
+@dataclass(frozen=True)
+class Command:
+    """Command bits (``amb_input_t.command``, ``AMB_CMD_*``) given for ``periods`` periods
+    from time ``t`` [s] on (the period starting at or after ``t`` is the first)."""
+
+    t: float
+    bits: int
+    periods: int = 1
+
+
+@dataclass(frozen=True)
+class Repair:
+    """The amplifier of ``bearing`` repaired at time ``t`` [s]: from then on its coils carry
+    their references again and its fault bit is down (it ends every :class:`Fault` of it)."""
+
+    bearing: str
+    t: float
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The touchdown bearings: one-sided spring and damper at the planes of bearing A and B.
+
+    Where the rotor's radial displacement ``d`` at a bearing plane exceeds the clearance
+    ``fault.touchdown_clearance`` it meets the retainer: a radial force
+    ``-max(0, stiffness (d - c) + damping d')`` (towards the centre, never pulling), applied at
+    that plane and held over the period like every load. It holds a rotor resting against the
+    retainer with the controller off against the bearings' negative stiffness (the default's
+    ``kx c`` is below 20 N: a fraction of a nanometre of penetration). Stiff enough to be a
+    wall, soft enough for the explicit period-held force to be stable: the contact's frequency
+    ``sqrt(stiffness / mass)`` is about 2 000 rad/s with the default's 4.5 kg, ``0.2 / Ts``, and
+    the damping is about 0.8 of critical for the rotor's mass.
+    """
+
+    stiffness: float = 2e7
+    damping: float = 1.5e4
+
+    def load(self, plant: Plant, z: Array) -> Array:
+        """The COG load ``[torque_beta, F_x, torque_alpha, F_y]`` of the contact at state ``z``."""
+        f = np.zeros(4)
+        c = plant.cfg.fault.touchdown_clearance
+        for p in plant.axial[:2]:
+            dx, dy = z[1] + p * z[0], z[3] + p * z[2]
+            d = float(np.hypot(dx, dy))
+            if d <= c:
+                continue
+            nx, ny = dx / d, dy / d
+            vn = nx * (z[5] + p * z[4]) + ny * (z[7] + p * z[6])
+            push = max(0.0, self.stiffness * (d - c) + self.damping * vn)
+            f += np.array([p * nx, nx, p * ny, ny]) * -push
+        return f
+
+
+def resting(cfg: Config, angle: float, tilt: float = 0.0) -> tuple[float, float, float, float]:
+    """Sensor positions ``y0`` of a rotor resting against the retainer at both bearing planes,
+    displaced towards ``angle`` [rad, from x towards y] at bearing A and ``angle + tilt`` at
+    bearing B (``tilt = 0``: a parallel offset; ``pi``: crossed)."""
+    c = cfg.fault.touchdown_clearance
+    pa, pb = cfg.bearing_a.position, cfg.bearing_b.position
+    out = []
+    for s in (cfg.sensor_a, cfg.sensor_b):
+        w = (s - pb) / (pa - pb)  # linear along the axis through both bearing planes
+        out.append(
+            (
+                c * (w * np.cos(angle) + (1 - w) * np.cos(angle + tilt)),
+                c * (w * np.sin(angle) + (1 - w) * np.sin(angle + tilt)),
+            )
+        )
+    (xa, ya), (xb, yb) = out
+    return (float(xa), float(xb), float(ya), float(yb))
+
+
 @dataclass(frozen=True)
 class Scenario:
     """What happens in one closed-loop run.
@@ -143,6 +220,10 @@ class Scenario:
         the current each working coil carries (held over the period).
     seed : int
         Seed of the noise.
+    commands, repairs : tuples
+        Recovery events, see :class:`Command` and :class:`Repair`.
+    contact : Contact or None
+        The touchdown bearings' contact (None: the rotor is free, the plant linear).
     """
 
     duration: float
@@ -156,6 +237,9 @@ class Scenario:
     sensor_noise: float = 0.0
     current_noise: float = 0.0
     seed: int = 0
+    commands: tuple[Command, ...] = ()
+    repairs: tuple[Repair, ...] = ()
+    contact: Contact | None = None
 
     def speed_at(self, t: Array) -> Array:
         """The speed profile at times ``t``."""
@@ -335,6 +419,7 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
                 dead[on, j] = True
         if f.flag:
             flag[on] |= 1 if f.bearing == "A" else 2
+    command = _commands(scenario, t, dead, flag)
     load = np.zeros((n, 4))
     for d in scenario.disturbances:
         load[t >= d.t - eps] += np.asarray(d.force, dtype=float)
@@ -366,6 +451,8 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     forced = [Gamma[:, 4:8] @ load[j] for j, (_, Gamma) in enumerate(matrices)]
     omegas = omega.tolist()
     flag_list = flag.tolist()
+    cmd_list = command.tolist()
+    contact = scenario.contact
     for k in range(n):
         Z[k] = z
         if off[k]:
@@ -374,7 +461,9 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
             if k > 0 and off[k - 1]:
                 controller.init()
             y = C4 @ z[:4] if v is None else C4 @ z[:4] + v[k]
-            out = controller.step(y.tolist(), prev_coil.tolist(), omegas[k], flag_list[k])
+            out = controller.step(
+                y.tolist(), prev_coil.tolist(), omegas[k], flag_list[k], command=cmd_list[k]
+            )
             ref = np.array(out.i_ref)
             mode[k], flags[k] = out.mode, out.flags
         applied = pending if scenario.delay else ref
@@ -393,6 +482,8 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
             prev_coil = cur
         if w is not None:
             z = z + Gamma[:, 8:] @ noise
+        if contact is not None:
+            z = z + Gamma[:, 4:8] @ contact.load(plant, Z[k])
         i_ref[k], coil[k] = ref, cur
     return Result(
         t=t,
@@ -404,3 +495,20 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
         flags=flags,
         clearance=plant.cfg.fault.touchdown_clearance,
     )
+
+
+def _commands(
+    scenario: Scenario, t: Array, dead: NDArray[np.bool_], flag: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """The command bits of every period; applies the repairs to ``dead`` and ``flag``."""
+    eps = 1e-9 * scenario.duration / max(t.size, 1)
+    for r in scenario.repairs:
+        on = t >= r.t - eps
+        for j in COILS[r.bearing]:
+            dead[on, j] = False
+        flag[on] &= ~(1 if r.bearing == "A" else 2)
+    command = np.zeros(t.size, dtype=np.int64)
+    for c in scenario.commands:
+        k = int(np.searchsorted(t, c.t - eps))
+        command[k : k + c.periods] |= c.bits
+    return command

@@ -150,8 +150,8 @@ class ModeLaw:
 def describe(
     mode: Mode, terms: Sequence[Term] | None = None, derivative: Term | None = None
 ) -> ModeLaw:
-    """The law of ``mode``: P, the derivative, integrators; a fault mode (entered by the
-    switchover) adds the fading transfer.
+    """The law of ``mode``: P, the derivative, integrators and the fading transfer of the
+    switch into it (a fault mode from NORMAL, NORMAL from a recovery).
 
     ``derivative`` is the D term (default: the raw backward difference; the firmware's is
     :func:`configured`'s). ``terms`` replaces the standard terms (tests describe variants of
@@ -159,7 +159,7 @@ def describe(
     """
     if terms is None:
         std: list[Term] = [Proportional(), derivative or Difference(), Integrator()]
-        if mode.entered_by_switch:
+        if mode.switched_into:
             std.append(Transfer())
         terms = std
     return ModeLaw(mode, tuple(terms))

@@ -15,15 +15,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from amb_codegen.interface import BEARINGS, FLAG_MASK, OFF
+from amb_codegen.interface import BEARINGS, COMMAND_MASK, FLAG_MASK, MODES, OFF
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import RowEval, Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat
+from amb_codegen.quantize.recovery import recovery
 from amb_codegen.quantize.thresholds import SchedTables
 
 _F = FLAG_MASK
 _OFF = OFF
+#: The command bit of the recovery and the fault modes it acts in.
+_CLEAR = COMMAND_MASK["CLEAR_FAULT"]
+_FAULT_MODES = frozenset(m.code for m in MODES if m.entered_by_switch)
 #: The bits of ``amp_fault`` the controller reads: one per bearing.
 _AMP_BITS = sum(b.bit for b in BEARINGS)
 
@@ -97,6 +101,7 @@ class IntController:
             for term in tab.law.terms:
                 kinds.setdefault(type(term), term)
         self._period_terms = tuple(kinds.values())
+        self.rec = recovery(q.limits, q.Ts)
         self.init()
 
     def init(self) -> None:
@@ -116,6 +121,10 @@ class IntController:
         self.j = 0
         self.t = 0
         self.shadow: list[int] = []
+        self.probe = 0
+        self.probe_mask = 0
+        self.lift = 0
+        self.lift_y0 = [0, 0, 0, 0]
 
     @property
     def s(self) -> list[int]:
@@ -227,15 +236,20 @@ class IntController:
 
         dead, f = self._fault(c, amp_fault & 0xFFFF)
         flags |= f
+        dead = self._recover(dead, command & 0xFFFF, amp_fault & 0xFFFF, c, y)
+        lsig = self._lift_error(sig)
         changed = dead != self.mode
         self._schedule(w, dead, changed)
         ref = [0, 0, 0, 0]
         if changed:
-            self.mode = dead
-            if dead != _OFF:
+            was, self.mode = self.mode, dead
+            if dead == 0:
+                self._resume(was, lsig)
+            elif dead != _OFF:
                 self._switch(self.tables[dead], sig)
         if self.mode != _OFF:
-            flags |= self._law(self.tables[self.mode], sig, ref)
+            flags |= self._law(self.tables[self.mode], lsig, ref)
+        self._probe_refs(ref)
         self._record(ref)
         for term in self._period_terms:
             term.int_commit(self.state, sig)
@@ -246,7 +260,8 @@ class IntController:
         return IntOutput((ref[0], ref[1], ref[2], ref[3]), self.mode, flags)
 
     def _switch(self, t: ModeTable, sig: dict[str, list[int]]) -> None:
-        """Switchover into fault mode ``t`` (always from NORMAL, whose rows are the coils).
+        """Switchover into mode ``t`` (a fault mode from NORMAL, whose rows are the coils, or
+        NORMAL from a recovery, :meth:`_resume`, which first puts the integrators by coil).
 
         Every term hands its state over (:meth:`Term.int_switch`): each row keeps the old
         integrator of its coil (the static-load estimate) and takes a transfer term that makes
@@ -288,3 +303,73 @@ class IntController:
         self.ref2 = list(self.ref1) if self.primed else list(ref)
         self.ref1 = list(ref)
         self.primed = True
+
+    # -- recovery (AMB_CMD_CLEAR_FAULT): amb_recover, amb_lift_error, amb_probe_refs, amb_resume
+    def _fault_clear(self, mask: int) -> None:
+        """``amb_fault_clear``: forget the declaration of the bearings in ``mask``."""
+        self.dead &= ~mask
+        for b, bearing in enumerate(BEARINGS):
+            if mask & bearing.bit:
+                self.count[b] = 0
+
+    def _recover(
+        self, dead: int, command: int, amp_fault: int, cur: Sequence[int], y: Sequence[int]
+    ) -> int:
+        """``amb_recover``: the probe of a fault mode's dead bearing, the lift-off from OFF."""
+        rc = self.rec
+        ask = bool(command & _CLEAR)
+        if dead != 0:
+            self.lift = 0
+        if self.probe and (dead != self.probe_mask or amp_fault & self.probe_mask):
+            self.probe = 0
+        if self.probe:
+            self.probe += 1
+            if rc.probe_on - rc.probe_check < self.probe <= rc.probe_on:
+                bearing = next(b for b in BEARINGS if b.bit == self.probe_mask)
+                if not all(cur[k] >= rc.follow for k in bearing.coils):
+                    self.probe = 0
+            if self.probe > rc.probe_total:
+                self._fault_clear(self.probe_mask)
+                dead &= ~self.probe_mask
+                self.probe = 0
+        elif ask and dead in _FAULT_MODES and not amp_fault & dead:
+            self.probe_mask = dead
+            self.probe = 1
+        elif ask and dead == _OFF and not amp_fault & _OFF:
+            self._fault_clear(_OFF)
+            dead = 0
+            self.lift = rc.lift_periods
+            self.lift_y0 = list(y)
+        return dead
+
+    def _lift_error(self, sig: dict[str, list[int]]) -> dict[str, list[int]]:
+        """``amb_lift_error``: the signals with ``y`` replaced by the lift-off's error (the P and
+        I terms read ``y``; the derivative its own signals), and the ramp advanced."""
+        if not self.lift:
+            return sig
+        pos_max = self.q.limits.pos_max
+        e = [
+            sat(y - self.rec.lift_reference(y0, self.lift), pos_max)
+            for y, y0 in zip(sig["y"], self.lift_y0, strict=True)
+        ]
+        self.lift -= 1
+        return {**sig, "y": e}
+
+    def _probe_refs(self, ref: list[int]) -> None:
+        """``amb_probe_refs``: the probed bearing's coils carry the probe while it is on."""
+        if self.probe and self.probe <= self.rec.probe_on:
+            for b in BEARINGS:
+                if b.bit == self.probe_mask:
+                    for k in b.coils:
+                        ref[k] = self.rec.probe
+
+    def _resume(self, was: int, sig: dict[str, list[int]]) -> None:
+        """``amb_resume``: into NORMAL from mode ``was``; the integrators back by coil (a
+        fault mode's rows are its working coils, every other coil 0), then the normal law's
+        switchover (:meth:`_switch`)."""
+        s = [0, 0, 0, 0]
+        if was in _FAULT_MODES:
+            for r, coil in enumerate(self.tables[was].actuators):
+                s[coil] = self.s[r]
+        self.s[:] = s
+        self._switch(self.tables[0], sig)

@@ -336,7 +336,8 @@ class Integrator(Term):
 
 @dataclass(frozen=True)
 class Transfer(Term):
-    """``x``: the switchover transfer of a fault mode. At the switch it makes the first
+    """``x``: the switchover transfer of a mode entered by a switch (a fault mode from NORMAL,
+    NORMAL from a recovery). At the switch it makes the first
     reference equal the last one (clamped at 2 current_max); it then fades,
     ``x -= x / 2^n`` (rounded) each period and exactly 0 once ``|x| < 2^n``, with the time
     constant ``fault.transfer_time``.

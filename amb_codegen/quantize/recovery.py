@@ -1,0 +1,84 @@
+"""The numbers of the recovery (``AMB_CMD_CLEAR_FAULT``): the coil probe and the lift-off ramp.
+
+Part of :mod:`amb_codegen.quantize`. A fault mode returns to NORMAL only after its dead
+bearing's coils have been seen to carry a probe current: both coils are commanded
+:attr:`Recovery.probe` for :attr:`Recovery.probe_on` periods while the fault mode's law keeps
+the rotor with the other bearing (a bounded input to a stable loop whether the coils work or
+not), each must carry at least :attr:`Recovery.follow` in every one of the last
+:attr:`Recovery.probe_check` of them, then the probe is released for
+``probe_total - probe_on`` periods before the switch. From OFF the rotor is lifted with the
+position reference ``r = y0 n / N`` (``y0`` the rest position, ``n`` the periods left of
+``N = lift_periods``), computed as ``rshr(y0 n recip, shift)`` with ``recip = 2^shift / N``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from amb_codegen.quantize.arith import ACC_SUM_MAX, UINT16_MAX, round_half_up, rshr
+from amb_codegen.quantize.limits import Limits
+
+#: The probe current as a share of ``limits.current_max``: 0.25 A of the default's 4 A, 12 times
+#: the 20 mA rms current noise; a force of ki 0.25 A (6.5 N on bearing A) for 1.5 ms moves the
+#: rotor by a few micrometres while the fault mode's law holds it.
+PROBE_SHARE = 1.0 / 16.0
+#: A coil follows when it carries at least this share of the probe: half of it is 6 times the
+#: default's current noise (a dead coil carries noise only and never passes), and a 1.5 kHz
+#: amplifier reaches it within one period of its lag.
+FOLLOW_SHARE = 0.5
+#: Probe on [s]; the check covers its last 0.7 ms (the amplifier's lag and one period of
+#: computation delay settle in the first 0.8 ms); the release lets the current return to 0
+#: before the switch, so the normal law starts from the references the fault mode had.
+PROBE_ON_TIME, PROBE_CHECK_TIME, PROBE_RELEASE_TIME = 1.5e-3, 0.7e-3, 1e-3
+#: Longest admissible lift-off (from the clearance to centred) [s].
+LIFT_TIME_MAX = 0.5
+#: The ramp's duration [s]: half of :data:`LIFT_TIME_MAX`, the other half for the loop to
+#: settle after the ramp (the verification checks both, :mod:`amb_codegen.verify.liftoff`).
+LIFT_RAMP_TIME = LIFT_TIME_MAX / 2.0
+#: Fraction bits of the ramp's reciprocal (the reference's relative error is below
+#: 2^-shift N, far below a nanometre).
+LIFT_SHIFT_MAX = 32
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """The recovery's raw constants: currents [uA], durations [periods], the ramp's
+    reciprocal."""
+
+    probe: int
+    follow: int
+    probe_on: int
+    probe_check: int
+    probe_total: int
+    lift_periods: int
+    lift_recip: int
+    lift_shift: int
+
+    def lift_reference(self, y0: int, left: int) -> int:
+        """The lift-off reference [nm] from rest position ``y0`` with ``left`` periods left."""
+        return rshr(y0 * left * self.lift_recip, self.lift_shift)
+
+
+def _periods(t: float, Ts: float) -> int:
+    return max(1, round(t / Ts))
+
+
+def recovery(lim: Limits, Ts: float) -> Recovery:
+    """The recovery constants for the ranges ``lim`` and the period ``Ts``."""
+    probe = round_half_up(lim.iref_max * PROBE_SHARE)
+    on = max(2, _periods(PROBE_ON_TIME, Ts))
+    check = min(on - 1, _periods(PROBE_CHECK_TIME, Ts))
+    n = min(UINT16_MAX - 1, _periods(LIFT_RAMP_TIME, Ts))
+    shift = LIFT_SHIFT_MAX
+    while shift > 0 and lim.pos_max * n * ((1 << shift) // n + 1) > ACC_SUM_MAX:
+        shift -= 1
+    return Recovery(
+        probe=probe,
+        follow=round_half_up(probe * FOLLOW_SHARE),
+        probe_on=on,
+        probe_check=check,
+        probe_total=on + _periods(PROBE_RELEASE_TIME, Ts),
+        lift_periods=n,
+        lift_recip=round_half_up((1 << shift) / n),
+        lift_shift=shift,
+    )
