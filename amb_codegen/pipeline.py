@@ -21,7 +21,7 @@ from amb_codegen.verify import cutoff as cutoff_choice
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import noise as loop_noise
 from amb_codegen.verify import tolerance as verify_corners
-from amb_codegen.verify import touchdown, unbalance
+from amb_codegen.verify import liftoff, touchdown, unbalance
 
 #: The stages, in order; :func:`run` stops after the one it is given.
 STAGES: tuple[str, ...] = (
@@ -48,7 +48,8 @@ class Rejection:
     stage : str
         The refusing stage: ``verification``, ``tolerance`` (a mode misses its margins at a
         corner of the tolerance box), ``timing``, ``loads`` (a static load or the unbalance the
-        modes cannot hold), ``noise`` (the reference noise saturates the references),
+        modes cannot hold), ``liftoff`` (the lift-off from OFF needs more than
+        ``limits.current_max`` or 0.5 s), ``noise`` (the reference noise saturates the references),
         ``quantization`` (a number does not
         fit its format) or ``re-verification``.
     summary : str
@@ -104,6 +105,9 @@ class Run:
         Every mode's static compliance and the verdict for ``[load]``.
     unbalance : UnbalanceCheck or None
         Every mode's synchronous response to ``[unbalance]`` over the speed range.
+    liftoff : LiftCheck or None
+        The lift-off from the retainer after ``AMB_CMD_CLEAR_FAULT`` in OFF (the normal law's
+        linear loop at the table speeds, :mod:`amb_codegen.verify.liftoff`).
     quantized : Quantized or None
         The integer tables (None also when the gains do not quantize).
     implemented : dict of str to ModeSchedule, or None
@@ -131,6 +135,7 @@ class Run:
     timing: touchdown.Timing | None = None
     load: static_load.LoadCheck | None = None
     unbalance: unbalance.UnbalanceCheck | None = None
+    liftoff: liftoff.LiftCheck | None = None
     quantized: quantize.Quantized | None = None
     implemented: dict[str, ModeSchedule] | None = None
     requantized: verify.Verification | None = None
@@ -348,6 +353,11 @@ def run(
             more = sorted({x.split()[0] for x in lines[1:]} - {lines[0].split()[0]})
             also = f" (also {', '.join(more)}: below)" if more else ""
             rej.append(Rejection(cfg.source, "loads", lines[0] + also, lines[1:]))
+    lift = liftoff.check(cfg, des)
+    r = replace(r, liftoff=lift)
+    if not lift.ok:
+        lines = lift.refusals()
+        rej.append(Rejection(cfg.source, "liftoff", lines[0], lines[1:]))
     if not go("quantization"):
         return done(r)
     try:

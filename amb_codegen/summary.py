@@ -6,6 +6,8 @@ from typing import TYPE_CHECKING
 
 from amb_codegen import __version__, interface, quantize, verify
 from amb_codegen.law import cycles
+from amb_codegen.quantize.recovery import recovery
+from amb_codegen.verify import liftoff
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import text as verify_text
 from amb_codegen.verify import unbalance
@@ -17,6 +19,18 @@ if TYPE_CHECKING:
 def _abs_z(m: verify.ModeVerification) -> float:
     assert m.worst is not None  # a passing mode has gains, hence poles
     return m.worst.abs_z
+
+
+def recovery_text(qz: quantize.Quantized) -> str:
+    """The recovery's probe in one line (:mod:`amb_codegen.quantize.recovery`)."""
+    rc = recovery(qz.limits, qz.Ts)
+    ms = qz.Ts * 1e3
+    return (
+        f"recovery (AMB_CMD_CLEAR_FAULT) from a fault mode: probe {rc.probe / 1e6:g} A on the "
+        f"repaired coils for {rc.probe_on * ms:g} ms (each must carry >= {rc.follow / 1e6:g} A "
+        f"over its last {rc.probe_check * ms:g} ms), NORMAL {rc.probe_total * ms:g} ms after "
+        f"the command, first references equal to the last ones"
+    )
 
 
 def build_summary(b: Run) -> str:
@@ -47,6 +61,7 @@ def build_summary(b: Run) -> str:
         timing.text,
         static_load.text(b.load),
         unbalance.text(b.unbalance),
+        *([liftoff.text(b.liftoff), recovery_text(qz)] if b.liftoff is not None else []),
         "modes: "
         + ", ".join(
             f"{m.macro} {m.code}" + ("" if m.has_law else " (every reference 0)")

@@ -50,11 +50,13 @@ def compare(
     model: IntController,
     blocks: Iterator[tuple[int, Source]],
     trace: list[Event] | None = None,
+    modes: list[int] | None = None,
 ) -> list[int]:
     """Run every block (``init`` first) on both; periods per mode. Fails at the first difference.
 
     ``trace``, if given, receives every init and every step with the (common) outputs, so that
-    another implementation (the AVR build, ``test_c_avr.py``) can replay the same sequence.
+    another implementation (the AVR build, ``test_c_avr.py``) can replay the same sequence;
+    ``modes``, if given, every period's mode.
     """
     per_mode = [0, 0, 0, 0]
     for n, source in blocks:
@@ -70,9 +72,11 @@ def compare(
                 loop = Loop(loop.delay, set())
                 pending_init = True
                 continue
-            pos, cur, omega, amp = inp
-            got = c.step_raw({"pos": pos, "cur": cur, "omega": omega, "amp_fault": amp})
-            exp = model.step(pos, cur, omega, amp)
+            pos, cur, omega, amp = inp[:4]
+            command = inp[4] if len(inp) > 4 else 0  # type: ignore[misc]
+            raw = {"pos": pos, "cur": cur, "omega": omega, "amp_fault": amp, "command": command}
+            got = c.step_raw(raw)
+            exp = model.step(pos, cur, omega, amp, command=command)
             assert (got["i_ref"], got["mode"][0], got["flags"][0]) == (
                 exp.i_ref,
                 exp.mode,
@@ -80,7 +84,10 @@ def compare(
             ), f"period {k}: inputs {inp}"
             loop.record(exp.i_ref)
             per_mode[exp.mode] += 1
+            if modes is not None:
+                modes.append(exp.mode)
             if trace is not None:
+                assert not command, "the AVR rig's records have no command field"
                 trace.append(Event(pending_init, inp, exp))
             pending_init = False
         if pending_init and trace is not None:
@@ -163,6 +170,9 @@ class Story:
     inits: tuple[int, ...] = ()  # periods at which amb_init is called
     amplitude: float = 0.25  # of the sensor range
     sweep: int = 4000  # periods of one speed sweep 0 -> max -> 0
+    # recovery (host only: the AVR rig's records have no command field)
+    repair: tuple[tuple[int, tuple[int, ...]], ...] = ()  # (period, coils that work again)
+    commands: tuple[tuple[int, int, int], ...] = ()  # (period, command bits, periods)
 
 
 def story_source(q: Quantized, s: Story, seed: int) -> Source:
@@ -174,9 +184,16 @@ def story_source(q: Quantized, s: Story, seed: int) -> Source:
         if k in s.inits:
             return None
         loop.delay = s.delay
-        for at, coils in s.dead:
+        # each coil as its last event at or before k left it: dead, or repaired
+        events = [(at, 0, c) for at, cs in s.dead for c in cs]
+        events += [(at, 1, c) for at, cs in s.repair for c in cs]
+        for at, repaired, coil in sorted(events):
             if k >= at:
-                loop.dead.update(coils)
+                (loop.dead.discard if repaired else loop.dead.add)(coil)
+        command = 0
+        for at, bits, periods in s.commands:
+            if at <= k < at + periods:
+                command |= bits
         amp = 0
         for at, bits in s.amp:
             if k >= at:
@@ -195,7 +212,10 @@ def story_source(q: Quantized, s: Story, seed: int) -> Source:
             )
             for i in range(4)
         ]
-        return pos, loop.currents(rng, noise=NOISE_UA // 3), int(omega), amp
+        cur = loop.currents(rng, noise=NOISE_UA // 3)
+        if s.commands:
+            return pos, cur, int(omega), amp, command  # type: ignore[return-value]
+        return pos, cur, int(omega), amp
 
     return source
 
@@ -208,6 +228,41 @@ STORIES: tuple[Story, ...] = (
     Story(6_000, dead=((200, (1, 3)),), amp=((3_000, 1),)),  # B dies, then A flags -> off
     Story(11_000, dead=((200, (0,)), (900, (3,))), inits=(6_000,)),  # A, B die; restart
     Story(6_000, amp=((100, 3),)),  # both flag -> off at once
+)
+
+
+#: Recovery sequences (AMB_CMD_CLEAR_FAULT): probes that pass and fail, lift-offs, a fault
+#: during a lift-off, a command held for seconds, a restart during a probe.
+RECOVERY_STORIES: tuple[Story, ...] = (
+    # A flags, clears; the probe passes -> normal; B flags, the command is refused while set
+    Story(8_000, amp=((200, 1), (1_000, 0), (4_000, 2)), commands=((1_500, 1, 1), (4_500, 1, 3))),
+    # B's coils die and it flags; the flag clears but the coils stay dead: the probe fails;
+    # repaired, the next command passes (delay 1)
+    Story(
+        9_000,
+        delay=1,
+        dead=((200, (1, 3)),),
+        amp=((200, 2), (1_000, 0)),
+        repair=((4_000, (1, 3)),),
+        commands=((1_500, 1, 1), (5_000, 1, 1)),
+    ),
+    # both flag -> off; cleared, lift-off; A flags during the lift-off; then both, cleared,
+    # lifted again to the end of the ramp
+    Story(
+        11_000,
+        amp=((100, 3), (500, 0), (2_000, 1), (3_000, 3), (3_500, 0)),
+        commands=((800, 1, 1), (4_000, 1, 1)),
+        amplitude=0.4,
+    ),
+    # the command held: every probe as soon as possible; i_yA dies (residual) and is repaired
+    Story(
+        9_000,
+        dead=((300, (2,)),),
+        repair=((2_000, (2,)),),
+        amp=((4_000, 1), (4_300, 0)),
+        commands=((0, 1, 9_000),),
+        inits=(6_100,),
+    ),
 )
 
 

@@ -17,6 +17,7 @@ from amb_codegen.host.harness import CController
 from amb_codegen.law.intmodel import IntController
 from tests import cbuild, helpers
 from tests.sequences import (
+    RECOVERY_STORIES,
     SEED,
     STORIES,
     Story,
@@ -79,3 +80,15 @@ def test_full_range_of_every_field(default_pair: tuple[CController, IntControlle
     c, model = default_pair
     per_mode = compare(c, model, full_range_blocks())
     assert sum(per_mode) == 2 * 5 * 5 * 5 * 3
+
+
+def test_recovery_sequences(default_pair: tuple[CController, IntController]) -> None:
+    """Sequences with AMB_CMD_CLEAR_FAULT: probes that pass and fail, lift-offs from OFF, a fault
+    during a lift-off, a command held, a restart; every return to NORMAL is among them."""
+    c, model = default_pair
+    modes: list[int] = []
+    per_mode = compare(c, model, story_blocks(model.q, RECOVERY_STORIES), modes=modes)
+    switches = {(a, b) for a, b in zip(modes, modes[1:], strict=False) if a != b}
+    # back to NORMAL from both fault modes (probe) and from OFF (lift-off), and out again
+    assert {(1, 0), (2, 0), (3, 0), (0, 1), (0, 2), (0, 3)} <= switches, switches
+    assert min(per_mode) > 0, per_mode

@@ -76,8 +76,13 @@ def setup() -> tuple[config.Config, design.Design, quantize.Quantized]:
 
 def test_standard_description_per_mode() -> None:
     kinds = {n: [type(t) for t in describe(m).terms] for n, m in LAW_MODES.items()}
-    assert kinds["normal"] == [Proportional, Difference, Integrator]
-    assert kinds["fault_A"] == kinds["fault_B"] == [Proportional, Difference, Integrator, Transfer]
+    # every mode is entered by a switch (fault modes from NORMAL, NORMAL from a recovery)
+    assert (
+        kinds["normal"]
+        == kinds["fault_A"]
+        == kinds["fault_B"]
+        == [Proportional, Difference, Integrator, Transfer]
+    )
     law = describe(LAW_MODES["fault_A"])
     # the table layout follows the blocks: P (2 x 4), D (2 x 4), I (2 x 2)
     assert (law.offset("P", 1), law.offset("D"), law.offset("I", 1), law.stride) == (4, 8, 18, 20)
