@@ -18,10 +18,10 @@ from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
 from amb_codegen.verify import cutoff as cutoff_choice
+from amb_codegen.verify import liftoff, touchdown, unbalance
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import noise as loop_noise
 from amb_codegen.verify import tolerance as verify_corners
-from amb_codegen.verify import liftoff, touchdown, unbalance
 
 #: The stages, in order; :func:`run` stops after the one it is given.
 STAGES: tuple[str, ...] = (

@@ -7,10 +7,9 @@ from typing import TYPE_CHECKING
 from amb_codegen import __version__, interface, quantize, verify
 from amb_codegen.law import cycles
 from amb_codegen.quantize.recovery import recovery
-from amb_codegen.verify import liftoff
+from amb_codegen.verify import liftoff, unbalance
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import text as verify_text
-from amb_codegen.verify import unbalance
 
 if TYPE_CHECKING:
     from amb_codegen.pipeline import Run

@@ -10,6 +10,8 @@ controllers get the same inputs.
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 from amb_codegen import config
@@ -88,7 +90,7 @@ def test_recovery_sequences(default_pair: tuple[CController, IntController]) -> 
     c, model = default_pair
     modes: list[int] = []
     per_mode = compare(c, model, story_blocks(model.q, RECOVERY_STORIES), modes=modes)
-    switches = {(a, b) for a, b in zip(modes, modes[1:], strict=False) if a != b}
+    switches = {(a, b) for a, b in itertools.pairwise(modes) if a != b}
     # back to NORMAL from both fault modes (probe) and from OFF (lift-off), and out again
     assert {(1, 0), (2, 0), (3, 0), (0, 1), (0, 2), (0, 3)} <= switches, switches
     assert min(per_mode) > 0, per_mode

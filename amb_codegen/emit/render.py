@@ -340,7 +340,7 @@ def _recovery_constants(qz: Quantized) -> list[tuple[str, str, str]]:
         ),
         (
             "AMB_LIFT_RECIP",
-            f"INT64_C({rc.lift_recip})",
+            f"UINT32_C({rc.lift_recip})",
             "2^AMB_LIFT_SHIFT / AMB_LIFT_PERIODS, rounded",
         ),
         ("AMB_LIFT_SHIFT", f"{rc.lift_shift}u", "fraction bits of AMB_LIFT_RECIP"),

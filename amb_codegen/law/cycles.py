@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from amb_codegen.interface import MODE_CODES
 from amb_codegen.law.description import state_vars
-from amb_codegen.law.term import CLAMP, ops
+from amb_codegen.law.term import CLAMP, RSHR_CONST, ops
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.board import SYSCLK_HZ
 
@@ -139,6 +139,21 @@ def _period(q: Quantized) -> Counter[str]:
     return c
 
 
+def recovery_ops(mode: str) -> Counter[str]:
+    """The recovery's worst period in ``mode`` (``amb_recover``, ``amb_lift_error``,
+    ``amb_probe_refs``): NORMAL during a lift-off (the ramp's reference and error per sensor),
+    a fault mode during the probe's check (both coils compared, its references written)."""
+    base = ops(call=3, branch=6, select=8, alu=4, move=6)
+    if mode == "NORMAL":
+        # per sensor: n recip (32-bit), y0 times it (32 x 32 -> 64), its rounding shift, the
+        # error and its clamp
+        per = ops(alu=1, mul=1, move=3) + RSHR_CONST + ops(add64=1) + CLAMP + LOOP
+        return base + _n(per, 4) + ops(alu=1, move=1)
+    if mode == "OFF":
+        return base
+    return base + ops(select=4, alu=2, move=4)
+
+
 def step_ops(q: Quantized, mode: str, switch: bool) -> Counter[str]:
     """Operations of the worst ``amb_step`` in ``mode`` (``switch``: the period entering it).
 
@@ -149,7 +164,7 @@ def step_ops(q: Quantized, mode: str, switch: bool) -> Counter[str]:
     table = next((t for t in q.modes.values() if t.code == code), None)
     live = 2 - bin(code).count("1")
     c = ops(call=1, move=4) + _inputs() + _period(q) + _fault(live) + _tail()
-    c += _scheduler(q, table)
+    c += _scheduler(q, table) + recovery_ops(mode)
     if table is not None:
         c += _law(table)
         if switch:
@@ -193,7 +208,8 @@ def state_words(q: Quantized) -> int:
         sched = _struct_words([(1, 1), (1, 1)])
     laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]
     terms = [(2 * v.count, 2) for v in state_vars(laws)]  # int32_t arrays
-    return _struct_words([(1, 1), (1, 1), *terms, (fault, 2), (sched, 2)])
+    rec = _struct_words([(1, 1), (1, 1), (1, 1), (8, 2)])  # amb_recover_t
+    return _struct_words([(1, 1), (1, 1), *terms, (fault, 2), (sched, 2), (rec, 2)])
 
 
 def mode_costs(q: Quantized) -> list[ModeCost]:

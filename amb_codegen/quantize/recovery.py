@@ -8,7 +8,8 @@ not), each must carry at least :attr:`Recovery.follow` in every one of the last
 :attr:`Recovery.probe_check` of them, then the probe is released for
 ``probe_total - probe_on`` periods before the switch. From OFF the rotor is lifted with the
 position reference ``r = y0 n / N`` (``y0`` the rest position, ``n`` the periods left of
-``N = lift_periods``), computed as ``rshr(y0 n recip, shift)`` with ``recip = 2^shift / N``.
+``N = lift_periods``), computed as ``rshr(y0 (n recip), shift)`` with ``recip = 2^shift / N``
+(rounded: ``n recip <= 2^shift + n``).
 """
 
 from __future__ import annotations
@@ -35,9 +36,10 @@ LIFT_TIME_MAX = 0.5
 #: The ramp's duration [s]: half of :data:`LIFT_TIME_MAX`, the other half for the loop to
 #: settle after the ramp (the verification checks both, :mod:`amb_codegen.verify.liftoff`).
 LIFT_RAMP_TIME = LIFT_TIME_MAX / 2.0
-#: Fraction bits of the ramp's reciprocal (the reference's relative error is below
-#: 2^-shift N, far below a nanometre).
-LIFT_SHIFT_MAX = 32
+#: Fraction bits of the ramp's reciprocal: ``n recip <= 2^30`` stays an unsigned 32-bit
+#: product, so the reference needs one native 32 x 32 -> 64 multiply per sensor (the
+#: reference's error is below ``pos_max N 2^-31``, far below a nanometre).
+LIFT_SHIFT_MAX = 30
 
 
 @dataclass(frozen=True)
@@ -56,7 +58,7 @@ class Recovery:
 
     def lift_reference(self, y0: int, left: int) -> int:
         """The lift-off reference [nm] from rest position ``y0`` with ``left`` periods left."""
-        return rshr(y0 * left * self.lift_recip, self.lift_shift)
+        return rshr(y0 * (left * self.lift_recip), self.lift_shift)
 
 
 def _periods(t: float, Ts: float) -> int:
@@ -70,7 +72,7 @@ def recovery(lim: Limits, Ts: float) -> Recovery:
     check = min(on - 1, _periods(PROBE_CHECK_TIME, Ts))
     n = min(UINT16_MAX - 1, _periods(LIFT_RAMP_TIME, Ts))
     shift = LIFT_SHIFT_MAX
-    while shift > 0 and lim.pos_max * n * ((1 << shift) // n + 1) > ACC_SUM_MAX:
+    while shift > 0 and lim.pos_max * ((1 << shift) + n) > ACC_SUM_MAX:
         shift -= 1
     return Recovery(
         probe=probe,
