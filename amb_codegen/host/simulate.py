@@ -134,11 +134,13 @@ class Command:
 
 @dataclass(frozen=True)
 class Repair:
-    """The amplifier of ``bearing`` repaired at time ``t`` [s]: from then on its coils carry
-    their references again and its fault bit is down (it ends every :class:`Fault` of it)."""
+    """The amplifier of ``bearing`` repaired at time ``t`` [s]: from then on its fault bit is
+    down and, with ``coils``, its coils carry their references again (it ends every
+    :class:`Fault` of it; ``coils=False``: the flag clears but the coils stay dead)."""
 
     bearing: str
     t: float
+    coils: bool = True
 
 
 @dataclass(frozen=True)
@@ -504,7 +506,7 @@ def _commands(
     eps = 1e-9 * scenario.duration / max(t.size, 1)
     for r in scenario.repairs:
         on = t >= r.t - eps
-        for j in COILS[r.bearing]:
+        for j in COILS[r.bearing] if r.coils else ():
             dead[on, j] = False
         flag[on] &= ~(1 if r.bearing == "A" else 2)
     command = np.zeros(t.size, dtype=np.int64)
