@@ -217,7 +217,8 @@ def _norm2(m: Array) -> Array:
 
 def _plane_norms(h: Array, axis: int) -> Array:
     """``|h_A| + |h_B|`` over the bearing planes' columns (2-norms), along ``axis``' pairs."""
-    return sum(np.linalg.norm(np.take(h, list(cols), axis=axis), axis=axis) for cols in _PLANES)
+    a, b = (np.linalg.norm(np.take(h, list(cols), axis=axis), axis=axis) for cols in _PLANES)
+    return np.asarray(a + b, dtype=np.float64)
 
 
 def worst(cfg: Config, u: Array, q: Array) -> tuple[Array, Array]:
