@@ -56,12 +56,14 @@ def compare(
 
     ``trace``, if given, receives every init and every step with the (common) outputs, so that
     another implementation (the AVR build, ``test_c_avr.py``) can replay the same sequence;
-    ``modes``, if given, every period's mode.
+    ``modes``, if given, every period's mode and -1 for every ``amb_init``.
     """
     per_mode = [0, 0, 0, 0]
     for n, source in blocks:
         c.init()
         model.init()
+        if modes is not None:
+            modes.append(-1)
         loop = Loop()
         pending_init = True
         for k in range(n):
@@ -69,6 +71,8 @@ def compare(
             if inp is None:  # the source asks for amb_init
                 c.init()
                 model.init()
+                if modes is not None:
+                    modes.append(-1)
                 loop = Loop(loop.delay, set())
                 pending_init = True
                 continue

@@ -86,11 +86,12 @@ def test_full_range_of_every_field(default_pair: tuple[CController, IntControlle
 
 def test_recovery_sequences(default_pair: tuple[CController, IntController]) -> None:
     """Sequences with AMB_CMD_CLEAR_FAULT: probes that pass and fail, lift-offs from OFF, a fault
-    during a lift-off, a command held, a restart; every return to NORMAL is among them."""
+    during a lift-off, a command held, a restart; every return to NORMAL is among them (not
+    counting amb_init's)."""
     c, model = default_pair
     modes: list[int] = []
     per_mode = compare(c, model, story_blocks(model.q, RECOVERY_STORIES), modes=modes)
-    switches = {(a, b) for a, b in itertools.pairwise(modes) if a != b}
+    switches = {(a, b) for a, b in itertools.pairwise(modes) if a != b and min(a, b) >= 0}
     # back to NORMAL from both fault modes (probe) and from OFF (lift-off), and out again
     assert {(1, 0), (2, 0), (3, 0), (0, 1), (0, 2), (0, 3)} <= switches, switches
     assert min(per_mode) > 0, per_mode

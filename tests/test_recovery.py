@@ -173,7 +173,9 @@ def test_no_recovery_while_a_coil_does_not_follow(
     assert k == k1 + rc.probe_total
 
 
-def _lift_scenario(cfg: config.Config, rest: tuple[float, float], speed: float) -> sim.Scenario:
+def _lift_scenario(
+    cfg: config.Config, rest: tuple[float, float], speed: float, noise: bool = False
+) -> sim.Scenario:
     return sim.Scenario(
         duration=LIFT_T + 0.65,
         speed=((0.0, speed * cfg.speed_max),),
@@ -182,8 +184,8 @@ def _lift_scenario(cfg: config.Config, rest: tuple[float, float], speed: float) 
         repairs=(sim.Repair("A", LIFT_REPAIR_T), sim.Repair("B", LIFT_REPAIR_T)),
         commands=(sim.Command(LIFT_T, CLEAR),),
         delay=cfg.verify.delay_periods,
-        sensor_noise=SENSOR_NOISE,
-        current_noise=CURRENT_NOISE,
+        sensor_noise=SENSOR_NOISE if noise else 0.0,
+        current_noise=CURRENT_NOISE if noise else 0.0,
         seed=5,
         contact=sim.Contact(),
     )
@@ -198,28 +200,47 @@ def centred_after(res: sim.Result, cfg: config.Config, t0: float) -> float:
     return float(res.t[out[-1] + 1] - t0) if out.size else 0.0
 
 
-@pytest.mark.parametrize("speed", SPEEDS.values(), ids=SPEEDS.keys())
-@pytest.mark.parametrize("rest", RESTS.values(), ids=RESTS.keys())
-def test_lift_off_from_the_retainer(
-    plant: sim.Plant,
-    c_controller: sim.CController,
-    default_cfg: config.Config,
-    rest: tuple[float, float],
-    speed: float,
-) -> None:
-    cfg = default_cfg
-    res = sim.run(plant, c_controller, _lift_scenario(cfg, rest, speed))
+def _lift(
+    plant: sim.Plant, ctl: sim.CController, cfg: config.Config, sc: sim.Scenario
+) -> tuple[float, float]:
+    """Run a lift-off; check the phases; its peak reference [A] and time to centred [s]."""
+    res = sim.run(plant, ctl, sc)
     k0 = int(np.searchsorted(res.t, LIFT_T - 1e-9))
     c = cfg.fault.touchdown_clearance
     # resting against the retainer in OFF (held by the contact), then lifted in NORMAL
     assert (res.mode[1:k0] == OFF).all()
     assert res.radial[k0 - 1, :2].min() >= c and res.radial[:k0, :2].max() <= 1.01 * c
     assert (res.mode[k0:] == NORMAL).all()
-    peak = float(np.abs(res.i_ref[k0:]).max())
+    return float(np.abs(res.i_ref[k0:]).max()), centred_after(res, cfg, LIFT_T)
+
+
+@pytest.mark.parametrize("speed", SPEEDS.values(), ids=SPEEDS.keys())
+@pytest.mark.parametrize("rest", RESTS.values(), ids=RESTS.keys())
+def test_lift_off_from_the_retainer(
+    plant: sim.Plant,
+    c_controller: sim.CController,
+    default_build: pipeline.Run,
+    rest: tuple[float, float],
+    speed: float,
+) -> None:
+    """Noise-free: within the current limit, centred in time, and within the verification's
+    margin over the linear loop's verified peak."""
+    cfg, lc = default_build.cfg, default_build.liftoff
+    assert lc is not None
+    peak, t = _lift(plant, c_controller, cfg, _lift_scenario(cfg, rest, speed))
     assert peak <= cfg.limits.current_max
-    t = centred_after(res, cfg, LIFT_T)
+    assert peak <= liftoff.CURRENT_MARGIN * lc.worst_current.peak_current
     assert t <= LIFT_TIME_MAX, t
     print(f"lift-off {rest} at {speed * cfg.speed_max:.0f} rad/s: {peak:.3f} A, {t:.4f} s")
+
+
+def test_lift_off_under_noise(
+    plant: sim.Plant, c_controller: sim.CController, default_cfg: config.Config
+) -> None:
+    cfg = default_cfg
+    peak, t = _lift(plant, c_controller, cfg, _lift_scenario(cfg, RESTS["crossed"], 1.0, True))
+    assert peak <= cfg.limits.current_max
+    assert t <= LIFT_TIME_MAX, t
 
 
 def test_no_lift_off_while_an_amplifier_flags(
@@ -291,12 +312,13 @@ def test_refuses_a_lift_off_beyond_the_current_limit(default_build: pipeline.Run
     passes when checked again."""
     cfg, des = default_build.cfg, default_build.design
     assert des is not None and default_build.liftoff is not None
-    low = 0.5 * default_build.liftoff.worst_current.peak_current
+    low = default_build.liftoff.worst_current.peak_current
     bad = replace(cfg, limits=replace(cfg.limits, current_max=low))
     lc = liftoff.check(bad, des)
     assert not lc.ok
     lines = lc.refusals()
     assert lines[0].startswith("lift-off: peak current") and "limits.current_max" in lines[0]
+    assert "retainer" in lines[0]
     advice = next(x for x in lines if x.startswith("remedy (checked"))
     value = float(advice.rsplit("=", 1)[1])
     fixed = replace(cfg, limits=replace(cfg.limits, current_max=value))

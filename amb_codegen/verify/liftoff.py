@@ -20,7 +20,7 @@ rotor's radial displacement at both bearing planes at most ``fault.touchdown_cle
 The linear loop has no contact: it starts from rest at the clearance and is free to move
 outwards, where the machine's retainer holds the rotor until the currents lift it (the tests
 check the bounds with a contact in closed loop with the C). A configuration whose lift-off
-needs more than ``limits.current_max`` or more than
+needs more than ``limits.current_max`` / :data:`CURRENT_MARGIN` or more than
 :data:`amb_codegen.quantize.recovery.LIFT_TIME_MAX` is refused.
 """
 
@@ -48,6 +48,12 @@ ON_ERROR: tuple[type, ...] = (Proportional, Integrator)
 #: 0.25 s more (three time constants of the normal loop's slowest pole, its 2 Hz integral
 #: corner).
 HORIZON = 1.5 * LIFT_TIME_MAX
+#: The linear loop's peak current times this must stay within ``limits.current_max``: on the
+#: machine the retainer holds the rotor until the currents lift it, and its rebound from the
+#: stiff contact drives the derivative. With the C in closed loop and a contact at the
+#: clearance the default draws up to 1.5 times the linear peak (a crossed rest position at
+#: standstill, noise-free); 2 covers that with a margin.
+CURRENT_MARGIN = 2.0
 #: Columns of the bearing-plane displacement ``p = [x_A, x_B, y_A, y_B]`` of each bearing.
 _PLANES = ((0, 2), (1, 3))
 
@@ -88,7 +94,7 @@ class LiftCheck:
     def ok(self) -> bool:
         """Peak current within ``limits.current_max`` and centred in time, everywhere."""
         return (
-            self.worst_current.peak_current <= self.current_max
+            CURRENT_MARGIN * self.worst_current.peak_current <= self.current_max
             and self.worst_time.centred_s <= self.time_max
         )
 
@@ -98,10 +104,11 @@ class LiftCheck:
             return ()
         lines = []
         c, t = self.worst_current, self.worst_time
-        if c.peak_current > self.current_max:
+        if CURRENT_MARGIN * c.peak_current > self.current_max:
             lines.append(
                 f"lift-off: peak current {c.peak_current:.2f} A > limits.current_max "
-                f"{self.current_max:g} A (at {c.speed_rad_s:.1f} rad/s, delay {c.delay})"
+                f"{self.current_max:g} A / {CURRENT_MARGIN:g} (at {c.speed_rad_s:.1f} rad/s, "
+                f"delay {c.delay}; the margin covers the retainer's contact)"
             )
         if t.centred_s > self.time_max:
             when = "never" if not np.isfinite(t.centred_s) else f"after {t.centred_s:.3f} s"
@@ -118,7 +125,8 @@ def text(lc: LiftCheck) -> str:
     return (
         f"lift-off from the clearance ({lc.clearance * 1e6:g} um, ramp {lc.ramp_s:g} s, "
         f"linear loop at {len({p.speed_rad_s for p in lc.points})} table speeds): peak current "
-        f"{c.peak_current:.2f} A (limit {lc.current_max:g} A) at {c.speed_rad_s:.1f} rad/s, "
+        f"{c.peak_current:.2f} A (limit {lc.current_max:g} A / {CURRENT_MARGIN:g}) at "
+        f"{c.speed_rad_s:.1f} rad/s, "
         f"centred within {lc.centred * 1e6:g} um after {t.centred_s:.3f} s (limit "
         f"{lc.time_max:g} s) at {t.speed_rad_s:.1f} rad/s"
     )
@@ -271,8 +279,8 @@ def _advice(cfg: Config, lc: LiftCheck, des: Design) -> tuple[str, ...]:
     from amb_codegen import design as design_stage
 
     out: list[str] = []
-    if lc.worst_current.peak_current > lc.current_max:
-        need = float(np.ceil(lc.worst_current.peak_current * 10.0) / 10.0)
+    if CURRENT_MARGIN * lc.worst_current.peak_current > lc.current_max:
+        need = float(np.ceil(CURRENT_MARGIN * lc.worst_current.peak_current * 10.0) / 10.0)
         cfg2 = replace(cfg, limits=replace(cfg.limits, current_max=need))
         lc2 = check(cfg2, des, advise=False)
         if lc2.ok:
