@@ -16,7 +16,7 @@ from amb_codegen.report.data import ReportData
 from amb_codegen.report.figures_load import MEASURED_NORMAL_ORBIT_UM
 from amb_codegen.report.responses import Response
 from amb_codegen.report.rows import Table
-from amb_codegen.verify import fmt_bands
+from amb_codegen.verify import fmt_bands, liftoff
 from amb_codegen.verify.points import POINTS
 
 CAMPBELL_CAPTION = (
@@ -299,6 +299,8 @@ def sections(d: ReportData) -> list[Section]:
         resp.append(Block("p", text="Time responses were not requested."))
     out.append(Section("responses", "Time responses (generated C in the loop)", tuple(resp)))
     tab: list[Block] = [Block("table", table=rows.timing(d.timing))]
+    if d.liftoff is not None:  # the recovery from OFF (AMB_CMD_CLEAR_FAULT)
+        tab.append(Block("p", text=liftoff.text(d.liftoff)))
     if d.quantized is not None and d.costs is not None:
         if not d.accepted:
             tab.append(
