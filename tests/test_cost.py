@@ -10,8 +10,9 @@ from amb_codegen.law.description import Transfer
 def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     ops = {m.mode: m.ops for m in default_build.costs}
     # a row multiplies 4 positions (P), 4 differences (D/Ts) and its integrator inputs (I);
-    # every period, whatever the mode, the derivative's low-pass multiplies 4 errors by a
-    assert ops["NORMAL"]["mul"] == 4 * (4 + 4 + 4) + 4
+    # every period, whatever the mode, the derivative's low-pass multiplies 4 errors by a;
+    # in NORMAL the lift-off's reference multiplies each rest position by its ramp
+    assert ops["NORMAL"]["mul"] == 4 * (4 + 4 + 4) + 4 + 4
     assert ops["FAULT_A"]["mul"] == ops["FAULT_B"]["mul"] == 2 * (4 + 4 + 2) + 4
     assert ops["OFF"]["mul"] == 4
     # the nearest scheduler searches ceil(log2(32)) = 5 steps in its worst period
