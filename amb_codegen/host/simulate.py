@@ -454,6 +454,7 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     omegas = omega.tolist()
     flag_list = flag.tolist()
     cmd_list = command.tolist()
+    commanded = bool(scenario.commands)
     contact = scenario.contact
     for k in range(n):
         Z[k] = z
@@ -463,8 +464,10 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
             if k > 0 and off[k - 1]:
                 controller.init()
             y = C4 @ z[:4] if v is None else C4 @ z[:4] + v[k]
-            out = controller.step(
-                y.tolist(), prev_coil.tolist(), omegas[k], flag_list[k], command=cmd_list[k]
+            args = (y.tolist(), prev_coil.tolist(), omegas[k], flag_list[k])
+            # the command only where the scenario gives one (a test double may not take it)
+            out = (
+                controller.step(*args, command=cmd_list[k]) if commanded else controller.step(*args)
             )
             ref = np.array(out.i_ref)
             mode[k], flags[k] = out.mode, out.flags
