@@ -97,10 +97,12 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     entries the rounded design makes 0 at every table speed: never multiplied), the
     derivative filter's 4, the fault detector's 8 (its linear and slew-limited lag models
     multiply each coil's reference error by the lag's step), the shell's 8 ADC and 4 reference
-    conversions and the speed link's rate allowance (time since the last frame x rate limit,
-    amb_speed.c)."""
+    conversions, the speed link's rate allowance (time since the last frame x rate limit,
+    amb_speed.c) and the lift-off ramp's 4."""
     assert default_build.costs is not None and default_build.quantized is not None
-    every = 4 + 8 + 8 + 4 + 1  # low-pass; detector; pos, cur conversions; references; rate
+    # low-pass; detector; pos, cur conversions; references; rate; the lift-off's ramp per
+    # sensor (amb_lift_error: its state is not a constant of any path, so every path has it)
+    every = 4 + 8 + 8 + 4 + 1 + 4
     laws = {t.code: t for t in default_build.quantized.modes.values()}
     for mc in default_build.costs.modes:
         t = laws.get(MODE_CODES[mc.mode])
@@ -215,8 +217,9 @@ def test_state_words(default_build: pipeline.Run) -> None:
     # ref1[4], lin[4], lin1[4], slw[4], slw1[4], cusum[4]; scheduler: tick, idx, active (and
     # one word to align the int32), buf[2][20] (the fault modes' 20 tabulated entries are the
     # largest gain set)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 48) + (4 + 80) words
-    assert cycles.state_words(default_build.quantized) == 170
+    # recovery: probe, mask, lift, y0[4] (and one word to align the int32)
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 48) + (4 + 80) + (4 + 8) words
+    assert cycles.state_words(default_build.quantized) == 182
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

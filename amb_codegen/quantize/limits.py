@@ -125,6 +125,9 @@ def range_bounds(lim: Limits) -> tuple[Bound, ...]:
     return (
         Bound("pos range [nm]", lim.pos_max, INT32_MAX, "limits.sensor_range"),
         Bound("|pos_k - pos_k-1| [nm]", 2 * lim.pos_max, INT32_MAX, "limits.sensor_range"),
+        # the lift-off's error y - r, |r| <= 2 pos_max (the ramp's reciprocal rounds up),
+        # narrowed to int32 before its clamp
+        Bound("lift-off |y - r| [nm]", 3 * lim.pos_max, INT32_MAX, "limits.sensor_range"),
         Bound("cur range [uA]", lim.cur_max, INT32_MAX, "limits.current_sensor_range"),
         Bound("|cur - i_ref| [uA]", lim.cur_max + lim.iref_max, INT32_MAX, "limits.current_max"),
         Bound("omega range [mrad/s]", lim.omega_max, INT32_MAX, "speed.max"),
