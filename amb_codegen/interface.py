@@ -209,6 +209,19 @@ FLAGS: tuple[Flag, ...] = (
         "period (the detector is counting)",
     ),
     Flag("RESIDUAL_B", 0x0100, "the same for a coil of B"),
+    # speed validity (amb_input_t.speed_ok): bits from the top down, apart from the others
+    Flag(
+        "SPEED_INVALID",
+        0x4000,
+        "speed_ok is 0 this period: omega is ignored and the last valid speed is held "
+        "(speed.validity.hold_time)",
+    ),
+    Flag(
+        "SPEED_FALLBACK",
+        0x8000,
+        "the mode's fallback gain set, verified over the whole speed range, is in force: the "
+        "speed has been invalid longer than the hold time, or no valid speed since amb_init",
+    ),
 )
 
 FLAG_MASK: dict[str, int] = {f.name: f.mask for f in FLAGS}

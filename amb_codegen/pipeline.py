@@ -1,6 +1,7 @@
 """The pipeline as one function: config -> analysis -> design -> verification -> timing ->
 static load and unbalance ->
-quantization -> re-verification -> C -> cycle costs, returned as one frozen :class:`Run`.
+quantization -> re-verification -> speed-validity fallback -> C -> cycle costs, returned as
+one frozen :class:`Run`.
 
 Pure functions only: :func:`run` never raises for a refused design (the refusal is a value,
 :class:`Rejection`); the CLI writes the files or prints the refusal, the report draws the same
@@ -18,6 +19,7 @@ from amb_codegen.emit import render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.law import cycles
 from amb_codegen.verify import cutoff as cutoff_choice
+from amb_codegen.verify import fallback as speed_fallback
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import noise as loop_noise
 from amb_codegen.verify import tolerance as verify_corners
@@ -32,6 +34,7 @@ STAGES: tuple[str, ...] = (
     "loads",
     "quantization",
     "re-verification",
+    "fallback",
     "render",
     "costs",
 )
@@ -50,7 +53,9 @@ class Rejection:
         corner of the tolerance box), ``timing``, ``loads`` (a static load or the unbalance the
         modes cannot hold), ``noise`` (the reference noise saturates the references),
         ``quantization`` (a number does not
-        fit its format) or ``re-verification``.
+        fit its format), ``re-verification`` or ``fallback`` (speed validity: no gain set
+        stable over the whole speed range, or a held set that misses its margins within the
+        drift of the hold time).
     summary : str
         One short line: what fails, where, the worst figure.
     details : tuple of str
@@ -110,6 +115,10 @@ class Run:
         The gains the integer tables implement, read back from them.
     requantized : Verification or None
         The verification of ``implemented`` (only for a design whose floating-point gains pass).
+    fallback : FallbackCheck or None
+        Speed validity: each mode's fallback set over the whole speed range and the held
+        sets against the drift during the hold (:mod:`amb_codegen.verify.fallback`); its
+        choice is in ``quantized.sched.fallback``.
     files : dict of str to bytes, or None
         The rendered C, the firmware shell and the manifest.
     costs : tuple of ModeCost, or None
@@ -134,6 +143,7 @@ class Run:
     quantized: quantize.Quantized | None = None
     implemented: dict[str, ModeSchedule] | None = None
     requantized: verify.Verification | None = None
+    fallback: speed_fallback.FallbackCheck | None = None
     files: dict[str, bytes] | None = None
     costs: tuple[cycles.ModeCost, ...] | None = None
     rejections: tuple[Rejection, ...] = ()
@@ -364,6 +374,13 @@ def run(
             rej.append(
                 _verification_rejection(cfg, "re-verification", qver, "with the quantized gains: ")
             )
+    if go("fallback"):
+        fb = speed_fallback.check(cfg, implemented, crit)
+        qz = replace(qz, sched=replace(qz.sched, fallback=fb.fallback))
+        r = replace(r, fallback=fb, quantized=qz)
+        lines = fb.refusals()
+        if lines:
+            rej.append(Rejection(cfg.source, "fallback", lines[0], lines[1:]))
     if not go("render"):
         return done(r)
     r = replace(r, files=render.render(cfg, qz))

@@ -44,6 +44,7 @@ def build_summary(b: Run) -> str:
             f"{n} {'PASS' if m.passed else 'FAIL'} (worst |z| {_abs_z(m):.7f})"
             for n, m in qver.modes.items()
         ),
+        *([b.fallback.line()] if b.fallback is not None else []),
         timing.text,
         static_load.text(b.load),
         unbalance.text(b.unbalance),

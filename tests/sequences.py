@@ -42,7 +42,9 @@ class Loop:
         self.refs = [self.refs[-1], ref]
 
 
-Source = Callable[[int, Loop], Inputs | None]
+#: Inputs with ``speed_ok`` (the validity stories): pos, cur, omega, amp_fault, speed_ok.
+ValidityInputs = tuple[list[int], list[int], int, int, int]
+Source = Callable[[int, Loop], Inputs | ValidityInputs | None]
 
 
 def compare(
@@ -50,14 +52,19 @@ def compare(
     model: IntController,
     blocks: Iterator[tuple[int, Source]],
     trace: list[Event] | None = None,
+    flags_seen: list[int] | None = None,
 ) -> list[int]:
     """Run every block (``init`` first) on both; periods per mode. Fails at the first difference.
 
     ``trace``, if given, receives every init and every step with the (common) outputs, so that
-    another implementation (the AVR build, ``test_c_avr.py``) can replay the same sequence.
+    another implementation (the AVR build, ``test_c_avr.py``) can replay the same sequence
+    (sequences without ``speed_ok``). ``flags_seen``, if given, gets the OR of every period's
+    flags appended per block.
     """
     per_mode = [0, 0, 0, 0]
     for n, source in blocks:
+        if flags_seen is not None:
+            flags_seen.append(0)
         c.init()
         model.init()
         loop = Loop()
@@ -70,9 +77,12 @@ def compare(
                 loop = Loop(loop.delay, set())
                 pending_init = True
                 continue
-            pos, cur, omega, amp = inp
-            got = c.step_raw({"pos": pos, "cur": cur, "omega": omega, "amp_fault": amp})
-            exp = model.step(pos, cur, omega, amp)
+            pos, cur, omega, amp = inp[:4]
+            ok = inp[4] if len(inp) > 4 else 1
+            assert trace is None or len(inp) == 4, "the replay has no speed_ok"
+            raw = {"pos": pos, "cur": cur, "omega": omega, "amp_fault": amp, "speed_ok": ok}
+            got = c.step_raw(raw)
+            exp = model.step(pos, cur, omega, amp, speed_ok=ok)
             assert (got["i_ref"], got["mode"][0], got["flags"][0]) == (
                 exp.i_ref,
                 exp.mode,
@@ -80,8 +90,10 @@ def compare(
             ), f"period {k}: inputs {inp}"
             loop.record(exp.i_ref)
             per_mode[exp.mode] += 1
+            if flags_seen is not None:
+                flags_seen[-1] |= exp.flags
             if trace is not None:
-                trace.append(Event(pending_init, inp, exp))
+                trace.append(Event(pending_init, (pos, cur, omega, amp), exp))
             pending_init = False
         if pending_init and trace is not None:
             trace.append(Event(True))
@@ -163,6 +175,11 @@ class Story:
     inits: tuple[int, ...] = ()  # periods at which amb_init is called
     amplitude: float = 0.25  # of the sensor range
     sweep: int = 4000  # periods of one speed sweep 0 -> max -> 0
+    # speed validity: [start, end) periods with speed_ok = 0 (omega then garbage, or 0 in a
+    # window from period 0: a restart before the first frame), and the chance of a single
+    # invalid period elsewhere; a story with either returns speed_ok with its inputs
+    speed_bad: tuple[tuple[int, int], ...] = ()
+    speed_flicker: float = 0.0
 
 
 def story_source(q: Quantized, s: Story, seed: int) -> Source:
@@ -195,9 +212,32 @@ def story_source(q: Quantized, s: Story, seed: int) -> Source:
             )
             for i in range(4)
         ]
-        return pos, loop.currents(rng, noise=NOISE_UA // 3), int(omega), amp
+        cur = loop.currents(rng, noise=NOISE_UA // 3)
+        if not (s.speed_bad or s.speed_flicker):
+            return pos, cur, int(omega), amp
+        return _with_validity(s, k, pos, cur, int(omega), amp, rng)
 
     return source
+
+
+def _with_validity(
+    s: Story,
+    k: int,
+    pos: list[int],
+    cur: list[int],
+    omega: int,
+    amp: int,
+    rng: np.random.Generator,
+) -> ValidityInputs:
+    """The inputs of period ``k`` with ``speed_ok`` (and ``omega`` as the shell hands it on
+    while the speed is invalid: 0 before the first frame, else anything)."""
+    bad = [(a, b) for a, b in s.speed_bad if a <= k < b]
+    if bad:
+        w = 0 if bad[0][0] == 0 else int(rng.integers(INT32_MIN, INT32_MAX, endpoint=True))
+        return pos, cur, w, amp, 0
+    if rng.random() < s.speed_flicker:
+        return pos, cur, omega, amp, 0
+    return pos, cur, omega, amp, int(rng.integers(1, 0x10000))
 
 
 STORIES: tuple[Story, ...] = (
@@ -208,6 +248,19 @@ STORIES: tuple[Story, ...] = (
     Story(6_000, dead=((200, (1, 3)),), amp=((3_000, 1),)),  # B dies, then A flags -> off
     Story(11_000, dead=((200, (0,)), (900, (3,))), inits=(6_000,)),  # A, B die; restart
     Story(6_000, amp=((100, 3),)),  # both flag -> off at once
+)
+
+
+#: Speed validity (the default holds the last valid speed 1000 periods, 0.1 s): an invalid
+#: window past the hold and back; a restart before the first frame with a flagged fault; a
+#: dead coil while the speed is held, the hold running out in the fault mode; a flagged fault
+#: in the fallback; single invalid periods over the speed sweeps.
+VALIDITY_STORIES: tuple[Story, ...] = (
+    Story(6_000, speed_bad=((1_500, 3_800),)),
+    Story(6_000, amp=((1_200, 2),), speed_bad=((0, 2_500),), inits=(4_000,)),
+    Story(6_000, dead=((2_000, (1,)),), speed_bad=((1_200, 4_000),)),
+    Story(5_000, amp=((2_600, 1),), speed_bad=((1_000, 4_200),), delay=1),
+    Story(8_000, speed_flicker=0.05),
 )
 
 

@@ -14,11 +14,13 @@ import pytest
 
 from amb_codegen import config
 from amb_codegen.host.harness import CController
+from amb_codegen.interface import FLAG_MASK
 from amb_codegen.law.intmodel import IntController
 from tests import cbuild, helpers
 from tests.sequences import (
     SEED,
     STORIES,
+    VALIDITY_STORIES,
     Story,
     compare,
     full_range_blocks,
@@ -79,3 +81,26 @@ def test_full_range_of_every_field(default_pair: tuple[CController, IntControlle
     c, model = default_pair
     per_mode = compare(c, model, full_range_blocks())
     assert sum(per_mode) == 2 * 5 * 5 * 5 * 3
+
+
+def _speed_flags(c: CController, model: IntController) -> list[int]:
+    seen: list[int] = []
+    compare(c, model, story_blocks(model.q, VALIDITY_STORIES), flags_seen=seen)
+    return seen
+
+
+def test_speed_validity_sequences(default_pair: tuple[CController, IntController]) -> None:
+    """Held speed, fallback, faults while the speed is invalid, restart before the first
+    frame, single invalid periods: C and model agree and every story reaches its state."""
+    c, model = default_pair
+    seen = _speed_flags(c, model)
+    invalid, fallback = FLAG_MASK["SPEED_INVALID"], FLAG_MASK["SPEED_FALLBACK"]
+    assert all(f & invalid for f in seen), seen
+    # every window outlasts the hold (1000 periods); single invalid periods never do
+    assert [bool(f & fallback) for f in seen] == [True, True, True, True, False], seen
+
+
+def test_speed_validity_interpolating(interp_pair: tuple[CController, IntController]) -> None:
+    c, model = interp_pair
+    seen = _speed_flags(c, model)
+    assert [bool(f & FLAG_MASK["SPEED_FALLBACK"]) for f in seen] == [True] * 4 + [False]

@@ -33,8 +33,9 @@ def test_cycle_budget_follows_the_period() -> None:
 
 def test_state_words(default_build: pipeline.Run) -> None:
     # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, count[2],
-    # ref1[4], ref2[4]; scheduler: tick, idx  ->  2 + 8 + 8 + 8 + 8 + 20 + 2 words
-    assert cycles.state_words(default_build.quantized) == 56
+    # ref1[4], ref2[4]; scheduler: tick, idx, valid, fallback, stale (uint32_t)
+    # ->  2 + 8 + 8 + 8 + 8 + 20 + 6 words
+    assert cycles.state_words(default_build.quantized) == 60
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

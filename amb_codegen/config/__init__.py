@@ -29,6 +29,7 @@ from amb_codegen.config.sections import (
     NormalDesign,
     Rotor,
     ScheduleConfig,
+    SpeedValidity,
     ToleranceConfig,
     VerifyConfig,
 )
@@ -51,6 +52,7 @@ __all__ = [
     "Rotor",
     "ScheduleConfig",
     "Section",
+    "SpeedValidity",
     "ToleranceConfig",
     "VerifyConfig",
     "default_text",

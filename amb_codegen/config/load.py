@@ -65,6 +65,9 @@ def _flatten(raw: Mapping[str, Any], name: str) -> dict[str, dict[str, Any]]:
                 if not isinstance(value, dict):
                     raise ConfigError(name, dotted, "expected a table")
                 for sub, subval in value.items():
+                    if isinstance(subval, dict) and f"{dotted}.{sub}" in SCHEMA:
+                        walk({sub: subval}, dotted)  # a section inside a section
+                        continue
                     if sub not in SCHEMA[dotted].keys:
                         raise ConfigError(name, f"{dotted}.{sub}", "unknown key")
                     out.setdefault(dotted, {})[sub] = subval

@@ -31,6 +31,7 @@ from amb_codegen.config.sections import (
     NormalDesign,
     Rotor,
     ScheduleConfig,
+    SpeedValidity,
     ToleranceConfig,
     UnbalanceConfig,
     VerifyConfig,
@@ -157,6 +158,28 @@ SCHEMA: dict[str, Section] = {
         None,
         "",
         {"max": Key(_POS, "rad/s", "top of the speed range (1047.2 = 10 000 r/min)", None, 1047.2)},
+    ),
+    "speed.validity": Section(
+        "speed_validity",
+        SpeedValidity,
+        "while amb_input_t.speed_ok is 0: hold the last valid speed, then a fallback gain set "
+        "verified over the whole speed range",
+        {
+            "hold_time": Key(
+                number(lambda x: 0.0 <= x <= 10.0, "in [0, 10]"),
+                "s",
+                "the last valid speed is kept this long after speed_ok goes 0 (the held gains "
+                "are verified for the speed drifting at speed.validity.rate_max meanwhile)",
+                0.1,
+            ),
+            "rate_max": Key(
+                number(lambda x: 0.0 < x <= 1e5, "in (0, 1e5]"),
+                "rad/s^2",
+                "largest |dOmega/dt| of the machine (run-up, coast-down): the shell's rate "
+                "limit on the speed frames",
+                100.0,
+            ),
+        },
     ),
     "sampling": Section(
         "Ts",

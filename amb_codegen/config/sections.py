@@ -32,6 +32,20 @@ class Bearing:
 
 
 @dataclass(frozen=True)
+class SpeedValidity:
+    """What the controller does while ``amb_input_t.speed_ok`` is 0.
+
+    ``hold_time`` [s]: the last valid speed is kept this long, then the mode's fallback gain
+    set (verified over the whole speed range) is in force; ``rate_max`` [rad/s^2]: the largest
+    |dOmega/dt| of the machine, the firmware shell's plausibility limit and the drift the held
+    speed is verified against.
+    """
+
+    hold_time: float
+    rate_max: float
+
+
+@dataclass(frozen=True)
 class ScheduleConfig:
     """Gain-table grid and the scheduler's semantics."""
 
@@ -182,6 +196,7 @@ class Config:
     sensor_a: float
     sensor_b: float
     speed_max: float
+    speed_validity: SpeedValidity
     Ts: float
     schedule: ScheduleConfig
     fault_design: FaultDesign

@@ -221,6 +221,25 @@ def _sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
     ]
 
 
+def _sched_fallback(qz: Quantized) -> list[dict[str, str]]:
+    """Each law mode's fallback table index (by mode code) and where it comes from."""
+    out = []
+    for t in sorted(qz.modes.values(), key=lambda t: t.code):
+        k = qz.sched.fallback_index(t.code)
+        why = (
+            "verified over the whole speed range"
+            if t.code < len(qz.sched.fallback)
+            else "not chosen by the build pipeline: unverified"
+        )
+        out.append(
+            {
+                "literal": f"{k}u",
+                "doc": f"{t.name}: the set of {float(qz.speeds[k]):.1f} rad/s, {why}",
+            }
+        )
+    return out
+
+
 def _constants(qz: Quantized) -> list[dict[str, str]]:
     lim, sc = qz.limits, qz.sched
     f = lim.frac_bits
@@ -279,6 +298,12 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
         ),
         ("AMB_SCHED_DIVIDER", f"{lim.divider}u", "schedule.update_divider [periods]"),
         ("AMB_SCHED_POINTS", f"{sc.points}u", "schedule.points"),
+        (
+            "AMB_SPEED_HOLD",
+            f"{sc.hold_periods}UL",
+            f"periods the last valid speed is held: speed.validity.hold_time "
+            f"{sc.hold_periods * qz.Ts * 1e3:.6g} ms",
+        ),
     ]
     if sc.method == "nearest":
         out.append(("AMB_SCHED_STEPS", f"{sc.search_steps}u", "steps of the index search"))
@@ -350,6 +375,7 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "period_fragments": _period_fragments(qz),
         **_signals(qz),
         "sched_arrays": _sched_arrays(qz),
+        "sched_fallback": _sched_fallback(qz),
         "interpolate": qz.sched.method == "interpolate",
         "t_bits": T_BITS,
         "sched_doc": (

@@ -91,6 +91,7 @@ def _fault(live: int) -> Counter[str]:
 def _scheduler(q: Quantized, mode: ModeTable | None) -> Counter[str]:
     sc = q.sched
     c = ops(call=1, branch=1, alu=1, select=1, move=2)  # tick test, increment, wrap
+    c += _validity()
     if sc.method == "interpolate":
         c += ops(mul=1, select=2, alu=2, move=4) + RSHR_VAR + ops(shift64=1)  # x, j, t
         if mode is not None:  # the update (or a switch) fills the shadow set
@@ -102,8 +103,16 @@ def _scheduler(q: Quantized, mode: ModeTable | None) -> Counter[str]:
     return c + hold + _n(search, sc.search_steps)
 
 
+def _validity() -> Counter[str]:
+    """``amb_sched_validity`` on its worst path, a valid speed (the one that updates and
+    searches): the test, the resync test, three stores, the tick reset and the update's
+    ``speed_ok`` test."""
+    return ops(call=1, branch=2, select=3, alu=1, move=4)
+
+
 def _gains() -> Counter[str]:
-    return ops(call=1, alu=3, move=2)  # amb_sched_gains: idx * stride, address
+    # amb_sched_gains: fallback or index, idx * stride, address
+    return ops(call=1, alu=3, move=2) + ops(select=1)
 
 
 def _law(t: ModeTable) -> Counter[str]:
@@ -183,14 +192,18 @@ def _struct_words(fields: list[tuple[int, int]]) -> int:
     return size + (-size % align)
 
 
+#: The scheduler's speed-validity members: valid, fallback (uint16_t), stale (uint32_t).
+_VALIDITY = [(1, 1), (1, 1), (2, 2)]
+
+
 def state_words(q: Quantized) -> int:
     """RAM of the controller's static state ``amb_st`` in 16-bit words (C28x layout)."""
     fault = _struct_words([(1, 1), (1, 1), (2, 1), (8, 2), (8, 2)])
     if q.sched.method == "interpolate":
         stride = max(t.stride for t in q.modes.values())
-        sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (4 * stride, 2)])
+        sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (4 * stride, 2), *_VALIDITY])
     else:
-        sched = _struct_words([(1, 1), (1, 1)])
+        sched = _struct_words([(1, 1), (1, 1), *_VALIDITY])
     laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]
     terms = [(2 * v.count, 2) for v in state_vars(laws)]  # int32_t arrays
     return _struct_words([(1, 1), (1, 1), *terms, (fault, 2), (sched, 2)])

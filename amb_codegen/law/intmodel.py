@@ -116,6 +116,9 @@ class IntController:
         self.j = 0
         self.t = 0
         self.shadow: list[int] = []
+        self.valid = False
+        self.fallback = False
+        self.stale = 0
 
     @property
     def s(self) -> list[int]:
@@ -160,21 +163,43 @@ class IntController:
         t = self.t
         self.shadow = [a + rshr((b - a) * t, T_BITS) for a, b in zip(g0, g1, strict=True)]
 
-    def _schedule(self, w: int, mode: int, changed: bool) -> None:
+    def _validity(self, speed_ok: int) -> tuple[bool, int]:
+        """``amb_sched_validity``: count the periods without a valid speed, decide the
+        fallback; returns whether the scheduler selects from scratch now, and the flags."""
+        hold = self.q.sched.hold_periods
+        if speed_ok:
+            resync = not self.valid or self.fallback
+            self.valid, self.stale, self.fallback = True, 0, False
+            return resync, 0
+        self.stale = self.stale + 1 if self.stale <= hold else self.stale
+        self.fallback = not self.valid or self.stale > hold
+        return False, _F["SPEED_INVALID"] | (_F["SPEED_FALLBACK"] if self.fallback else 0)
+
+    def _schedule(self, w: int, mode: int, changed: bool, speed_ok: int = 1) -> int:
         sc = self.q.sched
+        was_fallback = self.fallback
+        resync, flags = self._validity(speed_ok)
+        if resync:
+            self.tick = 0
         ticked = self.tick == 0
-        if ticked:
+        if ticked and speed_ok:
             if sc.method == "interpolate":
                 self.j, self.t = grid_position(sc, w)
             else:
-                self.idx = select_index(sc, self.idx, w, self.first)
+                self.idx = select_index(sc, self.idx, w, self.first or resync)
         self.tick = 0 if self.tick + 1 == self.q.limits.divider else self.tick + 1
-        if sc.method == "interpolate" and (ticked or changed) and mode != _OFF:
-            self._fill(self.tables[mode])
+        if sc.method == "interpolate" and mode != _OFF:
+            if self.fallback and (ticked or changed or not was_fallback):
+                self.shadow = list(self.tables[mode].sets[sc.fallback_index(mode)])
+            elif not self.fallback and (ticked or changed):
+                self._fill(self.tables[mode])
+        return flags
 
     def _gains(self, table: ModeTable) -> Sequence[int]:
         if self.q.sched.method == "interpolate":
             return self.shadow
+        if self.fallback:
+            return table.sets[self.q.sched.fallback_index(table.code)]
         return table.sets[self.idx]
 
     def _row(self, t: ModeTable, g: Sequence[int], r: int, sig: dict[str, list[int]]) -> RowEval:
@@ -228,7 +253,7 @@ class IntController:
         dead, f = self._fault(c, amp_fault & 0xFFFF)
         flags |= f
         changed = dead != self.mode
-        self._schedule(w, dead, changed)
+        flags |= self._schedule(w, dead, changed, speed_ok)
         ref = [0, 0, 0, 0]
         if changed:
             self.mode = dead

@@ -53,6 +53,16 @@ class SchedTables:
     hold_hi: tuple[int, ...]
     recip: int
     recip_shift: int
+    #: speed validity: periods the last valid speed is held (``speed.validity.hold_time``)
+    hold_periods: int = 0
+    #: per mode code (the law modes): table index of the fallback set, verified over the
+    #: whole speed range by :mod:`amb_codegen.verify.fallback` (empty: not chosen; tables
+    #: built outside the build pipeline use index 0, unverified)
+    fallback: tuple[int, ...] = ()
+
+    def fallback_index(self, code: int) -> int:
+        """Table index of mode ``code``'s fallback set (0 when none has been chosen)."""
+        return self.fallback[code] if code < len(self.fallback) else 0
 
     @property
     def search_steps(self) -> int:
@@ -114,7 +124,7 @@ def sched_tables(cfg: Config, speeds: Array, omega_max: int) -> SchedTables:
         while omega_max * round_half_up(per_x * 2 ** (T_BITS + e)) > ACC_SUM_MAX:
             e -= 1
         recip = round_half_up(per_x * 2 ** (T_BITS + e))
-        return SchedTables("interpolate", n, (), (), (), recip, e)
+        return SchedTables("interpolate", n, (), (), (), recip, e, hold_periods(cfg))
 
     def below(j: int) -> Callable[[int], bool]:
         return lambda r: sc.nearest(omega_phys(r)) <= j
@@ -133,4 +143,9 @@ def sched_tables(cfg: Config, speeds: Array, omega_max: int) -> SchedTables:
             raise DesignRejected(f"scheduler: table speed {j} is not held at its own speed")
         lo.append(_first_true(keep, 0, c))
         hi.append(_last_true(keep, c, omega_max))
-    return SchedTables("nearest", n, mid, tuple(lo), tuple(hi), 0, 0)
+    return SchedTables("nearest", n, mid, tuple(lo), tuple(hi), 0, 0, hold_periods(cfg))
+
+
+def hold_periods(cfg: Config) -> int:
+    """``speed.validity.hold_time`` in whole periods (rounded half up)."""
+    return round_half_up(Fraction(cfg.speed_validity.hold_time) / Fraction(cfg.Ts))
