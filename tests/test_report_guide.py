@@ -20,6 +20,7 @@ SECTION_KEYS = (
     "noise",
     "static-load",
     "unbalance",
+    "speed-validity",
     "responses",
     "tables",
 )

@@ -83,6 +83,13 @@ def manifest(cfg: Config, qz: Quantized, sources: Sequence[str]) -> dict[str, An
             "points": qz.sched.points,
             "update_divider": lim.divider,
             "speeds_rad_s": [float(w) for w in qz.speeds],
+            "speed_hold_periods": qz.sched.hold_periods,
+            # per law mode: the fallback set's table index while speed_ok is 0 (None: not
+            # chosen by the build pipeline, so not verified)
+            "fallback_index": {
+                t.name: (qz.sched.fallback[t.code] if t.code < len(qz.sched.fallback) else None)
+                for t in sorted(qz.modes.values(), key=lambda t: t.code)
+            },
         },
         "fixed_point": {
             "law_frac_bits": lim.frac_bits,

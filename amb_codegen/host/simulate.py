@@ -57,6 +57,7 @@ __all__ = [
     "Plant",
     "Result",
     "Scenario",
+    "SpeedInvalid",
     "StepOutput",
     "Unbalance",
     "run",
@@ -93,6 +94,20 @@ class Fault:
     def __post_init__(self) -> None:
         if self.bearing not in COILS:
             raise ValueError(f"bearing must be 'A' or 'B', got {self.bearing!r}")
+
+
+@dataclass(frozen=True)
+class SpeedInvalid:
+    """A window ``[start, end)`` [s] in which the shell reports the speed invalid
+    (``speed_ok`` 0).
+
+    ``omega`` is the speed [rad/s] the controller reads meanwhile: None for the shell's last
+    valid value (held), a number for another (0: a restart before the first speed frame).
+    """
+
+    start: float
+    end: float
+    omega: float | None = None
 
 
 @dataclass(frozen=True)
@@ -143,6 +158,8 @@ class Scenario:
         the current each working coil carries (held over the period).
     seed : int
         Seed of the noise.
+    speed_invalid : tuple of SpeedInvalid
+        Windows with ``speed_ok`` 0 (outside them it is 1).
     """
 
     duration: float
@@ -156,6 +173,7 @@ class Scenario:
     sensor_noise: float = 0.0
     current_noise: float = 0.0
     seed: int = 0
+    speed_invalid: tuple[SpeedInvalid, ...] = ()
 
     def speed_at(self, t: Array) -> Array:
         """The speed profile at times ``t``."""
@@ -307,6 +325,24 @@ class Result:
         return int(idx[0]) if idx.size else None
 
 
+def _speed_readings(
+    scenario: Scenario, t: Array, omega: Array, eps: float
+) -> tuple[Array, NDArray[np.int64]]:
+    """The speed the controller reads and ``speed_ok`` in every period (the windows of
+    ``scenario.speed_invalid``: the held last valid reading, or the window's value)."""
+    read = omega.copy()
+    ok = np.ones(t.size, dtype=np.int64)
+    for win in scenario.speed_invalid:
+        inside = (t >= win.start - eps) & (t < win.end - eps)
+        if not inside.any():
+            continue
+        first = int(np.flatnonzero(inside)[0])
+        held = float(read[first - 1]) if first > 0 else 0.0
+        read[inside] = held if win.omega is None else win.omega
+        ok[inside] = 0
+    return read, ok
+
+
 def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     """Simulate ``scenario`` with ``controller`` in the loop (host timing, see module doc).
 
@@ -346,6 +382,8 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     if scenario.off is not None:
         off = (t >= scenario.off[0] - eps) & (t < scenario.off[1] - eps)
 
+    read, speed_ok = _speed_readings(scenario, t, omega, eps)
+
     matrices = plant.prepare(omega)
     z = plant.state_at_rest(scenario.y0)
     C4 = plant.continuous.C[:, :4]
@@ -364,8 +402,9 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     pending = np.zeros(4)
     controller.init()
     forced = [Gamma[:, 4:8] @ load[j] for j, (_, Gamma) in enumerate(matrices)]
-    omegas = omega.tolist()
+    omegas = read.tolist()
     flag_list = flag.tolist()
+    ok_list = speed_ok.tolist() if scenario.speed_invalid else None
     for k in range(n):
         Z[k] = z
         if off[k]:
@@ -374,7 +413,12 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
             if k > 0 and off[k - 1]:
                 controller.init()
             y = C4 @ z[:4] if v is None else C4 @ z[:4] + v[k]
-            out = controller.step(y.tolist(), prev_coil.tolist(), omegas[k], flag_list[k])
+            if ok_list is None:
+                out = controller.step(y.tolist(), prev_coil.tolist(), omegas[k], flag_list[k])
+            else:
+                out = controller.step(
+                    y.tolist(), prev_coil.tolist(), omegas[k], flag_list[k], speed_ok=ok_list[k]
+                )
             ref = np.array(out.i_ref)
             mode[k], flags[k] = out.mode, out.flags
         applied = pending if scenario.delay else ref

@@ -287,6 +287,7 @@ def sections(d: ReportData) -> list[Section]:
         )
     )
     out += load_sections(d)
+    out.append(speed_validity_section(d))
     resp: list[Block] = []
     for r in d.responses:
         if r.result is not None:
@@ -321,6 +322,17 @@ def sections(d: ReportData) -> list[Section]:
     return [
         Section(s.key, s.title, (Block("guide", text=guide.text(s.key)), *s.blocks)) for s in out
     ]
+
+
+def speed_validity_section(d: ReportData) -> Section:
+    """The fallback sets while the speed is invalid (table), or why there are none."""
+    if d.fallback is None or d.quantized is None:
+        why = d.quantize_error or "the pipeline stopped before the speed-validity check"
+        block = Block("warn", text=f"Speed validity not checked: {why}")
+    else:
+        speeds = [float(w) for w in d.quantized.speeds]
+        block = Block("table", table=rows.speed_validity(d.fallback, speeds))
+    return Section("speed-validity", "Speed validity", (block,))
 
 
 def load_sections(d: ReportData) -> list[Section]:

@@ -29,6 +29,7 @@ from amb_codegen.report.loci import ModeLocus, mode_locus
 from amb_codegen.report.noise import Tradeoff
 from amb_codegen.report.responses import Response, simulate
 from amb_codegen.verify import ModeVerification, Verification, bands, fmt_bands, touchdown
+from amb_codegen.verify.fallback import FallbackCheck
 from amb_codegen.verify.load import LoadCheck
 from amb_codegen.verify.loops import Loops, mode_loops
 from amb_codegen.verify.noise import ModeNoise
@@ -155,6 +156,7 @@ class ReportData:
     tradeoff: Tradeoff
     load: LoadCheck | None = None
     unbalance: UnbalanceCheck | None = None
+    fallback: FallbackCheck | None = None
 
 
 def mode_sensitivity(
@@ -308,4 +310,5 @@ def derive(
         tradeoff=trade,
         load=run.load,
         unbalance=run.unbalance,
+        fallback=run.fallback,
     )

@@ -131,6 +131,21 @@ PARAGRAPHS: dict[str, str] = {
         "2 µm + 20 µrad); dashed red: half the touchdown clearance. Right: the largest coil "
         "current amplitude against `limits.current_max`. A mode above either line is refused."
     ),
+    "speed-validity": (
+        "**Speed validity.** While `speed_ok` is 0 the controller ignores `omega`: it keeps "
+        "the gains of the last valid speed for `speed.validity.hold_time`, then runs each "
+        "mode's *fallback set*, one set of its own quantized table that holds the margins at "
+        "every speed of the verification grid over the whole range; the same set runs after "
+        "`amb_init` until the first valid speed (a restart at speed before the first frame), "
+        "and a fault declared meanwhile gets the fault mode's fallback set. The table gives per "
+        "mode the set chosen and its table speed, the worst |z|, slowest decay and least "
+        "damping over the range (the fallback decays more slowly than the scheduled sets: it is "
+        "stable everywhere, tuned nowhere), the sets that passed the screen at a few table "
+        "speeds, and the held sets closed with the plants within the drift "
+        "`speed.validity.rate_max` × hold time beyond the speeds where they can be in force. A "
+        "mode without such a set is refused: no single set covers its range, and the tool does "
+        "not estimate the speed from the rotor's motion."
+    ),
     "responses": (
         "**Time responses**, the generated C in the loop (the host-test harness, the firmware's "
         "delay): a 40 N x-force step at the COG at 3000 r/min (2014 Fig. 5); and a fault of "

@@ -18,6 +18,8 @@ from amb_codegen.interface import CURRENTS
 from amb_codegen.law import cycles
 from amb_codegen.law.description import describe
 from amb_codegen.quantize import TABLE_WORDS_MAX, Quantized
+from amb_codegen.verify import fmt_bands
+from amb_codegen.verify.fallback import FallbackCheck
 from amb_codegen.verify.touchdown import TOUCHDOWN_MARGIN, Timing
 
 #: Names of the sensor signals and coil currents (the order of y and i).
@@ -191,4 +193,45 @@ def timing(t: Timing) -> Table:
         ("quantity", "value", "remark"),
         rows,
         t.text,
+    )
+
+
+def speed_validity(fb: FallbackCheck, speeds: Sequence[float]) -> Table:
+    """Each mode's fallback set over the whole speed range and the hold check."""
+    out = []
+    for m in fb.modes.values():
+        w = m.whole
+        worst = w.worst if w is not None else None
+        ld = w.least_damped if w is not None else None
+        out.append(
+            (
+                m.mode,
+                "none" if m.index is None else f"{m.index} ({m.speed_rad_s:.1f} rad/s)",
+                "PASS" if m.passed else "REFUSED",
+                "-"
+                if worst is None
+                else f"{worst.abs_z:.7f} at {worst.speed_rad_s:.1f} rad/s (delay {worst.delay})",
+                "-" if worst is None else f"{worst.decay_rate:.3g}",
+                "-" if ld is None else f"{ld.damping:.3f} at {ld.speed_rad_s:.1f} rad/s",
+                ", ".join(f"{speeds[k]:.0f}" for k in m.screened) or "none",
+                fmt_bands(m.hold_bands) or f"ok (worst |z| {m.hold_worst:.7f})",
+            )
+        )
+    return Table(
+        "speed-validity",
+        "Speed validity: fallback set per mode over the whole speed range",
+        (
+            "mode",
+            "fallback set (table speed)",
+            "verdict",
+            "worst |z| over the range",
+            "decay [1/s]",
+            "least damping",
+            "sets passing the screen [rad/s]",
+            "held sets within the drift",
+        ),
+        tuple(out),
+        f"The quantized set held at every fine-grid speed of 0-{fb.speed_max:g} rad/s, delays "
+        f"0 and verify.delay_periods; hold {fb.hold_time * 1e3:g} ms at |dOmega/dt| <= "
+        f"{fb.rate_max:g} rad/s^2: drift {fb.drift_rad_s:.3g} rad/s.",
     )
