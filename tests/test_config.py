@@ -218,3 +218,18 @@ def test_board_defaults_and_shorthand() -> None:
 def test_board_keys_are_validated(extra: str, key: str, why: str) -> None:
     err = _err(MINIMAL + "[board]\n" + extra + "\n")
     assert (err.key, why in err.why) == (key, True), err.why
+
+
+def test_speed_validity_is_a_section_inside_speed() -> None:
+    """``[speed.validity]`` is read beside ``speed.max``; its keys are checked by name."""
+    cfg = config.parse(
+        MINIMAL + "\n[speed.validity]\nhold_time = 0.25\nrate_max = 50.0\n", "ok.toml"
+    )
+    assert (cfg.speed_validity.hold_time, cfg.speed_validity.rate_max) == (0.25, 50.0)
+    assert cfg.speed_max == config.parse(MINIMAL, "ok.toml").speed_max
+    err = _err(MINIMAL + "\n[speed.validity]\nhold = 1\n")
+    assert (err.key, err.why) == ("speed.validity.hold", "unknown key")
+    err = _err(MINIMAL + "\n[speed.validity]\nhold_time = -1.0\n")
+    assert err.key == "speed.validity.hold_time"
+    err = _err(MINIMAL + "\n[speed.validity]\nrate_max = 0.0\n")
+    assert err.key == "speed.validity.rate_max"

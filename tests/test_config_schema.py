@@ -76,7 +76,7 @@ def test_required_keys_are_the_physical_data() -> None:
 
 #: Keys added since the hand-kept file, with their defaults: the static load and unbalance the
 #: build checks, the fault modes' integral-weight factor, the tolerance box, the derivative's
-#: filter, the amplifier and the noise.
+#: filter, the amplifier, the noise and the speed validity.
 ADDED_SINCE_HAND_KEPT = {
     "load": {"force": 0.0, "direction_deg": 0.0},
     "unbalance": {"eccentricity": 2e-6, "couple": 20e-6, "grade": 0.0},
@@ -85,6 +85,7 @@ ADDED_SINCE_HAND_KEPT = {
     "law": {"derivative_cutoff_hz": 0.0},
     "amplifier": {"bandwidth_hz": 1500.0},
     "noise": {"sensor_rms": 1e-6, "current_rms": 0.02, "reference_rms_max": 0.5},
+    "speed_validity": {"hold_time": 0.1, "rate_max": 100.0},
 }
 
 
@@ -115,7 +116,9 @@ def test_default_file_writes_every_key_once_with_its_value() -> None:
         table = raw
         for part in section.split("."):
             table = table[part]
-        assert list(table) == list(sec.keys), section
+        # a section inside this one ([speed.validity] in [speed]) is its own section
+        own = [k for k in table if f"{section}.{k}" not in config.SCHEMA]
+        assert own == list(sec.keys), section
         for name, key in sec.keys.items():
             assert table[name] == key.value, f"{section}.{name}"
     for line in config.default_text().splitlines():

@@ -260,3 +260,21 @@ def test_no_whole_range_set_is_refused_with_the_figures(default_build: pipeline.
     assert f"0-{cfg.speed_max:g} rad/s" in lines[0]
     assert any(x.startswith("fault_B: ") for x in lines[1:])
     assert lines[-1].startswith("remedy: no configuration change is checked here")
+
+
+def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeline.Run) -> None:
+    """3 s at 100 rad/s^2 lets the speed drift 300 rad/s: fault_A's 811 rad/s set, unstable
+    below 622 rad/s (independently, below), is then held there: refused with the remedy."""
+    assert default_build.implemented is not None
+    cfg = config.parse(config.default_text().replace("hold_time = 0.1", "hold_time = 3.0"))
+    ms = default_build.implemented["fault_A"]
+    k = int(np.argmin(np.abs(ms.speeds - 810.7)))
+    z = _independent_radius(cfg, "fault_A", 500.0, ms.P[k], ms.D[k], ms.I[k], 1)
+    assert abs(z) > 1.0  # the claim the refusal rests on, computed here
+    fb = fallback.check(cfg, {"fault_A": ms})
+    assert fb.drift_rad_s == pytest.approx(300.0)
+    m = fb.modes["fault_A"]
+    assert m.index is not None and m.hold_bands and not fb.passed
+    lines = fb.refusals()
+    assert lines[0].startswith("speed validity: fault_A: a held gain set misses its margins")
+    assert any(x.startswith("remedy: a shorter speed.validity.hold_time") for x in lines)
