@@ -277,4 +277,10 @@ def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeli
     assert m.index is not None and m.hold_bands and not fb.passed
     lines = fb.refusals()
     assert lines[0].startswith("speed validity: fault_A: a held gain set misses its margins")
-    assert any(x.startswith("remedy: a shorter speed.validity.hold_time") for x in lines)
+    advice = [x for x in lines if x.startswith("remedy (checked")]
+    assert advice and "speed.validity.hold_time = " in advice[0]
+    # the advice holds: the hold check passes with it, independently of the refusal's text
+    hold = float(advice[0].split("hold_time = ")[1].split()[0])
+    assert 0.0 < hold < 3.0
+    short = config.parse(config.default_text().replace("hold_time = 0.1", f"hold_time = {hold}"))
+    assert fallback.check(short, {"fault_A": ms}).passed

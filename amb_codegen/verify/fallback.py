@@ -23,6 +23,7 @@ amplifiers' lag, the filtered derivative, the integer tables' gains, delays 0 an
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -80,6 +81,8 @@ class ModeFallback:
         Largest |z| of the hold check's loops (0 when it closes none).
     top_rad_s : float
         The top of the speed range.
+    hold_fail_rad_s : float
+        The smallest drift at which a held set misses its margins (inf: none within the drift).
     """
 
     mode: str
@@ -90,6 +93,7 @@ class ModeFallback:
     hold_bands: tuple[tuple[float, float], ...]
     hold_worst: float
     top_rad_s: float
+    hold_fail_rad_s: float = float("inf")
 
     @property
     def passed(self) -> bool:
@@ -129,6 +133,7 @@ class FallbackCheck:
     rate_max: float
     drift_rad_s: float
     speed_max: float
+    advice: tuple[str, ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -185,10 +190,12 @@ class FallbackCheck:
                 f"{fmt_bands(m.hold_bands)}; worst |z| = {m.hold_worst:.7f}"
             )
         if held:
-            lines.append(
-                "remedy: a shorter speed.validity.hold_time (the drift is rate_max x "
-                "hold_time), or more table points (schedule.points)"
-            )
+            lines.extend(self.advice)
+            if not self.advice:
+                lines.append(
+                    "remedy: a shorter speed.validity.hold_time (the drift is rate_max x "
+                    "hold_time), or more table points (schedule.points)"
+                )
         if none:
             lines.append(
                 "remedy: no configuration change is checked here; a law for unknown speed "
@@ -273,34 +280,48 @@ def screen(cfg: Config, ms: ModeSchedule) -> tuple[tuple[int, ...], Array]:
     return tuple(order), worst
 
 
+@dataclass(frozen=True)
+class HoldResult:
+    """The hold check of one mode: failing speed bands, the largest |z| of its loops, and
+    the smallest drift [rad/s] at which a held set misses its margins (inf: none)."""
+
+    bands: tuple[tuple[float, float], ...]
+    worst: float
+    fail_drift: float
+
+
 def hold_check(
     cfg: Config, ms: ModeSchedule, drift: float, extra: Sequence[float] = ()
-) -> tuple[tuple[tuple[float, float], ...], float]:
+) -> HoldResult:
     """Every set the scheduler can hold, closed with the fine-grid plants within ``drift`` of
-    the speeds where it can be in force (beyond those speeds). Returns the failing speed
-    bands and the largest |z|."""
+    the speeds where it can be in force (beyond those speeds)."""
     grid = fine_grid(ms.speeds, cfg.verify.grid_factor, tuple(extra))
     sc = Scheduler(ms.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
+    none = HoldResult((), 0.0, float("inf"))
     if drift <= 0.0:
-        return (), 0.0
+        return none
     pairs: list[tuple[int, int]] = []
+    dist: list[float] = []
     if sc.method == "nearest":
         rows, index = sc.candidate_sets(grid)
         for k in np.unique(index):
             held = grid[rows[index == k]]
             near = (grid >= held.min() - drift) & (grid <= held.max() + drift)
             near &= (grid < held.min()) | (grid > held.max())
-            pairs.extend((int(k), int(m)) for m in np.nonzero(near)[0])
+            for m in np.nonzero(near)[0]:
+                pairs.append((int(k), int(m)))
+                dist.append(float(max(held.min() - grid[m], grid[m] - held.max())))
         if not pairs:
-            return (), 0.0
+            return none
         sets = _sets(ms, np.array([p[0] for p in pairs], dtype=np.intp))
     else:
         j, t = sc.weights_all(grid)
         for r, w in enumerate(grid):
             near = np.nonzero((np.abs(grid - w) <= drift) & (np.arange(grid.size) != r))[0]
             pairs.extend((r, int(m)) for m in near)
+            dist.extend(float(abs(grid[m] - w)) for m in near)
         if not pairs:
-            return (), 0.0
+            return none
         r_ = np.array([p[0] for p in pairs], dtype=np.intp)
         lo, hi = _sets(ms, j[r_]), _sets(ms, j[r_] + 1)
         tt = t[r_]
@@ -309,7 +330,9 @@ def hold_check(
     bad, rho = _judge(cfg, _loops(cfg, ms, grid, at, sets))
     fail = np.zeros(grid.size, dtype=bool)
     np.logical_or.at(fail, at, bad)
-    return bands(grid, fail), float(rho.max())
+    d = np.asarray(dist)
+    first = float(d[bad].min()) if bad.any() else float("inf")
+    return HoldResult(bands(grid, fail), float(rho.max()), first)
 
 
 def check_mode(cfg: Config, ms: ModeSchedule, critical: Sequence[Critical] = ()) -> ModeFallback:
@@ -325,16 +348,17 @@ def check_mode(cfg: Config, ms: ModeSchedule, critical: Sequence[Critical] = ())
             chosen = k
             break
     drift = drift_rad_s(cfg)
-    hb, hw = hold_check(cfg, ms, drift, [c.speed_rad_s for c in critical])
+    h = hold_check(cfg, ms, drift, [c.speed_rad_s for c in critical])
     return ModeFallback(
         ms.name,
         chosen,
         float(ms.speeds[chosen]) if chosen is not None else None,
         whole,
         order,
-        hb,
-        hw,
+        h.bands,
+        h.worst,
         float(ms.speeds[-1]),
+        h.fail_drift,
     )
 
 
@@ -351,10 +375,41 @@ def check(
     """:func:`check_mode` of every mode of ``implemented`` (the gains the tables implement)."""
     crit = critical or {}
     modes = {n: check_mode(cfg, ms, crit.get(n, ())) for n, ms in implemented.items()}
-    return FallbackCheck(
+    fb = FallbackCheck(
         modes,
         cfg.speed_validity.hold_time,
         cfg.speed_validity.rate_max,
         drift_rad_s(cfg),
         cfg.speed_max,
+    )
+    held = [n for n, m in modes.items() if m.hold_bands]
+    if held:
+        fb = replace(fb, advice=_hold_advice(cfg, implemented, crit, held, modes))
+    return fb
+
+
+def _hold_advice(
+    cfg: Config,
+    implemented: dict[str, ModeSchedule],
+    crit: dict[str, tuple[Critical, ...]],
+    held: list[str],
+    modes: dict[str, ModeFallback],
+) -> tuple[str, ...]:
+    """The longest hold time, in whole periods, whose drift stays below the first failing one;
+    checked by running the hold check of the failing modes again with it."""
+    first = min(modes[n].hold_fail_rad_s for n in held)
+    periods = math.ceil(first / (cfg.speed_validity.rate_max * cfg.Ts)) - 1
+    if periods < 0:
+        return ()
+    hold = round(periods * cfg.Ts, 9)
+    short = replace(cfg, speed_validity=replace(cfg.speed_validity, hold_time=hold))
+    drift = drift_rad_s(short)
+    for n in held:
+        h = hold_check(short, implemented[n], drift, [c.speed_rad_s for c in crit.get(n, ())])
+        if h.bands:
+            return (f"tried and refused: speed.validity.hold_time = {hold:g} (still misses)",)
+    return (
+        f"remedy (checked: the hold check passes): speed.validity.hold_time = {hold:g} "
+        f"(drift {drift:.3g} rad/s; a held set first misses its margins at {first:.3g} "
+        f"rad/s)",
     )
