@@ -51,6 +51,9 @@ interrupt void amb_adc_isr(void)
     amb_hal_read_adc(pos_code, cur_code);
     omega = amb_speed_isr(&stale);
     amb_hal_inputs(pos_code, cur_code, amb_hal_amp_fault(), omega, &amb_in);
+    /* a speed older than board.speed_timeout is not to be trusted (the controller holds the
+     * last valid speed, then runs its fallback gains) */
+    amb_in.speed_ok = (stale == 0u) ? 1u : 0u;
     amb_step(&amb_in, &amb_out);
     amb_hal_refs(amb_out.i_ref, cmp);
     amb_hal_write_refs(cmp);
