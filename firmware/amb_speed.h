@@ -21,7 +21,7 @@
  *     (board.speed_timeout);
  *   - no frame was lost (CRC, framing, overflow) or rejected since the last accepted one;
  * and a frame is accepted only when plausible: w in [0, speed.max] (AMB_BOARD_SPEED_MAX) and
- * |w - w_last| <= speed.rate_limit * (periods since w_last) * Ts + 1 mrad/s, the rate limit
+ * |w - w_last| <= speed.validity.rate_max * (periods since w_last) * Ts + 1 mrad/s, the rate limit
  * a pump's run-up or coast-down never exceeds. A rejected frame leaves the last accepted
  * value in force (omega is held), with speed_ok = 0; the controller decides what to do with
  * it. The allowance grows with the time since the last accepted frame, so after an outage

@@ -78,7 +78,7 @@ def test_required_keys_are_the_physical_data() -> None:
 #: Keys added since the hand-kept file, with their defaults: the static load and unbalance the
 #: build checks, the fault modes' integral-weight factor, the tolerance box, the derivative's
 #: filter, the amplifier, the noise, the fault detector's CUSUM and flag qualification, the
-#: speed link's rate limit and the amplifiers' ready wait.
+#: speed validity and the amplifiers' ready wait.
 ADDED_SINCE_HAND_KEPT = {
     "fault.residual_allowance": 0.1,
     "fault.residual_min_periods": 3,
@@ -92,7 +92,7 @@ ADDED_SINCE_HAND_KEPT = {
     "law": {"derivative_cutoff_hz": 0.0},
     "amplifier": {"bandwidth_hz": 1500.0, "slew_rate": 5000.0},
     "noise": {"sensor_rms": 1e-6, "current_rms": 0.02, "reference_rms_max": 0.5},
-    "speed_rate_limit": 100.0,
+    "speed_validity": {"hold_time": 0.1, "rate_max": 100.0},
     "board.ready_timeout": 2.0,
 }
 #: Hand-kept keys removed since, with their hand-kept values (put back for the digest): the
@@ -130,7 +130,9 @@ def test_default_file_writes_every_key_once_with_its_value() -> None:
         table = raw
         for part in section.split("."):
             table = table[part]
-        assert list(table) == list(sec.keys), section
+        # a section inside this one ([speed.validity] in [speed]) is its own section
+        own = [k for k in table if f"{section}.{k}" not in config.SCHEMA]
+        assert own == list(sec.keys), section
         for name, key in sec.keys.items():
             assert table[name] == key.value, f"{section}.{name}"
     for line in config.default_text().splitlines():

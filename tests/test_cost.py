@@ -214,12 +214,13 @@ def test_every_price_cites_a_manual() -> None:
 
 def test_state_words(default_build: pipeline.Run) -> None:
     # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, amp[2],
-    # ref1[4], lin[4], lin1[4], slw[4], slw1[4], cusum[4]; scheduler: tick, idx, active (and
+    # ref1[4], ref2[4], lin[4], lin1[4], slw[4], slw1[4], cusum[4]; scheduler: tick, idx,
+    # active (and
     # one word to align the int32), buf[2][20] (the fault modes' 20 tabulated entries are the
-    # largest gain set)
-    # recovery: probe, mask, lift, y0[4] (and one word to align the int32)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 48) + (4 + 80) + (4 + 8) words
-    assert cycles.state_words(default_build.quantized) == 182
+    # largest gain set), valid, fallback, stale (uint32_t); recovery: probe, mask, lift, y0[4]
+    # (and one word to align the int32)
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 56) + (4 + 80 + 4) + (4 + 8) words
+    assert cycles.state_words(default_build.quantized) == 194
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

@@ -99,7 +99,7 @@ def test_board_header_has_physical_comments(default_build: pipeline.Run) -> None
     assert f"#define AMB_BOARD_REF_TBPRD {bc.ref_tbprd}u" in text and "50000 Hz" in text
     assert "114329 baud" in text
     # the speed link's limits and the ready wait, from speed.max = 1047.2 rad/s,
-    # speed.rate_limit = 100 rad/s^2 (10 mrad/s per 100 us period), board.ready_timeout = 2 s
+    # speed.validity.rate_max = 100 rad/s^2 (10 mrad/s per 100 us period), board.ready_timeout = 2 s
     assert "#define AMB_BOARD_SPEED_MAX INT32_C(1047200)" in text
     assert f"#define AMB_BOARD_SPEED_RATE_Q16 UINT32_C({10 * 2**16})" in text
     assert "100 rad/s^2 = 10 mrad/s per period" in text
@@ -467,7 +467,7 @@ def test_speed_frames_and_their_validity(shell: Shell) -> None:
     assert speed(s) == (523_606, 1, 0)
 
 
-#: Rate-limit test margins: a ramp at this fraction of speed.rate_limit must pass, one at
+#: Rate-limit test margins: a ramp at this fraction of speed.validity.rate_max must pass, one at
 #: the second must be rejected (the allowance adds one count of 1 mrad/s and rounds the
 #: limit to 2^-16 mrad/s per period, far inside both).
 RATE_PASS, RATE_FAIL = 0.99, 1.1
@@ -475,11 +475,13 @@ RATE_PASS, RATE_FAIL = 0.99, 1.1
 
 def test_speed_plausibility_and_rate_limit(shell: Shell, default_build: pipeline.Run) -> None:
     """speed_ok = 0 for a frame outside [0, speed.max] or changing faster than
-    speed.rate_limit; the value in force stays the last accepted one."""
+    speed.validity.rate_max; the value in force stays the last accepted one."""
     s, cfg = shell, default_build.cfg
     top = round(cfg.speed_max * interface.OMEGA_PER_RAD_S)
     gap = 100  # periods between frames (10 ms at 10 kHz)
-    step = cfg.speed_rate_limit * gap * cfg.Ts * interface.OMEGA_PER_RAD_S  # mrad/s per frame
+    step = (
+        cfg.speed_validity.rate_max * gap * cfg.Ts * interface.OMEGA_PER_RAD_S
+    )  # mrad/s per frame
     s.lib.amb_speed_init()
     for bad in (-1, -(2**31), top + 1, 2**31 - 1):  # implausible as the very first frame
         feed(s, frame(bad))
@@ -510,7 +512,7 @@ def test_speed_plausibility_and_rate_limit(shell: Shell, default_build: pipeline
     # (a coast-down at the rate limit over 2 s) is accepted again
     outage = round(2.0 / cfg.Ts)
     assert idle(s, outage)[1:] == (0, 1)
-    w2 = w - int(RATE_PASS * cfg.speed_rate_limit * 2.0 * interface.OMEGA_PER_RAD_S)
+    w2 = w - int(RATE_PASS * cfg.speed_validity.rate_max * 2.0 * interface.OMEGA_PER_RAD_S)
     feed(s, frame(w2))
     assert speed(s) == (w2, 1, 0)
     stats = (ctypes.c_uint16 * 3).in_dll(s.lib, "amb_speed_stats")

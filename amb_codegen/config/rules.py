@@ -192,7 +192,7 @@ RULES: tuple[Rule, ...] = (
         lambda cfg: _call(board.ready_periods, cfg.board.ready_timeout, cfg.Ts, cfg.source),
     ),
     Rule(
-        "speed.rate_limit",
+        "speed.validity.rate_max",
         "covers speed.max within 2^31 periods (the firmware's rate test)",
         lambda cfg: _call(board.speed_check, cfg),
     ),

@@ -31,6 +31,7 @@ from amb_codegen.config.sections import (
     NormalDesign,
     Rotor,
     ScheduleConfig,
+    SpeedValidity,
     ToleranceConfig,
     UnbalanceConfig,
     VerifyConfig,
@@ -79,8 +80,7 @@ class Section:
 
     ``cls`` is the frozen dataclass built from the keys (keyword per key); with ``cls`` None the
     section has one key whose value is the field itself (``sampling.Ts`` -> ``Config.Ts``), or,
-    when ``more`` names them, further keys whose values are further ``Config`` fields
-    (``speed.rate_limit`` -> ``Config.speed_rate_limit``).
+    when ``more`` names them, further keys whose values are further ``Config`` fields.
     """
 
     field: str
@@ -168,16 +168,30 @@ SCHEMA: dict[str, Section] = {
             "max": Key(
                 _POS, "rad/s", "top of the speed range (1047.2 = 10 000 r/min)", None, 1047.2
             ),
+        },
+    ),
+    "speed.validity": Section(
+        "speed_validity",
+        SpeedValidity,
+        "while amb_input_t.speed_ok is 0: hold the last valid speed, then a fallback gain set "
+        "verified over the whole speed range",
+        {
+            "hold_time": Key(
+                number(lambda x: 0.0 <= x <= 10.0, "in [0, 10]"),
+                "s",
+                "the last valid speed is kept this long after speed_ok goes 0 (the held gains "
+                "are verified for the speed drifting at speed.validity.rate_max meanwhile)",
+                0.1,
+            ),
             # a pump's run-up or coast-down takes minutes: 1047 rad/s in 2 min is 9 rad/s^2
-            "rate_limit": Key(
+            "rate_max": Key(
                 number(lambda x: 0.0 < x <= 1e5, "in (0, 1e5]"),
                 "rad/s^2",
-                "largest plausible |dOmega/dt|: a speed frame further from the last valid one "
-                "is rejected (the firmware's speed_ok)",
+                "largest |dOmega/dt| of the machine (run-up, coast-down): the firmware rejects a "
+                "speed frame further from the last valid one (speed_ok 0)",
                 100.0,
             ),
         },
-        more=("speed_rate_limit",),
     ),
     "sampling": Section(
         "Ts",

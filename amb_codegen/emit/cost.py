@@ -809,7 +809,8 @@ def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
     """What a path fixes: the detector's verdict ``dead`` (the mode), the mode before (the
     same, or for a switch NORMAL, or FAULT_A for a switch into NORMAL), the scheduler's tick
     (0 for an update, which a switch period may coincide with), a primed detector, no first
-    period."""
+    period, a valid speed (the fallback's gain set is refreshed only in the period it comes or
+    goes, like a mode switch)."""
     code = MODE_CODES[mode]
     before = code
     if path == "switch":
@@ -823,6 +824,11 @@ def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
         ("amb_sched_update", "s->tick"): tick,
         ("amb_sched_update", "first"): 0,
         ("amb_sched_update", "leave"): 1,
+        # a valid speed, as in the period before: no fallback coming or going, no resync
+        ("amb_sched_update", "speed_ok"): 1,
+        ("amb_sched_update", "resync"): 0,
+        ("amb_sched_update", "was_fallback"): 0,
+        ("amb_sched_update", "s->fallback"): 0,
     }
 
 

@@ -65,7 +65,7 @@ def _entry_c(literal: str, comment: str) -> dict[str, str]:
 def _speed_and_ready(cfg: Config, bc: BoardConsts) -> list[tuple[str, str, str]]:
     """The speed link's plausibility and rate test, the start-up wait (amb_speed.c, amb_isr.c)."""
     sc = bc.speed_check
-    per_period = cfg.speed_rate_limit * cfg.Ts * interface.OMEGA_PER_RAD_S
+    per_period = cfg.speed_validity.rate_max * cfg.Ts * interface.OMEGA_PER_RAD_S
     return [
         (
             "AMB_BOARD_SPEED_MAX",
@@ -75,8 +75,8 @@ def _speed_and_ready(cfg: Config, bc: BoardConsts) -> list[tuple[str, str, str]]
         (
             "AMB_BOARD_SPEED_RATE_Q16",
             f"UINT32_C({sc.rate_q16})",
-            f"speed.rate_limit {cfg.speed_rate_limit:g} rad/s^2 = {per_period:.6g} mrad/s per "
-            "period, Q16",
+            f"speed.validity.rate_max {cfg.speed_validity.rate_max:g} rad/s^2 = "
+            f"{per_period:.6g} mrad/s per period, Q16",
         ),
         (
             "AMB_BOARD_SPEED_RATE_FULL",

@@ -61,6 +61,7 @@ __all__ = [
     "Repair",
     "Result",
     "Scenario",
+    "SpeedInvalid",
     "StepOutput",
     "Unbalance",
     "resting",
@@ -117,6 +118,20 @@ class Fault:
         """Indices into ``i = [i_xA, i_xB, i_yA, i_yB]`` of the coils that die."""
         both = COILS[self.bearing]
         return both if self.coil is None else (both[DIRECTIONS.index(self.coil)],)
+
+
+@dataclass(frozen=True)
+class SpeedInvalid:
+    """A window ``[start, end)`` [s] in which the shell reports the speed invalid
+    (``speed_ok`` 0).
+
+    ``omega`` is the speed [rad/s] the controller reads meanwhile: None for the shell's last
+    valid value (held), a number for another (0: a restart before the first speed frame).
+    """
+
+    start: float
+    end: float
+    omega: float | None = None
 
 
 @dataclass(frozen=True)
@@ -251,6 +266,8 @@ class Scenario:
         Recovery events, see :class:`Command` and :class:`Repair`.
     contact : Contact or None
         The touchdown bearings' contact (None: the rotor is free, the plant linear).
+    speed_invalid : tuple of SpeedInvalid
+        Windows with ``speed_ok`` 0 (outside them it is 1).
     """
 
     duration: float
@@ -268,6 +285,7 @@ class Scenario:
     commands: tuple[Command, ...] = ()
     repairs: tuple[Repair, ...] = ()
     contact: Contact | None = None
+    speed_invalid: tuple[SpeedInvalid, ...] = ()
 
     def speed_at(self, t: Array) -> Array:
         """The speed profile at times ``t``."""
@@ -451,6 +469,24 @@ class _Slew:
         return np.asarray((i1 - self.a * i0) / (1.0 - self.a), dtype=float)
 
 
+def _speed_readings(
+    scenario: Scenario, t: Array, omega: Array, eps: float
+) -> tuple[Array, NDArray[np.int64]]:
+    """The speed the controller reads and ``speed_ok`` in every period (the windows of
+    ``scenario.speed_invalid``: the held last valid reading, or the window's value)."""
+    read = omega.copy()
+    ok = np.ones(t.size, dtype=np.int64)
+    for win in scenario.speed_invalid:
+        inside = (t >= win.start - eps) & (t < win.end - eps)
+        if not inside.any():
+            continue
+        first = int(np.flatnonzero(inside)[0])
+        held = float(read[first - 1]) if first > 0 else 0.0
+        read[inside] = held if win.omega is None else win.omega
+        ok[inside] = 0
+    return read, ok
+
+
 def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     """Simulate ``scenario`` with ``controller`` in the loop (host timing, see module doc).
 
@@ -492,6 +528,8 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     if scenario.off is not None:
         off = (t >= scenario.off[0] - eps) & (t < scenario.off[1] - eps)
 
+    read, speed_ok = _speed_readings(scenario, t, omega, eps)
+
     matrices = plant.prepare(omega)
     z = plant.state_at_rest(scenario.y0)
     C4 = plant.continuous.C[:, :4]
@@ -511,11 +549,12 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
     pending = np.zeros(4)
     controller.init()
     forced = [Gamma[:, 4:8] @ load[j] for j, (_, Gamma) in enumerate(matrices)]
-    omegas = omega.tolist()
+    omegas = read.tolist()
     flag_list = flag.tolist()
     cmd_list = command.tolist()
     commanded = bool(scenario.commands)
     contact = scenario.contact
+    ok_list = speed_ok.tolist() if scenario.speed_invalid else None
     for k in range(n):
         Z[k] = z
         if off[k]:
@@ -525,10 +564,16 @@ def run(plant: Plant, controller: Controller, scenario: Scenario) -> Result:
                 controller.init()
             y = C4 @ z[:4] if v is None else C4 @ z[:4] + v[k]
             args = (y.tolist(), prev_coil.tolist(), omegas[k], flag_list[k])
-            # the command only where the scenario gives one (a test double may not take it)
-            out = (
-                controller.step(*args, command=cmd_list[k]) if commanded else controller.step(*args)
-            )
+            # speed_ok and the command only where the scenario gives them (a test double may
+            # not take them)
+            if commanded and ok_list is not None:
+                out = controller.step(*args, speed_ok=ok_list[k], command=cmd_list[k])
+            elif commanded:
+                out = controller.step(*args, command=cmd_list[k])
+            elif ok_list is not None:
+                out = controller.step(*args, speed_ok=ok_list[k])
+            else:
+                out = controller.step(*args)
             ref = np.array(out.i_ref)
             mode[k], flags[k] = out.mode, out.flags
         applied = pending if scenario.delay else ref

@@ -37,15 +37,19 @@ def _struct_words(fields: list[tuple[int, int]]) -> int:
     return size + (-size % align)
 
 
+#: The scheduler's speed-validity members: valid, fallback (uint16_t), stale (uint32_t).
+_VALIDITY = [(1, 1), (1, 1), (2, 2)]
+
+
 def state_words(q: Quantized) -> int:
     """RAM of the controller's static state ``amb_st`` in 16-bit words (C28x layout)."""
-    fault = _struct_words([(1, 1), (1, 1), (2, 1), *[(8, 2)] * 6])
+    fault = _struct_words([(1, 1), (1, 1), (2, 1), *[(8, 2)] * 7])
     # both methods hold the gain set in force and its shadow (the varying entries)
     stride = max(1, *(t.storage.set_size for t in q.modes.values()))
     if q.sched.method == "interpolate":
-        sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (4 * stride, 2)])
+        sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (4 * stride, 2), *_VALIDITY])
     else:
-        sched = _struct_words([(1, 1), (1, 1), (1, 1), (4 * stride, 2)])
+        sched = _struct_words([(1, 1), (1, 1), (1, 1), (4 * stride, 2), *_VALIDITY])
     laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]
     terms = [(2 * v.count, 2) for v in state_vars(laws)]  # int32_t arrays
     rec = _struct_words([(1, 1), (1, 1), (1, 1), (8, 2)])  # amb_recover_t

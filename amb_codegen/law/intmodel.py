@@ -116,6 +116,7 @@ class IntController:
         self.amp = [0] * len(BEARINGS)
         self.primed = False
         self.ref1 = [0, 0, 0, 0]
+        self.ref2 = [0, 0, 0, 0]
         self.lin = [0, 0, 0, 0]
         self.lin1 = [0, 0, 0, 0]
         self.slw = [0, 0, 0, 0]
@@ -130,6 +131,9 @@ class IntController:
         self.probe_mask = 0
         self.lift = 0
         self.lift_y0 = [0, 0, 0, 0]
+        self.valid = False
+        self.fallback = False
+        self.stale = 0
 
     @property
     def s(self) -> list[int]:
@@ -178,8 +182,9 @@ class IntController:
         return dead, flags
 
     def _residual(self, k: int, cur: int) -> int:
-        """Distance of ``cur`` from the band of coil ``k``'s four model values."""
-        band = (self.lin[k], self.lin1[k], self.slw[k], self.slw1[k])
+        """Distance of ``cur`` from the band of coil ``k``'s six expected values (the lag models
+        and the references, now and one period ago)."""
+        band = (self.lin[k], self.lin1[k], self.slw[k], self.slw1[k], self.ref1[k], self.ref2[k])
         lo, hi = min(band), max(band)
         return cur - hi if cur > hi else (lo - cur if cur < lo else 0)
 
@@ -192,21 +197,45 @@ class IntController:
         else:
             self.shadow = table.storage.gain_set(self.idx)
 
-    def _schedule(self, w: int, mode: int, changed: bool) -> None:
+    def _validity(self, speed_ok: int) -> tuple[bool, int]:
+        """``amb_sched_validity``: count the periods without a valid speed, decide the
+        fallback; returns whether the scheduler selects from scratch now, and the flags."""
+        hold = self.q.sched.hold_periods
+        if speed_ok:
+            resync = not self.valid or self.fallback
+            self.valid, self.stale, self.fallback = True, 0, False
+            return resync, 0
+        self.stale = self.stale + 1 if self.stale <= hold else self.stale
+        self.fallback = not self.valid or self.stale > hold
+        return False, _F["SPEED_INVALID"] | (_F["SPEED_FALLBACK"] if self.fallback else 0)
+
+    def _schedule(self, w: int, mode: int, changed: bool, speed_ok: int = 1) -> int:
         sc = self.q.sched
+        was_fallback = self.fallback
+        resync, flags = self._validity(speed_ok)
+        if resync:
+            self.tick = 0
+        ticked = self.tick == 0
         refresh = changed
-        if self.tick == 0:
+        if ticked and speed_ok:
             if sc.method == "interpolate":
                 self.j, self.t = grid_position(sc, w)
-                refresh = True
             else:
                 held = self.idx
-                self.idx = select_index(sc, self.idx, w, self.first)
-                # nearest: a new index (or the first update) refreshes the gain set
-                refresh = refresh or self.first or self.idx != held
+                self.idx = select_index(sc, self.idx, w, self.first or resync)
+                # nearest: a new index (or the first update, or a valid speed again)
+                # refreshes the gain set
+                refresh = refresh or self.first or resync or self.idx != held
         self.tick = 0 if self.tick + 1 == self.q.limits.divider else self.tick + 1
+        # ... and so do an interpolating update and the fallback coming or going
+        refresh = refresh or (sc.method == "interpolate" and ticked)
+        refresh = refresh or self.fallback != was_fallback
         if refresh and mode != _OFF:
-            self._fill(self.tables[mode])
+            if self.fallback:
+                self.shadow = self.tables[mode].storage.gain_set(sc.fallback_index(mode))
+            else:
+                self._fill(self.tables[mode])
+        return flags
 
     def _gains(self, table: ModeTable) -> Sequence[int]:
         """The full set of the law's layout: the shadow with the zeros and constants."""
@@ -265,7 +294,7 @@ class IntController:
         dead = self._recover(dead, command & 0xFFFF, amp_fault & 0xFFFF, c, y)
         lsig = self._lift_error(sig)
         changed = dead != self.mode
-        self._schedule(w, dead, changed)
+        flags |= self._schedule(w, dead, changed, speed_ok)
         ref = [0, 0, 0, 0]
         if changed:
             was, self.mode = self.mode, dead
@@ -335,6 +364,7 @@ class IntController:
             self.lin1[k], self.slw1[k] = self.lin[k], self.slw[k]
             self.lin[k] = _i32(lin)
             self.slw[k] = _i32(self.slw[k] + step)
+        self.ref2 = list(self.ref1)
         self.ref1 = list(ref)
         self.primed = True
 

@@ -185,22 +185,24 @@ def timeout_periods(timeout: float, Ts: float, name: str) -> int:
 
 
 def speed_check(cfg: Config) -> SpeedCheck:
-    """:class:`SpeedCheck` from ``speed.max``, ``speed.rate_limit`` and ``sampling.Ts``.
+    """:class:`SpeedCheck` from ``speed.max``, ``speed.validity.rate_max`` and ``sampling.Ts``.
 
     Raises
     ------
     ConfigError
-        ``speed.rate_limit`` is below one 2^-16 mrad/s per period, or so small that the
+        ``speed.validity.rate_max`` is below one 2^-16 mrad/s per period, or so small that the
         allowance needs more than 2^31 periods to cover the speed range.
     """
     omega_max = round_half_up(Fraction(cfg.speed_max) * OMEGA_PER_RAD_S)
-    q16 = round_half_up(Fraction(cfg.speed_rate_limit) * Fraction(cfg.Ts) * OMEGA_PER_RAD_S * 2**16)
+    q16 = round_half_up(
+        Fraction(cfg.speed_validity.rate_max) * Fraction(cfg.Ts) * OMEGA_PER_RAD_S * 2**16
+    )
     full = -(-omega_max * 2**16 // q16) if q16 > 0 else 0
     if q16 < 1 or full > 2**31:
         raise ConfigError(
             cfg.source,
-            "speed.rate_limit",
-            f"{cfg.speed_rate_limit:g} rad/s^2 is too small for the firmware's rate test "
+            "speed.validity.rate_max",
+            f"{cfg.speed_validity.rate_max:g} rad/s^2 is too small for the firmware's rate test "
             "(it needs more than 2^31 periods to cover the speed range)",
         )
     return SpeedCheck(omega_max=omega_max, rate_q16=q16, rate_full=full)

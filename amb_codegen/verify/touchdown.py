@@ -171,6 +171,7 @@ class Cusum:
         self.a = det.alpha_q / (1 << ALPHA_BITS)
         self.lin, self.slw = start.copy(), start.copy()
         self.lin1, self.slw1 = start.copy(), start.copy()
+        self.r1, self.r2 = start.copy(), start.copy()  # the references (a faster amplifier)
         self.s = np.zeros(start.shape)
         self.k = 0
 
@@ -181,10 +182,13 @@ class Cusum:
         if self.k > 0:
             lo = np.minimum(np.minimum(self.lin, self.lin1), np.minimum(self.slw, self.slw1))
             hi = np.maximum(np.maximum(self.lin, self.lin1), np.maximum(self.slw, self.slw1))
+            lo = np.minimum(lo, np.minimum(self.r1, self.r2))
+            hi = np.maximum(hi, np.maximum(self.r1, self.r2))
             r = np.minimum(np.maximum(np.maximum(lo, -hi), 0.0), d.clip)
             self.s = np.clip(self.s + r - d.allowance, 0.0, d.limit)
             hit = self.s >= d.limit
         self.lin1, self.slw1 = self.lin, self.slw
+        self.r2, self.r1 = self.r1, ref.copy()
         self.lin = self.lin + self.a * (ref - self.lin)
         self.slw = self.slw + np.clip(self.a * (ref - self.slw), -d.slew, d.slew)
         self.k += 1
