@@ -149,7 +149,8 @@ def test_model_returns_to_the_scheduled_set(default_build: pipeline.Run) -> None
     top = q.limits.omega_max
     zero = (0, 0, 0, 0)
     out = ctl.step(zero, zero, 0, 0, speed_ok=0)
-    assert out.flags & FALLBACK and list(ctl._gains(normal)) == list(normal.sets[q.sched.fallback_index(0)])
+    fallback = list(normal.sets[q.sched.fallback_index(0)])
+    assert out.flags & FALLBACK and list(ctl._gains(normal)) == fallback
     ctl.step(zero, zero, top, 0, speed_ok=1)
     assert not ctl.fallback and ctl.idx == q.sched.points - 1
     assert list(ctl._gains(normal)) == list(normal.sets[-1])
@@ -159,7 +160,7 @@ def test_model_returns_to_the_scheduled_set(default_build: pipeline.Run) -> None
         assert list(ctl._gains(normal)) == list(normal.sets[-1])
     assert ctl.step(zero, zero, 0, 0, speed_ok=0).flags & FALLBACK
     ctl.step(zero, zero, 0, 0, speed_ok=1)  # valid again at standstill: index 0 at once
-    assert ctl.idx == 0 and ctl._gains(normal) == normal.sets[0]
+    assert ctl.idx == 0 and list(ctl._gains(normal)) == list(normal.sets[0])
 
 
 # ---------------------------------------------------------------------------------------------
