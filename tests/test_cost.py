@@ -218,9 +218,9 @@ def test_state_words(default_build: pipeline.Run) -> None:
     # active (and
     # one word to align the int32), buf[2][20] (the fault modes' 20 tabulated entries are the
     # largest gain set), valid, fallback, stale (uint32_t); recovery: probe, mask, lift, y0[4]
-    # (and one word to align the int32)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 56) + (4 + 80 + 4) + (4 + 8) words
-    assert cycles.state_words(default_build.quantized) == 194
+    # (and one word to align the int32); amb_init's mark (uint32_t)
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 56) + (4 + 80 + 4) + (4 + 8) + 2 words
+    assert cycles.state_words(default_build.quantized) == 196
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

@@ -53,4 +53,4 @@ def state_words(q: Quantized) -> int:
     laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]
     terms = [(2 * v.count, 2) for v in state_vars(laws)]  # int32_t arrays
     rec = _struct_words([(1, 1), (1, 1), (1, 1), (8, 2)])  # amb_recover_t
-    return _struct_words([(1, 1), (1, 1), *terms, (fault, 2), (sched, 2), (rec, 2)])
+    return _struct_words([(1, 1), (1, 1), *terms, (fault, 2), (sched, 2), (rec, 2), (2, 2)])
