@@ -16,7 +16,8 @@ every ``schedule.update_divider`` periods (first at the first period), one table
 all modes; fault detection by the amplifier bits (after ``fault.amp_fault_periods``
 consecutive periods) and by the current residual: per coil a linear-lag and a slew-limited
 model of the expected current (started at the first measured current), the residual the
-distance of the measured current from the band of both models now and one period ago, a CUSUM
+distance of the measured current from the band of both models and of the references (a faster
+amplifier), now and one period ago, a CUSUM
 ``S = min(h, max(0, S + r - kappa))`` declaring at ``h`` (the constants of
 :mod:`amb_codegen.quantize.detector`, in amperes), latched; mode = mask of dead bearings; at a
 switch the new mode's rows keep their coil's integrator and take a transfer term
@@ -109,6 +110,8 @@ class ReferenceController:
         self.lin1 = np.zeros(4)
         self.slw = np.zeros(4)
         self.slw1 = np.zeros(4)
+        self.fr1 = np.zeros(4)
+        self.fr2 = np.zeros(4)
         self.cusum = np.zeros(4)
         self.tick = 0
         self.idx = 0
@@ -137,8 +140,10 @@ class ReferenceController:
             m = self.cfg.limits.current_max
             start = np.clip(cur, -m, m)
             self.lin, self.lin1, self.slw, self.slw1 = (start.copy() for _ in range(4))
+            self.fr1, self.fr2 = start.copy(), start.copy()
         else:
-            band = np.vstack([self.lin, self.lin1, self.slw, self.slw1])
+            # the lag models and the references themselves (a faster amplifier is healthy)
+            band = np.vstack([self.lin, self.lin1, self.slw, self.slw1, self.fr1, self.fr2])
             r = np.maximum(np.maximum(cur - band.max(axis=0), band.min(axis=0) - cur), 0.0)
             r = np.minimum(r, det.clip / CUR_PER_A)
             for bearing in BEARINGS:
@@ -160,6 +165,7 @@ class ReferenceController:
         a = lag_step(self.cfg.amplifier.bandwidth_hz, self.cfg.Ts)
         step = det.slew / CUR_PER_A
         self.lin1, self.slw1 = self.lin, self.slw
+        self.fr2, self.fr1 = self.fr1, ref.copy()
         self.lin = self.lin + a * (ref - self.lin)
         self.slw = self.slw + np.clip(a * (ref - self.slw), -step, step)
 

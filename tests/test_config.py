@@ -143,6 +143,11 @@ def test_unknown_keys_are_rejected_by_name(extra: str, key: str) -> None:
     assert "unknown key" in err.why
 
 
+def test_unknown_section_names_the_nearest() -> None:
+    err = _err(MINIMAL + "[faults]\nresidual_allowance = 0.1\n")
+    assert err.key == "faults" and "no section [faults]; did you mean [fault]?" in err.why
+
+
 def test_unknown_key_inside_known_section() -> None:
     err = _err(MINIMAL.replace("mass = 4.5", "mass = 4.5\ncolour = 1"))
     assert (err.key, err.why) == ("rotor.colour", "unknown key")

@@ -26,7 +26,7 @@ REFUSED = [
     ("integrator_max = 2.0", "integrator_max = 1e12", "limits.integrator_max"),
     ("integrator_max = 2.0", "integrator_max = 1e-7", "limits.integrator_max"),
     ("initial_offset = 10e-6", "initial_offset = 1e-3", "fault.initial_offset"),
-    ("initial_offset = 10e-6", "initial_offset = 250e-6", "fault.initial_offset"),
+    ("initial_offset = 10e-6", "initial_offset = 125e-6", "fault.initial_offset"),
     ("Ts = 100e-6", "Ts = 1.0", "sampling.Ts"),
     ("Ts = 100e-6", "Ts = 1e-9", "sampling.Ts"),
     ("Ts = 100e-6", "Ts = 100.003e-6", "sampling.Ts"),
@@ -75,7 +75,7 @@ def test_current_max_beyond_int32_microamperes() -> None:
     [
         ("points = 32", "points = 45"),  # 45 x 182 = 8190 words
         ("Ts = 100e-6", "Ts = 50e-6"),
-        ("initial_offset = 10e-6", "initial_offset = 249e-6"),
+        ("initial_offset = 10e-6", "initial_offset = 124e-6"),  # below half the clearance
         ("integrator_max = 2.0", "integrator_max = 2000.0"),
     ],
 )

@@ -97,11 +97,11 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     entries the rounded design makes 0 at every table speed: never multiplied), the
     derivative filter's 4, the fault detector's 8 (its linear and slew-limited lag models
     multiply each coil's reference error by the lag's step), the shell's 8 ADC and 4 reference
-    conversions, the speed link's rate allowance (time since the last frame x rate limit,
-    amb_speed.c) and the lift-off ramp's 4."""
+    conversions and the speed link's rate allowance (time since the last frame x rate limit,
+    amb_speed.c)."""
     assert default_build.costs is not None and default_build.quantized is not None
-    # low-pass; detector; pos, cur conversions; references; rate; the lift-off's ramp per
-    # sensor (amb_lift_error: its state is not a constant of any path, so every path has it)
+    # low-pass; detector; pos, cur conversions; references; rate; the lift-off ramp's per
+    # sensor (amb_lift_error: the walk prices its dearer branch in every path)
     every = 4 + 8 + 8 + 4 + 1 + 4
     laws = {t.code: t for t in default_build.quantized.modes.values()}
     for mc in default_build.costs.modes:

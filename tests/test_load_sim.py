@@ -58,7 +58,8 @@ def test_side_load_step_matches_the_compliance(
         delay=cfg.verify.delay_periods,
     )
     res = simulate.run(plant, c_controller, scen)
-    assert (res.mode == MODE_CODES[mode.upper()]).all()
+    # the fault mode from the period the flag is qualified in (fault.amp_fault_periods)
+    assert (res.mode[cfg.fault.amp_fault_periods - 1 :] == MODE_CODES[mode.upper()]).all()
     k0 = round(LOAD_AT / cfg.Ts)
     sim = res.radial[k0:, SIM_COLUMNS]  # the load acts from period k0 on: sim[m] is x_m
     stride = load.STEP_STRIDE

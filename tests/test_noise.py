@@ -96,7 +96,9 @@ def test_lyapunov_rms_is_the_c_in_the_loop(
 ) -> None:
     for name, res in noisy_runs.items():
         ms = default_design.modes[name]
-        assert set(res.mode.tolist()) == {interface.MODE_CODES[ms.mode.macro]}
+        # the mode from the period a flag is qualified in (fault.amp_fault_periods)
+        q = default_cfg.fault.amp_fault_periods - 1
+        assert set(res.mode[q:].tolist()) == {interface.MODE_CODES[ms.mode.macro]}
         n = noise.mode_noise(default_cfg, ms)
         assert n.speeds[0] == 0.0  # the runs are at standstill
         keep = res.t >= SKIP

@@ -9,6 +9,7 @@ dotted key.
 
 from __future__ import annotations
 
+import difflib
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -73,6 +74,12 @@ def _flatten(raw: Mapping[str, Any], name: str) -> dict[str, dict[str, Any]]:
                     out.setdefault(dotted, {})[sub] = subval
             elif isinstance(value, dict) and any(s.startswith(dotted + ".") for s in SCHEMA):
                 walk(value, dotted)
+            elif isinstance(value, dict):
+                near = difflib.get_close_matches(dotted, list(SCHEMA), n=1)
+                hint = f"; did you mean [{near[0]}]?" if near else ""
+                raise ConfigError(
+                    name, dotted, f"unknown key: there is no section [{dotted}]{hint}"
+                )
             else:
                 raise ConfigError(name, dotted, "unknown key")
 

@@ -117,12 +117,12 @@ def _ranges(*keys: str) -> Callable[[Config], None]:
 
 def _initial_offset(cfg: Config) -> None:
     f = cfg.fault
-    if f.initial_offset >= f.touchdown_clearance:
+    if f.initial_offset >= f.touchdown_clearance / 2:
         raise ConfigError(
             cfg.source,
             "fault.initial_offset",
-            f"must be below fault.touchdown_clearance ({f.touchdown_clearance:g} m), got "
-            f"{f.initial_offset:g}: the rotor would start in the touchdown bearing",
+            f"must be below half of fault.touchdown_clearance ({f.touchdown_clearance / 2:g} m, "
+            f"the limit every check holds the rotor to), got {f.initial_offset:g}",
         )
 
 
@@ -223,7 +223,7 @@ RULES: tuple[Rule, ...] = (
     ),
     # the other range bounds follow from the rules above; checked all the same
     Rule("", "", _ranges()),
-    Rule("fault.initial_offset", "< fault.touchdown_clearance", _initial_offset),
+    Rule("fault.initial_offset", "< fault.touchdown_clearance / 2", _initial_offset),
     Rule("unbalance.grade", "> 0 only with unbalance.eccentricity = 0", _grade),
     Rule(
         "schedule.points",

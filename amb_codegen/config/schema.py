@@ -526,7 +526,7 @@ SCHEMA: dict[str, Section] = {
                 1500.0,
             ),
             "slew_rate": Key(
-                _NONNEG,
+                number(lambda x: 0.0 <= x <= 1e6, "in [0, 1e6]"),
                 "A/s",
                 "slowest current slew rate a healthy amplifier guarantees; the fault detector "
                 "expects a coil current between the linear lag and this rate limit (0: none)",

@@ -805,6 +805,10 @@ def call_graph(prog: Program, root: str) -> tuple[str, ...]:
     return tuple(seen)
 
 
+#: ``AMB_STATE_MARK`` of the generated controller: the mark ``amb_init`` leaves in its state.
+STATE_MARK = 0x5AA5C33C
+
+
 def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
     """What a path fixes: the detector's verdict ``dead`` (the mode), the mode before (the
     same, or for a switch NORMAL, or FAULT_A for a switch into NORMAL), the scheduler's tick
@@ -829,6 +833,11 @@ def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
         ("amb_sched_update", "resync"): 0,
         ("amb_sched_update", "was_fallback"): 0,
         ("amb_sched_update", "s->fallback"): 0,
+        # a state amb_init has written; no probe in progress and none asked (the lift-off's
+        # error is priced on its dearer branch in every path)
+        ("amb_step", "amb_st.mark"): STATE_MARK,
+        ("amb_recover", "rc->probe"): 0,
+        ("amb_recover", "ask"): 0,
     }
 
 

@@ -437,7 +437,7 @@ def _paragraph(
         body = f"no case reaches {lim * 1e6:g} um within {HORIZON_S:g} s"
     else:
         body = (
-            f"worst case coil {worst.coil} at {worst.speed_rad_s:.1f} rad/s: declared and "
+            f"tightest margin: coil {worst.coil} at {worst.speed_rad_s:.1f} rad/s, declared and "
             f"switched in {(worst.detection_s + t_sw) * 1e3:.2f} ms (incl. {DECLARE_PERIODS} "
             f"period to switch and {t_sw * 1e3:.2f} ms until the fault-mode references reach "
             f"the coils) against {worst.touchdown_s * 1e3:.2f} ms to {lim * 1e6:g} um (half the "
