@@ -66,7 +66,8 @@ def verdict_text(d: ReportData) -> str:
         for n, m in d.modes.items()
         if not m.verification.passed
     ]
-    what = "; ".join(bad) if bad else "see the message below"
+    first = d.rejection.splitlines()[0].strip() if d.rejection else ""
+    what = "; ".join(bad) if bad else (first or "see the report's 'Why' line")
     return f"REFUSED: amb-codegen build refuses this configuration (exit 1): {what}."
 
 

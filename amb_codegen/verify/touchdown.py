@@ -355,11 +355,17 @@ def timing(cfg: Config, des: Design) -> Timing:
 
 def _remedy(cfg: Config, des: Design, det: Detector, worst: Case, flag_margin: float) -> str:
     """A checked remedy: fewer periods to declare, or a smaller allowance, whose budget passes."""
-    if flag_margin < TOUCHDOWN_MARGIN:
-        return (
-            "lower fault.amp_fault_periods or sampling.Ts: even the amplifier flag comes too late"
-        )
     f = cfg.fault
+    room = (
+        f"the rotor starts at fault.initial_offset = {f.initial_offset:g} m with half of "
+        f"fault.touchdown_clearance = {CLEARANCE_SHARE * f.touchdown_clearance:g} m to go"
+    )
+    if flag_margin < TOUCHDOWN_MARGIN:
+        fewer = "fault.amp_fault_periods or " if f.amp_fault_periods > 1 else ""
+        return (
+            f"no checked remedy: even the amplifier flag comes too late ({room}); lower "
+            f"{fewer}sampling.Ts, or give the rotor more room"
+        )
     cands: list[tuple[str, float | int]] = []
     m = f.residual_min_periods
     if m > 1:  # the detection time scales with it once it dominates
@@ -384,8 +390,8 @@ def _remedy(cfg: Config, des: Design, det: Detector, worst: Case, flag_margin: f
     return (
         "no checked remedy among "
         + (", ".join(f"fault.{k} = {v:g}" for k, v in cands) or "the detector's keys")
-        + ": detect the failure by the amplifier flag (its margin passes) or slow the "
-        f"detection-phase drift at coil {worst.coil}, {worst.speed_rad_s:.1f} rad/s"
+        + f": the current residual cannot declare coil {worst.coil} in time at "
+        f"{worst.speed_rad_s:.1f} rad/s ({room}); the amplifier flag's margin passes"
     )
 
 
