@@ -98,11 +98,13 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     derivative filter's 4, the fault detector's 8 (its linear and slew-limited lag models
     multiply each coil's reference error by the lag's step), the shell's 8 ADC and 4 reference
     conversions and the speed link's rate allowance (time since the last frame x rate limit,
-    amb_speed.c)."""
+    amb_speed.c), and in NORMAL the lift-off's ramp."""
     assert default_build.costs is not None and default_build.quantized is not None
-    # low-pass; detector; pos, cur conversions; references; rate; the lift-off ramp's per
-    # sensor (amb_lift_error: the walk prices its dearer branch in every path)
-    every = 4 + 8 + 8 + 4 + 1 + 4
+    # low-pass; detector; pos, cur conversions; references; rate
+    every = 4 + 8 + 8 + 4 + 1
+    # NORMAL: the lift-off ramp's per sensor (amb_lift_error: the walk prices its dearer
+    # branch, the lift-off running); the fault modes and OFF never lift off
+    lift = {"NORMAL": 4}
     laws = {t.code: t for t in default_build.quantized.modes.values()}
     for mc in default_build.costs.modes:
         t = laws.get(MODE_CODES[mc.mode])
@@ -111,7 +113,7 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
             width = 4 + 4 + len(t.law.mode.integrator_sensors)
             assert len(t.rounded[0]) == t.rows * width
             law = sum(any(g[e] != 0 for g in t.rounded) for e in range(t.rows * width))
-        assert mc.paths["steady"].ops["mul64"] == law + every, mc.mode
+        assert mc.paths["steady"].ops["mul64"] == law + every + lift.get(mc.mode, 0), mc.mode
 
 
 def test_isr_makes_no_64bit_comparison(default_build: pipeline.Run) -> None:
@@ -214,13 +216,14 @@ def test_every_price_cites_a_manual() -> None:
 
 def test_state_words(default_build: pipeline.Run) -> None:
     # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, amp[2],
-    # ref1[4], ref2[4], lin[4], lin1[4], slw[4], slw1[4], cusum[4]; scheduler: tick, idx,
+    # ref1[4], lin[4], slw[4], now_lo[4], now_hi[4], band_lo[4], band_hi[4], cusum[4];
+    # scheduler: tick, idx,
     # active (and
     # one word to align the int32), buf[2][20] (the fault modes' 20 tabulated entries are the
     # largest gain set), valid, fallback, stale (uint32_t); recovery: probe, mask, lift, y0[4]
     # (and one word to align the int32); amb_init's mark (uint32_t)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 56) + (4 + 80 + 4) + (4 + 8) + 2 words
-    assert cycles.state_words(default_build.quantized) == 196
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (4 + 80 + 4) + (4 + 8) + 2 words
+    assert cycles.state_words(default_build.quantized) == 204
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

@@ -43,7 +43,7 @@ _VALIDITY = [(1, 1), (1, 1), (2, 2)]
 
 def state_words(q: Quantized) -> int:
     """RAM of the controller's static state ``amb_st`` in 16-bit words (C28x layout)."""
-    fault = _struct_words([(1, 1), (1, 1), (2, 1), *[(8, 2)] * 7])
+    fault = _struct_words([(1, 1), (1, 1), (2, 1), *[(8, 2)] * 8])
     # both methods hold the gain set in force and its shadow (the varying entries)
     stride = max(1, *(t.storage.set_size for t in q.modes.values()))
     if q.sched.method == "interpolate":
