@@ -83,6 +83,22 @@ def test_wait_states_follow_the_linker_file() -> None:
     assert in_flash["fetch_flash"] == cost.cycles({k: v for k, v in ram.items()})
 
 
+def test_a_return_the_path_reaches_ends_the_walk() -> None:
+    """A return under a condition the walk knows skips the rest of the function; under an
+    unknown one the rest still counts (the dearer way: the branch and everything after)."""
+    src = (
+        "static int32_t g[4];\n"
+        "int32_t f(int32_t x) { const uint16_t on = 0u; if (on == 0u) { return x; } "
+        "return (int32_t)(((int64_t)x * g[0]) >> 8); }\n"
+        "int32_t h(int32_t x) { if (x > 0) { return x; } "
+        "return (int32_t)(((int64_t)x * g[0]) >> 8); }"
+    )
+    known, _ = _price(src, "f")
+    unknown, _ = _price(src, "h")
+    assert "mul64" not in known
+    assert unknown["mul64"] == 1
+
+
 def test_loop_bound_must_be_a_constant() -> None:
     with pytest.raises(cost.CostError, match="not a constant"):
         _price(
@@ -98,13 +114,10 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     derivative filter's 4, the fault detector's 8 (its linear and slew-limited lag models
     multiply each coil's reference error by the lag's step), the shell's 8 ADC and 4 reference
     conversions and the speed link's rate allowance (time since the last frame x rate limit,
-    amb_speed.c), and in NORMAL the lift-off's ramp."""
+    amb_speed.c); a recovery period in NORMAL adds the lift-off's ramp."""
     assert default_build.costs is not None and default_build.quantized is not None
     # low-pass; detector; pos, cur conversions; references; rate
     every = 4 + 8 + 8 + 4 + 1
-    # NORMAL: the lift-off ramp's per sensor (amb_lift_error: the walk prices its dearer
-    # branch, the lift-off running); the fault modes and OFF never lift off
-    lift = {"NORMAL": 4}
     laws = {t.code: t for t in default_build.quantized.modes.values()}
     for mc in default_build.costs.modes:
         t = laws.get(MODE_CODES[mc.mode])
@@ -113,7 +126,11 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
             width = 4 + 4 + len(t.law.mode.integrator_sensors)
             assert len(t.rounded[0]) == t.rows * width
             law = sum(any(g[e] != 0 for g in t.rounded) for e in range(t.rows * width))
-        assert mc.paths["steady"].ops["mul64"] == law + every + lift.get(mc.mode, 0), mc.mode
+        assert mc.paths["steady"].ops["mul64"] == law + every, mc.mode
+        # a recovery period: in NORMAL the lift-off's ramp, one product per sensor
+        # (amb_lift_error); the scheduler's update as in the update path
+        lift = 4 if mc.mode == "NORMAL" else 0
+        assert mc.paths["recover"].ops["mul64"] == mc.paths["update"].ops["mul64"] + lift, mc.mode
 
 
 def test_isr_makes_no_64bit_comparison(default_build: pipeline.Run) -> None:
@@ -163,11 +180,13 @@ def test_everything_the_isr_touches_runs_from_ram(default_build: pipeline.Run) -
 
 def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
     """A scheduler update costs more than a steady period, and entering a fault mode (its
-    bumpless handover) more than its update period; OFF runs no law."""
+    bumpless handover) or a recovery (the lift-off's ramp, the probe) more than its update
+    period; OFF runs no law."""
     assert default_build.costs is not None
     by = {m.mode: m.paths for m in default_build.costs.modes}
     for mode, paths in by.items():
         assert paths["steady"].cycles < paths["update"].cycles <= paths["switch"].cycles, mode
+        assert paths["update"].cycles < paths["recover"].cycles, mode
     assert by["FAULT_A"]["switch"].cycles > by["FAULT_A"]["update"].cycles
     assert by["OFF"]["update"].cycles < by["FAULT_A"]["update"].cycles
 

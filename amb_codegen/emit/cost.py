@@ -15,8 +15,9 @@ The walk is a worst case: a condition whose value the path does not fix (:data:`
 the mode, the scheduler's tick, the switchover) costs its dearer branch; loops run their
 constant trip counts (a loop whose bound is not a constant of the generated C is an error);
 ``static inline`` functions are counted inline in their caller, every other function as a
-call. Local scalars are taken to live in registers; the estimate is to be confirmed on the
-target (README: ``--keep_asm`` and the CPU-timer measurement of the ISR).
+call; a ``return`` the path reaches ends the walk of its function. Local scalars are taken to
+live in registers; the estimate is to be confirmed on the target (README: ``--keep_asm`` and
+the CPU-timer measurement of the ISR).
 """
 
 from __future__ import annotations
@@ -133,9 +134,11 @@ RTS_HELPER: dict[str, str] = {
     "div": "L$$DIV",
 }
 
-#: The paths of one period the cost is counted for: the scheduler's tick (0: it updates) and
-#: whether the mode changes in it.
-PATHS: tuple[str, ...] = ("steady", "update", "switch")
+#: The paths of one period the cost is counted for: the scheduler's tick (0: it updates),
+#: whether the mode changes in it, and ``recover``: a scheduler update during the recovery
+#: (``AMB_CMD_CLEAR_FAULT``: the lift-off's ramp in NORMAL, the probe of the dead bearing in a
+#: fault mode; the recovery's state left to the walk, so its dearer branches count).
+PATHS: tuple[str, ...] = ("steady", "update", "switch", "recover")
 
 
 def cycles(ops: Mapping[str, int]) -> int:
@@ -210,9 +213,13 @@ class _Env:
     flash: bool
     pins: Mapping[tuple[str, str], int]
     ret: list[Value] = field(default_factory=list)
+    #: every way through the statements walked so far has returned: the rest is not reached
+    done: bool = False
 
     def copy(self) -> _Env:
-        return _Env(self.func, self.scope, dict(self.values), self.flash, self.pins, self.ret)
+        return _Env(
+            self.func, self.scope, dict(self.values), self.flash, self.pins, self.ret, self.done
+        )
 
 
 def _merge(a: dict[str, Value], b: dict[str, Value]) -> dict[str, Value]:
@@ -660,6 +667,8 @@ class Walker:
             return c
         if isinstance(s, c_ast.Compound):
             for item in s.block_items or []:
+                if env.done:
+                    break
                 c += self.stmt(item, env)
             return c
         if isinstance(s, c_ast.Decl):
@@ -681,12 +690,16 @@ class Walker:
             ct = self.stmt(s.iftrue, a)
             cf = self.stmt(s.iffalse, b)
             env.values = _merge(a.values, b.values)
+            # a branch that returns costs at most the dearer branch and the rest: the rest is
+            # skipped only when both return
+            env.done = a.done and b.done
             return cc + self._op("branch", env) + (ct if cycles(ct) >= cycles(cf) else cf)
         if isinstance(s, c_ast.For):
             return self._for(s, env)
         if isinstance(s, c_ast.Switch):
             return self._switch(s, env)
         if isinstance(s, c_ast.Return):
+            env.done = True
             if s.expr is None:
                 env.ret.append(None)
                 return c
@@ -812,15 +825,15 @@ STATE_MARK = 0x5AA5C33C
 def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
     """What a path fixes: the detector's verdict ``dead`` (the mode), the mode before (the
     same, or for a switch NORMAL, or FAULT_A for a switch into NORMAL), the scheduler's tick
-    (0 for an update, which a switch period may coincide with), a primed detector, no first
-    period, a valid speed (the fallback's gain set is refreshed only in the period it comes or
-    goes, like a mode switch)."""
+    (0 for an update, which a switch or a recovery period may coincide with), a primed
+    detector, no first period, a valid speed (the fallback's gain set is refreshed only in the
+    period it comes or goes, like a mode switch), and but for ``recover`` no recovery."""
     code = MODE_CODES[mode]
     before = code
     if path == "switch":
         before = MODE_CODES["NORMAL"] if code != MODE_CODES["NORMAL"] else MODE_CODES["FAULT_A"]
     tick = 1 if path == "steady" else 0
-    return {
+    pins = {
         ("amb_step", "dead"): code,
         ("amb_step", "amb_st.mode"): before,
         ("amb_step", "amb_st.first"): 0,
@@ -833,12 +846,18 @@ def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
         ("amb_sched_update", "resync"): 0,
         ("amb_sched_update", "was_fallback"): 0,
         ("amb_sched_update", "s->fallback"): 0,
-        # a state amb_init has written; no probe in progress and none asked (the lift-off's
-        # error is priced on its dearer branch in every path)
+        # a state amb_init has written
         ("amb_step", "amb_st.mark"): STATE_MARK,
-        ("amb_recover", "rc->probe"): 0,
-        ("amb_recover", "ask"): 0,
     }
+    if path != "recover":
+        # no recovery: no probe in progress and none asked, no lift-off running
+        pins |= {
+            ("amb_recover", "rc->probe"): 0,
+            ("amb_recover", "ask"): 0,
+            ("amb_probe_refs", "rc->probe"): 0,
+            ("amb_lift_error", "rc->lift"): 0,
+        }
+    return pins
 
 
 def program(files: Mapping[str, bytes]) -> tuple[Program, Placement]:
