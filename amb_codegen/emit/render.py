@@ -248,6 +248,9 @@ def _signals(qz: Quantized) -> dict[str, Any]:
         "signal_args": ", ".join(names),
         # the law's arguments with the P and I terms' input yl (the lift-off's error)
         "lift_args": ", ".join(["yl", *own]),
+        # the terms' own signals as amb_inputs writes them (each followed by ", ")
+        "signal_params_own": "".join(f"int32_t {s}[4], " for s in own),
+        "signal_args_own": "".join(f"{s}, " for s in own),
     }
 
 
