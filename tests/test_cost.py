@@ -99,6 +99,25 @@ def test_a_return_the_path_reaches_ends_the_walk() -> None:
     assert unknown["mul64"] == 1
 
 
+def test_parts_are_on_the_path(default_build: pipeline.Run) -> None:
+    """The parts of a path are the calls its worst case makes: those the ISR makes directly,
+    with its entry and exit, sum to at most the path's cycles (a branch the worst case does
+    not take, such as the shell's start-up wait, lists no part)."""
+    assert default_build.costs is not None and default_build.files is not None
+    prog, _ = cost.program(default_build.files)
+    isr = cost.isr_name(prog)
+    direct = {
+        n.name.name
+        for n in csyntax.walk(prog.functions[isr].node.body)
+        if isinstance(n, c_ast.FuncCall) and isinstance(n.name, c_ast.ID)
+    }
+    for mc in default_build.costs.modes:
+        for name, pc in mc.paths.items():
+            parts = dict(pc.parts)
+            top = parts["isr entry/exit"] + sum(v for k, v in parts.items() if k in direct)
+            assert top <= pc.cycles, (mc.mode, name)
+
+
 def test_loop_bound_must_be_a_constant() -> None:
     with pytest.raises(cost.CostError, match="not a constant"):
         _price(

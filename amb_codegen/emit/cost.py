@@ -25,6 +25,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 from pycparser import c_ast, c_generator
 
@@ -196,6 +197,8 @@ class Ptr:
 
 Value = int | Ptr | None
 
+_T = TypeVar("_T")
+
 _GEN = c_generator.CGenerator()
 
 
@@ -346,6 +349,16 @@ class Walker:
         return self._kind_of_global(root)
 
     # -- pricing helpers ----------------------------------------------------------------
+    def _apart(self, walk: Callable[[], _T]) -> tuple[_T, Counter[str]]:
+        """``walk()`` with the parts it records kept apart: a branch's parts count only if the
+        worst case takes that branch."""
+        saved = self.parts
+        self.parts = Counter()
+        try:
+            return walk(), self.parts
+        finally:
+            self.parts = saved
+
     def _op(self, cls: str, env: _Env, n: int = 1) -> Counter[str]:
         c: Counter[str] = Counter({cls: n})
         if env.flash and not cls.startswith("wait_"):
@@ -413,9 +426,10 @@ class Walker:
             if isinstance(cv, int):
                 ct, tv = self.expr(e.iftrue if cv else e.iffalse, env)
                 return cc + ct, tv
-            ct, tv = self.expr(e.iftrue, env.copy())
-            cf, fv = self.expr(e.iffalse, env.copy())
-            worst = ct if cycles(ct) >= cycles(cf) else cf
+            (ct, tv), pt = self._apart(lambda: self.expr(e.iftrue, env.copy()))
+            (cf, fv), pf = self._apart(lambda: self.expr(e.iffalse, env.copy()))
+            worst, parts = (ct, pt) if cycles(ct) >= cycles(cf) else (cf, pf)
+            self.parts += parts
             return cc + worst + self._op("select", env), tv if tv == fv else None
         if isinstance(e, c_ast.Assignment):
             return self._assign(e, env)
@@ -687,8 +701,9 @@ class Walker:
             if isinstance(cv, int):
                 return cc + self.stmt(s.iftrue if cv else s.iffalse, env)
             a, b = env.copy(), env.copy()
-            ct = self.stmt(s.iftrue, a)
-            cf = self.stmt(s.iffalse, b)
+            ct, pt = self._apart(lambda: self.stmt(s.iftrue, a))
+            cf, pf = self._apart(lambda: self.stmt(s.iffalse, b))
+            self.parts += pt if cycles(ct) >= cycles(cf) else pf
             env.values = _merge(a.values, b.values)
             # a branch that returns costs at most the dearer branch and the rest: the rest is
             # skipped only when both return
@@ -751,6 +766,7 @@ class Walker:
         cc += self._op("alu", env) + self._op("branch", env)
         items = list(s.stmt.block_items or [])
         costs: list[Counter[str]] = []
+        case_parts: list[Counter[str]] = []
         envs: list[_Env] = []
         for i, case in enumerate(items):
             if isinstance(case, c_ast.Case):
@@ -762,21 +778,24 @@ class Walker:
             ):
                 continue
             e2 = env.copy()
-            body: Counter[str] = Counter()
-            for follow in items[i:]:
-                stop = False
-                for st in follow.stmts or []:
-                    if isinstance(st, c_ast.Break):
-                        stop = True
-                        break
-                    body += self.stmt(st, e2)
-                if stop:
-                    break
+
+            def case_body(i: int = i, e2: _Env = e2) -> Counter[str]:
+                body: Counter[str] = Counter()
+                for follow in items[i:]:
+                    for st in follow.stmts or []:
+                        if isinstance(st, c_ast.Break):
+                            return body
+                        body += self.stmt(st, e2)
+                return body
+
+            body, parts = self._apart(case_body)
             costs.append(body)
+            case_parts.append(parts)
             envs.append(e2)
         if not costs:
             return cc
         worst = max(range(len(costs)), key=lambda i: cycles(costs[i]))
+        self.parts += case_parts[worst]
         merged = envs[0].values
         for e2 in envs[1:]:
             merged = _merge(merged, e2.values)
