@@ -5,22 +5,10 @@
  */
 #include "amb_hal.h"
 
-#include "amb_board.h"
-
 /* ISR-side code runs from RAM (zero wait states), like amb_step (SPRS439: flash wait states). */
 #ifdef __TMS320C28XX__
-#pragma CODE_SECTION(amb_hal_inputs, "ramfuncs")
-#pragma CODE_SECTION(amb_hal_refs, "ramfuncs")
-#pragma CODE_SECTION(amb_hal_read_adc, "ramfuncs")
-#pragma CODE_SECTION(amb_hal_amp_fault, "ramfuncs")
 #pragma CODE_SECTION(amb_hal_write_refs, "ramfuncs")
-#pragma CODE_SECTION(amb_hal_test_pin, "ramfuncs")
-#pragma CODE_SECTION(amb_hal_isr_clocks, "ramfuncs")
-#pragma CODE_SECTION(amb_hal_soc_seen, "ramfuncs")
-#pragma CODE_SECTION(amb_hal_adc_done, "ramfuncs")
-#pragma CODE_SECTION(amb_hal_wd_key_aa, "ramfuncs")
 #pragma CODE_SECTION(amb_hal_amp_enable, "ramfuncs")
-#pragma CODE_SECTION(amb_hal_command_pin, "ramfuncs")
 #pragma CODE_SECTION(amb_hal_refs_zero, "ramfuncs")
 #endif
 
@@ -36,8 +24,6 @@ extern void ADC_cal(void);
 /* Watchdog control (SPRUFB0, WDCR): WDCHK = 101 must be written with every access;
  * WDPS = 000 gives WDCLK = OSCCLK / 512, a timeout of 256 / (30 MHz / 512) = 4.4 ms. */
 #define AMB_HAL_WDCR_ON 0x0028u
-#define AMB_HAL_WDKEY_1 0x0055u
-#define AMB_HAL_WDKEY_2 0x00AAu
 
 /* Action qualifier values (SPRUG04A, AQCTLA/AQCTLB). */
 #define AMB_HAL_AQ_CLEAR 1u
@@ -61,57 +47,27 @@ extern void ADC_cal(void);
 #define AMB_HAL_TZSEL_CBC1 0x0001u
 #define AMB_HAL_TZSEL_CBC2 0x0002u
 
-static const int32_t amb_pos_gain[4] = AMB_BOARD_POS_GAIN;
-static const int64_t amb_pos_offset[4] = AMB_BOARD_POS_OFFSET;
-static const int32_t amb_cur_gain[4] = AMB_BOARD_CUR_GAIN;
-static const int64_t amb_cur_offset[4] = AMB_BOARD_CUR_OFFSET;
-
-/* The shell's one arithmetic right shift of a signed value: floor(x / 2^n). C99 6.5.7p5
- * leaves >> of a negative value implementation-defined; cl2000 shifts in the sign bit
- * (SPRU514: signed right shifts are arithmetic), like gcc and clang. */
-static inline int64_t amb_hal_asr64(int64_t x, uint16_t n)
-{
-    return x >> n;
-}
-
+/* The ISR's conversions (amb_hal.h) on codes and references given by the caller. */
 void amb_hal_inputs(const uint16_t pos_code[4], const uint16_t cur_code[4], uint16_t amp_fault,
                     int32_t omega, amb_input_t *in)
 {
-    uint16_t k;
-    for (k = 0u; k < 4u; k++) {
-        /* |code * gain + offset| < 2^43 and the result fits int32 (amb-codegen checks it) */
-        in->pos[k] = (int32_t)amb_hal_asr64((int64_t)pos_code[k] * amb_pos_gain[k]
-                                                + amb_pos_offset[k],
-                                            AMB_BOARD_POS_SHIFT);
-        in->cur[k] = (int32_t)amb_hal_asr64((int64_t)cur_code[k] * amb_cur_gain[k]
-                                                + amb_cur_offset[k],
-                                            AMB_BOARD_CUR_SHIFT);
-    }
+    in->pos[0] = AMB_HAL_POS(0, pos_code[0]);
+    in->pos[1] = AMB_HAL_POS(1, pos_code[1]);
+    in->pos[2] = AMB_HAL_POS(2, pos_code[2]);
+    in->pos[3] = AMB_HAL_POS(3, pos_code[3]);
+    in->cur[0] = AMB_HAL_CUR(0, cur_code[0]);
+    in->cur[1] = AMB_HAL_CUR(1, cur_code[1]);
+    in->cur[2] = AMB_HAL_CUR(2, cur_code[2]);
+    in->cur[3] = AMB_HAL_CUR(3, cur_code[3]);
     in->omega = omega;
     in->amp_fault = amp_fault;
-}
-
-/* An int64 x (|x| < 2^62) as an int32, saturated at +-INT32_MAX: the high word of x + 2^31
- * is 0 exactly when x fits. One 64-bit add and shift and 32-bit compares: cl2000 calls the
- * run-time library (LL$$CMP, SPRU514) for a 64-bit compare, so the shell never makes one. */
-static inline int32_t amb_hal_narrow32(int64_t x)
-{
-    const int32_t h = (int32_t)amb_hal_asr64(x + INT64_C(2147483648), 32u);
-    return (h == 0) ? (int32_t)x : ((h > 0) ? INT32_MAX : -INT32_MAX);
 }
 
 void amb_hal_refs(const int32_t i_ref[4], uint16_t cmp[4])
 {
     uint16_t k;
     for (k = 0u; k < 4u; k++) {
-        /* one 32x32 product (IMPYL/QMPYL), then 32-bit MINL/MAXL */
-        const int32_t c = amb_hal_narrow32(amb_hal_asr64((int64_t)i_ref[k] * AMB_BOARD_REF_GAIN
-                                                             + AMB_BOARD_REF_OFFSET,
-                                                         AMB_BOARD_REF_SHIFT));
-        /* |i_ref| <= limits.current_max <= board.reference_full_scale keeps c inside
-         * [0, TBPRD]; the clamp only guards the PWM against any other value */
-        const int32_t tbprd = (int32_t)AMB_BOARD_REF_TBPRD;
-        cmp[k] = (uint16_t)((c < 0) ? 0 : ((c > tbprd) ? tbprd : c));
+        cmp[k] = amb_hal_ref_count(i_ref[k]);
     }
 }
 
@@ -219,9 +175,8 @@ void amb_hal_init_adc(void)
     AdcRegs.ADCCHSELSEQ1.bit.CONV01 = 1u;
     AdcRegs.ADCCHSELSEQ1.bit.CONV02 = 2u;
     AdcRegs.ADCCHSELSEQ1.bit.CONV03 = 3u;
-    AdcRegs.ADCTRL2.bit.EPWM_SOCA_SEQ1 = 1u; /* ePWM SOCA starts the sequence */
-    AdcRegs.ADCTRL2.bit.INT_MOD_SEQ1 = 0u;   /* interrupt at every end of sequence */
-    AdcRegs.ADCTRL2.bit.INT_ENA_SEQ1 = 1u;
+    /* ePWM SOCA starts the sequence, an interrupt at every end of sequence (amb_hal.h) */
+    AdcRegs.ADCTRL2.all = AMB_HAL_ADCTRL2;
 }
 
 /* One reference PWM: up-down count, synchronised to ePWM1, A and B high while CTR < CMP;
@@ -307,28 +262,12 @@ void amb_hal_init_pwm(void)
     EDIS;
 }
 
-/* --- the control ISR's register access -------------------------------------------------- */
-
-void amb_hal_read_adc(uint16_t pos_code[4], uint16_t cur_code[4])
-{
-    /* the mirror registers hold the results right-justified, 0..4095 (SPRU812A, 0x0B00) */
-    pos_code[0] = AdcMirror.ADCRESULT0;
-    cur_code[0] = AdcMirror.ADCRESULT1;
-    pos_code[1] = AdcMirror.ADCRESULT2;
-    cur_code[1] = AdcMirror.ADCRESULT3;
-    pos_code[2] = AdcMirror.ADCRESULT4;
-    cur_code[2] = AdcMirror.ADCRESULT5;
-    pos_code[3] = AdcMirror.ADCRESULT6;
-    cur_code[3] = AdcMirror.ADCRESULT7;
-}
+/* --- register access outside the ISR's period ------------------------------------------ */
 
 /* Bit 0: amplifier A's OK line is low (fault, not ready, or a broken wire), bit 1: B. */
 uint16_t amb_hal_amp_fault(void)
 {
-    const uint32_t dat = GpioDataRegs.GPADAT.all;
-    const uint16_t a = ((dat & AMB_HAL_GPIO_FAULT_A) == 0UL) ? 1u : 0u;
-    const uint16_t b = ((dat & AMB_HAL_GPIO_FAULT_B) == 0UL) ? 2u : 0u;
-    return (uint16_t)(a | b);
+    return amb_hal_amp_fault_of(GpioDataRegs.GPADAT.all);
 }
 
 void amb_hal_write_refs(const uint16_t cmp[4])
@@ -355,40 +294,6 @@ void amb_hal_amp_enable(uint16_t on)
     }
 }
 
-uint16_t amb_hal_command_pin(void)
-{
-    return ((GpioDataRegs.GPADAT.all & AMB_HAL_GPIO_COMMAND) != 0UL) ? 1u : 0u;
-}
-
-void amb_hal_test_pin(uint16_t on)
-{
-    if (on != 0u) {
-        GpioDataRegs.GPBSET.bit.GPIO34 = 1u;
-    } else {
-        GpioDataRegs.GPBCLEAR.bit.GPIO34 = 1u;
-    }
-}
-
-uint16_t amb_hal_isr_clocks(void)
-{
-    return EPwm1Regs.TBCTR; /* SYSCLKOUT since the SOCA at CTR = 0 */
-}
-
-uint16_t amb_hal_soc_seen(void)
-{
-    /* ETFLG.SOCA latches every SOCA: set again means the next conversion has started */
-    const uint16_t seen = EPwm1Regs.ETFLG.bit.SOCA;
-    EPwm1Regs.ETCLR.bit.SOCA = 1u;
-    return seen;
-}
-
-void amb_hal_adc_done(void)
-{
-    AdcRegs.ADCTRL2.bit.RST_SEQ1 = 1u;      /* back to CONV00 for the next SOCA */
-    AdcRegs.ADCST.bit.INT_SEQ1_CLR = 1u;    /* clear INT_SEQ1 */
-    PieCtrlRegs.PIEACK.all = PIEACK_GROUP1; /* accept the next group 1 interrupt */
-}
-
 void amb_hal_wd_enable(void)
 {
     EALLOW;
@@ -400,12 +305,5 @@ void amb_hal_wd_key_55(void)
 {
     EALLOW;
     SysCtrlRegs.WDKEY = AMB_HAL_WDKEY_1;
-    EDIS;
-}
-
-void amb_hal_wd_key_aa(void)
-{
-    EALLOW;
-    SysCtrlRegs.WDKEY = AMB_HAL_WDKEY_2;
     EDIS;
 }

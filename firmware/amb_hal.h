@@ -22,7 +22,8 @@
  *   amplifier enable output (high = enabled), external pull-down: GPIO15
  *   heartbeat to the enable circuit: EPWM1A (GPIO0), a square wave at 1 / Ts that stops
  *     when a debugger halts the CPU (ePWM1 FREE_SOFT = 0)
- *   speed from the motor controller: SCI-B receive on GPIO19 (SCIRXDB), see amb_speed.h
+ *   speed from the motor controller: SCI-B receive on GPIO19 (SCIRXDB), see amb_speed.h;
+ *     the shell's status frames out on GPIO18 (SCITXDB), see amb_status.h
  *   ISR test point (high while the control ISR runs): GPIO34
  *
  * The zero-current state of the references is a high-impedance pin: the board biases each
@@ -40,6 +41,7 @@
 
 #include "DSP2833x_Device.h" /* C2000Ware: register files, EALLOW/EDIS, interrupt, cregister */
 #include "amb_controller.h"
+#include "amb_board.h"
 
 /* The API version this shell is written against: a controller generated for another
  * interface must not be linked with it. */
@@ -47,12 +49,6 @@
 #if !defined(AMB_API_VERSION) || (AMB_API_VERSION != AMB_HAL_API_VERSION)
 #error "firmware shell: amb_controller.h has another AMB_API_VERSION; build it with the shell that amb-codegen wrote beside it"
 #endif
-
-/* GPADAT masks of the amplifier OK inputs (GPIO12, GPIO13: low = fault) and of the
- * clear-fault command input (GPIO14). */
-#define AMB_HAL_GPIO_FAULT_A 0x00001000UL
-#define AMB_HAL_GPIO_FAULT_B 0x00002000UL
-#define AMB_HAL_GPIO_COMMAND 0x00004000UL
 
 /* The shell's state (amb_fw_status.state). RAM left at any other value reads as NOT_READY:
  * references at 0 A, amplifiers disabled. WAIT is 0, the value of zeroed RAM. */
@@ -100,10 +96,207 @@ interrupt void amb_adc_isr(void);
  * main() before interrupts are enabled. */
 void amb_isr_timer_init(void);
 
-/* --- conversions (no register access) ------------------------------------------------ */
+/* --- the control ISR's conversions and register access, inline -------------------------
+ * Everything the ISR does every period is static inline here, so that cl2000 -O2 expands it in
+ * the ISR: a call and return cost about 12 cycles and the arguments' set-up (SPRU430 LCR,
+ * LRETR; SPRU514, inline function expansion), and FUNC_ALWAYS_INLINE keeps a copy out of
+ * flash. Peripheral accesses cost wait states each (SPRS439, peripheral frames), so each
+ * register is read once, and written as a whole (.all) where its other bits are write-1
+ * actions or read-only: a bit-field assignment is a read-modify-write (SPRU430 AND/OR to
+ * memory). */
+#ifdef __TMS320C28XX__
+#pragma FUNC_ALWAYS_INLINE(amb_hal_asr32)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_asr64)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_affine32)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_affine64)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_ref_count)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_read_inputs)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_write_refs_of)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_amp_fault_of)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_command_of)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_test_pin_high)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_test_pin_low)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_soc_clear)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_soc_seen)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_isr_clocks)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_enable_set)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_adc_done)
+#pragma FUNC_ALWAYS_INLINE(amb_hal_wd_key_aa)
+#endif
 
-/* ADC codes (0..4095) -> amb_input_t with the board calibration; omega [mrad/s] and the
- * amplifier fault bits are passed through. */
+/* GPADAT masks of the amplifier OK inputs (GPIO12 A, GPIO13 B: low = fault; adjacent, so
+ * that a division by the first, a shift for cl2000, makes them bits 0 and 1 of amp_fault,
+ * bearing A and B as amb_controller.h numbers them) and of the clear-fault command input
+ * (GPIO14). The shell's unsigned right shifts are written as divisions by powers of 2. */
+#define AMB_HAL_GPIO_FAULT_A 0x00001000UL
+#define AMB_HAL_GPIO_FAULT_B 0x00002000UL
+#define AMB_HAL_GPIO_COMMAND 0x00004000UL
+/* GPBSET / GPBCLEAR: the ISR test point GPIO34 (bit 2 of port B); GPASET / GPACLEAR: the
+ * amplifier enable GPIO15. Writing 0 to a bit of a SET or CLEAR register does nothing. */
+#define AMB_HAL_GPB_TEST_PIN 0x00000004UL
+#define AMB_HAL_GPA_ENABLE 0x00008000UL
+/* ePWM ETFLG / ETCLR: SOCA (bit 2); ETCLR's other bits are write-1 clears (SPRUG04A). */
+#define AMB_HAL_ET_SOCA 0x0004u
+/* ADCTRL2 as amb_hal_init_adc sets it (SPRU812A): EPWM_SOCA_SEQ1 (bit 8) and INT_ENA_SEQ1
+ * (bit 11), an interrupt at every end of sequence (INT_MOD_SEQ1 = 0); RST_SEQ1 (bit 14) is a
+ * write-1 action (the sequencer back to CONV00), as are SOC_SEQ1 and RST_SEQ2, written 0. */
+#define AMB_HAL_ADCTRL2 0x0900u
+#define AMB_HAL_ADCTRL2_RST_SEQ1 0x4000u
+/* ADCST: INT_SEQ1_CLR (bit 4); the other writable bit, INT_SEQ2_CLR, is a write-1 clear. */
+#define AMB_HAL_ADCST_INT_SEQ1_CLR 0x0010u
+
+/* The shell's arithmetic right shifts of a signed value: floor(x / 2^n). C99 6.5.7p5 leaves
+ * >> of a negative value implementation-defined; cl2000 shifts in the sign bit (SPRU514:
+ * signed right shifts are arithmetic), like gcc and clang. */
+static inline int32_t amb_hal_asr32(int32_t x, uint16_t n)
+{
+    return x >> n;
+}
+
+static inline int64_t amb_hal_asr64(int64_t x, uint16_t n)
+{
+    return x >> n;
+}
+
+/* One ADC channel in int32: (code * gain + offset) >> shift. amb-codegen writes these
+ * constants only when every intermediate fits int32 for codes 0..4095 (both ends of the
+ * line are checked) and the result equals the int64 form for all 4096 codes
+ * (amb_codegen.quantize.board.exact32). A 12-bit code times a 32-bit gain: IMPYL (SPRU430). */
+static inline int32_t amb_hal_affine32(uint16_t code, int32_t gain, int32_t offset, uint16_t shift)
+{
+    return amb_hal_asr32((int32_t)code * gain + offset, shift);
+}
+
+/* The int64 form, for a board whose calibration has no exact 32-bit form:
+ * |code * gain + offset| < 2^62 and the result fits int32 (amb-codegen checks it). */
+static inline int32_t amb_hal_affine64(uint16_t code, int32_t gain, int64_t offset, uint16_t shift)
+{
+    return (int32_t)amb_hal_asr64((int64_t)code * gain + offset, shift);
+}
+
+#if AMB_BOARD_POS_WIDE == 0u
+#define AMB_HAL_POS(n, code) \
+    amb_hal_affine32((code), AMB_BOARD_POS_GAIN_##n, AMB_BOARD_POS_OFFSET_##n, AMB_BOARD_POS_SHIFT_##n)
+#else
+#define AMB_HAL_POS(n, code) \
+    amb_hal_affine64((code), AMB_BOARD_POS_GAIN_##n, AMB_BOARD_POS_OFFSET_##n, AMB_BOARD_POS_SHIFT_##n)
+#endif
+#if AMB_BOARD_CUR_WIDE == 0u
+#define AMB_HAL_CUR(n, code) \
+    amb_hal_affine32((code), AMB_BOARD_CUR_GAIN_##n, AMB_BOARD_CUR_OFFSET_##n, AMB_BOARD_CUR_SHIFT_##n)
+#else
+#define AMB_HAL_CUR(n, code) \
+    amb_hal_affine64((code), AMB_BOARD_CUR_GAIN_##n, AMB_BOARD_CUR_OFFSET_##n, AMB_BOARD_CUR_SHIFT_##n)
+#endif
+
+/* The ADC results of this period, converted: the mirror registers hold them right-justified,
+ * 0..4095 (SPRU812A, 0x0B00), RESULT(2n) = ADCINAn (position n), RESULT(2n+1) = ADCINBn
+ * (current n). */
+static inline void amb_hal_read_inputs(amb_input_t *in)
+{
+    in->pos[0] = AMB_HAL_POS(0, AdcMirror.ADCRESULT0);
+    in->cur[0] = AMB_HAL_CUR(0, AdcMirror.ADCRESULT1);
+    in->pos[1] = AMB_HAL_POS(1, AdcMirror.ADCRESULT2);
+    in->cur[1] = AMB_HAL_CUR(1, AdcMirror.ADCRESULT3);
+    in->pos[2] = AMB_HAL_POS(2, AdcMirror.ADCRESULT4);
+    in->cur[2] = AMB_HAL_CUR(2, AdcMirror.ADCRESULT5);
+    in->pos[3] = AMB_HAL_POS(3, AdcMirror.ADCRESULT6);
+    in->cur[3] = AMB_HAL_CUR(3, AdcMirror.ADCRESULT7);
+}
+
+/* A current reference [uA] -> compare count of the reference PWM, in [0, TBPRD]. The 32-bit
+ * form is one 32x32 product of which only the high word is kept (QMPYL, SPRU430), then int32;
+ * it equals the int64 form (i_ref * G + O) >> S for every int32 i_ref
+ * (amb_codegen.quantize.board.ref32 gives the proof). The clamp is MINL/MAXL; |i_ref| <=
+ * limits.current_max <= board.reference_full_scale keeps the count inside [0, TBPRD], the
+ * clamp only guards the PWM against any other value. */
+static inline uint16_t amb_hal_ref_count(int32_t i_ref)
+{
+    const int32_t tbprd = (int32_t)AMB_BOARD_REF_TBPRD;
+#if AMB_BOARD_REF_WIDE == 0u
+    const int32_t high = (int32_t)amb_hal_asr64((int64_t)i_ref * AMB_BOARD_REF_GAIN, 32u);
+    const int32_t c = amb_hal_asr32(high + AMB_BOARD_REF_ADD, AMB_BOARD_REF_SHIFT);
+#else
+    /* |i_ref * G + O| < 2^62 and G < 2^30 with S >= 32 - 30: the result fits int32 */
+    const int32_t c = (int32_t)amb_hal_asr64((int64_t)i_ref * AMB_BOARD_REF_GAIN
+                                                 + AMB_BOARD_REF_OFFSET,
+                                             AMB_BOARD_REF_SHIFT);
+#endif
+    const int32_t low = (c < 0) ? 0 : c;
+    return (uint16_t)((low > tbprd) ? tbprd : low);
+}
+
+/* The references of amb_output_t.i_ref (i_xA, i_xB, i_yA, i_yB) to the compare registers:
+ * ePWM2 = amplifier A (2A i_xA, 2B i_yA), ePWM3 = amplifier B (3A i_xB, 3B i_yB); the shadows
+ * load at the next CTR = 0. */
+static inline void amb_hal_write_refs_of(const int32_t i_ref[4])
+{
+    EPwm2Regs.CMPA.half.CMPA = amb_hal_ref_count(i_ref[0]);
+    EPwm2Regs.CMPB = amb_hal_ref_count(i_ref[2]);
+    EPwm3Regs.CMPA.half.CMPA = amb_hal_ref_count(i_ref[1]);
+    EPwm3Regs.CMPB = amb_hal_ref_count(i_ref[3]);
+}
+
+/* Bit 0: amplifier A's OK line is low (fault, not ready, or a broken wire), bit 1: B; from
+ * one GPADAT read. */
+static inline uint16_t amb_hal_amp_fault_of(uint32_t gpadat)
+{
+    return (uint16_t)((~gpadat / AMB_HAL_GPIO_FAULT_A) & 0x00000003UL);
+}
+
+/* The (qualified) command line GPIO14 in one GPADAT read: 1 = high. */
+static inline uint16_t amb_hal_command_of(uint32_t gpadat)
+{
+    return (uint16_t)((gpadat / AMB_HAL_GPIO_COMMAND) & 0x00000001UL);
+}
+
+static inline void amb_hal_test_pin_high(void)
+{
+    GpioDataRegs.GPBSET.all = AMB_HAL_GPB_TEST_PIN;
+}
+
+static inline void amb_hal_test_pin_low(void)
+{
+    GpioDataRegs.GPBCLEAR.all = AMB_HAL_GPB_TEST_PIN;
+}
+
+/* ETFLG.SOCA latches every SOCA: cleared at the ISR's start (the SOCA that started this
+ * conversion), set again at its end means the next conversion has started (an overrun). */
+static inline void amb_hal_soc_clear(void)
+{
+    EPwm1Regs.ETCLR.all = AMB_HAL_ET_SOCA;
+}
+
+static inline uint16_t amb_hal_soc_seen(void)
+{
+    return (uint16_t)((EPwm1Regs.ETFLG.all / AMB_HAL_ET_SOCA) & 1u);
+}
+
+/* SYSCLKOUT since the SOCA at CTR = 0 (ePWM1 TBCTR). */
+static inline uint16_t amb_hal_isr_clocks(void)
+{
+    return EPwm1Regs.TBCTR;
+}
+
+/* The amplifier enable high when on = 1; on = 0 writes a 0, which changes nothing (GPASET). */
+static inline void amb_hal_enable_set(uint16_t on)
+{
+    GpioDataRegs.GPASET.all = (uint32_t)on * AMB_HAL_GPA_ENABLE;
+}
+
+/* The sequencer back to CONV00 for the next SOCA, INT_SEQ1 cleared, the next PIE group 1
+ * interrupt accepted. */
+static inline void amb_hal_adc_done(void)
+{
+    AdcRegs.ADCTRL2.all = (uint16_t)(AMB_HAL_ADCTRL2 | AMB_HAL_ADCTRL2_RST_SEQ1);
+    AdcRegs.ADCST.all = AMB_HAL_ADCST_INT_SEQ1_CLR;
+    PieCtrlRegs.PIEACK.all = PIEACK_GROUP1;
+}
+
+/* --- conversions for the host and other callers (no register access) ------------------- */
+
+/* ADC codes (0..4095) -> amb_input_t with the board calibration (the ISR's own conversion,
+ * AMB_HAL_POS / AMB_HAL_CUR); omega [mrad/s] and the amplifier fault bits are passed through. */
 void amb_hal_inputs(const uint16_t pos_code[4], const uint16_t cur_code[4], uint16_t amp_fault,
                     int32_t omega, amb_input_t *in);
 
@@ -117,22 +310,25 @@ void amb_hal_init_pwm(void);
 void amb_hal_mux_pwm(void);
 void amb_hal_delay_us(uint32_t us);
 
-/* --- the control ISR's register access -------------------------------------------------- */
-void amb_hal_read_adc(uint16_t pos_code[4], uint16_t cur_code[4]);
+/* --- register access outside the ISR's period (set-up, the start-up states, the trap) --- */
 uint16_t amb_hal_amp_fault(void);
 void amb_hal_write_refs(const uint16_t cmp[4]);
 void amb_hal_refs_zero(void);
 void amb_hal_amp_enable(uint16_t on);
-uint16_t amb_hal_command_pin(void);
-void amb_hal_test_pin(uint16_t on);
-uint16_t amb_hal_isr_clocks(void);
-uint16_t amb_hal_soc_seen(void);
-void amb_hal_adc_done(void);
 
 /* --- watchdog: the background loop writes 0x55, the ISR 0xAA, so both must run: neither
  * the background loop alone nor a hung ISR keeps it alive (4.4 ms, then a reset) -------- */
+/* Watchdog keys (SPRUFB0, WDKEY). */
+#define AMB_HAL_WDKEY_1 0x0055u
+#define AMB_HAL_WDKEY_2 0x00AAu
 void amb_hal_wd_enable(void);
 void amb_hal_wd_key_55(void);
-void amb_hal_wd_key_aa(void);
+
+static inline void amb_hal_wd_key_aa(void)
+{
+    EALLOW;
+    SysCtrlRegs.WDKEY = AMB_HAL_WDKEY_2;
+    EDIS;
+}
 
 #endif /* AMB_HAL_H */

@@ -32,7 +32,8 @@
 #ifdef __TMS320C28XX__
 #pragma CODE_SECTION(amb_adc_isr, "ramfuncs")
 #pragma CODE_SECTION(amb_isr_wait, "ramfuncs")
-#pragma CODE_SECTION(amb_isr_command, "ramfuncs")
+#pragma FUNC_ALWAYS_INLINE(amb_isr_cycles)
+#pragma FUNC_ALWAYS_INLINE(amb_isr_command)
 #endif
 
 volatile amb_fw_status_t amb_fw_status;
@@ -42,7 +43,8 @@ volatile amb_fw_status_t amb_fw_status;
  * prescaler 1): the difference of two reads, modulo 2^32, is the CPU cycles between them.
  * The ISR reads it first and last and keeps the largest difference in
  * amb_fw_status.isr_cycles_max, the figure to compare with the worst case amb-codegen counts
- * from the generated C (which adds the ISR's entry and exit, about 54 cycles). */
+ * from the generated C (which adds the ISR's entry and exit, about 54 cycles); the background
+ * loop sends both in its status frames on SCI-B (amb_status.h). */
 void amb_isr_timer_init(void)
 {
     EALLOW;
@@ -77,7 +79,6 @@ static uint16_t amb_isr_enabled;
 static uint16_t amb_isr_command_pin;
 
 static void amb_isr_wait(uint16_t amp_fault);
-static uint16_t amb_isr_command(void);
 
 void amb_fw_status_reset(void)
 {
@@ -124,42 +125,45 @@ static void amb_isr_wait(uint16_t amp_fault)
     }
 }
 
-/* AMB_CMD_CLEAR_FAULT in the one period the (qualified) command line goes high. */
-static uint16_t amb_isr_command(void)
+/* AMB_CMD_CLEAR_FAULT in the one period the (qualified) command line goes high; pin: its
+ * level in this period (amb_hal_command_of). */
+static inline uint16_t amb_isr_command(uint16_t pin)
 {
-    const uint16_t pin = amb_hal_command_pin();
-    const uint16_t rising = ((pin != 0u) && (amb_isr_command_pin == 0u)) ? 1u : 0u;
+    const uint16_t rising = (uint16_t)(pin & (amb_isr_command_pin ^ 1u));
     amb_isr_command_pin = pin;
     return (rising != 0u) ? (uint16_t)AMB_CMD_CLEAR_FAULT : 0u;
 }
 
+/* One period. Every HAL and speed-link step it takes is static inline (amb_hal.h,
+ * amb_speed.h), so that the period makes one call, amb_step; the GPIO inputs are read once,
+ * and the overrun count and the enable are written without a branch. */
 interrupt void amb_adc_isr(void)
 {
-    uint16_t pos_code[4];
-    uint16_t cur_code[4];
-    uint16_t cmp[4];
-    amb_speed_sample_t speed;
+    const uint32_t start = CpuTimer2Regs.TIM.all; /* the ISR's cycle count (CPU timer 2) */
+    uint32_t gpadat;
     uint16_t amp_fault;
     uint16_t command;
     uint16_t stepped = 0u;
-    uint16_t overrun = 0u;
+    uint16_t seen;
+    uint16_t go;
     uint16_t clocks;
-    const uint32_t start = CpuTimer2Regs.TIM.all; /* the ISR's cycle count (CPU timer 2) */
+    amb_speed_sample_t speed;
 
-    amb_hal_test_pin(1u);
-    (void)amb_hal_soc_seen(); /* the SOCA that started this conversion */
+    amb_hal_test_pin_high();
+    amb_hal_soc_clear(); /* the SOCA that started this conversion */
 
-    amb_hal_read_adc(pos_code, cur_code);
-    amb_speed_isr(&speed);
-    amp_fault = amb_hal_amp_fault();
-    command = amb_isr_command();
+    gpadat = GpioDataRegs.GPADAT.all; /* the OK lines and the command line, sampled at once */
+    amp_fault = amb_hal_amp_fault_of(gpadat);
+    command = amb_isr_command(amb_hal_command_of(gpadat));
+    amb_speed_period(&speed);
     if (amb_isr_state == AMB_SHELL_RUN) {
-        amb_hal_inputs(pos_code, cur_code, amp_fault, speed.omega, &amb_isr_in);
+        amb_hal_read_inputs(&amb_isr_in);
+        amb_isr_in.omega = speed.omega;
+        amb_isr_in.amp_fault = amp_fault;
         amb_isr_in.speed_ok = speed.ok;
         amb_isr_in.command = command;
         amb_step(&amb_isr_in, &amb_isr_out);
-        amb_hal_refs(amb_isr_out.i_ref, cmp);
-        amb_hal_write_refs(cmp);
+        amb_hal_write_refs_of(amb_isr_out.i_ref);
         stepped = 1u;
     } else {
         amb_isr_wait(amp_fault);
@@ -177,19 +181,16 @@ interrupt void amb_adc_isr(void)
     amb_fw_status.isr_clocks = clocks;
     amb_fw_status.isr_clocks_max =
         (clocks > amb_fw_status.isr_clocks_max) ? clocks : amb_fw_status.isr_clocks_max;
-    if (amb_hal_soc_seen() != 0u) {
-        amb_fw_status.overruns = (uint16_t)(amb_fw_status.overruns + 1u);
-        overrun = 1u;
-    }
+    seen = amb_hal_soc_seen(); /* 1: the next SOCA came before this ISR's end, an overrun */
+    amb_fw_status.overruns = (uint16_t)(amb_fw_status.overruns + seen);
     /* the first good period: the controller ran and its references are in place in time */
-    if ((stepped != 0u) && (overrun == 0u) && (amb_isr_enabled == 0u)) {
-        amb_hal_amp_enable(1u);
-        amb_isr_enabled = 1u;
-    }
+    go = (uint16_t)(stepped & (seen ^ 1u) & (amb_isr_enabled ^ 1u));
+    amb_hal_enable_set(go);
+    amb_isr_enabled = (uint16_t)(amb_isr_enabled | go);
     amb_fw_status.state = amb_isr_state;
     amb_fw_status.enabled = amb_isr_enabled;
 
-    amb_hal_test_pin(0u);
+    amb_hal_test_pin_low();
     amb_hal_adc_done();
     amb_isr_cycles(start);
 }

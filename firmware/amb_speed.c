@@ -1,21 +1,17 @@
 /*
  * amb_speed.c - the speed frames of the motor controller on SCI-B (see amb_speed.h)
  *
- * Hand-written, the same for every design. The parser runs in the background loop; the only
- * data shared with the control ISR is the newest value and its "fresh" mark, written with
- * interrupts disabled (DINT/EINT) so that the ISR never sees half of a 32-bit value, and the
- * "bad frame" mark (one 16-bit word). The control ISR judges the value: plausible range,
- * rate limit and age, the three tests behind amb_input_t.speed_ok.
+ * Hand-written, the same for every design. The parser runs in the background loop, and so
+ * does the judgement of a complete frame (plausible range, rate limit), against the state the
+ * control ISR keeps (the last accepted value and the periods since it), read with interrupts
+ * disabled so that the ISR cannot move on between the judgement and the posted verdict: the
+ * ISR that takes the verdict is the next one, whose count of periods the judgement used. The
+ * ISR itself only counts the age and takes the verdict (amb_speed_period, amb_speed.h), the
+ * per-period work that must be there.
  */
 #include "amb_speed.h"
 
 #include "DSP2833x_Device.h"
-#include "amb_board.h"
-
-#ifdef __TMS320C28XX__
-#pragma CODE_SECTION(amb_speed_isr, "ramfuncs")
-#pragma CODE_SECTION(amb_speed_plausible, "ramfuncs")
-#endif
 
 #define AMB_SPEED_SYNC1 0x00A5u
 #define AMB_SPEED_SYNC2 0x005Au
@@ -24,6 +20,10 @@
 #define AMB_SPEED_Q16 65536ULL
 /* SCIRXBUF: FIFO framing error (bit 15) and parity error (bit 14) of this word. */
 #define AMB_SPEED_RX_ERRORS 0xC000u
+/* SCI-B registers (SPRUFZ5A): SCICTL1 SWRESET | TXENA | RXENA; SCIFFTX SCIRST | SCIFFENA
+ * with the transmit FIFO held in reset, then released (TXFIFOXRESET). */
+#define AMB_SPEED_SCICTL1_ON 0x0023u
+#define AMB_SPEED_SCIFFTX_HOLD 0xC000u
 
 /* Parser states: hunting for SYNC1, expecting SYNC2, payload bytes 0..3, CRC. */
 enum { AMB_SPEED_HUNT = 0, AMB_SPEED_SYNC = 1, AMB_SPEED_DATA = 2, AMB_SPEED_CRC = 6 };
@@ -36,27 +36,10 @@ typedef struct {
 
 static amb_speed_parser_t amb_parser;
 
-static uint16_t amb_speed_plausible(int32_t w);
-
-/* Shared with the ISR (written with interrupts disabled). */
-static volatile int32_t amb_speed_value;
-static volatile uint16_t amb_speed_fresh;
-/* Set by the parser when a frame is lost (CRC, framing, overflow); cleared by the ISR. */
-static volatile uint16_t amb_speed_bad;
-
-/* ISR-only: the last accepted value, the periods since it (saturating at the timeout, and at
- * AMB_BOARD_SPEED_RATE_FULL for the rate test), whether any frame was accepted since start,
- * and whether a frame was lost or rejected since the last accepted one. */
-static int32_t amb_speed_held;
-static uint16_t amb_speed_age;
-static uint32_t amb_speed_since;
-static uint16_t amb_speed_have;
-static uint16_t amb_speed_invalid;
-
+volatile amb_speed_link_t amb_speed_link;
 volatile amb_speed_stats_t amb_speed_stats;
 
-/* CRC-8, polynomial x^8 + x^2 + x + 1, MSB first (CRC-8/SMBUS), one byte. */
-static uint16_t amb_crc8(uint16_t crc, uint16_t byte)
+uint16_t amb_speed_crc8(uint16_t crc, uint16_t byte)
 {
     uint16_t c = (uint16_t)((crc ^ byte) & 0x00FFu);
     uint16_t k;
@@ -78,20 +61,59 @@ static int32_t amb_speed_decode(const uint16_t d[4])
     return (u <= 0x7FFFFFFFUL) ? (int32_t)u : (-(int32_t)neg - 1);
 }
 
+/* The frame w [mrad/s] is plausible: in [0, speed.max], and no further from the last
+ * accepted value than the rate limit allows over the periods since it (plus one count of the
+ * frame's resolution); the allowance covers the whole range after AMB_BOARD_SPEED_RATE_FULL
+ * periods, and the first frame after start is judged by its range only. n: the periods since
+ * the last accepted frame as the ISR will count them when it takes this verdict (its next
+ * period). Interrupts disabled. */
+static uint16_t amb_speed_plausible(int32_t w)
+{
+    const uint32_t s = amb_speed_link.since;
+    const uint32_t n = (s < AMB_BOARD_SPEED_SINCE_MAX) ? (s + 1UL) : AMB_BOARD_SPEED_SINCE_MAX;
+    const int32_t held = amb_speed_link.held;
+    uint32_t diff;
+    uint32_t allowed;
+    if ((w < 0) || (w > AMB_BOARD_SPEED_MAX)) {
+        return 0u;
+    }
+    if (n >= AMB_BOARD_SPEED_RATE_FULL) { /* also: no frame accepted since start */
+        return 1u;
+    }
+    /* both in [0, speed.max]: their uint32 difference is exact; n < RATE_FULL keeps the product
+     * below speed.max * 2^16 + RATE_Q16 (amb-codegen checks RATE_FULL <= 2^31) */
+    diff = (w >= held) ? ((uint32_t)w - (uint32_t)held) : ((uint32_t)held - (uint32_t)w);
+    allowed = (uint32_t)(((uint64_t)n * AMB_BOARD_SPEED_RATE_Q16) / AMB_SPEED_Q16) + 1UL;
+    return (diff <= allowed) ? 1u : 0u;
+}
+
+/* A frame with a valid CRC: judged and posted to the ISR, which takes it in its next period.
+ * A newer frame before that replaces it: the ISR sees the newest verdict only, like the
+ * newest value. */
 static void amb_speed_publish(int32_t w)
 {
+    uint16_t ok;
     DINT;
-    amb_speed_value = w;
-    amb_speed_fresh = 1u;
+    ok = amb_speed_plausible(w);
+    amb_speed_link.value = w;
+    amb_speed_link.event = (ok != 0u)
+                               ? (uint16_t)(amb_speed_link.event | AMB_SPEED_EV_ACCEPT)
+                               : (uint16_t)((amb_speed_link.event & (uint16_t)~AMB_SPEED_EV_ACCEPT)
+                                            | AMB_SPEED_EV_DISTRUST);
     EINT;
     amb_speed_stats.frames = (uint16_t)(amb_speed_stats.frames + 1u);
+    if (ok == 0u) {
+        amb_speed_stats.rejected = (uint16_t)(amb_speed_stats.rejected + 1u);
+    }
 }
 
 static void amb_speed_drop(void)
 {
     amb_parser.state = AMB_SPEED_HUNT;
     amb_speed_stats.errors = (uint16_t)(amb_speed_stats.errors + 1u);
-    amb_speed_bad = 1u; /* the speed is not to be trusted until the next valid frame */
+    DINT; /* the speed is not to be trusted until the next valid frame */
+    amb_speed_link.event = (uint16_t)(amb_speed_link.event | AMB_SPEED_EV_DISTRUST);
+    EINT;
 }
 
 void amb_speed_byte(uint16_t rx)
@@ -123,7 +145,7 @@ void amb_speed_byte(uint16_t rx)
         break;
     default: /* payload byte state - AMB_SPEED_DATA */
         amb_parser.data[amb_parser.state - AMB_SPEED_DATA] = b;
-        amb_parser.crc = amb_crc8(amb_parser.crc, b);
+        amb_parser.crc = amb_speed_crc8(amb_parser.crc, b);
         amb_parser.state = (uint16_t)(amb_parser.state + 1u);
         break;
     }
@@ -133,14 +155,11 @@ void amb_speed_init(void)
 {
     amb_parser.state = AMB_SPEED_HUNT;
     amb_parser.crc = 0u;
-    amb_speed_value = 0;
-    amb_speed_fresh = 0u;
-    amb_speed_bad = 0u;
-    amb_speed_held = 0;
-    amb_speed_age = AMB_BOARD_SPEED_TIMEOUT; /* no frame yet: stale from the start */
-    amb_speed_since = AMB_BOARD_SPEED_RATE_FULL;
-    amb_speed_have = 0u;
-    amb_speed_invalid = 0u;
+    amb_speed_link.value = 0;
+    amb_speed_link.event = 0u;
+    amb_speed_link.trust = 0u;
+    amb_speed_link.held = 0;
+    amb_speed_link.since = AMB_BOARD_SPEED_SINCE_MAX; /* no frame yet: stale from the start */
     amb_speed_stats.frames = 0u;
     amb_speed_stats.errors = 0u;
     amb_speed_stats.rejected = 0u;
@@ -154,10 +173,11 @@ void amb_speed_init(void)
     ScibRegs.SCICTL2.all = 0x0000u; /* no SCI interrupts: the background loop polls */
     ScibRegs.SCIHBAUD = AMB_BOARD_SPEED_BRR_HI;
     ScibRegs.SCILBAUD = AMB_BOARD_SPEED_BRR_LO;
-    ScibRegs.SCIFFTX.all = 0xC000u; /* SCIRST = 1, SCIFFENA = 1: FIFOs on; TX FIFO in reset */
+    ScibRegs.SCIFFTX.all = AMB_SPEED_SCIFFTX_HOLD; /* FIFOs on; TX FIFO in reset */
     ScibRegs.SCIFFRX.all = 0x4000u; /* RX FIFO held in reset, overflow flag cleared */
     ScibRegs.SCIFFCT.all = 0x0000u;
-    ScibRegs.SCICTL1.all = 0x0021u; /* SWRESET = 1, RXENA = 1: receive only */
+    ScibRegs.SCICTL1.all = AMB_SPEED_SCICTL1_ON; /* receive (speed) and transmit (status) */
+    ScibRegs.SCIFFTX.bit.TXFIFOXRESET = 1u;
     ScibRegs.SCIFFRX.bit.RXFIFORESET = 1u;
 }
 
@@ -177,56 +197,7 @@ void amb_speed_poll(void)
     }
 }
 
-/* The frame w [mrad/s] is plausible: in [0, speed.max], and no further from the last
- * accepted value than the rate limit allows over the periods since it (plus one count of the
- * frame's resolution); the allowance covers the whole range after AMB_BOARD_SPEED_RATE_FULL
- * periods, and the first frame after start is judged by its range only. */
-static uint16_t amb_speed_plausible(int32_t w)
-{
-    uint32_t diff;
-    uint32_t allowed;
-    if ((w < 0) || (w > AMB_BOARD_SPEED_MAX)) {
-        return 0u;
-    }
-    if ((amb_speed_have == 0u) || (amb_speed_since >= AMB_BOARD_SPEED_RATE_FULL)) {
-        return 1u;
-    }
-    /* both in [0, speed.max]: their uint32 difference is exact; since < RATE_FULL keeps the product
-     * below speed.max * 2^16 + RATE_Q16 (amb-codegen checks RATE_FULL <= 2^31) */
-    diff = (w >= amb_speed_held) ? ((uint32_t)w - (uint32_t)amb_speed_held)
-                                 : ((uint32_t)amb_speed_held - (uint32_t)w);
-    allowed = (uint32_t)(((uint64_t)amb_speed_since * AMB_BOARD_SPEED_RATE_Q16) / AMB_SPEED_Q16)
-              + 1UL;
-    return (diff <= allowed) ? 1u : 0u;
-}
-
 void amb_speed_isr(amb_speed_sample_t *out)
 {
-    /* interrupts are disabled inside the ISR: value and mark are read together */
-    amb_speed_age = (amb_speed_age < AMB_BOARD_SPEED_TIMEOUT) ? (uint16_t)(amb_speed_age + 1u)
-                                                               : AMB_BOARD_SPEED_TIMEOUT;
-    amb_speed_since = (amb_speed_since < AMB_BOARD_SPEED_RATE_FULL) ? (amb_speed_since + 1UL)
-                                                                     : AMB_BOARD_SPEED_RATE_FULL;
-    if (amb_speed_bad != 0u) {
-        amb_speed_bad = 0u;
-        amb_speed_invalid = 1u;
-    }
-    if (amb_speed_fresh != 0u) {
-        const int32_t w = amb_speed_value;
-        amb_speed_fresh = 0u;
-        if (amb_speed_plausible(w) != 0u) {
-            amb_speed_held = w;
-            amb_speed_age = 0u;
-            amb_speed_since = 0UL;
-            amb_speed_have = 1u;
-            amb_speed_invalid = 0u;
-        } else {
-            amb_speed_invalid = 1u; /* held value unchanged, not to be trusted */
-            amb_speed_stats.rejected = (uint16_t)(amb_speed_stats.rejected + 1u);
-        }
-    }
-    out->omega = amb_speed_held;
-    out->stale = (amb_speed_age >= AMB_BOARD_SPEED_TIMEOUT) ? 1u : 0u;
-    out->ok = ((amb_speed_have != 0u) && (amb_speed_invalid == 0u) && (out->stale == 0u)) ? 1u
-                                                                                         : 0u;
+    amb_speed_period(out);
 }

@@ -12,9 +12,10 @@
  * wrong CRC, a framing error or lost bytes is dropped and the receiver hunts for 0xA5 0x5A
  * again.
  *
- * The background loop polls the receive FIFO (amb_speed_poll); the control ISR takes the
- * newest complete value once per period (amb_speed_isr) and judges it. speed_ok (passed to
- * amb_step as amb_input_t.speed_ok) is 1 only while all of these hold:
+ * The background loop polls the receive FIFO (amb_speed_poll) and judges each complete frame
+ * against the state the control ISR keeps; the ISR takes the verdict once per period
+ * (amb_speed_period) and counts the age. speed_ok (passed to amb_step as
+ * amb_input_t.speed_ok) is 1 only while all of these hold:
  *   - a frame was accepted since start (0 until then: after a restart at speed, omega = 0
  *     is not the rotor's speed);
  *   - the last accepted frame is younger than AMB_BOARD_SPEED_TIMEOUT periods
@@ -32,6 +33,8 @@
 
 #include <stdint.h>
 
+#include "amb_board.h"
+
 /* Receiver statistics (wrap around). */
 typedef struct {
     uint16_t frames;   /* frames with a valid CRC */
@@ -46,19 +49,76 @@ typedef struct {
     uint16_t stale; /* 1: no accepted frame for AMB_BOARD_SPEED_TIMEOUT periods */
 } amb_speed_sample_t;
 
-extern volatile amb_speed_stats_t amb_speed_stats;
+/* What the background loop and the control ISR share. The background loop writes value and
+ * event with interrupts disabled (DINT/EINT), so the ISR never sees half of a verdict; the
+ * ISR, which nothing interrupts, writes the rest, which the background loop reads with
+ * interrupts disabled when it judges a frame. */
+typedef struct {
+    int32_t value;  /* the newest judged frame [mrad/s] */
+    uint16_t event; /* AMB_SPEED_EV_* since the ISR last took them, 0: none */
+    uint16_t trust; /* 1: a frame was accepted since start, and none lost or rejected since */
+    int32_t held;   /* the last accepted speed [mrad/s], 0 until the first */
+    uint32_t since; /* periods since the last accepted frame, saturating at
+                     * AMB_BOARD_SPEED_SINCE_MAX: at start it is there, and stays there until
+                     * a frame is accepted, so since >= AMB_BOARD_SPEED_RATE_FULL also means
+                     * "no frame accepted yet" */
+} amb_speed_link_t;
 
-/* SCI-B set-up; the receiver starts hunting for a frame. Interrupts disabled. */
+/* amb_speed_link_t.event: the newest frame was accepted (value is the new speed); a frame
+ * was lost (CRC, framing, overflow) or rejected. Both set: a frame was lost, then a newer one
+ * accepted, and the accepted one decides, as it is the newest. */
+#define AMB_SPEED_EV_ACCEPT 0x0001u
+#define AMB_SPEED_EV_DISTRUST 0x0002u
+
+extern volatile amb_speed_stats_t amb_speed_stats;
+extern volatile amb_speed_link_t amb_speed_link;
+
+/* SCI-B set-up (receiver and transmitter); the receiver starts hunting for a frame.
+ * Interrupts disabled. */
 void amb_speed_init(void);
 
 /* Background loop: move every received byte through the frame parser. */
 void amb_speed_poll(void);
 
 /* One received byte (the SCIRXBUF word: data in bits 7..0, FIFO framing and parity errors
- * in bits 15, 14). A completed valid frame becomes the newest speed. */
+ * in bits 15, 14). A completed valid frame is judged and posted to the ISR. */
 void amb_speed_byte(uint16_t rx);
 
-/* Control ISR, once per period: the held speed and its validity. */
+/* CRC-8/SMBUS (polynomial 0x07, MSB first) of crc and one more byte (bits 7..0). */
+uint16_t amb_speed_crc8(uint16_t crc, uint16_t byte);
+
+/* amb_speed_period as a function (the host tests, a debugger). */
 void amb_speed_isr(amb_speed_sample_t *out);
+
+#ifdef __TMS320C28XX__
+#pragma FUNC_ALWAYS_INLINE(amb_speed_period)
+#endif
+
+/* Control ISR, once per period: the age of the last accepted frame, the verdict of the
+ * newest one, and the held speed with its validity. Nothing interrupts the ISR, so reading
+ * and clearing the event is one step for the background loop. Static inline: expanded in
+ * the ISR (amb_hal.h). */
+static inline void amb_speed_period(amb_speed_sample_t *out)
+{
+    const uint32_t n = amb_speed_link.since;
+    const uint16_t ev = amb_speed_link.event;
+    uint32_t since = (n < AMB_BOARD_SPEED_SINCE_MAX) ? (n + 1UL) : AMB_BOARD_SPEED_SINCE_MAX;
+    uint16_t stale;
+    if (ev != 0u) {
+        amb_speed_link.event = 0u;
+        if ((ev & AMB_SPEED_EV_ACCEPT) != 0u) {
+            amb_speed_link.held = amb_speed_link.value;
+            amb_speed_link.trust = 1u;
+            since = 0UL;
+        } else {
+            amb_speed_link.trust = 0u; /* held value unchanged, not to be trusted */
+        }
+    }
+    amb_speed_link.since = since;
+    stale = (since >= AMB_BOARD_SPEED_TIMEOUT) ? 1u : 0u;
+    out->omega = amb_speed_link.held;
+    out->stale = stale;
+    out->ok = (uint16_t)(amb_speed_link.trust & (stale ^ 1u));
+}
 
 #endif /* AMB_SPEED_H */

@@ -16,13 +16,15 @@
  *      ePWM1 (10 kHz SOCA, heartbeat) and ePWM2/3 with the duty for 0 A loaded and the trip
  *      zones armed; only then the reference pins to the ePWMs; SCI-B (speed), ADC, amb_init,
  *      the control ISR in state WAIT (amb_isr.c), watchdog on, interrupts on;
- *   5. the background loop polls the speed link and writes the first watchdog key.
+ *   5. the background loop polls the speed link, sends the status frames (amb_status.h) and
+ *      writes the first watchdog key.
  */
 #include <stddef.h>
 #include <string.h>
 
 #include "amb_hal.h"
 #include "amb_speed.h"
+#include "amb_status.h"
 
 /* PLL (SPRUFB0, PLLCR / PLLSTS): SYSCLKOUT = OSCCLK * DIV / 2 = 30 MHz * 10 / 2 = 150 MHz. */
 #define AMB_PLLCR_DIV 10u
@@ -207,6 +209,7 @@ void amb_start(void)
     amb_hal_init_pwm();  /* duty for 0 A loaded, trip zones armed, time bases running */
     amb_hal_mux_pwm();   /* only now the reference pins to the ePWMs */
     amb_speed_init();
+    amb_status_init();
     amb_hal_init_adc();
     amb_init();
     amb_isr_timer_init(); /* CPU timer 2: the ISR's cycle count */
@@ -236,5 +239,6 @@ void main(void)
     for (;;) {
         amb_hal_wd_key_55(); /* first half of the key; the control ISR writes 0xAA */
         amb_speed_poll();
+        amb_status_poll(); /* never waits for the transmitter */
     }
 }

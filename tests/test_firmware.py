@@ -137,8 +137,9 @@ def test_shell_keeps_the_rules_of_the_generated_code() -> None:
         assert rule_violations(text) == [], name
         toks = tokens(text)
         shifts += [(name, toks[k - 1]) for k, t in enumerate(toks) if t == ">>"]
-    # the one arithmetic right shift of a signed value is the HAL's helper
-    assert shifts == [("amb_hal.c", "x")]
+    # the arithmetic right shifts of a signed value (32 and 64 bit) are the HAL's helpers;
+    # unsigned ones are divisions by powers of 2
+    assert shifts == [("amb_hal.h", "x"), ("amb_hal.h", "x")]
 
 
 def test_version_guard_refuses_another_api(default_c: cbuild.CBuild, tmp_path: Path) -> None:

@@ -15,7 +15,7 @@ from typing import Any
 
 from amb_codegen import interface
 from amb_codegen.config import Config
-from amb_codegen.quantize.board import Affine, BoardConsts
+from amb_codegen.quantize.board import Affine, Affine32, BoardConsts
 
 #: The hand-written F28335 firmware shell (``firmware/``), copied beside the generated files
 #: so that the output folder is a complete firmware source tree (not in ``sources``: it needs
@@ -29,6 +29,8 @@ FIRMWARE: tuple[str, ...] = (
     "amb_isr.c",
     "amb_speed.c",
     "amb_speed.h",
+    "amb_status.c",
+    "amb_status.h",
     "main.c",
 )
 
@@ -42,20 +44,27 @@ def firmware_dir() -> Path:
     return Path(str(resources.files("amb_codegen.firmware").joinpath(FIRMWARE[0]))).parent
 
 
-def _affine(a: Affine, names: tuple[str, ...], per: int, unit: str, zeros: Any) -> dict[str, Any]:
-    """One ADC conversion: gains and offsets with the physical calibration in the comments."""
-    scale = 2.0**a.shift * per
-    return {
-        "shift": a.shift,
-        "gain": [
-            _entry_c(f"INT32_C({g})", f"{n}: {g / scale:.9g} {unit} per count")
-            for n, g in zip(names, a.gain, strict=True)
-        ],
-        "offset": [
-            _entry_c(f"INT64_C({o})", f"{n}: 0 {unit} at code {z:.6g}, plus 1/2 for rounding")
-            for n, o, z in zip(names, a.offset, zeros, strict=True)
-        ],
-    }
+def _affine(
+    a: Affine, a32: Affine32 | None, names: tuple[str, ...], per: int, unit: str, zeros: Any
+) -> dict[str, Any]:
+    """One ADC conversion per channel: its 32-bit form where one exists (else the int64 form),
+    with the physical calibration in the comments."""
+    channels = []
+    for k, (n, z) in enumerate(zip(names, zeros, strict=True)):
+        if a32 is not None:
+            g, o, s = a32.gain[k], a32.offset[k], a32.shift[k]
+            offset = f"INT32_C({o})"
+        else:
+            g, o, s = a.gain[k], a.offset[k], a.shift
+            offset = f"INT64_C({o})"
+        channels.append(
+            {
+                "gain": _entry_c(f"INT32_C({g})", f"{n}: {g / (2.0**s * per):.9g} {unit} per count"),
+                "offset": _entry_c(offset, f"0 {unit} at code {z:.6g}, plus 1/2 for rounding"),
+                "shift": f"{s}u",
+            }
+        )
+    return {"wide": "0u" if a32 is not None else "1u", "channels": channels}
 
 
 def _entry_c(literal: str, comment: str) -> dict[str, str]:
@@ -84,11 +93,40 @@ def _speed_and_ready(cfg: Config, bc: BoardConsts) -> list[tuple[str, str, str]]
             "periods after the last accepted frame from which any plausible speed is accepted",
         ),
         (
+            "AMB_BOARD_SPEED_SINCE_MAX",
+            f"UINT32_C({max(sc.rate_full, bc.speed_timeout)})",
+            "saturation of the periods since the last accepted frame: the larger of "
+            "RATE_FULL and TIMEOUT",
+        ),
+        (
             "AMB_BOARD_READY_TIMEOUT",
             f"UINT32_C({bc.ready_timeout})",
             f"periods the shell waits for both amplifiers to report ready: "
             f"{cfg.board.ready_timeout:g} s",
         ),
+    ]
+
+
+def _ref_form(cfg: Config, bc: BoardConsts) -> list[tuple[str, str, str]]:
+    """The reference conversion: the 32-bit form (QMPYL's high word) or the int64 form."""
+    ref, r32 = bc.ref, bc.ref32
+    per_ua = (
+        f"{ref.gain[0] / 2.0**ref.shift:.9g} counts per uA: +-{cfg.board.reference_full_scale:g} A "
+        "at 100 % / 0 % duty"
+    )
+    half = f"{bc.ref_tbprd / 2:g} counts (50 % duty) = 0 A, plus 1/2 for rounding"
+    if r32 is not None:
+        return [
+            ("AMB_BOARD_REF_WIDE", "0u", "count = (((i_ref * GAIN) >> 32) + ADD) >> SHIFT"),
+            ("AMB_BOARD_REF_GAIN", f"INT32_C({r32.gain})", f"{per_ua}, 2^-{ref.shift}"),
+            ("AMB_BOARD_REF_ADD", f"INT32_C({r32.add})", f"{half}, 2^-{r32.shift}"),
+            ("AMB_BOARD_REF_SHIFT", f"{r32.shift}u", "fraction bits after the high word"),
+        ]
+    return [
+        ("AMB_BOARD_REF_WIDE", "1u", "count = (i_ref * GAIN + OFFSET) >> SHIFT in int64"),
+        ("AMB_BOARD_REF_GAIN", f"INT32_C({ref.gain[0]})", f"{per_ua}, 2^-{ref.shift}"),
+        ("AMB_BOARD_REF_OFFSET", f"INT64_C({ref.offset[0]})", f"{half}, 2^-{ref.shift}"),
+        ("AMB_BOARD_REF_SHIFT", f"{ref.shift}u", "fraction bits of the gain"),
     ]
 
 
@@ -99,19 +137,8 @@ def board_context(cfg: Config, bc: BoardConsts) -> dict[str, Any]:
     adc_b = tuple(f"{n} (ADCINB{k})" for k, n in enumerate(interface.CURRENTS))
     ref = bc.ref
     err = (bc.speed_baud / b.speed_baud - 1.0) * 100.0
-    consts = [
-        ("AMB_BOARD_REF_SHIFT", f"{ref.shift}u", "fraction bits of the gain"),
-        (
-            "AMB_BOARD_REF_GAIN",
-            f"INT32_C({ref.gain[0]})",
-            f"{ref.gain[0] / 2.0**ref.shift:.9g} counts per uA: +-{b.reference_full_scale:g} A "
-            "at 100 % / 0 % duty",
-        ),
-        (
-            "AMB_BOARD_REF_OFFSET",
-            f"INT64_C({ref.offset[0]})",
-            f"{bc.ref_tbprd / 2:g} counts (50 % duty) = 0 A, plus 1/2 for rounding",
-        ),
+    consts = [*_ref_form(cfg, bc)]
+    consts += [
         (
             "AMB_BOARD_REF_ZERO",
             f"{ref.apply(0, 0)}u",
@@ -146,9 +173,15 @@ def board_context(cfg: Config, bc: BoardConsts) -> dict[str, Any]:
             f"periods without a speed frame before it is stale: {b.speed_timeout:g} s",
         ),
         *_speed_and_ready(cfg, bc),
+        (
+            "AMB_BOARD_STATUS_PERIODS",
+            f"UINT32_C({bc.status_periods})",
+            f"periods between two status frames on SCI-B's transmitter: "
+            f"{bc.status_periods * cfg.Ts * 1e3:g} ms",
+        ),
     ]
     return {
-        "pos": _affine(bc.pos, adc_a, interface.POS_PER_M, "m", b.position_zero),
-        "cur": _affine(bc.cur, adc_b, interface.CUR_PER_A, "A", b.current_zero),
+        "pos": _affine(bc.pos, bc.pos32, adc_a, interface.POS_PER_M, "m", b.position_zero),
+        "cur": _affine(bc.cur, bc.cur32, adc_b, interface.CUR_PER_A, "A", b.current_zero),
         "constants": [{"name": n, "literal": lit, "doc": doc} for n, lit, doc in consts],
     }

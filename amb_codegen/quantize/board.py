@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass
 from fractions import Fraction
 
+import numpy as np
+
 from amb_codegen.config import Config
 from amb_codegen.errors import ConfigError
 from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S, POS_PER_M
@@ -37,6 +39,38 @@ class Affine:
 
 
 @dataclass(frozen=True)
+class Affine32:
+    """``y = (x * gain[k] + offset[k]) >> shift[k]`` (floor) per channel ``k``, all in int32.
+
+    The exact 32-bit form of an ADC channel's :class:`Affine` (:func:`exact32`): equal to it
+    for every 12-bit code, and no intermediate of the C expression leaves int32.
+    """
+
+    gain: tuple[int, ...]
+    offset: tuple[int, ...]
+    shift: tuple[int, ...]
+
+    def apply(self, k: int, x: int) -> int:
+        """Channel ``k`` of ``x``, as the C computes it."""
+        return asr(x * self.gain[k] + self.offset[k], self.shift[k])
+
+
+@dataclass(frozen=True)
+class Ref32:
+    """``c = (((i * gain) >> 32) + add) >> shift``: the reference conversion with one 32x32
+    product whose high word is the result (QMPYL, SPRU430) and 32-bit arithmetic after it,
+    before the clamp to ``[0, TBPRD]`` (:func:`ref32`)."""
+
+    gain: int
+    add: int
+    shift: int
+
+    def apply(self, i: int) -> int:
+        """The compare count before the clamp, as the C computes it."""
+        return asr(asr(i * self.gain, 32) + self.add, self.shift)
+
+
+@dataclass(frozen=True)
 class BoardConsts:
     """The firmware shell's numbers (``amb_board.h``), from ``[board]`` and ``sampling.Ts``.
 
@@ -45,12 +79,18 @@ class BoardConsts:
     ePWM1 period (up count) that starts the ADC every Ts; ``ref_tbprd``: the reference PWM's
     period (up-down count); ``speed_brr``: SCI-B's baud register; ``speed_timeout``: periods.
     The speed link's validity (:class:`SpeedCheck`) and ``ready_timeout`` [periods], the
-    start-up wait for the amplifiers, are the shell's too.
+    start-up wait for the amplifiers, are the shell's too. ``pos32``, ``cur32`` and
+    ``ref32`` are the exact 32-bit forms the shell computes instead (:func:`exact32`,
+    :func:`ref32`); ``None`` where none exists, and the shell keeps the int64 form.
+    ``status_periods``: periods between two status frames on the speed link's transmitter.
     """
 
     pos: Affine
     cur: Affine
     ref: Affine
+    pos32: Affine32 | None
+    cur32: Affine32 | None
+    ref32: Ref32 | None
     adc_tbprd: int
     ref_tbprd: int
     ref_amps_per_count: float
@@ -60,6 +100,7 @@ class BoardConsts:
     speed_timeout: int
     speed_check: SpeedCheck
     ready_timeout: int
+    status_periods: int
 
 
 @dataclass(frozen=True)
@@ -92,6 +133,9 @@ TBPRD_MAX = 65535
 REF_TBPRD_MIN = 50
 #: Largest relative error of the SCI baud rate (a UART frame tolerates about 4 %).
 BAUD_ERROR_MAX = 0.02
+#: Time between two status frames the shell sends on SCI-B's transmitter [s] (amb_speed.h):
+#: 10 a second, a 15-byte frame takes 1.3 ms at 115200 baud.
+STATUS_INTERVAL = 0.1
 
 
 def affine(
@@ -107,6 +151,71 @@ def affine(
     # |x * gain + offset| < 2^62 and the result fits int32 (checked by the caller's bounds)
     assert all(abs(x_max * g) + abs(o) < ACC_SUM_MAX for g, o in zip(gain, offset, strict=True))
     return Affine(gain, offset, shift)
+
+
+def exact32(a: Affine, k: int) -> tuple[int, int, int] | None:
+    """The exact 32-bit form ``(gain, offset, shift)`` of channel ``k`` of ``a`` on 12-bit codes.
+
+    Returns ``(g, o, s)`` with ``(x * g + o) >> s == a.apply(k, x)`` for every code
+    ``x = 0 ... ADC_CODES - 1``, the smallest ``s`` that has one, or ``None``.
+
+    Range proof of the C (``(int32_t)code * g + o``, then an arithmetic shift by ``s``):
+    ``x * g`` and ``x * g + o`` are linear in ``x``, so over ``0 <= x <= 4095`` their
+    magnitudes are largest at ``x = 0`` or ``x = 4095``; both ends are checked to be at most
+    ``INT32_MAX``, so neither the product nor the sum leaves int32 for any code. Exactness:
+    ``floor((x * g + o) / 2^s) = y_x`` holds exactly when
+    ``y_x 2^s - x g <= o <= y_x 2^s + 2^s - 1 - x g``; ``o`` is taken from the intersection
+    of these intervals over all 4096 codes (empty: no form with this ``g`` and ``s``), the
+    candidates ``g`` being the two integers next to ``a.gain[k] / 2^(a.shift - s)``.
+    """
+    x = np.arange(ADC_CODES, dtype=np.int64)
+    # |x * gain| < 2^42 and |offset| < 2^62 - 2^42 (affine's assertion): no int64 overflow
+    y = (x * a.gain[k] + a.offset[k]) >> a.shift
+    x_max = ADC_CODES - 1
+    for s in range(31):
+        base = Fraction(a.gain[k], 2**a.shift) * 2**s
+        for g in sorted({math.floor(base), math.ceil(base)}, key=lambda v: abs(v - base)):
+            if abs(x_max * g) > INT32_MAX:
+                continue
+            lo = int(np.max(y * 2**s - x * g))
+            hi = int(np.min(y * 2**s + (2**s - 1) - x * g))
+            if lo > hi:
+                continue
+            near = round_half_up(Fraction(a.offset[k], 2**a.shift) * 2**s)
+            o = min(max(near, lo), hi)
+            if max(abs(o), abs(x_max * g + o)) > INT32_MAX:
+                continue
+            assert np.array_equal((x * g + o) >> s, y)
+            return g, o, s
+    return None
+
+
+def affine32(a: Affine) -> Affine32 | None:
+    """:class:`Affine32` of every channel of ``a`` (:func:`exact32`); ``None`` if one has none."""
+    forms = [exact32(a, k) for k in range(len(a.gain))]
+    if any(f is None for f in forms):
+        return None
+    g, o, s = zip(*[f for f in forms if f is not None], strict=True)
+    return Affine32(tuple(g), tuple(o), tuple(s))
+
+
+def ref32(a: Affine) -> Ref32 | None:
+    """The reference conversion ``a`` (one channel) as :class:`Ref32`, or ``None``.
+
+    Exact for every int32 ``i`` when ``a.shift >= 32`` and ``2^32`` divides ``a.offset``:
+    with ``i * G = q 2^32 + r`` (``q = (i * G) >> 32``, ``0 <= r < 2^32``) and
+    ``O = A 2^32``, ``i * G + O = (q + A) 2^32 + r``, and for the integer ``N = q + A``
+    ``floor((N 2^32 + r) / 2^S) = floor(N / 2^(S - 32))`` because ``r / 2^32 < 1``. So
+    ``(i * G + O) >> S == ((q + A) >> (S - 32))``. Ranges: ``|G| < 2^30`` (:func:`affine`)
+    gives ``|q| <= 2^31 2^30 / 2^32 = 2^29``, and ``|A| < 2^29`` is checked, so ``q + A`` is
+    an int32; the int64 form's result is then an int32 too (no saturation happens).
+    ``affine`` makes ``O = (TBPRD + 1) 2^(S - 1)``, so both hold whenever ``S >= 33``, i.e.
+    for every reference PWM with fewer than 1/8 counts per uA.
+    """
+    g, o, s = a.gain[0], a.offset[0], a.shift
+    if s < 32 or o % 2**32 != 0 or abs(o >> 32) >= 2**29 or abs(g) >= 2**30:
+        return None
+    return Ref32(gain=g, add=o >> 32, shift=s - 32)
 
 
 def _affine_max(a: Affine, x_lo: int, x_hi: int) -> int:
@@ -266,6 +375,9 @@ def board(cfg: Config) -> BoardConsts:
         pos=pos,
         cur=cur,
         ref=ref,
+        pos32=affine32(pos),
+        cur32=affine32(cur),
+        ref32=ref32(ref),
         adc_tbprd=ticks - 1,
         ref_tbprd=ref_tbprd,
         ref_amps_per_count=2.0 * b.reference_full_scale / ref_tbprd,
@@ -275,9 +387,11 @@ def board(cfg: Config) -> BoardConsts:
         speed_timeout=timeout,
         speed_check=speed_check(cfg),
         ready_timeout=ready_periods(b.ready_timeout, cfg.Ts, name),
+        status_periods=max(1, round(STATUS_INTERVAL / cfg.Ts)),
     )
 
 
 def board_refs(bc: BoardConsts, i_ref: tuple[int, ...]) -> tuple[int, ...]:
-    """The reference PWM's compare counts for ``i_ref`` [uA], as the shell computes them."""
+    """The reference PWM's compare counts for ``i_ref`` [uA] (the int64 form, which
+    :attr:`BoardConsts.ref32` equals), clamped to ``[0, TBPRD]``."""
     return tuple(min(max(bc.ref.apply(0, i), 0), bc.ref_tbprd) for i in i_ref)

@@ -616,7 +616,17 @@ struct SCIRXST_BITS {
 };
 union SCIRXST_REG { Uint16 all; struct SCIRXST_BITS bit; };
 union SCIRXBUF_REG { Uint16 all; };
-union SCIFFTX_REG { Uint16 all; };
+struct SCIFFTX_BITS {
+    Uint16 TXFFIL : 5;
+    Uint16 TXFFIENA : 1;
+    Uint16 TXFFINTCLR : 1;
+    Uint16 TXFFINT : 1;
+    Uint16 TXFFST : 5;
+    Uint16 TXFIFOXRESET : 1;
+    Uint16 SCIFFENA : 1;
+    Uint16 SCIRST : 1;
+};
+union SCIFFTX_REG { Uint16 all; struct SCIFFTX_BITS bit; };
 struct SCIFFRX_BITS {
     Uint16 RXFFIL : 5;
     Uint16 RXFFIENA : 1;
@@ -636,7 +646,10 @@ struct SCI_REGS {
     Uint16 SCILBAUD;
     union SCICTL2_REG SCICTL2;
     union SCIRXST_REG SCIRXST;
+    Uint16 SCIRXEMU;
     union SCIRXBUF_REG SCIRXBUF;
+    Uint16 rsvd1;
+    Uint16 SCITXBUF;
     union SCIFFTX_REG SCIFFTX;
     union SCIFFRX_REG SCIFFRX;
     union SCIFFCT_REG SCIFFCT;
