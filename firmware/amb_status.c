@@ -75,6 +75,7 @@ void amb_status_frame(uint16_t frame[AMB_STATUS_BYTES])
 void amb_status_poll(void)
 {
     amb_status_tx_t *tx = &amb_status_tx;
+    uint16_t room;
     if (tx->next >= AMB_STATUS_BYTES) {
         const uint32_t now = amb_fw_status.periods; /* one 32-bit read (MOVL) */
         if ((now - tx->last) < AMB_BOARD_STATUS_PERIODS) {
@@ -84,9 +85,11 @@ void amb_status_poll(void)
         amb_status_frame(tx->frame);
         tx->next = 0u;
     }
-    while ((tx->next < AMB_STATUS_BYTES)
-           && (ScibRegs.SCIFFTX.bit.TXFFST < AMB_STATUS_FIFO_WORDS)) {
+    /* the room now; the FIFO only drains meanwhile, so this many words always fit */
+    room = (uint16_t)(AMB_STATUS_FIFO_WORDS - ScibRegs.SCIFFTX.bit.TXFFST);
+    while ((room > 0u) && (tx->next < AMB_STATUS_BYTES)) {
         ScibRegs.SCITXBUF = tx->frame[tx->next];
         tx->next = (uint16_t)(tx->next + 1u);
+        room = (uint16_t)(room - 1u);
     }
 }

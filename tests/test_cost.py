@@ -96,13 +96,13 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     """Every path counts each row's products (P 4, D 4, I per integrator sensor, less the
     entries the rounded design makes 0 at every table speed: never multiplied), the
     derivative filter's 4, the fault detector's 8 (its linear and slew-limited lag models
-    multiply each coil's reference error by the lag's step), the shell's 8 ADC and 4 reference
-    conversions and the speed link's rate allowance (time since the last frame x rate limit,
-    amb_speed.c)."""
+    multiply each coil's reference error by the lag's step) and the shell's 4 reference
+    conversions (QMPYL); the default board's 8 ADC conversions are exact 32-bit products
+    (IMPYL, ``mul32``), and the speed link's rate allowance runs in the background loop."""
     assert default_build.costs is not None and default_build.quantized is not None
-    # low-pass; detector; pos, cur conversions; references; rate; the lift-off ramp's per
-    # sensor (amb_lift_error: the walk prices its dearer branch in every path)
-    every = 4 + 8 + 8 + 4 + 1 + 4
+    # low-pass; detector; references; the lift-off ramp's per sensor (amb_lift_error: the
+    # walk prices its dearer branch in every path)
+    every = 4 + 8 + 4 + 4
     laws = {t.code: t for t in default_build.quantized.modes.values()}
     for mc in default_build.costs.modes:
         t = laws.get(MODE_CODES[mc.mode])
@@ -136,7 +136,7 @@ def test_everything_the_isr_touches_runs_from_ram(default_build: pipeline.Run) -
     reachable from the ISR is inline or in a section that runs in RAM; every object it
     reads runs in RAM; the library's 64-bit helpers are placed in RAM too."""
     prog, place, reach = _isr_reachable(default_build)
-    assert "amb_step" in reach and "amb_hal_refs" in reach
+    assert "amb_step" in reach and "amb_hal_write_refs_of" in reach
     flash_code = [
         n
         for n in reach

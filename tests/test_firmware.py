@@ -22,9 +22,10 @@ from typing import Any
 
 import numpy as np
 import pytest
+from pycparser import c_ast
 
 from amb_codegen import config, interface, pipeline, quantize
-from amb_codegen.emit import render
+from amb_codegen.emit import cost, csyntax, render
 from amb_codegen.files import write_tree
 from amb_codegen.law.intmodel import IntController
 from tests import cbuild, helpers
@@ -204,6 +205,8 @@ class Status(ctypes.Structure):
                 "enabled",
             )
         ],
+        ("isr_cycles", ctypes.c_uint32),
+        ("isr_cycles_max", ctypes.c_uint32),
     ]
 
 
@@ -314,7 +317,17 @@ def build_shell(files: dict[str, bytes], q: quantize.Quantized, work: Path) -> S
     lib.probe_set_gpadat.argtypes = [ctypes.c_uint32]
     lib.probe_get_refs.argtypes = [U16x4]
     lib.probe_get_pwm.argtypes = [U16x16]
-    for name in ("probe_wdkey", "probe_pieack", "probe_rst_seq1", "probe_enable_writes"):
+    lib.probe_set_txffst.argtypes = [ctypes.c_uint16]
+    lib.probe_set_txffst.restype = None
+    lib.amb_status_frame.argtypes = [ctypes.c_uint16 * 15]
+    lib.amb_status_frame.restype = None
+    for name in (
+        "probe_wdkey",
+        "probe_pieack",
+        "probe_rst_seq1",
+        "probe_enable_writes",
+        "probe_txbuf",
+    ):
         getattr(lib, name).restype = ctypes.c_uint16
     for name in (
         "amb_init",
@@ -328,6 +341,8 @@ def build_shell(files: dict[str, bytes], q: quantize.Quantized, work: Path) -> S
         "amb_start",
         "c28x_regs_reset",
         "probe_clear",
+        "amb_status_init",
+        "amb_status_poll",
     ):
         getattr(lib, name).argtypes = []
         getattr(lib, name).restype = None
@@ -353,6 +368,14 @@ reference_pwm_frequency = 75e3
 """
 
 
+#: A board whose position calibration has no exact 32-bit form (a gain of no short binary
+#: fraction of a nm): the shell keeps the int64 form for the positions.
+WIDE_BOARD = """
+[board]
+position_gain = [2.5456789e-7, 2.5456789e-7, 2.5456789e-7, 2.5456789e-7]
+"""
+
+
 @pytest.fixture(scope="module")
 def odd_shell(default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory) -> Shell:
     """The default design with :data:`ODD_BOARD` ([board] does not change the design)."""
@@ -361,9 +384,24 @@ def odd_shell(default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFact
     return build_shell(render.render(cfg, q), q, tmp_path_factory.mktemp("odd"))
 
 
-@pytest.mark.parametrize("which", ["default", "odd"])
-def test_adc_conversion_equals_the_model(shell: Shell, odd_shell: Shell, which: str) -> None:
-    s = shell if which == "default" else odd_shell
+@pytest.fixture(scope="module")
+def wide_shell(default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory) -> Shell:
+    """The default design with :data:`WIDE_BOARD`: the positions in the int64 form."""
+    cfg = helpers.from_text(config.default_text().split("\n[board]")[0] + WIDE_BOARD)
+    q = dataclasses.replace(default_build.quantized, board=quantize.board.board(cfg))
+    files = render.render(cfg, q)
+    header = files["amb_board.h"].decode()
+    assert "#define AMB_BOARD_POS_WIDE 1u" in header and "#define AMB_BOARD_CUR_WIDE 0u" in header
+    return build_shell(files, q, tmp_path_factory.mktemp("wide"))
+
+
+@pytest.mark.parametrize("which", ["default", "odd", "wide"])
+def test_adc_conversion_equals_the_model(
+    shell: Shell, odd_shell: Shell, wide_shell: Shell, which: str
+) -> None:
+    """Every code of every channel through the C, in the 32-bit form (default, odd) and the
+    int64 form (wide's positions), against the int64 model (Affine.apply)."""
+    s = {"default": shell, "odd": odd_shell, "wide": wide_shell}[which]
     rng = np.random.default_rng(SEED)
     codes = np.arange(quantize.board.ADC_CODES)
     for _ in range(4):  # every code on every channel, the channels with different codes
@@ -800,3 +838,160 @@ def test_isr_runs_the_controller_like_the_model(shell: Shell) -> None:
     assert modes == {0, 1, 3}  # normal, then amplifier A's fault pin, then both
     assert oks == {0, 1}
     assert s.status().periods == 3001
+
+
+# ---------------------------------------------------------------------------------------------
+# The speed link's verdicts: judged in the background loop, taken by the ISR
+# ---------------------------------------------------------------------------------------------
+def test_newest_frame_of_a_period_decides(shell: Shell) -> None:
+    """Frames that arrive within one period: the ISR takes the newest verdict only, judged
+    against the state its last period left (as when it judged the newest value itself)."""
+    s = shell
+    s.lib.amb_speed_init()
+    feed(s, frame(500_000))
+    assert speed(s) == (500_000, 1, 0)
+    idle(s, 9)  # 10 periods later: 100 mrad/s allowed (10 per period) plus 1
+    feed(s, frame(500_050))  # plausible, but replaced before the ISR takes it
+    feed(s, frame(500_101))  # 101 from the committed 500 000: accepted
+    assert speed(s) == (500_101, 1, 0)
+    idle(s, 9)
+    feed(s, frame(500_111))  # accepted, then replaced by an implausible one: rejected
+    feed(s, frame(-1))
+    assert speed(s) == (500_101, 0, 0)
+    feed(s, frame(500_112))  # 1 period after the last accepted: within 10 + 1
+    assert speed(s) == (500_112, 1, 0)
+    bad = bytearray(frame(500_113))
+    bad[-1] ^= 0x01
+    feed(s, bytes(bad) + frame(500_114))  # a lost frame, then an accepted one: the newest decides
+    assert speed(s) == (500_114, 1, 0)
+    feed(s, frame(500_115) + bytes(bad))  # accepted, then a lost one: the accepted frame decides
+    assert speed(s) == (500_115, 1, 0)
+    feed(s, bytes(bad))
+    assert speed(s) == (500_115, 0, 0)
+
+
+def test_speed_verdict_is_posted_with_interrupts_disabled(shell: Shell) -> None:
+    """The judgement reads the ISR's state and posts the verdict with interrupts disabled,
+    and enables them again."""
+    s = shell
+    s.lib.amb_speed_init()
+    disabled = ctypes.c_int32.in_dll(s.lib, "c28x_ints_disabled")
+    feed(s, frame(1000))
+    assert disabled.value == 0
+    assert speed(s) == (1000, 1, 0)
+
+
+# ---------------------------------------------------------------------------------------------
+# The status frames on SCI-B's transmitter
+# ---------------------------------------------------------------------------------------------
+#: The status frame's sync bytes and its state bits (amb_status.h), as the host on the other
+#: end of the link decodes them.
+STATUS_SYNC = bytes([0xA5, 0xC3])
+STATUS_BITS = {
+    "run": 0x01,
+    "not_ready": 0x02,
+    "enabled": 0x04,
+    "speed_ok": 0x08,
+    "stale": 0x10,
+    "overrun": 0x20,
+    "watchdog": 0x40,
+}
+#: Words the SCI transmit FIFO holds (SPRUFZ5A).
+TX_FIFO_WORDS = 16
+
+
+def status_frame(cycles_max: int, cycles: int, mode: int, state: int, flags: int) -> bytes:
+    payload = struct.pack("<IIBBH", cycles_max, cycles, mode, state, flags)
+    return STATUS_SYNC + payload + bytes([crc8(payload)])
+
+
+def _set_status(s: Shell, **values: int) -> None:
+    st = s.status()
+    s.lib.amb_fw_status_reset()
+    for k, v in values.items():
+        setattr(st, k, v)
+
+
+def test_status_frame_carries_the_isr_cycle_count(shell: Shell) -> None:
+    s = shell
+    _set_status(
+        s,
+        isr_cycles_max=0x12345678,
+        isr_cycles=1234,
+        mode=2,
+        flags_seen=0xA05F,
+        state=SHELL_RUN,
+        enabled=1,
+        speed_ok=1,
+        overruns=3,
+    )
+    got = (ctypes.c_uint16 * 15)()
+    s.lib.amb_status_frame(got)
+    bits = STATUS_BITS["run"] | STATUS_BITS["enabled"] | STATUS_BITS["speed_ok"]
+    bits |= STATUS_BITS["overrun"]
+    assert bytes(list(got)) == status_frame(0x12345678, 1234, 2, bits, 0xA05F)
+    _set_status(s, state=SHELL_NOT_READY, speed_stale=1, watchdog_reset=1, isr_cycles=7)
+    s.lib.amb_status_frame(got)
+    bits = STATUS_BITS["not_ready"] | STATUS_BITS["stale"] | STATUS_BITS["watchdog"]
+    assert bytes(list(got)) == status_frame(0, 7, 0, bits, 0)
+    assert ctypes.c_int32.in_dll(s.lib, "c28x_ints_disabled").value == 0
+
+
+def test_status_frames_at_their_rate_without_waiting(shell: Shell) -> None:
+    """A frame every AMB_BOARD_STATUS_PERIODS periods, written only while the transmit FIFO
+    has room: a full FIFO leaves the frame where it is, and the loop goes on."""
+    s = shell
+    s.lib.c28x_regs_reset()
+    s.lib.amb_status_init()
+    every = s.board.status_periods
+    _set_status(s, isr_cycles_max=2000, isr_cycles=1500, periods=every - 1)
+    s.lib.probe_set_txffst(0)
+    s.lib.amb_status_poll()
+    assert s.lib.probe_txbuf() == 0  # not due yet: nothing written
+    s.status().periods = every
+    s.lib.probe_set_txffst(TX_FIFO_WORDS)  # full: nothing written, no wait
+    s.lib.amb_status_poll()
+    assert s.lib.probe_txbuf() == 0
+    sent = []
+    s.lib.probe_set_txffst(TX_FIFO_WORDS - 1)  # room for one word per call
+    for _ in range(15):
+        s.lib.amb_status_poll()
+        sent.append(s.lib.probe_txbuf())
+    assert bytes(sent) == status_frame(2000, 1500, 0, 0, 0)
+    s.lib.c28x_regs_reset()  # SCITXBUF back to 0, an empty FIFO
+    s.lib.amb_status_poll()
+    assert s.lib.probe_txbuf() == 0  # sent: the next one is due a status period later
+    s.status().periods = 2 * every
+    s.lib.amb_status_poll()
+    assert s.lib.probe_txbuf() == sent[-1]  # the whole frame at once, up to its CRC
+
+
+# ---------------------------------------------------------------------------------------------
+# The shell's share of the control ISR's cost
+# ---------------------------------------------------------------------------------------------
+#: The shell's cycles in a period (the ISR less amb_step and the entry and exit), at most:
+#: 8 ADC and 4 reference conversions with their register accesses (~140), the GPIO, speed
+#: link, watchdog, diagnostics and the ADC/PIE acknowledge (~150), with room for a few
+#: cycles of change.
+SHELL_CYCLES_MAX = 320
+
+
+def test_shell_share_of_the_isr(default_build: pipeline.Run) -> None:
+    """The period makes one call (amb_step): every HAL and speed-link step is inline."""
+    costs = default_build.costs
+    assert costs is not None
+    for mc in costs.modes:
+        for path, pc in mc.paths.items():
+            parts = dict(pc.parts)
+            shell = pc.cycles - parts["amb_step"] - parts["isr entry/exit"]
+            assert shell <= SHELL_CYCLES_MAX, (mc.mode, path, shell)
+            # the ISR's own calls: amb_step, and amb_isr_wait outside RUN (priced, not taken)
+            assert set(parts) - {"isr entry/exit"} >= {"amb_step", "amb_isr_wait"}
+    prog, _ = cost.program(default_build.files)
+    isr = prog.functions[cost.isr_name(prog)]
+    called = {
+        n.name.name
+        for n in csyntax.walk(isr.node.body)
+        if isinstance(n, c_ast.FuncCall) and isinstance(n.name, c_ast.ID)
+    }
+    assert {c for c in called if not prog.functions[c].inline} == {"amb_step", "amb_isr_wait"}

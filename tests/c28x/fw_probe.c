@@ -131,3 +131,18 @@ void probe_set_soca_flag(uint16_t v)
 {
     EPwm1Regs.ETFLG.bit.SOCA = (uint16_t)(v & 1u);
 }
+
+/* SCI-B's transmitter: the words in its FIFO (SCIFFTX.TXFFST, 16 = full) as the shell will
+ * read them, and the last word the shell wrote to SCITXBUF. */
+void probe_set_txffst(uint16_t v);
+uint16_t probe_txbuf(void);
+
+void probe_set_txffst(uint16_t v)
+{
+    ScibRegs.SCIFFTX.bit.TXFFST = (uint16_t)(v & 0x1Fu);
+}
+
+uint16_t probe_txbuf(void)
+{
+    return ScibRegs.SCITXBUF;
+}
