@@ -59,7 +59,9 @@ def _affine(
             offset = f"INT64_C({o})"
         channels.append(
             {
-                "gain": _entry_c(f"INT32_C({g})", f"{n}: {g / (2.0**s * per):.9g} {unit} per count"),
+                "gain": _entry_c(
+                    f"INT32_C({g})", f"{n}: {g / (2.0**s * per):.9g} {unit} per count"
+                ),
                 "offset": _entry_c(offset, f"0 {unit} at code {z:.6g}, plus 1/2 for rounding"),
                 "shift": f"{s}u",
             }
