@@ -83,6 +83,22 @@ def test_wait_states_follow_the_linker_file() -> None:
     assert in_flash["fetch_flash"] == cost.cycles({k: v for k, v in ram.items()})
 
 
+def test_peripheral_reads_wait_writes_do_not() -> None:
+    """SPRS439's wait states of the peripheral frames: 2 for a CPU read, 0 for a write."""
+    src = (
+        "extern volatile uint16_t REG;\n"
+        '#pragma CODE_SECTION(put, "ramfuncs")\n'
+        "void put(uint16_t v) { REG = v; }\n"
+        '#pragma CODE_SECTION(get, "ramfuncs")\n'
+        "uint16_t get(void) { return REG; }"
+    )
+    put, _ = _price(src, "put")
+    get, _ = _price(src, "get")
+    assert put["store"] == 1 and "wait_periph" not in put
+    assert get["load"] == 1 and get["wait_periph"] == 1
+    assert cost.cycles(get) == 1 + cost.PRICES["wait_periph"].cycles
+
+
 def test_a_return_the_path_reaches_ends_the_walk() -> None:
     """A return under a condition the walk knows skips the rest of the function; under an
     unknown one the rest still counts (the dearer way: the branch and everything after)."""

@@ -31,7 +31,7 @@ from pycparser import c_ast, c_generator
 
 from amb_codegen.emit import csyntax
 from amb_codegen.emit.csyntax import CType, Function, Program
-from amb_codegen.emit.placement import WAIT_STATES, Placement, placement
+from amb_codegen.emit.placement import WAIT_STATES, WRITE_WAITS, Placement, placement
 from amb_codegen.interface import MODE_CODES
 
 
@@ -116,7 +116,9 @@ PRICES: dict[str, Price] = {
         "SPRS439 flash timing",
     ),
     "wait_periph": Price(
-        2, "access to peripheral frames 1/2 (ePWM, GPIO, ADC, SCI)", "SPRS439 peripheral frames"
+        2,
+        "read of peripheral frames 1/2 (ePWM, GPIO, ADC, SCI); writes are 0-wait",
+        "SPRS439 wait states of the peripheral frames",
     ),
     "wait_otp": Price(8, "read from OTP (FOTPWAIT 8)", "SPRS439 flash timing"),
     "fetch_flash": Price(
@@ -299,7 +301,8 @@ class Walker:
     def _access(self, kind: str, words: int, cls: str, env: _Env) -> Counter[str]:
         n = max(1, (words + 1) // 2)
         c = self._op(cls, env, n)
-        if WAIT_STATES[kind]:
+        waits = WRITE_WAITS.get(kind, WAIT_STATES[kind]) if cls == "store" else WAIT_STATES[kind]
+        if waits:
             c[f"wait_{kind}"] += n
         return c
 

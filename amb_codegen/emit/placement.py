@@ -23,10 +23,13 @@ MEMORY_KINDS: tuple[tuple[str, int, int], ...] = (
     ("flash", 0x300000, 0x33FFFF),
     ("otp", 0x380000, 0x3807FF),
 )
-#: Wait states of one access per memory kind at 150 MHz. "periph": the peripheral frames
+#: Wait states of one read per memory kind at 150 MHz. "periph": the peripheral frames
 #: (ePWM, GPIO, ADC, SCI, PIE registers), charged two wait states each, the most SPRS439 gives
-#: for a CPU access to peripheral frames 1 and 2.
+#: for a CPU read of peripheral frames 1 and 2; its writes there are 0-wait (:data:`WRITE_WAITS`).
 WAIT_STATES: dict[str, int] = {"ram": 0, "flash": 5, "otp": 8, "periph": 2}
+#: Wait states of one CPU write, where they differ from a read's (SPRS439's wait-state table:
+#: peripheral frames 0-2 take writes with 0 wait states).
+WRITE_WAITS: dict[str, int] = {"periph": 0}
 
 #: The run-time library objects (rts2800_fpu32.lib) that hold each helper cl2000 calls for an
 #: operation the C28x has no instruction for (SPRU514, "run-time-support arithmetic").
