@@ -120,3 +120,40 @@ def test_speed_validity_interpolating(interp_pair: tuple[CController, IntControl
     c, model = interp_pair
     seen = _speed_flags(c, model)
     assert [bool(f & FLAG_MASK["SPEED_FALLBACK"]) for f in seen] == [True] * 4 + [False]
+
+
+# ---------------------------------------------------------------------------------------------
+# The interpolating scheduler's chunked fill: a set is never half old, half new
+# ---------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def interp_default_pair(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> tuple[CController, IntController]:
+    """The default with ``schedule.method = "interpolate"`` (update every 10 periods: the fault
+    modes' 20 tabulated entries take 10 periods, the normal mode's 8 affine ones 8)."""
+    cfg = helpers.from_text(
+        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
+    )
+    b = cbuild.build_variant(cfg, tmp_path_factory.mktemp("interp10") / "amb")
+    return CController.load(b.lib, b.manifest), IntController(b.quantized)
+
+
+def test_mode_switch_in_every_period_of_a_fill(
+    interp_default_pair: tuple[CController, IntController],
+) -> None:
+    """The amplifier flag of bearing B, and of both, raised in each period of the scheduler's
+    cycle in turn, so that the switch into FAULT_B (and OFF) falls in every period of an
+    update's fill, while the speed sweeps (every update starts a new fill); and the recovery
+    stories (back to NORMAL from the fault modes and OFF, in whichever period the probe
+    ends). The C equals the model, whose set in force is always a whole set: the previous
+    update's, or the whole set of the new mode put in force in the switch period."""
+    c, model = interp_default_pair
+    div = model.q.limits.divider
+    stories = tuple(Story(400, amp=((150 + k, 2),)) for k in range(div)) + tuple(
+        Story(300, amp=((100 + k, 2), (180 + 3 * k, 3))) for k in range(div)
+    )
+    modes: list[int] = []
+    per_mode = compare(c, model, story_blocks(model.q, stories + RECOVERY_STORIES), modes=modes)
+    switches = {(a, b) for a, b in itertools.pairwise(modes) if a != b and min(a, b) >= 0}
+    assert {(0, 2), (2, 3), (1, 0), (2, 0), (3, 0)} <= switches, switches
+    assert min(per_mode) > 0, per_mode

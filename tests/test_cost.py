@@ -11,7 +11,7 @@ from amb_codegen import config, pipeline, quantize
 from amb_codegen.emit import cost, csyntax, render
 from amb_codegen.emit.placement import Placement, placement
 from amb_codegen.interface import MODE_CODES
-from amb_codegen.law import cycles
+from amb_codegen.law import cycles, scheduler
 from tests import helpers
 
 #: A linker command file with one flash and one RAM block, for the synthetic programs.
@@ -171,9 +171,11 @@ def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
 
 
 def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
-    """The interpolating scheduler's fill loop runs the stride of the mode's table (read from
-    the const descriptor): in its update period one product for the grid position and two
-    32x32 products per entry, no library call."""
+    """The interpolating scheduler's loops run the counts of the mode's table (read from the
+    const descriptor) and of its share per period: amb_sched_update's products, no library
+    call. An update period: one product for the grid position, then the period's part of the
+    fill (two 32x32 products per tabulated entry, one per affine entry, ceil(entries /
+    update_divider) of each); a steady period the part alone; a mode switch the whole set."""
     cfg = helpers.from_text(
         config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     )
@@ -182,17 +184,21 @@ def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
     files = render.render(cfg, q)
     got = cost.isr_costs(files)
     assert got.helpers == ()
-    for mc in got.modes:
-        t = next((t for t in q.modes.values() if t.code == MODE_CODES[mc.mode]), None)
-        if t is None:
-            # OFF: the shell's start-up period (amb_init from the ISR, no product) costs more
-            # than a period that runs amb_step, so it is the worst case of every path
-            continue
-        # the grid position w / spacing (one product), then the fill of the mode's set: two
-        # products per tabulated entry, one per affine entry
-        fill = 1 + 2 * t.storage.n_table + t.storage.count("affine")
-        products = mc.paths["update"].ops["mul64"] - mc.paths["steady"].ops["mul64"]
-        assert products == fill, mc.mode
+    prog, place = cost.program(files)
+    f = prog.functions["amb_sched_update"]
+    div = cfg.schedule.update_divider
+    for t in q.modes.values():
+        mode = next(m for m, c in MODE_CODES.items() if c == t.code)
+        nt, na = t.storage.n_table, len(t.storage.affine)
+        part = 2 * scheduler.chunk_entries(nt, div) + scheduler.chunk_entries(na, div)
+        for path, changed, products in (
+            ("steady", 0, part),
+            ("update", 0, 1 + part),
+            ("switch", 1, 1 + 2 * nt + na),
+        ):
+            w = cost.Walker(prog, place, cost._pins(mode, path))
+            ops, _ = w.function(f, {"mode": t.code, "changed": changed}, False)
+            assert ops["mul64"] == products, (mode, path)
 
 
 @pytest.mark.xfail(strict=True, reason="the whole ISR's worst case is still above 1 500 cycles")
@@ -215,12 +221,12 @@ def test_every_price_cites_a_manual() -> None:
 def test_state_words(default_build: pipeline.Run) -> None:
     # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, amp[2],
     # ref1[4], ref2[4], lin[4], lin1[4], slw[4], slw1[4], cusum[4]; scheduler: tick, idx,
-    # active (and
-    # one word to align the int32), buf[2][20] (the fault modes' 20 tabulated entries are the
-    # largest gain set), valid, fallback, stale (uint32_t); recovery: probe, mask, lift, y0[4]
-    # (and one word to align the int32); amb_init's mark (uint32_t)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 56) + (4 + 80 + 4) + (4 + 8) + 2 words
-    assert cycles.state_words(default_build.quantized) == 196
+    # active (and one word to align the int32), set (a pointer: 2 words), buf[2][8] (the
+    # normal mode's 8 affine entries are the largest set it computes; the fault modes' sets
+    # are rows of their tables), valid, fallback, stale (uint32_t); recovery: probe, mask,
+    # lift, y0[4] (and one word to align the int32); amb_init's mark (uint32_t)
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 56) + (4 + 2 + 32 + 4) + (4 + 8) + 2 words
+    assert cycles.state_words(default_build.quantized) == 150
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

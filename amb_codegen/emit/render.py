@@ -21,6 +21,7 @@ from amb_codegen.config import Config
 from amb_codegen.emit.manifest import manifest
 from amb_codegen.emit.shell import FIRMWARE, board_context, firmware_dir
 from amb_codegen.interface import CURRENTS, SENSORS
+from amb_codegen.law import scheduler
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
@@ -290,6 +291,28 @@ def _sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
     ]
 
 
+# -- the scheduler's buffers and chunked fill (amb_scheduler.c/.h) ----------------------------
+def _sched_buffers(qz: Quantized) -> dict[str, Any]:
+    """``sched_buf``: the entries of each scheduler buffer; ``sched_chunks``: per law mode
+    (by code) the tabulated and affine entries of an interpolated set computed per period and
+    the periods its fill takes."""
+    tabs = sorted(qz.modes.values(), key=lambda t: t.code)
+    sizes = [(t.storage.n_table, len(t.storage.affine)) for t in tabs]
+    div = qz.limits.divider
+    return {
+        "sched_buf": scheduler.shadow_entries(qz.sched.method, sizes),
+        "sched_chunks": [
+            {
+                "code": t.code,
+                "table": scheduler.chunk_entries(nt, div),
+                "affine": scheduler.chunk_entries(na, div),
+                "periods": scheduler.fill_periods(nt, na, div),
+            }
+            for t, (nt, na) in zip(tabs, sizes, strict=True)
+        ],
+    }
+
+
 def _detector_constants(qz: Quantized) -> list[tuple[str, str, str]]:
     """The fault detector's constants (:mod:`amb_codegen.quantize.detector`)."""
     d = qz.limits.detector
@@ -521,6 +544,7 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "sched_arrays": _sched_arrays(qz),
         "sched_fallback": _sched_fallback(qz),
         "interpolate": qz.sched.method == "interpolate",
+        **_sched_buffers(qz),
         "t_bits": T_BITS,
         "sched_doc": (
             "interpolate: the gains are linear in the speed between two table points"

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+from amb_codegen.law import scheduler
 from amb_codegen.law.description import state_vars
 from amb_codegen.quantize import Quantized
 from amb_codegen.quantize.board import SYSCLK_HZ
@@ -44,12 +45,16 @@ _VALIDITY = [(1, 1), (1, 1), (2, 2)]
 def state_words(q: Quantized) -> int:
     """RAM of the controller's static state ``amb_st`` in 16-bit words (C28x layout)."""
     fault = _struct_words([(1, 1), (1, 1), (2, 1), *[(8, 2)] * 7])
-    # both methods hold the gain set in force and its shadow (the varying entries)
-    stride = max(1, *(t.storage.set_size for t in q.modes.values()))
-    if q.sched.method == "interpolate":
-        sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (4 * stride, 2), *_VALIDITY])
-    else:
-        sched = _struct_words([(1, 1), (1, 1), (1, 1), (4 * stride, 2), *_VALIDITY])
+    # both methods: two buffers of the largest set they compute (the varying entries; a mode
+    # whose set is a row of its table needs none) and the pointer to the set in force (22-bit
+    # address in 32 bits, SPRU514 data types)
+    method = q.sched.method
+    sizes = [(t.storage.n_table, len(t.storage.affine)) for t in q.modes.values()]
+    bufs = (4 * scheduler.shadow_entries(method, sizes), 2)
+    if method == "interpolate":  # tick, j, t, pos, active, set, buf
+        sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (1, 1), (2, 2), bufs, *_VALIDITY])
+    else:  # tick, idx, active, set, buf
+        sched = _struct_words([(1, 1), (1, 1), (1, 1), (2, 2), bufs, *_VALIDITY])
     laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]
     terms = [(2 * v.count, 2) for v in state_vars(laws)]  # int32_t arrays
     rec = _struct_words([(1, 1), (1, 1), (1, 1), (8, 2)])  # amb_recover_t

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from amb_codegen.interface import BEARINGS, COMMAND_MASK, FLAG_MASK, MODES, OFF
 from amb_codegen.law.description import state_vars
+from amb_codegen.law.scheduler import fill_periods
 from amb_codegen.law.term import RowEval, Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat
@@ -127,6 +128,8 @@ class IntController:
         self.j = 0
         self.t = 0
         self.shadow: list[int] = []
+        #: interpolate: periods of the fill of the update's set so far (None: no fill)
+        self.pos: int | None = None
         self.probe = 0
         self.probe_mask = 0
         self.lift = 0
@@ -210,6 +213,10 @@ class IntController:
         return False, _F["SPEED_INVALID"] | (_F["SPEED_FALLBACK"] if self.fallback else 0)
 
     def _schedule(self, w: int, mode: int, changed: bool, speed_ok: int = 1) -> int:
+        """``amb_sched_update``: the nearest scheduler here, the interpolating one in
+        :meth:`_schedule_interpolate`; returns the speed flags."""
+        if self.q.sched.method == "interpolate":
+            return self._schedule_interpolate(w, mode, changed, speed_ok)
         sc = self.q.sched
         was_fallback = self.fallback
         resync, flags = self._validity(speed_ok)
@@ -218,23 +225,51 @@ class IntController:
         ticked = self.tick == 0
         refresh = changed
         if ticked and speed_ok:
-            if sc.method == "interpolate":
-                self.j, self.t = grid_position(sc, w)
-            else:
-                held = self.idx
-                self.idx = select_index(sc, self.idx, w, self.first or resync)
-                # nearest: a new index (or the first update, or a valid speed again)
-                # refreshes the gain set
-                refresh = refresh or self.first or resync or self.idx != held
+            held = self.idx
+            self.idx = select_index(sc, self.idx, w, self.first or resync)
+            # a new index (or the first update, or a valid speed again) refreshes the gain set
+            refresh = refresh or self.first or resync or self.idx != held
         self.tick = 0 if self.tick + 1 == self.q.limits.divider else self.tick + 1
-        # ... and so do an interpolating update and the fallback coming or going
-        refresh = refresh or (sc.method == "interpolate" and ticked)
+        # ... and so does the fallback coming or going
         refresh = refresh or self.fallback != was_fallback
         if refresh and mode != _OFF:
             if self.fallback:
                 self.shadow = self.tables[mode].storage.gain_set(sc.fallback_index(mode))
             else:
                 self._fill(self.tables[mode])
+        return flags
+
+    # -- interpolate: the update's set computed in chunks (amb_sched_chunk) -------------------
+    def _schedule_interpolate(self, w: int, mode: int, changed: bool, speed_ok: int) -> int:
+        """``amb_sched_update`` of the interpolating scheduler: an update starts the fill of the
+        set at the new grid position, a part per period, swapped in whole in its
+        :func:`~amb_codegen.law.scheduler.fill_periods`-th period; a mode switch, the fallback
+        coming or going and a valid speed again put a whole set in force at once."""
+        sc = self.q.sched
+        was_fallback = self.fallback
+        resync, flags = self._validity(speed_ok)
+        if resync:
+            self.tick = 0
+        if self.tick == 0 and speed_ok:
+            self.j, self.t = grid_position(sc, w)
+            self.pos = 0
+        self.tick = 0 if self.tick + 1 == self.q.limits.divider else self.tick + 1
+        whole = changed or resync or self.fallback != was_fallback
+        if mode != _OFF:
+            table = self.tables[mode]
+            if self.fallback:
+                if whole:
+                    self.shadow = table.storage.gain_set(sc.fallback_index(mode))
+                    self.pos = None
+            elif whole:
+                self._fill(table)
+                self.pos = None
+            elif self.pos is not None:
+                st = table.storage
+                self.pos += 1
+                if self.pos >= fill_periods(st.n_table, len(st.affine), self.q.limits.divider):
+                    self._fill(table)
+                    self.pos = None
         return flags
 
     def _gains(self, table: ModeTable) -> Sequence[int]:

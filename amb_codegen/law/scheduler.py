@@ -5,10 +5,19 @@ and otherwise jumps to the nearest index; so at a speed ``Omega`` the gains in f
 of any index within ``(1/2 + h) dOmega`` - both neighbours inside the hysteresis band around a
 midpoint, the nearest one elsewhere. ``interpolate``: every gain is linear in ``Omega`` between
 the two neighbouring table points.
+
+Timing (both methods): every ``update_divider`` periods the scheduler samples the speed.
+``nearest`` puts the selected set in force in that period; ``interpolate`` computes the new set
+into a shadow, :func:`chunk_entries` entries per period, and swaps it in whole when complete,
+at most ``update_divider - 1`` periods later (:func:`fill_periods`). A set in force is therefore
+computed from a speed at most :func:`lag_periods` periods old; the verification closes every
+set with the plants within the drift the speed can make meanwhile
+(:func:`amb_codegen.verify.fallback.drift_rad_s`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -140,6 +149,45 @@ class Scheduler:
             return rows, (1.0 - tt) * table[j] + tt * table[j + 1]
         rows, index = self.candidate_sets(omegas)
         return rows, table[index]
+
+
+def chunk_entries(entries: int, divider: int) -> int:
+    """``interpolate``: entries of one kind (tabulated or affine) of the new gain set computed
+    per period, ``ceil(n / divider)`` (0 for none), so that the set is complete within
+    ``divider`` periods."""
+    return -(-entries // divider)
+
+
+def fill_periods(n_table: int, n_affine: int, divider: int) -> int:
+    """``interpolate``: periods from an update to the one that swaps its set in (that one
+    included), at least 1 and at most ``divider``: each kind of entry takes
+    ``ceil(n / chunk)`` periods (:func:`chunk_entries`)."""
+    return max(1, *(-(-n // chunk_entries(n, divider)) for n in (n_table, n_affine) if n > 0))
+
+
+def lag_periods(method: str, divider: int) -> int:
+    """Most periods between the speed sample a scheduled set was computed from and a period it
+    is in force in.
+
+    ``nearest``: ``divider - 1`` (the next update replaces the set in its own period).
+    ``interpolate``: ``2 (divider - 1)``: the next update's set is complete up to
+    ``divider - 1`` periods after that update (:func:`fill_periods`).
+    """
+    return (divider - 1) * (2 if method == "interpolate" else 1)
+
+
+def computed(method: str, n_table: int, n_affine: int) -> bool:
+    """Whether the scheduler computes a mode's gain set into a shadow buffer (and swaps it in)
+    instead of pointing at a row of the mode's table: ``interpolate`` always (but for the
+    fallback set, a table row), ``nearest`` when the set has affine entries (or none at all:
+    the shadow, never read)."""
+    return method == "interpolate" or n_affine > 0 or n_table == 0
+
+
+def shadow_entries(method: str, sizes: Sequence[tuple[int, int]]) -> int:
+    """int32 entries of each of the scheduler's two buffers: the largest gain set it computes
+    (at least 1); ``sizes`` holds ``(n_table, n_affine)`` per mode."""
+    return max([1, *(t + a for t, a in sizes if computed(method, t, a))])
 
 
 def fine_grid(speeds: Array, factor: int, extra: tuple[float, ...] = ()) -> Array:

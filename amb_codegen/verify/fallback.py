@@ -16,9 +16,10 @@ amplifiers' lag, the filtered derivative, the integer tables' gains, delays 0 an
   with that one set in force at every speed) until one passes. A mode without such a set is
   refused: no verified law would be in force after a restart without a valid speed.
 * **hold**: during the hold the speed may drift by ``drift = speed.validity.rate_max x
-  hold_time``; every gain set the scheduler can hold is closed with the plants of the fine
-  grid within ``drift`` of the speeds where it can be in force (those speeds themselves are
-  the ordinary verification's).
+  (hold_time + the scheduler's lag)`` (:func:`drift_rad_s`); every gain set the scheduler can
+  hold is closed with the plants of the fine grid within ``drift`` of the speeds where it can
+  be in force (those speeds themselves are the ordinary verification's). With a valid speed
+  the drift behind the set in force is the lag's share alone, so this check covers it too.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.interface import LAW_MODES
 from amb_codegen.law.description import configured, describe
-from amb_codegen.law.scheduler import Scheduler, fine_grid
+from amb_codegen.law.scheduler import Scheduler, fine_grid, lag_periods
 from amb_codegen.model import discretize, loop_plant
 from amb_codegen.quantize.thresholds import hold_periods
 from amb_codegen.verify import (
@@ -186,7 +187,8 @@ class FallbackCheck:
         for m in held:
             lines.append(
                 f"speed validity: {m.mode}: a held gain set misses its margins within "
-                f"{self.drift_rad_s:.3g} rad/s (speed.validity.rate_max x hold_time) at "
+                f"{self.drift_rad_s:.3g} rad/s (speed.validity.rate_max x hold_time and the "
+                "scheduler's lag) at "
                 f"{fmt_bands(m.hold_bands)}; worst |z| = {m.hold_worst:.7f}"
             )
         if held:
@@ -363,8 +365,15 @@ def check_mode(cfg: Config, ms: ModeSchedule, critical: Sequence[Critical] = ())
 
 
 def drift_rad_s(cfg: Config) -> float:
-    """How far the speed can move during the hold: ``rate_max x`` the hold in whole periods."""
-    return cfg.speed_validity.rate_max * hold_periods(cfg) * cfg.Ts
+    """How far the speed can move from the one a held set was computed for: ``rate_max x``
+    the hold in whole periods and the scheduler's lag
+    (:func:`amb_codegen.law.scheduler.lag_periods`: the set in force when the speed is lost
+    was computed from a speed up to that many periods older)."""
+    return cfg.speed_validity.rate_max * (hold_periods(cfg) + _lag(cfg)) * cfg.Ts
+
+
+def _lag(cfg: Config) -> int:
+    return lag_periods(cfg.schedule.method, cfg.schedule.update_divider)
 
 
 def check(
@@ -398,7 +407,7 @@ def _hold_advice(
     """The longest hold time, in whole periods, whose drift stays below the first failing one;
     checked by running the hold check of the failing modes again with it."""
     first = min(modes[n].hold_fail_rad_s for n in held)
-    periods = math.ceil(first / (cfg.speed_validity.rate_max * cfg.Ts)) - 1
+    periods = math.ceil(first / (cfg.speed_validity.rate_max * cfg.Ts)) - 1 - _lag(cfg)
     if periods < 0:
         return ()
     hold = round(periods * cfg.Ts, 9)
