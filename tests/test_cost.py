@@ -238,3 +238,44 @@ def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
     for m in default_build.costs.modes:
         assert f"~{m.worst} cycles" in text
     assert "run-time library calls: none" in text
+
+
+# ---------------------------------------------------------------------------------------------
+# The gain scheduler's share of the ISR (amb_sched_update with its callees)
+# ---------------------------------------------------------------------------------------------
+#: Bound on the scheduler's share of the update period [C28x cycles], every mode. nearest: the
+#: 5-step index search (~110), the hysteresis test and validity (~90) and the normal mode's 8
+#: affine entries at the new index (~230); a copy of a fault mode's 20-entry row would add
+#: ~200 more, a pointer to it adds ~25. interpolate: the grid position (~40) and one period's
+#: part of the fill (ceil(20 / 10) = 2 interpolated entries, ~135).
+SCHED_UPDATE_MAX = {"nearest": 450, "interpolate": 250}
+#: nearest, a mode whose set is a row of its table (no affine entry): no copy of the row, so
+#: the search, the hysteresis test and the pointer to the row alone.
+SCHED_ROW_UPDATE_MAX = 250
+#: interpolate, the switch period: the whole set of the new mode at once (20 entries, two
+#: 32x32 products each, ~30 cycles per entry) and the grid position.
+SCHED_SWITCH_MAX = 700
+
+
+def _sched_share(costs: cost.IsrCost, mode: str, path: str) -> int:
+    return dict(next(m for m in costs.modes if m.mode == mode).paths[path].parts)[
+        "amb_sched_update"
+    ]
+
+
+@pytest.mark.parametrize("method", ["nearest", "interpolate"])
+def test_scheduler_share_of_the_update_period(default_build: pipeline.Run, method: str) -> None:
+    assert default_build.quantized is not None
+    cfg = helpers.from_text(
+        config.default_text().replace('method = "nearest"', f'method = "{method}"')
+    )
+    q = quantize.quantize(cfg, default_build.design)
+    got = cost.isr_costs(render.render(cfg, q))
+    for t in q.modes.values():
+        mode = next(m for m, c in MODE_CODES.items() if c == t.code)
+        share = _sched_share(got, mode, "update")
+        assert share <= SCHED_UPDATE_MAX[method], (mode, share)
+        if method == "nearest" and not t.storage.affine:
+            assert share <= SCHED_ROW_UPDATE_MAX, (mode, share)
+        if method == "interpolate":
+            assert _sched_share(got, mode, "switch") <= SCHED_SWITCH_MAX, mode

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from amb_codegen import config, design, interface, quantize
+from amb_codegen.law import scheduler
 from amb_codegen.law.intmodel import IntController, IntOutput
 from amb_codegen.quantize.filter import COEF_BITS
 from amb_codegen.verify import cutoff
@@ -242,3 +243,57 @@ def test_integrator_is_held_in_saturation(
     assert all(o.flags & F["INTEGRATOR_CLAMP"] for o in out)
     # every row saturated since the first period: no integrator moved into the saturation
     assert ctl.s == [0, 0, 0, 0]
+
+
+# ---------------------------------------------------------------------------------------------
+# The interpolating scheduler's fill over the update divider
+# ---------------------------------------------------------------------------------------------
+def test_interpolated_set_in_force_when_complete_and_whole_at_a_switch(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    """An update's set is in force from the period that completes its fill (fill_periods
+    after the update, the update counted), the previous one until then; a mode switch in the
+    middle of the fill puts the new mode's whole set at the update's position in force in the
+    switch period itself."""
+    _, des, _ = setup
+    icfg = config.parse(
+        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
+    )
+    q = quantize.quantize(icfg, des)
+    div, top = q.limits.divider, q.limits.omega_max
+    tabs = {t.code: t for t in q.modes.values()}
+    normal, fault_b = tabs[M["NORMAL"]], tabs[M["FAULT_B"]]
+
+    def whole(t: quantize.ModeTable, j: int, w: int) -> list[int]:
+        return t.storage.expand(t.storage.gain_set(j, w))
+
+    # the top speed is the last interval's upper end: j = points - 2, weight 1
+    jt, tt = q.sched.points - 2, 1 << quantize.arith.T_BITS
+    st = normal.storage
+    fill = scheduler.fill_periods(st.n_table, len(st.affine), div)
+    assert 1 < fill <= div  # the normal set's 8 affine entries, one per period
+    zero = [0, 0, 0, 0]
+    ctl = IntController(q)
+    ctl.step(zero, zero, 0, 0)  # the first valid speed: the set at standstill at once
+    at_rest = whole(normal, 0, 0)
+    assert list(ctl._gains(normal)) == at_rest
+    for _ in range(div - 1):  # no update: the top speed is not sampled yet
+        ctl.step(zero, zero, top, 0)
+    for k in range(fill):  # the update at the top speed, then its fill
+        ctl.step(zero, zero, top, 0)
+        assert list(ctl._gains(normal)) == (whole(normal, jt, tt) if k == fill - 1 else at_rest)
+    # again from standstill; bearing B's amplifier flag, qualified after amp_periods periods,
+    # switches to FAULT_B in the middle of the fill of the top speed's set
+    ctl.init()
+    for _ in range(div):
+        ctl.step(zero, zero, 0, 0)
+    n = q.limits.detector.amp_periods
+    assert n < fill
+    for k in range(n):
+        o = ctl.step(zero, zero, top, 0b10)
+        if k < n - 1:
+            assert o.mode == M["NORMAL"] and list(ctl._gains(normal)) == at_rest
+    assert o.mode == M["FAULT_B"] and list(ctl._gains(fault_b)) == whole(fault_b, jt, tt)
+    for _ in range(div):  # the fill was ended: the set stays whole until the next update
+        ctl.step(zero, zero, top, 0b10)
+        assert list(ctl._gains(fault_b)) == whole(fault_b, jt, tt)

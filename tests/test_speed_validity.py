@@ -273,7 +273,8 @@ def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeli
     z = _independent_radius(cfg, "fault_A", 500.0, ms.P[k], ms.D[k], ms.I[k], 1)
     assert abs(z) > 1.0  # the claim the refusal rests on, computed here
     fb = fallback.check(cfg, {"fault_A": ms})
-    assert fb.drift_rad_s == pytest.approx(300.0)
+    # 3 s, plus the nearest scheduler's lag of update_divider - 1 = 9 periods of 100 us
+    assert fb.drift_rad_s == pytest.approx(100.0 * (3.0 + 9 * 100e-6))
     m = fb.modes["fault_A"]
     assert m.index is not None and m.hold_bands and not fb.passed
     lines = fb.refusals()
@@ -285,3 +286,15 @@ def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeli
     assert 0.0 < hold < 3.0
     short = config.parse(config.default_text().replace("hold_time = 0.1", f"hold_time = {hold}"))
     assert fallback.check(short, {"fault_A": ms}).passed
+
+
+@pytest.mark.parametrize(("method", "lag"), [("nearest", 9), ("interpolate", 18)])
+def test_drift_covers_the_schedulers_lag(method: str, lag: int) -> None:
+    """No hold at all: the set in force was still computed from a speed up to the scheduler's
+    lag old (nearest: the update divider less one period; interpolate: twice that, the next
+    update's set being filled over up to update_divider periods), so the held sets are
+    closed with the plants within rate_max x lag periods (100 rad/s^2 x 100 us per period)."""
+    text = config.default_text().replace("hold_time = 0.1", "hold_time = 0.0")
+    cfg = config.parse(text.replace('method = "nearest"', f'method = "{method}"'))
+    assert cfg.schedule.update_divider == 10 and cfg.speed_validity.rate_max == 100.0
+    assert fallback.drift_rad_s(cfg) == pytest.approx(100.0 * lag * 100e-6)
