@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
 import pytest
 from pycparser import c_ast
 
@@ -12,6 +13,7 @@ from amb_codegen.emit import cost, csyntax, render
 from amb_codegen.emit.placement import Placement, placement
 from amb_codegen.interface import MODE_CODES
 from amb_codegen.law import cycles, scheduler
+from amb_codegen.quantize.arith import INT32_MAX
 from tests import helpers
 
 #: A linker command file with one flash and one RAM block, for the synthetic programs.
@@ -174,8 +176,9 @@ def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
     """The interpolating scheduler's loops run the counts of the mode's table (read from the
     const descriptor) and of its share per period: amb_sched_update's products, no library
     call. An update period: one product for the grid position, then the period's part of the
-    fill (two 32x32 products per tabulated entry, one per affine entry, ceil(entries /
-    update_divider) of each); a steady period the part alone; a mode switch the whole set."""
+    fill (per tabulated entry one 32x32 product, two where a step between neighbouring rows
+    of a table does not fit int32; one per affine entry; ceil(entries / update_divider) of
+    each); a steady period the part alone; a mode switch the whole set."""
     cfg = helpers.from_text(
         config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     )
@@ -187,14 +190,17 @@ def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
     prog, place = cost.program(files)
     f = prog.functions["amb_sched_update"]
     div = cfg.schedule.update_divider
+    rows = [np.asarray(t.storage.table, dtype=np.int64) for t in q.modes.values()]
+    steps = [np.abs(np.diff(r, axis=0)).max() for r in rows if r.size]
+    per = 1 if max(steps) <= INT32_MAX else 2
     for t in q.modes.values():
         mode = next(m for m, c in MODE_CODES.items() if c == t.code)
         nt, na = t.storage.n_table, len(t.storage.affine)
-        part = 2 * scheduler.chunk_entries(nt, div) + scheduler.chunk_entries(na, div)
+        part = per * scheduler.chunk_entries(nt, div) + scheduler.chunk_entries(na, div)
         for path, changed, products in (
             ("steady", 0, part),
             ("update", 0, 1 + part),
-            ("switch", 1, 1 + 2 * nt + na),
+            ("switch", 1, 1 + per * nt + na),
         ):
             w = cost.Walker(prog, place, cost._pins(mode, path))
             ops, _ = w.function(f, {"mode": t.code, "changed": changed}, False)

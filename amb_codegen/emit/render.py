@@ -25,7 +25,7 @@ from amb_codegen.law import scheduler
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
-from amb_codegen.quantize.arith import T_BITS, describe_raw
+from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, describe_raw
 from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.recovery import recovery
 from amb_codegen.quantize.storage import AFFINE, CONST, TABLE, ZERO
@@ -295,11 +295,19 @@ def _sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
 def _sched_buffers(qz: Quantized) -> dict[str, Any]:
     """``sched_buf``: the entries of each scheduler buffer; ``sched_chunks``: per law mode
     (by code) the tabulated and affine entries of an interpolated set computed per period and
-    the periods its fill takes."""
+    the periods its fill takes; ``sched_diff32``: every step between neighbouring rows of
+    every table fits int32 (the interpolation then takes one product per entry)."""
     tabs = sorted(qz.modes.values(), key=lambda t: t.code)
     sizes = [(t.storage.n_table, len(t.storage.affine)) for t in tabs]
     div = qz.limits.divider
+    steps = (
+        b - a
+        for t in tabs
+        for r0, r1 in zip(t.storage.table, t.storage.table[1:], strict=False)
+        for a, b in zip(r0, r1, strict=True)
+    )
     return {
+        "sched_diff32": all(INT32_MIN <= d <= INT32_MAX for d in steps),
         "sched_buf": scheduler.shadow_entries(qz.sched.method, sizes),
         "sched_chunks": [
             {
