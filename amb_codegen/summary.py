@@ -83,7 +83,7 @@ def build_summary(b: Run) -> str:
         f"law and integrators in uA Q{f} (|s| <= {lim.s_max}); {len(qz.bounds)} bounds proven, "
         f"largest bounded value {max(x.value for x in qz.bounds):.3g} < 2^62",
         f"scheduler: {qz.sched.method}, {qz.sched.points} points, every {lim.divider} periods"
-        + (f", {qz.sched.search_steps}-step search" if qz.sched.method == "nearest" else ""),
+        + (", index from the grid position" if qz.sched.method == "nearest" else ""),
         f"memory: tables {qz.table_words} words (gains {qz.gain_words}, scheduler "
         f"{qz.sched.words}; budget {quantize.TABLE_WORDS_MAX}), "
         f"state {cycles.state_words(qz)} words RAM",

@@ -250,17 +250,17 @@ def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
 # The gain scheduler's share of the ISR (amb_sched_update with its callees)
 # ---------------------------------------------------------------------------------------------
 #: Bound on the scheduler's share of the update period [C28x cycles], every mode. nearest: the
-#: 5-step index search (~110), the hysteresis test and validity (~90) and the normal mode's 8
-#: affine entries at the new index (~230); a copy of a fault mode's 20-entry row would add
-#: ~200 more, a pointer to it adds ~25. interpolate: the grid position (~40) and one period's
-#: part of the fill (ceil(20 / 10) = 2 interpolated entries, ~135).
-SCHED_UPDATE_MAX = {"nearest": 450, "interpolate": 250}
+#: index from the grid position (~60), the hysteresis test and validity (~100) and the normal
+#: mode's 8 affine entries at the new index (~195); a copy of a fault mode's 20-entry row
+#: would add ~200 more, a pointer to it adds ~25. interpolate: the grid position (~40) and
+#: one period's part of the fill (ceil(20 / 10) = 2 interpolated entries, ~120).
+SCHED_UPDATE_MAX = {"nearest": 400, "interpolate": 250}
 #: nearest, a mode whose set is a row of its table (no affine entry): no copy of the row, so
-#: the search, the hysteresis test and the pointer to the row alone.
-SCHED_ROW_UPDATE_MAX = 250
-#: interpolate, the switch period: the whole set of the new mode at once (20 entries, two
-#: 32x32 products each, ~30 cycles per entry) and the grid position.
-SCHED_SWITCH_MAX = 700
+#: the index, the hysteresis test and the pointer to the row alone.
+SCHED_ROW_UPDATE_MAX = 200
+#: interpolate, the switch period: the whole set of the new mode at once (20 entries, one
+#: 32x32 product each, ~24 cycles per entry) and the grid position.
+SCHED_SWITCH_MAX = 600
 
 
 def _sched_share(costs: cost.IsrCost, mode: str, path: str) -> int:

@@ -14,7 +14,8 @@ import pytest
 
 from amb_codegen import config, design, interface, quantize
 from amb_codegen.law import scheduler
-from amb_codegen.law.intmodel import IntController, IntOutput
+from amb_codegen.law.intmodel import IntController, IntOutput, nearest_index
+from amb_codegen.quantize import thresholds
 from amb_codegen.quantize.filter import COEF_BITS
 from amb_codegen.verify import cutoff
 
@@ -297,3 +298,33 @@ def test_interpolated_set_in_force_when_complete_and_whole_at_a_switch(
     for _ in range(div):  # the fill was ended: the set stays whole until the next update
         ctl.step(zero, zero, top, 0b10)
         assert list(ctl._gains(fault_b)) == whole(fault_b, jt, tt)
+
+
+# ---------------------------------------------------------------------------------------------
+# The nearest scheduler's index from the grid position
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("points", "speed_max"), [(2, 1047.2), (3, 500.0), (32, 1047.2), (45, 3000.0)]
+)
+def test_nearest_index_is_the_count_of_midpoints_below_at_every_raw_speed(
+    points: int, speed_max: float
+) -> None:
+    """The rounded grid position and one comparison on either side give, at every raw speed
+    0 ... omega_max, the nearest index of the threshold table: the number of its midpoints
+    below the speed (what a search over them finds)."""
+    text = (
+        config.default_text()
+        .replace("points = 32", f"points = {points}")
+        .replace("max = 1047.2", f"max = {speed_max}")
+    )
+    cfg = config.parse(text)
+    omega_max = quantize.arith.raw_limit(cfg.speed_max, interface.OMEGA_PER_RAD_S)
+    speeds = np.linspace(0.0, cfg.speed_max, points)
+    sc = thresholds.sched_tables(cfg, speeds, omega_max)
+    assert sc.points == points and sc.mid[-1] == omega_max
+    mids = np.asarray(sc.mid, dtype=np.int64)
+    w = np.arange(omega_max + 1, dtype=np.int64)
+    expected = np.searchsorted(mids, w, side="left")  # midpoints strictly below w
+    got = np.fromiter((nearest_index(sc, int(v)) for v in w), dtype=np.int64, count=w.size)
+    bad = np.nonzero(got != expected)[0]
+    assert bad.size == 0, (int(w[bad[0]]), int(got[bad[0]]), int(expected[bad[0]]))

@@ -444,8 +444,6 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
             f"{sc.hold_periods * qz.Ts * 1e3:.6g} ms",
         ),
     ]
-    if sc.method == "nearest":
-        out.append(("AMB_SCHED_STEPS", f"{sc.search_steps}u", "steps of the index search"))
     out += [
         ("AMB_T_BITS", f"{T_BITS}u", "fraction bits of the grid position and weight"),
         ("AMB_T_ONE", _i32(1 << T_BITS), "one grid interval"),
@@ -455,16 +453,16 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
             "largest gain set [int32] (at least 1)",
         ),
     ]
+    out += [
+        (
+            "AMB_SCHED_RECIP",
+            f"INT64_C({sc.recip})",
+            f"grid points per mrad/s, Q{T_BITS + sc.recip_shift}",
+        ),
+        ("AMB_SCHED_RECIP_SHIFT", f"{sc.recip_shift}u", "shift of w * AMB_SCHED_RECIP"),
+    ]
     if sc.method == "interpolate":
-        out += [
-            ("AMB_SCHED_LAST_J", _i32(sc.points - 2), "last lower index of an interval"),
-            (
-                "AMB_SCHED_RECIP",
-                f"INT64_C({sc.recip})",
-                f"grid points per mrad/s, Q{T_BITS + sc.recip_shift}",
-            ),
-            ("AMB_SCHED_RECIP_SHIFT", f"{sc.recip_shift}u", "shift of w * AMB_SCHED_RECIP"),
-        ]
+        out.append(("AMB_SCHED_LAST_J", _i32(sc.points - 2), "last lower index of an interval"))
     out += _recovery_constants(qz)
     seen: dict[str, None] = {}
     for t in sorted(qz.modes.values(), key=lambda t: t.code):

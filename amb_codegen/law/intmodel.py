@@ -45,20 +45,24 @@ def select_index(sc: SchedTables, idx: int, w: int, first: bool) -> int:
     """``nearest``: the table index after an update at clamped speed ``w`` [mrad/s].
 
     ``idx`` is held while ``w`` is in its band
-    (:meth:`amb_codegen.law.scheduler.Scheduler.hold`); otherwise,
-    and at the first update after ``amb_init``, the nearest index is searched in
-    ``search_steps`` halvings, as the C does.
+    (:meth:`amb_codegen.law.scheduler.Scheduler.hold`); otherwise, and at the first update
+    after ``amb_init``, the nearest index (:func:`nearest_index`).
     """
     if not first and sc.hold_lo[idx] <= w <= sc.hold_hi[idx]:
         return idx
-    lo, hi = 0, sc.points - 1
-    for _ in range(sc.search_steps):
-        mid = (lo + hi) // 2
-        if w <= sc.mid[mid]:
-            hi = mid
-        else:
-            lo = mid + 1
-    return lo
+    return nearest_index(sc, w)
+
+
+def nearest_index(sc: SchedTables, w: int) -> int:
+    """``nearest``: the number of ``mid`` entries below ``w`` [mrad/s], as the C finds it: the
+    grid position rounded (:func:`grid_position`'s ``x``), then one comparison with the
+    midpoint on either side (the rounded position is off by one at most, within a few LSB of
+    a midpoint)."""
+    x = _i32(rshr(w * sc.recip, sc.recip_shift))
+    j = min(rshr(x, T_BITS), sc.points - 1)
+    if j > 0 and w <= sc.mid[j - 1]:
+        return j - 1
+    return j + 1 if w > sc.mid[j] else j
 
 
 def grid_position(sc: SchedTables, w: int) -> tuple[int, int]:

@@ -366,8 +366,8 @@ def quantize(cfg: Config, des: Design) -> Quantized:
         bounds.extend(proven)
     speeds = next(iter(des.modes.values())).speeds
     sched = sched_tables(cfg, speeds, lim.omega_max)
-    if sched.method == "interpolate":
-        bounds.append(Bound("w * recip (int64)", lim.omega_max * sched.recip, ACC_SUM_MAX))
+    # both methods form the grid position w * recip (nearest: the first guess of the index)
+    bounds.append(Bound("w * recip (int64)", lim.omega_max * sched.recip, ACC_SUM_MAX))
     # both methods evaluate the affine entries at the grid position x
     bounds.append(Bound("grid position x (int32)", (speeds.size - 1) << T_BITS, INT32_MAX))
     failed = [b for b in bounds if not b.ok]

@@ -8,7 +8,6 @@ C's integer comparisons reproduce the floating-point scheduler exactly.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
@@ -42,8 +41,9 @@ class SchedTables:
 
     ``nearest``: index ``j`` is kept while ``hold_lo[j] <= w <= hold_hi[j]``, otherwise the new
     index is the number of ``mid`` entries below ``w`` (``mid[j]`` is the largest speed whose
-    nearest index is ``j``; the last one is the top speed). ``interpolate``: the position on
-    the grid is ``x = rshr(w * recip, recip_shift)`` with :data:`T_BITS` fraction bits.
+    nearest index is ``j``; the last one is the top speed), found from the grid position.
+    Both methods: the position on the grid is ``x = rshr(w * recip, recip_shift)`` with
+    :data:`T_BITS` fraction bits.
     """
 
     method: str
@@ -63,11 +63,6 @@ class SchedTables:
     def fallback_index(self, code: int) -> int:
         """Table index of mode ``code``'s fallback set (0 when none has been chosen)."""
         return self.fallback[code] if code < len(self.fallback) else 0
-
-    @property
-    def search_steps(self) -> int:
-        """Iterations of the binary search over ``mid`` (worst case)."""
-        return max(1, math.ceil(math.log2(self.points)))
 
     @property
     def words(self) -> int:
@@ -116,14 +111,15 @@ def sched_tables(cfg: Config, speeds: Array, omega_max: int) -> SchedTables:
     n = speeds.size
     if float(speeds[0]) != 0.0:
         raise DesignRejected("the gain table must start at speed 0")
+    # the grid position of both methods (nearest: the first guess of the index)
+    per_x = Fraction(1) / (Fraction(OMEGA_PER_RAD_S) * Fraction(sc.spacing))
+    e = 0
+    while round_half_up(per_x * 2 ** (T_BITS + e + 1)) <= INT32_MAX and e < 62:
+        e += 1
+    while omega_max * round_half_up(per_x * 2 ** (T_BITS + e)) > ACC_SUM_MAX:
+        e -= 1
+    recip = round_half_up(per_x * 2 ** (T_BITS + e))
     if cfg.schedule.method == "interpolate":
-        per_x = Fraction(1) / (Fraction(OMEGA_PER_RAD_S) * Fraction(sc.spacing))
-        e = 0
-        while round_half_up(per_x * 2 ** (T_BITS + e + 1)) <= INT32_MAX and e < 62:
-            e += 1
-        while omega_max * round_half_up(per_x * 2 ** (T_BITS + e)) > ACC_SUM_MAX:
-            e -= 1
-        recip = round_half_up(per_x * 2 ** (T_BITS + e))
         return SchedTables("interpolate", n, (), (), (), recip, e, hold_periods(cfg))
 
     def below(j: int) -> Callable[[int], bool]:
@@ -143,7 +139,7 @@ def sched_tables(cfg: Config, speeds: Array, omega_max: int) -> SchedTables:
             raise DesignRejected(f"scheduler: table speed {j} is not held at its own speed")
         lo.append(_first_true(keep, 0, c))
         hi.append(_last_true(keep, c, omega_max))
-    return SchedTables("nearest", n, mid, tuple(lo), tuple(hi), 0, 0, hold_periods(cfg))
+    return SchedTables("nearest", n, mid, tuple(lo), tuple(hi), recip, e, hold_periods(cfg))
 
 
 def hold_periods(cfg: Config) -> int:
