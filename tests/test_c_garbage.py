@@ -7,9 +7,11 @@ bytes; its outputs must be those of a freshly initialised controller (the intege
 from __future__ import annotations
 
 import subprocess
+from collections.abc import Mapping
 from pathlib import Path
 
-from amb_codegen import pipeline
+from amb_codegen import config, pipeline, quantize
+from amb_codegen.emit import render
 from amb_codegen.files import write_tree
 from amb_codegen.law.intmodel import IntController
 from tests.cbuild import require
@@ -23,8 +25,22 @@ SEED = 20261216
 
 def test_any_ram_content_starts_like_amb_init(default_build: pipeline.Run, tmp_path: Path) -> None:
     assert default_build.files is not None and default_build.quantized is not None
+    _check(default_build.files, default_build.quantized, tmp_path)
+
+
+def test_any_ram_content_interpolating(default_build: pipeline.Run, tmp_path: Path) -> None:
+    """The interpolating scheduler's state (its fill in progress, the pointer to the set in
+    force) from any RAM content too."""
+    cfg = config.parse(
+        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
+    )
+    q = quantize.quantize(cfg, default_build.design)
+    _check(render.render(cfg, q), q, tmp_path)
+
+
+def _check(files: Mapping[str, bytes], q: quantize.Quantized, tmp_path: Path) -> None:
     out = tmp_path / "amb"
-    write_tree(out, default_build.files)
+    write_tree(out, files)
     others = sorted(
         str(p)
         for p in out.glob("amb_*.c")
@@ -39,7 +55,7 @@ def test_any_ram_content_starts_like_amb_init(default_build: pipeline.Run, tmp_p
     assert run.stderr == ""
     rows = [tuple(int(v) for v in line.split()) for line in run.stdout.splitlines()]
     assert len(rows) == TRIALS * PERIODS
-    model = IntController(default_build.quantized)
+    model = IntController(q)
     expected = []
     model.init()
     for k in range(PERIODS):
