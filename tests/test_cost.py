@@ -249,11 +249,11 @@ def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
 # ---------------------------------------------------------------------------------------------
 # The gain scheduler's share of the ISR (amb_sched_update with its callees)
 # ---------------------------------------------------------------------------------------------
-#: Bound on the scheduler's share of the update period [C28x cycles], every mode. nearest: the
-#: index from the grid position (~60), the hysteresis test and validity (~100) and the normal
-#: mode's 8 affine entries at the new index (~195); a copy of a fault mode's 20-entry row
-#: would add ~200 more, a pointer to it adds ~25. interpolate: the grid position (~40) and
-#: one period's part of the fill (ceil(20 / 10) = 2 interpolated entries, ~120).
+#: Bound on the scheduler's share of the update period [C28x cycles], every mode. nearest:
+#: validity, the hysteresis test and the index from the grid position (~130) and the normal
+#: mode's 8 affine entries at the new index (~180); a copy of a fault mode's 20-entry row
+#: would add ~200 more, a pointer to it adds ~20. interpolate: validity and the grid position
+#: (~65) and one period's part of the fill (ceil(20 / 10) = 2 interpolated entries, ~120).
 SCHED_UPDATE_MAX = {"nearest": 400, "interpolate": 250}
 #: nearest, a mode whose set is a row of its table (no affine entry): no copy of the row, so
 #: the index, the hysteresis test and the pointer to the row alone.
