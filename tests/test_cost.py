@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
 import pytest
 from pycparser import c_ast
 
@@ -11,7 +12,8 @@ from amb_codegen import config, pipeline, quantize
 from amb_codegen.emit import cost, csyntax, render
 from amb_codegen.emit.placement import Placement, placement
 from amb_codegen.interface import MODE_CODES
-from amb_codegen.law import cycles
+from amb_codegen.law import cycles, scheduler
+from amb_codegen.quantize.arith import INT32_MAX
 from tests import helpers
 
 #: A linker command file with one flash and one RAM block, for the synthetic programs.
@@ -228,9 +230,12 @@ def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
 
 
 def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
-    """The interpolating scheduler's fill loop runs the stride of the mode's table (read from
-    the const descriptor): in its update period one product for the grid position and two
-    32x32 products per entry, no library call."""
+    """The interpolating scheduler's loops run the counts of the mode's table (read from the
+    const descriptor) and of its share per period: amb_sched_update's products, no library
+    call. An update period: one product for the grid position, then the period's part of the
+    fill (per tabulated entry one 32x32 product, two where a step between neighbouring rows
+    of a table does not fit int32; one per affine entry; ceil(entries / update_divider) of
+    each); a steady period the part alone; a mode switch the whole set."""
     cfg = helpers.from_text(
         config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     )
@@ -239,17 +244,24 @@ def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
     files = render.render(cfg, q)
     got = cost.isr_costs(files)
     assert got.helpers == ()
-    for mc in got.modes:
-        t = next((t for t in q.modes.values() if t.code == MODE_CODES[mc.mode]), None)
-        if t is None:
-            # OFF: the shell's start-up period (amb_init from the ISR, no product) costs more
-            # than a period that runs amb_step, so it is the worst case of every path
-            continue
-        # the grid position w / spacing (one product), then the fill of the mode's set: two
-        # products per tabulated entry, one per affine entry
-        fill = 1 + 2 * t.storage.n_table + t.storage.count("affine")
-        products = mc.paths["update"].ops["mul64"] - mc.paths["steady"].ops["mul64"]
-        assert products == fill, mc.mode
+    prog, place = cost.program(files)
+    f = prog.functions["amb_sched_update"]
+    div = cfg.schedule.update_divider
+    rows = [np.asarray(t.storage.table, dtype=np.int64) for t in q.modes.values()]
+    steps = [np.abs(np.diff(r, axis=0)).max() for r in rows if r.size]
+    per = 1 if max(steps) <= INT32_MAX else 2
+    for t in q.modes.values():
+        mode = next(m for m, c in MODE_CODES.items() if c == t.code)
+        nt, na = t.storage.n_table, len(t.storage.affine)
+        part = per * scheduler.chunk_entries(nt, div) + scheduler.chunk_entries(na, div)
+        for path, changed, products in (
+            ("steady", 0, part),
+            ("update", 0, 1 + part),
+            ("switch", 1, 1 + per * nt + na),
+        ):
+            w = cost.Walker(prog, place, cost._pins(mode, path))
+            ops, _ = w.function(f, {"mode": t.code, "changed": changed}, False)
+            assert ops["mul64"] == products, (mode, path)
 
 
 @pytest.mark.xfail(strict=True, reason="the whole ISR's worst case is still above 1 500 cycles")
@@ -272,13 +284,13 @@ def test_every_price_cites_a_manual() -> None:
 def test_state_words(default_build: pipeline.Run) -> None:
     # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, amp[2],
     # ref1[4], lin[4], slw[4], now_lo[4], now_hi[4], band_lo[4], band_hi[4], cusum[4];
-    # scheduler: tick, idx,
-    # active (and
-    # one word to align the int32), buf[2][20] (the fault modes' 20 tabulated entries are the
-    # largest gain set), valid, fallback, stale (uint32_t); recovery: probe, mask, lift, y0[4]
-    # (and one word to align the int32); amb_init's mark (uint32_t)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (4 + 80 + 4) + (4 + 8) + 2 words
-    assert cycles.state_words(default_build.quantized) == 204
+    # scheduler: tick, idx, active (and one word to align the int32), set (a pointer: 2
+    # words), buf[2][8] (the normal mode's 8 affine entries are the largest set it computes;
+    # the fault modes' sets are rows of their tables), valid, fallback, stale (uint32_t);
+    # recovery: probe, mask, lift, y0[4] (and one word to align the int32); amb_init's mark
+    # (uint32_t)
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (4 + 2 + 32 + 4) + (4 + 8) + 2 words
+    assert cycles.state_words(default_build.quantized) == 158
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
@@ -290,3 +302,44 @@ def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
     for m in default_build.costs.modes:
         assert f"~{m.worst} cycles" in text
     assert "run-time library calls: none" in text
+
+
+# ---------------------------------------------------------------------------------------------
+# The gain scheduler's share of the ISR (amb_sched_update with its callees)
+# ---------------------------------------------------------------------------------------------
+#: Bound on the scheduler's share of the update period [C28x cycles], every mode. nearest:
+#: validity, the hysteresis test and the index from the grid position (~130) and the normal
+#: mode's 8 affine entries at the new index (~180); a copy of a fault mode's 20-entry row
+#: would add ~200 more, a pointer to it adds ~20. interpolate: validity and the grid position
+#: (~65) and one period's part of the fill (ceil(20 / 10) = 2 interpolated entries, ~120).
+SCHED_UPDATE_MAX = {"nearest": 400, "interpolate": 250}
+#: nearest, a mode whose set is a row of its table (no affine entry): no copy of the row, so
+#: the index, the hysteresis test and the pointer to the row alone.
+SCHED_ROW_UPDATE_MAX = 200
+#: interpolate, the switch period: the whole set of the new mode at once (20 entries, one
+#: 32x32 product each, ~24 cycles per entry) and the grid position.
+SCHED_SWITCH_MAX = 600
+
+
+def _sched_share(costs: cost.IsrCost, mode: str, path: str) -> int:
+    return dict(next(m for m in costs.modes if m.mode == mode).paths[path].parts)[
+        "amb_sched_update"
+    ]
+
+
+@pytest.mark.parametrize("method", ["nearest", "interpolate"])
+def test_scheduler_share_of_the_update_period(default_build: pipeline.Run, method: str) -> None:
+    assert default_build.quantized is not None
+    cfg = helpers.from_text(
+        config.default_text().replace('method = "nearest"', f'method = "{method}"')
+    )
+    q = quantize.quantize(cfg, default_build.design)
+    got = cost.isr_costs(render.render(cfg, q))
+    for t in q.modes.values():
+        mode = next(m for m, c in MODE_CODES.items() if c == t.code)
+        share = _sched_share(got, mode, "update")
+        assert share <= SCHED_UPDATE_MAX[method], (mode, share)
+        if method == "nearest" and not t.storage.affine:
+            assert share <= SCHED_ROW_UPDATE_MAX, (mode, share)
+        if method == "interpolate":
+            assert _sched_share(got, mode, "switch") <= SCHED_SWITCH_MAX, mode

@@ -21,10 +21,11 @@ from amb_codegen.config import Config
 from amb_codegen.emit.manifest import manifest
 from amb_codegen.emit.shell import FIRMWARE, board_context, firmware_dir
 from amb_codegen.interface import CURRENTS, SENSORS
+from amb_codegen.law import scheduler
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
-from amb_codegen.quantize.arith import T_BITS, describe_raw
+from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, describe_raw
 from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.recovery import recovery
 from amb_codegen.quantize.storage import AFFINE, CONST, TABLE, ZERO
@@ -293,6 +294,36 @@ def _sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
     ]
 
 
+# -- the scheduler's buffers and chunked fill (amb_scheduler.c/.h) ----------------------------
+def _sched_buffers(qz: Quantized) -> dict[str, Any]:
+    """``sched_buf``: the entries of each scheduler buffer; ``sched_chunks``: per law mode
+    (by code) the tabulated and affine entries of an interpolated set computed per period and
+    the periods its fill takes; ``sched_diff32``: every step between neighbouring rows of
+    every table fits int32 (the interpolation then takes one product per entry)."""
+    tabs = sorted(qz.modes.values(), key=lambda t: t.code)
+    sizes = [(t.storage.n_table, len(t.storage.affine)) for t in tabs]
+    div = qz.limits.divider
+    steps = (
+        b - a
+        for t in tabs
+        for r0, r1 in zip(t.storage.table, t.storage.table[1:], strict=False)
+        for a, b in zip(r0, r1, strict=True)
+    )
+    return {
+        "sched_diff32": all(INT32_MIN <= d <= INT32_MAX for d in steps),
+        "sched_buf": scheduler.shadow_entries(qz.sched.method, sizes),
+        "sched_chunks": [
+            {
+                "code": t.code,
+                "table": scheduler.chunk_entries(nt, div),
+                "affine": scheduler.chunk_entries(na, div),
+                "periods": scheduler.fill_periods(nt, na, div),
+            }
+            for t, (nt, na) in zip(tabs, sizes, strict=True)
+        ],
+    }
+
+
 def _detector_constants(qz: Quantized) -> list[tuple[str, str, str]]:
     """The fault detector's constants (:mod:`amb_codegen.quantize.detector`)."""
     d = qz.limits.detector
@@ -416,8 +447,6 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
             f"{sc.hold_periods * qz.Ts * 1e3:.6g} ms",
         ),
     ]
-    if sc.method == "nearest":
-        out.append(("AMB_SCHED_STEPS", f"{sc.search_steps}u", "steps of the index search"))
     out += [
         ("AMB_T_BITS", f"{T_BITS}u", "fraction bits of the grid position and weight"),
         ("AMB_T_ONE", _i32(1 << T_BITS), "one grid interval"),
@@ -427,16 +456,16 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
             "largest gain set [int32] (at least 1)",
         ),
     ]
+    out += [
+        (
+            "AMB_SCHED_RECIP",
+            f"INT64_C({sc.recip})",
+            f"grid points per mrad/s, Q{T_BITS + sc.recip_shift}",
+        ),
+        ("AMB_SCHED_RECIP_SHIFT", f"{sc.recip_shift}u", "shift of w * AMB_SCHED_RECIP"),
+    ]
     if sc.method == "interpolate":
-        out += [
-            ("AMB_SCHED_LAST_J", _i32(sc.points - 2), "last lower index of an interval"),
-            (
-                "AMB_SCHED_RECIP",
-                f"INT64_C({sc.recip})",
-                f"grid points per mrad/s, Q{T_BITS + sc.recip_shift}",
-            ),
-            ("AMB_SCHED_RECIP_SHIFT", f"{sc.recip_shift}u", "shift of w * AMB_SCHED_RECIP"),
-        ]
+        out.append(("AMB_SCHED_LAST_J", _i32(sc.points - 2), "last lower index of an interval"))
     out += _recovery_constants(qz)
     seen: dict[str, None] = {}
     for t in sorted(qz.modes.values(), key=lambda t: t.code):
@@ -524,6 +553,7 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "sched_arrays": _sched_arrays(qz),
         "sched_fallback": _sched_fallback(qz),
         "interpolate": qz.sched.method == "interpolate",
+        **_sched_buffers(qz),
         "t_bits": T_BITS,
         "sched_doc": (
             "interpolate: the gains are linear in the speed between two table points"
