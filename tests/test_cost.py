@@ -101,6 +101,40 @@ def test_peripheral_reads_wait_writes_do_not() -> None:
     assert cost.cycles(get) == 1 + cost.PRICES["wait_periph"].cycles
 
 
+def test_known_set_bits_decide_a_mask_test() -> None:
+    """x | 1u with x unknown has bit 0 set: a test of that bit is decided (its branch not
+    priced), a test of another bit is not."""
+    src = (
+        "static int32_t g[4];\n"
+        "static uint16_t seen;\n"
+        "int32_t f(uint16_t x) { const uint16_t d = (uint16_t)(x | 1u); int32_t r = 0; "
+        "if ((d & 1u) == 0u) { r = (int32_t)(((int64_t)r * g[0]) >> 8); } "
+        "if ((d & 2u) == 0u) { r = (int32_t)(((int64_t)r * g[1]) >> 8); } seen = d; return r; }"
+    )
+    ops, _ = _price(src, "f")
+    assert ops["mul64"] == 1 and ops["branch"] == 1
+
+
+def test_a_path_may_fix_a_functions_verdict() -> None:
+    """A ("f", "return") pin is the value the caller sees, whatever f computes."""
+    src = (
+        "static int32_t g[4];\n"
+        '#pragma CODE_SECTION(v, "ramfuncs")\n'
+        "uint16_t v(uint16_t x) { return (uint16_t)(x + 1u); }\n"
+        '#pragma CODE_SECTION(f, "ramfuncs")\n'
+        "int32_t f(uint16_t x) { int32_t r = g[2]; if (v(x) != 0u) { "
+        "r = (int32_t)(((int64_t)r * g[0]) >> 8); } return r; }"
+    )
+    prog = csyntax.parse({"x.c": ("#include <stdint.h>\n" + src).encode()})
+    place = placement(CMD, prog)
+    free, _ = cost.Walker(prog, place, {}).function(prog.functions["f"], {}, False)
+    fixed, _ = cost.Walker(prog, place, {("v", "return"): 0}).function(
+        prog.functions["f"], {}, False
+    )
+    assert free["mul64"] == 1 and free["branch"] == 1
+    assert "mul64" not in fixed and "branch" not in fixed
+
+
 def test_a_return_the_path_reaches_ends_the_walk() -> None:
     """A return under a condition the walk knows skips the rest of the function; under an
     unknown one the rest still counts (the dearer way: the branch and everything after)."""

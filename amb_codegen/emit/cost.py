@@ -197,7 +197,25 @@ class Ptr:
     index: int | None = None
 
 
-Value = int | Ptr | None
+@dataclass(frozen=True)
+class Ones:
+    """An integer the walk does not know but for bits it knows are set (``x | 1u`` with x
+    unknown): enough to decide a test ``(v & m) != 0u`` whose mask m lies inside them."""
+
+    bits: int
+
+
+Value = int | Ptr | Ones | None
+
+
+def _ones(v: Value) -> int:
+    """The bits known to be set in v."""
+    if isinstance(v, bool):
+        return int(v)
+    if isinstance(v, int):
+        return v
+    return v.bits if isinstance(v, Ones) else 0
+
 
 _T = TypeVar("_T")
 
@@ -371,9 +389,12 @@ class Walker:
         return c
 
     def _pin(self, key: str, env: _Env) -> Value:
-        if key in env.values:
-            return env.values[key]
-        return env.pins.get((env.func.name, key))
+        v = env.values.get(key)
+        if isinstance(v, (int, Ptr)):
+            return v
+        # the path's value where the walk knows at most some set bits
+        pin = env.pins.get((env.func.name, key))
+        return v if pin is None else pin
 
     # -- expressions --------------------------------------------------------------------
     def expr(self, e: c_ast.Node, env: _Env) -> tuple[Counter[str], Value]:
@@ -417,7 +438,7 @@ class Walker:
                 return ci, _mask(v, to)
             if to.wide and frm.kind == "int" and not frm.wide and not self._in_product(e, env):
                 ci += self._op("widen", env)
-            if isinstance(v, Ptr):
+            if isinstance(v, (Ptr, Ones)):
                 return ci, v
             return ci, None
         if isinstance(e, c_ast.UnaryOp):
@@ -556,7 +577,15 @@ class Walker:
         if e.op in ("<<", ">>"):
             return c + self._op("shift64" if t.wide else "alu", env), None
         if e.op in ("&", "|", "^"):
-            return c + self._op("logic64" if wide else "alu", env), None
+            known: Value = None
+            if e.op == "|" and not wide and (_ones(av) | _ones(bv)) != 0:
+                known = Ones(_ones(av) | _ones(bv))
+            if e.op == "&" and not wide:
+                # a constant mask whose bits the other operand is known to have set
+                for m, o in ((av, bv), (bv, av)):
+                    if isinstance(m, int) and m > 0 and (_ones(o) & m) == m:
+                        known = m
+            return c + self._op("logic64" if wide else "alu", env), known
         raise CostError(f"{env.func.name}: cannot price operator {e.op}")
 
     def _const_field(self, e: c_ast.StructRef, env: _Env) -> Value:
@@ -662,6 +691,8 @@ class Walker:
             return c + cc, rv
         flash = self.place.section_kind(self.place.code_section(f.name)) != "ram"
         cc, rv = self.function(f, values, flash)
+        # a path may fix what a function returns (its verdict), pinned as "return"
+        rv = self.pins.get((f.name, "return"), rv)
         total = c + self._op("call", env) + cc
         if env.func.name in self.part_owners:
             self.parts[f.name] += cycles(total)
@@ -848,8 +879,10 @@ def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
     """What a path fixes: the detector's verdict ``dead`` (the mode), the mode before (the
     same, or for a switch NORMAL, or FAULT_A for a switch into NORMAL), the scheduler's tick
     (0 for an update, which a switch or a recovery period may coincide with), a primed
-    detector, no first period, a valid speed (the fallback's gain set is refreshed only in the
-    period it comes or goes, like a mode switch), and but for ``recover`` no recovery."""
+    detector whose latched declarations are the mode before, no first period, a valid speed
+    (the fallback's gain set is refreshed only in the period it comes or goes, like a mode
+    switch), and but for ``recover`` and a switch into NORMAL (a recovery's end) no
+    recovery."""
     code = MODE_CODES[mode]
     before = code
     if path == "switch":
@@ -860,6 +893,9 @@ def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
         ("amb_step", "amb_st.mode"): before,
         ("amb_step", "amb_st.first"): 0,
         ("amb_fault_update", "f->primed"): 1,
+        # the declarations latched before the period: the mode before (amb_recover clears
+        # both together)
+        ("amb_fault_update", "f->dead"): before,
         ("amb_sched_update", "s->tick"): tick,
         ("amb_sched_update", "first"): 0,
         ("amb_sched_update", "leave"): 1,
@@ -879,6 +915,14 @@ def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
             ("amb_probe_refs", "rc->probe"): 0,
             ("amb_lift_error", "rc->lift"): 0,
         }
+    if path == "switch" and code == MODE_CODES["NORMAL"]:
+        # a switch into NORMAL ends a recovery: the detector still has the fault mode before,
+        # amb_recover's probe completes in it (its state left to the walk) and returns NORMAL
+        del pins[("amb_step", "dead")]
+        del pins[("amb_recover", "rc->probe")]
+        del pins[("amb_recover", "ask")]
+        pins[("amb_recover", "dead")] = before
+        pins[("amb_recover", "return")] = code
     return pins
 
 
