@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import click
+import numpy as np
 from click.exceptions import NoArgsIsHelpError
 
 from amb_codegen import __version__, analysis, config, design, pipeline
@@ -53,6 +54,16 @@ def _errors(fn: F) -> F:
         except AmbError as exc:
             click.echo(f"error: {exc}", err=True)
             sys.exit(exc.exit_code)
+        except (np.linalg.LinAlgError, FloatingPointError, OverflowError) as exc:
+            # a value the checks let through that still breaks the numerics: bad input, not a
+            # rejected design
+            src = kwargs.get("config_file") or "the embedded default"
+            click.echo(
+                f"error: {src}: the model's numbers are out of range ({type(exc).__name__}: "
+                f"{exc}); check the physical values of [rotor], [bearing.*] and [sensor.*]",
+                err=True,
+            )
+            sys.exit(ConfigError.exit_code)
 
     return wrapper  # type: ignore[return-value]
 

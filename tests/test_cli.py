@@ -121,6 +121,27 @@ def test_config_error_is_one_line_exit_2(runner: CliRunner, tmp_path: Path, cmd:
     assert not out.exists()
 
 
+def test_numbers_out_of_range_are_a_config_error(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A value the checks let through that still breaks the numerics: one error line naming the
+    file, exit 2, no traceback."""
+    import numpy as np
+
+    from amb_codegen import analysis
+
+    def broken(*_: object, **__: object) -> None:
+        raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
+
+    monkeypatch.setattr(analysis, "analyze", broken)
+    good = tmp_path / "good.toml"
+    good.write_text(TABLE_I)
+    res = runner.invoke(main, ["analyze", str(good)])
+    assert res.exit_code == 2, res.output
+    assert res.stderr.startswith(f"error: {good}: the model's numbers are out of range")
+    assert "Traceback" not in res.stderr and len(res.stderr.splitlines()) == 1
+
+
 def test_unknown_key_and_missing_file(runner: CliRunner, tmp_path: Path) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text(TABLE_I.replace("current_max = 4.0", "curent_max = 3.0"))

@@ -26,7 +26,8 @@ REFUSED = [
     ("integrator_max = 2.0", "integrator_max = 1e12", "limits.integrator_max"),
     ("integrator_max = 2.0", "integrator_max = 1e-7", "limits.integrator_max"),
     ("initial_offset = 10e-6", "initial_offset = 1e-3", "fault.initial_offset"),
-    ("initial_offset = 10e-6", "initial_offset = 125e-6", "fault.initial_offset"),
+    # on x and y at once: sqrt(2) x 89 um = 125.9 um radially, past half the 250 um clearance
+    ("initial_offset = 10e-6", "initial_offset = 89e-6", "fault.initial_offset"),
     ("Ts = 100e-6", "Ts = 1.0", "sampling.Ts"),
     ("Ts = 100e-6", "Ts = 1e-9", "sampling.Ts"),
     ("Ts = 100e-6", "Ts = 100.003e-6", "sampling.Ts"),
@@ -36,6 +37,12 @@ REFUSED = [
     ("rate_max = 100.0", "rate_max = 1e-3", "speed.validity.rate_max"),
     ("rate_max = 100.0", "rate_max = 0.0", "speed.validity.rate_max"),
     ("ready_timeout = 2.0", "ready_timeout = 0.0", "board.ready_timeout"),
+    # the rotor would fall into its bearings at 3.2e8 rad/s: 3.2e4 per period
+    ("mass = 4.5", "mass = 1e-12", "rotor.mass"),
+    # the tilt: 1e-9 kg m^2 between the bearings' negative stiffnesses
+    ("Ie = 0.0239", "Ie = 1e-9", "rotor.Ie"),
+    # 1 uA would move bearing A's equilibrium by 3e19 m
+    ("ki = 26.0", "ki = 1e30", "bearing.A.ki"),
 ]
 
 
@@ -75,8 +82,13 @@ def test_current_max_beyond_int32_microamperes() -> None:
     [
         ("points = 32", "points = 45"),  # 45 x 182 = 8190 words
         ("Ts = 100e-6", "Ts = 50e-6"),
-        ("initial_offset = 10e-6", "initial_offset = 124e-6"),  # below half the clearance
+        # sqrt(2) x 88 um = 124.5 um radially: below half the 250 um clearance
+        ("initial_offset = 10e-6", "initial_offset = 88e-6"),
         ("integrator_max = 2.0", "integrator_max = 2000.0"),
+        # sqrt(103 600 N/m / 0.01 kg) = 3219 rad/s: 0.32 per period
+        ("mass = 4.5", "mass = 0.01"),
+        # 1 uA moves bearing A's equilibrium by 0.82 um
+        ("ki = 26.0", "ki = 25000.0"),
     ],
 )
 def test_edges_that_still_load(old: str, new: str) -> None:

@@ -13,8 +13,11 @@ loader therefore imports it when it first checks a configuration, not at import 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
+
+import numpy as np
 
 from amb_codegen import quantize
 from amb_codegen.config.sections import Config
@@ -117,13 +120,79 @@ def _ranges(*keys: str) -> Callable[[Config], None]:
 
 def _initial_offset(cfg: Config) -> None:
     f = cfg.fault
-    if f.initial_offset >= f.touchdown_clearance / 2:
+    # the offset is on every sensor, x and y: the rotor starts sqrt(2) times it off centre
+    limit = f.touchdown_clearance / (2 * math.sqrt(2))
+    if f.initial_offset >= limit:
         raise ConfigError(
             cfg.source,
             "fault.initial_offset",
-            f"must be below half of fault.touchdown_clearance ({f.touchdown_clearance / 2:g} m, "
-            f"the limit every check holds the rotor to), got {f.initial_offset:g}",
+            f"must be below {limit:.4g} m: on x and y at once the rotor starts sqrt(2) times it "
+            f"off centre, which must stay below half of fault.touchdown_clearance "
+            f"({f.touchdown_clearance / 2:g} m, the limit every check holds the rotor to), "
+            f"got {f.initial_offset:g}",
         )
+
+
+#: The fastest open-loop rigid-body instability a sampled loop is asked to hold, as its growth
+#: exponent per sampling period (e^0.5 = 1.65 per period): a loop at Ts acts at least twice per
+#: e-folding of the rotor's fall into a bearing.
+INSTABILITY_PER_PERIOD_MAX = 0.5
+
+
+def _instability(cfg: Config) -> None:
+    """The rigid rotor between its two negative stiffnesses (x and y planes): M q'' = K q with
+    q = (translation, tilt); the fastest root sqrt(max eig(M^-1 K)) times Ts."""
+    r, a, b = cfg.rotor, cfg.bearing_a, cfg.bearing_b
+    worst, key = 0.0, "rotor.mass"
+    for d in range(2):
+        ka, kb = a.kx[d], b.kx[d]
+        k = np.array(
+            [
+                [ka + kb, ka * a.position + kb * b.position],
+                [ka * a.position + kb * b.position, ka * a.position**2 + kb * b.position**2],
+            ]
+        )
+        with np.errstate(all="ignore"):
+            lam = np.linalg.eigvals(np.diag([1.0 / r.mass, 1.0 / r.Ie]) @ k)
+        rate = float(np.sqrt(np.max(np.abs(lam)))) if np.all(np.isfinite(lam)) else math.inf
+        if rate > worst:
+            # named by the inertia of the motion that dominates: translation or tilt
+            trans = (ka + kb) / r.mass
+            tilt = (ka * a.position**2 + kb * b.position**2) / r.Ie
+            worst, key = rate, ("rotor.mass" if trans >= tilt else "rotor.Ie")
+    if not worst * cfg.Ts < INSTABILITY_PER_PERIOD_MAX:
+        raise ConfigError(
+            cfg.source,
+            key,
+            f"the rotor falls into its bearings at {worst:.4g} rad/s (open loop, from "
+            "rotor.mass, rotor.Ie and bearing.*.kx), "
+            f"{worst * cfg.Ts:.3g} per sampling period: a loop at sampling.Ts = "
+            f"{cfg.Ts:g} s holds at most {INSTABILITY_PER_PERIOD_MAX:g} per period; "
+            f"got {key} = {r.mass if key == 'rotor.mass' else r.Ie:g}",
+        )
+
+
+#: The most one current LSB of the controller (1 uA) may move a bearing's equilibrium [m]: a
+#: force factor beyond it leaves the rotor's position to the rounding of the references.
+LSB_SHIFT_MAX = 1e-6
+
+
+def _force_factor(field: str, key: str) -> Callable[[Config], None]:
+    """k_i x 1 uA / min k_x <= :data:`LSB_SHIFT_MAX` for one bearing."""
+
+    def check(cfg: Config) -> None:
+        b = getattr(cfg, field)
+        shift = b.ki / CUR_PER_A / min(b.kx)
+        if not shift <= LSB_SHIFT_MAX:
+            raise ConfigError(
+                cfg.source,
+                key,
+                f"one current step of the controller (1 uA) would move the bearing's "
+                f"equilibrium by {shift:.3g} m (k_i / k_x), more than {LSB_SHIFT_MAX:g} m; "
+                f"got {b.ki:g}",
+            )
+
+    return check
 
 
 def _grade(cfg: Config) -> None:
@@ -223,7 +292,21 @@ RULES: tuple[Rule, ...] = (
     ),
     # the other range bounds follow from the rules above; checked all the same
     Rule("", "", _ranges()),
-    Rule("fault.initial_offset", "< fault.touchdown_clearance / 2", _initial_offset),
+    Rule("fault.initial_offset", "< fault.touchdown_clearance / (2 sqrt 2)", _initial_offset),
+    *(
+        Rule(
+            f"bearing.{n}.ki",
+            f"with bearing.{n}.kx: 1 uA moves its equilibrium by at most {LSB_SHIFT_MAX:g} m",
+            _force_factor(f, f"bearing.{n}.ki"),
+        )
+        for n, f in (("A", "bearing_a"), ("B", "bearing_b"))
+    ),
+    Rule(
+        "rotor.mass",
+        "with rotor.Ie and bearing.*.kx: the open-loop instability below "
+        f"{INSTABILITY_PER_PERIOD_MAX:g} / sampling.Ts",
+        _instability,
+    ),
     Rule("unbalance.grade", "> 0 only with unbalance.eccentricity = 0", _grade),
     Rule(
         "schedule.points",

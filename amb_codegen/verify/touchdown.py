@@ -357,7 +357,8 @@ def _remedy(cfg: Config, des: Design, det: Detector, worst: Case, flag_margin: f
     """A checked remedy: fewer periods to declare, or a smaller allowance, whose budget passes."""
     f = cfg.fault
     room = (
-        f"the rotor starts at fault.initial_offset = {f.initial_offset:g} m with half of "
+        f"the rotor starts at fault.initial_offset = {f.initial_offset:g} m on every sensor "
+        f"({math.sqrt(2) * f.initial_offset:g} m radially) with half of "
         f"fault.touchdown_clearance = {CLEARANCE_SHARE * f.touchdown_clearance:g} m to go"
     )
     if flag_margin < TOUCHDOWN_MARGIN:
