@@ -171,7 +171,12 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
 @output_option("build/amb")
 @_errors
 def build_cmd(config_file: str | None, out_dir: str) -> None:
-    """Design, verify and write the controller sources to the output folder."""
+    """Design, verify and write the controller and its firmware shell to the output folder.
+
+    Without CONFIG the embedded default (the 2020 paper's pump). Exit status 0 once written,
+    1 when the design is refused (the reason and the checked remedies on stderr, the folder
+    left as it was), 2 for a configuration or usage error.
+    """
     cfg = config.load(config_file)
     check_output(Path(out_dir), "build")
     run = pipeline.run(cfg)

@@ -92,10 +92,15 @@ def build_summary(b: Run) -> str:
         f"{cycles.period_cycles(cfg.Ts)}; run-time library calls: "
         f"{', '.join(costs.helpers) if costs.helpers else 'none'}):",
     ]
+    target = cycles.cycle_target(cfg.Ts)
     for mc in costs.modes:
-        paths = ", ".join(f"{p} ~{pc.cycles}" for p, pc in mc.paths.items())
-        worst = max(mc.paths.values(), key=lambda pc: pc.cycles)
+        paths = ", ".join(f"{p} {pc.cycles}" for p, pc in mc.paths.items())
+        name, worst = max(mc.paths.items(), key=lambda kv: kv[1].cycles)
         top = ", ".join(f"{n} {c}" for n, c in worst.parts[:4])
-        lines.append(f"  {mc.mode:8s} ~{mc.worst} cycles ({paths}); largest parts: {top}")
+        verdict = "within the target" if mc.worst <= target else f"over {target}"
+        lines.append(
+            f"  {mc.mode:8s} {mc.worst} cycles, {verdict} ({paths}); largest calls of the "
+            f"{name} path, each with its callees: {top}"
+        )
     lines.append("  cycle prices: " + "; ".join(f"{k} {p.cycles}" for k, p in cost.PRICES.items()))
     return "\n".join(lines)

@@ -142,6 +142,16 @@ def test_numbers_out_of_range_are_a_config_error(
     assert "Traceback" not in res.stderr and len(res.stderr.splitlines()) == 1
 
 
+def test_a_key_typo_names_the_nearest_key(runner: CliRunner, tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(config.default_text().replace("hysteresis = ", "hysterisis = "))
+    res = runner.invoke(main, ["analyze", str(bad)])
+    assert res.exit_code == 2
+    assert res.stderr == (
+        f"error: {bad}: schedule.hysterisis: unknown key; did you mean schedule.hysteresis?\n"
+    )
+
+
 def test_unknown_key_and_missing_file(runner: CliRunner, tmp_path: Path) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text(TABLE_I.replace("current_max = 4.0", "curent_max = 3.0"))

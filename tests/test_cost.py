@@ -334,7 +334,7 @@ def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
     assert f"tables {default_build.quantized.table_words} words" in text
     assert default_build.costs is not None
     for m in default_build.costs.modes:
-        assert f"~{m.worst} cycles" in text
+        assert f"{m.mode:8s} {m.worst} cycles" in text
     assert "run-time library calls: none" in text
 
 

@@ -70,7 +70,9 @@ def _flatten(raw: Mapping[str, Any], name: str) -> dict[str, dict[str, Any]]:
                         walk({sub: subval}, dotted)  # a section inside a section
                         continue
                     if sub not in SCHEMA[dotted].keys:
-                        raise ConfigError(name, f"{dotted}.{sub}", "unknown key")
+                        near = difflib.get_close_matches(sub, list(SCHEMA[dotted].keys), n=1)
+                        hint = f"; did you mean {dotted}.{near[0]}?" if near else ""
+                        raise ConfigError(name, f"{dotted}.{sub}", f"unknown key{hint}")
                     out.setdefault(dotted, {})[sub] = subval
             elif isinstance(value, dict) and any(s.startswith(dotted + ".") for s in SCHEMA):
                 walk(value, dotted)

@@ -154,7 +154,8 @@ def _instability(cfg: Config) -> None:
         )
         with np.errstate(all="ignore"):
             lam = np.linalg.eigvals(np.diag([1.0 / r.mass, 1.0 / r.Ie]) @ k)
-        rate = float(np.sqrt(np.max(np.abs(lam)))) if np.all(np.isfinite(lam)) else math.inf
+        # the unstable roots only (a positive eigenvalue: the rotor falls away)
+        rate = float(np.sqrt(max(0.0, *lam.real))) if np.all(np.isfinite(lam)) else math.inf
         if rate > worst:
             # named by the inertia of the motion that dominates: translation or tilt
             trans = (ka + kb) / r.mass
@@ -182,6 +183,8 @@ def _force_factor(field: str, key: str) -> Callable[[Config], None]:
 
     def check(cfg: Config) -> None:
         b = getattr(cfg, field)
+        if min(b.kx) <= 0.0:
+            return  # no negative stiffness in a direction: no equilibrium the step moves
         shift = b.ki / CUR_PER_A / min(b.kx)
         if not shift <= LSB_SHIFT_MAX:
             raise ConfigError(
