@@ -235,7 +235,10 @@ def test_speed_validity_is_a_section_inside_speed() -> None:
     assert (cfg.speed_validity.hold_time, cfg.speed_validity.rate_max) == (0.25, 50.0)
     assert cfg.speed_max == config.parse(MINIMAL, "ok.toml").speed_max
     err = _err(MINIMAL + "\n[speed.validity]\nhold = 1\n")
-    assert (err.key, err.why) == ("speed.validity.hold", "unknown key")
+    assert (err.key, err.why) == (
+        "speed.validity.hold",
+        "unknown key; did you mean speed.validity.hold_time?",
+    )
     err = _err(MINIMAL + "\n[speed.validity]\nhold_time = -1.0\n")
     assert err.key == "speed.validity.hold_time"
     err = _err(MINIMAL + "\n[speed.validity]\nrate_max = 0.0\n")
