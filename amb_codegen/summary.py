@@ -80,7 +80,8 @@ def build_summary(b: Run) -> str:
         )
     lines += [
         f"fixed point: int32 signals (pos nm, cur uA, omega mrad/s), int64 products and sums; "
-        f"law and integrators in uA Q{f} (|s| <= {lim.s_max}); {len(qz.bounds)} bounds proven, "
+        f"each row's P and D products summed and rounded once to uA, the law's accumulator int32 "
+        f"in uA, integrators in uA Q{f} (|s| <= {lim.s_max}); {len(qz.bounds)} bounds proven, "
         f"largest bounded value {max(x.value for x in qz.bounds):.3g} < 2^62",
         f"scheduler: {qz.sched.method}, {qz.sched.points} points, every {lim.divider} periods"
         + (", index from the grid position" if qz.sched.method == "nearest" else ""),

@@ -42,7 +42,7 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
     Both controllers see the same inputs and the same scheduler index (the C's integer
     thresholds reproduce :class:`~amb_codegen.law.scheduler.Scheduler` exactly), so the difference
     comes only from the fixed-point arithmetic. Per row of a mode, with ``y_max`` the sensor
-    range, ``F`` the law's fraction bits and ``lsb_X`` the Q format of block X in SI units:
+    range, ``F`` the integrators' fraction bits and ``lsb_X`` the Q format of block X in SI units:
 
     * ``e_P = 4 * y_max * lsb_P / 2``: four P entries rounded to half an LSB, times |y| <= y_max;
     * ``e_D = 4 * 2 y_max * (lsb_D / Ts) / 2``: four D entries rounded, times the filtered
@@ -50,8 +50,8 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
     * ``e_f = 4 * |D|_max / Ts * 2^-q / a``: the filter's state ``f`` is truncated to
       ``2^-q`` nm each period (less than a count) and the filter ``f += a (dy - f)`` keeps at
       most ``1 / a`` of those counts (``a`` the same in both, see ``tests/floatref.py``);
-    * ``e_sh = 2 * 2^-F / 2`` uA: the P and D sums each rounded into the law's format;
-    * ``e_out = 1/2`` uA: the reference rounded to uA (the float is not rounded);
+    * ``e_sh = 1/2`` uA: the row's sum of the P and D products rounded once to uA;
+    * ``e_out = 1/2`` uA: the integrator rounded to uA in the accumulator (the float is not);
     * ``e_I = n_int * y_max * lsb_I / 2 + 2^-F / 2`` uA per period: the integrator increment,
       accumulated over the segment's ``periods`` (clamping is 1-Lipschitz and cannot add);
     * at a switch the rows keep their coil's integrator and the transfer
@@ -67,7 +67,7 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
     bound of it.)
     """
     fp = manifest["fixed_point"]
-    F = int(fp["law_frac_bits"])
+    F = int(fp["integrator_frac_bits"])
     y_max = float(manifest["limits_raw"]["pos_max"]) * 1e-9
     ua = 1e-6
     worst = 0.0
@@ -80,7 +80,7 @@ def agreement_bound(manifest: dict[str, Any], Ts: float, periods: int, switches:
         e_d = 4 * 2 * y_max * float(g[f"{mode}.D"]["lsb"]) / Ts / 2
         d_max = float(g[f"{mode}.D"]["lsb"]) * int(g[f"{mode}.D"]["max_raw"])
         e_f = 4 * d_max / Ts * f_count / a
-        e_sh = 2 * 2.0**-F / 2 * ua
+        e_sh = ua / 2
         e_out = ua / 2
         e_i = n_int * y_max * float(g[f"{mode}.I"]["lsb"]) / 2 + 2.0**-F / 2 * ua
         x = e_p + e_d + e_f + e_sh + e_out + periods * e_i

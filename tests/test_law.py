@@ -22,7 +22,7 @@ from amb_codegen.law.term import BoundContext, Linear, RowEval, Term
 from amb_codegen.law.terms import Difference, Integrator, Proportional, Transfer
 from amb_codegen.verify.loops import loop_matrices, mode_loops
 
-#: The dummy term's shift below the law's format: it adds y[0] / 2^LEAK_SHIFT uA per nm.
+#: The dummy term's shift: it adds floor(y[0] / 2^LEAK_SHIFT) uA to the accumulator [uA].
 LEAK_SHIFT = 4
 #: Its gain in SI: 2^-LEAK_SHIFT uA per nm [A/m].
 LEAK_GAIN = CUR_PER_A**-1 * POS_PER_M / 2**LEAK_SHIFT
@@ -34,14 +34,14 @@ MATRIX_RTOL = 1e-12
 
 @dataclass(frozen=True)
 class Leak(Term):
-    """Test-only element: a feedthrough of x_seA into every row, ``acc += y0 * 2^(F - 4)``."""
+    """Test-only element: a feedthrough of x_seA into every row, ``acc += asr(y0, 4)`` [uA]."""
 
     kind: ClassVar[str] = "leak"
     symbol: ClassVar[str] = "L"
     fragment: ClassVar[str] = "_term_leak.j2"
 
     def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
-        return c.lim.pos_max << (c.lim.frac_bits - LEAK_SHIFT)
+        return c.lim.pos_max >> LEAK_SHIFT
 
     def linear(self, law: ModeLaw, gains: np.ndarray | None, Ts: float, loops: int) -> Linear:
         A, B, C, D = super().linear(law, gains, Ts, loops)
@@ -49,7 +49,7 @@ class Leak(Term):
         return A, B, C, D
 
     def int_contribution(self, c: RowEval, acc: int) -> int:
-        return acc + (c.sig["y"][0] << (c.lim.frac_bits - LEAK_SHIFT))
+        return acc + (c.sig["y"][0] >> LEAK_SHIFT)
 
     def int_acc(self, c: RowEval, acc: int) -> int:
         return self.int_contribution(c, acc)
@@ -145,5 +145,5 @@ def test_a_new_element_changes_every_view_together(
         std = quantize.limits.law_bounds(t.name, t.law, c)
         leaky = quantize.limits.law_bounds(t.name, describe(t.law.mode, (*t.law.terms, Leak())), c)
         assert std[0] in q.bounds  # the quantizer proved the same accumulator bound
-        assert leaky[0].what.endswith(" + L| (int64)")
-        assert leaky[0].value - std[0].value == lim.pos_max << (lim.frac_bits - LEAK_SHIFT)
+        assert leaky[0].what.endswith(" + L| (int32)")
+        assert leaky[0].value - std[0].value == lim.pos_max >> LEAK_SHIFT

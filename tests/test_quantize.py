@@ -18,9 +18,11 @@ from tests import helpers
 #: A rounded entry is within half an LSB of the designed value (plus float round-off of the
 #: product g * 2^q, ~1e-16 relative of an entry < 2^31, far below 1e-6 LSB).
 HALF_LSB = 0.5 + 1e-6
-#: Largest relative gain error the default may report: 31-bit entries give ~5e-10; 1e-8 still
-#: leaves the re-verified poles equal to the design's to 7 digits.
-REL_GAIN_ERROR_MAX = 1e-8
+#: Largest relative gain error the default may report: P and D share one format (each row
+#: rounds their products' sum once), so the smaller block keeps ~26 bits; with the affine form's
+#: one LSB that gives ~3e-8, and 1e-7 still leaves the re-verified poles equal to the design's
+#: to 6 digits (the quantized gains are re-verified in any case).
+REL_GAIN_ERROR_MAX = 1e-7
 #: Integer interpolation position vs Scheduler.weights, in grid units: one LSB of the Q16
 #: weight plus the rounding of the reciprocal (relative 2^-31 of a position <= 31).
 POSITION_TOL = 2.0**-16 + 31 * 2.0**-31
@@ -43,6 +45,38 @@ def test_integer_primitives_hand_values() -> None:
     assert quantize.arith.round_half_up(-0.5) == 0
     assert quantize.arith.round_half_up(2.4999) == 2
     assert quantize.arith.round_half_up(-2.5001) == -3
+
+
+def test_sum_narrowing_hand_values() -> None:
+    lim = quantize.arith.SUM_MAX  # 2^30 - 1
+    assert quantize.arith.sum_sat(lim) == lim
+    assert quantize.arith.sum_sat(-(2**30)) == -(2**30)  # the test lets -2^30 through
+    assert quantize.arith.sum_sat(2**30) == lim
+    assert quantize.arith.sum_sat(-(2**30) - 1) == -lim
+    assert quantize.arith.sum_sat(2**61) == lim and quantize.arith.sum_sat(-(2**61)) == -lim
+
+
+def test_sum_narrowing_never_changes_a_reference(
+    default_q: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    """The row's narrowed sum gives the reference, its saturation flags and the transfer's
+    clamp that the unnarrowed sum gives, for any sum and any integrator and transfer within
+    their clamps (the quantizer's accumulator bound keeps those within int32)."""
+    _, _, q = default_q
+    lim = q.limits
+    rng = np.random.default_rng(SEED)
+    arith = quantize.arith
+    s_uA = arith.rshr(lim.s_max, lim.frac_bits)
+    for _ in range(20_000):
+        v = int(rng.integers(-(2**61), 2**61)) >> int(rng.integers(0, 40))
+        rest = int(rng.integers(-s_uA - lim.transfer_max, s_uA + lim.transfer_max + 1))
+        last = int(rng.integers(-lim.iref_max, lim.iref_max + 1))
+        acc = arith.sum_sat(v) + rest
+        assert abs(acc) <= arith.INT32_MAX
+        u_full, u = -(v + rest), -acc
+        assert arith.sat(u, lim.iref_max) == arith.sat(u_full, lim.iref_max)
+        assert (abs(u) > lim.iref_max) == (abs(u_full) > lim.iref_max)
+        assert arith.sat(u - last, lim.transfer_max) == arith.sat(u_full - last, lim.transfer_max)
 
 
 def test_raw_limit_never_wider_than_declared() -> None:
@@ -102,21 +136,28 @@ def test_entries_within_half_lsb_of_the_design(
             t.d: (sets[:, 4 * r : 8 * r], ms.D.reshape(len(t.sets), -1)),
             t.i: (sets[:, 8 * r :], ms.I.reshape(len(t.sets), -1)),
         }
+        finest: dict[str, bool] = {}
         for fmt, (ints, designed) in blocks.items():
             assert np.abs(ints).max() <= quantize.arith.INT32_MAX
             err_lsb = np.abs(ints - designed / fmt.lsb)
             assert err_lsb.max() <= HALF_LSB, fmt.name
-            # the format is the finest possible: one more bit would overflow an entry, or the
-            # dot product's bound (inputs up to the term's input range) would pass 2^60
-            term = next(b for b in t.law.blocks if str(b.block) == fmt.name.split(".")[1])
+            # one more bit would overflow an entry, or the dot product's bound (inputs up to
+            # the term's input range) would pass 2^60
+            block = fmt.name.split(".")[1]
+            term = next(b for b in t.law.blocks if str(b.block) == block)
             in_max = term.input_factor() * q.limits.pos_max
             l1 = np.abs(ints).reshape(len(t.sets), r, -1).sum(axis=2).max()
-            assert (
+            finest[block] = bool(
                 np.abs(designed / fmt.lsb).max() * 2 > quantize.arith.INT32_MAX
                 or 2 * l1 * in_max > quantize.arith.ACC_TERM_MAX
-            ), fmt.name
+            )
             assert fmt.rel_error <= REL_GAIN_ERROR_MAX
-            assert fmt.shift == fmt.frac_bits - q.limits.frac_bits >= 0
+            # P and D are rounded into whole uA in one sum, I into the integrators' format
+            into = 0 if term.summed else q.limits.frac_bits
+            assert fmt.shift == fmt.frac_bits - into >= 0
+        # the format is the finest possible: I's own; P and D share one, the finest both fit
+        assert finest["I"], name
+        assert t.p.frac_bits == t.d.frac_bits and (finest["P"] or finest["D"]), name
 
 
 def test_bounds_hold_recomputed_from_the_tables(

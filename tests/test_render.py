@@ -209,8 +209,8 @@ def test_c28x_rules(default_build: pipeline.Run, which: str) -> None:
         assert rule_violations(text) == [], name
         toks = tokens(text)
         shifts_right += [(name, toks[k - 1]) for k, t in enumerate(toks) if t == ">>"]
-    # the one arithmetic right shift of a signed value is the helper's
-    assert shifts_right == [("amb_fixed.h", "x")]
+    # the arithmetic right shifts of a signed value are the helpers' (amb_asr32, amb_asr64)
+    assert shifts_right == [("amb_fixed.h", "x")] * 2
 
 
 def test_manifest_matches_the_contract(default_build: pipeline.Run) -> None:

@@ -92,7 +92,9 @@ def manifest(cfg: Config, qz: Quantized, sources: Sequence[str]) -> dict[str, An
             },
         },
         "fixed_point": {
-            "law_frac_bits": lim.frac_bits,
+            # the law's accumulator is in whole uA; the integrators keep fraction bits
+            "law_frac_bits": 0,
+            "integrator_frac_bits": lim.frac_bits,
             "gains": {
                 f.name: {
                     "frac_bits": f.frac_bits,

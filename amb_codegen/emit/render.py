@@ -25,7 +25,14 @@ from amb_codegen.law import scheduler
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
-from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, describe_raw
+from amb_codegen.quantize.arith import (
+    INT32_MAX,
+    INT32_MIN,
+    SUM_BITS,
+    SUM_MAX,
+    T_BITS,
+    describe_raw,
+)
 from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.recovery import recovery
 from amb_codegen.quantize.storage import AFFINE, CONST, TABLE, ZERO
@@ -173,12 +180,16 @@ def _mode_table(t: ModeTable, speeds: list[float]) -> dict[str, Any]:
         "switched_into": interface.MODE_BY_CODE[t.code].switched_into,
         "rows_doc": f"drives {', '.join(rows)}; integrators on {', '.join(ints)}",
         "stride": t.stride,
+        # a switch into the mode moves integrators (a row that is not its coil's index); the
+        # in-place remap needs the rows in ascending coil order
+        "remaps": _remaps(t),
         "law_rows": [
             {
                 "index": r,
                 "out": a,
                 "doc": f"row {r}: {rows[r]}",
                 "terms": [_term_context(t, term, r) for term in t.law.terms],
+                **_sum_context(t, r),
             }
             for r, a in enumerate(t.actuators)
         ],
@@ -217,12 +228,33 @@ def _term_context(t: ModeTable, term: Term, r: int) -> dict[str, Any]:
         ctx["shift"] = t.format(block).shift
         base = t.law.offset(block, r)
         ctx["products"] = [
-            {"g": g, "y": col}
+            {"g": g, "v": f"{term.c_input}[{col}]"}
             for k, col in enumerate(term.columns(t.law))
             for g in (gain_expr(t, base + k),)
             if g is not None
         ]
     return ctx
+
+
+def _remaps(t: ModeTable) -> bool:
+    """Whether a switch into ``t``'s mode moves an integrator to another index (in place:
+    the rows ascend in coil order, so no row reads an integrator another has moved)."""
+    acts = list(t.actuators)
+    if acts != sorted(acts):
+        raise ValueError(f"{t.name}: the rows must drive the coils in ascending order")
+    return any(r != a for r, a in enumerate(acts))
+
+
+def _sum_context(t: ModeTable, r: int) -> dict[str, Any]:
+    """Row ``r``'s one int64 sum: the products of every summed term (P, D), its rounding shift
+    into uA and its comment."""
+    summed = [term for term in t.law.terms if term.summed]
+    products = [p for term in summed for p in _term_context(t, term, r)["products"]]
+    return {
+        "sum_products": products,
+        "sum_shift": t.sum_shift,
+        "sum_doc": " + ".join(term.formula for term in summed),
+    }
 
 
 def _period_fragments(qz: Quantized) -> list[str]:
@@ -413,8 +445,14 @@ def _constants(qz: Quantized) -> list[dict[str, str]]:
             _i32(lim.iref_max),
             describe_raw(lim.iref_max, *cur) + ": limits.current_max [uA]",
         ),
-        ("AMB_FRAC_BITS", f"{f}u", "law and integrator format: uA with this many fraction bits"),
-        ("AMB_ONE", f"INT64_C({1 << f})", f"1 uA in the law's format (2^{f})"),
+        ("AMB_FRAC_BITS", f"{f}u", "integrator format: uA with this many fraction bits"),
+        ("AMB_SUM_BITS", f"{SUM_BITS}u", "a row's rounded sum of products is narrowed to 2^this"),
+        ("AMB_SUM_ONE", f"INT64_C({1 << SUM_BITS})", f"2^{SUM_BITS}"),
+        (
+            "AMB_SUM_MAX",
+            f"INT32_C({SUM_MAX})",
+            f"{SUM_MAX / 1e6:.6g} A: a row's sum of products' clamp [uA]",
+        ),
         (
             "AMB_S_MAX",
             _i32(lim.s_max),

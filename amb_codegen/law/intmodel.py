@@ -20,7 +20,7 @@ from amb_codegen.law.description import state_vars
 from amb_codegen.law.scheduler import fill_periods
 from amb_codegen.law.term import RowEval, Term
 from amb_codegen.quantize import ModeTable, Quantized
-from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat
+from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat, sum_sat
 from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.recovery import recovery
 from amb_codegen.quantize.thresholds import SchedTables
@@ -366,9 +366,16 @@ class IntController:
         old["ref"] = list(self.ref1)
         for r in range(t.rows):
             c = self._row(t, g, r, sig)
-            acc = 0
+            acc = self._sum(t, c)
             for term in t.law.terms:
                 acc = term.int_switch(c, acc, old)
+
+    @staticmethod
+    def _sum(t: ModeTable, c: RowEval) -> int:
+        """``amb_sum``: the row's summed terms' products, rounded once into uA and narrowed
+        to int32 (the accumulator's start)."""
+        dot = sum(term.int_dot(c) for term in t.law.terms if term.summed)
+        return _i32(sum_sat(rshr(dot, t.sum_shift)))
 
     def _law(self, t: ModeTable, sig: dict[str, list[int]], ref: list[int]) -> int:
         lim = self.q.limits
@@ -377,10 +384,10 @@ class IntController:
         iref_max = lim.iref_max
         for r in range(t.rows):
             c = self._row(t, g, r, sig)
-            acc = 0
+            acc = self._sum(t, c)
             for term in t.law.terms:
-                acc = term.int_acc(c, acc)
-            u = rshr(-acc, lim.frac_bits)
+                acc = _i32(term.int_acc(c, acc))
+            u = -acc
             hi = u > iref_max
             lo = u < -iref_max
             ref[t.actuators[r]] = _i32(sat(u, iref_max))

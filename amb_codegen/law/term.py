@@ -65,10 +65,14 @@ class BoundContext:
     shifts: Mapping[str, int]
     lim: IntLimits
 
+    def raw_dot_bound(self, block: str, in_max: int) -> int:
+        """Bound of ``|dot|`` (int64) of ``block``'s rows with inputs up to ``in_max``."""
+        return max(sum(abs(v) for v in row) for s in self.ints[block] for row in s) * in_max
+
     def dot_bound(self, block: str, in_max: int) -> int:
         """Bound of ``|rshr(dot, shift)|`` of ``block``'s rows with inputs up to ``in_max``."""
-        l1 = max(sum(abs(v) for v in row) for s in self.ints[block] for row in s)
-        return ((l1 * in_max + (1 << self.shifts[block]) // 2) >> self.shifts[block]) + 1
+        dot = self.raw_dot_bound(block, in_max)
+        return ((dot + (1 << self.shifts[block]) // 2) >> self.shifts[block]) + 1
 
 
 #: One proven bound: what, the largest value, its limit.
@@ -118,6 +122,12 @@ class Term:
     fragment: ClassVar[str] = ""
     #: The per-period signals it computes from ``y`` (``dy``), four entries each.
     signals: ClassVar[tuple[str, ...]] = ()
+    #: Its block's dot product joins the row's one int64 sum of products, which the row rounds
+    #: once into whole uA (P and D: :meth:`int_dot`); otherwise the term adds to the int32
+    #: accumulator itself (:meth:`int_contribution`).
+    summed: ClassVar[bool] = False
+    #: The C array its block multiplies (``y``, ``dy``, ``amb_st.df``).
+    c_input: ClassVar[str] = "y"
     #: The state arrays it owns.
     state: ClassVar[tuple[StateVar, ...]] = ()
 
@@ -158,7 +168,16 @@ class Term:
             np.zeros((loops, nu, 4)),
         )
 
+    def target_frac(self, frac: int) -> int:
+        """Fraction bits of the format the block's dot product is rounded into: whole uA for
+        a summed block, the integrators' ``frac`` otherwise."""
+        return 0 if self.summed else frac
+
     # -- integer view ---------------------------------------------------------------------
+    def int_dot(self, c: RowEval) -> int:
+        """A summed term's dot product (int64, in its block's Q format); 0 otherwise."""
+        return 0
+
     def int_acc(self, c: RowEval, acc: int) -> int:
         """The accumulator after this term's contribution (and its state advanced if it
         does not depend on the output)."""
@@ -185,15 +204,16 @@ class Term:
     update: ClassVar[str] = ""
 
     def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
-        """Largest ``|contribution|`` to the accumulator: for a gain block its dot product's
-        (inputs up to :meth:`input_factor` times the position range)."""
+        """Largest ``|contribution|``: a summed term's to the row's int64 sum of products (its
+        dot product, inputs up to :meth:`input_factor` times the position range), any other
+        term's to the int32 accumulator [uA]."""
         if self.block is None:
             return 0
-        return c.dot_bound(self.block, self.input_factor() * c.lim.pos_max)
+        return c.raw_dot_bound(self.block, self.input_factor() * c.lim.pos_max)
 
     def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
-        """Further int64 bounds of the term's own arithmetic (``acc_others``: the bound of the
-        other terms' contributions)."""
+        """Further bounds of the term's own arithmetic (``acc_others``: the bound of the
+        int32 accumulator without this term's contribution [uA])."""
         return ()
 
     def int_prepare(

@@ -35,6 +35,7 @@ class Proportional(Term):
     formula: ClassVar[str] = "P y"
     block: ClassVar[str | None] = "P"
     fragment: ClassVar[str] = "_term_proportional.j2"
+    summed: ClassVar[bool] = True
 
     def columns(self, law: ModeLaw) -> tuple[int, ...]:
         return (0, 1, 2, 3)
@@ -44,14 +45,10 @@ class Proportional(Term):
         assert gains is not None
         return A, B, C, D + gains
 
-    def int_contribution(self, c: RowEval, acc: int) -> int:
+    def int_dot(self, c: RowEval) -> int:
         o, y = c.offsets["P"], c.sig["y"]
         g = c.g
-        dot = g[o] * y[0] + g[o + 1] * y[1] + g[o + 2] * y[2] + g[o + 3] * y[3]
-        return acc + rshr(dot, c.shifts["P"])
-
-    def int_acc(self, c: RowEval, acc: int) -> int:
-        return self.int_contribution(c, acc)
+        return g[o] * y[0] + g[o + 1] * y[1] + g[o + 2] * y[2] + g[o + 3] * y[3]
 
 
 @dataclass(frozen=True)
@@ -67,6 +64,8 @@ class Difference(Term):
     formula: ClassVar[str] = "D (y_k - y_k-1)/Ts"
     block: ClassVar[str | None] = "D"
     fragment: ClassVar[str] = "_term_difference.j2"
+    summed: ClassVar[bool] = True
+    c_input: ClassVar[str] = "dy"
     state: ClassVar[tuple[StateVar, ...]] = (
         StateVar("y_prev", 4, "clamped positions of the last period [nm]"),
     )
@@ -100,14 +99,10 @@ class Difference(Term):
     def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
         state["y_prev"][:] = sig["y"]
 
-    def int_contribution(self, c: RowEval, acc: int) -> int:
+    def int_dot(self, c: RowEval) -> int:
         o, dy = c.offsets["D"], c.sig["dy"]
         g = c.g
-        dot = g[o] * dy[0] + g[o + 1] * dy[1] + g[o + 2] * dy[2] + g[o + 3] * dy[3]
-        return acc + rshr(dot, c.shifts["D"])
-
-    def int_acc(self, c: RowEval, acc: int) -> int:
-        return self.int_contribution(c, acc)
+        return g[o] * dy[0] + g[o + 1] * dy[1] + g[o + 2] * dy[2] + g[o + 3] * dy[3]
 
 
 @dataclass(frozen=True)
@@ -140,6 +135,7 @@ class FilteredDifference(Difference):
     update: ClassVar[str] = "f_k = f_k-1 + a (y_k - y_k-1 - f_k-1)"
     block: ClassVar[str | None] = "D"
     fragment: ClassVar[str] = "_term_filtered.j2"
+    c_input: ClassVar[str] = "amb_st.df"
     state: ClassVar[tuple[StateVar, ...]] = (
         StateVar("y_prev", 4, "clamped positions of the last period [nm]"),
         StateVar("df", 4, "low-passed position differences [nm, AMB_DF_FRAC fraction bits]"),
@@ -205,11 +201,10 @@ class FilteredDifference(Difference):
             e = ((y[k] - y_prev[k]) << self.frac_bits) - df[k]
             df[k] = df[k] + asr(self.coef * e, self.coef_bits)
 
-    def int_contribution(self, c: RowEval, acc: int) -> int:
+    def int_dot(self, c: RowEval) -> int:
         o, df = c.offsets["D"], c.state["df"]
         g = c.g
-        dot = g[o] * df[0] + g[o + 1] * df[1] + g[o + 2] * df[2] + g[o + 3] * df[3]
-        return acc + rshr(dot, c.shifts["D"])
+        return g[o] * df[0] + g[o + 1] * df[1] + g[o + 2] * df[2] + g[o + 3] * df[3]
 
 
 @dataclass(frozen=True)
@@ -248,15 +243,20 @@ class Integrator(Term):
         return "-" + sensor  # it integrates the error -y
 
     def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
-        return c.lim.s_max
+        return rshr(c.lim.s_max, c.lim.frac_bits)
 
     def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
         step = c.dot_bound("I", c.lim.pos_max)
-        # the C forms the step and the sum in int32 (no 64-bit compare in the ISR)
-        return (("|s + ds| (int32)", c.lim.s_max + step, INT32_MAX),)
+        half = (1 << c.lim.frac_bits) // 2
+        # the C forms the step and the sum in int32 (no 64-bit compare in the ISR), and rounds
+        # s into uA in int32
+        return (
+            ("|s + ds| (int32)", c.lim.s_max + step, INT32_MAX),
+            ("|s| + 2^(F-1), s rounded to uA (int32)", c.lim.s_max + half, INT32_MAX),
+        )
 
     def int_contribution(self, c: RowEval, acc: int) -> int:
-        return acc + c.state["s"][c.row]
+        return acc + rshr(c.state["s"][c.row], c.lim.frac_bits)
 
     def int_acc(self, c: RowEval, acc: int) -> int:
         return self.int_contribution(c, acc)
@@ -306,15 +306,19 @@ class Transfer(Term):
     )
 
     def acc_bound(self, law: ModeLaw, c: BoundContext) -> int:
-        return c.lim.transfer_max << c.lim.frac_bits
+        return c.lim.transfer_max
 
     def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
-        # at the switch: rshr(-acc, F) - last reference, before the clamp
-        before = c.lim.iref_max + (acc_others >> c.lim.frac_bits) + 1
-        return (("|transfer before its clamp| (int64)", before, ACC_SUM_MAX),)
+        # at the switch: -acc - last reference, before the clamp; the decay's rounding half
+        before = c.lim.iref_max + acc_others
+        half = (1 << c.lim.transfer_shift) // 2
+        return (
+            ("|transfer before its clamp| (int32)", before, INT32_MAX),
+            ("|x| + 2^(n-1), the decay's step (int32)", c.lim.transfer_max + half, INT32_MAX),
+        )
 
     def int_contribution(self, c: RowEval, acc: int) -> int:
-        return acc + (c.state["x"][c.row] << c.lim.frac_bits)
+        return acc + c.state["x"][c.row]
 
     def int_acc(self, c: RowEval, acc: int) -> int:
         acc = self.int_contribution(c, acc)
@@ -323,8 +327,7 @@ class Transfer(Term):
         return acc
 
     def int_switch(self, c: RowEval, acc: int, old: Mapping[str, Sequence[int]]) -> int:
-        u = rshr(-acc, c.lim.frac_bits)
-        c.state["x"][c.row] = sat(u - old["ref"][c.coil], c.lim.transfer_max)
+        c.state["x"][c.row] = sat(-acc - old["ref"][c.coil], c.lim.transfer_max)
         return acc
 
     def row_context(self, law: ModeLaw, r: int) -> dict[str, Any]:

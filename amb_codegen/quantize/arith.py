@@ -50,6 +50,24 @@ def sat(x: int, lim: int) -> int:
     return lim if x > lim else -lim if x < -lim else x
 
 
+#: A row's sum of products, rounded into uA, is saturated at +-SUM_MAX before the int32
+#: accumulator takes it (:func:`sum_sat`): the integrator and the transfer add at most
+#: integrator_max + 2 current_max to it, far below the int32 headroom left above 2^30.
+SUM_BITS = 30
+SUM_MAX = 2**SUM_BITS - 1
+
+
+def sum_sat(v: int) -> int:
+    """``amb_sum``'s narrowing of the rounded sum ``v`` (int64) to int32: ``v`` itself when
+    ``-2^30 <= v < 2^30`` (the high word of ``v + 2^30`` shifted by 31 is 0), else +-SUM_MAX.
+
+    A value it moves lies beyond +-(2^30 - 1) uA, so the row's reference saturates at
+    +-current_max with the same sign either way.
+    """
+    h = (v + (1 << SUM_BITS)) >> (SUM_BITS + 1)
+    return v if h == 0 else (SUM_MAX if h > 0 else -SUM_MAX)
+
+
 def round_half_up(x: float | Fraction) -> int:
     """The project's one rounding to an integer (tables, scalings, the host harness): nearest,
     halves towards +inf, exact.

@@ -60,7 +60,9 @@ class QFormat:
     frac_bits : int
         ``q``: an entry is ``round(g * 2^q)`` with ``g`` in output counts per input count.
     shift : int
-        ``q - F``: the rounding right shift from the block's int64 sum to the law's format.
+        The rounding right shift from the block's int64 sum to its target format: ``q`` into
+        whole uA for P and D (their products are summed and rounded once per row), ``q - F``
+        into the integrators' format for I.
     lsb : float
         Physical value of one count in ``unit``.
     unit : str
@@ -120,6 +122,14 @@ class ModeTable:
     def shifts(self) -> dict[str, int]:
         """Rounding shift of each block's sum into the law's format."""
         return {str(t.block): f.shift for t, f in zip(self.law.blocks, self.formats, strict=True)}
+
+    @property
+    def sum_shift(self) -> int:
+        """Rounding shift of the row's one sum of the summed blocks' products (P, D) into uA:
+        those blocks share their Q format."""
+        shifts = {f.shift for t, f in zip(self.law.blocks, self.formats, strict=True) if t.summed}
+        assert len(shifts) == 1, shifts
+        return shifts.pop()
 
     @property
     def p(self) -> QFormat:
@@ -232,13 +242,22 @@ def _mode_table(
         key = str(term.block)
         designed[key] = getattr(ms, key) * (g * term.table_scale(Ts))
         q = frac_bits(designed[key], term.input_factor() * lim.pos_max)
-        if q < frac:
+        if q < term.target_frac(frac):
             raise DesignRejected(
                 f"{ms.name}: the {key} gains need fewer fraction bits ({q}) than the "
                 f"integrators ({frac}); lower limits.integrator_max"
             )
         qs[key] = q
-        ints[key] = _to_ints(designed[key], q)
+    # the summed blocks (P, D) share one format: the row rounds their products' sum once
+    summed = [str(t.block) for t in law.blocks if t.summed]
+    if summed:
+        q_sum = min(qs[k] for k in summed)
+        if q_sum < 0:
+            raise DesignRejected(f"{ms.name}: the P and D gains do not fit a common format")
+        qs.update(dict.fromkeys(summed, q_sum))
+    for term in law.blocks:
+        key = str(term.block)
+        ints[key] = _to_ints(designed[key], qs[key])
     rounded = _flat_sets(law, ints, ms.speeds.size)
     # the compressed form's values differ from the rounded ones by at most one LSB; should that
     # break a bound, the mode is stored without affine entries (exactly the rounded values)
@@ -301,7 +320,7 @@ def _checked_table(
         fmts[key] = QFormat(
             f"{ms.name}.{key}",
             q,
-            q - frac,
+            q - term.target_frac(frac),
             per_gain / 2.0**q,
             term.unit,
             flat_max,

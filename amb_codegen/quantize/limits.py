@@ -19,6 +19,7 @@ from amb_codegen.law.term import BoundContext
 from amb_codegen.quantize.arith import (
     ACC_SUM_MAX,
     INT32_MAX,
+    SUM_MAX,
     UINT16_MAX,
     raw_limit,
     transfer_shift,
@@ -150,11 +151,16 @@ def range_bounds(lim: Limits) -> tuple[Bound, ...]:
 def law_bounds(name: str, law: ModeLaw, c: BoundContext) -> list[Bound]:
     """The accumulator's bound (the sum of every term's) and each term's own bounds."""
     parts = [t.acc_bound(law, c) for t in law.terms]
-    total = sum(parts)
-    what = " + ".join(t.symbol for t in law.terms if t.symbol)
-    out = [Bound(f"{name}: |{what}| (int64)", total, ACC_SUM_MAX)]
+    summed = [p for t, p in zip(law.terms, parts, strict=True) if t.summed]
+    # the summed terms' products in one int64 sum, rounded into uA and narrowed to +-SUM_MAX
+    dot = sum(summed)
+    total = SUM_MAX + sum(p for t, p in zip(law.terms, parts, strict=True) if not t.summed)
+    dot_what = " + ".join(t.symbol for t in law.terms if t.summed)
+    what = " + ".join(["sum", *(t.symbol for t in law.terms if t.symbol and not t.summed)])
+    out = [Bound(f"{name}: |{what}| (int32)", total, INT32_MAX)]
+    if summed:
+        out.append(Bound(f"{name}: |{dot_what}| products' sum (int64)", dot, ACC_SUM_MAX))
     for term, part in zip(law.terms, parts, strict=True):
-        out += [
-            Bound(f"{name}: {w}", v, lim) for w, v, lim in term.own_bounds(law, c, total - part)
-        ]
+        others = total - (0 if term.summed else part)
+        out += [Bound(f"{name}: {w}", v, lim) for w, v, lim in term.own_bounds(law, c, others)]
     return out

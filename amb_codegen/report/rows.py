@@ -110,11 +110,12 @@ def q_formats(qz: Quantized) -> Table:
     return Table(
         "q_formats",
         "Fixed-point formats of the gain tables",
-        ("block", "format", "shift to law", "LSB", "largest |entry|", "relative error"),
+        ("block", "format", "rounding shift", "LSB", "largest |entry|", "relative error"),
         tuple(rows),
-        f"int32 entries, int64 products and sums; the law and the integrators run in uA with "
-        f"Q{lim.frac_bits} (|s| <= {lim.s_max}); D tables hold D/Ts. {len(qz.bounds)} bounds "
-        "proven below 2^62.",
+        f"int32 entries, int64 products and sums; P and D share a format per mode, and each "
+        f"row's sum of their products is rounded once (the shift) to uA; I's step is rounded "
+        f"to the integrators' uA Q{lim.frac_bits} (|s| <= {lim.s_max}); D tables hold D/Ts. "
+        f"{len(qz.bounds)} bounds proven.",
     )
 
 
