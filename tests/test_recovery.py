@@ -349,3 +349,28 @@ def test_refuses_a_lift_off_that_is_not_centred_in_time(default_build: pipeline.
     lc = liftoff.check(tight, des, advise=False)
     assert not lc.ok
     assert any("centred (within 0.1 um)" in x and "> 0.5 s" in x for x in lc.refusals())
+
+
+#: The integer ramp's reference against the ideal y0 n / N [nm]: the reference's rounding (1/2)
+#: plus half a count of the step's rounding per period, N / 2^(f + 1) nm (0.3 nm by default).
+RAMP_TOL_NM = 1.0
+
+
+@pytest.mark.parametrize("y0", [500_000, -500_000, 123_457, -1, 0])
+def test_lift_off_ramp_follows_the_ideal_ramp(default_cfg: config.Config, y0: int) -> None:
+    """The firmware's incremental ramp (start y0 2^f, a fixed step a period) gives, in every
+    period of the lift-off, the reference y0 n / N to within a nanometre, and stays in int32."""
+    from amb_codegen.quantize.limits import declared_limits
+
+    lim = declared_limits(default_cfg)
+    rc = recovery(lim, default_cfg.Ts)
+    ramp, step = rc.lift_start(y0)
+    n_periods = rc.lift_periods
+    assert rc.ramp_max(lim.pos_max) <= 2**31 - 1
+    for left in range(n_periods, 0, -1):
+        ideal = y0 * left / n_periods
+        assert abs(rc.lift_reference(ramp) - ideal) <= RAMP_TOL_NM, left
+        assert abs(ramp) + (1 << rc.lift_frac) // 2 <= rc.ramp_max(lim.pos_max)
+        ramp -= step
+    # after the last period the ramp is at 0 within the tolerance
+    assert abs(rc.lift_reference(ramp)) <= RAMP_TOL_NM

@@ -545,6 +545,13 @@ def _recovery_constants(qz: Quantized) -> list[tuple[str, str, str]]:
             "2^AMB_LIFT_SHIFT / AMB_LIFT_PERIODS, rounded",
         ),
         ("AMB_LIFT_SHIFT", f"{rc.lift_shift}u", "fraction bits of AMB_LIFT_RECIP"),
+        ("AMB_LIFT_FRAC", f"{rc.lift_frac}u", "fraction bits of the lift-off's ramp"),
+        ("AMB_LIFT_ONE", f"INT32_C({1 << rc.lift_frac})", "1 nm in the lift-off's ramp"),
+        (
+            "AMB_LIFT_STEP_SHIFT",
+            f"{rc.lift_shift - rc.lift_frac}u",
+            "shift of y0 AMB_LIFT_RECIP to the ramp's step per period",
+        ),
     ]
 
 

@@ -57,5 +57,5 @@ def state_words(q: Quantized) -> int:
         sched = _struct_words([(1, 1), (1, 1), (1, 1), (2, 2), bufs, *_VALIDITY])
     laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]
     terms = [(2 * v.count, 2) for v in state_vars(laws)]  # int32_t arrays
-    rec = _struct_words([(1, 1), (1, 1), (1, 1), (8, 2)])  # amb_recover_t
+    rec = _struct_words([(1, 1), (1, 1), (1, 1), (8, 2), (8, 2)])  # amb_recover_t
     return _struct_words([(1, 1), (1, 1), *terms, (fault, 2), (sched, 2), (rec, 2), (2, 2)])

@@ -137,7 +137,8 @@ class IntController:
         self.probe = 0
         self.probe_mask = 0
         self.lift = 0
-        self.lift_y0 = [0, 0, 0, 0]
+        self.lift_ramp = [0, 0, 0, 0]
+        self.lift_step = [0, 0, 0, 0]
         self.valid = False
         self.fallback = False
         self.stale = 0
@@ -451,7 +452,9 @@ class IntController:
             self._fault_clear(_OFF)
             dead = 0
             self.lift = rc.lift_periods
-            self.lift_y0 = list(y)
+            starts = [rc.lift_start(v) for v in y]
+            self.lift_ramp = [_i32(r) for r, _ in starts]
+            self.lift_step = [_i32(d) for _, d in starts]
         return dead
 
     def _lift_error(self, sig: dict[str, list[int]]) -> dict[str, list[int]]:
@@ -461,9 +464,10 @@ class IntController:
             return sig
         pos_max = self.q.limits.pos_max
         e = [
-            sat(y - self.rec.lift_reference(y0, self.lift), pos_max)
-            for y, y0 in zip(sig["y"], self.lift_y0, strict=True)
+            sat(y - self.rec.lift_reference(r), pos_max)
+            for y, r in zip(sig["y"], self.lift_ramp, strict=True)
         ]
+        self.lift_ramp = [_i32(r - d) for r, d in zip(self.lift_ramp, self.lift_step, strict=True)]
         self.lift -= 1
         return {**sig, "y": e}
 

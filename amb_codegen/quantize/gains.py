@@ -37,6 +37,7 @@ from amb_codegen.quantize.limits import (
     law_bounds,
     range_bounds,
 )
+from amb_codegen.quantize.recovery import recovery
 from amb_codegen.quantize.storage import Storage, compress
 from amb_codegen.quantize.thresholds import SchedTables, sched_tables
 
@@ -387,6 +388,11 @@ def quantize(cfg: Config, des: Design) -> Quantized:
     sched = sched_tables(cfg, speeds, lim.omega_max)
     # both methods form the grid position w * recip (nearest: the first guess of the index)
     bounds.append(Bound("w * recip (int64)", lim.omega_max * sched.recip, ACC_SUM_MAX))
+    # the lift-off's incremental ramp and the rounding of its reference (int32)
+    rc = recovery(lim, cfg.Ts)
+    bounds.append(
+        Bound("lift-off ramp |y0 2^f| + steps (int32)", rc.ramp_max(lim.pos_max), INT32_MAX)
+    )
     # both methods evaluate the affine entries at the grid position x
     bounds.append(Bound("grid position x (int32)", (speeds.size - 1) << T_BITS, INT32_MAX))
     failed = [b for b in bounds if not b.ok]

@@ -8,15 +8,17 @@ not), each must carry at least :attr:`Recovery.follow` in every one of the last
 :attr:`Recovery.probe_check` of them, then the probe is released for
 ``probe_total - probe_on`` periods before the switch. From OFF the rotor is lifted with the
 position reference ``r = y0 n / N`` (``y0`` the rest position, ``n`` the periods left of
-``N = lift_periods``), computed as ``rshr(y0 (n recip), shift)`` with ``recip = 2^shift / N``
-(rounded: ``n recip <= 2^shift + n``).
+``N = lift_periods``), computed incrementally in int32 with ``lift_frac`` fraction bits: the
+ramp starts at ``y0 2^lift_frac`` and falls by ``step = rshr(y0 recip, shift - lift_frac)``
+(``recip = 2^shift / N`` rounded) each period, and the reference is the ramp rounded to nm
+(after ``N`` steps it is within ``N / 2`` counts of 0: below a nanometre).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from amb_codegen.quantize.arith import ACC_SUM_MAX, UINT16_MAX, round_half_up, rshr
+from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, UINT16_MAX, round_half_up, rshr
 from amb_codegen.quantize.limits import Limits
 
 #: The probe current as a share of ``limits.current_max``: 0.25 A of the default's 4 A, 12 times
@@ -40,6 +42,8 @@ LIFT_RAMP_TIME = LIFT_TIME_MAX / 2.0
 #: product, so the reference needs one native 32 x 32 -> 64 multiply per sensor (the
 #: reference's error is below ``pos_max N 2^-31``, far below a nanometre).
 LIFT_SHIFT_MAX = 30
+#: Most fraction bits of the incremental ramp (its start ``y0 2^f`` must fit an int32).
+LIFT_FRAC_MAX = 16
 
 
 @dataclass(frozen=True)
@@ -55,10 +59,21 @@ class Recovery:
     lift_periods: int
     lift_recip: int
     lift_shift: int
+    lift_frac: int
 
-    def lift_reference(self, y0: int, left: int) -> int:
-        """The lift-off reference [nm] from rest position ``y0`` with ``left`` periods left."""
-        return rshr(y0 * (left * self.lift_recip), self.lift_shift)
+    def lift_start(self, y0: int) -> tuple[int, int]:
+        """The ramp's start and its step per period from rest position ``y0`` [nm]
+        (``lift_frac`` fraction bits)."""
+        return y0 << self.lift_frac, rshr(y0 * self.lift_recip, self.lift_shift - self.lift_frac)
+
+    def lift_reference(self, ramp: int) -> int:
+        """The lift-off reference [nm] of the ramp's value ``ramp``."""
+        return rshr(ramp, self.lift_frac)
+
+    def ramp_max(self, pos_max: int) -> int:
+        """Largest ``|ramp| + 2^(lift_frac - 1)`` (int32: the rounding of the reference): the
+        start, plus half a count of step rounding per period."""
+        return (pos_max << self.lift_frac) + self.lift_periods + (1 << self.lift_frac) // 2
 
 
 def _periods(t: float, Ts: float) -> int:
@@ -74,6 +89,9 @@ def recovery(lim: Limits, Ts: float) -> Recovery:
     shift = LIFT_SHIFT_MAX
     while shift > 0 and lim.pos_max * ((1 << shift) + n) > ACC_SUM_MAX:
         shift -= 1
+    frac = min(LIFT_FRAC_MAX, shift)
+    while frac > 0 and (lim.pos_max << frac) + n + (1 << frac) // 2 > INT32_MAX:
+        frac -= 1
     return Recovery(
         probe=probe,
         follow=round_half_up(probe * FOLLOW_SHARE),
@@ -83,4 +101,5 @@ def recovery(lim: Limits, Ts: float) -> Recovery:
         lift_periods=n,
         lift_recip=round_half_up((1 << shift) / n),
         lift_shift=shift,
+        lift_frac=frac,
     )
