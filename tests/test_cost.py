@@ -186,7 +186,8 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     multiply each coil's reference error by the lag's step) and the shell's 4 reference
     conversions (QMPYL); the default board's 8 ADC conversions are exact 32-bit products
     (IMPYL, ``mul32``), and the speed link's rate allowance runs in the background loop. A
-    recovery period in NORMAL adds the lift-off's ramp."""
+    recovery period multiplies nothing more: the lift-off's ramp falls by a fixed step (its
+    products, one per sensor, are in the period the lift-off starts)."""
     assert default_build.costs is not None and default_build.quantized is not None
     # low-pass; detector; references
     every = 4 + 8 + 4
@@ -199,10 +200,10 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
             assert len(t.rounded[0]) == t.rows * width
             law = sum(any(g[e] != 0 for g in t.rounded) for e in range(t.rows * width))
         assert mc.paths["steady"].ops["mul64"] == law + every, mc.mode
-        # a recovery period: in NORMAL the lift-off's ramp, one product per sensor
-        # (amb_lift_error); the scheduler's update as in the update path
-        lift = 4 if mc.mode == "NORMAL" else 0
-        assert mc.paths["recover"].ops["mul64"] == mc.paths["update"].ops["mul64"] + lift, mc.mode
+        # a recovery period: the scheduler's update as in the update path; in OFF the
+        # lift-off's start, one product per sensor for the ramp's step (amb_recover)
+        start = 4 if mc.mode == "OFF" else 0
+        assert mc.paths["recover"].ops["mul64"] == mc.paths["update"].ops["mul64"] + start, mc.mode
 
 
 def test_isr_makes_no_64bit_comparison(default_build: pipeline.Run) -> None:
@@ -321,10 +322,10 @@ def test_state_words(default_build: pipeline.Run) -> None:
     # scheduler: tick, idx, active (and one word to align the int32), set (a pointer: 2
     # words), buf[2][8] (the normal mode's 8 affine entries are the largest set it computes;
     # the fault modes' sets are rows of their tables), valid, fallback, stale (uint32_t);
-    # recovery: probe, mask, lift, y0[4] (and one word to align the int32); amb_init's mark
-    # (uint32_t)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (4 + 2 + 32 + 4) + (4 + 8) + 2 words
-    assert cycles.state_words(default_build.quantized) == 158
+    # recovery: probe, mask, lift, ramp[4], step[4] (and one word to align the int32);
+    # amb_init's mark (uint32_t)
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (4 + 2 + 32 + 4) + (4 + 16) + 2 words
+    assert cycles.state_words(default_build.quantized) == 166
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
