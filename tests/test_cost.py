@@ -11,7 +11,7 @@ from pycparser import c_ast
 from amb_codegen import config, pipeline, quantize
 from amb_codegen.emit import cost, csyntax, render
 from amb_codegen.emit.placement import Placement, placement
-from amb_codegen.interface import MODE_CODES
+from amb_codegen.interface import BEARINGS, MODE_CODES
 from amb_codegen.law import cycles, scheduler
 from amb_codegen.quantize.arith import INT32_MAX
 from tests import helpers
@@ -182,23 +182,26 @@ def test_loop_bound_must_be_a_constant() -> None:
 def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     """Every path counts each row's products (P 4, D 4, I per integrator sensor, less the
     entries the rounded design makes 0 at every table speed: never multiplied), the
-    derivative filter's 4, the fault detector's 8 (its linear and slew-limited lag models
-    multiply each coil's reference error by the lag's step) and the shell's 4 reference
+    derivative filter's 4, the fault detector's 2 per coil of a bearing the mode has not
+    declared (its linear and slew-limited lag models multiply the coil's reference error by the
+    lag's step; a declared bearing's models stop: 8 in NORMAL, 4 in a fault mode, none in
+    OFF) and the shell's 4 reference
     conversions (QMPYL); the default board's 8 ADC conversions are exact 32-bit products
     (IMPYL, ``mul32``), and the speed link's rate allowance runs in the background loop. A
     recovery period in NORMAL adds the lift-off's ramp."""
     assert default_build.costs is not None and default_build.quantized is not None
-    # low-pass; detector; references
-    every = 4 + 8 + 4
+    # low-pass; references
+    every = 4 + 4
     laws = {t.code: t for t in default_build.quantized.modes.values()}
     for mc in default_build.costs.modes:
         t = laws.get(MODE_CODES[mc.mode])
+        detector = 2 * sum(len(b.coils) for b in BEARINGS if not MODE_CODES[mc.mode] & b.bit)
         law = 0
         if t is not None:
             width = 4 + 4 + len(t.law.mode.integrator_sensors)
             assert len(t.rounded[0]) == t.rows * width
             law = sum(any(g[e] != 0 for g in t.rounded) for e in range(t.rows * width))
-        assert mc.paths["steady"].ops["mul64"] == law + every, mc.mode
+        assert mc.paths["steady"].ops["mul64"] == law + detector + every, mc.mode
         # a recovery period: in NORMAL the lift-off's ramp, one product per sensor
         # (amb_lift_error); the scheduler's update as in the update path
         lift = 4 if mc.mode == "NORMAL" else 0
@@ -316,15 +319,15 @@ def test_every_price_cites_a_manual() -> None:
 
 
 def test_state_words(default_build: pipeline.Run) -> None:
-    # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, amp[2],
-    # ref1[4], lin[4], slw[4], now_lo[4], now_hi[4], band_lo[4], band_hi[4], cusum[4];
+    # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, fresh, amp[2],
+    # ref1[4], ref2[4], lin[4], slw[4], cusum[4];
     # scheduler: tick, idx, active (and one word to align the int32), set (a pointer: 2
     # words), buf[2][8] (the normal mode's 8 affine entries are the largest set it computes;
     # the fault modes' sets are rows of their tables), valid, fallback, stale (uint32_t);
     # recovery: probe, mask, lift, y0[4] (and one word to align the int32); amb_init's mark
     # (uint32_t)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (4 + 2 + 32 + 4) + (4 + 8) + 2 words
-    assert cycles.state_words(default_build.quantized) == 158
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 40) + (4 + 2 + 32 + 4) + (4 + 8) + 2 words
+    assert cycles.state_words(default_build.quantized) == 134
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

@@ -60,15 +60,28 @@ def test_cusum_ideal_amplifier_by_hand() -> None:
 
 def test_cusum_with_lag_and_slew_by_hand() -> None:
     """alpha = 1/2, R = 0.4 A: lin = 0.2, 0.3, 0.35 after 1, 2, 3 periods; the band's lower edge
-    at period k is the model one period older. Without slew limit: r = 0, 0.2, 0.3 at k = 1,
-    2, 3, the CUSUM (kappa 0.1 A) 0, 0.1, 0.3: declared at 3 with h = 0.3. A slew limit of
-    0.05 A per period holds the slow model at 0.05 k, which is then the lower edge: r = 0,
-    0.05, 0.1, 0.15, 0.2, 0.25 ...: CUSUM 0, 0, 0, 0.05, 0.15, 0.3: declared at 6."""
+    at period k is the model one period older, less the integer models' error bound (1 uA at
+    alpha = 1/2: a step's floor drops at most 1/2 uA, the lag halves an error). Without slew
+    limit: r = 0, 0.2, 0.3 A (less 1 uA each) at k = 1, 2, 3, the CUSUM (kappa 0.1 A) 0, 0.1,
+    0.3 A less 1, 2 uA: declared at 3 with h = 0.3 A less 3 uA. A slew limit of 0.05 A per
+    period holds the slow model at 0.05 k, which is then the lower edge: r = 0, 0.05, 0.1,
+    0.15, 0.2, 0.25 ... A (less 1 uA from 0.05 on): CUSUM 0, 0, 0, 0.05, 0.15, 0.3 A less 1, 2,
+    3 uA: declared at 6."""
     ref = np.full((1, 20), 400_000.0)
-    fast = _det(1 << (ALPHA_BITS - 1), 10**9, 100_000, 300_000, 10**9)
+    fast = _det(1 << (ALPHA_BITS - 1), 10**9, 100_000, 300_000 - 3, 10**9)
     slow = dataclasses.replace(fast, slew=50_000)
     assert touchdown.declared(ref, fast).tolist() == [3]
     assert touchdown.declared(ref, slow).tolist() == [6]
+
+
+def test_cusum_takes_the_models_error_bound() -> None:
+    """The case above with h = 0.3 A exactly: the real-arithmetic models would reach it at 3,
+    but the C's integer models may stay up to 1 uA lower each period (its residual 2 uA less by
+    then), so the budget declares only at 4 (r = 0.35 A less 1 uA then)."""
+    ref = np.full((1, 20), 400_000.0)
+    det = _det(1 << (ALPHA_BITS - 1), 10**9, 100_000, 300_000, 10**9)
+    assert det.model_error == 1.0
+    assert touchdown.declared(ref, det).tolist() == [4]
 
 
 @pytest.fixture(scope="module")

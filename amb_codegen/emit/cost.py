@@ -892,7 +892,9 @@ def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
         ("amb_step", "dead"): code,
         ("amb_step", "amb_st.mode"): before,
         ("amb_step", "amb_st.first"): 0,
-        ("amb_fault_update", "f->primed"): 1,
+        # no bearing's detector starts afresh (the period after amb_init or a recovery, whose
+        # priming of a bearing is cheaper than that bearing's CUSUM and models it replaces)
+        ("amb_fault_update", "f->fresh"): 0,
         # the declarations latched before the period: the mode before (amb_recover clears
         # both together)
         ("amb_fault_update", "f->dead"): before,

@@ -44,7 +44,8 @@ _VALIDITY = [(1, 1), (1, 1), (2, 2)]
 
 def state_words(q: Quantized) -> int:
     """RAM of the controller's static state ``amb_st`` in 16-bit words (C28x layout)."""
-    fault = _struct_words([(1, 1), (1, 1), (2, 1), *[(8, 2)] * 8])
+    # dead, fresh, amp[2]; ref1, ref2, lin, slw, cusum (int32_t[4] each)
+    fault = _struct_words([(1, 1), (1, 1), (2, 1), *[(8, 2)] * 5])
     # both methods: two buffers of the largest set they compute (the varying entries; a mode
     # whose set is a row of its table needs none) and the pointer to the set in force (22-bit
     # address in 32 bits, SPRU514 data types)

@@ -119,7 +119,8 @@ class IntController:
         }
         self.dead = 0
         self.amp = [0] * len(BEARINGS)
-        self.primed = False
+        #: bearings whose models start at the next update's currents (amb_init, a recovery)
+        self.fresh = _AMP_BITS
         self.ref1 = [0, 0, 0, 0]
         self.ref2 = [0, 0, 0, 0]
         self.lin = [0, 0, 0, 0]
@@ -143,6 +144,11 @@ class IntController:
         self.stale = 0
 
     @property
+    def primed(self) -> bool:
+        """Every bearing's models hold a history (none starts afresh at the next update)."""
+        return self.fresh == 0
+
+    @property
     def s(self) -> list[int]:
         """The integrators (``amb_st.s``)."""
         return self.state["s"]
@@ -155,7 +161,9 @@ class IntController:
     # -----------------------------------------------------------------------------------------
     def _fault(self, cur: Sequence[int], amp_fault: int) -> tuple[int, int]:
         """``amb_fault_update``: qualified flags, then each coil's CUSUM of its distance from
-        the band of its expected-current models (:mod:`amb_codegen.quantize.detector`)."""
+        the band of its expected-current models (:mod:`amb_codegen.quantize.detector`); a
+        bearing whose detection starts afresh (after ``amb_init`` or its recovery) has its
+        models put at the measured currents instead."""
         det = self.q.limits.detector
         dead = self.dead
         flags = 0
@@ -165,26 +173,28 @@ class IntController:
             )
             if self.amp[b] >= det.amp_periods:
                 dead |= bearing.bit
-        if not self.primed:
-            iref = self.q.limits.iref_max
-            for k in range(4):
-                v = sat(cur[k], iref)
-                self.lin[k] = self.lin1[k] = self.slw[k] = self.slw1[k] = v
-        else:
-            for bearing in BEARINGS:
-                if dead & bearing.bit:
-                    continue
-                evidence = False
+        fresh, self.fresh = self.fresh, 0
+        iref = self.q.limits.iref_max
+        for bearing in BEARINGS:
+            if fresh & bearing.bit:
                 for k in bearing.coils:
-                    r = min(self._residual(k, cur[k]), det.clip)
-                    s = _i32(self.cusum[k] + r - det.allowance)
-                    s = min(max(s, 0), det.limit)
-                    self.cusum[k] = s
-                    evidence = evidence or s > 0
-                    if s >= det.limit:
-                        dead |= bearing.bit
-                if evidence:
-                    flags |= _F["RESIDUAL_" + bearing.name]
+                    v = sat(cur[k], iref)
+                    self.lin[k] = self.lin1[k] = self.slw[k] = self.slw1[k] = v
+                    self.cusum[k] = 0
+                continue
+            if dead & bearing.bit:
+                continue
+            evidence = False
+            for k in bearing.coils:
+                r = min(self._residual(k, cur[k]), det.clip)
+                # not clamped at the threshold: the bearing is declared on reaching it
+                s = max(_i32(self.cusum[k] + r - det.allowance), 0)
+                self.cusum[k] = _i32(s)
+                evidence = evidence or s > 0
+                if s >= det.limit:
+                    dead |= bearing.bit
+            if evidence:
+                flags |= _F["RESIDUAL_" + bearing.name]
         self.dead = dead
         return dead, flags
 
@@ -394,28 +404,28 @@ class IntController:
         return flags
 
     def _record(self, ref: list[int]) -> None:
-        """``amb_fault_record``: the models take this period's references."""
+        """The models take this period's references (``amb_fault_record`` records them; the
+        C's models take them at the next update, only for the bearings it still judges: those
+        of the others start afresh before they are judged again)."""
         det = self.q.limits.detector
         for k in range(4):
-            lin = self.lin[k] + rshr((ref[k] - self.lin[k]) * det.alpha_q, ALPHA_BITS)
-            step = rshr((ref[k] - self.slw[k]) * det.alpha_q, ALPHA_BITS)
+            lin = self.lin[k] + asr((ref[k] - self.lin[k]) * det.alpha_q, ALPHA_BITS)
+            step = asr((ref[k] - self.slw[k]) * det.alpha_q, ALPHA_BITS)
             step = sat(step, det.slew)
             self.lin1[k], self.slw1[k] = self.lin[k], self.slw[k]
             self.lin[k] = _i32(lin)
             self.slw[k] = _i32(self.slw[k] + step)
         self.ref2 = list(self.ref1)
         self.ref1 = list(ref)
-        self.primed = True
 
     # -- recovery (AMB_CMD_CLEAR_FAULT): amb_recover, amb_lift_error, amb_probe_refs, amb_resume
     def _fault_clear(self, mask: int) -> None:
         """``amb_fault_clear``: forget the declaration of the bearings in ``mask``."""
         self.dead &= ~mask
+        self.fresh |= mask
         for b, bearing in enumerate(BEARINGS):
             if mask & bearing.bit:
                 self.amp[b] = 0
-                for k in bearing.coils:
-                    self.cusum[k] = 0
 
     def _recover(
         self, dead: int, command: int, amp_fault: int, cur: Sequence[int], y: Sequence[int]

@@ -10,16 +10,25 @@ reference of period ``k - 1`` produced (host timing) or of ``k - 2`` (a firmware
 period of delay): the same models one period later, so the band is the hull of both models at
 ``k`` and ``k - 1``. A coil's residual is its measured current's distance from that band.
 
-Each coil keeps a one-sided CUSUM (Page 1954) of its residual:
-``S+ = min(h, max(0, S + r - kappa))``, the allowance ``kappa`` being
-``fault.residual_allowance``; the actuator is declared dead when ``S`` reaches ``h``.
+The models' step is ``floor((i_ref - e) alpha_q / 2^ALPHA_BITS)`` (:data:`ALPHA_BITS`): it
+loses less than ``f = 1 - gcd(alpha_q, 2^ALPHA_BITS) / 2^ALPHA_BITS`` uA a period against the
+same models in real arithmetic with ``alpha = alpha_q / 2^ALPHA_BITS``; the lag multiplies an
+error by ``1 - alpha`` and the slew limit only holds it, so from the same start the integer
+models stay below the real ones by less than ``f / alpha`` (:attr:`Detector.model_error`).
+The band's edges move down by as much, which the fault-timing verification
+(:mod:`amb_codegen.verify.touchdown`) and the false-alarm threshold below take into account.
+
+Each coil keeps a one-sided CUSUM (Page 1954) of its residual: ``S+ = max(0, S + r - kappa)``,
+the allowance ``kappa`` being ``fault.residual_allowance``; the actuator is declared dead when
+``S`` reaches ``h`` (its evidence is not updated after that until a recovery).
 
 The threshold ``h`` follows from the false-alarm target. A healthy coil's residual is at most
-the current noise ``|w|``, ``w`` white Gaussian of rms ``sigma = noise.current_rms`` (the band
-holds the noiseless current). By Lundberg's inequality a CUSUM excursion starting in a period
-reaches ``h`` with probability at most ``exp(-theta h)``, ``theta > 0`` the root of
-``E[exp(theta (|w| - kappa))] = 2 exp(theta^2 sigma^2 / 2) Phi(theta sigma) exp(-theta kappa)
-= 1``; over ``N = fault.false_alarm_periods`` periods the probability of any false declaration
+the current noise ``|w|``, ``w`` white Gaussian of rms ``sigma = noise.current_rms``, plus the
+models' error (the band holds the noiseless current). By Lundberg's inequality a CUSUM
+excursion starting in a period reaches ``h`` with probability at most ``exp(-theta h)``,
+``theta > 0`` the root of ``E[exp(theta (|w| - kappa'))] = 2 exp(theta^2 sigma^2 / 2)
+Phi(theta sigma) exp(-theta kappa') = 1`` with ``kappa'`` the allowance less the models'
+error; over ``N = fault.false_alarm_periods`` periods the probability of any false declaration
 is at most ``N exp(-theta h)``, so ``h = ln(N / p) / theta`` with
 ``p = fault.false_alarm_probability``. ``h`` is at least ``kappa``
 (:data:`MIN_LIMIT_ALLOWANCES`). A period's residual counts at most ``kappa + ceil(h / M)``
@@ -42,7 +51,7 @@ from amb_codegen.interface import CUR_PER_A
 from amb_codegen.quantize.arith import raw_limit, round_half_up
 
 #: Fraction bits of the lag's step ``alpha`` (the int64 product ``(i_ref - e) * alpha`` is
-#: shifted right by this many).
+#: shifted right by this many, rounding towards -inf).
 ALPHA_BITS = 16
 #: The CUSUM threshold is at least this many allowances: a margin against current outliers
 #: the Gaussian model does not have (one residual must exceed twice the allowance).
@@ -91,6 +100,11 @@ class Detector:
     false_alarm_bound: float
 
     @property
+    def model_error(self) -> float:
+        """:func:`model_error` of ``alpha_q`` [uA]."""
+        return model_error(self.alpha_q)
+
+    @property
     def allowance_a(self) -> float:
         """``kappa`` [A]."""
         return self.allowance / CUR_PER_A
@@ -99,6 +113,17 @@ class Detector:
     def limit_a(self) -> float:
         """``h`` [A periods]."""
         return self.limit / CUR_PER_A
+
+
+def model_error(alpha_q: int) -> float:
+    """Bound [uA] by which the integer models with step ``alpha_q`` stay below the same models
+    in real arithmetic (``alpha = alpha_q / 2^ALPHA_BITS``, the same references, the same
+    start): ``f / alpha``, ``f = 1 - gcd(alpha_q, 2^ALPHA_BITS) / 2^ALPHA_BITS`` the largest
+    fraction a step's floor drops (module docstring); 0 where no step drops one."""
+    one = 1 << ALPHA_BITS
+    if alpha_q == 0:
+        return 0.0
+    return (1.0 - math.gcd(alpha_q, one) / one) * one / alpha_q
 
 
 def lag_step(bandwidth_hz: float, Ts: float) -> float:
@@ -139,7 +164,10 @@ def detector(cfg: Config) -> Detector:
     f, amp = cfg.fault, cfg.amplifier
     sigma = cfg.noise.current_rms
     kappa = f.residual_allowance
-    theta = lundberg_exponent(sigma, kappa)
+    alpha = lag_step(amp.bandwidth_hz, cfg.Ts)
+    alpha_q = round_half_up(alpha * (1 << ALPHA_BITS))
+    error = model_error(alpha_q) / CUR_PER_A
+    theta = lundberg_exponent(sigma, kappa - error)
     if math.isnan(theta):
         raise ConfigError(
             cfg.source,
@@ -152,7 +180,6 @@ def detector(cfg: Config) -> Detector:
     h = math.log(n / p) / theta if math.isfinite(theta) else 0.0
     h = max(h, MIN_LIMIT_ALLOWANCES * kappa)
     limit = math.ceil(h * CUR_PER_A)  # rounded up: the false-alarm bound holds
-    alpha = lag_step(amp.bandwidth_hz, cfg.Ts)
     iref = raw_limit(cfg.limits.current_max, CUR_PER_A)
     slew = raw_limit(amp.slew_rate * cfg.Ts, CUR_PER_A) if amp.slew_rate > 0.0 else 2 * iref
     limit = max(limit, 1)
@@ -161,7 +188,7 @@ def detector(cfg: Config) -> Detector:
     bound = n * math.exp(-theta * limit / CUR_PER_A) if math.isfinite(theta) else 0.0
     return Detector(
         alpha=alpha,
-        alpha_q=round_half_up(alpha * (1 << ALPHA_BITS)),
+        alpha_q=alpha_q,
         slew=max(slew, 1),
         allowance=allowance,
         limit=limit,

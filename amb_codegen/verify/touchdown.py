@@ -163,7 +163,10 @@ class Cusum:
 
     :meth:`step` is one period ``k``: it first evaluates the band of the models fed with the
     references up to ``k - 1`` (from ``k = 1`` on: the current measured in period 0 is the
-    one before the failure), then feeds the reference of period ``k``.
+    one before the failure), then feeds the reference of period ``k``. The C's integer models
+    stay below these by less than :attr:`~amb_codegen.quantize.detector.Detector.model_error`,
+    so the band's lower edge is taken that much lower where it is a model's: the residual of 0
+    here is never above the C's, and the declaration never earlier.
     """
 
     def __init__(self, det: Detector, start: Array) -> None:
@@ -181,6 +184,7 @@ class Cusum:
         hit = np.zeros(ref.shape, dtype=bool)
         if self.k > 0:
             lo = np.minimum(np.minimum(self.lin, self.lin1), np.minimum(self.slw, self.slw1))
+            lo = lo - d.model_error
             hi = np.maximum(np.maximum(self.lin, self.lin1), np.maximum(self.slw, self.slw1))
             lo = np.minimum(lo, np.minimum(self.r1, self.r2))
             hi = np.maximum(hi, np.maximum(self.r1, self.r2))
