@@ -16,6 +16,7 @@ from amb_codegen import config, design, interface, quantize
 from amb_codegen.law import scheduler
 from amb_codegen.law.intmodel import IntController, IntOutput, nearest_index
 from amb_codegen.quantize import thresholds
+from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.filter import COEF_BITS
 from amb_codegen.verify import cutoff
 
@@ -137,6 +138,48 @@ def test_dead_coil_declared_after_residual_min_periods(
         0,
         0,
     ]
+
+
+#: Periods of the detector models' error run, and the references' hold times [periods].
+MODEL_RUN = 5_000
+MODEL_HOLD = (1, 3, 20)
+#: Round-off of the real-arithmetic models [uA]: float64 on values up to 4e6 uA, 5000 steps.
+REAL_ROUNDOFF_UA = 1e-6
+
+
+def test_detector_models_stay_within_their_error_bound(
+    setup: tuple[config.Config, design.Design, quantize.Quantized],
+) -> None:
+    """The integer models (both lags, fed the saturated references) against the same models in
+    real arithmetic: below them, by less than ``Detector.model_error``, on references that jump
+    across the whole range, creep by single uA and hold (seeded)."""
+    _, _, q = setup
+    det, iref = q.limits.detector, q.limits.iref_max
+    rng = np.random.default_rng(11)
+    ctl = IntController(q)
+    a = det.alpha_q / (1 << ALPHA_BITS)
+    lin = np.zeros(4)
+    slw = np.zeros(4)
+    ref = np.zeros(4, dtype=np.int64)
+    worst = 0.0
+    for k in range(MODEL_RUN):
+        if k % int(rng.choice(MODEL_HOLD)) == 0:
+            kind = rng.integers(0, 3)
+            if kind == 0:  # anywhere in the range
+                ref = rng.integers(-iref, iref, size=4, endpoint=True)
+            elif kind == 1:  # a few uA on
+                ref = np.clip(ref + rng.integers(-3, 4, size=4), -iref, iref)
+            else:  # a limit
+                ref = rng.choice([-iref, iref], size=4)
+        ctl._record([int(r) for r in ref])
+        lin = lin + a * (ref - lin)
+        slw = slw + np.clip(a * (ref - slw), -det.slew, det.slew)
+        for real, model in ((lin, ctl.lin), (slw, ctl.slw)):
+            gap = real - np.array(model, dtype=float)
+            assert np.all(gap >= -REAL_ROUNDOFF_UA) and np.all(gap < det.model_error), k
+            worst = max(worst, float(gap.max()))
+    # the bound is not idle: the floor's loss builds up to most of it
+    assert worst > 0.5 * det.model_error
 
 
 @pytest.mark.parametrize(("bit", "working"), [(1, (1, 3)), (2, (0, 2))])
