@@ -257,11 +257,16 @@ def test_everything_the_isr_touches_runs_from_ram(default_build: pipeline.Run) -
 def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
     """A scheduler update costs more than a steady period, and entering a fault mode (its
     bumpless handover) or a recovery (the lift-off's ramp, the probe) more than its update
-    period; OFF runs no law."""
+    period; OFF runs no law. A switch into NORMAL (a probe's end) costs more than a steady
+    period but may cost less than an update: in it the detector still skips the repaired
+    bearing, whose coils it restarts from the measured currents."""
     assert default_build.costs is not None
     by = {m.mode: m.paths for m in default_build.costs.modes}
     for mode, paths in by.items():
-        assert paths["steady"].cycles < paths["update"].cycles <= paths["switch"].cycles, mode
+        assert paths["steady"].cycles < paths["update"].cycles, mode
+        assert paths["steady"].cycles < paths["switch"].cycles, mode
+        if mode != "NORMAL":
+            assert paths["update"].cycles <= paths["switch"].cycles, mode
         assert paths["update"].cycles < paths["recover"].cycles, mode
     assert by["FAULT_A"]["switch"].cycles > by["FAULT_A"]["update"].cycles
     assert by["OFF"]["update"].cycles < by["FAULT_A"]["update"].cycles
