@@ -51,10 +51,14 @@ def state_words(q: Quantized) -> int:
     method = q.sched.method
     sizes = [(t.storage.n_table, len(t.storage.affine)) for t in q.modes.values()]
     bufs = (4 * scheduler.shadow_entries(method, sizes), 2)
-    if method == "interpolate":  # tick, j, t, pos, active, set, buf
-        sched = _struct_words([(1, 1), (2, 2), (2, 2), (1, 1), (1, 1), (2, 2), bufs, *_VALIDITY])
-    else:  # tick, idx, active, set, buf
-        sched = _struct_words([(1, 1), (1, 1), (1, 1), (2, 2), bufs, *_VALIDITY])
+    # the fallback sets amb_sched_init computes (the modes with affine entries)
+    fb = (2 * scheduler.fallback_offsets(sizes)[1], 2)
+    # x, pos, active, set, buf, fb
+    fill = [(2, 2), (1, 1), (1, 1), (2, 2), bufs, fb]
+    if method == "interpolate":  # tick, j, t, then the fill's
+        sched = _struct_words([(1, 1), (2, 2), (2, 2), *fill, *_VALIDITY])
+    else:  # tick, idx, then the fill's
+        sched = _struct_words([(1, 1), (1, 1), *fill, *_VALIDITY])
     laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]
     terms = [(2 * v.count, 2) for v in state_vars(laws)]  # int32_t arrays
     rec = _struct_words([(1, 1), (1, 1), (1, 1), (8, 2)])  # amb_recover_t

@@ -132,8 +132,9 @@ class IntController:
         self.j = 0
         self.t = 0
         self.shadow: list[int] = []
-        #: interpolate: periods of the fill of the update's set so far (None: no fill)
+        #: periods of the fill of a computed set so far (None: no fill), and its grid position
         self.pos: int | None = None
+        self.fill_at: tuple[int, int] = (0, 0)
         self.probe = 0
         self.probe_mask = 0
         self.lift = 0
@@ -195,14 +196,10 @@ class IntController:
         lo, hi = min(band), max(band)
         return cur - hi if cur > hi else (lo - cur if cur < lo else 0)
 
-    def _fill(self, table: ModeTable) -> None:
-        """The gain set of ``table`` at the held grid position into the shadow, swapped in
-        (:meth:`amb_codegen.quantize.storage.Storage.gain_set`: ``nearest`` at the index,
-        ``interpolate`` at ``(j, t)``)."""
-        if self.q.sched.method == "interpolate":
-            self.shadow = table.storage.gain_set(self.j, self.t)
-        else:
-            self.shadow = table.storage.gain_set(self.idx)
+    def _fallback_set(self, table: ModeTable) -> list[int]:
+        """``amb_sched_fallback_set``: the mode's fallback set (its table row, or for a mode with
+        affine entries the set ``amb_sched_init`` computed at that index)."""
+        return table.storage.gain_set(self.q.sched.fallback_index(table.code))
 
     def _validity(self, speed_ok: int) -> tuple[bool, int]:
         """``amb_sched_validity``: count the periods without a valid speed, decide the
@@ -216,65 +213,70 @@ class IntController:
         self.fallback = not self.valid or self.stale > hold
         return False, _F["SPEED_INVALID"] | (_F["SPEED_FALLBACK"] if self.fallback else 0)
 
+    # -- the scheduler (amb_sched_update): a sample, then a set in force or filled ----------
     def _schedule(self, w: int, mode: int, changed: bool, speed_ok: int = 1) -> int:
-        """``amb_sched_update``: the nearest scheduler here, the interpolating one in
-        :meth:`_schedule_interpolate`; returns the speed flags."""
-        if self.q.sched.method == "interpolate":
-            return self._schedule_interpolate(w, mode, changed, speed_ok)
+        """``amb_sched_update``: every ``update_divider`` periods, and at once at a mode switch
+        or a valid speed again, the speed is sampled; a set that is a table row (``nearest``, a
+        mode without affine entries) is in force at once, every other is filled over the
+        following :func:`~amb_codegen.law.scheduler.fill_periods` periods and swapped in whole
+        in the last (the fallback set in force meanwhile after a switch or a valid speed
+        again); returns the speed flags."""
         sc = self.q.sched
+        div = self.q.limits.divider
         was_fallback = self.fallback
         resync, flags = self._validity(speed_ok)
-        if resync:
-            self.tick = 0
-        ticked = self.tick == 0
-        refresh = changed
-        if ticked and speed_ok:
-            held = self.idx
-            self.idx = select_index(sc, self.idx, w, self.first or resync)
-            # a new index (or the first update, or a valid speed again) refreshes the gain set
-            refresh = refresh or self.first or resync or self.idx != held
-        self.tick = 0 if self.tick + 1 == self.q.limits.divider else self.tick + 1
-        # ... and so does the fallback coming or going
-        refresh = refresh or self.fallback != was_fallback
-        if refresh and mode != _OFF:
-            if self.fallback:
-                self.shadow = self.tables[mode].storage.gain_set(sc.fallback_index(mode))
-            else:
-                self._fill(self.tables[mode])
-        return flags
-
-    # -- interpolate: the update's set computed in chunks (amb_sched_chunk) -------------------
-    def _schedule_interpolate(self, w: int, mode: int, changed: bool, speed_ok: int) -> int:
-        """``amb_sched_update`` of the interpolating scheduler: an update starts the fill of the
-        set at the new grid position, a part per period, swapped in whole in its
-        :func:`~amb_codegen.law.scheduler.fill_periods`-th period; a mode switch, the fallback
-        coming or going and a valid speed again put a whole set in force at once."""
-        sc = self.q.sched
-        was_fallback = self.fallback
-        resync, flags = self._validity(speed_ok)
-        if resync:
+        whole = changed or resync
+        refresh = whole
+        sampled = False
+        if whole:
             self.tick = 0
         if self.tick == 0 and speed_ok:
-            self.j, self.t = grid_position(sc, w)
-            self.pos = 0
-        self.tick = 0 if self.tick + 1 == self.q.limits.divider else self.tick + 1
-        whole = changed or resync or self.fallback != was_fallback
+            if sc.method == "interpolate":
+                self.j, self.t = grid_position(sc, w)
+                refresh = True
+            else:
+                held = self.idx
+                self.idx = select_index(sc, held, w, resync)
+                refresh = refresh or self.idx != held
+            sampled = True
+        self.tick = 0 if self.tick + 1 >= div else self.tick + 1
         if mode != _OFF:
             table = self.tables[mode]
             if self.fallback:
-                if whole:
-                    self.shadow = table.storage.gain_set(sc.fallback_index(mode))
+                if changed or not was_fallback:
+                    self.shadow = self._fallback_set(table)
                     self.pos = None
-            elif whole:
-                self._fill(table)
-                self.pos = None
-            elif self.pos is not None:
-                st = table.storage
-                self.pos += 1
-                if self.pos >= fill_periods(st.n_table, len(st.affine), self.q.limits.divider):
-                    self._fill(table)
-                    self.pos = None
+            else:
+                if refresh:
+                    self._begin(table, whole)
+                if div == 1 or not (refresh or sampled):
+                    self._chunk(table)
         return flags
+
+    def _begin(self, table: ModeTable, whole: bool) -> None:
+        """``amb_sched_begin``: the table row in force at once (``nearest``, no affine
+        entries), or the fill of the set at the sample begins (the fallback set in force
+        until it completes when ``whole``)."""
+        st = table.storage
+        if self.q.sched.method != "interpolate" and not st.affine and st.n_table:
+            self.shadow = st.gain_set(self.idx)
+            self.pos = None
+            return
+        self.fill_at = (self.j, self.t) if self.q.sched.method == "interpolate" else (self.idx, 0)
+        if whole:
+            self.shadow = self._fallback_set(table)
+        self.pos = 0
+
+    def _chunk(self, table: ModeTable) -> None:
+        """``amb_sched_chunk``: one period of the fill; the set swapped in whole in its
+        :func:`~amb_codegen.law.scheduler.fill_periods`-th period."""
+        st = table.storage
+        periods = fill_periods(st.n_table, len(st.affine), self.q.limits.divider)
+        if self.pos is not None and self.pos < periods:
+            self.pos += 1
+            if self.pos >= periods:
+                self.shadow = st.gain_set(*self.fill_at)
+                self.pos = None
 
     def _gains(self, table: ModeTable) -> Sequence[int]:
         """The full set of the law's layout: the shadow with the zeros and constants."""

@@ -6,13 +6,23 @@ of any index within ``(1/2 + h) dOmega`` - both neighbours inside the hysteresis
 midpoint, the nearest one elsewhere. ``interpolate``: every gain is linear in ``Omega`` between
 the two neighbouring table points.
 
-Timing (both methods): every ``update_divider`` periods the scheduler samples the speed.
-``nearest`` puts the selected set in force in that period; ``interpolate`` computes the new set
-into a shadow, :func:`chunk_entries` entries per period, and swaps it in whole when complete,
-at most ``update_divider - 1`` periods later (:func:`fill_periods`). A set in force is therefore
-computed from a speed at most :func:`lag_periods` periods old; the verification closes every
-set with the plants within the drift the speed can make meanwhile
+Timing (both methods): every ``update_divider`` periods the scheduler samples the speed (and at
+once in a period that switches the mode or brings a valid speed again). A set that is a row of
+its mode's table (``nearest``, a mode without affine entries) is put in force in that period, a
+pointer; every other set (:func:`computed`) is computed into a shadow over the following
+periods, :func:`chunk_entries` entries of each kind per period, no period doing more, and
+swapped in whole in the last of them, :func:`fill_periods` periods after the sample. A set in
+force is therefore computed from a speed at most :func:`lag_periods` periods old; the
+verification closes every set with the plants within the drift the speed can make meanwhile
 (:func:`amb_codegen.verify.fallback.drift_rad_s`).
+
+The gains that can be in force at a speed are those of :meth:`Scheduler.gain_sets` (verified on
+the fine grid, and within the drift by the hold check) and the mode's *fallback set*: a row of
+its table verified over the whole speed range (:mod:`amb_codegen.verify.fallback`, a build
+without one is refused). The fallback set is in force while the speed is unknown and, as the
+*interim* set, from a mode switch or a valid speed again until the first computed set of the
+mode is swapped in (at most :func:`fill_periods` periods): a computed set is not ready in the
+period that needs it, the fallback set needs no computing.
 """
 
 from __future__ import annotations
@@ -151,29 +161,39 @@ class Scheduler:
         return rows, table[index]
 
 
+def spread_periods(divider: int) -> int:
+    """Periods a computed set's fill is spread over: those after its sample up to the next
+    one, ``divider - 1`` (with ``divider = 1``: the sample's own period, the whole set)."""
+    return max(1, divider - 1)
+
+
 def chunk_entries(entries: int, divider: int) -> int:
-    """``interpolate``: entries of one kind (tabulated or affine) of the new gain set computed
-    per period, ``ceil(n / divider)`` (0 for none), so that the set is complete within
-    ``divider`` periods."""
-    return -(-entries // divider)
+    """Entries of one kind (tabulated or affine) of a computed set per period of its fill,
+    ``ceil(n / spread_periods(divider))`` (0 for none), so that the set is complete within
+    :func:`spread_periods`."""
+    return -(-entries // spread_periods(divider))
 
 
 def fill_periods(n_table: int, n_affine: int, divider: int) -> int:
-    """``interpolate``: periods from an update to the one that swaps its set in (that one
-    included), at least 1 and at most ``divider``: each kind of entry takes
-    ``ceil(n / chunk)`` periods (:func:`chunk_entries`)."""
+    """Periods of a computed set's fill, the last of which swaps it in: each kind of entry
+    takes ``ceil(n / chunk)`` periods (:func:`chunk_entries`); at least 1, at most
+    :func:`spread_periods`. They follow the sample (or the mode switch) that starts the fill,
+    but with ``divider = 1``, where the one period is the sample's own."""
     return max(1, *(-(-n // chunk_entries(n, divider)) for n in (n_table, n_affine) if n > 0))
 
 
 def lag_periods(method: str, divider: int) -> int:
     """Most periods between the speed sample a scheduled set was computed from and a period it
-    is in force in.
+    is in force in, for either method (``method`` kept for the callers' sake).
 
-    ``nearest``: ``divider - 1`` (the next update replaces the set in its own period).
-    ``interpolate``: ``2 (divider - 1)``: the next update's set is complete up to
-    ``divider - 1`` periods after that update (:func:`fill_periods`).
+    A set sampled in period ``s`` is in force until the next sample's set takes over: at
+    ``s + divider`` for a table row, at ``s + divider + fill_periods`` for a computed set,
+    whose fill ends at most ``divider - 1`` periods after its sample (:func:`fill_periods`):
+    an age of ``2 (divider - 1)`` periods at most. The bound holds for every mode and both methods, since
+    either may compute a set (``nearest``: the sets with affine entries).
     """
-    return (divider - 1) * (2 if method == "interpolate" else 1)
+    del method
+    return 2 * (divider - 1)
 
 
 def computed(method: str, n_table: int, n_affine: int) -> bool:
@@ -188,6 +208,26 @@ def shadow_entries(method: str, sizes: Sequence[tuple[int, int]]) -> int:
     """int32 entries of each of the scheduler's two buffers: the largest gain set it computes
     (at least 1); ``sizes`` holds ``(n_table, n_affine)`` per mode."""
     return max([1, *(t + a for t, a in sizes if computed(method, t, a))])
+
+
+def fallback_computed(n_table: int, n_affine: int) -> bool:
+    """Whether a mode's fallback set is computed (once, by ``amb_sched_init``, into the
+    scheduler's state) instead of being a row of the mode's table: when it has affine
+    entries."""
+    return n_affine > 0
+
+
+def fallback_offsets(sizes: Sequence[tuple[int, int]]) -> tuple[tuple[int, ...], int]:
+    """Where each mode's computed fallback set starts in the scheduler's fallback area and the
+    area's int32 entries (at least 1); ``sizes`` holds ``(n_table, n_affine)`` per mode (by
+    code). A mode whose fallback set is a table row gets the area's current end (unused)."""
+    at: list[int] = []
+    end = 0
+    for t, a in sizes:
+        at.append(end)
+        if fallback_computed(t, a):
+            end += t + a
+    return tuple(at), max(1, end)
 
 
 def fine_grid(speeds: Array, factor: int, extra: tuple[float, ...] = ()) -> Array:
