@@ -157,3 +157,59 @@ def test_mode_switch_in_every_period_of_a_fill(
     switches = {(a, b) for a, b in itertools.pairwise(modes) if a != b and min(a, b) >= 0}
     assert {(0, 2), (2, 3), (1, 0), (2, 0), (3, 0)} <= switches, switches
     assert min(per_mode) > 0, per_mode
+
+
+# ---------------------------------------------------------------------------------------------
+# The spread fill of both schedulers: mode switches in every period of a fill, the speed lost
+# and back, and the shortest dividers (the fill in the sample's own period, or in the one
+# after it)
+# ---------------------------------------------------------------------------------------------
+def test_mode_switch_in_every_period_of_a_nearest_fill(
+    default_pair: tuple[CController, IntController],
+) -> None:
+    """The nearest scheduler fills the normal mode's set (8 affine entries, one per period)
+    after each index change of the speed sweep; the switch into FAULT_B (and OFF) falls in
+    every period of the divider in turn, so in every period of a fill. The C equals the model,
+    whose set in force is always whole: a table row, the fallback set or a complete fill."""
+    c, model = default_pair
+    div = model.q.limits.divider
+    stories = tuple(Story(400, amp=((150 + k, 2),)) for k in range(div)) + tuple(
+        Story(300, amp=((100 + k, 2), (180 + 3 * k, 3))) for k in range(div)
+    )
+    modes: list[int] = []
+    per_mode = compare(c, model, story_blocks(model.q, stories), modes=modes)
+    switches = {(a, b) for a, b in itertools.pairwise(modes) if a != b and min(a, b) >= 0}
+    assert {(0, 2), (2, 3)} <= switches, switches
+    assert min(per_mode) > 0, per_mode
+
+
+@pytest.fixture(scope="module", params=[("nearest", 2), ("interpolate", 1)], ids=str)
+def short_divider_pair(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> tuple[CController, IntController]:
+    """``update_divider`` 2 (the fill in the one period between samples) and 1 (the whole
+    fill in the sample's own period)."""
+    method, div = request.param
+    cfg = helpers.from_text(
+        config.default_text()
+        .replace('method = "nearest"', f'method = "{method}"')
+        .replace("update_divider = 10", f"update_divider = {div}")
+    )
+    assert cfg.schedule.update_divider == div
+    b = cbuild.build_variant(cfg, tmp_path_factory.mktemp(f"{method}{div}") / "amb")
+    return CController.load(b.lib, b.manifest), IntController(b.quantized)
+
+
+def test_short_dividers(short_divider_pair: tuple[CController, IntController]) -> None:
+    c, model = short_divider_pair
+    stories = (
+        Story(1_500, amp=((200, 2),)),
+        Story(1_500, amp=((100, 1), (300, 3))),
+        Story(1_500, dead=((300, (0,)),)),
+    )
+    per_mode = compare(c, model, story_blocks(model.q, stories + RECOVERY_STORIES))
+    per_mode_r = compare(c, model, random_blocks(model.q, SEED + 2, MIN_PERIODS_INTERP // 2))
+    assert min(per_mode) > 0, per_mode
+    assert min(per_mode_r) >= MIN_PERIODS_INTERP // 2, per_mode_r
+    seen = _speed_flags(c, model)
+    assert [bool(f & FLAG_MASK["SPEED_FALLBACK"]) for f in seen] == [True] * 4 + [False]

@@ -183,7 +183,8 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     """Every path counts each row's products (P 4, D 4, I per integrator sensor, less the
     entries the rounded design makes 0 at every table speed: never multiplied), the
     derivative filter's 4, the fault detector's 8 (its linear and slew-limited lag models
-    multiply each coil's reference error by the lag's step) and the shell's 4 reference
+    multiply each coil's reference error by the lag's step), a steady period's part of the
+    scheduler's fill of a computed set, and the shell's 4 reference
     conversions (QMPYL); the default board's 8 ADC conversions are exact 32-bit products
     (IMPYL, ``mul32``), and the speed link's rate allowance runs in the background loop. A
     recovery period in NORMAL adds the lift-off's ramp."""
@@ -198,7 +199,11 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
             width = 4 + 4 + len(t.law.mode.integrator_sensors)
             assert len(t.rounded[0]) == t.rows * width
             law = sum(any(g[e] != 0 for g in t.rounded) for e in range(t.rows * width))
-        assert mc.paths["steady"].ops["mul64"] == law + every, mc.mode
+        # a steady period's part of the normal mode's fill: its affine entries, one product
+        # each, ceil(8 / (update_divider - 1)) per period (the fault modes' sets are rows)
+        div = default_build.cfg.schedule.update_divider
+        fill = scheduler.chunk_entries(len(t.storage.affine), div) if t is not None else 0
+        assert mc.paths["steady"].ops["mul64"] == law + every + fill, mc.mode
         # a recovery period: in NORMAL the lift-off's ramp, one product per sensor
         # (amb_lift_error); the scheduler's update as in the update path
         lift = 4 if mc.mode == "NORMAL" else 0
@@ -263,15 +268,17 @@ def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
     assert by["OFF"]["update"].cycles < by["FAULT_A"]["update"].cycles
 
 
-def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
-    """The interpolating scheduler's loops run the counts of the mode's table (read from the
-    const descriptor) and of its share per period: amb_sched_update's products, no library
-    call. An update period: one product for the grid position, then the period's part of the
-    fill (per tabulated entry one 32x32 product, two where a step between neighbouring rows
-    of a table does not fit int32; one per affine entry; ceil(entries / update_divider) of
-    each); a steady period the part alone; a mode switch the whole set."""
+@pytest.mark.parametrize("method", ["nearest", "interpolate"])
+def test_scheduler_products_per_path(default_build: pipeline.Run, method: str) -> None:
+    """The scheduler's loops run the counts of each mode's part of a fill: amb_sched_update's
+    products, no library call. A steady period: the period's part of a computed set's fill
+    (per tabulated entry of an interpolated set one 32x32 product, two where a step between
+    neighbouring rows of a table does not fit int32; one per affine entry;
+    ceil(entries / (update_divider - 1)) of each) and none for a mode whose sets are table
+    rows; an update period: one product for the grid position and no part of a fill; a mode
+    switch the same, never the new mode's whole set."""
     cfg = helpers.from_text(
-        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
+        config.default_text().replace('method = "nearest"', f'method = "{method}"')
     )
     assert default_build.quantized is not None
     q = quantize.quantize(cfg, default_build.design)
@@ -284,14 +291,17 @@ def test_interpolating_scheduler_is_priced(default_build: pipeline.Run) -> None:
     rows = [np.asarray(t.storage.table, dtype=np.int64) for t in q.modes.values()]
     steps = [np.abs(np.diff(r, axis=0)).max() for r in rows if r.size]
     per = 1 if max(steps) <= INT32_MAX else 2
+    if method == "nearest":
+        per = 0  # a tabulated entry of a nearest set is copied from its row
     for t in q.modes.values():
         mode = next(m for m, c in MODE_CODES.items() if c == t.code)
         nt, na = t.storage.n_table, len(t.storage.affine)
+        filled = scheduler.computed(method, nt, na)
         part = per * scheduler.chunk_entries(nt, div) + scheduler.chunk_entries(na, div)
         for path, changed, products in (
-            ("steady", 0, part),
-            ("update", 0, 1 + part),
-            ("switch", 1, 1 + per * nt + na),
+            ("steady", 0, part if filled else 0),
+            ("update", 0, 1),
+            ("switch", 1, 1),
         ):
             w = cost.Walker(prog, place, cost._pins(mode, path))
             ops, _ = w.function(f, {"mode": t.code, "changed": changed}, False)
@@ -318,13 +328,14 @@ def test_every_price_cites_a_manual() -> None:
 def test_state_words(default_build: pipeline.Run) -> None:
     # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, amp[2],
     # ref1[4], lin[4], slw[4], now_lo[4], now_hi[4], band_lo[4], band_hi[4], cusum[4];
-    # scheduler: tick, idx, active (and one word to align the int32), set (a pointer: 2
-    # words), buf[2][8] (the normal mode's 8 affine entries are the largest set it computes;
-    # the fault modes' sets are rows of their tables), valid, fallback, stale (uint32_t);
+    # scheduler: tick, idx, x (int32), pos, active (and one word to align the int32), set (a
+    # pointer: 2 words), buf[2][8] (the normal mode's 8 affine entries are the largest set it
+    # computes; the fault modes' sets are rows of their tables), fb[8] (the normal mode's
+    # fallback set, computed by amb_sched_init), valid, fallback, stale (uint32_t);
     # recovery: probe, mask, lift, y0[4] (and one word to align the int32); amb_init's mark
     # (uint32_t)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (4 + 2 + 32 + 4) + (4 + 8) + 2 words
-    assert cycles.state_words(default_build.quantized) == 158
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (6 + 2 + 32 + 16 + 4) + (4 + 8) + 2 words
+    assert cycles.state_words(default_build.quantized) == 176
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
@@ -341,18 +352,11 @@ def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
 # ---------------------------------------------------------------------------------------------
 # The gain scheduler's share of the ISR (amb_sched_update with its callees)
 # ---------------------------------------------------------------------------------------------
-#: Bound on the scheduler's share of the update period [C28x cycles], every mode. nearest:
-#: validity, the hysteresis test and the index from the grid position (~130) and the normal
-#: mode's 8 affine entries at the new index (~180); a copy of a fault mode's 20-entry row
-#: would add ~200 more, a pointer to it adds ~20. interpolate: validity and the grid position
-#: (~65) and one period's part of the fill (ceil(20 / 10) = 2 interpolated entries, ~120).
-SCHED_UPDATE_MAX = {"nearest": 400, "interpolate": 250}
-#: nearest, a mode whose set is a row of its table (no affine entry): no copy of the row, so
-#: the index, the hysteresis test and the pointer to the row alone.
-SCHED_ROW_UPDATE_MAX = 200
-#: interpolate, the switch period: the whole set of the new mode at once (20 entries, one
-#: 32x32 product each, ~24 cycles per entry) and the grid position.
-SCHED_SWITCH_MAX = 600
+#: The scheduler's share of the ISR's cycle target in any period, every mode and path, both
+#: methods: one twelfth (it is one of six parts of the ISR, and a period computes at most a
+#: fixed part of a gain set, never a whole one; a whole set was ~310 cycles in the normal
+#: mode's update period, ~535 in an interpolating switch into a fault mode).
+SCHED_SHARE_OF_TARGET = 12
 
 
 def _sched_share(costs: cost.IsrCost, mode: str, path: str) -> int:
@@ -362,18 +366,15 @@ def _sched_share(costs: cost.IsrCost, mode: str, path: str) -> int:
 
 
 @pytest.mark.parametrize("method", ["nearest", "interpolate"])
-def test_scheduler_share_of_the_update_period(default_build: pipeline.Run, method: str) -> None:
+def test_scheduler_share_of_every_period(default_build: pipeline.Run, method: str) -> None:
     assert default_build.quantized is not None
     cfg = helpers.from_text(
         config.default_text().replace('method = "nearest"', f'method = "{method}"')
     )
     q = quantize.quantize(cfg, default_build.design)
     got = cost.isr_costs(render.render(cfg, q))
-    for t in q.modes.values():
-        mode = next(m for m, c in MODE_CODES.items() if c == t.code)
-        share = _sched_share(got, mode, "update")
-        assert share <= SCHED_UPDATE_MAX[method], (mode, share)
-        if method == "nearest" and not t.storage.affine:
-            assert share <= SCHED_ROW_UPDATE_MAX, (mode, share)
-        if method == "interpolate":
-            assert _sched_share(got, mode, "switch") <= SCHED_SWITCH_MAX, mode
+    bound = cycles.cycle_target(cfg.Ts) // SCHED_SHARE_OF_TARGET
+    for mc in got.modes:
+        for path in cost.PATHS:
+            share = _sched_share(got, mc.mode, path)
+            assert share <= bound, (mc.mode, path, share)

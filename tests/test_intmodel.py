@@ -204,15 +204,20 @@ def test_amplifier_flag_is_qualified_and_latched_until_init(
 def test_gains_change_only_at_the_sub_rate(
     setup: tuple[config.Config, design.Design, quantize.Quantized],
 ) -> None:
+    """The speed sampled at period div (the update) acts once the normal mode's set at the new
+    index is complete (its affine entries computed over the following periods), not before."""
     cfg, _, q = setup
     div = cfg.schedule.update_divider
+    st = next(t for t in q.modes.values() if t.code == M["NORMAL"]).storage
+    fill = scheduler.fill_periods(st.n_table, len(st.affine), div)
     # a ramp: the speed acts through the gyroscopic (derivative) gains
     y = [[10 * k, -10 * k, 20 * k, 5 * k] for k in range(2 * div + 1)]
     slow, fast = IntController(q), IntController(q)
     a = [slow.step(p, [0] * 4, 0, 0) for p in y]
     b = [fast.step(p, [0] * 4, 0 if k == 0 else q.limits.omega_max, 0) for k, p in enumerate(y)]
-    assert [o.i_ref for o in a[:div]] == [o.i_ref for o in b[:div]]
-    assert a[div].i_ref != b[div].i_ref  # the update at period div selects the top speed
+    assert div + fill < len(y)
+    assert [o.i_ref for o in a[: div + fill]] == [o.i_ref for o in b[: div + fill]]
+    assert a[div + fill].i_ref != b[div + fill].i_ref  # the top speed's set, complete
 
 
 def test_range_flags_and_extreme_inputs(
@@ -249,13 +254,14 @@ def test_integrator_is_held_in_saturation(
 # ---------------------------------------------------------------------------------------------
 # The interpolating scheduler's fill over the update divider
 # ---------------------------------------------------------------------------------------------
-def test_interpolated_set_in_force_when_complete_and_whole_at_a_switch(
+def test_interpolated_set_in_force_when_complete_and_fallback_at_a_switch(
     setup: tuple[config.Config, design.Design, quantize.Quantized],
 ) -> None:
     """An update's set is in force from the period that completes its fill (fill_periods
-    after the update, the update counted), the previous one until then; a mode switch in the
-    middle of the fill puts the new mode's whole set at the update's position in force in the
-    switch period itself."""
+    after the update, which computes none of it), the previous one until then; the first
+    valid speed and a mode switch in the middle of a fill put the mode's fallback set in force
+    at once (a table row or a set computed by amb_init: no period computes a whole set), the
+    set at the speed sampled in that period once its fill is complete."""
     _, des, _ = setup
     icfg = config.parse(
         config.default_text().replace('method = "nearest"', 'method = "interpolate"')
@@ -268,21 +274,25 @@ def test_interpolated_set_in_force_when_complete_and_whole_at_a_switch(
     def whole(t: quantize.ModeTable, j: int, w: int) -> list[int]:
         return t.storage.expand(t.storage.gain_set(j, w))
 
+    def fallback(t: quantize.ModeTable) -> list[int]:
+        return whole(t, q.sched.fallback_index(t.code), 0)
+
     # the top speed is the last interval's upper end: j = points - 2, weight 1
     jt, tt = q.sched.points - 2, 1 << quantize.arith.T_BITS
     st = normal.storage
     fill = scheduler.fill_periods(st.n_table, len(st.affine), div)
-    assert 1 < fill <= div  # the normal set's 8 affine entries, one per period
+    assert 1 < fill < div  # the normal set's 8 affine entries, one per period
     zero = [0, 0, 0, 0]
     ctl = IntController(q)
-    ctl.step(zero, zero, 0, 0)  # the first valid speed: the set at standstill at once
+    ctl.step(zero, zero, 0, 0)  # the first valid speed: the fallback set at once
+    assert list(ctl._gains(normal)) == fallback(normal)
     at_rest = whole(normal, 0, 0)
-    assert list(ctl._gains(normal)) == at_rest
-    for _ in range(div - 1):  # no update: the top speed is not sampled yet
+    for k in range(div - 1):  # the set at standstill once filled; the top speed not sampled
         ctl.step(zero, zero, top, 0)
-    for k in range(fill):  # the update at the top speed, then its fill
+        assert list(ctl._gains(normal)) == (at_rest if k >= fill - 1 else fallback(normal))
+    for k in range(fill + 1):  # the update at the top speed, then its fill
         ctl.step(zero, zero, top, 0)
-        assert list(ctl._gains(normal)) == (whole(normal, jt, tt) if k == fill - 1 else at_rest)
+        assert list(ctl._gains(normal)) == (whole(normal, jt, tt) if k == fill else at_rest)
     # again from standstill; bearing B's amplifier flag, qualified after amp_periods periods,
     # switches to FAULT_B in the middle of the fill of the top speed's set
     ctl.init()
@@ -294,10 +304,13 @@ def test_interpolated_set_in_force_when_complete_and_whole_at_a_switch(
         o = ctl.step(zero, zero, top, 0b10)
         if k < n - 1:
             assert o.mode == M["NORMAL"] and list(ctl._gains(normal)) == at_rest
-    assert o.mode == M["FAULT_B"] and list(ctl._gains(fault_b)) == whole(fault_b, jt, tt)
-    for _ in range(div):  # the fill was ended: the set stays whole until the next update
+    assert o.mode == M["FAULT_B"] and list(ctl._gains(fault_b)) == fallback(fault_b)
+    fst = fault_b.storage
+    fill_b = scheduler.fill_periods(fst.n_table, len(fst.affine), div)
+    for k in range(div):  # the fault mode's set at the switch's sample once filled
         ctl.step(zero, zero, top, 0b10)
-        assert list(ctl._gains(fault_b)) == whole(fault_b, jt, tt)
+        want = whole(fault_b, jt, tt) if k >= fill_b - 1 else fallback(fault_b)
+        assert list(ctl._gains(fault_b)) == want, k
 
 
 # ---------------------------------------------------------------------------------------------

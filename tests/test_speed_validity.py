@@ -16,6 +16,7 @@ import scipy.signal
 from amb_codegen import config, pipeline
 from amb_codegen.host import simulate
 from amb_codegen.interface import FLAG_MASK, LAW_MODES
+from amb_codegen.law import scheduler
 from amb_codegen.law.description import configured
 from amb_codegen.law.intmodel import IntController
 from amb_codegen.quantize.thresholds import hold_periods
@@ -141,26 +142,39 @@ def test_hold_then_fallback_then_back(
 # The integer model's scheduler
 # ---------------------------------------------------------------------------------------------
 def test_model_returns_to_the_scheduled_set(default_build: pipeline.Run) -> None:
-    """Fallback while invalid, the nearest table set as soon as the speed is valid again."""
+    """Fallback while invalid; when the speed is valid again the normal mode's set at the
+    nearest index (its 8 affine entries computed over the following periods, one per period)
+    replaces the fallback set once complete, the fallback set in force until then."""
     q = default_build.quantized
     assert q is not None
     ctl = IntController(q)
     normal = next(t for t in q.modes.values() if t.code == 0)
+    st = normal.storage
+    fill = scheduler.fill_periods(st.n_table, len(st.affine), q.limits.divider)
+    assert 1 < fill < q.limits.divider and st.affine and not st.n_table
     top = q.limits.omega_max
     zero = (0, 0, 0, 0)
-    out = ctl.step(zero, zero, 0, 0, speed_ok=0)
     fallback = list(normal.sets[q.sched.fallback_index(0)])
+    out = ctl.step(zero, zero, 0, 0, speed_ok=0)
     assert out.flags & FALLBACK and list(ctl._gains(normal)) == fallback
-    ctl.step(zero, zero, top, 0, speed_ok=1)
+    ctl.step(zero, zero, top, 0, speed_ok=1)  # the sample: the fallback set stays
     assert not ctl.fallback and ctl.idx == q.sched.points - 1
-    assert list(ctl._gains(normal)) == list(normal.sets[-1])
+    assert list(ctl._gains(normal)) == fallback
+    for k in range(fill):  # the fill, then the top speed's set
+        ctl.step(zero, zero, top, 0, speed_ok=1)
+        want = list(normal.sets[-1]) if k == fill - 1 else fallback
+        assert list(ctl._gains(normal)) == want, k
     for _ in range(q.sched.hold_periods):  # held: the top speed's set, garbage ignored
         out = ctl.step(zero, zero, 0, 0, speed_ok=0)
         assert out.flags & INVALID and not out.flags & FALLBACK
         assert list(ctl._gains(normal)) == list(normal.sets[-1])
     assert ctl.step(zero, zero, 0, 0, speed_ok=0).flags & FALLBACK
+    assert list(ctl._gains(normal)) == fallback
     ctl.step(zero, zero, 0, 0, speed_ok=1)  # valid again at standstill: index 0 at once
-    assert ctl.idx == 0 and list(ctl._gains(normal)) == list(normal.sets[0])
+    assert ctl.idx == 0 and list(ctl._gains(normal)) == fallback
+    for _ in range(fill):
+        ctl.step(zero, zero, 0, 0, speed_ok=1)
+    assert list(ctl._gains(normal)) == list(normal.sets[0])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -273,8 +287,8 @@ def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeli
     z = _independent_radius(cfg, "fault_A", 500.0, ms.P[k], ms.D[k], ms.I[k], 1)
     assert abs(z) > 1.0  # the claim the refusal rests on, computed here
     fb = fallback.check(cfg, {"fault_A": ms})
-    # 3 s, plus the nearest scheduler's lag of update_divider - 1 = 9 periods of 100 us
-    assert fb.drift_rad_s == pytest.approx(100.0 * (3.0 + 9 * 100e-6))
+    # 3 s, plus the scheduler's lag of 2 (update_divider - 1) = 18 periods of 100 us
+    assert fb.drift_rad_s == pytest.approx(100.0 * (3.0 + 18 * 100e-6))
     m = fb.modes["fault_A"]
     assert m.index is not None and m.hold_bands and not fb.passed
     lines = fb.refusals()
@@ -288,12 +302,13 @@ def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeli
     assert fallback.check(short, {"fault_A": ms}).passed
 
 
-@pytest.mark.parametrize(("method", "lag"), [("nearest", 9), ("interpolate", 18)])
+@pytest.mark.parametrize(("method", "lag"), [("nearest", 18), ("interpolate", 18)])
 def test_drift_covers_the_schedulers_lag(method: str, lag: int) -> None:
     """No hold at all: the set in force was still computed from a speed up to the scheduler's
-    lag old (nearest: the update divider less one period; interpolate: twice that, the next
-    update's set being filled over up to update_divider periods), so the held sets are
-    closed with the plants within rate_max x lag periods (100 rad/s^2 x 100 us per period)."""
+    lag old (both methods: the update divider less one period, and as much again for a
+    computed set, the next update's being filled over up to update_divider - 1 periods), so
+    the held sets are closed with the plants within rate_max x lag periods (100 rad/s^2 x
+    100 us per period)."""
     text = config.default_text().replace("hold_time = 0.1", "hold_time = 0.0")
     cfg = config.parse(text.replace('method = "nearest"', f'method = "{method}"'))
     assert cfg.schedule.update_divider == 10 and cfg.speed_validity.rate_max == 100.0

@@ -189,8 +189,8 @@ def lag_periods(method: str, divider: int) -> int:
     A set sampled in period ``s`` is in force until the next sample's set takes over: at
     ``s + divider`` for a table row, at ``s + divider + fill_periods`` for a computed set,
     whose fill ends at most ``divider - 1`` periods after its sample (:func:`fill_periods`):
-    an age of ``2 (divider - 1)`` periods at most. The bound holds for every mode and both methods, since
-    either may compute a set (``nearest``: the sets with affine entries).
+    an age of ``2 (divider - 1)`` periods at most. The bound holds for every mode and both
+    methods, since either may compute a set (``nearest``: the sets with affine entries).
     """
     del method
     return 2 * (divider - 1)
