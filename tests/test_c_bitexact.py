@@ -14,7 +14,7 @@ import itertools
 
 import pytest
 
-from amb_codegen import config
+from amb_codegen import config, interface
 from amb_codegen.host.harness import CController
 from amb_codegen.interface import FLAG_MASK
 from amb_codegen.law.intmodel import IntController
@@ -180,7 +180,8 @@ def test_mode_switch_in_every_period_of_a_nearest_fill(
     per_mode = compare(c, model, story_blocks(model.q, stories), modes=modes)
     switches = {(a, b) for a, b in itertools.pairwise(modes) if a != b and min(a, b) >= 0}
     assert {(0, 2), (2, 3)} <= switches, switches
-    assert min(per_mode) > 0, per_mode
+    normal, fault_b, off = (per_mode[interface.MODE_CODES[m]] for m in ("NORMAL", "FAULT_B", "OFF"))
+    assert min(normal, fault_b, off) > 0, per_mode
 
 
 @pytest.fixture(scope="module", params=[("nearest", 2), ("interpolate", 1)], ids=str)

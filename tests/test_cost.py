@@ -202,8 +202,10 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
         # a steady period's part of the normal mode's fill: its affine entries, one product
         # each, ceil(8 / (update_divider - 1)) per period (the fault modes' sets are rows)
         div = default_build.cfg.schedule.update_divider
-        fill = scheduler.chunk_entries(len(t.storage.affine), div) if t is not None else 0
-        assert mc.paths["steady"].ops["mul64"] == law + every + fill, mc.mode
+        fill = scheduler.chunk_entries(len(t.storage.affine), div, "nearest") if t else 0
+        # or the nearest index of the sample before (one product), whichever is dearer
+        sched = {fill, 1} if mc.mode != "OFF" else {0}
+        assert mc.paths["steady"].ops["mul64"] - law - every in sched, mc.mode
         # a recovery period: in NORMAL the lift-off's ramp, one product per sensor
         # (amb_lift_error); the scheduler's update as in the update path
         lift = 4 if mc.mode == "NORMAL" else 0
@@ -256,13 +258,15 @@ def test_everything_the_isr_touches_runs_from_ram(default_build: pipeline.Run) -
 
 
 def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
-    """A scheduler update costs more than a steady period, and entering a fault mode (its
-    bumpless handover) or a recovery (the lift-off's ramp, the probe) more than its update
-    period; OFF runs no law."""
+    """Entering a fault mode (its bumpless handover) or a recovery (the lift-off's ramp, the
+    probe) costs more than its update period, and a switch at least a steady period (which
+    may cost more than an update: the scheduler finds a sample's index, or fills part of a
+    set, in the periods after it); OFF runs no law."""
     assert default_build.costs is not None
     by = {m.mode: m.paths for m in default_build.costs.modes}
     for mode, paths in by.items():
-        assert paths["steady"].cycles < paths["update"].cycles <= paths["switch"].cycles, mode
+        assert paths["update"].cycles <= paths["switch"].cycles, mode
+        assert paths["steady"].cycles <= paths["switch"].cycles, mode
         assert paths["update"].cycles < paths["recover"].cycles, mode
     assert by["FAULT_A"]["switch"].cycles > by["FAULT_A"]["update"].cycles
     assert by["OFF"]["update"].cycles < by["FAULT_A"]["update"].cycles
@@ -275,8 +279,9 @@ def test_scheduler_products_per_path(default_build: pipeline.Run, method: str) -
     (per tabulated entry of an interpolated set one 32x32 product, two where a step between
     neighbouring rows of a table does not fit int32; one per affine entry;
     ceil(entries / (update_divider - 1)) of each) and none for a mode whose sets are table
-    rows; an update period: one product for the grid position and no part of a fill; a mode
-    switch the same, never the new mode's whole set."""
+    rows (nearest: or the index of the sample before, one product, whichever is dearer); an
+    update period: one product for the grid position (nearest: none, the band test alone) and
+    no part of a fill; a mode switch the same, never the new mode's whole set."""
     cfg = helpers.from_text(
         config.default_text().replace('method = "nearest"', f'method = "{method}"')
     )
@@ -293,19 +298,22 @@ def test_scheduler_products_per_path(default_build: pipeline.Run, method: str) -
     per = 1 if max(steps) <= INT32_MAX else 2
     if method == "nearest":
         per = 0  # a tabulated entry of a nearest set is copied from its row
+    # nearest: the update period tests the band, the next finds the index (one product)
+    split = scheduler.split(method, div)
     for t in q.modes.values():
         mode = next(m for m, c in MODE_CODES.items() if c == t.code)
         nt, na = t.storage.n_table, len(t.storage.affine)
         filled = scheduler.computed(method, nt, na)
-        part = per * scheduler.chunk_entries(nt, div) + scheduler.chunk_entries(na, div)
+        part = per * scheduler.chunk_entries(nt, div, method)
+        part += scheduler.chunk_entries(na, div, method)
         for path, changed, products in (
-            ("steady", 0, part if filled else 0),
-            ("update", 0, 1),
-            ("switch", 1, 1),
+            ("steady", 0, {part if filled else 0, 1} if split else {part if filled else 0}),
+            ("update", 0, {0} if split else {1}),
+            ("switch", 1, {0} if split else {1}),
         ):
             w = cost.Walker(prog, place, cost._pins(mode, path))
             ops, _ = w.function(f, {"mode": t.code, "changed": changed}, False)
-            assert ops["mul64"] == products, (mode, path)
+            assert ops["mul64"] in products, (mode, path)
 
 
 @pytest.mark.xfail(strict=True, reason="the whole ISR's worst case is still above 1 500 cycles")
@@ -328,14 +336,15 @@ def test_every_price_cites_a_manual() -> None:
 def test_state_words(default_build: pipeline.Run) -> None:
     # first, mode; y_prev[4], df[4], s[4], x[4] (int32); fault: dead, primed, amp[2],
     # ref1[4], lin[4], slw[4], now_lo[4], now_hi[4], band_lo[4], band_hi[4], cusum[4];
-    # scheduler: tick, idx, x (int32), pos, active (and one word to align the int32), set (a
+    # scheduler: tick, idx, stage (and one word to align the int32), w (the sample's speed),
+    # x (int32), pos, active, set (a
     # pointer: 2 words), buf[2][8] (the normal mode's 8 affine entries are the largest set it
     # computes; the fault modes' sets are rows of their tables), fb[8] (the normal mode's
     # fallback set, computed by amb_sched_init), valid, fallback, stale (uint32_t);
     # recovery: probe, mask, lift, y0[4] (and one word to align the int32); amb_init's mark
     # (uint32_t)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (6 + 2 + 32 + 16 + 4) + (4 + 8) + 2 words
-    assert cycles.state_words(default_build.quantized) == 176
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 64) + (10 + 2 + 32 + 16 + 4) + (4 + 8) + 2 words
+    assert cycles.state_words(default_build.quantized) == 180
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

@@ -205,11 +205,14 @@ def test_gains_change_only_at_the_sub_rate(
     setup: tuple[config.Config, design.Design, quantize.Quantized],
 ) -> None:
     """The speed sampled at period div (the update) acts once the normal mode's set at the new
-    index is complete (its affine entries computed over the following periods), not before."""
+    index is complete (the index found in the next period, its affine entries computed over
+    the following ones), not before."""
     cfg, _, q = setup
     div = cfg.schedule.update_divider
     st = next(t for t in q.modes.values() if t.code == M["NORMAL"]).storage
-    fill = scheduler.fill_periods(st.n_table, len(st.affine), div)
+    # the period after the update finds the index and begins the fill
+    fill = 1 + scheduler.fill_periods(st.n_table, len(st.affine), div, "nearest")
+    assert scheduler.split("nearest", div)
     # a ramp: the speed acts through the gyroscopic (derivative) gains
     y = [[10 * k, -10 * k, 20 * k, 5 * k] for k in range(2 * div + 1)]
     slow, fast = IntController(q), IntController(q)
@@ -280,7 +283,7 @@ def test_interpolated_set_in_force_when_complete_and_fallback_at_a_switch(
     # the top speed is the last interval's upper end: j = points - 2, weight 1
     jt, tt = q.sched.points - 2, 1 << quantize.arith.T_BITS
     st = normal.storage
-    fill = scheduler.fill_periods(st.n_table, len(st.affine), div)
+    fill = scheduler.fill_periods(st.n_table, len(st.affine), div, "interpolate")
     assert 1 < fill < div  # the normal set's 8 affine entries, one per period
     zero = [0, 0, 0, 0]
     ctl = IntController(q)
@@ -306,7 +309,7 @@ def test_interpolated_set_in_force_when_complete_and_fallback_at_a_switch(
             assert o.mode == M["NORMAL"] and list(ctl._gains(normal)) == at_rest
     assert o.mode == M["FAULT_B"] and list(ctl._gains(fault_b)) == fallback(fault_b)
     fst = fault_b.storage
-    fill_b = scheduler.fill_periods(fst.n_table, len(fst.affine), div)
+    fill_b = scheduler.fill_periods(fst.n_table, len(fst.affine), div, "interpolate")
     for k in range(div):  # the fault mode's set at the switch's sample once filled
         ctl.step(zero, zero, top, 0b10)
         want = whole(fault_b, jt, tt) if k >= fill_b - 1 else fallback(fault_b)

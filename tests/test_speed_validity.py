@@ -150,16 +150,18 @@ def test_model_returns_to_the_scheduled_set(default_build: pipeline.Run) -> None
     ctl = IntController(q)
     normal = next(t for t in q.modes.values() if t.code == 0)
     st = normal.storage
-    fill = scheduler.fill_periods(st.n_table, len(st.affine), q.limits.divider)
+    fill = scheduler.fill_periods(st.n_table, len(st.affine), q.limits.divider, "nearest")
     assert 1 < fill < q.limits.divider and st.affine and not st.n_table
+    assert scheduler.split("nearest", q.limits.divider)  # the index the period after
     top = q.limits.omega_max
     zero = (0, 0, 0, 0)
     fallback = list(normal.sets[q.sched.fallback_index(0)])
     out = ctl.step(zero, zero, 0, 0, speed_ok=0)
     assert out.flags & FALLBACK and list(ctl._gains(normal)) == fallback
     ctl.step(zero, zero, top, 0, speed_ok=1)  # the sample: the fallback set stays
-    assert not ctl.fallback and ctl.idx == q.sched.points - 1
-    assert list(ctl._gains(normal)) == fallback
+    assert not ctl.fallback and list(ctl._gains(normal)) == fallback
+    ctl.step(zero, zero, top, 0, speed_ok=1)  # its index, the fill begins
+    assert ctl.idx == q.sched.points - 1 and list(ctl._gains(normal)) == fallback
     for k in range(fill):  # the fill, then the top speed's set
         ctl.step(zero, zero, top, 0, speed_ok=1)
         want = list(normal.sets[-1]) if k == fill - 1 else fallback
@@ -170,7 +172,8 @@ def test_model_returns_to_the_scheduled_set(default_build: pipeline.Run) -> None
         assert list(ctl._gains(normal)) == list(normal.sets[-1])
     assert ctl.step(zero, zero, 0, 0, speed_ok=0).flags & FALLBACK
     assert list(ctl._gains(normal)) == fallback
-    ctl.step(zero, zero, 0, 0, speed_ok=1)  # valid again at standstill: index 0 at once
+    ctl.step(zero, zero, 0, 0, speed_ok=1)  # valid again at standstill: index 0 next
+    ctl.step(zero, zero, 0, 0, speed_ok=1)
     assert ctl.idx == 0 and list(ctl._gains(normal)) == fallback
     for _ in range(fill):
         ctl.step(zero, zero, 0, 0, speed_ok=1)

@@ -303,6 +303,7 @@ def _sched_buffers(qz: Quantized) -> dict[str, Any]:
     tabs = sorted(qz.modes.values(), key=lambda t: t.code)
     sizes = [(t.storage.n_table, len(t.storage.affine)) for t in tabs]
     div = qz.limits.divider
+    method = qz.sched.method
     steps = (
         b - a
         for t in tabs
@@ -315,27 +316,27 @@ def _sched_buffers(qz: Quantized) -> dict[str, Any]:
         "sched_chunks": [
             {
                 "code": t.code,
-                "table": scheduler.chunk_entries(nt, div) if fill else 0,
-                "affine": scheduler.chunk_entries(na, div) if fill else 0,
-                "periods": scheduler.fill_periods(nt, na, div) if fill else 0,
-                **_sched_chunk_consts(t, div),
+                "table": scheduler.chunk_entries(nt, div, method) if fill else 0,
+                "affine": scheduler.chunk_entries(na, div, method) if fill else 0,
+                "periods": scheduler.fill_periods(nt, na, div, method) if fill else 0,
+                **_sched_chunk_consts(t, div, method),
             }
             for t, (nt, na) in zip(tabs, sizes, strict=True)
-            for fill in [scheduler.computed(qz.sched.method, nt, na)]
+            for fill in [scheduler.computed(method, nt, na)]
         ],
         **_sched_fallback_area(qz),
     }
 
 
-def _sched_chunk_consts(t: ModeTable, div: int) -> dict[str, Any]:
+def _sched_chunk_consts(t: ModeTable, div: int, method: str) -> dict[str, Any]:
     """The constants of mode ``t``'s part of ``amb_sched_chunk`` (one ``case`` per mode whose
     sets are computed): its entries of each kind, where the last part of each starts
     (``*_last``: ``n - chunk``) and whether a part's start must be clipped to it (the chunk
     does not divide the entries), the affine shift and its rounding term."""
     st = t.storage
     nt, na = st.n_table, len(st.affine)
-    ct, ca = scheduler.chunk_entries(nt, div), scheduler.chunk_entries(na, div)
-    periods = scheduler.fill_periods(nt, na, div)
+    ct, ca = scheduler.chunk_entries(nt, div, method), scheduler.chunk_entries(na, div, method)
+    periods = scheduler.fill_periods(nt, na, div, method)
     sh = T_BITS + st.affine_shift
     return {
         "n_table": nt,
@@ -353,7 +354,8 @@ def _sched_fallback_area(qz: Quantized) -> dict[str, Any]:
     """``sched_fb``: the int32 entries of the scheduler's area of computed fallback sets;
     ``sched_fb_at``: per law mode (by code) where its set starts there;
     ``sched_fb_modes``: the modes whose fallback set is computed (by ``amb_sched_init``), each
-    with its code, table index and start; ``sched_divider``: schedule.update_divider."""
+    with its code, table index and start; ``sched_divider``: schedule.update_divider;
+    ``sched_split``: the nearest index found in the period after the sample."""
     tabs = sorted(qz.modes.values(), key=lambda t: t.code)
     sizes = [(t.storage.n_table, len(t.storage.affine)) for t in tabs]
     at, total = scheduler.fallback_offsets(sizes)
@@ -366,6 +368,7 @@ def _sched_fallback_area(qz: Quantized) -> dict[str, Any]:
             if scheduler.fallback_computed(nt, na)
         ],
         "sched_divider": qz.limits.divider,
+        "sched_split": scheduler.split(qz.sched.method, qz.limits.divider),
     }
 
 

@@ -57,6 +57,8 @@ def state_words(q: Quantized) -> int:
     fill = [(2, 2), (1, 1), (1, 1), (2, 2), bufs, fb]
     if method == "interpolate":  # tick, j, t, then the fill's
         sched = _struct_words([(1, 1), (2, 2), (2, 2), *fill, *_VALIDITY])
+    elif scheduler.split(method, q.limits.divider):  # tick, idx, stage, w, then the fill's
+        sched = _struct_words([(1, 1), (1, 1), (1, 1), (2, 2), *fill, *_VALIDITY])
     else:  # tick, idx, then the fill's
         sched = _struct_words([(1, 1), (1, 1), *fill, *_VALIDITY])
     laws = [t.law for t in sorted(q.modes.values(), key=lambda t: t.code)]

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from amb_codegen.interface import BEARINGS, COMMAND_MASK, FLAG_MASK, MODES, OFF
 from amb_codegen.law.description import state_vars
-from amb_codegen.law.scheduler import fill_periods
+from amb_codegen.law.scheduler import fill_periods, split
 from amb_codegen.law.term import RowEval, Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat
@@ -30,6 +30,9 @@ _OFF = OFF
 #: The command bit of the recovery and the fault modes it acts in.
 _CLEAR = COMMAND_MASK["CLEAR_FAULT"]
 _FAULT_MODES = frozenset(m.code for m in MODES if m.entered_by_switch)
+#: ``amb_sched_t.stage``: the nearest index is due (AMB_SCHED_NEAR), a new set is due
+#: (AMB_SCHED_NEW).
+_NEAR, _NEW = 0x1, 0x2
 #: The bits of ``amp_fault`` the controller reads: one per bearing.
 _AMP_BITS = sum(b.bit for b in BEARINGS)
 
@@ -135,6 +138,9 @@ class IntController:
         #: periods of the fill of a computed set so far (None: no fill), and its grid position
         self.pos: int | None = None
         self.fill_at: tuple[int, int] = (0, 0)
+        #: nearest with the index found after the sample: what is due, and the sample's speed
+        self.stage = 0
+        self.w_sample = 0
         self.probe = 0
         self.probe_mask = 0
         self.lift = 0
@@ -223,6 +229,8 @@ class IntController:
         again); returns the speed flags."""
         sc = self.q.sched
         div = self.q.limits.divider
+        if split(sc.method, div):
+            return self._schedule_split(w, mode, changed, speed_ok)
         was_fallback = self.fallback
         resync, flags = self._validity(speed_ok)
         whole = changed or resync
@@ -253,6 +261,52 @@ class IntController:
                     self._chunk(table)
         return flags
 
+    def _schedule_split(self, w: int, mode: int, changed: bool, speed_ok: int) -> int:
+        """``amb_sched_update`` of the ``nearest`` scheduler with ``update_divider >= 3``: the
+        sample tests the hysteresis band and keeps the speed; the next period finds the
+        nearest index if it left the band (``amb_sched_resolve``) and puts the new set in
+        force or begins its fill; a mode switch or a valid speed again puts the row at the
+        held index (a mode without affine entries, a switch) or the fallback set in force at
+        once."""
+        sc = self.q.sched
+        div = self.q.limits.divider
+        was_fallback = self.fallback
+        resync, flags = self._validity(speed_ok)
+        whole = changed or resync
+        sampled = False
+        if whole:
+            self.tick = 0
+        if self.tick == 0 and speed_ok:
+            held = self.idx
+            leave = resync or not sc.hold_lo[held] <= w <= sc.hold_hi[held]
+            self.w_sample = w
+            self.stage = (_NEAR if leave else 0) | (_NEW if whole else 0) | (self.stage & _NEW)
+            sampled = True
+        elif whole:
+            self.stage |= _NEW
+        self.tick = 0 if self.tick + 1 >= div else self.tick + 1
+        if mode != _OFF:
+            table = self.tables[mode]
+            st = table.storage
+            if self.fallback:
+                if changed or not was_fallback:
+                    self.shadow = self._fallback_set(table)
+                    self.pos = None
+            elif whole:
+                row = not resync and not st.affine and st.n_table
+                self.shadow = st.gain_set(self.idx) if row else self._fallback_set(table)
+                self.pos = None
+            elif sampled:
+                pass  # a sample: its index follows in the next period
+            elif self.stage:
+                if self.stage & _NEAR:
+                    self.idx = nearest_index(sc, self.w_sample)
+                self.stage = 0
+                self._begin(table, False)  # the same set again when the index is kept
+            else:
+                self._chunk(table)
+        return flags
+
     def _begin(self, table: ModeTable, whole: bool) -> None:
         """``amb_sched_begin``: the table row in force at once (``nearest``, no affine
         entries), or the fill of the set at the sample begins (the fallback set in force
@@ -271,7 +325,8 @@ class IntController:
         """``amb_sched_chunk``: one period of the fill; the set swapped in whole in its
         :func:`~amb_codegen.law.scheduler.fill_periods`-th period."""
         st = table.storage
-        periods = fill_periods(st.n_table, len(st.affine), self.q.limits.divider)
+        sc, div = self.q.sched, self.q.limits.divider
+        periods = fill_periods(st.n_table, len(st.affine), div, sc.method)
         if self.pos is not None and self.pos < periods:
             self.pos += 1
             if self.pos >= periods:

@@ -7,9 +7,10 @@ midpoint, the nearest one elsewhere. ``interpolate``: every gain is linear in ``
 the two neighbouring table points.
 
 Timing (both methods): every ``update_divider`` periods the scheduler samples the speed (and at
-once in a period that switches the mode or brings a valid speed again). A set that is a row of
-its mode's table (``nearest``, a mode without affine entries) is put in force in that period, a
-pointer; every other set (:func:`computed`) is computed into a shadow over the following
+once in a period that switches the mode or brings a valid speed again); ``nearest`` tests the
+hysteresis band in that period and finds the nearest index in the next (:func:`split`). A set
+that is a row of its mode's table (``nearest``, a mode without affine entries) is put in force
+then, a pointer; every other set (:func:`computed`) is computed into a shadow over the following
 periods, :func:`chunk_entries` entries of each kind per period, no period doing more, and
 swapped in whole in the last of them, :func:`fill_periods` periods after the sample. A set in
 force is therefore computed from a speed at most :func:`lag_periods` periods old; the
@@ -161,25 +162,37 @@ class Scheduler:
         return rows, table[index]
 
 
-def spread_periods(divider: int) -> int:
+def split(method: str, divider: int) -> bool:
+    """Whether the ``nearest`` index of a sample is found in the period after it (the sample's
+    period tests the hysteresis band alone): ``nearest`` with ``divider >= 3``, which leaves
+    at least one period for a computed set's fill before the next sample."""
+    return method == "nearest" and divider >= 3
+
+
+def spread_periods(divider: int, method: str) -> int:
     """Periods a computed set's fill is spread over: those after its sample up to the next
-    one, ``divider - 1`` (with ``divider = 1``: the sample's own period, the whole set)."""
-    return max(1, divider - 1)
+    one, ``divider - 1``, less the period that finds the index (:func:`split`); with
+    ``divider = 1`` the sample's own period, the whole set."""
+    return max(1, divider - 1 - (1 if split(method, divider) else 0))
 
 
-def chunk_entries(entries: int, divider: int) -> int:
+def chunk_entries(entries: int, divider: int, method: str) -> int:
     """Entries of one kind (tabulated or affine) of a computed set per period of its fill,
-    ``ceil(n / spread_periods(divider))`` (0 for none), so that the set is complete within
+    ``ceil(n / spread_periods)`` (0 for none), so that the set is complete within
     :func:`spread_periods`."""
-    return -(-entries // spread_periods(divider))
+    return -(-entries // spread_periods(divider, method))
 
 
-def fill_periods(n_table: int, n_affine: int, divider: int) -> int:
+def fill_periods(n_table: int, n_affine: int, divider: int, method: str) -> int:
     """Periods of a computed set's fill, the last of which swaps it in: each kind of entry
     takes ``ceil(n / chunk)`` periods (:func:`chunk_entries`); at least 1, at most
-    :func:`spread_periods`. They follow the sample (or the mode switch) that starts the fill,
-    but with ``divider = 1``, where the one period is the sample's own."""
-    return max(1, *(-(-n // chunk_entries(n, divider)) for n in (n_table, n_affine) if n > 0))
+    :func:`spread_periods`. They follow the period that starts the fill (the sample, or with
+    :func:`split` the period after it), but with ``divider = 1``, where the one period is the
+    sample's own."""
+    return max(
+        1,
+        *(-(-n // chunk_entries(n, divider, method)) for n in (n_table, n_affine) if n > 0),
+    )
 
 
 def lag_periods(method: str, divider: int) -> int:
@@ -187,10 +200,12 @@ def lag_periods(method: str, divider: int) -> int:
     is in force in, for either method (``method`` kept for the callers' sake).
 
     A set sampled in period ``s`` is in force until the next sample's set takes over: at
-    ``s + divider`` for a table row, at ``s + divider + fill_periods`` for a computed set,
-    whose fill ends at most ``divider - 1`` periods after its sample (:func:`fill_periods`):
-    an age of ``2 (divider - 1)`` periods at most. The bound holds for every mode and both
-    methods, since either may compute a set (``nearest``: the sets with affine entries).
+    ``s + divider`` for a table row (``s + divider + 1`` with :func:`split`), at
+    ``s + divider + fill_periods`` for a computed set, whose fill ends at most ``divider - 1``
+    periods after its sample (:func:`fill_periods`; with :func:`split` one period less is
+    spread over, after the period that finds the index): an age of ``2 (divider - 1)``
+    periods at most. The bound holds for every mode and both methods, since either may
+    compute a set (``nearest``: the sets with affine entries).
     """
     del method
     return 2 * (divider - 1)
