@@ -33,6 +33,7 @@ the tests compare the two to check that the C implements the design.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,8 +42,10 @@ from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.host.harness import StepOutput
 from amb_codegen.interface import BEARINGS, CUR_PER_A, FLAG_MASK, OFF
+from amb_codegen.law import scheduler
 from amb_codegen.law.scheduler import Scheduler
 from amb_codegen.law.terms import FilteredDifference
+from amb_codegen.quantize import Quantized
 from amb_codegen.quantize.arith import transfer_shift
 from amb_codegen.quantize.detector import detector, lag_step
 from amb_codegen.quantize.filter import derivative_term
@@ -67,6 +70,11 @@ class ReferenceController:
         a fading transfer makes the first references equal the previous ones. False: the
         integrators start at 0 with no transfer (the law's own output at once), for studies of
         the switchover.
+    quantized : Quantized, optional
+        The tables the C was generated from: the scheduler then follows the C's timing (the
+        index found in the period after the sample, a computed set in force once its fill is
+        complete, the fallback set at the table index the build chose meanwhile; the speed is
+        always valid here). Without it every sample's set is in force at once.
 
     Examples
     --------
@@ -77,9 +85,16 @@ class ReferenceController:
     0
     """
 
-    def __init__(self, cfg: Config, design: Design, bumpless: bool = True) -> None:
+    def __init__(
+        self,
+        cfg: Config,
+        design: Design,
+        bumpless: bool = True,
+        quantized: Quantized | None = None,
+    ) -> None:
         self.cfg = cfg
         self.bumpless = bumpless
+        self.quantized = quantized
         #: the fault detector's constants (allowance, threshold, slew step, flag periods)
         self.det = detector(cfg)
         #: per-period factor of the switchover transfer, the same 1 - 2^-n as the firmware
@@ -116,12 +131,29 @@ class ReferenceController:
         self.tick = 0
         self.idx = 0
         self.j, self.t = 0, 0.0
+        #: with ``quantized``: the set in force (("idx", k), ("jt", j, t), ("fallback",)), the
+        #: set being filled and its periods so far, the nearest sample's due index and speed
+        self.force: tuple[Any, ...] = ("idx", 0)
+        self.target: tuple[Any, ...] = ("idx", 0)
+        self.pos: int | None = None
+        self.stage = 0
+        self.w_sample = 0.0
         #: The law's unsaturated output of the last period per coil [A] (0 where not driven).
         self.u_law = np.zeros(4)
 
     def gains(self, mode: int) -> tuple[Array, Array, Array]:
         """``(P, D, I)`` of ``mode`` in force now (the scheduler's held index or weights)."""
         ms = self.modes[mode]
+        if self.quantized is not None:
+            f = self.force
+            if f[0] == "fallback":
+                k = self.quantized.sched.fallback_index(mode)
+                return ms.P[k], ms.D[k], ms.I[k]
+            if f[0] == "jt":
+                j, t = f[1], f[2]
+                P, D, I = ((1.0 - t) * g[j] + t * g[j + 1] for g in (ms.P, ms.D, ms.I))
+                return P, D, I
+            return ms.P[f[1]], ms.D[f[1]], ms.I[f[1]]
         if self.scheduler.method == "interpolate":
             j, t = self.j, self.t
             P, D, I = ((1.0 - t) * g[j] + t * g[j + 1] for g in (ms.P, ms.D, ms.I))
@@ -169,6 +201,77 @@ class ReferenceController:
         self.lin = self.lin + a * (ref - self.lin)
         self.slw = self.slw + np.clip(a * (ref - self.slw), -step, step)
 
+    def _schedule_c(self, w: float, dead: int) -> None:
+        """The C's timing (``amb_sched_update`` with a valid speed): a sample every
+        ``update_divider`` periods and at a mode switch; ``nearest`` finds the index in the
+        next period (:func:`amb_codegen.law.scheduler.split`); a table row in force at once, a
+        computed set after :func:`~amb_codegen.law.scheduler.fill_periods` periods, the
+        fallback set meanwhile after a switch or the first period."""
+        q = self.quantized
+        assert q is not None
+        sc, div = self.scheduler, self.cfg.schedule.update_divider
+        method = sc.method
+        changed, resync = dead != self.mode, self.first
+        whole = changed or resync
+        split = scheduler.split(method, div)
+        if whole:
+            self.tick = 0
+        sampled = self.tick == 0
+        refresh = whole
+        if sampled:
+            if method == "interpolate":
+                self.j, self.t = sc.weights(w)
+                refresh = True
+            elif split:
+                leave = resync or sc.hold(self.idx, w) != self.idx
+                self.w_sample = w
+                self.stage = (1 if leave else 0) | (2 if whole else 0) | (self.stage & 2)
+            else:
+                held = self.idx
+                self.idx = sc.nearest(w) if resync else sc.hold(held, w)
+                refresh = refresh or self.idx != held
+        self.tick = (self.tick + 1) % div
+        if dead == _OFF:
+            return
+        st = next(t for t in q.modes.values() if t.code == dead).storage
+        nt, na = st.n_table, len(st.affine)
+        row = method == "nearest" and not scheduler.computed(method, nt, na)
+        periods = scheduler.fill_periods(nt, na, div, method)
+
+        def begin(whole: bool) -> None:
+            target = ("jt", self.j, self.t) if method == "interpolate" else ("idx", self.idx)
+            if row:
+                self.force, self.pos = target, None
+                return
+            if whole:
+                self.force = ("fallback",)
+            self.target, self.pos = target, 0
+
+        def chunk() -> None:
+            if self.pos is not None and self.pos < periods:
+                self.pos += 1
+                if self.pos >= periods:
+                    self.force, self.pos = self.target, None
+
+        if split:
+            if whole:
+                self.force = ("idx", self.idx) if row and not resync else ("fallback",)
+                self.pos = None
+            elif sampled:
+                pass
+            elif self.stage:
+                if self.stage & 1:
+                    self.idx = sc.nearest(self.w_sample)
+                self.stage = 0
+                begin(False)
+            else:
+                chunk()
+            return
+        if refresh:
+            begin(whole)
+        if div == 1 or not (refresh or sampled):
+            chunk()
+
     def _schedule(self, w: float) -> None:
         if self.tick == 0:
             if self.scheduler.method == "interpolate":
@@ -208,7 +311,10 @@ class ReferenceController:
 
         dead, f = self._detect(cc, int(amp_fault) & 0xFFFF)
         flags |= f
-        self._schedule(w)
+        if self.quantized is not None:
+            self._schedule_c(w, dead)
+        else:
+            self._schedule(w)
         ref = np.zeros(4)
         self.u_law = np.zeros(4)
         if dead != self.mode:

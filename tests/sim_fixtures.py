@@ -14,6 +14,7 @@ import pytest
 
 from amb_codegen import config, design, pipeline
 from amb_codegen.host import simulate
+from tests import cbuild
 from tests.floatref import ReferenceController
 
 
@@ -47,7 +48,8 @@ def c_controller(built_c: tuple[Path, Path, dict[str, Any]]) -> simulate.CContro
 
 @pytest.fixture(scope="session")
 def float_controller(
-    default_cfg: config.Config, default_design: design.Design
+    default_cfg: config.Config, default_design: design.Design, default_c: cbuild.CBuild
 ) -> ReferenceController:
-    """The floating-point reference of the same law."""
-    return ReferenceController(default_cfg, default_design)
+    """The floating-point reference of the same law, with the scheduler's timing of the
+    compiled default's tables."""
+    return ReferenceController(default_cfg, default_design, quantized=default_c.quantized)
