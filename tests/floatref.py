@@ -255,7 +255,8 @@ class ReferenceController:
 
         if split:
             if whole:
-                self.force = ("idx", self.idx) if row and not resync else ("fallback",)
+                inside = not self.stage & 1  # the speed sampled now (or last) in the band
+                self.force = ("idx", self.idx) if row and inside else ("fallback",)
                 self.pos = None
             elif sampled:
                 pass

@@ -266,8 +266,8 @@ class IntController:
         sample tests the hysteresis band and keeps the speed; the next period finds the
         nearest index if it left the band (``amb_sched_resolve``) and puts the new set in
         force or begins its fill; a mode switch or a valid speed again puts the row at the
-        held index (a mode without affine entries, a switch) or the fallback set in force at
-        once."""
+        held index (a mode without affine entries, the speed sampled now or last inside its
+        band) or the fallback set in force at once."""
         sc = self.q.sched
         div = self.q.limits.divider
         was_fallback = self.fallback
@@ -293,7 +293,8 @@ class IntController:
                     self.shadow = self._fallback_set(table)
                     self.pos = None
             elif whole:
-                row = not resync and not st.affine and st.n_table
+                # the row at the held index if the speed sampled now (or last) is in its band
+                row = not self.stage & _NEAR and not st.affine and st.n_table
                 self.shadow = st.gain_set(self.idx) if row else self._fallback_set(table)
                 self.pos = None
             elif sampled:
