@@ -251,7 +251,10 @@ def checked_remedies(
         n += 1
         r2 = run(c.cfg, until="verification", remedies_=False)
         v2, cv2 = r2.verification, r2.corners or {}
-        assert v2 is not None
+        if v2 is None:  # refused before its verification (the design itself)
+            why = r2.rejections[0].summary if r2.rejections else "refused"
+            tried.setdefault(c.group, []).append(f"{c.label}: {why}")
+            continue
         if v2.passed and all(m.passed for m in cv2.values()):
             passed.add(c.group)
             lines.append(

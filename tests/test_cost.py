@@ -192,8 +192,13 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     recovery period multiplies nothing more: the lift-off's ramp falls by a fixed step (its
     products, one per sensor, are in the period the lift-off starts)."""
     assert default_build.costs is not None and default_build.quantized is not None
-    # low-pass; references
-    every = 4 + 4
+    prog, place = cost.program(default_build.files)
+
+    def step_products(mode: str, path: str) -> int:
+        w = cost.Walker(prog, place, cost._pins(mode, path))
+        ops, _ = w.function(prog.functions["amb_step"], {}, False)
+        return ops["mul64"]
+
     laws = {t.code: t for t in default_build.quantized.modes.values()}
     for mc in default_build.costs.modes:
         t = laws.get(MODE_CODES[mc.mode])
@@ -209,11 +214,18 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
         fill = scheduler.chunk_entries(len(t.storage.affine), div, "nearest") if t else 0
         # or the nearest index of the sample before (one product), whichever is dearer
         sched = {fill, 1} if mc.mode != "OFF" else {0}
-        assert mc.paths["steady"].ops["mul64"] - law - detector - every in sched, mc.mode
+        # amb_step: the law, the detector, the low-pass's 4, the scheduler's part
+        assert step_products(mc.mode, "steady") - law - detector - 4 in sched, mc.mode
         # a recovery period: the scheduler's update as in the update path; in OFF the
         # lift-off's start, one product per sensor for the ramp's step (amb_recover)
         start = 4 if mc.mode == "OFF" else 0
-        assert mc.paths["recover"].ops["mul64"] == mc.paths["update"].ops["mul64"] + start, mc.mode
+        assert step_products(mc.mode, "recover") == step_products(mc.mode, "update") + start
+        # the whole ISR adds the shell's 4 reference conversions to a period that steps (in
+        # OFF the shell's start-up wait, without products, is the dearer branch of a steady
+        # period: its amb_step judges no bearing)
+        names = {name for name, _ in mc.paths["recover"].parts}
+        assert "amb_step" in names, mc.mode
+        assert mc.paths["recover"].ops["mul64"] == step_products(mc.mode, "recover") + 4
 
 
 def test_isr_makes_no_64bit_comparison(default_build: pipeline.Run) -> None:
@@ -262,16 +274,19 @@ def test_everything_the_isr_touches_runs_from_ram(default_build: pipeline.Run) -
 
 
 def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
-    """Entering a fault mode (its bumpless handover) or a recovery (the lift-off's ramp, the
-    probe) costs more than its update period, and a switch at least a steady period (which
-    may cost more than an update: the scheduler finds a sample's index, or fills part of a
-    set, in the periods after it); OFF runs no law."""
+    """Entering a fault mode (its handover, a detector that still judges both bearings) or a
+    recovery (the lift-off's ramp, the probe) costs more than its update period, and a switch
+    into a fault mode at least a steady period; OFF runs no law. (A steady period may cost
+    more than an update: the scheduler finds a sample's index, or fills part of a set, in the
+    periods after it; a switch into NORMAL, a probe's end, may cost less than a steady period:
+    the detector still skips the repaired bearing in it.)"""
     assert default_build.costs is not None
     by = {m.mode: m.paths for m in default_build.costs.modes}
     for mode, paths in by.items():
-        assert paths["update"].cycles <= paths["switch"].cycles, mode
-        assert paths["steady"].cycles <= paths["switch"].cycles, mode
         assert paths["update"].cycles < paths["recover"].cycles, mode
+        if mode in ("FAULT_A", "FAULT_B"):
+            assert paths["update"].cycles <= paths["switch"].cycles, mode
+            assert paths["steady"].cycles <= paths["switch"].cycles, mode
     assert by["FAULT_A"]["switch"].cycles > by["FAULT_A"]["update"].cycles
     assert by["OFF"]["update"].cycles < by["FAULT_A"]["update"].cycles
 
@@ -372,10 +387,14 @@ def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
 SCHED_SHARE_OF_TARGET = 12
 
 
-def _sched_share(costs: cost.IsrCost, mode: str, path: str) -> int:
-    return dict(next(m for m in costs.modes if m.mode == mode).paths[path].parts)[
-        "amb_sched_update"
-    ]
+def _sched_share(files: dict[str, bytes], mode: str, path: str) -> int:
+    """amb_sched_update with its call in ``path`` of ``mode``, walked on its own (the whole
+    ISR's worst branch may be the shell's start-up wait, which does not schedule)."""
+    prog, place = cost.program(files)
+    w = cost.Walker(prog, place, cost._pins(mode, path))
+    args = {"mode": MODE_CODES[mode], "changed": 1 if path == "switch" else 0}
+    ops, _ = w.function(prog.functions["amb_sched_update"], args, False)
+    return cost.cycles(ops) + cost.PRICES["call"].cycles
 
 
 @pytest.mark.parametrize("method", ["nearest", "interpolate"])
@@ -385,9 +404,13 @@ def test_scheduler_share_of_every_period(default_build: pipeline.Run, method: st
         config.default_text().replace('method = "nearest"', f'method = "{method}"')
     )
     q = quantize.quantize(cfg, default_build.design)
-    got = cost.isr_costs(render.render(cfg, q))
+    files = render.render(cfg, q)
+    got = cost.isr_costs(files)
     bound = cycles.cycle_target(cfg.Ts) // SCHED_SHARE_OF_TARGET
     for mc in got.modes:
         for path in cost.PATHS:
-            share = _sched_share(got, mc.mode, path)
+            # the call as the whole ISR's path prices it (with its arguments), or walked on
+            # its own where the path's dearer branch is the shell's start-up wait (OFF)
+            in_isr = dict(mc.paths[path].parts).get("amb_sched_update")
+            share = in_isr if in_isr is not None else _sched_share(files, mc.mode, path)
             assert share <= bound, (mc.mode, path, share)

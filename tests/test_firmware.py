@@ -980,14 +980,19 @@ def test_shell_share_of_the_isr(default_build: pipeline.Run) -> None:
     """The period makes one call (amb_step): every HAL and speed-link step is inline."""
     costs = default_build.costs
     assert costs is not None
+    stepped = 0
     for mc in costs.modes:
         for path, pc in mc.paths.items():
             parts = dict(pc.parts)
-            shell = pc.cycles - parts["amb_step"] - parts["isr entry/exit"]
-            assert shell <= SHELL_CYCLES_MAX, (mc.mode, path, shell)
-            # the ISR's own calls: amb_step; amb_isr_wait (outside RUN) is the cheaper branch,
-            # not on the worst path, so not among its parts
-            assert "amb_step" in parts and "amb_isr_wait" not in parts
+            # the ISR's own calls: amb_step, or amb_isr_wait outside RUN, whichever branch is
+            # dearer (the wait, in OFF's steady and update periods: its amb_step judges no
+            # bearing and runs no law), never both
+            assert ("amb_step" in parts) != ("amb_isr_wait" in parts), (mc.mode, path)
+            if "amb_step" in parts:
+                stepped += 1
+                shell = pc.cycles - parts["amb_step"] - parts["isr entry/exit"]
+                assert shell <= SHELL_CYCLES_MAX, (mc.mode, path, shell)
+    assert stepped >= 3 * len(cost.PATHS)  # every law mode's paths step
     prog, _ = cost.program(default_build.files)
     isr = prog.functions[cost.isr_name(prog)]
     called = {

@@ -32,10 +32,11 @@ from tests.sequences import SEED, compare, random_blocks
 
 #: Between two table speeds the C's value of a tabulated entry is the interpolation of its two
 #: rows rounded (rshr of (b - a) t: half an LSB), and an affine entry's is its line rounded
-#: (half an LSB) while the line is within AFFINE_TOLERANCE_LSB of the rounded gains at both
-#: ends: both lie within the tolerance and half an LSB of the straight interpolation, at the
-#: C's own weight t, of the rounded gains.
-INTERP_EXTRA_LSB = 0.5
+#: (half an LSB), while the line's values at the table speeds, rounded, are within
+#: AFFINE_TOLERANCE_LSB of the rounded gains (the compression's criterion): the line itself is
+#: within the tolerance and half an LSB at both ends. So both lie within the tolerance and one
+#: LSB of the straight interpolation, at the C's own weight t, of the rounded gains.
+INTERP_EXTRA_LSB = 1.0
 #: Periods per mode of the C-against-model run of each storage variant.
 PERIODS = 2_000
 

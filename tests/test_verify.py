@@ -333,3 +333,34 @@ def test_a_remedy_the_loader_would_refuse_is_not_offered() -> None:
     assert offered, "interpolation is still a candidate"
     assert all(c.cfg.schedule.points <= 45 for c in offered)
     assert not any("points = 64" in c.toml for c in offered)
+
+
+def test_a_remedy_refused_before_its_verification_is_reported() -> None:
+    """A candidate whose design is refused (no derivative cutoff meets the noise target) is
+    listed as tried and refused with that reason; it used to stop the remedies with an
+    AssertionError traceback."""
+    from amb_codegen import remedies
+
+    cfg = config.load(None)
+    strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
+    run = pipeline.run(strict, until="verification")
+    assert run.verification is not None and run.analysis is not None
+    quiet = replace(strict, noise=replace(strict.noise, reference_rms_max=1e-3))
+    assert pipeline.run(quiet, until="verification").verification is None
+    cand = remedies.Candidate("noise", "noise.reference_rms_max = 0.001", "1 mA", quiet)
+    lines = pipeline.checked_remedies(strict, run.verification, run.analysis, [cand])
+    assert any(
+        line.startswith("tried and refused (noise): 1 mA: ") and "reference noise" in line
+        for line in lines
+    ), lines
+
+
+def test_gains_without_a_finite_loop_are_said() -> None:
+    """A mode whose designed gains give no finite loop anywhere (no worst pole) but that has an
+    LQR at every table speed says so; it used to end in "no stabilizing LQR at " and nothing."""
+    m = verify.ModeVerification("normal", False, 10, 20, None, None, ((0.0, 1047.2),), ())
+    assert verify.worst_text(m) == (
+        "the gains give no finite closed loop at 0.0-1047.2 rad/s (they overflow)"
+    )
+    lqr = replace(m, no_lqr=((0.0, 100.0),))
+    assert verify.worst_text(lqr) == "no stabilizing LQR at 0.0-100.0 rad/s"

@@ -262,6 +262,8 @@ def verify_mode(
 def worst_text(m: ModeVerification) -> str:
     """``worst |z| = ... at ... rad/s (decay ... 1/s)``, or where no stabilizing LQR exists."""
     w = m.worst
+    if w is None and not m.no_lqr:  # gains the design found, but none gives a finite loop
+        return f"the gains give no finite closed loop at {fmt_bands(m.bands)} (they overflow)"
     if w is None:
         return f"no stabilizing LQR at {fmt_bands(m.no_lqr)}"
     return f"worst |z| = {w.abs_z:.7f} at {w.speed_rad_s:.1f} rad/s (decay {w.decay_rate:.3g} 1/s)"
