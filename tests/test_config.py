@@ -165,6 +165,7 @@ def test_unknown_key_inside_known_section() -> None:
         ("[design.fault]\nradius = 1.5\n", "design.fault.radius"),
         ("[design.normal]\nc_att = 2.0\n", "design.normal.c_att"),
         ("[verify]\ngrid_factor = 5\n", "verify.grid_factor"),
+        ("[verify]\ngrid_factor = 1000\n", "verify.grid_factor"),  # out of memory
         ("[verify]\ndelay_periods = 2\n", "verify.delay_periods"),
         ("[limits]\ncurrent_max = 0\n", "limits.current_max"),
         ("[fault]\nresidual_min_periods = 0\n", "fault.residual_min_periods"),

@@ -340,6 +340,35 @@ def test_refuses_a_lift_off_beyond_the_current_limit(default_build: pipeline.Run
     assert liftoff.check(fixed, des, advise=False).ok
 
 
+def test_lift_off_remedy_is_a_configuration_the_loader_takes(
+    default_build: pipeline.Run,
+) -> None:
+    """A board whose PWM full scale is the current limit: the advised larger limit comes with
+    the full scale it needs (the loader refuses a limit beyond it), and both applied pass."""
+    from amb_codegen.config import rules
+
+    cfg, des = default_build.cfg, default_build.design
+    assert des is not None and default_build.liftoff is not None
+    low = default_build.liftoff.worst_current.peak_current
+    bad = replace(
+        cfg,
+        limits=replace(cfg.limits, current_max=low),
+        board=replace(cfg.board, reference_full_scale=low),
+    )
+    rules.check(bad)
+    advice = next(x for x in liftoff.check(bad, des).refusals() if x.startswith("remedy (chec"))
+    assert "limits.current_max = " in advice and "board.reference_full_scale = " in advice
+    value = float(advice.split("limits.current_max = ", 1)[1].split(",", 1)[0])
+    full = float(advice.rsplit("board.reference_full_scale = ", 1)[1])
+    fixed = replace(
+        bad,
+        limits=replace(bad.limits, current_max=value),
+        board=replace(bad.board, reference_full_scale=full),
+    )
+    rules.check(fixed)
+    assert liftoff.check(fixed, des, advise=False).ok
+
+
 def test_refuses_a_lift_off_that_is_not_centred_in_time(default_build: pipeline.Run) -> None:
     """Centred within a tenth of a micrometre takes the normal loop's slow integral corner:
     longer than 0.5 s, refused with the time."""

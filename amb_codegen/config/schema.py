@@ -98,6 +98,9 @@ class Section:
 _POS = number(lambda x: x > 0.0, "> 0")
 _NONNEG = number(lambda x: x >= 0.0, ">= 0")
 _ANY = number()
+#: Largest fine-grid factor of the verification: its loops' arrays grow linearly with it (the
+#: default's build at 100 peaks at about 5 GB and 1.5 min; at 1000 it runs out of memory).
+GRID_FACTOR_MAX = 100
 #: A relative parameter error: at most half the value, so that every corner stays physical.
 _TOL = number(lambda x: 0.0 <= x < 0.5, "in [0, 0.5)")
 _TOL2 = vector(2, lambda x: 0.0 <= x < 0.5, "in [0, 0.5)")
@@ -283,7 +286,13 @@ SCHEMA: dict[str, Section] = {
         VerifyConfig,
         "margins the implemented closed loop must meet on the fine speed grid",
         {
-            "grid_factor": Key(integer(10, 1000), "", "fine-grid points per table interval", 10),
+            "grid_factor": Key(
+                integer(10, GRID_FACTOR_MAX),
+                "",
+                "fine-grid points per table interval (memory and time grow with it: about 5 GB "
+                "and 1.5 min at 100)",
+                10,
+            ),
             "decay_rate_min": Key(
                 _NONNEG, "1/s", "slowest admissible closed-loop decay rate -ln|z|/Ts", 1.0
             ),
