@@ -33,6 +33,8 @@ REFUSED = [
     ("Ts = 100e-6", "Ts = 100.003e-6", "sampling.Ts"),
     ("speed_baud = 115200", "speed_baud = 2000000", "board.speed_baud"),
     ("max = 1047.2", "max = 3e6", "speed.max"),
+    # beyond int32 in mrad/s: named before the rate test, which that range breaks too
+    ("max = 1047.2", "max = 1e9", "speed.max"),
     # the firmware's rate test would need more than 2^31 periods to cover the speed range
     ("rate_max = 100.0", "rate_max = 1e-3", "speed.validity.rate_max"),
     ("rate_max = 100.0", "rate_max = 0.0", "speed.validity.rate_max"),

@@ -263,6 +263,12 @@ RULES: tuple[Rule, ...] = (
         "at most 2^31 periods",
         lambda cfg: _call(board.ready_periods, cfg.board.ready_timeout, cfg.Ts, cfg.source),
     ),
+    # before the rate test, which needs speed.max in range
+    Rule(
+        "speed.max",
+        f"<= {arith.INT32_MAX // OMEGA_PER_RAD_S}, an int32 in mrad/s",
+        _ranges("speed.max"),
+    ),
     Rule(
         "speed.validity.rate_max",
         "covers speed.max within 2^31 periods (the firmware's rate test)",
@@ -287,11 +293,6 @@ RULES: tuple[Rule, ...] = (
         "limits.current_max",
         f"current_sensor_range + current_max <= {arith.INT32_MAX / CUR_PER_A:g} A, an int32 in uA",
         _ranges("limits.current_max"),
-    ),
-    Rule(
-        "speed.max",
-        f"<= {arith.INT32_MAX // OMEGA_PER_RAD_S}, an int32 in mrad/s",
-        _ranges("speed.max"),
     ),
     # the other range bounds follow from the rules above; checked all the same
     Rule("", "", _ranges()),
