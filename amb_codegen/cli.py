@@ -147,11 +147,18 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
     # through the static load and unbalance: what build refuses before quantizing, design
     # refuses too
     run = pipeline.run(cfg, until="loads")
-    assert run.design is not None and run.verification is not None
-    if json_file is not None:
+    # the design stage itself may refuse (no derivative cutoff meets the noise target): then
+    # there is no verification, and without gains no JSON either
+    if json_file is not None and run.design is not None:
         doc = design.to_json(run.design)
         doc["law"] = law_json(cfg, configured(cfg, run.design.modes["normal"].mode))
-        doc["verification"] = verify_text.to_json(run.verification, run.corners)
+        doc["verification"] = (
+            verify_text.to_json(run.verification, run.corners)
+            if run.verification is not None
+            else None
+        )
+        # every refusal of the stages design runs (exit 1), also those after the verification
+        doc["refused"] = [{"stage": r.stage, "summary": r.summary} for r in run.rejections]
         text = _dumps(doc)
         if json_file == "-":
             click.echo(text, nl=False)
@@ -159,10 +166,12 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
             write_file(Path(json_file), text.encode())
             click.echo(f"wrote {json_file}", err=True)
     if json_file != "-":
-        click.echo(design.to_text(run.design))
+        if run.design is not None:
+            click.echo(design.to_text(run.design))
         if run.search is not None:
             click.echo("\n".join(["tolerance weight search:", *robust.search_text(run.search)]))
-        click.echo(verify_text.to_text(run.verification, run.corners))
+        if run.verification is not None:
+            click.echo(verify_text.to_text(run.verification, run.corners))
     _refuse(run)
 
 

@@ -70,7 +70,7 @@ def test_design_json_to_file_and_stdout(runner: CliRunner, tmp_path: Path) -> No
     assert doc["Ts"] == 1e-4
     assert len(doc["modes"]["fault_A"]["K"][0]) == 2
     assert len(doc["modes"]["fault_A"]["K"][0][0]) == 10
-    assert doc["verification"]["passed"] is True
+    assert doc["verification"]["passed"] is True and doc["refused"] == []
     res = runner.invoke(main, ["design", "--json", "-"])
     assert res.exit_code == 0
     assert json.loads(res.output)["modes"].keys() == doc["modes"].keys()
@@ -86,6 +86,29 @@ def test_design_rejected_exits_1_and_still_writes_json(runner: CliRunner, tmp_pa
     assert "Traceback" not in res.output + res.stderr
     doc = json.loads(out.read_text())
     assert doc["verification"]["modes"]["fault_A"]["passed"] is False
+    assert [r["stage"] for r in doc["refused"]][:1] == ["verification"]
+
+
+def test_design_refused_by_its_own_stage_exits_1(runner: CliRunner, tmp_path: Path) -> None:
+    """No derivative cutoff meets the noise target: the design stage refuses, there is no
+    verification; one error line and exit 1 (it used to end in an AssertionError traceback),
+    and the JSON says so."""
+    from amb_codegen.config import default_text
+
+    cfg = tmp_path / "quiet.toml"
+    text = default_text()
+    assert "reference_rms_max = 0.5 " in text
+    cfg.write_text(text.replace("reference_rms_max = 0.5 ", "reference_rms_max = 0.001 "))
+    out = tmp_path / "d.json"
+    res = runner.invoke(main, ["design", str(cfg), "--json", str(out)])
+    assert res.exit_code == 1, res.output
+    assert "Traceback" not in res.output + res.stderr
+    errors = [line for line in res.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1
+    assert errors[0].startswith(f"error: {cfg}: design rejected: no derivative cutoff")
+    doc = json.loads(out.read_text())
+    assert doc["verification"] is None
+    assert [r["stage"] for r in doc["refused"]] == ["design"]
 
 
 def test_build_rejected_leaves_output_as_it_was(runner: CliRunner, tmp_path: Path) -> None:
