@@ -29,7 +29,7 @@ class IntLimits(Protocol):
 
     @property
     def frac_bits(self) -> int:
-        """Fraction bits of the law's format."""
+        """Fraction bits of the integrators' format."""
 
     @property
     def s_max(self) -> int:
@@ -93,9 +93,9 @@ class RowEval:
     """The integer view's working set while one row of one period is evaluated.
 
     ``g`` is the gain set in force, ``offsets`` the index in ``g`` of each block's entries of
-    this row, ``shifts`` each block's rounding shift into the law's format, ``sig`` the period's
-    signals (``y`` clamped positions, ``dy`` their difference), ``state`` the controller's
-    state arrays by :class:`StateVar` name.
+    this row, ``shifts`` each block's rounding shift (into uA; I into the integrators' format),
+    ``sig`` the period's signals (``y`` clamped positions, ``dy`` their difference), ``state``
+    the controller's state arrays by :class:`StateVar` name.
     """
 
     g: Sequence[int]

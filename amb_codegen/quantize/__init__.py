@@ -8,15 +8,16 @@ tables and the scheduler's thresholds, and holds the integer primitives (:func:`
 Signals (raw units of :mod:`amb_codegen.interface`): positions in nm, currents in uA, speed in
 mrad/s, all ``int32_t``. A gain ``G`` [A/m] becomes ``round(G * CUR_PER_A / POS_PER_M * 2^q)``
 (output counts per input count, ``q`` fraction bits); the derivative table holds ``D / Ts`` so the
-C multiplies the plain difference ``y_k - y_{k-1}``. Products and sums are ``int64_t``; each
-block's sum is shifted right (rounding) by ``q - F`` into the law's format, uA with ``F``
-fraction bits, which is also the integrators' format. The bounds in :class:`Bound` are computed
-from the integer tables themselves and every one is checked here: a configuration whose numbers
-do not fit is rejected with the bound that fails.
+C multiplies the plain difference ``y_k - y_{k-1}``. Products and sums are ``int64_t``; P and D
+share one format per mode, and each row's sum of their products is shifted right (rounding) by
+``q`` into whole uA and narrowed to int32 once; the rest of the row is int32. The integrator's
+step is shifted by ``q - F`` into the integrators' format, uA with ``F`` fraction bits. The
+bounds in :class:`Bound` are computed from the integer tables themselves and every one is
+checked here: a configuration whose numbers do not fit is rejected with the bound that fails.
 
 Modules: :mod:`.arith` (integer primitives, limits, unit scales, the transfer's decay),
 :mod:`.gains` (Q formats, gain tables, the stage :func:`quantize` and :func:`dequantize`),
-:mod:`.limits` (raw ranges, the law's format, the proven bounds), :mod:`.thresholds`
+:mod:`.limits` (raw ranges, the integrators' format, the proven bounds), :mod:`.thresholds`
 (scheduler thresholds), :mod:`.board` (the firmware shell's numbers), :mod:`.storage` (how
 the gain tables are stored: zero, constant, affine or tabulated entries), :mod:`.memory` (the
 tables' memory budget). The package exports the stage

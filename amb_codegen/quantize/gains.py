@@ -121,7 +121,8 @@ class ModeTable:
 
     @property
     def shifts(self) -> dict[str, int]:
-        """Rounding shift of each block's sum into the law's format."""
+        """Rounding shift of each block's sum: into uA (P, D), into the integrators' format
+        (I)."""
         return {str(t.block): f.shift for t, f in zip(self.law.blocks, self.formats, strict=True)}
 
     @property

@@ -132,8 +132,7 @@ def range_bounds(lim: Limits) -> tuple[Bound, ...]:
         Bound("cur range [uA]", lim.cur_max, INT32_MAX, "limits.current_sensor_range"),
         Bound("|cur - i_ref| [uA]", lim.cur_max + lim.iref_max, INT32_MAX, "limits.current_max"),
         Bound("omega range [mrad/s]", lim.omega_max, INT32_MAX, "speed.max"),
-        # below INT32_MAX: the C saturates an int64 by narrowing it to +-INT32_MAX first
-        # (amb_sat32), which is exact for a limit below it
+        # below INT32_MAX: the C's 32-bit clamps take the negated limit (no INT32_MIN)
         Bound("integrator range (Q)", lim.s_max, INT32_MAX - 1, "limits.integrator_max"),
         Bound("transfer clamp [uA]", lim.transfer_max, INT32_MAX - 1, "limits.current_max"),
         Bound(
