@@ -42,6 +42,7 @@
 #include "DSP2833x_Device.h" /* C2000Ware: register files, EALLOW/EDIS, interrupt, cregister */
 #include "amb_controller.h"
 #include "amb_board.h"
+#include "amb_fixed.h" /* amb_min32 / amb_max32: MINL / MAXL on the C28x */
 
 /* The API version this shell is written against: a controller generated for another
  * interface must not be linked with it. */
@@ -207,7 +208,7 @@ static inline void amb_hal_read_inputs(amb_input_t *in)
 /* A current reference [uA] -> compare count of the reference PWM, in [0, TBPRD]. The 32-bit
  * form is one 32x32 product of which only the high word is kept (QMPYL, SPRU430), then int32;
  * it equals the int64 form (i_ref * G + O) >> S for every int32 i_ref
- * (amb_codegen.quantize.board.ref32 gives the proof). The clamp is MINL/MAXL; |i_ref| <=
+ * (amb_codegen.quantize.board.ref32 gives the proof). The clamp is MAXL, MINL; |i_ref| <=
  * limits.current_max <= board.reference_full_scale keeps the count inside [0, TBPRD], the
  * clamp only guards the PWM against any other value. */
 static inline uint16_t amb_hal_ref_count(int32_t i_ref)
@@ -222,8 +223,7 @@ static inline uint16_t amb_hal_ref_count(int32_t i_ref)
                                                  + AMB_BOARD_REF_OFFSET,
                                              AMB_BOARD_REF_SHIFT);
 #endif
-    const int32_t low = (c < 0) ? 0 : c;
-    return (uint16_t)((low > tbprd) ? tbprd : low);
+    return (uint16_t)amb_min32(amb_max32(c, 0), tbprd);
 }
 
 /* The references of amb_output_t.i_ref (i_xA, i_xB, i_yA, i_yB) to the compare registers:

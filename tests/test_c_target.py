@@ -149,7 +149,12 @@ def test_misra_essential_types_and_shifts(variant: cbuild.CBuild) -> None:
 def test_misra_essential_types_and_shifts_in_the_shell(default_c: cbuild.CBuild) -> None:
     out = default_c.out_dir
     shell = [out / n for n in sorted(render.FIRMWARE) if n.endswith(".c")]
-    assert misra(shell, [STUBS, out]) == {("amb_hal.h", "10.1", "return x >> n;")}
+    # the same deviation, in the shell's shifts and in amb_fixed.h (its min/max, which the
+    # shell's reference conversion uses, share the header with the controller's shifts)
+    assert misra(shell, [STUBS, out]) == {
+        ("amb_hal.h", "10.1", "return x >> n;"),
+        ("amb_fixed.h", "10.1", "return x >> n;"),
+    }
 
 
 def test_misra_check_finds_a_violation(tmp_path: Path) -> None:

@@ -69,6 +69,38 @@ def test_products_by_operand_width() -> None:
     assert ops["mul64"] == 1 and ops["mul64x64"] == 1 and helpers == {"LL$$MPY"}
 
 
+def test_min_max_intrinsics_are_one_instruction_each() -> None:
+    """cl2000's __lmin / __lmax (amb_fixed.h's amb_min32 / amb_max32 on the C28x) are one
+    MINL / MAXL each: no compare, no select; a ternary choice is a compare and a select."""
+    ops, helpers = _price(
+        '#pragma CODE_SECTION(f, "ramfuncs")\n'
+        "int32_t f(int32_t a, int32_t b) { return __lmin(__lmax(a, -b), b); }",
+        "f",
+    )
+    assert ops == {"minmax": 2, "alu": 1} and helpers == set()  # the negation: one NEG
+    ops, _ = _price(
+        '#pragma CODE_SECTION(f, "ramfuncs")\n'
+        "int32_t f(int32_t a, int32_t b) { return (a < b) ? a : b; }",
+        "f",
+    )
+    assert ops == {"alu": 1, "select": 1}
+
+
+def test_the_isr_clamps_with_min_max(default_build: pipeline.Run) -> None:
+    """Every saturation the ISR reaches is amb_min32 / amb_max32, on the C28x the intrinsics:
+    the generated C defines them so for cl2000 (the cost model parses it as cl2000 does)."""
+    prog, _, reach = _isr_reachable(default_build)
+    called = set()
+    for name in reach:
+        for n in csyntax.walk(prog.functions[name].node.body):
+            if isinstance(n, c_ast.FuncCall) and isinstance(n.name, c_ast.ID):
+                called.add(n.name.name)
+    assert {"__lmin", "__lmax", "amb_min32", "amb_max32", "amb_sat32"} <= called
+    for name in ("amb_min32", "amb_max32"):
+        body = [n for n in csyntax.walk(prog.functions[name].node.body)]
+        assert not any(isinstance(n, c_ast.TernaryOp) for n in body), name
+
+
 def test_wait_states_follow_the_linker_file() -> None:
     src = (
         '#pragma DATA_SECTION(t, "{sec}")\n'
@@ -221,11 +253,15 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
         start = 4 if mc.mode == "OFF" else 0
         assert step_products(mc.mode, "recover") == step_products(mc.mode, "update") + start
         # the whole ISR adds the shell's 4 reference conversions to a period that steps (in
-        # OFF the shell's start-up wait, without products, is the dearer branch of a steady
-        # period: its amb_step judges no bearing)
+        # OFF the shell's start-up wait, without products, is the dearer branch of every
+        # period: its amb_step judges no bearing and runs no law)
         names = {name for name, _ in mc.paths["recover"].parts}
-        assert "amb_step" in names, mc.mode
-        assert mc.paths["recover"].ops["mul64"] == step_products(mc.mode, "recover") + 4
+        if mc.mode == "OFF":
+            assert "amb_isr_wait" in names and "amb_step" not in names
+            assert mc.paths["recover"].ops["mul64"] == 0
+        else:
+            assert "amb_step" in names, mc.mode
+            assert mc.paths["recover"].ops["mul64"] == step_products(mc.mode, "recover") + 4
 
 
 def test_isr_makes_no_64bit_comparison(default_build: pipeline.Run) -> None:
@@ -279,10 +315,14 @@ def test_isr_paths_are_ordered(default_build: pipeline.Run) -> None:
     into a fault mode at least a steady period; OFF runs no law. (A steady period may cost
     more than an update: the scheduler finds a sample's index, or fills part of a set, in the
     periods after it; a switch into NORMAL, a probe's end, may cost less than a steady period:
-    the detector still skips the repaired bearing in it.)"""
+    the detector still skips the repaired bearing in it. In OFF the shell's start-up wait is
+    the dearer branch of every period but a switch.)"""
     assert default_build.costs is not None
     by = {m.mode: m.paths for m in default_build.costs.modes}
     for mode, paths in by.items():
+        if mode == "OFF":
+            assert paths["update"].cycles == paths["recover"].cycles < paths["switch"].cycles
+            continue
         assert paths["update"].cycles < paths["recover"].cycles, mode
         if mode in ("FAULT_A", "FAULT_B"):
             assert paths["update"].cycles <= paths["switch"].cycles, mode
@@ -335,10 +375,15 @@ def test_scheduler_products_per_path(default_build: pipeline.Run, method: str) -
             assert ops["mul64"] in products, (mode, path)
 
 
-@pytest.mark.xfail(strict=True, reason="the whole ISR's worst case is still above 1 500 cycles")
-def test_whole_isr_within_the_cycle_target(default_build: pipeline.Run) -> None:
-    assert default_build.costs is not None
-    assert default_build.costs.worst <= cycles.cycle_target(default_build.cfg.Ts)
+@pytest.mark.parametrize("method", ["nearest", "interpolate"])
+def test_whole_isr_within_the_cycle_target(default_build: pipeline.Run, method: str) -> None:
+    """The whole control ISR's worst case, every mode and path, both scheduler methods: at
+    most 10 % of the period (1 500 cycles at 10 kHz)."""
+    cfg = helpers.from_text(
+        config.default_text().replace('method = "nearest"', f'method = "{method}"')
+    )
+    files = render.render(cfg, quantize.quantize(cfg, default_build.design))
+    assert cost.isr_costs(files).worst <= cycles.cycle_target(cfg.Ts)
 
 
 def test_cycle_budget_follows_the_period() -> None:

@@ -69,7 +69,13 @@ PRICES: dict[str, Price] = {
         "16/32-bit add, subtract, logic, shift, compare: ADDL, SUBL, AND, OR, LSL, ASRL, CMPL",
         "SPRU430",
     ),
-    "select": Price(2, "choice after a compare: MINL/MAXL or MOVL cond", "SPRU430 MINL, MAXL"),
+    "select": Price(2, "choice after a compare: MOV/MOVL cond or MOVB", "SPRU430 MOVL, MOVB"),
+    "minmax": Price(
+        1,
+        "the smaller or larger of two int32, compare and select in one: MINL/MAXL ACC,loc32 "
+        "(the intrinsics __lmin/__lmax)",
+        "SPRU430 MINL, MAXL; SPRU514 intrinsics",
+    ),
     "branch": Price(7, "conditional branch, counted taken (B/SB cond: 7; 4 not)", "SPRU430 B, SB"),
     "loop": Price(
         4, "counted loop: BANZ with its auxiliary-register count (4 taken, 2 not)", "SPRU430 BANZ"
@@ -674,6 +680,11 @@ class Walker:
         c: Counter[str] = Counter()
         if name == "__asm":
             return self._op("asm", env), None
+        if name in csyntax.INTRINSICS:
+            for a in args:
+                ca, _ = self.expr(a, env)
+                c += ca
+            return c + self._op(csyntax.INTRINSICS[name][1], env), None
         f = self.prog.functions.get(name)
         if f is None:
             raise CostError(f"{env.func.name}: calls {name or _text(e.name)}, which is not defined")

@@ -103,6 +103,15 @@ INT64 = CType("int", 64, True)
 VOID = CType("void")
 REG = CType("reg", 16, False, volatile=True)
 
+#: The cl2000 intrinsics the generated C may call on the target (SPRU514, "Using Intrinsics to
+#: Access Assembly Language Statements"): each one's result type. They are built into the
+#: compiler, so they have no prototype. Each one's result type and its price class in
+#: :data:`amb_codegen.emit.cost.PRICES`.
+INTRINSICS: dict[str, tuple[CType, str]] = {
+    "__lmin": (INT32, "minmax"),
+    "__lmax": (INT32, "minmax"),
+}
+
 
 def int_type(bits: int, signed: bool) -> CType:
     """The integer type of ``bits`` bits."""
@@ -224,6 +233,8 @@ class Program:
             return self.type_of(e.lvalue, scope)
         if isinstance(e, c_ast.FuncCall):
             name = e.name.name if isinstance(e.name, c_ast.ID) else ""
+            if name in INTRINSICS:
+                return INTRINSICS[name][0]
             return self.functions[name].ret if name in self.functions else INT16
         if isinstance(e, c_ast.ExprList):
             return self.type_of(e.exprs[-1], scope)
