@@ -25,9 +25,11 @@ from amb_codegen.cli import main
 from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.files import write_tree
+from amb_codegen.host.simulate import Result
 from amb_codegen.report import content, guide
 from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.data import Options
+from amb_codegen.report.responses import peak_text
 from amb_codegen.verify import touchdown
 from tests.helpers import TABLE_I
 
@@ -348,3 +350,24 @@ def test_every_section_opens_with_its_guide(any_report: report.Report) -> None:
         title = next(s.title for s in content.sections(any_report.data) if s.key == key)
         assert f"## {title}\n\n> {paragraph}\n" in md, key
     assert f"> {guide.INTRO}\n" in md
+
+
+def test_a_touchdown_is_reported_by_its_time_not_its_peak() -> None:
+    """A response that reaches the clearance is reported as the touchdown's time: a rotor
+    that ran away has left the plant model, its 1e30 m "peak" means nothing."""
+
+    def result(radial_um: list[float]) -> Result:
+        n = len(radial_um)
+        radial = np.repeat(np.asarray(radial_um)[:, None] * 1e-6, 4, axis=1)
+        z = np.zeros((n, 4))
+        return Result(
+            t=np.arange(n) * 1e-4, y=z, radial=radial, i_ref=z, current=z,
+            mode=np.zeros(n, dtype=np.int64), flags=np.zeros(n, dtype=np.int64),
+            clearance=250e-6,
+        )  # fmt: skip
+
+    held = result([10.0, 32.31, 20.0])
+    assert held.touchdown_t is None and peak_text(held) == "32.3 um"
+    away = result([10.0, 200.0, 251.0, 1e36])
+    assert away.touchdown_t == pytest.approx(2e-4)
+    assert peak_text(away) == "touchdown at 0.20 ms"

@@ -431,6 +431,12 @@ class Result:
         """True if the rotor reached the touchdown clearance anywhere."""
         return self.peak_radial >= self.clearance
 
+    @property
+    def touchdown_t(self) -> float | None:
+        """Start [s] of the first period in which the rotor reached the clearance, or None."""
+        idx = np.flatnonzero(self.radial.max(axis=1) >= self.clearance)
+        return float(self.t[idx[0]]) if idx.size else None
+
     def first_period(self, mode: int, after: float = 0.0) -> int | None:
         """Index of the first period at or after ``after`` [s] reported in ``mode``."""
         idx = np.flatnonzero((self.mode == mode) & (self.t >= after - 1e-12))

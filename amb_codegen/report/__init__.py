@@ -27,7 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from amb_codegen.config import Config
-from amb_codegen.report import content, figures, page
+from amb_codegen.report import content, figures, page, responses
 from amb_codegen.report.data import STEPS as DATA_STEPS
 from amb_codegen.report.data import Options, Progress, ReportData, collect
 from amb_codegen.report.sensitivity import iso_zone
@@ -79,7 +79,7 @@ class Report:
             lines.append(
                 f"  {r.key}: "
                 + (
-                    f"peak radial {res.peak_radial * 1e6:.1f} um of {res.clearance * 1e6:g} um"
+                    f"peak radial {responses.peak_text(res)} (clearance {res.clearance * 1e6:g} um)"
                     if res is not None
                     else f"skipped ({r.skipped.split(';')[0]})"
                 )

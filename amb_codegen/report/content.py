@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from amb_codegen.host.simulate import MODE_CODES
-from amb_codegen.report import guide, rows
+from amb_codegen.report import guide, responses, rows
 from amb_codegen.report.data import ReportData
 from amb_codegen.report.figures_load import MEASURED_NORMAL_ORBIT_UM
 from amb_codegen.report.responses import Response
@@ -177,7 +177,8 @@ def _response_row(r: Response, d: ReportData) -> tuple[str, ...]:
             f"; FAULT_A after {det} (budget {d.timing.worst_detection_s * 1e3:.2f} ms, "
             f"worst time to half the clearance {d.timing.time_to_touchdown_s * 1e3:.2f} ms)"
         )
-    return (r.title, "simulated", f"{res.peak_radial * 1e6:.1f}", f"{res.clearance * 1e6:g}", note)
+    peak = f"{res.peak_radial * 1e6:.1f}" if res.touchdown_t is None else responses.peak_text(res)
+    return (r.title, "simulated", peak, f"{res.clearance * 1e6:g}", note)
 
 
 def responses_table(d: ReportData) -> Table:

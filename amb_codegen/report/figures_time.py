@@ -8,7 +8,7 @@ from matplotlib.lines import Line2D
 
 from amb_codegen.interface import CURRENTS, SENSORS
 from amb_codegen.report.canvas import png
-from amb_codegen.report.responses import Response
+from amb_codegen.report.responses import Response, peak_text
 from amb_codegen.verify.touchdown import Timing
 
 #: Where the radial displacement is measured (the columns of ``Result.radial``).
@@ -84,10 +84,9 @@ def response_figure(r: Response, timing: Timing) -> bytes:
     # the event lines get their own legend below the figure
     handles = [Line2D([], [], color=c, ls=ls, lw=1.1) for _, c, ls, _ in marks]
     fig.legend(handles, [m[3] for m in marks], loc="outside lower center", ncol=3, fontsize=8)
-    peak = float(res.radial.max()) * 1e6
     where = PLACES[int(np.argmax(res.radial.max(axis=0)))]
     fig.suptitle(
-        f"{r.title}: peak {peak:.1f} um at {where} "
+        f"{r.title}: peak {peak_text(res)} at {where} "
         f"({'TOUCHDOWN' if res.touched_down else 'no touchdown'}); generated C in the loop"
     )
     return png(fig)

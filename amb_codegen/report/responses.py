@@ -217,3 +217,12 @@ def simulate(
             Response(key, title, desc, modes, w, res, skipped, _event(scen), *_marks(cfg, key, res))
         )
     return out
+
+
+def peak_text(res: Result) -> str:
+    """The peak radial displacement [um], or the time of the touchdown (a rotor that reaches
+    the clearance has left the model's validity, and its peak means nothing)."""
+    t = res.touchdown_t
+    if t is None:
+        return f"{res.peak_radial * 1e6:.1f} um"
+    return f"touchdown at {t * 1e3:.2f} ms"
