@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from amb_codegen import analysis, design, quantize, remedies, verify
-from amb_codegen.config import Config
+from amb_codegen.config import Config, rules
 from amb_codegen.design import ModeSchedule, robust
 from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
@@ -22,6 +22,7 @@ from amb_codegen.verify import fallback as speed_fallback
 from amb_codegen.verify import liftoff, touchdown, unbalance
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import noise as loop_noise
+from amb_codegen.verify import period as isr_period
 from amb_codegen.verify import tolerance as verify_corners
 
 #: The stages, in order; :func:`run` stops after the one it is given.
@@ -55,7 +56,8 @@ class Rejection:
         ``quantization`` (a number does not
         fit its format), ``re-verification`` or ``fallback`` (speed validity: no gain set
         stable over the whole speed range, or a held set that misses its margins within the
-        drift of the hold time).
+        drift of the hold time), ``costs`` (the control ISR's worst case does not fit the
+        period, :mod:`amb_codegen.verify.period`).
     summary : str
         One short line: what fails, where, the worst figure.
     details : tuple of str
@@ -399,7 +401,32 @@ def run(
     r = replace(r, files=files)
     if not go("costs"):
         return done(r)
-    return done(replace(r, costs=cost.isr_costs(files)))
+    costs = cost.isr_costs(files)
+    r = replace(r, costs=costs)
+    lines = isr_period.refusal(cfg.Ts, costs)
+    if lines:
+        rej.append(
+            Rejection(
+                cfg.source,
+                "costs",
+                lines[0],
+                lines[1:] + (_checked_period(cfg, costs) if remedies_ else ()),
+            )
+        )
+    return done(r)
+
+
+def _checked_period(cfg: Config, costs: cost.IsrCost) -> tuple[str, ...]:
+    """The least whole-microsecond sample time that holds the ISR, built and checked."""
+    Ts = isr_period.remedy_Ts(costs)
+    change = f"[sampling] Ts = {Ts:.6g}"
+    cfg2 = replace(cfg, Ts=Ts)
+    if not rules.accepts(cfg2):
+        return (f"no checked remedy: {change} is refused by the configuration's rules",)
+    r2 = run(cfg2, remedies_=False)
+    if r2.rejections:
+        return (f"tried and refused: {change}: {r2.rejections[0].summary}",)
+    return (f"remedy (checked: the build passes, the ISR fits its period): {change}",)
 
 
 def tolerance_advice(r: Run) -> tuple[bool, tuple[str, ...]]:

@@ -19,7 +19,6 @@ from dataclasses import dataclass, replace
 
 from amb_codegen.analysis import Analysis, kx_step
 from amb_codegen.config import Config, rules
-from amb_codegen.errors import ConfigError
 from amb_codegen.model import MODES
 from amb_codegen.verify import Verification
 
@@ -89,7 +88,7 @@ def candidates(cfg: Config, ver: Verification, an: Analysis) -> list[Candidate]:
                     replace(cfg, schedule=replace(sc, method="interpolate")),
                 )
             )
-    return [c for c in out if _loads(c.cfg)]
+    return [c for c in out if rules.accepts(c.cfg)]
 
 
 def tolerance_candidates(cfg: Config, modes: list[str]) -> list[Candidate]:
@@ -108,13 +107,4 @@ def tolerance_candidates(cfg: Config, modes: list[str]) -> list[Candidate]:
                     c2,
                 )
             )
-    return [c for c in out if _loads(c.cfg)]
-
-
-def _loads(cfg: Config) -> bool:
-    """True when the loader accepts ``cfg`` (a remedy the tool would refuse at load is none)."""
-    try:
-        rules.check(cfg)
-    except ConfigError:
-        return False
-    return True
+    return [c for c in out if rules.accepts(c.cfg)]

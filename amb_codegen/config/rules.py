@@ -331,3 +331,12 @@ def check(cfg: Config) -> None:
     """Run every rule on ``cfg``; raise the first :class:`ConfigError`."""
     for rule in RULES:
         rule.check(cfg)
+
+
+def accepts(cfg: Config) -> bool:
+    """Whether every rule accepts ``cfg`` (a remedy must be a configuration the tool takes)."""
+    try:
+        check(cfg)
+    except ConfigError:
+        return False
+    return True

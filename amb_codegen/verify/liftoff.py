@@ -31,9 +31,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from amb_codegen.config import Config
+from amb_codegen.config import Config, rules
 from amb_codegen.design import Design, ModeSchedule
-from amb_codegen.errors import ConfigError
 from amb_codegen.law.description import Integrator, ModeLaw, Proportional, configured
 from amb_codegen.law.statespace import closed_loop_io, controller
 from amb_codegen.model import discretize, loop_plant
@@ -273,18 +272,6 @@ def check(cfg: Config, des: Design, advise: bool = True) -> LiftCheck:
     return replace(lc, advice=_advice(cfg, lc, des))
 
 
-def _loads(cfg: Config) -> bool:
-    """Whether the loader's rules across keys accept ``cfg`` (a remedy must be a configuration
-    the tool takes)."""
-    from amb_codegen.config import rules
-
-    try:
-        rules.check(cfg)
-    except ConfigError:
-        return False
-    return True
-
-
 def _advice(cfg: Config, lc: LiftCheck, des: Design) -> tuple[str, ...]:
     """Checked configuration changes: a larger ``limits.current_max`` (the design and the lift-off
     do not depend on it, so the same lift-off is re-judged with it), a stiffer normal law
@@ -299,7 +286,7 @@ def _advice(cfg: Config, lc: LiftCheck, des: Design) -> tuple[str, ...]:
         if cfg.board.reference_full_scale < need:  # the PWM must express the new limit
             cfg2 = replace(cfg2, board=replace(cfg2.board, reference_full_scale=need))
             change += f", board.reference_full_scale = {need:g}"
-        if _loads(cfg2) and check(cfg2, des, advise=False).ok:
+        if rules.accepts(cfg2) and check(cfg2, des, advise=False).ok:
             out.append(f"remedy (checked: the lift-off passes): {change}")
     if lc.worst_time.centred_s > lc.time_max or not out:
         for factor in (1.25, 1.5, 2.0):
