@@ -17,7 +17,9 @@
  *               IMPYL/QMPYL, SPRU430). The generated ISR calls none: check the map file for
  *               LL$$ symbols.
  *   amb_tables  the generated gain tables and scheduler thresholds (#pragma DATA_SECTION in
- *               amb_tables.c), loaded into flash B and copied to L2/L3 by main()
+ *               amb_tables.c), loaded into flash B and copied to L4-L7 by main(): up to the
+ *               tables' budget of 8192 words (amb-codegen refuses larger tables) beside .ebss,
+ *               so that neither shares L2/L3's 8192 words with .econst
  *   .econst     the constants (gain-table descriptors, coil lists, board calibration):
  *               loaded into flash A and copied to L2/L3 by main(), so that the ISR reads
  *               nothing from flash (5 wait states at 150 MHz, SPRS439)
@@ -44,8 +46,8 @@ PAGE 1 :    /* data */
     BOOT_RSVD   : origin = 0x000000, length = 0x000050    /* boot ROM stack */
     RAMM0       : origin = 0x000050, length = 0x0003B0
     RAMM1       : origin = 0x000400, length = 0x000400    /* stack */
-    RAML2L3     : origin = 0x00A000, length = 0x002000    /* .econst, amb_tables run here */
-    RAML4L7     : origin = 0x00C000, length = 0x004000    /* .ebss (DMA-accessible) */
+    RAML2L3     : origin = 0x00A000, length = 0x002000    /* .econst runs here */
+    RAML4L7     : origin = 0x00C000, length = 0x004000    /* amb_tables run here; .ebss (DMA-accessible) */
 }
 
 SECTIONS
@@ -71,7 +73,7 @@ SECTIONS
                   LOAD_SIZE(_EconstLoadSize),
                   RUN_START(_EconstRunStart)
     amb_tables  : LOAD = FLASHB, PAGE = 0,
-                  RUN = RAML2L3, PAGE = 1,
+                  RUN = RAML4L7, PAGE = 1,
                   LOAD_START(_TablesLoadStart),
                   LOAD_SIZE(_TablesLoadSize),
                   RUN_START(_TablesRunStart)

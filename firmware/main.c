@@ -7,7 +7,7 @@
  *   1. watchdog off, PLL to 150 MHz (30 MHz crystal, PLLCR = 10, DIVSEL = /2), peripheral
  *      clocks;
  *   2. copy the "ramfuncs" section (control ISR, amb_step and its callees, the flash set-up)
- *      from flash to RAM L0/L1 and the constants (.econst, amb_tables) to L2/L3, then set
+ *      from flash to RAM L0/L1 and the constants (.econst to L2/L3, amb_tables to L4-L7), then set
  *      the flash wait states from RAM;
  *   3. PIE: everything off, every CPU trap and group 1 vector to amb_trap_isr, ADCINT to the
  *      control ISR;
@@ -50,8 +50,9 @@ extern uint16_t RamfuncsRunStart;
 
 /* --- constants to RAM ------------------------------------------------------------------
  * Linker symbols of .econst and amb_tables (F28335_amb.cmd): both LOAD in flash and RUN in
- * L2/L3, so that the control ISR reads its gain tables, descriptors and calibration without
- * flash wait states (5 at 150 MHz, SPRS439). Copied before anything reads a constant. */
+ * SARAM (L2/L3, L4-L7), so that the control ISR reads its gain tables, descriptors and
+ * calibration without flash wait states (5 at 150 MHz, SPRS439). Copied before anything reads
+ * a constant. */
 extern uint16_t EconstLoadStart;
 extern uint16_t EconstLoadSize;
 extern uint16_t EconstRunStart;
@@ -230,7 +231,7 @@ void main(void)
      * whose address is the value (LOAD_SIZE), in 16-bit words = C28x chars; reading it needs
      * the pointer-to-integer cast (MISRA C:2012 11.4, advisory: TI's documented idiom). */
     (void)memcpy(&RamfuncsRunStart, &RamfuncsLoadStart, (size_t)&RamfuncsLoadSize);
-    amb_copy_consts(); /* .econst and amb_tables: LOAD in flash, RUN in L2/L3 */
+    amb_copy_consts(); /* .econst and amb_tables: LOAD in flash, RUN in L2/L3 and L4-L7 */
     amb_flash_init();
 
     amb_pie_init();

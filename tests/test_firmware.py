@@ -12,6 +12,7 @@ import ctypes
 import dataclasses
 import fnmatch
 import json
+import re
 import shutil
 import struct
 import subprocess
@@ -26,6 +27,7 @@ from pycparser import c_ast
 
 from amb_codegen import config, interface, pipeline, quantize
 from amb_codegen.emit import cost, csyntax, render
+from amb_codegen.emit.shell import firmware_dir
 from amb_codegen.files import write_tree
 from amb_codegen.law.intmodel import IntController
 from tests import cbuild, helpers
@@ -1001,3 +1003,26 @@ def test_shell_share_of_the_isr(default_build: pipeline.Run) -> None:
         if isinstance(n, c_ast.FuncCall) and isinstance(n.name, c_ast.ID)
     }
     assert {c for c in called if not prog.functions[c].inline} == {"amb_step", "amb_isr_wait"}
+
+
+def test_the_tables_budget_fits_its_run_memory_beside_everything_there() -> None:
+    """amb_tables runs in a SARAM block that holds the tables' whole budget
+    (quantize.TABLE_WORDS_MAX) beside the other sections run there, none of which is
+    .econst: a design at the budget links (before, tables and .econst shared L2/L3's 8192)."""
+    text = re.sub(r"/\*.*?\*/", "", (firmware_dir() / "F28335_amb.cmd").read_text(), flags=re.S)
+    length = {
+        m.group(1): int(m.group(2), 16)
+        for m in re.finditer(
+            r"(\w+)\s*:\s*origin\s*=\s*0x[0-9A-Fa-f]+,\s*length\s*=\s*(0x[0-9A-Fa-f]+)", text
+        )
+    }
+    run = {
+        m.group(1): m.group(2)
+        for m in re.finditer(r"^\s*([.\w]+)\s*:[^:]*?(?:RUN\s*=|>)\s*(\w+)", text, flags=re.M)
+    }
+    block = run["amb_tables"]
+    assert run[".econst"] != block
+    beside = [s for s, b in run.items() if b == block and s != "amb_tables"]
+    assert beside == [".ebss"]
+    # .ebss: the controller's state and the shell's (well under 1K words)
+    assert length[block] >= quantize.TABLE_WORDS_MAX + 1024

@@ -31,7 +31,7 @@ volatile struct SCI_REGS ScibRegs;
 uint16_t RamfuncsLoadStart;
 uint16_t RamfuncsLoadSize;
 uint16_t RamfuncsRunStart;
-/* ... and of .econst and amb_tables (LOAD in flash, RUN in L2/L3). */
+/* ... and of .econst and amb_tables (LOAD in flash, RUN in L2/L3 and L4-L7). */
 uint16_t EconstLoadStart;
 uint16_t EconstLoadSize;
 uint16_t EconstRunStart;
