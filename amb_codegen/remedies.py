@@ -7,7 +7,10 @@ and prints only a change that passes, with the ones it tried.
 * Lost reachability in a fault mode that anisotropy of a bearing restores (the analysis's
   remedy trials): that bearing made anisotropic by :data:`ANISOTROPY_STEPS` in turn (the
   least step that restores reachability is not always enough for the verification margins).
-* A failure away from every flagged speed: twice the table points, linear interpolation.
+* A failure away from every flagged speed: twice the table points, linear interpolation; a
+  slower normal design (:data:`SLOWER_STEPS` on ``design.normal.natural_frequency_hz``) when
+  the normal mode fails, and faster amplifiers (:data:`FASTER_AMPLIFIER_STEPS` on
+  ``amplifier.bandwidth_hz``) when they lag.
 * A fault mode that misses its margins at a tolerance corner (:func:`tolerance_candidates`):
   the dead bearing made anisotropic by :data:`ANISOTROPY_STEPS` in turn, so that the first
   step that passes is the least anisotropy (of those steps) that holds the tolerances.
@@ -48,6 +51,7 @@ def candidates(cfg: Config, ver: Verification, an: Analysis) -> list[Candidate]:
     """The changes to check for the failing modes of ``ver`` (see the module docstring)."""
     out: list[Candidate] = []
     generic = False
+    normal = False
     for m in ver.modes.values():
         if m.passed:
             continue
@@ -69,6 +73,7 @@ def candidates(cfg: Config, ver: Verification, an: Analysis) -> list[Candidate]:
                     )
                 )
         generic = generic or (not hits and not m.no_lqr)
+        normal = normal or (m.mode == "normal" and not hits and not m.no_lqr)
     if generic:
         sc = cfg.schedule
         out.append(
@@ -88,7 +93,45 @@ def candidates(cfg: Config, ver: Verification, an: Analysis) -> list[Candidate]:
                     replace(cfg, schedule=replace(sc, method="interpolate")),
                 )
             )
+        out += _bandwidth_candidates(cfg, normal)
     return [c for c in out if rules.accepts(c.cfg)]
+
+
+#: Factors on the normal design's natural frequency tried in turn (a loop too fast for its
+#: amplifier and sampling), and on the amplifiers' bandwidth (the hardware's side).
+SLOWER_STEPS: tuple[float, ...] = (0.5, 0.25)
+FASTER_AMPLIFIER_STEPS: tuple[float, ...] = (2.0, 4.0)
+
+
+def _bandwidth_candidates(cfg: Config, normal: bool) -> list[Candidate]:
+    """A slower normal design (when the normal mode fails) and faster amplifiers (when they
+    lag: ``amplifier.bandwidth_hz`` > 0)."""
+    out: list[Candidate] = []
+    if normal:
+        nd = cfg.normal_design
+        for k in SLOWER_STEPS:
+            f = nd.natural_frequency_hz * k
+            out.append(
+                Candidate(
+                    "natural frequency",
+                    f"[design.normal] natural_frequency_hz = {f:g}",
+                    f"{f:g} Hz",
+                    replace(cfg, normal_design=replace(nd, natural_frequency_hz=f)),
+                )
+            )
+    amp = cfg.amplifier
+    if amp.bandwidth_hz > 0.0:
+        for k in FASTER_AMPLIFIER_STEPS:
+            bw = amp.bandwidth_hz * k
+            out.append(
+                Candidate(
+                    "amplifier",
+                    f"[amplifier] bandwidth_hz = {bw:g}",
+                    f"{bw:g} Hz",
+                    replace(cfg, amplifier=replace(amp, bandwidth_hz=bw)),
+                )
+            )
+    return out
 
 
 def tolerance_candidates(cfg: Config, modes: list[str]) -> list[Candidate]:

@@ -326,7 +326,7 @@ def test_a_remedy_the_loader_would_refuse_is_not_offered() -> None:
 
     cfg = config.load(None)
     strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
-    run = pipeline.run(strict, until="verification")
+    run = pipeline.run(strict, until="verification", remedies_=False)
     assert run.verification is not None and run.analysis is not None
     assert not run.verification.passed
     offered = remedies.candidates(strict, run.verification, run.analysis)
@@ -343,7 +343,7 @@ def test_a_remedy_refused_before_its_verification_is_reported() -> None:
 
     cfg = config.load(None)
     strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
-    run = pipeline.run(strict, until="verification")
+    run = pipeline.run(strict, until="verification", remedies_=False)
     assert run.verification is not None and run.analysis is not None
     quiet = replace(strict, noise=replace(strict.noise, reference_rms_max=1e-3))
     assert pipeline.run(quiet, until="verification").verification is None
@@ -364,3 +364,38 @@ def test_gains_without_a_finite_loop_are_said() -> None:
     )
     lqr = replace(m, no_lqr=((0.0, 100.0),))
     assert verify.worst_text(lqr) == "no stabilizing LQR at 0.0-100.0 rad/s"
+
+
+def _failed(mode: str, abs_z: float) -> verify.ModeVerification:
+    p = verify.Pole(500.0, 1, complex(abs_z, 0.0), -np.log(abs_z) / 1e-4, 0.01, 100.0)
+    return verify.ModeVerification(mode, False, 10, 10, p, p, ((0.0, 1047.2),))
+
+
+def test_the_generic_remedy_relaxes_margins_only_for_a_stable_loop() -> None:
+    """An unstable loop (|z| >= 1) is not cured by relaxing decay or damping minima: the
+    direction names the design's speed and the amplifier instead (it used to advise relaxed
+    margins for |z| = 1.0064 with a 100 Hz amplifier)."""
+    cfg = config.load(None)
+    unstable = verify.generic_remedy(cfg, _failed("normal", 1.0064))
+    assert "relaxed" not in unstable and unstable.startswith("the loop is unstable there")
+    assert "design.normal.natural_frequency_hz" in unstable
+    assert "amplifier.bandwidth_hz = 1500" in unstable
+    slow = verify.generic_remedy(cfg, _failed("fault_A", 0.9999))
+    assert "relaxed verify.decay_rate_min" in slow and "design.fault" in slow
+    ideal = replace(cfg, amplifier=replace(cfg.amplifier, bandwidth_hz=0.0))
+    assert "amplifier" not in verify.generic_remedy(ideal, _failed("normal", 1.01))
+
+
+def test_a_failing_normal_mode_is_offered_a_slower_design_and_faster_amplifiers() -> None:
+    from amb_codegen import remedies
+
+    cfg = config.load(None)
+    strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
+    run = pipeline.run(strict, until="verification", remedies_=False)
+    assert run.verification is not None and run.analysis is not None
+    assert not run.verification.modes["normal"].passed
+    offered = [c.toml for c in remedies.candidates(strict, run.verification, run.analysis)]
+    assert "[design.normal] natural_frequency_hz = 50" in offered
+    assert "[design.normal] natural_frequency_hz = 25" in offered
+    assert "[amplifier] bandwidth_hz = 3000" in offered
+    assert "[amplifier] bandwidth_hz = 6000" in offered

@@ -282,13 +282,24 @@ def pole_text(p: Pole) -> str:
     )
 
 
-#: The remedy when the loop fails away from any speed the analysis flags, as a direction: the
-#: pipeline checks the concrete changes (:mod:`amb_codegen.remedies`).
-GENERIC_REMEDY = (
-    'may help: more table points (schedule.points) or schedule.method = "interpolate" if the '
-    "loop fails between table speeds; otherwise higher state weights (design.*) or relaxed "
-    "verify.decay_rate_min / verify.damping_min"
-)
+def generic_remedy(cfg: Config, m: ModeVerification) -> str:
+    """The remedy when the loop fails away from any speed the analysis flags, as a direction
+    (the pipeline checks the concrete changes, :mod:`amb_codegen.remedies`): relaxed margins
+    only when every pole is stable, the amplifier only when it lags."""
+    unstable = m.worst is not None and m.worst.abs_z >= 1.0
+    parts = [
+        'more table points (schedule.points) or schedule.method = "interpolate" if the loop '
+        "fails between table speeds",
+        "a slower design (design.normal.natural_frequency_hz)"
+        if m.mode == "normal"
+        else "other state weights (design.fault.*)",
+    ]
+    if cfg.amplifier.bandwidth_hz > 0.0:
+        parts.append(f"faster amplifiers (amplifier.bandwidth_hz = {cfg.amplifier.bandwidth_hz:g})")
+    if not unstable:
+        parts.append("relaxed verify.decay_rate_min / verify.damping_min")
+    head = "the loop is unstable there; may help: " if unstable else "may help: "
+    return head + "; ".join(parts)
 
 
 def _explain(
@@ -332,7 +343,7 @@ def _explain(
             "stabilizable there; see `amb-codegen analyze`"
         )
     elif not hits:
-        details.append(f"remedy: {GENERIC_REMEDY}")
+        details.append(f"remedy: {generic_remedy(cfg, m)}")
     return summary, tuple(details)
 
 

@@ -147,12 +147,16 @@ def _summary(cfg: Config, m: CornerVerification) -> str:
     )
 
 
-#: What to change when a mode fails at a corner.
-CORNER_REMEDY = (
-    "may help: anisotropy of the dead bearing (see `amb-codegen analyze`), smaller "
-    "[tolerance] errors (measure the rotor), or relaxed verify.decay_rate_min / "
-    "verify.damping_min"
-)
+def corner_remedy(m: CornerVerification) -> str:
+    """What to change when a mode fails at a corner (relaxed margins only when the corner's
+    loop is stable)."""
+    text = (
+        "may help: anisotropy of the dead bearing (see `amb-codegen analyze`), smaller "
+        "[tolerance] errors (measure the rotor)"
+    )
+    if m.worst is not None and m.worst.abs_z >= 1.0:
+        return "the loop is unstable at that corner; " + text
+    return text + ", or relaxed verify.decay_rate_min / verify.damping_min"
 
 
 def _details(cfg: Config, m: CornerVerification) -> tuple[str, ...]:
@@ -164,7 +168,7 @@ def _details(cfg: Config, m: CornerVerification) -> tuple[str, ...]:
             f"{v.damping_min:g})"
         )
     out.append(f"at the corner: {m.worst_corner.label if m.worst_corner else '-'}")
-    out.append(f"remedy: {CORNER_REMEDY}")
+    out.append(f"remedy: {corner_remedy(m)}")
     return tuple(out)
 
 
