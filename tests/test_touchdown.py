@@ -167,3 +167,23 @@ def test_too_slow_detection_is_refused(
         cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=value)
     )
     assert touchdown.timing(fixed, default_design).ok
+
+
+def test_the_remedy_search_goes_on_until_a_value_passes(
+    default_cfg: config.Config, default_design: design.Design
+) -> None:
+    """60 periods before the CUSUM may declare: the first rescaled value (32) still misses the
+    margin; the search rescales again by that trial's margin instead of giving up (it used to
+    say "no checked remedy among fault.residual_min_periods = 32" although 16 passes)."""
+    cfg = default_cfg
+    slow = dataclasses.replace(cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=60))
+    t = touchdown.timing(slow, default_design)
+    assert not t.ok
+    line = t.refusal
+    assert "set fault.residual_min_periods = " in line and "no checked remedy" not in line, line
+    value = int(line.split("set fault.residual_min_periods = ")[1].split()[0])
+    assert 1 <= value < 32
+    fixed = dataclasses.replace(
+        cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=value)
+    )
+    assert touchdown.timing(fixed, default_design).ok

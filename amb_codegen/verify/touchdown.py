@@ -68,7 +68,9 @@ DECLARE_PERIODS = 1
 #: it is a stable detection-phase loop (no touchdown).
 HORIZON_S = 0.5
 
-#: Allowance candidate of the checked remedy: the configured one divided by this ...
+#: Trials per key of the checked remedy (each simulates the detection phases once).
+REMEDY_TRIALS = 6
+#: Allowance candidates of the checked remedy: the configured one divided by this, in turn ...
 REMEDY_STEP = 1.5
 #: ... if it stays above this many times the mean current-noise magnitude.
 REMEDY_FLOOR = 1.5
@@ -371,30 +373,43 @@ def _remedy(cfg: Config, des: Design, det: Detector, worst: Case, flag_margin: f
             f"no checked remedy: even the amplifier flag comes too late ({room}); lower "
             f"{fewer}sampling.Ts, or give the rotor more room"
         )
-    cands: list[tuple[str, float | int]] = []
-    m = f.residual_min_periods
-    if m > 1:  # the detection time scales with it once it dominates
-        cands.append(("residual_min_periods", max(1, int(m * worst.margin / TOUCHDOWN_MARGIN) - 1)))
-    floor = REMEDY_FLOOR * det.sigma * math.sqrt(2.0 / math.pi)
-    if f.residual_allowance / REMEDY_STEP > floor:
-        cands.append(("residual_allowance", float(f"{f.residual_allowance / REMEDY_STEP:.3g}")))
-    for key, value in cands:
-        trial = replace(
-            cfg,
-            fault=replace(f, residual_min_periods=int(value))
-            if key == "residual_min_periods"
-            else replace(f, residual_allowance=float(value)),
-        )
+    tried: list[str] = []
+
+    def margin_of(trial: Config) -> tuple[float, Detector]:
         d = detector(trial)
-        margin = min(c.margin for c in cases(trial, phases(trial, des, d)))
+        return min(c.margin for c in cases(trial, phases(trial, des, d))), d
+
+    # fewer periods to declare: the detection time scales with them once they dominate, so
+    # each trial rescales by its own margin, until one passes or one period is left
+    m, margin = f.residual_min_periods, worst.margin
+    for _ in range(REMEDY_TRIALS):
+        if m <= 1:
+            break
+        m = max(1, min(m - 1, int(m * margin / TOUCHDOWN_MARGIN) - 1))
+        margin, d = margin_of(replace(cfg, fault=replace(f, residual_min_periods=m)))
+        tried.append(f"fault.residual_min_periods = {m}")
         if margin >= TOUCHDOWN_MARGIN:
             return (
-                f"set fault.{key} = {value:g} (checked: margin {margin:.2f} then; CUSUM "
-                f"threshold {d.limit_a:.3g} A periods)"
+                f"set fault.residual_min_periods = {m} (checked: margin {margin:.2f} then; "
+                f"CUSUM threshold {d.limit_a:.3g} A periods)"
+            )
+    # a smaller allowance, in steps, while it stays above the current noise's mean magnitude
+    floor = REMEDY_FLOOR * det.sigma * math.sqrt(2.0 / math.pi)
+    allowance = f.residual_allowance
+    for _ in range(REMEDY_TRIALS):
+        allowance = float(f"{allowance / REMEDY_STEP:.3g}")
+        if allowance <= floor:
+            break
+        margin, d = margin_of(replace(cfg, fault=replace(f, residual_allowance=allowance)))
+        tried.append(f"fault.residual_allowance = {allowance:g}")
+        if margin >= TOUCHDOWN_MARGIN:
+            return (
+                f"set fault.residual_allowance = {allowance:g} (checked: margin {margin:.2f} "
+                f"then; CUSUM threshold {d.limit_a:.3g} A periods)"
             )
     return (
         "no checked remedy among "
-        + (", ".join(f"fault.{k} = {v:g}" for k, v in cands) or "the detector's keys")
+        + (", ".join(tried) or "the detector's keys")
         + f": the current residual cannot declare coil {worst.coil} in time at "
         f"{worst.speed_rad_s:.1f} rad/s ({room}); the amplifier flag's margin passes"
     )
