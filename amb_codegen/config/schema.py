@@ -98,6 +98,18 @@ class Section:
 _POS = number(lambda x: x > 0.0, "> 0")
 _NONNEG = number(lambda x: x >= 0.0, ">= 0")
 _ANY = number()
+#: Physical ranges of the rigid rotor, wide enough for any AMB rotor (the largest, in turbines
+#: and flywheels, weigh a few tonnes and span a few metres) and narrow enough that a value
+#: beyond is a typo or a unit error, not a rotor: mass [kg], moments of inertia [kg m^2],
+#: axial positions from the COG [m], force/current factor [N/A].
+MASS_MAX = 1e4
+INERTIA_MAX = 1e4
+POSITION_MAX = 10.0
+KI_MAX = 1e5
+_MASS = number(lambda x: 0.0 < x <= MASS_MAX, f"in (0, {MASS_MAX:g}]")
+_INERTIA = number(lambda x: 0.0 < x <= INERTIA_MAX, f"in (0, {INERTIA_MAX:g}]")
+_POSITION = number(lambda x: abs(x) <= POSITION_MAX, f"in [-{POSITION_MAX:g}, {POSITION_MAX:g}]")
+_KI = number(lambda x: 0.0 < x <= KI_MAX, f"in (0, {KI_MAX:g}]")
 #: Largest fine-grid factor of the verification: its loops' arrays grow linearly with it (the
 #: default's build at 100 peaks at about 5 GB and 1.5 min; at 1000 it runs out of memory).
 GRID_FACTOR_MAX = 100
@@ -114,9 +126,9 @@ def _bearing(field: str, name: str, where: float, ki: float, kx_: Any) -> Sectio
         f"radial actuator {name}",
         {
             "position": Key(
-                _ANY, "m", f"axial position of actuator {name} from the COG", None, where
+                _POSITION, "m", f"axial position of actuator {name} from the COG", None, where
             ),
-            "ki": Key(_POS, "N/A", f"force/current factor k_i{name}", None, ki),
+            "ki": Key(_KI, "N/A", f"force/current factor k_i{name}", None, ki),
             "kx": Key(
                 kx,
                 "N/m",
@@ -144,9 +156,9 @@ SCHEMA: dict[str, Section] = {
         Rotor,
         "rigid-rotor inertia",
         {
-            "mass": Key(_POS, "kg", "rotor mass m", None, 4.5),
-            "Ip": Key(_POS, "kg m^2", "polar moment of inertia", None, 0.008780),
-            "Ie": Key(_POS, "kg m^2", "equatorial moment of inertia", None, 0.023900),
+            "mass": Key(_MASS, "kg", "rotor mass m", None, 4.5),
+            "Ip": Key(_INERTIA, "kg m^2", "polar moment of inertia", None, 0.008780),
+            "Ie": Key(_INERTIA, "kg m^2", "equatorial moment of inertia", None, 0.023900),
         },
     ),
     "bearing.A": _bearing("bearing_a", "A", -0.099, 26.0, [36600.0, 30500.0]),
@@ -155,13 +167,21 @@ SCHEMA: dict[str, Section] = {
         "sensor_a",
         None,
         "",
-        {"position": Key(_ANY, "m", "c: axial position of sensor A from the COG", None, -0.119)},
+        {
+            "position": Key(
+                _POSITION, "m", "c: axial position of sensor A from the COG", None, -0.119
+            )
+        },
     ),
     "sensor.B": Section(
         "sensor_b",
         None,
         "",
-        {"position": Key(_ANY, "m", "d: axial position of sensor B from the COG", None, 0.0024)},
+        {
+            "position": Key(
+                _POSITION, "m", "d: axial position of sensor B from the COG", None, 0.0024
+            )
+        },
     ),
     "speed": Section(
         "speed_max",
