@@ -204,6 +204,22 @@ def check_output(out_dir: Path, command: str) -> None:
     out_dir = Path(out_dir)
     if out_dir.exists() or out_dir.is_symlink():
         _owned(out_dir, command)
+    _probe(out_dir)
+
+
+def _probe(out_dir: Path) -> None:
+    """Fail now if no folder can be made where ``out_dir`` is to be written: a temporary
+    folder is made and removed in ``out_dir`` if it is a folder, else in its nearest
+    existing ancestor (a read-only or special file system refuses only the first write)."""
+    base = out_dir if out_dir.is_dir() else out_dir.parent
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not base.is_dir():
+        raise OutputError(f"{out_dir}: cannot write: {base} is not a folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".amb-probe-", dir=base))
+    except OSError as exc:
+        raise _fail(out_dir, exc) from None
 
 
 def write_output(out_dir: Path, files: Mapping[str, bytes], command: str) -> None:

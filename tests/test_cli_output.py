@@ -133,6 +133,36 @@ def test_json_into_a_missing_folder_is_refused_before_the_design(
     assert not (tmp_path / "typo").exists()
 
 
+@pytest.mark.parametrize("cmd", ["build", "report"])
+def test_an_output_that_cannot_be_made_is_refused_before_the_design(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, cmd: str
+) -> None:
+    """DIR under a regular file (like /dev/null/x), or where the file system refuses a new
+    folder (like /sys/x): refused before the design runs (it used to run the whole design
+    and print its summary first), nothing left behind."""
+
+    def no_design(*_args: object, **_kw: object) -> None:
+        raise AssertionError("the design ran although the output cannot be written")
+
+    monkeypatch.setattr(pipeline, "run", no_design)
+    f = tmp_path / "file"
+    f.write_text("x")
+    target = f / "out"
+    line = one_error_line(runner.invoke(main, [cmd, "-o", str(target)]), target)
+    assert f"cannot write: {f} is not a folder" in line
+    locked = tmp_path / "locked"
+    locked.mkdir()
+
+    def refuse(*_args: object, **_kw: object) -> str:
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr("amb_codegen.files.tempfile.mkdtemp", refuse)
+    target = locked / "out"
+    line = one_error_line(runner.invoke(main, [cmd, "-o", str(target)]), target)
+    assert "cannot write: Operation not permitted" in line
+    assert list(locked.iterdir()) == [] and f.read_text() == "x"
+
+
 @pytest.mark.parametrize(
     "args", [["--bogus"], ["frobnicate"], ["design", "--json"], ["build", "-o"]]
 )
