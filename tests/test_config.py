@@ -152,6 +152,19 @@ def test_unknown_section_names_the_nearest() -> None:
     assert err.key == "faults" and "no section [faults]; did you mean [fault]?" in err.why
 
 
+def test_a_section_in_the_wrong_case_names_the_right_one() -> None:
+    """[bearing.a] is bearing.A; difflib's nearest was bearing.B (it used to suggest it)."""
+    err = _err(MINIMAL + "[bearing.a]\nki = 26.0\n")
+    assert err.key == "bearing.a" and "did you mean [bearing.A]?" in err.why
+    err = _err(MINIMAL.replace("mass = 4.5", "Mass = 4.5"))
+    assert err.key == "rotor.Mass" and "did you mean rotor.mass?" in err.why
+
+
+def test_a_speed_timeout_beyond_the_count_names_the_sample_time() -> None:
+    err = _err(MINIMAL.replace("Ts = 100e-6", "Ts = 1.0e-7"))
+    assert err.key == "board.speed_timeout" and "sampling.Ts = 1e-07 s" in err.why
+
+
 def test_unknown_key_inside_known_section() -> None:
     err = _err(MINIMAL.replace("mass = 4.5", "mass = 4.5\ncolour = 1"))
     assert (err.key, err.why) == ("rotor.colour", "unknown key")

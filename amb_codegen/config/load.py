@@ -55,6 +55,12 @@ def parse(text: str, name: str = DEFAULT_NAME) -> Config:
     return cfg
 
 
+def _near(word: str, options: list[str]) -> list[str]:
+    """The option ``word`` most likely means: one equal but for case, else the closest."""
+    same = [o for o in options if o.lower() == word.lower()]
+    return same[:1] or difflib.get_close_matches(word, options, n=1)
+
+
 def _flatten(raw: Mapping[str, Any], name: str) -> dict[str, dict[str, Any]]:
     """Map the nested TOML tables onto SCHEMA's dotted section names; reject unknown keys."""
     out: dict[str, dict[str, Any]] = {}
@@ -70,14 +76,14 @@ def _flatten(raw: Mapping[str, Any], name: str) -> dict[str, dict[str, Any]]:
                         walk({sub: subval}, dotted)  # a section inside a section
                         continue
                     if sub not in SCHEMA[dotted].keys:
-                        near = difflib.get_close_matches(sub, list(SCHEMA[dotted].keys), n=1)
+                        near = _near(sub, list(SCHEMA[dotted].keys))
                         hint = f"; did you mean {dotted}.{near[0]}?" if near else ""
                         raise ConfigError(name, f"{dotted}.{sub}", f"unknown key{hint}")
                     out.setdefault(dotted, {})[sub] = subval
             elif isinstance(value, dict) and any(s.startswith(dotted + ".") for s in SCHEMA):
                 walk(value, dotted)
             elif isinstance(value, dict):
-                near = difflib.get_close_matches(dotted, list(SCHEMA), n=1)
+                near = _near(dotted, list(SCHEMA))
                 hint = f"; did you mean [{near[0]}]?" if near else ""
                 raise ConfigError(
                     name, dotted, f"unknown key: there is no section [{dotted}]{hint}"

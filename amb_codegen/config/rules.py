@@ -216,7 +216,8 @@ def _memory(cfg: Config) -> None:
         raise ConfigError(
             cfg.source,
             "schedule.points",
-            f"the tables would need {words} 16-bit words, more than the "
+            f"the tables may need up to {words} 16-bit words (every entry stored at every "
+            f"speed, before the compression that needs the design), more than the "
             f"{quantize.TABLE_WORDS_MAX} budget: at most {quantize.points_max(s.method)} points "
             f'with method "{s.method}", got {s.points}',
         )

@@ -289,7 +289,12 @@ def timeout_periods(timeout: float, Ts: float, name: str) -> int:
     """
     periods = math.ceil(timeout / Ts - 1e-9)
     if periods > UINT16_MAX - 1:
-        raise ConfigError(name, "board.speed_timeout", f"is {periods} periods (> 65534)")
+        raise ConfigError(
+            name,
+            "board.speed_timeout",
+            f"is {periods} periods of sampling.Ts = {Ts:g} s, more than the firmware's 16-bit "
+            f"count of 65534: a shorter timeout or a longer sampling.Ts",
+        )
     return periods
 
 
