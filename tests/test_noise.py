@@ -3,6 +3,8 @@ chosen cutoff (:mod:`amb_codegen.verify.cutoff`), against scipy and the C in the
 
 from __future__ import annotations
 
+import dataclasses
+import re
 import json
 from pathlib import Path
 
@@ -132,6 +134,28 @@ def test_chosen_cutoff_is_the_highest_that_meets_the_target() -> None:
     # the raw difference misses the target by far: the filter is what meets it
     assert worst(0.5 / cfg.Ts) > 2.0 * target
     assert all(choice.zones[n] <= choice.raw_zones[n] for n in choice.zones)
+
+
+#: The noise between table speeds is within a few % of theirs (cutoff.FINE_STEPS' premise).
+BETWEEN_TABLE_SPEEDS = 1.1
+
+
+def test_an_unreachable_noise_target_names_the_least_any_cutoff_reaches() -> None:
+    """A 1 mA target: the refusal gives the least worst-mode noise of its scan and where (it
+    used to quote the figures at the last cutoff tried, where the normal loop is unstable:
+    "normal inf A")."""
+    cfg = config.load(None)
+    quiet = dataclasses.replace(cfg, noise=dataclasses.replace(cfg.noise, reference_rms_max=1e-3))
+    problem = cutoff.choose(quiet, design.design(quiet)).problem
+    m = re.search(r"the least any cutoff reaches is ([\d.e+-]+) A, at ([\d.e+-]+) Hz", problem)
+    assert m, problem
+    least, f = float(m.group(1)), float(m.group(2))
+    assert "inf" not in problem and least > 1e-3
+    des = design.design(cfg)
+    c = cutoff.with_cutoff(cfg, f)
+    fine = max(noise.mode_noise(c, ms).worst_ref for ms in des.modes.values())
+    # the fine grid holds the table speeds: at least their figure (3 digits), a little more
+    assert least * (1.0 - 5e-3) <= fine <= BETWEEN_TABLE_SPEEDS * least
 
 
 def test_adc_step_noise_is_that_of_uniform_steps() -> None:

@@ -132,6 +132,41 @@ class _Candidates:
         return out
 
 
+#: Cutoffs per decade scanned for the least reference noise any cutoff reaches (the refusal's
+#: figure): 8 per decade, 33 % apart, on the table speeds.
+SCAN_PER_DECADE = 8
+
+
+def _unreachable(cfg: Config, cand: _Candidates, nyquist: float) -> str:
+    """The refusal when no cutoff meets the target: the least worst reference noise any
+    stable cutoff of a log scan reaches, and where (or that none is stable)."""
+    n = max(2, math.ceil(SCAN_PER_DECADE * math.log10(nyquist / F_LOW_HZ)))
+    best: tuple[float, float, dict[str, float]] | None = None
+    for f in np.geomspace(F_LOW_HZ, nyquist, n):
+        ref = cand.worst_reference(float(f), coarse=True)
+        w = max(ref.values())
+        if math.isfinite(w) and (best is None or w < best[0]):
+            best = (w, float(f), ref)
+    nz = cfg.noise
+    head = (
+        f"no derivative cutoff brings the reference noise to noise.reference_rms_max = "
+        f"{nz.reference_rms_max:g} A with a stable loop"
+    )
+    at = f"at noise.sensor_rms = {nz.sensor_rms:g} m and noise.current_rms = {nz.current_rms:g} A"
+    if best is None:
+        return (
+            f"{head}: at no cutoff from {F_LOW_HZ:g} Hz to the Nyquist frequency is every "
+            f"mode's loop stable ({at}); see the verification without the filter "
+            "(law.derivative_cutoff_hz at or beyond Nyquist)"
+        )
+    w, f, ref = best
+    return (
+        f"{head}: the least any cutoff reaches is {w:.3g} A, at {f:.4g} Hz ("
+        + ", ".join(f"{m} {v:.3g} A" for m, v in ref.items())
+        + f"; {at}, at the table speeds)"
+    )
+
+
 def choose(cfg: Config, des: Design) -> CutoffChoice:
     """The cutoff of ``cfg`` if it gives one, else the one the tool chooses (module doc)."""
     fc = cfg.law.derivative_cutoff_hz
@@ -163,17 +198,7 @@ def choose(cfg: Config, des: Design) -> CutoffChoice:
         f = math.floor(f * (1.0 - REL_RESOLUTION) * 10.0) / 10.0
         ref = cand.worst_reference(f)
     if not max(ref.values()) <= target:
-        return CutoffChoice(
-            f,
-            True,
-            ref,
-            {},
-            raw_zones,
-            "no derivative cutoff brings the reference noise to noise.reference_rms_max = "
-            f"{target:g} A with a stable loop (at {f:g} Hz: "
-            + ", ".join(f"{n} {v:.3g} A" for n, v in ref.items())
-            + ")",
-        )
+        return CutoffChoice(f, True, ref, {}, raw_zones, _unreachable(cfg, cand, nyquist))
     zones = cand.zones(f)
     worse = [n for n in zones if zones[n] > raw_zones[n]]
     problem = ""
