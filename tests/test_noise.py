@@ -4,8 +4,8 @@ chosen cutoff (:mod:`amb_codegen.verify.cutoff`), against scipy and the C in the
 from __future__ import annotations
 
 import dataclasses
-import re
 import json
+import re
 from pathlib import Path
 
 import numpy as np
