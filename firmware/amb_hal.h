@@ -296,7 +296,8 @@ static inline void amb_hal_adc_done(void)
 /* --- conversions for the host and other callers (no register access) ------------------- */
 
 /* ADC codes (0..4095) -> amb_input_t with the board calibration (the ISR's own conversion,
- * AMB_HAL_POS / AMB_HAL_CUR); omega [mrad/s] and the amplifier fault bits are passed through. */
+ * AMB_HAL_POS / AMB_HAL_CUR); omega [mrad/s] and the amplifier fault bits are passed through;
+ * in->speed_ok and in->command are the caller's and left as they are. */
 void amb_hal_inputs(const uint16_t pos_code[4], const uint16_t cur_code[4], uint16_t amp_fault,
                     int32_t omega, amb_input_t *in);
 
