@@ -123,7 +123,9 @@ def root_locus(m: ModeReport, speed_max: float, delay: int, damping_min: float) 
     if slow.size:
         re_min = float(slow.real.min())
         ext = max(float(np.abs(slow.imag).max()), 0.2 * abs(re_min), 1.0) * 1.1
-        ax_s.set_xlim(1.1 * re_min, 0.08 * abs(re_min) + 1.0)
+        # an unstable pole (Re s > 0, the refused loop's worst) stays inside the panel
+        re_max = float(slow.real.max())
+        ax_s.set_xlim(1.1 * re_min, max(0.08 * abs(re_min) + 1.0, 1.15 * re_max))
         ax_s.set_ylim(-ext, ext)
         slope = damping_min / math.sqrt(1.0 - damping_min**2)
         for sign in (1.0, -1.0):

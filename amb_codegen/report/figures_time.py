@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from numpy.typing import NDArray
 
 from amb_codegen.interface import CURRENTS, SENSORS
 from amb_codegen.report.canvas import png
@@ -47,6 +49,40 @@ def _marks(r: Response, timing: Timing) -> list[tuple[float, str, str, str]]:
     return out
 
 
+#: The zoom of a fault response: from this long before the death to this long after the
+#: latest event line [ms] (the events lie within a millisecond on a run of 150 ms).
+ZOOM_BEFORE_MS = 0.5
+ZOOM_AFTER_MS = 1.5
+
+
+def _zoom(
+    ax: Axes,
+    r: Response,
+    t_ms: NDArray[np.float64],
+    cur: NDArray[np.float64],
+    marks: list[tuple[float, str, str, str]],
+) -> None:
+    """An inset on the currents from just before the death to just after its last event
+    (a fault response only), where the event lines are apart."""
+    if not r.key.startswith("fault") or len(marks) < 2:
+        return
+    lo = marks[0][0] - ZOOM_BEFORE_MS
+    hi = max(x for x, *_ in marks[:-1]) + ZOOM_AFTER_MS  # the last: the touchdown budget
+    sel = (t_ms >= lo) & (t_ms <= hi)
+    if sel.sum() < 2:
+        return
+    ins = ax.inset_axes((0.55, 0.08, 0.42, 0.55))
+    for j in range(cur.shape[1]):
+        ins.plot(t_ms[sel], cur[sel, j], lw=1.0)
+    for x, col, ls, _ in marks:
+        if lo <= x <= hi:
+            ins.axvline(x, color=col, ls=ls, lw=1.1)
+    ins.set_xlim(lo, hi)
+    ins.set_title(f"zoom: the coil currents from {lo:.1f} to {hi:.1f} ms", fontsize=8)
+    ins.tick_params(labelsize=7)
+    ins.grid(True, alpha=0.3)
+
+
 def response_figure(r: Response, timing: Timing) -> bytes:
     """Radial displacement against the clearance, sensor signals and coil currents."""
     res = r.result
@@ -81,6 +117,7 @@ def response_figure(r: Response, timing: Timing) -> bytes:
             ax.axvline(x, color=col, ls=ls, lw=1.1)
         ax.grid(True, alpha=0.3)
         ax.set_xlim(float(t_ms[0]), float(t_ms[-1]))
+    _zoom(ax_i, r, t_ms, res.current, marks)
     # the event lines get their own legend below the figure
     handles = [Line2D([], [], color=c, ls=ls, lw=1.1) for _, c, ls, _ in marks]
     fig.legend(handles, [m[3] for m in marks], loc="outside lower center", ncol=3, fontsize=8)

@@ -158,7 +158,9 @@ PARAGRAPHS: dict[str, str] = {
         "which the detector holds evidence against A (its CUSUM above 0), the worst-case "
         "detection budget counted from the fault, the first FAULT_A period, and the budget's "
         "worst time to half the clearance with the normal law still running on the dead "
-        "coil. A scenario that passes through a refused mode "
+        "coil; the inset on the currents zooms from just before the fault to just after the "
+        "first FAULT_A period, where those lines are apart. A scenario that passes through a "
+        "refused mode "
         "is skipped, and the page says why: `build` emits no controller for a refused mode, "
         "whatever speed the scenario runs at."
     ),
