@@ -414,8 +414,6 @@ class IntController:
             flags |= self._law(self.tables[self.mode], lsig, ref)
         self._probe_refs(ref)
         self._record(ref)
-        for term in self._period_terms:
-            term.int_commit(self.state, sig)
         self.first = False
         for b in BEARINGS:
             if dead & b.bit:

@@ -220,10 +220,8 @@ class Term:
         self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool
     ) -> None:
         """Once per period before the law, whatever the mode: add the term's signals to
-        ``sig`` (which holds ``y``, the clamped positions)."""
-
-    def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
-        """Once per period after the law, whatever the mode: update the term's history."""
+        ``sig`` (which holds ``y``, the clamped positions) and update the term's history (the
+        law reads only the signals)."""
 
     def constants(self) -> tuple[tuple[str, str, str], ...]:
         """The term's ``amb_config.h`` constants: name, C literal, comment (ready-made)."""

@@ -95,9 +95,7 @@ class Difference(Term):
         if first:  # no derivative kick in the first period after amb_init
             y_prev[:] = y
         sig["dy"] = [y[k] - y_prev[k] for k in range(4)]
-
-    def int_commit(self, state: dict[str, list[int]], sig: Mapping[str, Sequence[int]]) -> None:
-        state["y_prev"][:] = sig["y"]
+        y_prev[:] = y  # the law reads the difference, not the history
 
     def int_dot(self, c: RowEval) -> int:
         o, dy = c.offsets["D"], c.sig["dy"]
@@ -200,6 +198,7 @@ class FilteredDifference(Difference):
         for k in range(4):
             e = ((y[k] - y_prev[k]) << self.frac_bits) - df[k]
             df[k] = df[k] + asr(self.coef * e, self.coef_bits)
+        y_prev[:] = y  # the law reads the filtered difference, not the history
 
     def int_dot(self, c: RowEval) -> int:
         o, df = c.offsets["D"], c.state["df"]
