@@ -1,7 +1,8 @@
-"""``amb_fixed.h``'s rounding shifts against the integer model's (:mod:`amb_codegen.quantize.arith`):
-``amb_rshr64`` is ``rshr`` (half up) and ``amb_rshd64``, the integrator's step without its two
-64-bit negations, is ``-rshr(-x, n)`` (half down), over every shift the helpers allow and the
-rounding's edges (exact halves, one either side, the largest magnitudes of the proven bounds)."""
+"""``amb_fixed.h``'s rounding shifts against the integer model's
+(:mod:`amb_codegen.quantize.arith`): ``amb_rshr64`` is ``rshr`` (half up) and ``amb_rshd64``,
+the integrator's step without its two 64-bit negations, is ``-rshr(-x, n)`` (half down), over
+every shift the helpers allow and the rounding's edges (exact halves, one either side, the
+largest magnitudes of the proven bounds)."""
 
 from __future__ import annotations
 
