@@ -17,7 +17,10 @@ element of the law and gives every view of it:
 * its **integer** view: what it adds to the accumulator and how it updates its state, in the
   exact arithmetic of the C, which :mod:`amb_codegen.law.intmodel` runs;
 * its **C**: one template fragment (``templates/_term_<kind>.j2``) with the macros ``acc``,
-  ``after`` and ``switch``, fed by :meth:`Term.row_context`.
+  ``after`` and ``switch`` of a row, fed by :meth:`Term.row_context`, ``locals`` and
+  ``finish`` of a mode's law function (its declarations, its flags tested once), ``prime``
+  and ``prepare`` of a sensor (the first period's history, the period's signals) and
+  ``helpers`` (its inline functions).
 
 Adding an element to the law is one :class:`Term` subclass, one template fragment and its place
 in :func:`describe`.
