@@ -404,11 +404,11 @@ def test_state_words(default_build: pipeline.Run) -> None:
     # x (int32), pos, active, set (a
     # pointer: 2 words), buf[2][8] (the normal mode's 8 affine entries are the largest set it
     # computes; the fault modes' sets are rows of their tables), fb[8] (the normal mode's
-    # fallback set, computed by amb_sched_init), valid, fallback, stale (uint32_t);
+    # fallback set, computed by amb_sched_init), stale (uint32_t);
     # recovery: probe, mask, lift, ramp[4], step[4] (and one word to align the int32);
     # amb_init's mark (uint32_t)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 40) + (10 + 2 + 32 + 16 + 4) + (4 + 16) + 2 words
-    assert cycles.state_words(default_build.quantized) == 164
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 40) + (10 + 2 + 32 + 16 + 2) + (4 + 16) + 2 words
+    assert cycles.state_words(default_build.quantized) == 162
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:

@@ -916,7 +916,9 @@ def _pins(mode: str, path: str) -> dict[tuple[str, str], int]:
         ("amb_sched_update", "speed_ok"): 1,
         ("amb_sched_update", "resync"): 0,
         ("amb_sched_update", "was_fallback"): 0,
-        ("amb_sched_update", "s->fallback"): 0,
+        # no period without a valid speed, before this one or in it (the fallback not in force)
+        ("amb_sched_validity", "s->stale"): 0,
+        ("amb_sched_update", "s->stale"): 0,
         # a state amb_init has written
         ("amb_step", "amb_st.mark"): STATE_MARK,
     }

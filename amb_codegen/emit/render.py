@@ -386,12 +386,22 @@ def _sched_fallback_area(qz: Quantized) -> dict[str, Any]:
     """``sched_fb``: the int32 entries of the scheduler's area of computed fallback sets;
     ``sched_fb_at``: per law mode (by code) where its set starts there;
     ``sched_fb_modes``: the modes whose fallback set is computed (by ``amb_sched_init``), each
-    with its code, table index and start; ``sched_divider``: schedule.update_divider;
+    with its code, table index and start; ``sched_init_set``: the normal mode's fallback set
+    (amb_sched_init puts it in force); ``sched_divider``: schedule.update_divider;
     ``sched_split``: the nearest index found in the period after the sample."""
     tabs = sorted(qz.modes.values(), key=lambda t: t.code)
     sizes = [(t.storage.n_table, len(t.storage.affine)) for t in tabs]
     at, total = scheduler.fallback_offsets(sizes)
+    # the set amb_sched_init puts in force: the normal mode's fallback set (amb_init's mode)
+    normal = interface.MODE_CODES["NORMAL"]
+    nt, na = sizes[normal]
+    first_set = (
+        f"&s->fb[{at[normal]}u]"
+        if scheduler.fallback_computed(nt, na)
+        else f"&amb_gain_tables[{normal}u].table[{qz.sched.fallback_index(normal) * nt}u]"
+    )
     return {
+        "sched_init_set": first_set,
         "sched_fb": total,
         "sched_fb_at": list(at),
         "sched_fb_modes": [

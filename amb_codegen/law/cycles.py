@@ -38,8 +38,8 @@ def _struct_words(fields: list[tuple[int, int]]) -> int:
     return size + (-size % align)
 
 
-#: The scheduler's speed-validity members: valid, fallback (uint16_t), stale (uint32_t).
-_VALIDITY = [(1, 1), (1, 1), (2, 2)]
+#: The scheduler's speed-validity member: stale (uint32_t).
+_VALIDITY = [(2, 2)]
 
 
 def state_words(q: Quantized) -> int:

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from amb_codegen.interface import BEARINGS, COMMAND_MASK, FLAG_MASK, MODES, OFF
+from amb_codegen.interface import BEARINGS, COMMAND_MASK, FLAG_MASK, MODE_CODES, MODES, OFF
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.scheduler import fill_periods, split
 from amb_codegen.law.term import RowEval, Term
@@ -147,9 +147,10 @@ class IntController:
         self.lift = 0
         self.lift_ramp = [0, 0, 0, 0]
         self.lift_step = [0, 0, 0, 0]
-        self.valid = False
-        self.fallback = False
-        self.stale = 0
+        #: periods without a valid speed, saturating at hold + 1 (and that from amb_init until
+        #: the first valid speed): the fallback set is in force above hold
+        self.stale = self.q.sched.hold_periods + 1
+        self.shadow = self._fallback_set(self.tables[MODE_CODES["NORMAL"]])
 
     @property
     def primed(self) -> bool:
@@ -218,16 +219,21 @@ class IntController:
         affine entries the set ``amb_sched_init`` computed at that index)."""
         return table.storage.gain_set(self.q.sched.fallback_index(table.code))
 
+    @property
+    def fallback(self) -> bool:
+        """The fallback set is in force (more than the hold's periods without a valid speed)."""
+        return self.stale > self.q.sched.hold_periods
+
     def _validity(self, speed_ok: int) -> tuple[bool, int]:
-        """``amb_sched_validity``: count the periods without a valid speed, decide the
-        fallback; returns whether the scheduler selects from scratch now, and the flags."""
+        """``amb_sched_validity``: count the periods without a valid speed (the fallback in
+        force above the hold); returns whether the scheduler selects from scratch now (a valid
+        speed after the fallback, or after none since ``amb_init``), and the flags."""
         hold = self.q.sched.hold_periods
         if speed_ok:
-            resync = not self.valid or self.fallback
-            self.valid, self.stale, self.fallback = True, 0, False
+            resync = self.fallback
+            self.stale = 0
             return resync, 0
         self.stale = self.stale + 1 if self.stale <= hold else self.stale
-        self.fallback = not self.valid or self.stale > hold
         return False, _F["SPEED_INVALID"] | (_F["SPEED_FALLBACK"] if self.fallback else 0)
 
     # -- the scheduler (amb_sched_update): a sample, then a set in force or filled ----------
