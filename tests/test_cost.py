@@ -459,3 +459,15 @@ def test_scheduler_share_of_every_period(default_build: pipeline.Run, method: st
             in_isr = dict(mc.paths[path].parts).get("amb_sched_update")
             share = in_isr if in_isr is not None else _sched_share(files, mc.mode, path)
             assert share <= bound, (mc.mode, path, share)
+
+
+def test_scheduler_update_is_inline_in_amb_step(default_build: pipeline.Run) -> None:
+    """amb_sched_update and its helpers are static inline (amb_scheduler.h): amb_step expands
+    them without a call and return, so no path of the ISR prices a call of the scheduler."""
+    prog, _ = cost.program(default_build.files)
+    for name in ("amb_sched_update", "amb_sched_validity", "amb_sched_chunk"):
+        assert prog.functions[name].inline, name
+    assert default_build.costs is not None
+    for mc in default_build.costs.modes:
+        for path in cost.PATHS:
+            assert "amb_sched_update" not in dict(mc.paths[path].parts), (mc.mode, path)

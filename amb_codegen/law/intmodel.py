@@ -265,7 +265,7 @@ class IntController:
                 refresh = refresh or self.idx != held
             sampled = True
         self.tick = 0 if self.tick + 1 >= div else self.tick + 1
-        if mode != _OFF:
+        if mode in self.tables:  # a law mode: not OFF (the C's bounds check)
             table = self.tables[mode]
             if self.fallback:
                 if changed or not was_fallback:
@@ -302,7 +302,7 @@ class IntController:
         elif whole:
             self.stage |= _NEW
         self.tick = 0 if self.tick + 1 >= div else self.tick + 1
-        if mode != _OFF:
+        if mode in self.tables:  # a law mode: not OFF (the C's bounds check)
             table = self.tables[mode]
             st = table.storage
             if self.fallback:
