@@ -404,11 +404,11 @@ def test_state_words(default_build: pipeline.Run) -> None:
     # x (int32), pos, active, set (a
     # pointer: 2 words), buf[2][8] (the normal mode's 8 affine entries are the largest set it
     # computes; the fault modes' sets are rows of their tables), fb[8] (the normal mode's
-    # fallback set, computed by amb_sched_init), valid, fallback, stale (uint32_t);
+    # fallback set, computed by amb_sched_init), stale (uint32_t);
     # recovery: probe, mask, lift, ramp[4], step[4] (and one word to align the int32);
     # amb_init's mark (uint32_t)
-    # ->  2 + 8 + 8 + 8 + 8 + (4 + 40) + (10 + 2 + 32 + 16 + 4) + (4 + 16) + 2 words
-    assert cycles.state_words(default_build.quantized) == 164
+    # ->  2 + 8 + 8 + 8 + 8 + (4 + 40) + (10 + 2 + 32 + 16 + 2) + (4 + 16) + 2 words
+    assert cycles.state_words(default_build.quantized) == 162
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
@@ -459,3 +459,15 @@ def test_scheduler_share_of_every_period(default_build: pipeline.Run, method: st
             in_isr = dict(mc.paths[path].parts).get("amb_sched_update")
             share = in_isr if in_isr is not None else _sched_share(files, mc.mode, path)
             assert share <= bound, (mc.mode, path, share)
+
+
+def test_scheduler_update_is_inline_in_amb_step(default_build: pipeline.Run) -> None:
+    """amb_sched_update and its helpers are static inline (amb_scheduler.h): amb_step expands
+    them without a call and return, so no path of the ISR prices a call of the scheduler."""
+    prog, _ = cost.program(default_build.files)
+    for name in ("amb_sched_update", "amb_sched_validity", "amb_sched_chunk"):
+        assert prog.functions[name].inline, name
+    assert default_build.costs is not None
+    for mc in default_build.costs.modes:
+        for path in cost.PATHS:
+            assert "amb_sched_update" not in dict(mc.paths[path].parts), (mc.mode, path)
