@@ -26,9 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from amb_codegen import config, pipeline
-
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # measure this tree's generator, not an installed one
+
+from amb_codegen import config, pipeline  # noqa: E402
+
 DRIVER = ROOT / "tests" / "c" / "amb_driver.c"
 #: Periods per mode: 0.2 s at 10 kHz, 20 scheduler updates.
 PERIODS = 2000
