@@ -139,7 +139,7 @@ def test_config_error_is_one_line_exit_2(runner: CliRunner, tmp_path: Path, cmd:
     res = runner.invoke(main, args)
     assert res.exit_code == 2
     first = res.stderr.splitlines()[0]
-    assert first == f"error: {bad}: rotor.mass: must be > 0, got -4.5"
+    assert first == f"error: {bad}: rotor.mass: must be in (0, 10000], got -4.5"
     assert "Traceback" not in res.stderr
     assert not out.exists()
 
