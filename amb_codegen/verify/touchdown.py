@@ -43,7 +43,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from amb_codegen.config import Config
+from amb_codegen.config import Config, FaultConfig
 from amb_codegen.design import Design
 from amb_codegen.host.simulate import Plant
 from amb_codegen.interface import CUR_PER_A, CURRENTS
@@ -375,9 +375,18 @@ def _remedy(cfg: Config, des: Design, det: Detector, worst: Case, flag_margin: f
         )
     tried: list[str] = []
 
-    def margin_of(trial: Config) -> tuple[float, Detector]:
+    def attempt(key: str, value: float, fault: FaultConfig) -> tuple[float, str]:
+        """The margin with ``fault``, and the remedy's text when it passes ("" if not)."""
+        trial = replace(cfg, fault=fault)
         d = detector(trial)
-        return min(c.margin for c in cases(trial, phases(trial, des, d))), d
+        margin = min(c.margin for c in cases(trial, phases(trial, des, d)))
+        tried.append(f"fault.{key} = {value:g}")
+        ok = margin >= TOUCHDOWN_MARGIN
+        text = (
+            f"set fault.{key} = {value:g} (checked: margin {margin:.2f} then; CUSUM threshold "
+            f"{d.limit_a:.3g} A periods)"
+        )
+        return margin, text if ok else ""
 
     # fewer periods to declare: the detection time scales with them once they dominate, so
     # each trial rescales by its own margin, until one passes or one period is left
@@ -386,13 +395,9 @@ def _remedy(cfg: Config, des: Design, det: Detector, worst: Case, flag_margin: f
         if m <= 1:
             break
         m = max(1, min(m - 1, int(m * margin / TOUCHDOWN_MARGIN) - 1))
-        margin, d = margin_of(replace(cfg, fault=replace(f, residual_min_periods=m)))
-        tried.append(f"fault.residual_min_periods = {m}")
-        if margin >= TOUCHDOWN_MARGIN:
-            return (
-                f"set fault.residual_min_periods = {m} (checked: margin {margin:.2f} then; "
-                f"CUSUM threshold {d.limit_a:.3g} A periods)"
-            )
+        margin, text = attempt("residual_min_periods", m, replace(f, residual_min_periods=m))
+        if text:
+            return text
     # a smaller allowance, in steps, while it stays above the current noise's mean magnitude
     floor = REMEDY_FLOOR * det.sigma * math.sqrt(2.0 / math.pi)
     allowance = f.residual_allowance
@@ -400,13 +405,9 @@ def _remedy(cfg: Config, des: Design, det: Detector, worst: Case, flag_margin: f
         allowance = float(f"{allowance / REMEDY_STEP:.3g}")
         if allowance <= floor:
             break
-        margin, d = margin_of(replace(cfg, fault=replace(f, residual_allowance=allowance)))
-        tried.append(f"fault.residual_allowance = {allowance:g}")
-        if margin >= TOUCHDOWN_MARGIN:
-            return (
-                f"set fault.residual_allowance = {allowance:g} (checked: margin {margin:.2f} "
-                f"then; CUSUM threshold {d.limit_a:.3g} A periods)"
-            )
+        _, text = attempt("residual_allowance", allowance, replace(f, residual_allowance=allowance))
+        if text:
+            return text
     return (
         "no checked remedy among "
         + (", ".join(tried) or "the detector's keys")
