@@ -267,6 +267,11 @@ def checked_remedies(
             bad = "; ".join(
                 [
                     f"{m.mode} at {verify.fmt_bands(m.bands)}, {verify.worst_text(m)}"
+                    + (
+                        f", damping {m.least_damped.damping:.3f} (min {v2.damping_min:g})"
+                        if m.least_damped is not None and m.least_damped.damping < v2.damping_min
+                        else ""
+                    )
                     for m in v2.modes.values()
                     if not m.passed
                 ]

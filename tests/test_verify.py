@@ -399,3 +399,19 @@ def test_a_failing_normal_mode_is_offered_a_slower_design_and_faster_amplifiers(
     assert "[design.normal] natural_frequency_hz = 25" in offered
     assert "[amplifier] bandwidth_hz = 3000" in offered
     assert "[amplifier] bandwidth_hz = 6000" in offered
+
+
+def test_a_refused_remedy_names_the_damping_it_misses() -> None:
+    """A trial that fails by its damping alone says so (it used to show only |z| and a decay
+    above the minimum, so the reason could not be read)."""
+    from amb_codegen import remedies
+
+    cfg = config.load(None)
+    strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
+    run = pipeline.run(strict, until="verification", remedies_=False)
+    assert run.verification is not None and run.analysis is not None
+    damped = replace(cfg, verify=replace(cfg.verify, damping_min=0.95))
+    cand = remedies.Candidate("damping", "verify.damping_min = 0.95", "0.95", damped)
+    lines = pipeline.checked_remedies(strict, run.verification, run.analysis, [cand])
+    refused = [line for line in lines if line.startswith("tried and refused (damping)")]
+    assert refused and "(min 0.95)" in refused[0] and ", damping 0." in refused[0], lines
