@@ -187,3 +187,22 @@ def test_the_remedy_search_goes_on_until_a_value_passes(
         cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=value)
     )
     assert touchdown.timing(fixed, default_design).ok
+
+
+def test_the_flag_path_does_not_depend_on_the_residual_detector(
+    default_cfg: config.Config, default_design: design.Design
+) -> None:
+    """35 periods of amplifier flag miss the budget whatever the residual detector does: the
+    flag path's time to touchdown is the first touchdown of any case (a later-declaring
+    residual detector used to stop the worst row early and lengthen it, 7.0 -> 10.3 ms,
+    and pass the flag path)."""
+    f = default_cfg.fault
+    flag = dataclasses.replace(default_cfg, fault=dataclasses.replace(f, amp_fault_periods=35))
+    both = dataclasses.replace(
+        default_cfg, fault=dataclasses.replace(f, amp_fault_periods=35, residual_min_periods=21)
+    )
+    t1 = touchdown.timing(flag, default_design)
+    t2 = touchdown.timing(both, default_design)
+    assert t1.shortest_touchdown_s == t2.shortest_touchdown_s
+    assert t1.flag_margin == t2.flag_margin < touchdown.TOUCHDOWN_MARGIN
+    assert not t1.ok and not t2.ok

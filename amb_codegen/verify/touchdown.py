@@ -337,7 +337,11 @@ def timing(cfg: Config, des: Design) -> Timing:
     Ts = cfg.Ts
     t_sw = cfg.verify.delay_periods * Ts
     t_flag = (det.amp_periods + DECLARE_PERIODS) * Ts
-    shortest = min(c.touchdown_s for c in cs)
+    # the flag path's budget: the first touchdown of any row (no row stops before the first
+    # touchdown, see detection_phase); a case is only the worst row of its speed, which may
+    # have been stopped once declared, so its own time can be unknown
+    tds = np.concatenate([p.touchdown for p in ph])
+    shortest = float(tds[tds >= 0].min()) * Ts if np.any(tds >= 0) else math.inf
     flag_margin = shortest / (t_flag + t_sw)
     ok = worst.margin >= TOUCHDOWN_MARGIN and flag_margin >= TOUCHDOWN_MARGIN
     remedy = "" if ok else _remedy(cfg, des, det, worst, flag_margin)
