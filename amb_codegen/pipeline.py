@@ -17,6 +17,7 @@ from amb_codegen.config import Config, rules
 from amb_codegen.design import ModeSchedule, robust
 from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
+from amb_codegen.quantize import board
 from amb_codegen.verify import cutoff as cutoff_choice
 from amb_codegen.verify import fallback as speed_fallback
 from amb_codegen.verify import liftoff, touchdown, unbalance
@@ -422,8 +423,10 @@ def run(
 
 
 def _checked_period(cfg: Config, costs: cost.IsrCost) -> tuple[str, ...]:
-    """The least whole-microsecond sample time that holds the ISR, built and checked."""
-    Ts = isr_period.remedy_Ts(costs)
+    """The least sample time that holds the ISR and the reference PWM's carrier, built and
+    checked."""
+    carrier = 2 * board.reference_tbprd(cfg.board.reference_pwm_frequency, cfg.source)
+    Ts = isr_period.remedy_Ts(costs, carrier)
     change = f"[sampling] Ts = {Ts:.6g}"
     cfg2 = replace(cfg, Ts=Ts)
     if not rules.accepts(cfg2):

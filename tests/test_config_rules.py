@@ -62,6 +62,20 @@ def test_refused_at_load_naming_the_key(old: str, new: str, key: str) -> None:
     assert "\n" not in str(info.value)
 
 
+def test_a_sample_period_must_hold_whole_carrier_periods() -> None:
+    """ePWM1's sync restarts the 50 kHz reference carrier (20 us) every sample period: 50 us
+    would cut it at 2.5 periods, 12 us before its first; 40 kHz (25 us) fits 50 us."""
+    for ts in ("Ts = 50e-6", "Ts = 12e-6"):
+        with pytest.raises(ConfigError) as info:
+            config.parse(_text("Ts = 100e-6", ts), "bad.toml")
+        assert info.value.key == "board.reference_pwm_frequency", str(info.value)
+        assert "must divide the sample period" in info.value.why
+    text = _text("Ts = 100e-6", "Ts = 50e-6").replace(
+        "reference_pwm_frequency = 50000.0", "reference_pwm_frequency = 40000.0"
+    )
+    config.parse(text, "ok.toml")
+
+
 def test_speed_timeout_beyond_the_period_counter() -> None:
     # 5 s at 50 us is 100 000 periods, more than the uint16 counter holds
     text = _text("speed_timeout = 0.1", "speed_timeout = 5.0").replace("Ts = 100e-6", "Ts = 50e-6")
@@ -83,7 +97,7 @@ def test_current_max_beyond_int32_microamperes() -> None:
     ("old", "new"),
     [
         ("points = 32", "points = 45"),  # 45 x 182 = 8190 words
-        ("Ts = 100e-6", "Ts = 50e-6"),
+        ("Ts = 100e-6", "Ts = 60e-6"),  # 3 periods of the 50 kHz reference carrier
         # sqrt(2) x 88 um = 124.5 um radially: below half the 250 um clearance
         ("initial_offset = 10e-6", "initial_offset = 88e-6"),
         ("integrator_max = 2.0", "integrator_max = 2000.0"),

@@ -366,7 +366,7 @@ position_zero = [2047.5, 2100.25, 1990.0, 2048.0]
 current_gain = [0.004, 0.003, -0.005, 0.0025]
 current_zero = [2050.0, 2047.0, 2000.5, 2100.0]
 reference_full_scale = 4.5
-reference_pwm_frequency = 75e3
+reference_pwm_frequency = 60e3  # TBPRD 1250: 6 carrier periods per 100 us
 """
 
 

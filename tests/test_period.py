@@ -40,20 +40,24 @@ def test_an_overrun_is_refused_with_its_worst_mode_and_path() -> None:
     assert "NORMAL 1201, FAULT_A 900 cycles (limit 1200; the design target is 150" in lines[1]
 
 
-def test_the_remedy_is_the_least_whole_microsecond_that_holds_it() -> None:
-    # 1491 + 300 = 1791 cycles need 11.94 us: 12 us (1800 cycles, limit 1500)
-    assert period.remedy_Ts(_costs(NORMAL=1491)) == pytest.approx(12e-6)
-    assert period.remedy_Ts(_costs(NORMAL=1500)) == pytest.approx(12e-6)  # 1800: exactly
-    assert period.remedy_Ts(_costs(NORMAL=1501)) == pytest.approx(13e-6)
+def test_the_remedy_is_the_least_whole_number_of_carrier_periods_that_holds_it() -> None:
+    # 1491 + 300 = 1791 cycles: one 3000-clock carrier (50 kHz) = 20 us; with a 300-clock
+    # carrier (500 kHz) 6 of them, 1800 cycles = 12 us
+    assert period.remedy_Ts(_costs(NORMAL=1491), 3000) == pytest.approx(20e-6)
+    assert period.remedy_Ts(_costs(NORMAL=1491), 300) == pytest.approx(12e-6)
+    assert period.remedy_Ts(_costs(NORMAL=1500), 300) == pytest.approx(12e-6)  # 1800: exactly
+    assert period.remedy_Ts(_costs(NORMAL=1501), 300) == pytest.approx(14e-6)
 
 
 @pytest.mark.slow
 def test_a_build_whose_isr_overruns_is_refused_with_a_checked_sample_time() -> None:
-    """The default at 10 us (a slower rotor speed range and quieter sensors, so that the loop
-    itself passes): the ISR's ~1490 cycles do not fit 1500 - 300; 12 us does, and builds."""
+    """The default at 10 us with a 100 kHz reference carrier (a slower rotor speed range and
+    quieter sensors, so that the loop itself passes): the ISR's ~1400 cycles do not fit
+    1500 - 300; two carrier periods, 20 us, do, and build."""
     text = (
         config.default_text()
         .replace("Ts = 100e-6 ", "Ts = 10e-6 ")
+        .replace("reference_pwm_frequency = 50000.0", "reference_pwm_frequency = 100000.0")
         .replace("max = 1047.2 ", "max = 100.0 ")
         .replace("derivative_cutoff_hz = 0.0 ", "derivative_cutoff_hz = 367.8 ")
         .replace("sensor_rms = 1e-6 ", "sensor_rms = 1e-8 ")
@@ -65,5 +69,5 @@ def test_a_build_whose_isr_overruns_is_refused_with_a_checked_sample_time() -> N
     rj = r.rejections[0]
     assert "does not fit the 1500-cycle period" in rj.summary
     assert rj.details[-1] == (
-        "remedy (checked: the build passes, the ISR fits its period): [sampling] Ts = 1.2e-05"
+        "remedy (checked: the build passes, the ISR fits its period): [sampling] Ts = 2e-05"
     )

@@ -329,10 +329,10 @@ def test_board_rates_the_clocks_cannot_make(old: str, new: str, key: str) -> Non
 
 
 def test_speed_timeout_must_fit_the_period_counter() -> None:
-    text = config.default_text().replace("Ts = 100e-6", "Ts = 50e-6")
-    assert quantize.board.board(helpers.from_text(text)).speed_timeout == 2000
+    text = config.default_text().replace("Ts = 100e-6", "Ts = 40e-6")
+    assert quantize.board.board(helpers.from_text(text)).speed_timeout == 2500
     slow = helpers.from_text(text)
-    slow = replace(slow, board=replace(slow.board, speed_timeout=5.0))  # 100 000 periods
+    slow = replace(slow, board=replace(slow.board, speed_timeout=5.0))  # 125 000 periods
     with pytest.raises(ConfigError) as info:
         quantize.board.board(slow)
     assert info.value.key == "board.speed_timeout"

@@ -320,6 +320,11 @@ RULES: tuple[Rule, ...] = (
         f'{quantize.points_max("interpolate")} ("interpolate")',
         _memory,
     ),
+    Rule(
+        "board.reference_pwm_frequency",
+        "its carrier period divides sampling.Ts (the carrier restarts every sample period)",
+        lambda cfg: board.carrier_fits(cfg.Ts, cfg.board.reference_pwm_frequency, cfg.source),
+    ),
 )
 
 

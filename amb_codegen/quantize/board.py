@@ -237,9 +237,31 @@ def sample_clocks(Ts: float, name: str) -> int:
             name,
             "sampling.Ts",
             f"must be a whole number of 150 MHz ePWM clocks up to {TBPRD_MAX + 1} "
-            f"(the firmware's ADC trigger), got {Ts:g} s = {float(ticks):g} clocks",
+            f"(the firmware's ADC trigger), got {Ts:.10g} s = {float(ticks):.10g} clocks",
         )
     return round(ticks)
+
+
+def carrier_fits(Ts: float, frequency: float, name: str) -> None:
+    """Check that the sample period holds a whole number of reference-PWM carrier periods:
+    ePWM1's sync at every period restarts ePWM2/3 (amb_hal.c), so a carrier cut short would
+    move the duty that means 0 A and the period in which a new reference loads.
+
+    Raises
+    ------
+    ConfigError
+        ``board.reference_pwm_frequency``'s period (2 TBPRD clocks) does not divide the sample
+        period.
+    """
+    clocks, carrier = sample_clocks(Ts, name), 2 * reference_tbprd(frequency, name)
+    if clocks % carrier:
+        raise ConfigError(
+            name,
+            "board.reference_pwm_frequency",
+            f"its carrier period ({carrier} clocks, {carrier / SYSCLK_HZ * 1e6:g} us) must "
+            f"divide the sample period (sampling.Ts = {Ts:g} s, {clocks} clocks): ePWM1's sync "
+            "restarts the carrier every period",
+        )
 
 
 def reference_tbprd(frequency: float, name: str) -> int:

@@ -32,11 +32,12 @@ def isr_limit(Ts: float) -> int:
     return period_cycles(Ts) - ADC_SEQUENCE_CYCLES
 
 
-def remedy_Ts(costs: IsrCost) -> float:
-    """The least whole number of microseconds [s] whose period holds ``costs``' worst case
-    and the ADC's sequence (the ISR's cycles hardly depend on the sample time)."""
-    per_us = SYSCLK_HZ // 1_000_000
-    return math.ceil((costs.worst + ADC_SEQUENCE_CYCLES) / per_us) * 1e-6
+def remedy_Ts(costs: IsrCost, carrier_clocks: int) -> float:
+    """The least sample time [s] that holds ``costs``' worst case and the ADC's sequence and
+    is a whole number of the reference PWM's carrier periods (``carrier_clocks``, 2 TBPRD:
+    the carrier restarts every sample period); the ISR's cycles hardly depend on it."""
+    n = math.ceil((costs.worst + ADC_SEQUENCE_CYCLES) / carrier_clocks)
+    return n * carrier_clocks / SYSCLK_HZ
 
 
 def refusal(Ts: float, costs: IsrCost) -> tuple[str, ...]:
