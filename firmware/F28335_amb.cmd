@@ -20,9 +20,10 @@
  *               amb_tables.c), loaded into flash B and copied to L4-L7 by main(): up to the
  *               tables' budget of 8192 words (amb-codegen refuses larger tables) beside .ebss,
  *               so that neither shares L2/L3's 8192 words with .econst
- *   .econst     the constants (gain-table descriptors, coil lists, board calibration):
- *               loaded into flash A and copied to L2/L3 by main(), so that the ISR reads
- *               nothing from flash (5 wait states at 150 MHz, SPRS439)
+ *   .econst     the constants (gain-table descriptors, coil lists, board calibration) and
+ *               the compiler's switch jump tables (.switch, should cl2000 build one for a
+ *               switch of the ISR): loaded into flash A and copied to L2/L3 by main(), so
+ *               that the ISR reads nothing from flash (5 wait states at 150 MHz, SPRS439)
  */
 
 MEMORY
@@ -66,8 +67,11 @@ SECTIONS
     .text       : > FLASHA,     PAGE = 0
     .cinit      : > FLASHA,     PAGE = 0
     .pinit      : > FLASHA,     PAGE = 0
-    .switch     : > FLASHA,     PAGE = 0
-    .econst     : LOAD = FLASHA, PAGE = 0,
+    .econst     : {
+                      *(.econst)
+                      *(.switch)    /* the jump tables of switch statements, read by the ISR */
+                  }
+                  LOAD = FLASHA, PAGE = 0,
                   RUN = RAML2L3, PAGE = 1,
                   LOAD_START(_EconstLoadStart),
                   LOAD_SIZE(_EconstLoadSize),

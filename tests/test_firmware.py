@@ -1026,3 +1026,15 @@ def test_the_tables_budget_fits_its_run_memory_beside_everything_there() -> None
     assert beside == [".ebss"]
     # .ebss: the controller's state and the shell's (well under 1K words)
     assert length[block] >= quantize.TABLE_WORDS_MAX + 1024
+
+
+def test_switch_tables_run_from_ram_with_the_constants() -> None:
+    """The ISR has switch statements (the law's mode, the scheduler's chunk); a jump table
+    cl2000 builds for one goes to .switch, which is copied to RAM with .econst instead of
+    being read from flash (it used to be placed in FLASHA)."""
+    text = re.sub(r"/\*.*?\*/", "", (firmware_dir() / "F28335_amb.cmd").read_text(), flags=re.S)
+    econst = re.search(
+        r"^\s*\.econst\s*:\s*\{([^}]*)\}\s*(.*?)(?=^\s*[.\w]+\s*:)", text, re.M | re.S
+    )
+    assert econst and "*(.switch)" in econst.group(1) and "RUN = RAML2L3" in econst.group(2)
+    assert not re.search(r"^\s*\.switch\s*:", text, re.M)
