@@ -56,8 +56,11 @@ def check_file(path: Path) -> None:
     parent = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
         raise OutputError(f"{path}: is a folder; give a file name")
+    if parent.exists() and not parent.is_dir():
+        raise OutputError(f"{path}: cannot write: {parent} is not a folder")
     if not parent.is_dir():
         raise OutputError(f"{path}: folder {parent} does not exist; nothing written")
+    _probe(parent, path)
 
 
 def write_file(path: Path, data: bytes) -> None:
@@ -207,19 +210,21 @@ def check_output(out_dir: Path, command: str) -> None:
     _probe(out_dir)
 
 
-def _probe(out_dir: Path) -> None:
+def _probe(out_dir: Path, label: Path | None = None) -> None:
     """Fail now if no folder can be made where ``out_dir`` is to be written: a temporary
     folder is made and removed in ``out_dir`` if it is a folder, else in its nearest
-    existing ancestor (a read-only or special file system refuses only the first write)."""
+    existing ancestor (a read-only or special file system refuses only the first write).
+    Errors name ``label`` (default ``out_dir``)."""
+    shown = out_dir if label is None else label
     base = out_dir if out_dir.is_dir() else out_dir.parent
     while not base.exists() and base != base.parent:
         base = base.parent
     if not base.is_dir():
-        raise OutputError(f"{out_dir}: cannot write: {base} is not a folder")
+        raise OutputError(f"{shown}: cannot write: {base} is not a folder")
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".amb-probe-", dir=base))
     except OSError as exc:
-        raise _fail(out_dir, exc) from None
+        raise _fail(shown, exc) from None
 
 
 def write_output(out_dir: Path, files: Mapping[str, bytes], command: str) -> None:

@@ -133,6 +133,32 @@ def test_json_into_a_missing_folder_is_refused_before_the_design(
     assert not (tmp_path / "typo").exists()
 
 
+def test_json_that_cannot_be_written_is_refused_before_the_design(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """design --json under a regular file says "not a folder" (it said the folder does not
+    exist), and where no file can be made it is refused before the design (it ran first)."""
+
+    def no_design(*_args: object, **_kw: object) -> None:
+        raise AssertionError("the design ran although the JSON cannot be written")
+
+    monkeypatch.setattr(pipeline, "run", no_design)
+    f = tmp_path / "file"
+    f.write_text("x")
+    target = f / "d.json"
+    line = one_error_line(runner.invoke(main, ["design", "--json", str(target)]), target)
+    assert f"cannot write: {f} is not a folder" in line
+
+    def refuse(*_args: object, **_kw: object) -> str:
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr("amb_codegen.files.tempfile.mkdtemp", refuse)
+    target = tmp_path / "d.json"
+    line = one_error_line(runner.invoke(main, ["design", "--json", str(target)]), target)
+    assert "cannot write: Operation not permitted" in line
+    assert not target.exists()
+
+
 @pytest.mark.parametrize("cmd", ["build", "report"])
 def test_an_output_that_cannot_be_made_is_refused_before_the_design(
     runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, cmd: str

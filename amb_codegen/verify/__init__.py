@@ -295,7 +295,9 @@ def generic_remedy(cfg: Config, m: ModeVerification) -> str:
         else "other state weights (design.fault.*)",
     ]
     if cfg.amplifier.bandwidth_hz > 0.0:
-        parts.append(f"faster amplifiers (amplifier.bandwidth_hz = {cfg.amplifier.bandwidth_hz:g})")
+        parts.append(
+            f"faster amplifiers than amplifier.bandwidth_hz = {cfg.amplifier.bandwidth_hz:g} Hz"
+        )
     if not unstable:
         parts.append("relaxed verify.decay_rate_min / verify.damping_min")
     head = "the loop is unstable there; may help: " if unstable else "may help: "

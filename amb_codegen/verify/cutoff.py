@@ -163,7 +163,8 @@ def _unreachable(cfg: Config, cand: _Candidates, nyquist: float) -> str:
     return (
         f"{head}: the least any cutoff reaches is {w:.3g} A, at {f:.4g} Hz ("
         + ", ".join(f"{m} {v:.3g} A" for m, v in ref.items())
-        + f"; {at}, at the table speeds)"
+        + f"; {at}, at the table speeds; the ISO-zone rule and the tolerance corners may "
+        "need more)"
     )
 
 

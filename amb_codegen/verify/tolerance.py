@@ -150,10 +150,12 @@ def _summary(cfg: Config, m: CornerVerification) -> str:
 def corner_remedy(m: CornerVerification) -> str:
     """What to change when a mode fails at a corner (relaxed margins only when the corner's
     loop is stable)."""
-    text = (
-        "may help: anisotropy of the dead bearing (see `amb-codegen analyze`), smaller "
-        "[tolerance] errors (measure the rotor)"
+    first = (
+        "a slower design (design.normal.natural_frequency_hz)"
+        if m.mode == "normal"
+        else "anisotropy of the dead bearing (see `amb-codegen analyze`)"
     )
+    text = f"may help: {first}, smaller [tolerance] errors (measure the rotor)"
     if m.worst is not None and m.worst.abs_z >= 1.0:
         return "the loop is unstable at that corner; " + text
     return text + ", or relaxed verify.decay_rate_min / verify.damping_min"
