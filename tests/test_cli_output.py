@@ -133,26 +133,34 @@ def test_json_into_a_missing_folder_is_refused_before_the_design(
     assert not (tmp_path / "typo").exists()
 
 
+def _no_design_and_a_file(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
+    """Make the design fail the test if it runs; a regular file to put an output under."""
+
+    def no_design(*_args: object, **_kw: object) -> None:
+        raise AssertionError("the design ran although the output cannot be written")
+
+    monkeypatch.setattr(pipeline, "run", no_design)
+    f = tmp_path / "file"
+    f.write_text("x")
+    return f
+
+
+def _refuse(*_args: object, **_kw: object) -> str:
+    """A file system that refuses a new folder (like /sys)."""
+    raise PermissionError(1, "Operation not permitted")
+
+
 def test_json_that_cannot_be_written_is_refused_before_the_design(
     runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """design --json under a regular file says "not a folder" (it said the folder does not
     exist), and where no file can be made it is refused before the design (it ran first)."""
 
-    def no_design(*_args: object, **_kw: object) -> None:
-        raise AssertionError("the design ran although the JSON cannot be written")
-
-    monkeypatch.setattr(pipeline, "run", no_design)
-    f = tmp_path / "file"
-    f.write_text("x")
+    f = _no_design_and_a_file(monkeypatch, tmp_path)
     target = f / "d.json"
     line = one_error_line(runner.invoke(main, ["design", "--json", str(target)]), target)
     assert f"cannot write: {f} is not a folder" in line
-
-    def refuse(*_args: object, **_kw: object) -> str:
-        raise PermissionError(1, "Operation not permitted")
-
-    monkeypatch.setattr("amb_codegen.files.tempfile.mkdtemp", refuse)
+    monkeypatch.setattr("amb_codegen.files.tempfile.mkdtemp", _refuse)
     target = tmp_path / "d.json"
     line = one_error_line(runner.invoke(main, ["design", "--json", str(target)]), target)
     assert "cannot write: Operation not permitted" in line
@@ -167,22 +175,14 @@ def test_an_output_that_cannot_be_made_is_refused_before_the_design(
     folder (like /sys/x): refused before the design runs (it used to run the whole design
     and print its summary first), nothing left behind."""
 
-    def no_design(*_args: object, **_kw: object) -> None:
-        raise AssertionError("the design ran although the output cannot be written")
-
-    monkeypatch.setattr(pipeline, "run", no_design)
-    f = tmp_path / "file"
-    f.write_text("x")
+    f = _no_design_and_a_file(monkeypatch, tmp_path)
     target = f / "out"
     line = one_error_line(runner.invoke(main, [cmd, "-o", str(target)]), target)
     assert f"cannot write: {f} is not a folder" in line
     locked = tmp_path / "locked"
     locked.mkdir()
 
-    def refuse(*_args: object, **_kw: object) -> str:
-        raise PermissionError(1, "Operation not permitted")
-
-    monkeypatch.setattr("amb_codegen.files.tempfile.mkdtemp", refuse)
+    monkeypatch.setattr("amb_codegen.files.tempfile.mkdtemp", _refuse)
     target = locked / "out"
     line = one_error_line(runner.invoke(main, [cmd, "-o", str(target)]), target)
     assert "cannot write: Operation not permitted" in line

@@ -145,6 +145,16 @@ def test_budget_matches_an_independent_simulation(
     assert abs(k - int(ph.declared[corner])) <= PERIOD_SLACK
 
 
+def _advised_periods_pass(cfg: config.Config, line: str, des: design.Design) -> int:
+    """The fault.residual_min_periods a refusal advises, checked to pass the budget."""
+    value = int(line.split("set fault.residual_min_periods = ")[1].split()[0])
+    fixed = dataclasses.replace(
+        cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=value)
+    )
+    assert touchdown.timing(fixed, des).ok
+    return value
+
+
 def test_too_slow_detection_is_refused(
     default_cfg: config.Config, default_design: design.Design
 ) -> None:
@@ -162,11 +172,7 @@ def test_too_slow_detection_is_refused(
     assert f"margin {t.margin:.2f} < 2" in line
     assert "set fault.residual_min_periods = " in line and "checked" in line
     # the remedy it names passes
-    value = int(line.split("set fault.residual_min_periods = ")[1].split()[0])
-    fixed = dataclasses.replace(
-        cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=value)
-    )
-    assert touchdown.timing(fixed, default_design).ok
+    _advised_periods_pass(cfg, line, default_design)
 
 
 def test_the_remedy_search_goes_on_until_a_value_passes(
@@ -181,12 +187,7 @@ def test_the_remedy_search_goes_on_until_a_value_passes(
     assert not t.ok
     line = t.refusal
     assert "set fault.residual_min_periods = " in line and "no checked remedy" not in line, line
-    value = int(line.split("set fault.residual_min_periods = ")[1].split()[0])
-    assert 1 <= value < 32
-    fixed = dataclasses.replace(
-        cfg, fault=dataclasses.replace(cfg.fault, residual_min_periods=value)
-    )
-    assert touchdown.timing(fixed, default_design).ok
+    assert 1 <= _advised_periods_pass(cfg, line, default_design) < 32
 
 
 def test_the_flag_path_does_not_depend_on_the_residual_detector(
