@@ -25,9 +25,11 @@ $(TEST_STAMP): $(RUN_STAMP)
 build: $(RUN_STAMP)
 	$(BIN)/amb-codegen build -o $(OUT)
 
-## test: install with the test tools if needed and run every test
+## test: install with the test tools if needed and run every test, in parallel on every core
+## (pytest-xdist; JOBS=0 runs them in this one process)
+JOBS ?= auto
 test: $(TEST_STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(JOBS) --dist worksteal
 
 ## bench: design/verification timing and the generated C's cost (prints figures): host
 ## instructions (callgrind) and the cycles of one amb_step per mode on simavr (16-bit int)

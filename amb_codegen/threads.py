@@ -31,8 +31,17 @@ def single_threaded_blas() -> None:
         os.environ.setdefault(name, "1")
 
 
+#: Caps the threads of :func:`cores` (a whole number >= 1): a process that shares the cores
+#: with others of its kind (the test suite's parallel workers) sets it to its share.
+THREADS_VARIABLE = "AMB_CODEGEN_THREADS"
+
+
 def cores() -> int:
-    """The cores this process may run on."""
+    """The threads this process may use for its stacks of eigenproblems: the cores it may run
+    on, at most :data:`THREADS_VARIABLE` when that is set."""
     if hasattr(os, "sched_getaffinity"):
-        return max(1, len(os.sched_getaffinity(0)))
-    return max(1, os.cpu_count() or 1)
+        n = max(1, len(os.sched_getaffinity(0)))
+    else:
+        n = max(1, os.cpu_count() or 1)
+    cap = os.environ.get(THREADS_VARIABLE, "")
+    return min(n, max(1, int(cap))) if cap.strip().isdigit() else n

@@ -9,13 +9,25 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any
+import os
 
-import pytest
+from amb_codegen import threads
 
-from amb_codegen import config, pipeline
-from tests import cbuild
+# Before numpy loads (below, through the package): one BLAS thread per test process, as the
+# command line asks for (every matrix here is at most 20 x 20, where BLAS threads only wait
+# for a core), and each parallel worker (pytest-xdist's, which set PYTEST_XDIST_WORKER_COUNT)
+# its share of the cores for the eigenvalue stacks, so that the workers do not oversubscribe.
+threads.single_threaded_blas()
+_workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1") or "1")
+os.environ.setdefault(threads.THREADS_VARIABLE, str(max(1, threads.cores() // max(1, _workers))))
+
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+import pytest  # noqa: E402
+
+from amb_codegen import config, pipeline  # noqa: E402
+from tests import cbuild  # noqa: E402
 
 
 @pytest.fixture(scope="session")

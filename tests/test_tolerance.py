@@ -18,6 +18,19 @@ from amb_codegen.law.scheduler import Scheduler
 from amb_codegen.verify import corners, tolerance
 from tests import reference
 
+#: Two solutions of one discrete Riccati equation (ours and control.dlqr's) agree to about its
+#: condition times the machine epsilon *of the gain matrix's norm*, not entry by entry: an entry
+#: four decades below the largest carries the same absolute error (2e-12 of the norm seen with
+#: numpy 2.4 / scipy 1.17, 1e-8 of that small entry). 1e-9 of the norm is 500 times that.
+LQR_NORM_RTOL = 1e-9
+
+
+def assert_same_lqr(K: np.ndarray, ref: np.ndarray) -> None:
+    """``K`` equals the reference LQR gain ``ref`` within :data:`LQR_NORM_RTOL` of its norm."""
+    err = float(np.linalg.norm(K - ref))
+    assert err <= LQR_NORM_RTOL * float(np.linalg.norm(ref)), (err, float(np.linalg.norm(ref)))
+
+
 #: The fault mode of the default that the tolerances break (bearing A dead, B alone).
 MODE = "fault_A"
 #: Its working bearing and integrator sensors (x_seB, y_seB), for the hand-written loop.
@@ -151,7 +164,7 @@ def test_search_keeps_eq47_gains_exactly_where_they_hold(
     ms = hard.modes[MODE]
     j = min(set(range(ms.speeds.size)) - searched)
     K, _, _ = reference.fault_lqr(cfg, float(ms.speeds[j]), MODE)
-    assert np.allclose(ms.K[j], K, rtol=1e-9, atol=0.0)
+    assert_same_lqr(ms.K[j], K)
     # no tolerance: nothing is searched, the design is eq. 47's everywhere
     none = _only(cfg)
     hard0, s0 = robust.harden(none, design.design(none), crit)
@@ -175,7 +188,7 @@ def test_searched_weights_are_the_rate_weights_scaled_and_hold_the_corners(
         # the gain at that point is the LQR of those weights (control.dlqr)
         c = replace(cfg, fault_design=replace(cfg.fault_design, q=tuple(w)))
         K, _, _ = reference.fault_lqr(c, p.speed_rad_s, MODE)
-        assert np.allclose(hard.modes[MODE].K[p.index], K, rtol=1e-8, atol=0.0)
+        assert_same_lqr(hard.modes[MODE].K[p.index], K)
 
 
 def test_default_passes_at_every_corner() -> None:
