@@ -32,12 +32,14 @@ test: $(TEST_STAMP)
 	$(BIN)/python -m pytest -n $(JOBS) --dist worksteal
 
 ## bench: design/verification timing and the generated C's cost (prints figures): host
-## instructions (callgrind) and the cycles of one amb_step per mode on simavr (16-bit int)
+## instructions (callgrind) and the cycles of one amb_step per mode on simavr (16-bit int);
+## last, the test suite's wall time and its ten slowest tests
 bench: $(TEST_STAMP)
 	$(BIN)/python bench/bench_design.py
 	$(BIN)/python bench/bench_tolerance.py
 	$(BIN)/python bench/bench_c.py
 	$(BIN)/python bench/bench_avr.py
+	$(BIN)/python bench/bench_suite.py
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check amb_codegen tests bench rigs

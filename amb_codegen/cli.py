@@ -10,18 +10,19 @@ import sys
 from collections.abc import Callable
 from functools import wraps
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import click
 import numpy as np
 from click.exceptions import NoArgsIsHelpError
 
-from amb_codegen import __version__, analysis, config, design, pipeline
-from amb_codegen.design import robust
+from amb_codegen import __version__, admit, analysis, design, pipeline, remedies, report
 from amb_codegen.emit.manifest import law_json
 from amb_codegen.errors import AmbError, ConfigError, DesignRejected
 from amb_codegen.files import check_file, check_output, write_file, write_output
-from amb_codegen.law.description import configured
+from amb_codegen.quantize.filter import configured
+from amb_codegen.search import robust
+from amb_codegen.summary import build_summary
 from amb_codegen.verify import text as verify_text
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -122,12 +123,12 @@ def analyze_cmd(config_file: str | None, as_json: bool, tolerances: bool) -> Non
     mode is not reachable somewhere: analyze reports; design and build verify the loop and
     reject (exit 1) a mode that misses its margins.
     """
-    cfg = config.load(config_file)
+    cfg = admit.load(config_file)
     an = analysis.analyze(cfg)
     doc = analysis.to_json(an)
     text = analysis.to_text(an)
     if tolerances:
-        holds, lines = pipeline.tolerance_advice(pipeline.run(cfg, until="verification"))
+        holds, lines = remedies.tolerance_advice(remedies.run(cfg, until="verification"))
         doc["tolerance"] = {"holds": holds, "lines": list(lines)}
         text += "\ntolerances: " + "\n  ".join(lines) + "\n"
     click.echo(_dumps(doc) if as_json else text, nl=not as_json)
@@ -141,17 +142,17 @@ def analyze_cmd(config_file: str | None, as_json: bool, tolerances: bool) -> Non
 @_errors
 def design_cmd(config_file: str | None, json_file: str | None) -> None:
     """Design the gain schedules and verify the implemented loop."""
-    cfg = config.load(config_file)
+    cfg = admit.load(config_file)
     if json_file not in (None, "-"):
         check_file(Path(str(json_file)))
     # through the static load and unbalance: what build refuses before quantizing, design
     # refuses too
-    run = pipeline.run(cfg, until="loads")
+    run = remedies.run(cfg, until="loads")
     # the design stage itself may refuse (no derivative cutoff meets the noise target): then
     # there is no verification, and without gains no JSON either
     if json_file is not None and run.design is not None:
         doc = design.to_json(run.design)
-        doc["law"] = law_json(cfg, configured(cfg, run.design.modes["normal"].mode))
+        doc["law"] = law_json(cfg, configured(run.pinned, run.design.modes["normal"].mode))
         doc["verification"] = (
             verify_text.to_json(run.verification, run.corners)
             if run.verification is not None
@@ -186,12 +187,12 @@ def build_cmd(config_file: str | None, out_dir: str) -> None:
     1 when the design is refused (the reason and the checked remedies on stderr, the folder
     left as it was), 2 for a configuration or usage error.
     """
-    cfg = config.load(config_file)
+    cfg = admit.load(config_file)
     check_output(Path(out_dir), "build")
-    run = pipeline.run(cfg)
+    run = remedies.run(cfg)
     _refuse(run)
     assert run.files is not None
-    click.echo(run.summary)
+    click.echo(build_summary(run))
     write_output(Path(out_dir), run.files, "build")
     click.echo(f"wrote {len(run.files)} files to {out_dir}: {', '.join(sorted(run.files))}")
 
@@ -202,7 +203,7 @@ def build_cmd(config_file: str | None, out_dir: str) -> None:
 @_errors
 def init_cmd(file: str | None, force: bool) -> None:
     """Write the default configuration, commented, to FILE (default: stdout)."""
-    text = config.default_text()
+    text = admit.default_text()
     if file is None or file == "-":
         click.echo(text, nl=False)
         return
@@ -224,10 +225,7 @@ def report_cmd(config_file: str | None, out_dir: str) -> None:
     Exit status 0 once the report is written, also for a design that build refuses: the verdict
     is printed and heads the report, which shows why.
     """
-    # imported here so that the other commands do not load matplotlib
-    from amb_codegen import report
-
-    cfg = config.load(config_file)
+    cfg = admit.load(config_file)
     check_output(Path(out_dir), "report")
     if sys.stderr.isatty():
         with click.progressbar(
@@ -235,7 +233,8 @@ def report_cmd(config_file: str | None, out_dir: str) -> None:
             label="report",
             file=sys.stderr,
             item_show_func=lambda step: step,
-        ) as bar:
+        ) as progress_bar:
+            bar = cast(Any, progress_bar)  # click types a bar without an iterable as of None
             seen: list[str] = []
 
             def tick(step: str) -> None:

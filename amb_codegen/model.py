@@ -22,9 +22,11 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from amb_codegen.config import Config
+from amb_codegen.config.sections import Rotor
 from amb_codegen.interface import LAW_MODES, Mode
 
 Array = NDArray[np.float64]
+CArray = NDArray[np.complex128]
 
 #: A mode with a control law (:class:`amb_codegen.interface.Mode`): its actuators and the
 #: sensors its integrators act on.
@@ -188,3 +190,19 @@ def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlan
         Gd=np.ascontiguousarray(E[:, :n, n + m : n + m + nd]),
         Gw=np.ascontiguousarray(E[:, :n, n + m + nd :]),
     )
+
+
+def unbalance_load(rotor: Rotor, e: float, chi: float, omega: Array) -> tuple[CArray, CArray]:
+    """Phasors of the rotating unbalance load on ``[torque_beta, F_x, torque_alpha, F_y]``:
+    the static (``e`` [m]) and the couple (``chi`` [rad]) unbalance's, (S, 4) each.
+
+    At phase 0 the COG's offset and the principal axis's tilt both point along x.
+    """
+    w2 = np.asarray(omega, dtype=float).reshape(-1) ** 2
+    static = np.zeros((w2.size, 4), dtype=np.complex128)
+    static[:, 1] = rotor.mass * e * w2
+    static[:, 3] = -1j * static[:, 1]
+    couple = np.zeros((w2.size, 4), dtype=np.complex128)
+    couple[:, 0] = (rotor.Ie - rotor.Ip) * chi * w2
+    couple[:, 2] = -1j * couple[:, 0]
+    return static, couple

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from amb_codegen import analysis, design, quantize, remedies, verify
-from amb_codegen.config import Config, rules
-from amb_codegen.design import ModeSchedule, robust
+from amb_codegen import analysis, design, quantize, verify
+from amb_codegen.config import Config
+from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
-from amb_codegen.quantize import board
-from amb_codegen.verify import cutoff as cutoff_choice
+from amb_codegen.search import cutoff as cutoff_choice
+from amb_codegen.search import robust
 from amb_codegen.verify import fallback as speed_fallback
 from amb_codegen.verify import liftoff, touchdown, unbalance
 from amb_codegen.verify import load as static_load
@@ -91,12 +91,12 @@ class Run:
         verification grid, with cause and remedy).
     design : Design or None
         The floating-point gain schedules (fault-mode weights that hold the tolerances where
-        the configured ones do not, :mod:`amb_codegen.design.robust`).
+        the configured ones do not, :mod:`amb_codegen.search.robust`).
     search : dict of str to ModeSearch, or None
         The fault modes' weight search.
     cutoff : CutoffChoice or None
         The derivative's cutoff (chosen with the design when ``law.derivative_cutoff_hz`` is
-        0, :func:`amb_codegen.verify.cutoff.resolve`).
+        0, :func:`amb_codegen.search.cutoff.resolve`).
     verification : Verification or None
         The verification of the floating-point gains.
     noise : dict of str to ModeNoise, or None
@@ -156,16 +156,17 @@ class Run:
     rejections: tuple[Rejection, ...] = ()
 
     @property
+    def pinned(self) -> Config:
+        """:attr:`cfg` with the derivative's cutoff resolved (:attr:`cutoff`), as every stage
+        after the design took it (:func:`amb_codegen.search.cutoff.pin`)."""
+        if self.cutoff is None:
+            raise ValueError("the run stopped before the design: no cutoff was chosen")
+        return cutoff_choice.pin(self.cfg, self.cutoff)
+
+    @property
     def rejection(self) -> Rejection | None:
         """The first refusal (what ``build`` prints), or None when accepted."""
         return self.rejections[0] if self.rejections else None
-
-    @property
-    def summary(self) -> str:
-        """The text ``amb-codegen build`` prints for an accepted configuration."""
-        from amb_codegen.summary import build_summary  # it formats a Run: imported on use
-
-        return build_summary(self)
 
 
 def critical_speeds(an: analysis.Analysis) -> dict[str, tuple[verify.Critical, ...]]:
@@ -223,76 +224,7 @@ def verify_implemented(
     return verify.Verification(modes, margins.decay_rate_min, margins.damping_min, margins.delays)
 
 
-def checked_remedies(
-    cfg: Config,
-    ver: verify.Verification,
-    an: analysis.Analysis,
-    cands: list[remedies.Candidate] | None = None,
-) -> tuple[str, ...]:
-    """Design and verify the :func:`amb_codegen.remedies.candidates` of a refused ``ver``
-    (or the ``cands`` given).
-
-    In each group the candidates are tried in order until one passes the verification and the
-    tolerance corners, at most :data:`amb_codegen.remedies.MAX_TRIALS` in all. Returns the
-    lines that say which change passes (the only ones printed as configuration changes) and
-    which were tried and refused.
-    """
-    cands = remedies.candidates(cfg, ver, an) if cands is None else cands
-    if not cands:
-        return ()
-    lines: list[str] = []
-    tried: dict[str, list[str]] = {}
-    passed: set[str] = set()
-    n = 0
-    for i, c in enumerate(cands):
-        if c.group in passed:
-            continue
-        if n == remedies.MAX_TRIALS:
-            rest = [x.toml for x in cands[i:] if x.group not in passed]
-            lines.append(f"stopped after {n} trials; not tried: {', '.join(rest)}")
-            break
-        n += 1
-        r2 = run(c.cfg, until="verification", remedies_=False)
-        v2, cv2 = r2.verification, r2.corners or {}
-        if v2 is None:  # refused before its verification (the design itself)
-            why = r2.rejections[0].summary if r2.rejections else "refused"
-            tried.setdefault(c.group, []).append(f"{c.label}: {why}")
-            continue
-        if v2.passed and all(m.passed for m in cv2.values()):
-            passed.add(c.group)
-            lines.append(
-                f"remedy (checked: design and verification pass): {c.toml}"
-                + (f" ({c.label})" if c.group.startswith("anisotropy") else "")
-            )
-        else:
-            bad = "; ".join(
-                [
-                    f"{m.mode} at {verify.fmt_bands(m.bands)}, {verify.worst_text(m)}"
-                    + (
-                        f", damping {m.least_damped.damping:.3f} (min {v2.damping_min:g})"
-                        if m.least_damped is not None and m.least_damped.damping < v2.damping_min
-                        else ""
-                    )
-                    for m in v2.modes.values()
-                    if not m.passed
-                ]
-                + [
-                    f"{m.mode} at a tolerance corner at {verify.fmt_bands(m.bands)}"
-                    for m in cv2.values()
-                    if not m.passed and v2.modes[m.mode].passed
-                ]
-            )
-            tried.setdefault(c.group, []).append(f"{c.label}: {bad}")
-    for group, fails in tried.items():
-        lines.append(f"tried and refused ({group}): " + " | ".join(fails))
-    if not passed:
-        lines.append("no checked remedy: every configuration change tried is refused too")
-    return tuple(lines)
-
-
-def run(
-    cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False, remedies_: bool = True
-) -> Run:
+def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Run:
     """Run the pipeline on ``cfg`` up to the stage ``until``; never raises on a refusal.
 
     Parameters
@@ -305,9 +237,6 @@ def run(
         After a refusal, still run every later stage whose inputs exist (the report shows
         them); by default the run stops at the first refusal, as ``build`` does. The quantized
         gains are re-verified only when the floating-point gains pass.
-    remedies_ : bool, optional
-        On a refused verification, check the concrete remedies (:func:`checked_remedies`) and
-        add what they found to the refusal's details.
 
     Returns
     -------
@@ -328,10 +257,12 @@ def run(
     r = Run(cfg=cfg, analysis=an, critical=crit)
     if not go("design"):
         return done(r)
-    choice = cutoff_choice.resolve(cfg)  # the cutoff every law of cfg uses from here on
+    base = design.design(cfg)
+    choice = cutoff_choice.choose(cfg, base)
     if choice.problem:
         rej.append(Rejection(cfg.source, "design", choice.problem))
-    des, search = robust.harden(cfg, design.design(cfg), crit)
+    user, cfg = cfg, cutoff_choice.pin(cfg, choice)  # the cutoff every law uses from here on
+    des, search = robust.harden(cfg, base, crit)
     r = replace(r, design=des, search=search, cutoff=choice)
     if not go("verification"):
         return done(r)
@@ -342,20 +273,12 @@ def run(
     if saturating:
         rej.append(Rejection(cfg.source, "noise", saturating[0], saturating[1:]))
     if not ver.passed:
-        rj = _verification_rejection(cfg, "verification", ver)
-        if remedies_:
-            rj = replace(rj, details=rj.details + checked_remedies(cfg, ver, an))
-        rej.append(rj)
+        rej.append(_verification_rejection(cfg, "verification", ver))
     prior = {n: s.screen for n, s in search.items()}
     cv = verify_corners.verify_corners(cfg, des, crit, prior)
     r = replace(r, corners=cv)
     if ver.passed and not all(m.passed for m in cv.values()):
-        rj = _corner_rejection(cfg, cv)
-        if remedies_:
-            bad = [n for n, m in cv.items() if not m.passed and des.modes[n].weights is not None]
-            cands = remedies.tolerance_candidates(cfg, bad)
-            rj = replace(rj, details=rj.details + checked_remedies(cfg, ver, an, cands))
-        rej.append(rj)
+        rej.append(_corner_rejection(cfg, cv))
     if not go("timing"):
         return done(r)
     timing = touchdown.timing(cfg, des)
@@ -403,7 +326,7 @@ def run(
             rej.append(Rejection(cfg.source, "fallback", lines[0], lines[1:]))
     if not go("render"):
         return done(r)
-    files = render.render(cfg, qz)
+    files = render.render(user, qz)  # the user's configuration: its digest, its keys
     r = replace(r, files=files)
     if not go("costs"):
         return done(r)
@@ -411,45 +334,8 @@ def run(
     r = replace(r, costs=costs)
     lines = isr_period.refusal(cfg.Ts, costs)
     if lines:
-        rej.append(
-            Rejection(
-                cfg.source,
-                "costs",
-                lines[0],
-                lines[1:] + (_checked_period(cfg, costs) if remedies_ else ()),
-            )
-        )
+        rej.append(Rejection(cfg.source, "costs", lines[0], lines[1:]))
     return done(r)
-
-
-def _checked_period(cfg: Config, costs: cost.IsrCost) -> tuple[str, ...]:
-    """The least sample time that holds the ISR and the reference PWM's carrier, built and
-    checked."""
-    carrier = 2 * board.reference_tbprd(cfg.board.reference_pwm_frequency, cfg.source)
-    Ts = isr_period.remedy_Ts(costs, carrier)
-    change = f"[sampling] Ts = {Ts:.6g}"
-    cfg2 = replace(cfg, Ts=Ts)
-    if not rules.accepts(cfg2):
-        return (f"no checked remedy: {change} is refused by the configuration's rules",)
-    r2 = run(cfg2, remedies_=False)
-    if r2.rejections:
-        return (f"tried and refused: {change}: {r2.rejections[0].summary}",)
-    return (f"remedy (checked: the build passes, the ISR fits its period): {change}",)
-
-
-def tolerance_advice(r: Run) -> tuple[bool, tuple[str, ...]]:
-    """Whether ``r``'s design holds every mode at every tolerance corner, and what to change.
-
-    For a refused design the lines are the refusal's summary and its checked remedies (the
-    least anisotropy of the dead bearing, of :data:`amb_codegen.remedies.ANISOTROPY_STEPS`,
-    whose design passes nominally and at every corner, and the steps tried and refused).
-    """
-    rej = next((x for x in r.rejections if x.stage in ("verification", "tolerance")), None)
-    if rej is None:
-        n = sum(m.n_corners for m in (r.corners or {}).values())
-        return True, (f"every mode meets its margins at every tolerance corner ({n} points)",)
-    keep = ("remedy (checked", "tried and refused", "no checked remedy", "stopped after")
-    return False, (rej.summary, *(d for d in rej.details if d.startswith(keep)))
 
 
 NoiseByMode = dict[str, loop_noise.ModeNoise]

@@ -5,8 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from amb_codegen import __version__, interface, quantize, verify
-from amb_codegen.emit import cost
-from amb_codegen.law import cycles
+from amb_codegen.emit import cost, cycles
 from amb_codegen.quantize.recovery import recovery
 from amb_codegen.verify import liftoff, unbalance
 from amb_codegen.verify import load as static_load

@@ -10,7 +10,7 @@ amplifier bits from the first period.
 
 The AVR is an 8-bit core without a 32 x 32 multiplier, so its cycles are not C28x cycles: they
 are the second, measured figure next to the generator's worst-case C28x estimate
-(:mod:`amb_codegen.law.cycles`), a check of the relative cost of the modes and of the worst case.
+(:mod:`amb_codegen.emit.cycles`), a check of the relative cost of the modes and of the worst case.
 
 Usage: ``python bench/bench_avr.py [CONFIG]``; needs gcc-avr, avr-libc and libsimavr-dev.
 Without them it prints what is missing and how to install it, and exits 0 (the AVR tests skip
@@ -30,7 +30,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the AVR rig lives at the top of the repository
 
-from amb_codegen import config, pipeline  # noqa: E402
+from amb_codegen import admit, config, pipeline  # noqa: E402
 from amb_codegen.files import write_tree  # noqa: E402
 from amb_codegen.law.intmodel import IntController  # noqa: E402
 from rigs import avr_sim  # noqa: E402
@@ -77,7 +77,7 @@ def main(argv: list[str]) -> int:
             f"(apt-get install -y {' '.join(packages)})"
         )
         return 0
-    cfg = config.load(argv[0] if argv else None)
+    cfg = admit.load(argv[0] if argv else None)
     b = pipeline.build(cfg)
     costs = {c.mode: c for c in b.costs.modes}
     with tempfile.TemporaryDirectory() as tmp:

@@ -29,7 +29,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # measure this tree's generator, not an installed one
 
-from amb_codegen import config, pipeline  # noqa: E402
+from amb_codegen import admit, config, pipeline  # noqa: E402
 
 DRIVER = ROOT / "tests" / "c" / "amb_driver.c"
 #: Periods per mode: 0.2 s at 10 kHz, 20 scheduler updates.
@@ -79,7 +79,7 @@ def main(argv: list[str]) -> int:
     if shutil.which("valgrind") is None or shutil.which("gcc") is None:
         print("bench_c: needs gcc and valgrind", file=sys.stderr)
         return 2
-    cfg = config.load(argv[0] if argv else None)
+    cfg = admit.load(argv[0] if argv else None)
     b = pipeline.build(cfg)
     costs = {c.mode: c for c in b.costs.modes}
     with tempfile.TemporaryDirectory() as tmp:

@@ -31,7 +31,7 @@ single_threaded_blas()
 import control  # noqa: E402
 import numpy as np  # noqa: E402
 
-from amb_codegen import config, design, model, pipeline  # noqa: E402
+from amb_codegen import admit, config, design, model, pipeline  # noqa: E402
 
 REPEATS = 3
 POINTS = (64, 256, 1024)
@@ -59,7 +59,7 @@ def with_points(points: int) -> config.Config:
     comparison with the plain loop is of the nominal design and verification; the tolerance
     corners and the weight search are measured by ``bench_tolerance.py``.
     """
-    cfg = config.load(None)
+    cfg = admit.load(None)
     zero = config.ToleranceConfig(0.0, 0.0, 0.0, (0.0, 0.0), (0.0, 0.0))
     return replace(cfg, schedule=replace(cfg.schedule, points=points), tolerance=zero)
 
@@ -88,7 +88,7 @@ def plain_loop(cfg: config.Config, mode: str, speeds: np.ndarray) -> np.ndarray:
 
 def design_command_default() -> pipeline.Run:
     """``amb-codegen design`` on the embedded default."""
-    return pipeline.run(config.load(None), until="verification")
+    return pipeline.run(admit.load(None), until="verification")
 
 
 def run_fault_design(cfg: config.Config) -> dict[str, np.ndarray]:

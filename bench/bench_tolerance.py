@@ -3,7 +3,7 @@
 1. ``amb-codegen build`` of the default as the user runs it (a fresh process, wall time;
    target <= 5 s on 2 cores).
 2. Its stages after loading: analysis, the eq. 47 design, the robust weight search
-   (:func:`amb_codegen.design.robust.harden`: the fault modes at every corner, then the
+   (:func:`amb_codegen.search.robust.harden`: the fault modes at every corner, then the
    candidates), the nominal verification and the corner verification
    (:func:`amb_codegen.verify.tolerance.verify_corners`, which reuses the search's loops).
 3. The corner counts, the loops closed and the worst corner of each mode, before (eq. 47 at
@@ -26,8 +26,8 @@ from amb_codegen.threads import single_threaded_blas
 
 single_threaded_blas()
 
-from amb_codegen import analysis, config, design, pipeline, verify  # noqa: E402
-from amb_codegen.design import robust  # noqa: E402
+from amb_codegen import admit, analysis, design, pipeline, verify  # noqa: E402
+from amb_codegen.search import robust  # noqa: E402
 from amb_codegen.verify import tolerance  # noqa: E402
 
 REPEATS = 3
@@ -63,7 +63,7 @@ def main() -> None:
     print(
         f"amb-codegen build of the default (fresh process): {build_process():.2f} s (target <= 5 s)"
     )
-    cfg = config.load(None)
+    cfg = admit.load(None)
     t_an, an = best_of(lambda: analysis.analyze(cfg))
     assert isinstance(an, analysis.Analysis)
     crit = pipeline.critical_speeds(an)

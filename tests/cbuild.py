@@ -12,6 +12,7 @@ from amb_codegen import config, design, quantize
 from amb_codegen.emit import render
 from amb_codegen.files import write_tree
 from amb_codegen.host import library
+from tests import helpers
 
 #: The strict warning set every generated file must pass (the package's, one compile path).
 STRICT = list(library.STRICT)
@@ -57,5 +58,5 @@ def from_files(
 
 def build_variant(cfg: config.Config, out_dir: Path) -> CBuild:
     """Design, quantize, render and compile ``cfg`` (no verification: for C-level tests)."""
-    q = quantize.quantize(cfg, design.design(cfg))
+    q = quantize.quantize(helpers.pinned(cfg), design.design(cfg))
     return from_files(render.render(cfg, q), out_dir, q)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 
-from amb_codegen import threads
+from amb_codegen import admit, threads
 
 # Before numpy loads (below, through the package): one BLAS thread per test process, as the
 # command line asks for (every matrix here is at most 20 x 20, where BLAS threads only wait
@@ -26,14 +26,15 @@ from typing import Any  # noqa: E402
 
 import pytest  # noqa: E402
 
-from amb_codegen import config, pipeline  # noqa: E402
-from tests import cbuild  # noqa: E402
+from amb_codegen import config, design, pipeline, quantize  # noqa: E402
+from amb_codegen.emit import render  # noqa: E402
+from tests import cbuild, helpers  # noqa: E402
 
 
 @pytest.fixture(scope="session")
 def default_build() -> pipeline.Run:
     """The default configuration through the whole build pipeline (in memory)."""
-    return pipeline.build(config.load(None))
+    return pipeline.build(admit.load(None))
 
 
 @pytest.fixture(scope="session")
@@ -49,3 +50,25 @@ def default_c(
 def built_c(default_c: cbuild.CBuild) -> tuple[Path, Path, dict[str, Any]]:
     """``(out_dir, lib_path, manifest)`` of the compiled default controller."""
     return default_c.out_dir, default_c.lib, default_c.manifest
+
+
+@pytest.fixture(scope="session")
+def interpolating_build() -> tuple[config.Config, dict[str, bytes], quantize.Quantized]:
+    """The default with ``schedule.method = "interpolate"`` (the other scheduler template):
+    its configuration, rendered files and integer tables (designed and quantized, not
+    verified: for the C-level tests)."""
+    cfg = helpers.from_text(
+        config.default_text().replace('method = "nearest"', 'method = "interpolate"'), "interp.toml"
+    )
+    q = quantize.quantize(helpers.pinned(cfg), design.design(cfg))
+    return cfg, render.render(cfg, q), q
+
+
+@pytest.fixture(scope="session")
+def interpolating(
+    interpolating_build: tuple[config.Config, dict[str, bytes], quantize.Quantized],
+    tmp_path_factory: pytest.TempPathFactory,
+) -> cbuild.CBuild:
+    """:func:`interpolating_build` written to a folder and compiled into a shared library."""
+    _, files, q = interpolating_build
+    return cbuild.from_files(files, tmp_path_factory.mktemp("interp") / "amb", q)

@@ -40,16 +40,16 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
+from amb_codegen.fixed import transfer_shift
 from amb_codegen.host.harness import StepOutput
 from amb_codegen.interface import BEARINGS, CUR_PER_A, FLAG_MASK, OFF
 from amb_codegen.law import scheduler
 from amb_codegen.law.scheduler import Scheduler
 from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.quantize import Quantized
-from amb_codegen.quantize.arith import transfer_shift
 from amb_codegen.quantize.detector import detector, lag_step
 from amb_codegen.quantize.filter import derivative_term
-from amb_codegen.verify import cutoff
+from amb_codegen.search import cutoff
 
 Array = NDArray[np.float64]
 
@@ -78,8 +78,8 @@ class ReferenceController:
 
     Examples
     --------
-    >>> from amb_codegen import config, design
-    >>> cfg = config.load(None)
+    >>> from amb_codegen import admit, design
+    >>> cfg = admit.load(None)
     >>> ctl = ReferenceController(cfg, design.design(cfg))
     >>> ctl.step((1e-5, 0.0, 0.0, 0.0), (0.0,) * 4, 0.0, 0).mode
     0

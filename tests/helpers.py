@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from amb_codegen import config
+import functools
+
+from amb_codegen import admit, config, pipeline, remedies
+from amb_codegen.search import cutoff
 
 #: The paper's Table I rotor, isotropic (2020, Table I; 30.500 N/m read as 30 500 N/m), with
 #: exact parameters as the paper designs it (every ``[tolerance]`` 0: the nominal design, its
@@ -27,9 +30,40 @@ def table_i(**replace: str) -> config.Config:
         old, new = pair.split("=>")
         assert old in text, old
         text = text.replace(old, new)
-    return config.parse(text, "table_i.toml")
+    return admit.parse(text, "table_i.toml")
 
 
 def from_text(text: str, name: str = "test.toml") -> config.Config:
     """Parse a configuration text."""
-    return config.parse(text, name)
+    return admit.parse(text, name)
+
+
+@functools.lru_cache(maxsize=64)
+def run(
+    cfg: config.Config, until: str = pipeline.STAGES[-1], keep_going: bool = False
+) -> pipeline.Run:
+    """:func:`amb_codegen.pipeline.run`, once per ``(cfg, until, keep_going)`` in a test process.
+
+    A run is frozen and the tests only read it, so the tests that ask for the same run share
+    one (a test that counts the stages a run executes calls the pipeline itself).
+    """
+    return pipeline.run(cfg, until=until, keep_going=keep_going)
+
+
+@functools.lru_cache(maxsize=32)
+def advised(cfg: config.Config, until: str = pipeline.STAGES[-1]) -> pipeline.Run:
+    """:func:`amb_codegen.remedies.advise` of :func:`run`: the refusals with their checked
+    remedies (the trials are paid once per ``(cfg, until)``)."""
+    return remedies.advise(run(cfg, until))
+
+
+@functools.lru_cache(maxsize=32)
+def pinned(cfg: config.Config) -> config.Config:
+    """``cfg`` with its derivative cutoff resolved, as the pipeline's stages take it
+    (:func:`amb_codegen.search.cutoff.pinned`, once per configuration)."""
+    return cutoff.pinned(cfg)
+
+
+def default() -> config.Config:
+    """The embedded default configuration, admitted, with its cutoff resolved."""
+    return pinned(admit.load(None))

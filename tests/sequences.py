@@ -14,10 +14,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from amb_codegen.fixed import INT32_MAX, INT32_MIN
 from amb_codegen.host.harness import CController
 from amb_codegen.law.intmodel import IntController
 from amb_codegen.quantize import Quantized
-from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN
 from rigs.avr_sim import Event, Inputs
 
 SEED = 20240607

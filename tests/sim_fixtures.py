@@ -14,14 +14,15 @@ import pytest
 
 from amb_codegen import config, design, pipeline
 from amb_codegen.host import simulate
-from tests import cbuild
+from tests import cbuild, helpers
 from tests.floatref import ReferenceController
 
 
 @pytest.fixture(scope="session")
 def default_cfg() -> config.Config:
-    """The embedded default configuration (the one ``built_c`` compiles)."""
-    return config.load(None)
+    """The embedded default configuration (the one ``built_c`` compiles), its derivative cutoff
+    resolved as the build's stages take it (:func:`tests.helpers.default`)."""
+    return helpers.default()
 
 
 @pytest.fixture(scope="session")

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 import numpy as np
 import pytest
 
-from amb_codegen import config, model
+from amb_codegen import admit, config, model
 from amb_codegen.errors import ConfigError
 from amb_codegen.host import simulate
 from amb_codegen.host.harness import StepOutput
@@ -25,7 +25,7 @@ def _with(key: str, value: str) -> str:
 
 
 def _cfg(bandwidth_hz: float) -> config.Config:
-    return config.parse(_with("bandwidth_hz", repr(bandwidth_hz)), "amp.toml")
+    return admit.parse(_with("bandwidth_hz", repr(bandwidth_hz)), "amp.toml")
 
 
 @pytest.mark.parametrize("mode", ["normal", "fault_A"])
@@ -92,7 +92,7 @@ def test_simulated_coil_follows_the_lag_and_a_dead_coil_carries_nothing() -> Non
 )
 def test_new_keys_are_checked_by_name(section: str, key: str, value: str, why: str) -> None:
     with pytest.raises(ConfigError) as info:
-        config.parse(_with(key, value), "bad.toml")
+        admit.parse(_with(key, value), "bad.toml")
     err = info.value
     assert (err.file, err.key) == ("bad.toml", f"{section}.{key}")
     assert why in err.why and "\n" not in str(err)

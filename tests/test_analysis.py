@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from amb_codegen import analysis, config
+from amb_codegen import admit, analysis, config
 
 #: The contract fixes the unreachable speed to within 0.1 rad/s.
 SPEED_TOL = 0.1
@@ -64,7 +64,7 @@ class Rotor:
         )
 
     def config(self) -> config.Config:
-        return config.parse(self.toml(), "test")
+        return admit.parse(self.toml(), "test")
 
     def kx(self, which: str) -> tuple[float, float]:
         v = self.kxA if which == "A" else self.kxB
@@ -215,7 +215,7 @@ def test_every_mode_observable(table_i: analysis.Analysis) -> None:
 # ---------------------------------------------------------------------------------------------
 def test_default_anisotropic_reachable_everywhere() -> None:
     """The default's bearing A is 20 % stiffer in x: no circular whirl, no rank drop."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     assert cfg.bearing_a.kx[0] != cfg.bearing_a.kx[1]
     an = analysis.analyze(cfg)
     assert set(an.modes) == {"normal", "fault_A", "fault_B"}

@@ -9,9 +9,9 @@ import random
 import numpy as np
 import pytest
 
-from amb_codegen import config
+from amb_codegen import admit, config
+from amb_codegen.fixed import INT32_MAX
 from amb_codegen.quantize import board
-from amb_codegen.quantize.arith import INT32_MAX
 from tests import helpers
 from tests.test_firmware import ODD_BOARD, WIDE_BOARD
 
@@ -23,7 +23,7 @@ CODES = np.arange(board.ADC_CODES, dtype=np.int64)
 def _boards() -> dict[str, board.BoardConsts]:
     head = config.default_text().split("\n[board]")[0]
     return {
-        "default": board.board(config.load(None)),
+        "default": board.board(admit.load(None)),
         "odd": board.board(helpers.from_text(head + ODD_BOARD)),
         "wide": board.board(helpers.from_text(head + WIDE_BOARD)),
     }

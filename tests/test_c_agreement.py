@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from amb_codegen import config, design
+from amb_codegen import admit, config, design
 from amb_codegen.host import simulate
 from tests.floatref import ReferenceController
 from tests.sim_fixtures import c_controller, default_cfg, default_design, float_controller
@@ -140,7 +140,7 @@ def test_bound_is_tight_enough(built_c: tuple[Path, Path, dict[str, Any]]) -> No
     the tolerance weights raise up to sevenfold in fault mode A; then the switchover
     transfer's 2^n uA zeroing)."""
     _, _, manifest = built_c
-    cfg = config.load(None)
+    cfg = admit.load(None)
     assert agreement_bound(manifest, cfg.Ts, LENGTH, MAX_SWITCHES) < 2e-4 * cfg.limits.current_max
 
 

@@ -8,20 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from amb_codegen import config
-from tests import cbuild, helpers
+from tests import cbuild
 
 COMPILERS = ("gcc", "clang")
 LEVELS = ("-O0", "-O2")
-
-
-@pytest.fixture(scope="module")
-def interpolating(tmp_path_factory: pytest.TempPathFactory) -> cbuild.CBuild:
-    """The default with ``schedule.method = "interpolate"`` (the other scheduler template)."""
-    cfg = helpers.from_text(
-        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
-    )
-    return cbuild.build_variant(cfg, tmp_path_factory.mktemp("interp") / "amb")
 
 
 def compile_objects(b: cbuild.CBuild, cc: str, flags: list[str], tmp: Path) -> str:

@@ -11,7 +11,6 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from amb_codegen import config, pipeline, quantize
-from amb_codegen.emit import render
 from amb_codegen.files import write_tree
 from amb_codegen.law.intmodel import IntController
 from tests.cbuild import require
@@ -28,14 +27,14 @@ def test_any_ram_content_starts_like_amb_init(default_build: pipeline.Run, tmp_p
     _check(default_build.files, default_build.quantized, tmp_path)
 
 
-def test_any_ram_content_interpolating(default_build: pipeline.Run, tmp_path: Path) -> None:
+def test_any_ram_content_interpolating(
+    interpolating_build: tuple[config.Config, dict[str, bytes], quantize.Quantized],
+    tmp_path: Path,
+) -> None:
     """The interpolating scheduler's state (its fill in progress, the pointer to the set in
     force) from any RAM content too."""
-    cfg = config.parse(
-        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
-    )
-    q = quantize.quantize(cfg, default_build.design)
-    _check(render.render(cfg, q), q, tmp_path)
+    _, files, q = interpolating_build
+    _check(files, q, tmp_path)
 
 
 def _check(files: Mapping[str, bytes], q: quantize.Quantized, tmp_path: Path) -> None:

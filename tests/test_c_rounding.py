@@ -1,5 +1,5 @@
 """``amb_fixed.h``'s rounding shifts against the integer model's
-(:mod:`amb_codegen.quantize.arith`): ``amb_rshr64`` is ``rshr`` (half up) and ``amb_rshd64``,
+(:mod:`amb_codegen.fixed`): ``amb_rshr64`` is ``rshr`` (half up) and ``amb_rshd64``,
 the integrator's step without its two 64-bit negations, is ``-rshr(-x, n)`` (half down), over
 every shift the helpers allow and the rounding's edges (exact halves, one either side, the
 largest magnitudes of the proven bounds)."""
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from amb_codegen.quantize.arith import ACC_SUM_MAX, rshr
+from amb_codegen.fixed import ACC_SUM_MAX, rshr
 from tests import cbuild
 from tests.cbuild import require
 

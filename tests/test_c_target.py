@@ -17,9 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from amb_codegen import config
 from amb_codegen.emit import render
-from tests import cbuild, helpers, tools
+from tests import cbuild, tools
 
 HERE = Path(__file__).resolve().parent
 WIDTHS = HERE / "c" / "target_widths.c"
@@ -37,15 +36,6 @@ def clang_target(
     srcs = [str(b.out_dir / s) for s in b.manifest["sources"]]
     cmd = [tools.tool("clang"), *TARGETS[target], "-ffreestanding", "-fsyntax-only", *flags]
     return subprocess.run([*cmd, *incs, *srcs, *extra], capture_output=True, text=True, check=False)
-
-
-@pytest.fixture(scope="module")
-def interpolating(tmp_path_factory: pytest.TempPathFactory) -> cbuild.CBuild:
-    """The other scheduler template (``schedule.method = "interpolate"``)."""
-    cfg = helpers.from_text(
-        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
-    )
-    return cbuild.build_variant(cfg, tmp_path_factory.mktemp("interp") / "amb")
 
 
 @pytest.fixture(params=["default", "interpolating"])

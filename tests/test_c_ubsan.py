@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from amb_codegen import config
+from amb_codegen import admit, config
 from tests.cbuild import require
 
 DRIVER = Path(__file__).parent / "c" / "amb_driver.c"
@@ -86,7 +86,7 @@ def sanitized_run(
     tmp = tmp_path_factory.mktemp("ubsan")
     exe = tmp / "amb_driver_san"
     build_driver(out_dir, manifest, exe, SANITIZE)
-    cfg = config.load(None)
+    cfg = admit.load(None)
     rec = records(cfg, manifest)
     (tmp / "in.bin").write_bytes(rec.tobytes())
     spec_in = {f["name"]: f for f in manifest["structs"]["amb_input_t"]}
@@ -144,7 +144,7 @@ def test_outputs_bounded_and_consistent(
     sanitized_run: tuple[np.ndarray, np.ndarray, subprocess.CompletedProcess[str], Any],
 ) -> None:
     _, out, _, manifest = sanitized_run
-    cfg = config.load(None)
+    cfg = admit.load(None)
     spec_out = {f["name"]: f for f in manifest["structs"]["amb_output_t"]}
     i_max = cfg.limits.current_max / float(spec_out["i_ref"]["scale"])
     i_ref, mode, flags = out[:, :4], out[:, 4], out[:, 5]

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from amb_codegen import __version__, config
+from amb_codegen import __version__, admit, config
 from amb_codegen.cli import main
 from amb_codegen.files import STAMP, write_output
 from tests.helpers import SUMMARY_CHARS_MAX, TABLE_I
@@ -197,8 +197,8 @@ def test_init_writes_commented_default_and_refuses_overwrite(
     res = runner.invoke(main, ["init", str(target)])
     assert res.exit_code == 0
     text = target.read_text()
-    assert text == config.default_text()
-    assert config.parse(text, "x").digest == config.load(None).digest
+    assert text == admit.default_text()
+    assert admit.parse(text, "x").digest == admit.load(None).digest
     assert "# " in text
     target.write_text("mine")
     res = runner.invoke(main, ["init", str(target)])
@@ -206,4 +206,4 @@ def test_init_writes_commented_default_and_refuses_overwrite(
     assert target.read_text() == "mine"
     assert runner.invoke(main, ["init", str(target), "--force"]).exit_code == 0
     res = runner.invoke(main, ["init"])
-    assert res.output == config.default_text()
+    assert res.output == admit.default_text()

@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from amb_codegen import config
+from amb_codegen import admit, config
 from amb_codegen.errors import ConfigError
 from tests.helpers import TABLE_I
 
@@ -36,7 +36,7 @@ Ts = 100e-6
 
 
 def test_default_is_table_i_with_anisotropic_bearing_a() -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     assert cfg.source == "<default>"
     assert cfg.rotor.mass == 4.5 and cfg.rotor.Ip == 0.00878 and cfg.rotor.Ie == 0.0239
     assert cfg.bearing_a.kx == (36600.0, 30500.0)
@@ -51,8 +51,8 @@ def test_default_is_table_i_with_anisotropic_bearing_a() -> None:
 
 
 def test_minimal_file_takes_documented_defaults() -> None:
-    cfg = config.parse(MINIMAL, "m.toml")
-    default = config.load(None)
+    cfg = admit.parse(MINIMAL, "m.toml")
+    default = admit.load(None)
     assert cfg.schedule == default.schedule
     assert cfg.fault_design == default.fault_design
     assert cfg.verify == default.verify
@@ -72,9 +72,9 @@ def test_every_default_key_is_written_by_the_default_file() -> None:
 
 
 def test_digest_ignores_comments_and_changes_with_values() -> None:
-    a = config.parse(MINIMAL, "a.toml")
-    b = config.parse("# comment\n" + MINIMAL, "b.toml")
-    c = config.parse(MINIMAL.replace("mass = 4.5", "mass = 4.6"), "c.toml")
+    a = admit.parse(MINIMAL, "a.toml")
+    b = admit.parse("# comment\n" + MINIMAL, "b.toml")
+    c = admit.parse(MINIMAL.replace("mass = 4.5", "mass = 4.6"), "c.toml")
     assert a.digest == b.digest
     assert a.digest != c.digest
 
@@ -82,14 +82,14 @@ def test_digest_ignores_comments_and_changes_with_values() -> None:
 def test_load_reads_file(tmp_path: pytest.TempPathFactory) -> None:
     p = tmp_path / "x.toml"  # type: ignore[operator]
     p.write_text(TABLE_I)
-    cfg = config.load(p)
+    cfg = admit.load(p)
     assert cfg.source == str(p)
     assert cfg.bearing_a.kx == (30500.0, 30500.0)
 
 
 def _err(text: str) -> ConfigError:
     with pytest.raises(ConfigError) as info:
-        config.parse(text, "bad.toml")
+        admit.parse(text, "bad.toml")
     return info.value
 
 
@@ -206,22 +206,22 @@ def test_section_that_is_not_a_table() -> None:
 
 def test_missing_file() -> None:
     with pytest.raises(ConfigError) as info:
-        config.load("/nonexistent/amb.toml")
+        admit.load("/nonexistent/amb.toml")
     assert info.value.file == "/nonexistent/amb.toml"
     assert "cannot read" in info.value.why
 
 
 def test_board_defaults_and_shorthand() -> None:
-    b = config.parse(MINIMAL, "m.toml").board
-    assert b == config.load(None).board
+    b = admit.parse(MINIMAL, "m.toml").board
+    assert b == admit.load(None).board
     assert b.position_gain == (1e-3 / 4096,) * 4 and b.position_zero == (2048.0,) * 4
     assert b.current_gain == (16.0 / 4096,) * 4 and b.current_zero == (2048.0,) * 4
     assert (b.reference_full_scale, b.reference_pwm_frequency) == (5.0, 50e3)
     assert (b.speed_baud, b.speed_timeout) == (115200, 0.1)
-    one = config.parse(MINIMAL + "[board]\nposition_gain = -3e-7\ncurrent_zero = 2000.5\n")
+    one = admit.parse(MINIMAL + "[board]\nposition_gain = -3e-7\ncurrent_zero = 2000.5\n")
     assert one.board.position_gain == (-3e-7,) * 4 and one.board.current_zero == (2000.5,) * 4
     # [board] is part of the configuration's hash: the generated amb_board.h depends on it
-    assert one.digest != config.parse(MINIMAL).digest
+    assert one.digest != admit.parse(MINIMAL).digest
 
 
 @pytest.mark.parametrize(
@@ -247,11 +247,11 @@ def test_board_keys_are_validated(extra: str, key: str, why: str) -> None:
 
 def test_speed_validity_is_a_section_inside_speed() -> None:
     """``[speed.validity]`` is read beside ``speed.max``; its keys are checked by name."""
-    cfg = config.parse(
+    cfg = admit.parse(
         MINIMAL + "\n[speed.validity]\nhold_time = 0.25\nrate_max = 50.0\n", "ok.toml"
     )
     assert (cfg.speed_validity.hold_time, cfg.speed_validity.rate_max) == (0.25, 50.0)
-    assert cfg.speed_max == config.parse(MINIMAL, "ok.toml").speed_max
+    assert cfg.speed_max == admit.parse(MINIMAL, "ok.toml").speed_max
     err = _err(MINIMAL + "\n[speed.validity]\nhold = 1\n")
     assert (err.key, err.why) == (
         "speed.validity.hold",

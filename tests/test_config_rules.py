@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from amb_codegen import config
+from amb_codegen import admit, config
 from amb_codegen.cli import main
 from amb_codegen.errors import ConfigError
 
@@ -57,7 +57,7 @@ def _text(old: str, new: str) -> str:
 @pytest.mark.parametrize(("old", "new", "key"), REFUSED)
 def test_refused_at_load_naming_the_key(old: str, new: str, key: str) -> None:
     with pytest.raises(ConfigError) as info:
-        config.parse(_text(old, new), "bad.toml")
+        admit.parse(_text(old, new), "bad.toml")
     assert (info.value.file, info.value.key) == ("bad.toml", key), str(info.value)
     assert "\n" not in str(info.value)
 
@@ -67,20 +67,20 @@ def test_a_sample_period_must_hold_whole_carrier_periods() -> None:
     would cut it at 2.5 periods, 12 us before its first; 40 kHz (25 us) fits 50 us."""
     for ts in ("Ts = 50e-6", "Ts = 12e-6"):
         with pytest.raises(ConfigError) as info:
-            config.parse(_text("Ts = 100e-6", ts), "bad.toml")
+            admit.parse(_text("Ts = 100e-6", ts), "bad.toml")
         assert info.value.key == "board.reference_pwm_frequency", str(info.value)
         assert "must divide the sample period" in info.value.why
     text = _text("Ts = 100e-6", "Ts = 50e-6").replace(
         "reference_pwm_frequency = 50000.0", "reference_pwm_frequency = 40000.0"
     )
-    config.parse(text, "ok.toml")
+    admit.parse(text, "ok.toml")
 
 
 def test_speed_timeout_beyond_the_period_counter() -> None:
     # 5 s at 50 us is 100 000 periods, more than the uint16 counter holds
     text = _text("speed_timeout = 0.1", "speed_timeout = 5.0").replace("Ts = 100e-6", "Ts = 50e-6")
     with pytest.raises(ConfigError) as info:
-        config.parse(text, "bad.toml")
+        admit.parse(text, "bad.toml")
     assert info.value.key == "board.speed_timeout"
 
 
@@ -89,7 +89,7 @@ def test_current_max_beyond_int32_microamperes() -> None:
         "reference_full_scale = 5.0", "reference_full_scale = 1e4"
     )
     with pytest.raises(ConfigError) as info:
-        config.parse(text, "bad.toml")
+        admit.parse(text, "bad.toml")
     assert info.value.key == "limits.current_max"
 
 
@@ -108,15 +108,15 @@ def test_current_max_beyond_int32_microamperes() -> None:
     ],
 )
 def test_edges_that_still_load(old: str, new: str) -> None:
-    config.parse(_text(old, new), "ok.toml")
+    admit.parse(_text(old, new), "ok.toml")
 
 
 def test_interpolate_has_no_threshold_tables() -> None:
     # 46 x 176 = 8096 words: allowed for interpolate, 46 x 182 = 8372 refused for nearest
     text = _text("points = 32", "points = 46")
     with pytest.raises(ConfigError):
-        config.parse(text)
-    config.parse(text.replace('method = "nearest"', 'method = "interpolate"'))
+        admit.parse(text)
+    admit.parse(text.replace('method = "nearest"', 'method = "interpolate"'))
 
 
 @pytest.mark.parametrize("cmd", ["analyze", "design", "build", "report"])
@@ -148,5 +148,5 @@ def test_a_non_integer_is_named_with_its_value() -> None:
         ('points = "many"', "got a string 'many'"),
     ):
         with pytest.raises(config.ConfigError) as exc:
-            config.parse(config.default_text().replace("points = 32", text), "x.toml")
+            admit.parse(config.default_text().replace("points = 32", text), "x.toml")
         assert str(exc.value) == f"x.toml: schedule.points: expected an integer, {shown}"

@@ -13,8 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from amb_codegen import config
-from amb_codegen.config import reference, text
+from amb_codegen import admit, config
+from amb_codegen.admit import reference
+from amb_codegen.config import text
 from amb_codegen.config.sections import Config
 
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -119,13 +120,24 @@ def _hand_kept_digest(cfg: Config) -> str:
 
 def test_default_file_loads_the_hand_kept_values() -> None:
     """The hand-kept values are unchanged; the keys added since have the defaults named above."""
-    assert _hand_kept_digest(config.load(None)) == HAND_KEPT_DEFAULT_DIGEST
-    parsed = config.parse(config.default_text(), "init.toml")
+    assert _hand_kept_digest(admit.load(None)) == HAND_KEPT_DEFAULT_DIGEST
+    parsed = admit.parse(admit.default_text(), "init.toml")
     assert _hand_kept_digest(parsed) == HAND_KEPT_DEFAULT_DIGEST
 
 
+def test_the_loaders_default_is_inits_file_but_for_the_rules_comments() -> None:
+    """The embedded default the loader parses is ``init``'s file with the same values; only
+    the range comments of the keys that rules report (one floor up) are shorter."""
+    mine, init = config.default_text(), admit.default_text()
+    assert tomllib.loads(mine) == tomllib.loads(init)
+    assert len(mine.splitlines()) == len(init.splitlines())
+    assert mine != init  # the rules' conditions are in init's comments only
+    for a, b in zip(mine.splitlines(), init.splitlines(), strict=True):
+        assert a.split("#")[0] == b.split("#")[0]
+
+
 def test_default_file_writes_every_key_once_with_its_value() -> None:
-    raw = tomllib.loads(config.default_text())
+    raw = tomllib.loads(admit.default_text())
     for section, sec in config.SCHEMA.items():
         table = raw
         for part in section.split("."):
@@ -135,7 +147,7 @@ def test_default_file_writes_every_key_once_with_its_value() -> None:
         assert own == list(sec.keys), section
         for name, key in sec.keys.items():
             assert table[name] == key.value, f"{section}.{name}"
-    for line in config.default_text().splitlines():
+    for line in admit.default_text().splitlines():
         if "=" in line.split("#")[0]:
             assert "#" in line, line  # every key has its comment
 
@@ -173,5 +185,5 @@ def test_reference_has_every_key_with_unit_default_and_range() -> None:
 @pytest.mark.parametrize("section", ["rotor", "bearing.A", "design.fault", "board"])
 def test_unknown_key_is_still_named(section: str) -> None:
     with pytest.raises(config.ConfigError) as info:
-        config.parse(config.default_text().replace(f"\n[{section}]", f"\n[{section}]\nbogus = 1"))
+        admit.parse(config.default_text().replace(f"\n[{section}]", f"\n[{section}]\nbogus = 1"))
     assert info.value.key == f"{section}.bogus"

@@ -9,11 +9,12 @@ import pytest
 from pycparser import c_ast
 
 from amb_codegen import config, pipeline, quantize
-from amb_codegen.emit import cost, csyntax, render
+from amb_codegen.emit import cost, csyntax, cycles, render
 from amb_codegen.emit.placement import Placement, placement
+from amb_codegen.fixed import INT32_MAX
 from amb_codegen.interface import BEARINGS, MODE_CODES
-from amb_codegen.law import cycles, scheduler
-from amb_codegen.quantize.arith import INT32_MAX
+from amb_codegen.law import scheduler
+from amb_codegen.summary import build_summary
 from tests import helpers
 
 #: A linker command file with one flash and one RAM block, for the synthetic programs.
@@ -412,7 +413,7 @@ def test_state_words(default_build: pipeline.Run) -> None:
 
 
 def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
-    text = default_build.summary
+    text = build_summary(default_build)
     for t in default_build.quantized.modes.values():
         assert f"P Q{t.p.frac_bits}, D Q{t.d.frac_bits}, I Q{t.i.frac_bits}" in text
     assert f"tables {default_build.quantized.table_words} words" in text

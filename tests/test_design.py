@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from amb_codegen import config, design, model
+from amb_codegen import admit, config, design, model
 from amb_codegen.design import riccati
 from tests import reference
 from tests.helpers import table_i
@@ -27,7 +27,7 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
 
 @pytest.mark.parametrize("mode", ["fault_A", "fault_B"])
 def test_fault_gains_equal_control_dlqr(mode: str) -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     d = design.design(cfg)
     ms = d.modes[mode]
     for k in (0, 7, 18, ms.speeds.size - 1):
@@ -37,7 +37,7 @@ def test_fault_gains_equal_control_dlqr(mode: str) -> None:
 
 def test_eq47_layout_and_signs() -> None:
     """Eq. 44: K = [P (4) | D (4) | I (2)]; at standstill x and y decouple (zeros)."""
-    ms = design.design(config.load(None)).modes["fault_A"]
+    ms = design.design(admit.load(None)).modes["fault_A"]
     K0 = ms.K[0]
     assert K0.shape == (2, 10)
     # at rest the x row does not see the y plane (alpha, y_s and their rates, z_I2)
@@ -50,7 +50,7 @@ def test_eq47_layout_and_signs() -> None:
 @pytest.mark.parametrize("mode", model.MODE_NAMES)
 def test_sensor_gains_reproduce_the_state_feedback(mode: str) -> None:
     """-(P y + D y') equals -(K_x x + K_v x') for y = C x, any x (seeded)."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     ms = design.design(cfg).modes[mode]
     C = model.rotor_matrices(cfg).C
     rng = np.random.default_rng(1)
@@ -63,7 +63,7 @@ def test_sensor_gains_reproduce_the_state_feedback(mode: str) -> None:
 
 
 def test_normal_axis_gains_equal_control_dlqr() -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     w = 2 * np.pi * cfg.normal_design.natural_frequency_hz
     wi = 2 * np.pi * cfg.normal_design.integral_frequency_hz
     Ts = cfg.Ts
@@ -79,7 +79,7 @@ def test_normal_axis_gains_equal_control_dlqr() -> None:
 
 def test_normal_axis_loop_meets_its_physical_target() -> None:
     """Per axis, the PD pair sits at the configured frequency with damping 1/sqrt(2)."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     w = 2 * np.pi * cfg.normal_design.natural_frequency_hz
     g = design.normal_axis_gains(cfg)
     for k, J in enumerate([cfg.rotor.Ie, cfg.rotor.mass, cfg.rotor.Ie, cfg.rotor.mass]):
@@ -97,7 +97,7 @@ def test_normal_axis_loop_meets_its_physical_target() -> None:
 @pytest.mark.parametrize("omega", [0.0, 500.0, 1047.2])
 def test_normal_law_decouples_the_rotor(omega: float) -> None:
     """Normal gains give M x'' = -K_p x - K_d x' - (1 - C_att) G x' (eqs. 12-15; 2014 eq. 6)."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     ms = design.design_normal_mode(cfg)
     rm = model.rotor_matrices(cfg)
     k = int(np.argmin(np.abs(ms.speeds - omega)))
@@ -146,7 +146,7 @@ def test_fig6_isotropic_pole_pair_reaches_unit_circle_at_omega_uc() -> None:
 def test_fig7_anisotropic_every_pole_inside() -> None:
     """Fig. 7: 20 % anisotropy keeps every pole inside, also the 163 rad/s pair at Omega_uc."""
     text = config.default_text().replace("radius = 0.9998", "radius = 1.0")
-    aniso = config.parse(text, "aniso.toml")
+    aniso = admit.parse(text, "aniso.toml")
     w_uc = reference.eq29(table_i())
     speeds = np.sort(np.concatenate([np.linspace(0.0, aniso.speed_max, 41), [w_uc]]))
     z = _ideal_poles(aniso, speeds)
@@ -168,7 +168,7 @@ def test_fig8_cog_between_bearings_every_pole_inside() -> None:
 
 
 def test_warm_started_sequence_equals_direct_solver() -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     speeds = np.linspace(0.0, cfg.speed_max, 64)
     p = model.discretize(model.continuous_plant(cfg, "fault_B"), speeds, cfg.Ts)
     Pe, Ge = design.extend_with_integrators(p.Phi, p.Gamma, p.C, (0, 2))
@@ -194,7 +194,7 @@ def test_unstabilizable_point_is_flagged_not_raised() -> None:
 
 
 def test_design_json_layout() -> None:
-    doc = design.to_json(design.design(config.load(None)))
+    doc = design.to_json(design.design(admit.load(None)))
     text = json.dumps(doc, allow_nan=False)
     back = json.loads(text)
     assert back["Ts"] == 1e-4

@@ -12,13 +12,14 @@ import math
 import numpy as np
 import pytest
 
-from amb_codegen import config, design, interface, quantize
+from amb_codegen import admit, config, design, fixed, interface, quantize
 from amb_codegen.law import scheduler
 from amb_codegen.law.intmodel import IntController, IntOutput, nearest_index
 from amb_codegen.quantize import thresholds
 from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.filter import COEF_BITS
-from amb_codegen.verify import cutoff
+from amb_codegen.search import cutoff
+from tests import helpers
 
 F = interface.FLAG_MASK
 M = interface.MODE_CODES
@@ -34,7 +35,7 @@ LARGE_NM = 30_000
 
 @pytest.fixture(scope="module")
 def setup() -> tuple[config.Config, design.Design, quantize.Quantized]:
-    cfg = config.load(None)
+    cfg = helpers.default()
     des = design.design(cfg)
     return cfg, des, quantize.quantize(cfg, des)
 
@@ -270,7 +271,7 @@ def test_range_flags_and_extreme_inputs(
     setup: tuple[config.Config, design.Design, quantize.Quantized],
 ) -> None:
     _, _, q = setup
-    lo, hi = quantize.arith.INT32_MIN, quantize.arith.INT32_MAX
+    lo, hi = fixed.INT32_MIN, fixed.INT32_MAX
     ctl = IntController(q)
     for _ in range(q.limits.detector.amp_periods):  # the flags count after this many periods
         o = ctl.step([lo, hi, lo, hi], [hi, lo, hi, lo], lo, 0xFFFF)
@@ -309,10 +310,10 @@ def test_interpolated_set_in_force_when_complete_and_fallback_at_a_switch(
     at once (a table row or a set computed by amb_init: no period computes a whole set), the
     set at the speed sampled in that period once its fill is complete."""
     _, des, _ = setup
-    icfg = config.parse(
+    icfg = admit.parse(
         config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     )
-    q = quantize.quantize(icfg, des)
+    q = quantize.quantize(helpers.pinned(icfg), des)
     div, top = q.limits.divider, q.limits.omega_max
     tabs = {t.code: t for t in q.modes.values()}
     normal, fault_b = tabs[M["NORMAL"]], tabs[M["FAULT_B"]]
@@ -324,7 +325,7 @@ def test_interpolated_set_in_force_when_complete_and_fallback_at_a_switch(
         return whole(t, q.sched.fallback_index(t.code), 0)
 
     # the top speed is the last interval's upper end: j = points - 2, weight 1
-    jt, tt = q.sched.points - 2, 1 << quantize.arith.T_BITS
+    jt, tt = q.sched.points - 2, 1 << fixed.T_BITS
     st = normal.storage
     fill = scheduler.fill_periods(st.n_table, len(st.affine), div, "interpolate")
     assert 1 < fill < div  # the normal set's 8 affine entries, one per period
@@ -376,8 +377,8 @@ def test_nearest_index_is_the_count_of_midpoints_below_at_every_raw_speed(
         .replace("points = 32", f"points = {points}")
         .replace("max = 1047.2", f"max = {speed_max}")
     )
-    cfg = config.parse(text)
-    omega_max = quantize.arith.raw_limit(cfg.speed_max, interface.OMEGA_PER_RAD_S)
+    cfg = admit.parse(text)
+    omega_max = fixed.raw_limit(cfg.speed_max, interface.OMEGA_PER_RAD_S)
     speeds = np.linspace(0.0, cfg.speed_max, points)
     sc = thresholds.sched_tables(cfg, speeds, omega_max)
     assert sc.points == points and sc.mid[-1] == omega_max

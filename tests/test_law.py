@@ -21,6 +21,7 @@ from amb_codegen.law.statespace import controller
 from amb_codegen.law.term import BoundContext, Linear, RowEval, Term
 from amb_codegen.law.terms import Difference, Integrator, Proportional, Transfer
 from amb_codegen.verify.loops import loop_matrices, mode_loops
+from tests import helpers
 
 #: The dummy term's shift: it adds floor(y[0] / 2^LEAK_SHIFT) uA to the accumulator [uA].
 LEAK_SHIFT = 4
@@ -64,7 +65,7 @@ def _with_leak(q: quantize.Quantized) -> quantize.Quantized:
 
 @pytest.fixture(scope="module")
 def setup() -> tuple[config.Config, design.Design, quantize.Quantized]:
-    cfg = config.load(None)
+    cfg = helpers.default()
     des = design.design(cfg)
     return cfg, des, quantize.quantize(cfg, des)
 

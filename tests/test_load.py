@@ -9,11 +9,12 @@ import pytest
 import scipy.linalg
 from click.testing import CliRunner
 
-from amb_codegen import config, design, model
+from amb_codegen import admit, config, design, model
 from amb_codegen.cli import main
 from amb_codegen.verify import load, unbalance
 from amb_codegen.verify.loops import mode_loops
 from amb_codegen.verify.points import POINTS
+from tests import helpers
 
 #: The loop's steady state is a linear solve of a well-conditioned (I - A) and the ZOH's static
 #: gain is exact: the closed form of eq. 25 agrees to round-off.
@@ -26,7 +27,7 @@ WEIGHT = 4.5 * 9.81
 
 @pytest.fixture(scope="module")
 def cfg() -> config.Config:
-    return config.load(None)
+    return helpers.default()
 
 
 @pytest.fixture(scope="module")
@@ -52,9 +53,11 @@ def eq25(cfg: config.Config, mode: str, axis: int) -> float:
 def test_fault_mode_final_offset_is_eq25(
     cfg: config.Config, des: design.Design, mode: str, direction: float, axis: int
 ) -> None:
-    c = config.parse(
-        config.default_text().replace("direction_deg = 0.0", f"direction_deg = {direction}"),
-        "dir.toml",
+    c = helpers.pinned(
+        admit.parse(
+            config.default_text().replace("direction_deg = 0.0", f"direction_deg = {direction}"),
+            "dir.toml",
+        )
     )
     comp = load.mode_compliance(c, mode, mode_loops(c, des.modes[mode]))
     dead = POINTS.index(f"bearing {'A' if mode == 'fault_A' else 'B'}")
@@ -135,7 +138,7 @@ def test_peak_respects_the_rhp_zero_bound(
 
 def test_fault_B_integral_weight_factor_shortens_the_excursion(cfg: config.Config) -> None:
     """A factor of 3e4 on fault_B's z_I weights nearly halves eq. 47's 1 N excursion."""
-    fast = config.parse(
+    fast = admit.parse(
         config.default_text().replace(
             "integral_weight_factor = [1.0, 1.0]", "integral_weight_factor = [1.0, 30000.0]"
         ),
@@ -143,7 +146,7 @@ def test_fault_B_integral_weight_factor_shortens_the_excursion(cfg: config.Confi
     )
     assert fast.fault_design.integral_weight_factor == (1.0, 3e4)
     peaks = {}
-    for c in (cfg, fast):
+    for c in (cfg, helpers.pinned(fast)):
         ms = design.design(c).modes["fault_B"]
         peaks[c.source] = load.mode_compliance(c, "fault_B", mode_loops(c, ms)).peak.max()
     assert peaks["fast.toml"] < 0.6 * peaks["<default>"]
@@ -205,7 +208,7 @@ def test_config_errors_name_file_and_key(tmp_path: Path, old: str, new: str, key
 
 
 def test_grade_sets_the_eccentricity() -> None:
-    c = config.parse(
+    c = admit.parse(
         config.default_text()
         .replace("eccentricity = 2e-6", "eccentricity = 0.0")
         .replace("grade = 0.0", "grade = 2.5e-3"),
@@ -228,7 +231,7 @@ def test_unbalance_forcing_leaves_a_free_rotor_on_its_principal_axis(
     A couple moment with the wrong inertia (``I_e + I_p``, say) moves the axis."""
     rm = model.rotor_matrices(cfg)
     e, chi = 2e-6, 20e-6
-    static, couple = unbalance.unbalance_load(cfg.rotor, e, chi, np.array([omega]))
+    static, couple = model.unbalance_load(cfg.rotor, e, chi, np.array([omega]))
     H = -(omega**2) * rm.M + 1j * omega * rm.G(omega)
     xs = np.linalg.solve(H, static[0])
     xc = np.linalg.solve(H, couple[0])

@@ -50,7 +50,7 @@ def test_default_tables_are_what_the_c_declares(default_build: pipeline.Run) -> 
 def test_small_tables_are_what_the_c_declares(method: str) -> None:
     text = config.default_text().replace("points = 32", "points = 3")
     cfg = helpers.from_text(text.replace('method = "nearest"', f'method = "{method}"'))
-    q = quantize.quantize(cfg, design.design(cfg))
+    q = quantize.quantize(helpers.pinned(cfg), design.design(cfg))
     files = render.render(cfg, q)
     assert q.table_words == c_array_words(files) <= quantize.table_words(3, method)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from amb_codegen import config, model
+from amb_codegen import admit, model
 from tests import reference
 from tests.helpers import table_i
 
@@ -18,7 +18,7 @@ ZOH_TOL = 1e-10
 @pytest.mark.parametrize("mode, working", [("normal", "AB"), ("fault_A", "B"), ("fault_B", "A")])
 @pytest.mark.parametrize("omega", [0.0, 333.3, 1047.2])
 def test_continuous_plant_matches_eq_9(mode: str, working: str, omega: float) -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     p = model.continuous_plant(cfg, mode)
     A, B, C = reference.plant(cfg, omega, working)
     assert np.allclose(p.A(omega), A, rtol=EXACT, atol=0)
@@ -28,7 +28,7 @@ def test_continuous_plant_matches_eq_9(mode: str, working: str, omega: float) ->
 
 def test_dead_bearing_keeps_its_negative_stiffness() -> None:
     """Fault mode A: A's currents are gone from B_u, A's k_x is still in A(Omega)."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     full = model.continuous_plant(cfg, "normal")
     fa = model.continuous_plant(cfg, "fault_A")
     assert np.array_equal(full.A0, fa.A0)
@@ -51,14 +51,14 @@ def test_standstill_eigenvalues_from_the_stiffness_per_plane() -> None:
 
 
 def test_gyroscopic_coupling_is_skew_and_linear_in_speed() -> None:
-    rm = model.rotor_matrices(config.load(None))
+    rm = model.rotor_matrices(admit.load(None))
     assert np.array_equal(rm.G1, -rm.G1.T)
     assert np.array_equal(rm.G(2.0), 2.0 * rm.G1)
 
 
 @pytest.mark.parametrize("mode", model.MODE_NAMES)
 def test_batched_zoh_matches_scipy_signal(mode: str) -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     speeds = np.array([0.0, 200.0, 611.4, 1047.2])
     d = model.discretize(model.continuous_plant(cfg, mode), speeds, cfg.Ts)
     working = model.MODES[mode].working

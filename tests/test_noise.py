@@ -1,5 +1,5 @@
 """Noise through the implemented loop (:mod:`amb_codegen.verify.noise`) and the derivative's
-chosen cutoff (:mod:`amb_codegen.verify.cutoff`), against scipy and the C in the loop."""
+chosen cutoff (:mod:`amb_codegen.search.cutoff`), against scipy and the C in the loop."""
 
 from __future__ import annotations
 
@@ -12,11 +12,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from amb_codegen import config, design, interface
+from amb_codegen import admit, config, design, interface
 from amb_codegen.cli import main
 from amb_codegen.host import simulate
-from amb_codegen.verify import cutoff, noise
+from amb_codegen.search import cutoff
+from amb_codegen.verify import noise
 from amb_codegen.verify.loops import loop_io, mode_loops
+from tests import helpers
 from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
 
 __all__ = ["c_controller", "default_cfg", "default_design", "plant"]
@@ -44,7 +46,7 @@ RUNS = {"normal": None, "fault_A": "A", "fault_B": "B"}
 
 
 def test_doubling_lyapunov_is_the_sum_of_the_series() -> None:
-    cfg = config.load(None)
+    cfg = helpers.default()
     des = design.design(cfg)
     for name in ("normal", "fault_A"):
         lo = mode_loops(cfg, des.modes[name])
@@ -118,7 +120,7 @@ def test_no_saturated_period_at_the_target_noise(noisy_runs: dict[str, simulate.
 
 
 def test_chosen_cutoff_is_the_highest_that_meets_the_target() -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     des = design.design(cfg)
     choice = cutoff.resolve(cfg)
     target = cfg.noise.reference_rms_max
@@ -144,7 +146,7 @@ def test_an_unreachable_noise_target_names_the_least_any_cutoff_reaches() -> Non
     """A 1 mA target: the refusal gives the least worst-mode noise of its scan and where (it
     used to quote the figures at the last cutoff tried, where the normal loop is unstable:
     "normal inf A")."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     quiet = dataclasses.replace(cfg, noise=dataclasses.replace(cfg.noise, reference_rms_max=1e-3))
     problem = cutoff.choose(quiet, design.design(quiet)).problem
     m = re.search(r"the least any cutoff reaches is ([\d.e+-]+) A, at ([\d.e+-]+) Hz", problem)
@@ -159,7 +161,7 @@ def test_an_unreachable_noise_target_names_the_least_any_cutoff_reaches() -> Non
 
 
 def test_adc_step_noise_is_that_of_uniform_steps() -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     lsb = 1e-3 / 4096  # the default position ADC: 1 mm over 4096 counts
     assert noise.adc_step_rms(cfg) == pytest.approx(lsb / np.sqrt(3.0), rel=1e-12)
 
@@ -170,7 +172,7 @@ def test_design_json_names_the_derivative_filter_in_force() -> None:
     res = CliRunner().invoke(main, ["design", "--json", "-"])
     assert res.exit_code == 0, res.stderr
     d = json.loads(res.stdout)["law"]["derivative"]
-    cfg = config.load(None)
+    cfg = admit.load(None)
     a = d["coef"] / 2.0 ** d["coef_bits"]
     assert a == pytest.approx(1.0 - np.exp(-2.0 * np.pi * d["cutoff_hz"] * cfg.Ts), rel=1e-12)
     assert d["cutoff_chosen_by_tool"] is True
@@ -190,7 +192,7 @@ def test_saturating_reference_noise_is_refused(tmp_path: Path) -> None:
     first = res.stderr.splitlines()[0]
     assert "reference noise" in first and "half of limits.current_max" in first
     assert not out.exists()
-    cfg = config.load(str(f))
+    cfg = admit.load(str(f))
     sat = noise.saturation_refusals(
         cfg, {"x": noise.mode_noise(cfg, design.design(cfg).modes["normal"])}
     )

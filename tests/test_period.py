@@ -7,7 +7,7 @@ from collections import Counter
 
 import pytest
 
-from amb_codegen import config, pipeline
+from amb_codegen import config, remedies
 from amb_codegen.emit.cost import IsrCost, ModeCost, PathCost
 from amb_codegen.verify import period
 from tests import helpers
@@ -64,7 +64,7 @@ def test_a_build_whose_isr_overruns_is_refused_with_a_checked_sample_time() -> N
         .replace("current_rms = 0.02 ", "current_rms = 0.0002 ")
         .replace("reference_rms_max = 0.5 ", "reference_rms_max = 1.9 ")
     )
-    r = pipeline.run(helpers.from_text(text))
+    r = remedies.run(helpers.from_text(text))
     assert [x.stage for x in r.rejections] == ["costs"]
     rj = r.rejections[0]
     assert "does not fit the 1500-cycle period" in rj.summary

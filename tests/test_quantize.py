@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from amb_codegen import config, design, pipeline, quantize
+from amb_codegen import admit, config, design, fixed, pipeline, quantize
 from amb_codegen.errors import ConfigError, DesignRejected
 from amb_codegen.law import intmodel
 from amb_codegen.law.scheduler import Scheduler
@@ -30,30 +30,26 @@ SEED = 20240101
 
 
 def test_integer_primitives_hand_values() -> None:
-    assert quantize.arith.asr(-1, 1) == -1  # floor, not truncation toward zero
-    assert quantize.arith.asr(-5, 1) == -3
-    assert quantize.arith.rshr(5, 1) == 3  # 2.5 -> 3
-    assert quantize.arith.rshr(-5, 1) == -2  # -2.5 -> -2: halves up
-    assert quantize.arith.rshr(-7, 2) == -2  # -1.75
-    assert quantize.arith.rshr(123, 0) == 123
-    assert (
-        quantize.arith.sat(7, 5) == 5
-        and quantize.arith.sat(-7, 5) == -5
-        and quantize.arith.sat(3, 5) == 3
-    )
-    assert quantize.arith.round_half_up(0.5) == 1
-    assert quantize.arith.round_half_up(-0.5) == 0
-    assert quantize.arith.round_half_up(2.4999) == 2
-    assert quantize.arith.round_half_up(-2.5001) == -3
+    assert fixed.asr(-1, 1) == -1  # floor, not truncation toward zero
+    assert fixed.asr(-5, 1) == -3
+    assert fixed.rshr(5, 1) == 3  # 2.5 -> 3
+    assert fixed.rshr(-5, 1) == -2  # -2.5 -> -2: halves up
+    assert fixed.rshr(-7, 2) == -2  # -1.75
+    assert fixed.rshr(123, 0) == 123
+    assert fixed.sat(7, 5) == 5 and fixed.sat(-7, 5) == -5 and fixed.sat(3, 5) == 3
+    assert fixed.round_half_up(0.5) == 1
+    assert fixed.round_half_up(-0.5) == 0
+    assert fixed.round_half_up(2.4999) == 2
+    assert fixed.round_half_up(-2.5001) == -3
 
 
 def test_sum_narrowing_hand_values() -> None:
-    lim = quantize.arith.SUM_MAX  # 2^30 - 1
-    assert quantize.arith.sum_sat(lim) == lim
-    assert quantize.arith.sum_sat(-(2**30)) == -(2**30)  # the test lets -2^30 through
-    assert quantize.arith.sum_sat(2**30) == lim
-    assert quantize.arith.sum_sat(-(2**30) - 1) == -lim
-    assert quantize.arith.sum_sat(2**61) == lim and quantize.arith.sum_sat(-(2**61)) == -lim
+    lim = fixed.SUM_MAX  # 2^30 - 1
+    assert fixed.sum_sat(lim) == lim
+    assert fixed.sum_sat(-(2**30)) == -(2**30)  # the test lets -2^30 through
+    assert fixed.sum_sat(2**30) == lim
+    assert fixed.sum_sat(-(2**30) - 1) == -lim
+    assert fixed.sum_sat(2**61) == lim and fixed.sum_sat(-(2**61)) == -lim
 
 
 def test_sum_narrowing_never_changes_a_reference(
@@ -65,7 +61,7 @@ def test_sum_narrowing_never_changes_a_reference(
     _, _, q = default_q
     lim = q.limits
     rng = np.random.default_rng(SEED)
-    arith = quantize.arith
+    arith = fixed
     s_uA = arith.rshr(lim.s_max, lim.frac_bits)
     for _ in range(20_000):
         v = int(rng.integers(-(2**61), 2**61)) >> int(rng.integers(0, 40))
@@ -80,10 +76,10 @@ def test_sum_narrowing_never_changes_a_reference(
 
 
 def test_raw_limit_never_wider_than_declared() -> None:
-    assert quantize.arith.raw_limit(500e-6, 10**9) == 500_000
-    assert quantize.arith.raw_limit(1047.2, 1000) == 1_047_200
+    assert fixed.raw_limit(500e-6, 10**9) == 500_000
+    assert fixed.raw_limit(1047.2, 1000) == 1_047_200
     # 0.3 is 0.29999999999999998890 in binary: 2.9999... counts floor to 2, never 3
-    assert quantize.arith.raw_limit(0.3, 10) == 2
+    assert fixed.raw_limit(0.3, 10) == 2
 
 
 def test_frac_bits_from_entry_range() -> None:
@@ -100,7 +96,7 @@ def test_frac_bits_from_accumulator_bound() -> None:
 
 @pytest.fixture(scope="module")
 def default_q() -> tuple[config.Config, design.Design, quantize.Quantized]:
-    cfg = config.load(None)
+    cfg = helpers.default()
     des = design.design(cfg)
     return cfg, des, quantize.quantize(cfg, des)
 
@@ -119,8 +115,8 @@ def test_limits_of_the_default(
     assert (d.allowance, d.amp_periods, d.slew) == (100_000, 3, 500_000)
     assert d.alpha_q == round((1.0 - math.exp(-2.0 * math.pi * 1500.0 * 1e-4)) * 65536)
     # the integrator format uses the most fraction bits with which 2 A still fits int32
-    assert lim.s_max == 2_000_000 << lim.frac_bits <= quantize.arith.INT32_MAX
-    assert 2_000_000 << (lim.frac_bits + 1) > quantize.arith.INT32_MAX
+    assert lim.s_max == 2_000_000 << lim.frac_bits <= fixed.INT32_MAX
+    assert 2_000_000 << (lim.frac_bits + 1) > fixed.INT32_MAX
 
 
 def test_entries_within_half_lsb_of_the_design(
@@ -138,7 +134,7 @@ def test_entries_within_half_lsb_of_the_design(
         }
         finest: dict[str, bool] = {}
         for fmt, (ints, designed) in blocks.items():
-            assert np.abs(ints).max() <= quantize.arith.INT32_MAX
+            assert np.abs(ints).max() <= fixed.INT32_MAX
             err_lsb = np.abs(ints - designed / fmt.lsb)
             assert err_lsb.max() <= HALF_LSB, fmt.name
             # one more bit would overflow an entry, or the dot product's bound (inputs up to
@@ -148,8 +144,8 @@ def test_entries_within_half_lsb_of_the_design(
             in_max = term.input_factor() * q.limits.pos_max
             l1 = np.abs(ints).reshape(len(t.sets), r, -1).sum(axis=2).max()
             finest[block] = bool(
-                np.abs(designed / fmt.lsb).max() * 2 > quantize.arith.INT32_MAX
-                or 2 * l1 * in_max > quantize.arith.ACC_TERM_MAX
+                np.abs(designed / fmt.lsb).max() * 2 > fixed.INT32_MAX
+                or 2 * l1 * in_max > fixed.ACC_TERM_MAX
             )
             assert fmt.rel_error <= REL_GAIN_ERROR_MAX
             # P and D are rounded into whole uA in one sum, I into the integrators' format
@@ -175,11 +171,11 @@ def test_bounds_hold_recomputed_from_the_tables(
                     t.law.offset("I") + t.law.width("I") * r : t.law.offset("I")
                     + t.law.width("I") * (r + 1)
                 ]
-                assert sum(map(abs, p)) * lim.pos_max <= quantize.arith.ACC_TERM_MAX
-                assert sum(map(abs, d)) * 2 * lim.pos_max <= quantize.arith.ACC_TERM_MAX
-                assert sum(map(abs, i)) * lim.pos_max <= quantize.arith.ACC_TERM_MAX
+                assert sum(map(abs, p)) * lim.pos_max <= fixed.ACC_TERM_MAX
+                assert sum(map(abs, d)) * 2 * lim.pos_max <= fixed.ACC_TERM_MAX
+                assert sum(map(abs, i)) * lim.pos_max <= fixed.ACC_TERM_MAX
     # three terms of the law's int64 sum plus their rounding stay below 2^62 < 2^63
-    assert 3 * quantize.arith.ACC_TERM_MAX + lim.s_max < quantize.arith.ACC_SUM_MAX < 2**63
+    assert 3 * fixed.ACC_TERM_MAX + lim.s_max < fixed.ACC_SUM_MAX < 2**63
 
 
 def test_quantized_gains_pass_verification(default_build: pipeline.Run) -> None:
@@ -246,14 +242,14 @@ def test_interpolation_position_equals_scheduler_weights() -> None:
     cfg = helpers.from_text(
         config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     )
-    q = quantize.quantize(cfg, design.design(cfg))
+    q = quantize.quantize(helpers.pinned(cfg), design.design(cfg))
     sc = _scheduler(cfg)
     rng = random.Random(SEED)
     for w in [0, q.limits.omega_max, *(rng.randint(0, q.limits.omega_max) for _ in range(3000))]:
         j, t = intmodel.grid_position(q.sched, w)
         jf, tf = sc.weights(quantize.thresholds.omega_phys(w))
-        assert 0 <= j <= q.sched.points - 2 and 0 <= t <= 1 << quantize.arith.T_BITS
-        assert abs((j + t / 2**quantize.arith.T_BITS) - (jf + tf)) <= POSITION_TOL, w
+        assert 0 <= j <= q.sched.points - 2 and 0 <= t <= 1 << fixed.T_BITS
+        assert abs((j + t / 2**fixed.T_BITS) - (jf + tf)) <= POSITION_TOL, w
 
 
 def test_dequantize_reads_the_tables_back(
@@ -273,7 +269,7 @@ def test_dequantize_reads_the_tables_back(
 
 
 def test_board_constants_of_the_default() -> None:
-    bc = quantize.board.board(config.load(None))
+    bc = quantize.board.board(admit.load(None))
     assert bc.adc_tbprd == 14999  # 15 000 clocks of 150 MHz = 100 us (SPRUFB0)
     assert bc.ref_tbprd == 1500 and bc.ref_frequency == 50e3
     assert bc.speed_brr == 40 and abs(bc.speed_baud / 115200 - 1) < 0.01
@@ -319,7 +315,7 @@ def test_board_rates_the_clocks_cannot_make(old: str, new: str, key: str) -> Non
     with pytest.raises(ConfigError) as info:
         helpers.from_text(text.replace(old, new))  # the loader calls the same functions
     assert info.value.key == key
-    default = config.load(None)
+    default = admit.load(None)
     Ts = float(new.split(" = ")[1]) if key == "sampling.Ts" else default.Ts
     baud = int(new.split(" = ")[1]) if key == "board.speed_baud" else default.board.speed_baud
     cfg = replace(default, Ts=Ts, board=replace(default.board, speed_baud=baud))

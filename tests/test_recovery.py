@@ -18,6 +18,7 @@ from amb_codegen import config, pipeline
 from amb_codegen.host import simulate as sim
 from amb_codegen.interface import FLAG_MASK, MODE_CODES
 from amb_codegen.quantize.recovery import LIFT_TIME_MAX, Recovery, recovery
+from amb_codegen.summary import build_summary
 from amb_codegen.verify import liftoff
 from tests.sim_fixtures import c_controller, default_cfg, plant
 
@@ -276,7 +277,7 @@ def test_verification_agrees_with_the_c_in_the_loop(
     """The linear lift-off's worst current (0 rad/s, the firmware's delay) is what the C draws
     from the rest position the verification finds worst, on a free rotor (no contact, as the
     linear loop), and the C's rotor is centred no later than the verified bound."""
-    cfg, des = default_build.cfg, default_build.design
+    cfg, des = default_build.pinned, default_build.design
     assert des is not None
     delay = cfg.verify.delay_periods
     speeds, u, q = liftoff.responses(cfg, des.modes["normal"], delay)
@@ -319,13 +320,13 @@ def test_verification_in_the_build(default_build: pipeline.Run) -> None:
     speeds = {p.speed_rad_s for p in lc.points}
     assert len(speeds) == cfg.schedule.points
     assert {p.delay for p in lc.points} == {0, cfg.verify.delay_periods}
-    assert liftoff.text(lc) in default_build.summary
+    assert liftoff.text(lc) in build_summary(default_build)
 
 
 def test_refuses_a_lift_off_beyond_the_current_limit(default_build: pipeline.Run) -> None:
     """A current limit below the lift-off's peak is refused, naming the key; the advised limit
     passes when checked again."""
-    cfg, des = default_build.cfg, default_build.design
+    cfg, des = default_build.pinned, default_build.design
     assert des is not None and default_build.liftoff is not None
     low = default_build.liftoff.worst_current.peak_current
     bad = replace(cfg, limits=replace(cfg.limits, current_max=low))
@@ -345,9 +346,9 @@ def test_lift_off_remedy_is_a_configuration_the_loader_takes(
 ) -> None:
     """A board whose PWM full scale is the current limit: the advised larger limit comes with
     the full scale it needs (the loader refuses a limit beyond it), and both applied pass."""
-    from amb_codegen.config import rules
+    from amb_codegen.admit import rules
 
-    cfg, des = default_build.cfg, default_build.design
+    cfg, des = default_build.pinned, default_build.design
     assert des is not None and default_build.liftoff is not None
     low = default_build.liftoff.worst_current.peak_current
     bad = replace(
@@ -372,7 +373,7 @@ def test_lift_off_remedy_is_a_configuration_the_loader_takes(
 def test_refuses_a_lift_off_that_is_not_centred_in_time(default_build: pipeline.Run) -> None:
     """Centred within a tenth of a micrometre takes the normal loop's slow integral corner:
     longer than 0.5 s, refused with the time."""
-    cfg, des = default_build.cfg, default_build.design
+    cfg, des = default_build.pinned, default_build.design
     assert des is not None
     tight = replace(cfg, fault=replace(cfg.fault, initial_offset=1e-7))
     lc = liftoff.check(tight, des, advise=False)

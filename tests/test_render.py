@@ -12,10 +12,11 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from amb_codegen import __version__, config, design, interface, pipeline, quantize
+from amb_codegen import __version__, config, interface, pipeline, quantize
 from amb_codegen.cli import main
 from amb_codegen.emit import render
 from amb_codegen.files import STAMP, write_output
+from amb_codegen.summary import build_summary
 
 #: Tokens the generated C must not contain (C28x rules: fixed-width types only, no 8-bit types,
 #: no floating point).
@@ -194,16 +195,14 @@ def test_rule_check_finds_violations() -> None:
     assert rule_violations("volatile struct EPWM_REGS *p; x = 0x1E5u; y = (int64_t)1 << 62;") == []
 
 
-def _interpolating_files() -> dict[str, bytes]:
-    text = config.default_text().replace('method = "nearest"', 'method = "interpolate"')
-    cfg = config.parse(text, "interp.toml")
-    return render.render(cfg, quantize.quantize(cfg, design.design(cfg)))
-
-
 @pytest.mark.parametrize("which", ["default", "interpolating"])
-def test_c28x_rules(default_build: pipeline.Run, which: str) -> None:
+def test_c28x_rules(
+    default_build: pipeline.Run,
+    interpolating_build: tuple[config.Config, dict[str, bytes], quantize.Quantized],
+    which: str,
+) -> None:
     """Every generated file (both scheduler templates) keeps the mechanical rules."""
-    files = default_build.files if which == "default" else _interpolating_files()
+    files = default_build.files if which == "default" else interpolating_build[1]
     shifts_right = []
     for name, text in c_files(files).items():
         assert rule_violations(text) == [], name
@@ -265,7 +264,7 @@ def test_two_builds_are_byte_identical(default_build: pipeline.Run, tmp_path: Pa
 
 
 def test_build_prints_the_summary(default_build: pipeline.Run) -> None:
-    text = default_build.summary
+    text = build_summary(default_build)
     for needle in ("NORMAL", "FAULT_A", "FAULT_B", "OFF", "Q10", "words", "cycles", "touchdown"):
         assert needle in text, needle
 

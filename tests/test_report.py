@@ -20,16 +20,16 @@ import pytest
 from click.testing import CliRunner
 from matplotlib import image as mpimg
 
-from amb_codegen import analysis, config, design, pipeline, quantize, report, verify
+from amb_codegen import admit, analysis, config, design, pipeline, quantize, report, verify
 from amb_codegen.cli import main
 from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.files import write_tree
 from amb_codegen.host.simulate import Result
 from amb_codegen.report import content, guide
-from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.data import Options
 from amb_codegen.report.responses import peak_text
+from amb_codegen.verify import sensitivity as sens
 from amb_codegen.verify import touchdown
 from tests.helpers import TABLE_I
 
@@ -95,12 +95,12 @@ def counted_report(cfg: config.Config) -> tuple[report.Report, Counter[str]]:
 
 @pytest.fixture(scope="module")
 def default_counted() -> tuple[report.Report, Counter[str]]:
-    return counted_report(config.load(None))
+    return counted_report(admit.load(None))
 
 
 @pytest.fixture(scope="module")
 def refused_counted() -> tuple[report.Report, Counter[str]]:
-    return counted_report(config.parse(TABLE_I, "table_i.toml"))
+    return counted_report(admit.parse(TABLE_I, "table_i.toml"))
 
 
 @pytest.fixture(scope="module")

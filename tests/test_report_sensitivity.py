@@ -1,4 +1,4 @@
-"""amb_codegen.report.sensitivity: the loop broken at each current reference, peaks, ISO zones.
+"""amb_codegen.verify.sensitivity: the loop broken at each current reference, peaks, ISO zones.
 
 The implemented loop's sensitivity is checked against an independent construction with
 python-control (ZOH by ``control.c2d``, the law realized as its own state space, the delay,
@@ -18,7 +18,8 @@ import pytest
 from amb_codegen import config, design, model, verify
 from amb_codegen.design import ModeSchedule
 from amb_codegen.law.description import configured
-from amb_codegen.report import sensitivity as sens
+from amb_codegen.verify import sensitivity as sens
+from tests import helpers
 
 #: |S| from the two constructions: both are exact to round-off (expm vs c2d's expm, one LU
 #: solve vs python-control's state-space evaluation), ~1e-13 observed; 1e-8 leaves room for a
@@ -42,7 +43,7 @@ SPEED_INDEX = 13
 
 @pytest.fixture(scope="module")
 def cfg() -> config.Config:
-    return config.load(None)
+    return helpers.default()
 
 
 @pytest.fixture(scope="module")

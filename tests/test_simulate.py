@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from amb_codegen import config
+from amb_codegen import admit, config
+from amb_codegen.fixed import round_half_up
 from amb_codegen.host import simulate
 from amb_codegen.host.harness import FieldSpec
-from amb_codegen.quantize.arith import round_half_up
 from tests import reference
 from tests.cbuild import require
 
@@ -48,7 +48,7 @@ class Recorder:
 def cfg() -> config.Config:
     """The default with ideal amplifiers: these tests check the rotor against the paper's
     equations and the host timing; the amplifiers' lag is tests/test_amplifier.py's."""
-    return config.parse(
+    return admit.parse(
         config.default_text().replace("bandwidth_hz = 1500.0", "bandwidth_hz = 0.0"), "ideal.toml"
     )
 

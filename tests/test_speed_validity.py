@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from amb_codegen import config, pipeline
+from amb_codegen import admit, config, pipeline
 from amb_codegen.host import simulate
 from amb_codegen.interface import FLAG_MASK, LAW_MODES
 from amb_codegen.law import scheduler
@@ -268,7 +268,7 @@ def test_no_whole_range_set_is_refused_with_the_figures(default_build: pipeline.
     best set covers, and that no configuration change is claimed to help."""
     assert default_build.implemented is not None
     cfg = default_build.cfg
-    strict = config.parse(
+    strict = admit.parse(
         config.default_text().replace("decay_rate_min = 1.0", "decay_rate_min = 5.0")
     )
     assert strict.verify.decay_rate_min == 5.0
@@ -284,7 +284,7 @@ def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeli
     """3 s at 100 rad/s^2 lets the speed drift 300 rad/s: fault_A's 811 rad/s set, unstable
     below 622 rad/s (independently, below), is then held there: refused with the remedy."""
     assert default_build.implemented is not None
-    cfg = config.parse(config.default_text().replace("hold_time = 0.1", "hold_time = 3.0"))
+    cfg = admit.parse(config.default_text().replace("hold_time = 0.1", "hold_time = 3.0"))
     ms = default_build.implemented["fault_A"]
     k = int(np.argmin(np.abs(ms.speeds - 810.7)))
     z = _independent_radius(cfg, "fault_A", 500.0, ms.P[k], ms.D[k], ms.I[k], 1)
@@ -301,7 +301,7 @@ def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeli
     # the advice holds: the hold check passes with it, independently of the refusal's text
     hold = float(advice[0].split("hold_time = ")[1].split()[0])
     assert 0.0 < hold < 3.0
-    short = config.parse(config.default_text().replace("hold_time = 0.1", f"hold_time = {hold}"))
+    short = admit.parse(config.default_text().replace("hold_time = 0.1", f"hold_time = {hold}"))
     assert fallback.check(short, {"fault_A": ms}).passed
 
 
@@ -313,6 +313,6 @@ def test_drift_covers_the_schedulers_lag(method: str, lag: int) -> None:
     the held sets are closed with the plants within rate_max x lag periods (100 rad/s^2 x
     100 us per period)."""
     text = config.default_text().replace("hold_time = 0.1", "hold_time = 0.0")
-    cfg = config.parse(text.replace('method = "nearest"', f'method = "{method}"'))
+    cfg = admit.parse(text.replace('method = "nearest"', f'method = "{method}"'))
     assert cfg.schedule.update_divider == 10 and cfg.speed_validity.rate_max == 100.0
     assert fallback.drift_rad_s(cfg) == pytest.approx(100.0 * lag * 100e-6)

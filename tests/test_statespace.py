@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from amb_codegen import config, design, model
+from amb_codegen import admit, design, model
 from amb_codegen.law import statespace
 from amb_codegen.law.description import configured, describe
 
@@ -25,7 +25,7 @@ STEPS = 40
 def test_inputs_and_outputs_are_the_loop_written_out(mode: str, delay: int, firmware: bool) -> None:
     """``firmware``: the loop the verification closes (amplifier lag, filtered derivative),
     else the rigid plant with the raw difference."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     ms = design.design(cfg).modes[mode]
     k = 7
     plant = model.loop_plant(cfg, mode) if firmware else model.continuous_plant(cfg, mode)
@@ -59,7 +59,7 @@ def test_inputs_and_outputs_are_the_loop_written_out(mode: str, delay: int, firm
 
 
 def test_closed_loop_is_the_io_loop_without_inputs() -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     ms = design.design(cfg).modes["fault_A"]
     p = model.discretize(model.continuous_plant(cfg, "fault_A"), ms.speeds[:3], cfg.Ts)
     ctl = statespace.controller(
@@ -73,7 +73,7 @@ def test_closed_loop_is_the_io_loop_without_inputs() -> None:
 def test_load_input_is_the_cog_force() -> None:
     """A constant F_x on the free rotor: x_s'' = F/m, so after one period x_s = F Ts^2 / (2 m)
     and x_s' = F Ts / m, to within the negative stiffness's share (:data:`NEG_STIFFNESS_REL`)."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     p = model.discretize(model.continuous_plant(cfg, "normal"), np.array([0.0]), cfg.Ts)
     dx = p.Gd[0] @ np.array([0.0, 1.0, 0.0, 0.0])
     expected = cfg.Ts**2 / (2 * cfg.rotor.mass)

@@ -14,10 +14,10 @@ import pytest
 
 from amb_codegen import config, design, pipeline, quantize
 from amb_codegen.emit import render
+from amb_codegen.fixed import T_BITS
 from amb_codegen.host.harness import CController
 from amb_codegen.law import intmodel
 from amb_codegen.law.scheduler import fine_grid
-from amb_codegen.quantize.arith import T_BITS
 from amb_codegen.quantize.storage import (
     AFFINE,
     AFFINE_TOLERANCE_LSB,
@@ -87,7 +87,7 @@ def interp_q() -> tuple[config.Config, design.Design, quantize.Quantized]:
         config.default_text().replace('method = "nearest"', 'method = "interpolate"')
     )
     des = design.design(cfg)
-    return cfg, des, quantize.quantize(cfg, des)
+    return cfg, des, quantize.quantize(helpers.pinned(cfg), des)
 
 
 def test_compressed_values_within_one_step_of_the_rounded_design(

@@ -24,11 +24,19 @@ def test_one_blas_thread_unless_the_user_chose(monkeypatch: pytest.MonkeyPatch) 
 
 
 def test_the_entry_point_sets_the_threads_before_numpy_is_imported() -> None:
-    """Importing the entry module loads no numpy; running it sets the variables first."""
+    """Importing the entry module sets the variables before numpy is first imported (an import
+    spy reads them at numpy's first import); running it keeps them."""
     code = (
         "import os, sys\n"
+        "seen = []\n"
+        "class Spy:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'numpy' and not seen:\n"
+        "            seen.append(os.environ.get('OPENBLAS_NUM_THREADS'))\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, Spy())\n"
         "import amb_codegen.__main__ as entry\n"
-        "print('numpy' in sys.modules)\n"
+        "print(seen)\n"
         "sys.argv = ['amb-codegen', '--version']\n"
         "try:\n"
         "    entry.run()\n"
@@ -41,7 +49,7 @@ def test_the_entry_point_sets_the_threads_before_numpy_is_imported() -> None:
         [sys.executable, "-c", code], check=True, capture_output=True, text=True, env=env
     )
     lines = res.stdout.splitlines()
-    assert lines[0] == "False"
+    assert lines[0] == "['1']"  # numpy was imported, and with one BLAS thread asked for
     assert lines[-1] == "1"
 
 

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from amb_codegen import cli, config, design, pipeline
-from amb_codegen.design import robust
+from amb_codegen import admit, cli, config, design, pipeline
 from amb_codegen.law.scheduler import Scheduler
+from amb_codegen.search import robust
 from amb_codegen.verify import corners, tolerance
-from tests import reference
+from tests import helpers, reference
 
 #: Two solutions of one discrete Riccati equation (ours and control.dlqr's) agree to about its
 #: condition times the machine epsilon *of the gain matrix's norm*, not entry by entry: an entry
@@ -87,7 +87,7 @@ def test_corner_verification_refuses_a_rotor_that_fails_only_at_one_corner() -> 
     """I_e +-10 % alone: the eq. 47 design passes nominally and at I_e +10 %, and fails at
     I_e -10 % near the weakly reachable whirl (the hand-written loop agrees). The law is the
     raw difference on an ideal amplifier, the loop the hand-written one types."""
-    base = config.load(None)
+    base = admit.load(None)
     cfg = replace(
         _only(base, Ie=0.1),
         law=replace(base.law, derivative_cutoff_hz=0.5 / base.Ts),
@@ -123,7 +123,7 @@ def test_corner_verification_refuses_a_rotor_that_fails_only_at_one_corner() -> 
 
 
 def test_corner_count_and_the_dead_actuators_ki_not_varied() -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     t = cfg.tolerance
     # fault A: bearing A is dead, its k_i does not enter the plant; every other nonzero one does
     nonzero = [t.mass, t.Ie, t.Ip, t.ki[1], t.kx[0], t.kx[1]]
@@ -141,7 +141,7 @@ def test_corner_count_and_the_dead_actuators_ki_not_varied() -> None:
 @pytest.fixture(scope="module")
 def hardened() -> tuple[design.Design, design.Design, dict[str, robust.ModeSearch]]:
     """The default's eq. 47 design, the hardened one and the search."""
-    cfg = config.load(None)
+    cfg = helpers.default()
     crit = pipeline.critical_speeds(pipeline.analysis.analyze(cfg))
     des = design.design(cfg)
     return (des, *robust.harden(cfg, des, crit))
@@ -150,7 +150,7 @@ def hardened() -> tuple[design.Design, design.Design, dict[str, robust.ModeSearc
 def test_search_keeps_eq47_gains_exactly_where_they_hold(
     hardened: tuple[design.Design, design.Design, dict[str, robust.ModeSearch]],
 ) -> None:
-    cfg = config.load(None)
+    cfg = helpers.default()
     crit = pipeline.critical_speeds(pipeline.analysis.analyze(cfg))
     des, hard, searches = hardened
     searched = {p.index for p in searches[MODE].points}
@@ -175,7 +175,7 @@ def test_search_keeps_eq47_gains_exactly_where_they_hold(
 def test_searched_weights_are_the_rate_weights_scaled_and_hold_the_corners(
     hardened: tuple[design.Design, design.Design, dict[str, robust.ModeSearch]],
 ) -> None:
-    cfg = config.load(None)
+    cfg = helpers.default()
     _, hard, searches = hardened
     q = np.array(cfg.fault_design.q)
     for p in searches[MODE].points:
@@ -191,8 +191,8 @@ def test_searched_weights_are_the_rate_weights_scaled_and_hold_the_corners(
         assert_same_lqr(hard.modes[MODE].K[p.index], K)
 
 
-def test_default_passes_at_every_corner() -> None:
-    run = pipeline.run(config.load(None), until="verification")
+def test_default_passes_at_every_corner(default_build: pipeline.Run) -> None:
+    run = default_build
     assert run.rejection is None
     assert run.corners is not None
     for name, m in run.corners.items():
@@ -228,7 +228,7 @@ def test_design_json_records_weights_per_point() -> None:
     res = CliRunner().invoke(cli.main, ["design", "--json", "-"])
     assert res.exit_code == 0, res.output
     doc = json.loads(res.stdout)
-    cfg = config.load(None)
+    cfg = admit.load(None)
     fd = cfg.fault_design
     for name in ("fault_A", "fault_B"):
         weights = doc["modes"][name]["weights"]
@@ -247,9 +247,9 @@ def test_design_json_records_weights_per_point() -> None:
 def test_no_weights_hold_refuses_naming_band_and_corner() -> None:
     """I_p +-10 % on top of the defaults: fault A cannot be held (README); the refusal is the
     tolerance stage's, names a band and a corner with I_p in it, and eq. 47 stays there."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     cfg = replace(cfg, tolerance=replace(cfg.tolerance, Ip=0.1))
-    run = pipeline.run(cfg, until="verification", remedies_=False)
+    run = helpers.run(cfg, until="verification")
     rej = run.rejection
     assert rej is not None and rej.stage == "tolerance"
     assert rej.summary.startswith("fault_A: ") and "rad/s" in rej.summary
@@ -260,7 +260,7 @@ def test_no_weights_hold_refuses_naming_band_and_corner() -> None:
 
 
 def test_tolerance_remedies_are_the_dead_bearing_more_anisotropic() -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     cands = pipeline.remedies.tolerance_candidates(cfg, [MODE])
     assert [c.group for c in cands] == ["anisotropy_A"] * len(pipeline.remedies.ANISOTROPY_STEPS)
     kx = [c.cfg.bearing_a.kx for c in cands]
@@ -273,7 +273,7 @@ def test_reused_loops_equal_a_fresh_corner_screen(
     hardened: tuple[design.Design, design.Design, dict[str, robust.ModeSearch]],
 ) -> None:
     """The verification reuses the search's loops: the figures equal closing all of them anew."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     crit = pipeline.critical_speeds(pipeline.analysis.analyze(cfg))
     _, hard, searches = hardened
     fresh = corners.screen(cfg, hard.modes[MODE], [c.speed_rad_s for c in crit[MODE]])
@@ -299,8 +299,8 @@ def test_analyze_recommends_the_checked_least_anisotropy(tmp_path: Path) -> None
     assert len(checked) == 1 and "[bearing.A] kx = [" in checked[0]
     assert any(x.startswith("tried and refused (anisotropy_A)") for x in doc["lines"])
     kx = checked[0].split("kx = ")[1].split("]")[0] + "]"
-    fixed = config.parse(iso.replace("kx = 30500.0", f"kx = {kx}", 1), "fixed.toml")
+    fixed = admit.parse(iso.replace("kx = 30500.0", f"kx = {kx}", 1), "fixed.toml")
     assert fixed.bearing_a.kx[1] == 30500.0 and fixed.bearing_a.kx[0] > 30500.0
-    run = pipeline.run(fixed, until="verification", remedies_=False)
+    run = helpers.run(fixed, until="verification")
     assert run.rejection is None and run.corners is not None
     assert all(m.passed for m in run.corners.values())

@@ -7,12 +7,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from amb_codegen import config, design, model, pipeline, verify
+from amb_codegen import admit, config, design, model, pipeline, remedies, verify
 from amb_codegen.law import statespace
 from amb_codegen.law.description import describe
 from amb_codegen.law.scheduler import Scheduler, fine_grid
 from amb_codegen.verify import text as verify_text
-from tests import reference
+from tests import helpers, reference
 from tests.helpers import SUMMARY_CHARS_MAX, table_i
 
 #: Step-by-step simulation vs powers of the closed-loop matrix: same arithmetic, other order.
@@ -52,7 +52,7 @@ def _simulate(
 @pytest.mark.parametrize("mode", model.MODE_NAMES)
 @pytest.mark.parametrize("delay", [0, 1])
 def test_closed_loop_matrix_is_the_firmware_law(mode: str, delay: int) -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     ms = design.design(cfg).modes[mode]
     k = 11
     p = model.discretize(model.continuous_plant(cfg, mode), ms.speeds[k : k + 1], cfg.Ts)
@@ -80,9 +80,9 @@ def test_closed_loop_matrix_is_the_firmware_law(mode: str, delay: int) -> None:
         assert np.allclose(x[:8], traj[step + 1], rtol=SIM_RTOL, atol=SIM_RTOL * 1e-5)
 
 
-def test_default_design_passes_with_eq47_integrator_slowest() -> None:
-    cfg = config.load(None)
-    run = pipeline.run(cfg, until="verification")
+def test_default_design_passes_with_eq47_integrator_slowest(default_build: pipeline.Run) -> None:
+    cfg = admit.load(None)
+    run = default_build
     ver = run.verification
     assert ver.passed, verify_text.to_text(ver)
     assert ver.delays == (0, 1)
@@ -98,7 +98,7 @@ def test_default_design_passes_with_eq47_integrator_slowest() -> None:
 
 def test_isotropic_table_i_is_refused_in_fault_a_near_611() -> None:
     cfg = table_i()
-    run = pipeline.run(cfg, until="verification")
+    run = helpers.run(cfg, until="verification")
     fa = run.verification.modes["fault_A"]
     assert not fa.passed
     assert run.verification.modes["normal"].passed
@@ -213,7 +213,7 @@ def test_gain_sets_equal_the_per_speed_rule(method: str) -> None:
 
 
 def test_mode_loops_close_every_candidate_in_order() -> None:
-    cfg = config.load(None)
+    cfg = admit.load(None)
     sched = design.design(cfg).modes["fault_A"]
     loops = verify.mode_loops(cfg, sched, (333.3,))
     s = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
@@ -227,8 +227,8 @@ def test_mode_loops_close_every_candidate_in_order() -> None:
 
 def test_interpolating_scheduler_verifies_the_interpolated_gains() -> None:
     text = config.default_text().replace('method = "nearest"', 'method = "interpolate"')
-    cfg = config.parse(text, "interp.toml")
-    ver = pipeline.run(cfg, until="verification").verification
+    cfg = admit.parse(text, "interp.toml")
+    ver = helpers.run(cfg, until="verification").verification
     assert ver.passed
     assert ver.modes["fault_A"].n_loops == 2 * ver.modes["fault_A"].n_speeds
 
@@ -236,8 +236,8 @@ def test_interpolating_scheduler_verifies_the_interpolated_gains() -> None:
 def test_too_coarse_table_is_refused_with_a_remedy() -> None:
     """Two table points for the whole range cannot hold the rotor in the fault modes."""
     text = config.default_text().replace("points = 32", "points = 2")
-    cfg = config.parse(text, "coarse.toml")
-    ver = pipeline.run(cfg, until="verification").verification
+    cfg = admit.parse(text, "coarse.toml")
+    ver = helpers.run(cfg, until="verification").verification
     failed = [m for m in ver.modes.values() if not m.passed]
     assert failed
     assert all("schedule.points" in m.message for m in failed)
@@ -245,7 +245,7 @@ def test_too_coarse_table_is_refused_with_a_remedy() -> None:
 
 def test_margins_are_configurable() -> None:
     strict = config.default_text().replace("decay_rate_min = 1.0", "decay_rate_min = 50.0")
-    ver = pipeline.run(config.parse(strict, "strict.toml"), until="verification").verification
+    ver = helpers.run(admit.parse(strict, "strict.toml"), until="verification").verification
     assert not ver.modes["fault_A"].passed
     assert "decay" in ver.modes["fault_A"].message
 
@@ -269,9 +269,11 @@ def test_pole_on_the_negative_real_axis_is_not_oscillatory() -> None:
     assert damping[3] == pytest.approx(-sigma / np.hypot(sigma, theta / Ts))
 
 
-def test_default_least_damped_pole_is_not_an_alternating_one() -> None:
-    cfg = config.load(None)
-    ver = pipeline.run(cfg, until="verification").verification
+def test_default_least_damped_pole_is_not_an_alternating_one(
+    default_build: pipeline.Run,
+) -> None:
+    cfg = default_build.cfg
+    ver = default_build.verification
     assert ver is not None
     for m in ver.modes.values():
         p = m.least_damped
@@ -281,7 +283,7 @@ def test_default_least_damped_pole_is_not_an_alternating_one() -> None:
 
 def test_refusal_is_a_short_line_then_details_and_a_checked_remedy() -> None:
     """The isotropic rotor: the printed configuration change passes design and verification."""
-    run = pipeline.run(table_i(), until="verification")
+    run = remedies.run(table_i(), until="verification")
     rej = run.rejection
     assert rej is not None and rej.stage == "verification"
     first, *rest = rej.text.split("\n")
@@ -294,7 +296,7 @@ def test_refusal_is_a_short_line_then_details_and_a_checked_remedy() -> None:
     kx = toml.split("= ", 1)[1]
     # applied by hand to the configuration text, the change passes
     fixed = table_i(kx="kx = 30500.0 => kx = " + kx)
-    ver = pipeline.run(fixed, until="verification", remedies_=False).verification
+    ver = helpers.run(fixed, until="verification").verification
     assert ver is not None and ver.passed
     # the analysis's 5 % restores reachability only: eq. 47 alone is still refused there; the
     # rate weights of the tolerance search (the nominal point is in the box) hold it, so it is
@@ -309,7 +311,7 @@ def test_refusal_is_a_short_line_then_details_and_a_checked_remedy() -> None:
 
 def test_no_lqr_is_said_and_no_inapplicable_remedy() -> None:
     """kx_A = 0: no LQR in fault_A anywhere; no |z| of zeroed loops, no anisotropy of [0, 0]."""
-    run = pipeline.run(table_i(kx="kx = 30500.0 => kx = 0.0"), until="verification")
+    run = remedies.run(table_i(kx="kx = 30500.0 => kx = 0.0"), until="verification")
     assert run.verification is not None and run.rejection is not None
     fa = run.verification.modes["fault_A"]
     assert fa.worst is None and fa.no_lqr
@@ -324,9 +326,9 @@ def test_a_remedy_the_loader_would_refuse_is_not_offered() -> None:
     """Twice the table points of the default (64) exceeds the tables' memory budget."""
     from amb_codegen import remedies
 
-    cfg = config.load(None)
+    cfg = admit.load(None)
     strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
-    run = pipeline.run(strict, until="verification", remedies_=False)
+    run = helpers.run(strict, until="verification")
     assert run.verification is not None and run.analysis is not None
     assert not run.verification.passed
     offered = remedies.candidates(strict, run.verification, run.analysis)
@@ -341,14 +343,14 @@ def test_a_remedy_refused_before_its_verification_is_reported() -> None:
     AssertionError traceback."""
     from amb_codegen import remedies
 
-    cfg = config.load(None)
+    cfg = admit.load(None)
     strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
-    run = pipeline.run(strict, until="verification", remedies_=False)
+    run = helpers.run(strict, until="verification")
     assert run.verification is not None and run.analysis is not None
     quiet = replace(strict, noise=replace(strict.noise, reference_rms_max=1e-3))
-    assert pipeline.run(quiet, until="verification").verification is None
+    assert helpers.run(quiet, until="verification").verification is None
     cand = remedies.Candidate("noise", "noise.reference_rms_max = 0.001", "1 mA", quiet)
-    lines = pipeline.checked_remedies(strict, run.verification, run.analysis, [cand])
+    lines = remedies.checked_remedies(strict, run.verification, run.analysis, [cand])
     assert any(
         line.startswith("tried and refused (noise): 1 mA: ") and "reference noise" in line
         for line in lines
@@ -375,7 +377,7 @@ def test_the_generic_remedy_relaxes_margins_only_for_a_stable_loop() -> None:
     """An unstable loop (|z| >= 1) is not cured by relaxing decay or damping minima: the
     direction names the design's speed and the amplifier instead (it used to advise relaxed
     margins for |z| = 1.0064 with a 100 Hz amplifier)."""
-    cfg = config.load(None)
+    cfg = admit.load(None)
     unstable = verify.generic_remedy(cfg, _failed("normal", 1.0064))
     assert "relaxed" not in unstable and unstable.startswith("the loop is unstable there")
     assert "design.normal.natural_frequency_hz" in unstable
@@ -389,9 +391,9 @@ def test_the_generic_remedy_relaxes_margins_only_for_a_stable_loop() -> None:
 def test_a_failing_normal_mode_is_offered_a_slower_design_and_faster_amplifiers() -> None:
     from amb_codegen import remedies
 
-    cfg = config.load(None)
+    cfg = admit.load(None)
     strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
-    run = pipeline.run(strict, until="verification", remedies_=False)
+    run = helpers.run(strict, until="verification")
     assert run.verification is not None and run.analysis is not None
     assert not run.verification.modes["normal"].passed
     offered = [c.toml for c in remedies.candidates(strict, run.verification, run.analysis)]
@@ -406,12 +408,12 @@ def test_a_refused_remedy_names_the_damping_it_misses() -> None:
     above the minimum, so the reason could not be read)."""
     from amb_codegen import remedies
 
-    cfg = config.load(None)
+    cfg = admit.load(None)
     strict = replace(cfg, verify=replace(cfg.verify, decay_rate_min=500.0))
-    run = pipeline.run(strict, until="verification", remedies_=False)
+    run = helpers.run(strict, until="verification")
     assert run.verification is not None and run.analysis is not None
     damped = replace(cfg, verify=replace(cfg.verify, damping_min=0.95))
     cand = remedies.Candidate("damping", "verify.damping_min = 0.95", "0.95", damped)
-    lines = pipeline.checked_remedies(strict, run.verification, run.analysis, [cand])
+    lines = remedies.checked_remedies(strict, run.verification, run.analysis, [cand])
     refused = [line for line in lines if line.startswith("tried and refused (damping)")]
     assert refused and "(min 0.95)" in refused[0] and ", damping 0." in refused[0], lines

@@ -84,7 +84,7 @@ class PbhProblem:
         P = A[:, None] - lam[:, :, None, None] * np.eye(n)
         Xb = np.broadcast_to(self.X, (*lam.shape, *self.X.shape))
         M = np.concatenate([P, Xb], axis=-1 if self.kind == "reach" else -2)
-        sv: Array = np.linalg.svd(M, compute_uv=False)[..., -1]
+        sv = np.asarray(np.linalg.svd(M, compute_uv=False)[..., -1], dtype=np.float64)
         return sv, lam
 
     def exact_all(self, speed: float) -> tuple[Array, CArray]:

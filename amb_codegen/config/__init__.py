@@ -2,14 +2,13 @@
 
 Every key is declared once, in :data:`SCHEMA` (kind, range, unit, default, help); the loader's
 validation and conversion, ``amb-codegen init``'s commented file and the README's reference
-are derived from it. Nothing is designed before the whole file has been validated, including
-the rules that involve several keys or the target. Errors are
+are derived from it. The rules that involve several keys or the target are the admission's,
+one floor up (:mod:`amb_codegen.admit`, which loads through this package). Errors are
 :class:`~amb_codegen.errors.ConfigError` naming the file and the dotted key.
 
 The package is split by job: :mod:`.sections` (the frozen dataclasses and ``Config.digest``),
-:mod:`.checks` (value kinds), :mod:`.schema` (:data:`SCHEMA`), :mod:`.rules` (checks across
-keys and against the target, run at load), :mod:`.load` (TOML reading, validation, building
-the dataclasses), :mod:`.text` (the default file) and :mod:`.reference` (the README table).
+:mod:`.checks` (value kinds), :mod:`.schema` (:data:`SCHEMA`), :mod:`.load` (TOML reading,
+validation, building the dataclasses) and :mod:`.text` (the default file).
 Import from here.
 """
 

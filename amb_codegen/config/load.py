@@ -1,10 +1,10 @@
 """Configuration stage: TOML text -> validated, frozen :class:`Config`.
 
 Every key, its type, its default and its check live in :data:`SCHEMA`; the conversion into the
-frozen dataclasses is derived from it. After the keys, :data:`~amb_codegen.config.rules.RULES`
-check what involves several keys or the target. Nothing is designed before the whole file has
-been validated. Errors are :class:`~amb_codegen.errors.ConfigError` naming the file and the
-dotted key.
+frozen dataclasses is derived from it. What involves several keys or the target (the rules,
+:mod:`amb_codegen.admit`, a dry run of the quantizer) is checked one floor up, by the
+admission, before anything is designed. Errors are :class:`~amb_codegen.errors.ConfigError`
+naming the file and the dotted key.
 """
 
 from __future__ import annotations
@@ -22,7 +22,9 @@ from amb_codegen.errors import ConfigError
 
 
 def load(path: str | Path | None) -> Config:
-    """Read and validate a configuration file; ``None`` means the embedded default.
+    """Read and validate a configuration file's keys; ``None`` means the embedded default.
+
+    The checks across keys and against the target are :func:`amb_codegen.admit.load`'s.
 
     Raises
     ------
@@ -47,12 +49,7 @@ def parse(text: str, name: str = DEFAULT_NAME) -> Config:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(name, "", f"TOML syntax: {exc}") from None
-    cfg = _build(_validate(_flatten(raw, name), name), name)
-    # the rules use the quantizer, which imports this package: imported on first use
-    from amb_codegen.config import rules
-
-    rules.check(cfg)
-    return cfg
+    return _build(_validate(_flatten(raw, name), name), name)
 
 
 def _near(word: str, options: list[str]) -> list[str]:

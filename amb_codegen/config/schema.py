@@ -5,8 +5,8 @@ validation, conversion, type, range text), unit, default and one line of help. F
 :data:`SCHEMA` the loader validates and builds the frozen dataclasses
 (:mod:`amb_codegen.config.load`), ``amb-codegen init`` writes the commented default file
 (:mod:`amb_codegen.config.text`) and the README's configuration reference is generated
-(:mod:`amb_codegen.config.reference`). The rules that involve several keys or the target are
-:data:`amb_codegen.config.rules.RULES`.
+(:mod:`amb_codegen.admit.reference`). The rules that involve several keys or the target are
+:data:`amb_codegen.admit.rules.RULES`.
 
 The TOML sections are the dotted names (``bearing.A``, ``design.fault``, ...).
 """

@@ -9,9 +9,20 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from amb_codegen.config.schema import HEADER, SCHEMA, Key
+
+#: The documented conditions of the checks across keys that report a dotted key
+#: (:func:`amb_codegen.admit.rules.conditions`, one floor up: the rules need the quantizer).
+Conditions = Callable[[str], Sequence[str]]
+
+
+def no_conditions(dotted: str) -> tuple[str, ...]:
+    """No conditions beyond the key's own kind (the text the loader parses)."""
+    return ()
+
 
 #: Column of the ``#`` of a key's comment.
 COMMENT_COLUMN = 27
@@ -48,22 +59,25 @@ def literal(v: Any) -> str:
     raise TypeError(f"no TOML literal for {v!r}")
 
 
-def range_text(dotted: str, key: Key) -> str:
-    """The accepted range of key ``dotted``: its kind's and its rules' conditions."""
-    from amb_codegen.config import rules  # imports the quantizer: not at import time
-
-    return "; ".join(r for r in (key.check.text, *rules.conditions(dotted)) if r)
+def range_text(dotted: str, key: Key, conditions: Conditions = no_conditions) -> str:
+    """The accepted range of key ``dotted``: its kind's condition and ``conditions``'."""
+    return "; ".join(r for r in (key.check.text, *conditions(dotted)) if r)
 
 
-def describe(dotted: str, key: Key) -> str:
+def describe(dotted: str, key: Key, conditions: Conditions = no_conditions) -> str:
     """Help, unit and range of key ``dotted`` in one line."""
     unit = f" [{key.unit}]" if key.unit else ""
-    ranges = range_text(dotted, key)
+    ranges = range_text(dotted, key, conditions)
     return f"{key.help}{unit}" + (f" ({ranges})" if ranges else "")
 
 
-def default_text() -> str:
-    """The embedded default configuration: commented TOML written from the schema."""
+def default_text(conditions: Conditions = no_conditions) -> str:
+    """The embedded default configuration: commented TOML written from the schema.
+
+    ``conditions`` adds the checks across keys to each key's range comment (``amb-codegen
+    init`` writes them, :func:`amb_codegen.admit.default_text`); the values, all the loader
+    reads, do not depend on it.
+    """
     lines = [f"# {line}" if line else "#" for line in HEADER.splitlines()]
     for section, sec in SCHEMA.items():
         head = f"[{section}]"
@@ -71,5 +85,5 @@ def default_text() -> str:
         for name, key in sec.keys.items():
             lhs = f"{name} = {literal(key.value)}"
             pad = " " * max(COMMENT_COLUMN - len(lhs), 2)
-            lines.append(f"{lhs}{pad}# {describe(f'{section}.{name}', key)}")
+            lines.append(f"{lhs}{pad}# {describe(f'{section}.{name}', key, conditions)}")
     return "\n".join(lines) + "\n"

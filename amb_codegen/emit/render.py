@@ -20,12 +20,7 @@ from amb_codegen import __version__, interface
 from amb_codegen.config import Config
 from amb_codegen.emit.manifest import manifest
 from amb_codegen.emit.shell import FIRMWARE, board_context, firmware_dir
-from amb_codegen.interface import CURRENTS, SENSORS
-from amb_codegen.law import scheduler
-from amb_codegen.law.description import state_vars
-from amb_codegen.law.term import Term
-from amb_codegen.quantize import ModeTable, Quantized
-from amb_codegen.quantize.arith import (
+from amb_codegen.fixed import (
     INT32_MAX,
     INT32_MIN,
     SUM_BITS,
@@ -33,6 +28,11 @@ from amb_codegen.quantize.arith import (
     T_BITS,
     describe_raw,
 )
+from amb_codegen.interface import CURRENTS, SENSORS
+from amb_codegen.law import scheduler
+from amb_codegen.law.description import state_vars
+from amb_codegen.law.term import Term
+from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.recovery import recovery
 from amb_codegen.quantize.storage import AFFINE, CONST, TABLE, ZERO

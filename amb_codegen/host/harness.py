@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from amb_codegen import interface
-from amb_codegen.quantize.arith import round_half_up
+from amb_codegen.fixed import round_half_up
 
 #: Mode codes of the C (:data:`amb_codegen.interface.MODE_CODES`, also in ``manifest.json``).
 MODE_CODES: dict[str, int] = dict(interface.MODE_CODES)

@@ -41,8 +41,14 @@ from amb_codegen.host.harness import (
     StepOutput,
 )
 from amb_codegen.interface import BEARINGS
-from amb_codegen.model import MODES, ContinuousPlant, continuous_plant, discretize, with_amplifier
-from amb_codegen.verify.unbalance import unbalance_load
+from amb_codegen.model import (
+    MODES,
+    ContinuousPlant,
+    continuous_plant,
+    discretize,
+    unbalance_load,
+    with_amplifier,
+)
 
 __all__ = [
     "COILS",
@@ -146,7 +152,7 @@ class Disturbance:
 class Unbalance:
     """A rotating unbalance: static ``eccentricity`` [m] and ``couple`` [rad], in phase.
 
-    Its load on the COG (:func:`amb_codegen.verify.unbalance.unbalance_load`) turns with the
+    Its load on the COG (:func:`amb_codegen.model.unbalance_load`) turns with the
     rotor's angle ``phi(t)``, the integral of the speed profile from ``phi(0) = phase``; like
     every load it is sampled at the start of a period and held over it.
     """

@@ -31,7 +31,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from amb_codegen.config import Config
 from amb_codegen.interface import SENSORS, Mode
 from amb_codegen.law.term import StateVar, Term
 from amb_codegen.law.terms import (
@@ -49,7 +48,6 @@ __all__ = [
     "ModeLaw",
     "Proportional",
     "Transfer",
-    "configured",
     "describe",
     "state_vars",
 ]
@@ -130,8 +128,8 @@ def describe(
     switch into it (a fault mode from NORMAL, NORMAL from a recovery).
 
     ``derivative`` is the D term (default: the raw backward difference; the firmware's is
-    :func:`configured`'s). ``terms`` replaces the standard terms (tests describe variants of
-    the law this way).
+    :func:`amb_codegen.quantize.filter.configured`'s). ``terms`` replaces the standard terms
+    (tests describe variants of the law this way).
     """
     if terms is None:
         std: list[Term] = [Proportional(), derivative or Difference(), Integrator()]
@@ -139,21 +137,6 @@ def describe(
             std.append(Transfer())
         terms = std
     return ModeLaw(mode, tuple(terms))
-
-
-def configured(cfg: Config, mode: Mode) -> ModeLaw:
-    """The firmware's law of ``mode`` for ``cfg``: the derivative low-passed at
-    ``law.derivative_cutoff_hz`` (:func:`amb_codegen.quantize.filter.derivative_term`); a
-    cutoff of 0 is the one the tool chooses for ``cfg``
-    (:func:`amb_codegen.verify.cutoff.resolve`, once per configuration)."""
-    from amb_codegen.quantize.filter import derivative_term
-
-    fc = cfg.law.derivative_cutoff_hz
-    if fc == 0.0:
-        from amb_codegen.verify.cutoff import resolve
-
-        fc = resolve(cfg).cutoff_hz
-    return describe(mode, derivative=derivative_term(fc, cfg.Ts, cfg.limits.sensor_range))
 
 
 def state_vars(laws: Sequence[ModeLaw]) -> tuple[StateVar, ...]:

@@ -15,12 +15,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from amb_codegen.fixed import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat, sum_sat
 from amb_codegen.interface import BEARINGS, COMMAND_MASK, FLAG_MASK, MODE_CODES, MODES, OFF
 from amb_codegen.law.description import state_vars
 from amb_codegen.law.scheduler import fill_periods, split
 from amb_codegen.law.term import RowEval, Term
 from amb_codegen.quantize import ModeTable, Quantized
-from amb_codegen.quantize.arith import INT32_MAX, INT32_MIN, T_BITS, asr, rshr, sat, sum_sat
 from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.recovery import recovery
 from amb_codegen.quantize.thresholds import SchedTables

@@ -13,12 +13,14 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from amb_codegen.design import GAIN_UNITS
-
 if TYPE_CHECKING:
     from amb_codegen.law.description import ModeLaw
 
 Array = NDArray[np.float64]
+
+#: Units of the sensor-coordinate gain blocks. ``I`` is per period: the integrator adds ``I e``
+#: once every ``Ts`` (``s_{k+1} = s_k + I e_k``), so ``I / Ts`` is the gain in A/(m s).
+GAIN_UNITS: dict[str, str] = {"P": "A/m", "D": "A s/m", "I": "A/m per period"}
 #: A linear block ``(A, B, C, D)`` batched over L loops: shapes (L, n, n), (L, n, 4), (L, nu, n),
 #: (L, nu, 4).
 Linear = tuple[Array, Array, Array, Array]
@@ -134,7 +136,7 @@ class Term:
     # -- gain block -----------------------------------------------------------------------
     @property
     def unit(self) -> str:
-        """Unit of the designed gain block (:data:`amb_codegen.design.GAIN_UNITS`)."""
+        """Unit of the designed gain block (:data:`GAIN_UNITS`)."""
         return GAIN_UNITS[self.block] if self.block is not None else ""
 
     def columns(self, law: ModeLaw) -> tuple[int, ...]:

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from amb_codegen.fixed import ACC_SUM_MAX, INT32_MAX, asr, decay, rshr, sat
 from amb_codegen.law.term import (
     BoundContext,
     BoundSpec,
@@ -18,7 +19,6 @@ from amb_codegen.law.term import (
     StateVar,
     Term,
 )
-from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, asr, decay, rshr, sat
 
 if TYPE_CHECKING:
     from amb_codegen.law.description import ModeLaw

@@ -15,7 +15,8 @@ step is shifted by ``q - F`` into the integrators' format, uA with ``F`` fractio
 bounds in :class:`Bound` are computed from the integer tables themselves and every one is
 checked here: a configuration whose numbers do not fit is rejected with the bound that fails.
 
-Modules: :mod:`.arith` (integer primitives, limits, unit scales, the transfer's decay),
+The integer primitives, limits, unit scales and the transfer's decay are the C's arithmetic,
+one floor below (:mod:`amb_codegen.fixed`), shared with the law's integer model. Modules:
 :mod:`.gains` (Q formats, gain tables, the stage :func:`quantize` and :func:`dequantize`),
 :mod:`.limits` (raw ranges, the integrators' format, the proven bounds), :mod:`.thresholds`
 (scheduler thresholds), :mod:`.board` (the firmware shell's numbers), :mod:`.storage` (how
@@ -27,7 +28,7 @@ and the thresholds are imported from the module that owns them.
 
 from __future__ import annotations
 
-from amb_codegen.quantize import arith, board, gains, limits, memory, storage, thresholds
+from amb_codegen.quantize import board, gains, limits, memory, storage, thresholds
 from amb_codegen.quantize.gains import ModeTable, QFormat, Quantized, dequantize, quantize
 from amb_codegen.quantize.limits import Bound, Limits
 from amb_codegen.quantize.memory import TABLE_WORDS_MAX, points_max, table_words
@@ -39,7 +40,6 @@ __all__ = [
     "ModeTable",
     "QFormat",
     "Quantized",
-    "arith",
     "board",
     "dequantize",
     "gains",

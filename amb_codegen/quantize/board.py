@@ -17,8 +17,8 @@ import numpy as np
 
 from amb_codegen.config import Config
 from amb_codegen.errors import ConfigError
+from amb_codegen.fixed import ACC_SUM_MAX, INT32_MAX, UINT16_MAX, asr, round_half_up
 from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S, POS_PER_M
-from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, UINT16_MAX, asr, round_half_up
 
 
 @dataclass(frozen=True)

@@ -47,8 +47,8 @@ import scipy.special
 
 from amb_codegen.config import Config
 from amb_codegen.errors import ConfigError
+from amb_codegen.fixed import raw_limit, round_half_up
 from amb_codegen.interface import CUR_PER_A
-from amb_codegen.quantize.arith import raw_limit, round_half_up
 
 #: Fraction bits of the lag's step ``alpha`` (the int64 product ``(i_ref - e) * alpha`` is
 #: shifted right by this many, rounding towards -inf).

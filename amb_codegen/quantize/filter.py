@@ -11,11 +11,14 @@ error ``dy 2^frac - f`` fits an int32.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
-from amb_codegen.interface import POS_PER_M
+from amb_codegen.config import Config
+from amb_codegen.fixed import INT32_MAX, raw_limit, round_half_up
+from amb_codegen.interface import POS_PER_M, Mode
+from amb_codegen.law.description import ModeLaw, describe
 from amb_codegen.law.term import Term
 from amb_codegen.law.terms import Difference, FilteredDifference
-from amb_codegen.quantize.arith import INT32_MAX, raw_limit, round_half_up
 
 #: Fraction bits of the coefficient ``a``: a resolution of 1.5e-5, so the implemented cutoff
 #: is within 0.01 % of the requested one down to 3 Hz at 10 kHz.
@@ -45,3 +48,29 @@ def derivative_term(cutoff_hz: float, Ts: float, sensor_range: float) -> Term:
         return Difference()
     frac = filter_frac_bits(raw_limit(sensor_range, POS_PER_M))
     return FilteredDifference(coef=coef, coef_bits=COEF_BITS, frac_bits=frac)
+
+
+def with_cutoff(cfg: Config, cutoff_hz: float) -> Config:
+    """``cfg`` with ``law.derivative_cutoff_hz`` set (a cutoff resolved: pinned)."""
+    return replace(cfg, law=replace(cfg.law, derivative_cutoff_hz=cutoff_hz))
+
+
+def configured(cfg: Config, mode: Mode) -> ModeLaw:
+    """The firmware's law of ``mode`` for ``cfg``: the derivative low-passed at
+    ``law.derivative_cutoff_hz`` (:func:`derivative_term`).
+
+    A description, with no search in it: a cutoff of 0 ("the tool chooses") must have been
+    resolved before (:func:`amb_codegen.search.cutoff.pinned`, as the pipeline does once).
+
+    Raises
+    ------
+    ValueError
+        ``cfg``'s cutoff is 0: not resolved.
+    """
+    fc = cfg.law.derivative_cutoff_hz
+    if fc == 0.0:
+        raise ValueError(
+            f"{cfg.source}: law.derivative_cutoff_hz = 0 is not resolved; "
+            "pin the chosen cutoff first (amb_codegen.search.cutoff.pinned)"
+        )
+    return describe(mode, derivative=derivative_term(fc, cfg.Ts, cfg.limits.sensor_range))

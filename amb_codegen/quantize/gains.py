@@ -19,8 +19,7 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.errors import DesignRejected
-from amb_codegen.law.term import BoundContext
-from amb_codegen.quantize.arith import (
+from amb_codegen.fixed import (
     ACC_SUM_MAX,
     ACC_TERM_MAX,
     GAIN_PER_A_M,
@@ -29,7 +28,9 @@ from amb_codegen.quantize.arith import (
     T_BITS,
     round_half_up,
 )
+from amb_codegen.law.term import BoundContext
 from amb_codegen.quantize.board import BoardConsts, board
+from amb_codegen.quantize.filter import configured
 from amb_codegen.quantize.limits import (
     Bound,
     Limits,
@@ -67,7 +68,7 @@ class QFormat:
     lsb : float
         Physical value of one count in ``unit``.
     unit : str
-        The block's :data:`~amb_codegen.design.GAIN_UNITS` entry (D: ``"A s/m"``, although
+        The block's :data:`~amb_codegen.law.term.GAIN_UNITS` entry (D: ``"A s/m"``, although
         the table holds D/Ts).
     max_raw : int
         Largest ``|entry|``.
@@ -375,8 +376,6 @@ def quantize(cfg: Config, des: Design) -> Quantized:
         The board's rates cannot be made from the F28335's clocks (:func:`board`), or
         ``limits.integrator_max`` has no int32 format (:func:`integrator_format`).
     """
-    from amb_codegen.law.description import configured
-
     lim = declared_limits(cfg)
     bounds = list(range_bounds(lim))
     frac = lim.frac_bits

@@ -14,9 +14,7 @@ from typing import TYPE_CHECKING
 
 from amb_codegen.config import Config
 from amb_codegen.errors import ConfigError
-from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S, POS_PER_M
-from amb_codegen.law.term import BoundContext
-from amb_codegen.quantize.arith import (
+from amb_codegen.fixed import (
     ACC_SUM_MAX,
     INT32_MAX,
     SUM_MAX,
@@ -24,6 +22,8 @@ from amb_codegen.quantize.arith import (
     raw_limit,
     transfer_shift,
 )
+from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S, POS_PER_M
+from amb_codegen.law.term import BoundContext
 from amb_codegen.quantize.detector import Detector, detector
 
 if TYPE_CHECKING:

@@ -11,8 +11,9 @@ varies (:mod:`amb_codegen.quantize.storage`) and are never larger
 
 from __future__ import annotations
 
+from amb_codegen.fixed import WORDS_PER_ENTRY
 from amb_codegen.interface import LAW_MODES
-from amb_codegen.quantize.arith import WORDS_PER_ENTRY
+from amb_codegen.law.description import describe
 from amb_codegen.quantize.thresholds import THRESHOLD_ARRAYS
 
 #: Budget of the const tables in 16-bit words: one 8K-word block of flash, or the two SARAM
@@ -31,9 +32,6 @@ def table_words(points: int, method: str) -> int:
     method : str
         ``schedule.method``.
     """
-    # the law's description imports the integer primitives of this package
-    from amb_codegen.law.description import describe
-
     per_point = sum(describe(m).stride for m in LAW_MODES.values())
     sched = len(THRESHOLD_ARRAYS) if method == "nearest" else 0  # interpolate: no table
     return WORDS_PER_ENTRY * points * (per_point + sched)

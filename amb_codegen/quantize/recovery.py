@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from amb_codegen.quantize.arith import ACC_SUM_MAX, INT32_MAX, UINT16_MAX, round_half_up, rshr
+from amb_codegen.fixed import ACC_SUM_MAX, INT32_MAX, UINT16_MAX, round_half_up, rshr
 from amb_codegen.quantize.limits import Limits
 
 #: The probe current as a share of ``limits.current_max``: 0.25 A of the default's 4 A, 12 times

@@ -8,7 +8,7 @@ from its rounded values at the table speeds into one storage class:
   through the gyroscopic terms). It is not stored and its product is not written in the C.
 * ``const``: the same value at every table speed: stored once, in the mode's constant array.
 * ``affine``: ``c0 + rshr(c1 x, T_BITS + k)`` at the grid position ``x`` (table index with
-  :data:`~amb_codegen.quantize.arith.T_BITS` fraction bits), within
+  :data:`~amb_codegen.fixed.T_BITS` fraction bits), within
   :data:`AFFINE_TOLERANCE_LSB` of the rounded gain at every table speed: two int32.
 * ``table``: one value per table speed.
 
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from amb_codegen.quantize.arith import INT32_MAX, T_BITS, WORDS_PER_ENTRY, round_half_up, rshr
+from amb_codegen.fixed import INT32_MAX, T_BITS, WORDS_PER_ENTRY, round_half_up, rshr
 
 ZERO, CONST, AFFINE, TABLE = "zero", "const", "affine", "table"
 #: The storage classes, in the order the summary lists them.

@@ -17,15 +17,15 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.errors import DesignRejected
-from amb_codegen.interface import OMEGA_PER_RAD_S
-from amb_codegen.law.scheduler import Scheduler
-from amb_codegen.quantize.arith import (
+from amb_codegen.fixed import (
     ACC_SUM_MAX,
     INT32_MAX,
     T_BITS,
     WORDS_PER_ENTRY,
     round_half_up,
 )
+from amb_codegen.interface import OMEGA_PER_RAD_S
+from amb_codegen.law.scheduler import Scheduler
 
 Array = NDArray[np.float64]
 

@@ -1,16 +1,22 @@
-"""Shared matplotlib plumbing of the report's figures: Agg canvas, PNG bytes, axes helpers."""
+"""Shared matplotlib plumbing of the report's figures: Agg canvas, PNG bytes, axes helpers.
+
+matplotlib is imported when the first figure is made (:func:`figure`), not when the package
+is: the command line imports the report, and only ``amb-codegen report`` draws.
+"""
 
 from __future__ import annotations
 
 import io
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from matplotlib.artist import Artist
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 #: Resolution of every PNG [dots per inch].
 DPI = 100
@@ -20,8 +26,17 @@ REFUSED = "#d62728"
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 
 
+def figure(**kwargs: Any) -> Figure:
+    """A new matplotlib :class:`~matplotlib.figure.Figure` (``figsize``, ``layout``, ...)."""
+    from matplotlib.figure import Figure
+
+    return Figure(**kwargs)
+
+
 def png(fig: Figure) -> bytes:
     """The figure as PNG bytes, drawn by Agg (no timestamp or software tag: reproducible)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
     FigureCanvasAgg(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
@@ -29,11 +44,11 @@ def png(fig: Figure) -> bytes:
 
 
 def _to_rpm(w: ArrayLike) -> NDArray[np.float64]:
-    return np.asarray(w, dtype=float) * RPM_PER_RAD_S
+    return np.multiply(np.asarray(w, dtype=np.float64), RPM_PER_RAD_S, dtype=np.float64)
 
 
 def _to_rad_s(n: ArrayLike) -> NDArray[np.float64]:
-    return np.asarray(n, dtype=float) / RPM_PER_RAD_S
+    return np.divide(np.asarray(n, dtype=np.float64), RPM_PER_RAD_S, dtype=np.float64)
 
 
 def rpm_axis(ax: Axes) -> None:

@@ -17,18 +17,18 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from amb_codegen import __version__, pipeline, quantize
+from amb_codegen import __version__, pipeline, quantize, remedies
 from amb_codegen.analysis import Unreachable
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import cost
 from amb_codegen.interface import CURRENTS
 from amb_codegen.report import noise as report_noise
-from amb_codegen.report import sensitivity as sens
 from amb_codegen.report.loci import ModeLocus, mode_locus
 from amb_codegen.report.noise import Tradeoff
 from amb_codegen.report.responses import Response, simulate
 from amb_codegen.verify import ModeVerification, Verification, bands, fmt_bands, touchdown
+from amb_codegen.verify import sensitivity as sens
 from amb_codegen.verify.fallback import FallbackCheck
 from amb_codegen.verify.liftoff import LiftCheck
 from amb_codegen.verify.load import LoadCheck
@@ -181,7 +181,7 @@ def mode_sensitivity(
     peak_hz[~stable] = np.nan
 
     def curve(g: int) -> Array:
-        m = sw.mag[loops.rows == g].max(axis=0)
+        m = np.asarray(sw.mag[loops.rows == g].max(axis=0), dtype=np.float64)
         return m if stable[g] else np.full_like(m, np.nan)
 
     axes = tuple(CURRENTS[a] for a in sched.mode.actuators)
@@ -217,7 +217,7 @@ def collect(
     opts = opts or Options()
     step = progress or (lambda _label: None)
     step(STEPS[0])
-    run = pipeline.run(cfg, keep_going=True)
+    run = remedies.run(cfg, keep_going=True)
     return derive(run, opts, step)
 
 
@@ -227,7 +227,6 @@ def derive(
     """The report's content from the artifacts of ``run`` (no pipeline stage is run again)."""
     opts = opts or Options()
     step = progress or (lambda _label: None)
-    cfg = run.cfg
     assert run.analysis is not None and run.design is not None and run.verification is not None
     assert run.timing is not None and run.critical is not None
     accepted = run.rejection is None
@@ -241,6 +240,7 @@ def derive(
         "",
     )
     crit = run.critical
+    cfg = run.pinned  # the loops' law: the resolved cutoff, as the pipeline's stages took it
     step(STEPS[1])
     d = cfg.verify.delay_periods
     loops = {
@@ -295,7 +295,7 @@ def derive(
     why = q_err and f"the gains do not quantize: {q_err}"
     responses = tuple(simulate(cfg, run.files, refused, why)) if opts.simulate else ()
     return ReportData(
-        cfg=cfg,
+        cfg=run.cfg,
         version=__version__,
         accepted=accepted,
         rejection="" if run.rejection is None else run.rejection.text,

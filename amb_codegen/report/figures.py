@@ -8,15 +8,12 @@ the PNG of one figure; :func:`render_all` returns all of them (with the time res
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.figure import Figure
-from matplotlib.ticker import FormatStrFormatter
 from numpy.typing import NDArray
 
-from amb_codegen.report import figures_load
-from amb_codegen.report import sensitivity as sens
+from amb_codegen.report import canvas, figures_load
 from amb_codegen.report.canvas import REFUSED, figure_legend, png, rpm_axis
 from amb_codegen.report.data import ModeReport, ReportData
 from amb_codegen.report.figures_time import response_figure
@@ -28,6 +25,10 @@ from amb_codegen.report.loci import (
     open_loop_split,
 )
 from amb_codegen.report.noise import noise_figure, tradeoff_figure
+from amb_codegen.verify import sensitivity as sens
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 #: ISO 14839-3 zone colours (A good ... D bad).
 ZONE_COLOURS = {"A": "#2ca02c", "B": "#e5c100", "C": "#ff7f0e", "D": "#d62728"}
@@ -69,7 +70,7 @@ def _in_bands(speeds: NDArray[np.float64], m: ModeReport) -> NDArray[np.bool_]:
 def root_locus(m: ModeReport, speed_max: float, delay: int, damping_min: float) -> bytes:
     """Closed-loop poles over the speed range: the z-plane and the slow poles in s = ln(z)/Ts."""
     loc = m.locus
-    fig = Figure(figsize=(12, 5.6), layout="constrained")
+    fig = canvas.figure(figsize=(12, 5.6), layout="constrained")
     ax_z, ax_s = fig.subplots(1, 2, width_ratios=(0.8, 1.5))
     s = loc.s
     z = np.exp(s * (np.pi / loc.nyquist_rad_s))  # z = exp(s Ts); deadbeat poles stay NaN
@@ -162,7 +163,7 @@ def campbell(data: ReportData) -> bytes:
     """Closed-loop natural frequencies against speed per mode, with the open-loop split."""
     cfg = data.cfg
     modes = list(data.modes.values())
-    fig = Figure(figsize=(12, 5.0), layout="constrained")
+    fig = canvas.figure(figsize=(12, 5.0), layout="constrained")
     axes = list(fig.subplots(1, len(modes), sharey=True))
     w = np.linspace(0.0, cfg.speed_max, 200)
     nut, pre = open_loop_split(cfg, w)
@@ -241,7 +242,7 @@ def _peak_title(m: ModeReport) -> str:
 def sensitivity_peaks(data: ReportData) -> bytes:
     """Sensitivity peak per actuator axis against speed, on the ISO 14839-3 zones."""
     modes = list(data.modes.values())
-    fig = Figure(figsize=(11, 2.9 * len(modes) + 0.8), layout="constrained")
+    fig = canvas.figure(figsize=(11, 2.9 * len(modes) + 0.8), layout="constrained")
     axes = list(fig.subplots(len(modes), 1, sharex=True))
     for ax, m in zip(axes, modes, strict=True):
         sv = m.sensitivity
@@ -263,7 +264,7 @@ def sensitivity_peaks(data: ReportData) -> bytes:
         ax.set_ylabel("peak |S| (linear)")
         db = ax.secondary_yaxis("right", functions=(_to_db, _from_db))
         db.set_yticks(DB_TICKS)
-        db.yaxis.set_major_formatter(FormatStrFormatter("%.1f"))
+        db.yaxis.set_major_formatter(_formatter("%.1f"))
         db.set_ylabel("dB")
         ax.set_title(_peak_title(m), fontsize=10)
         ax.legend(loc="upper left", fontsize=8, ncol=4)
@@ -279,7 +280,7 @@ def sensitivity_peaks(data: ReportData) -> bytes:
 def sensitivity_functions(data: ReportData) -> bytes:
     """``|S_jj(f)|`` at standstill and top speed per mode, with the zone limits."""
     modes = list(data.modes.values())
-    fig = Figure(figsize=(12, 4.8), layout="constrained")
+    fig = canvas.figure(figsize=(12, 4.8), layout="constrained")
     axes = list(fig.subplots(1, len(modes), sharey=True))
     for ax, m in zip(axes, modes, strict=True):
         sv = m.sensitivity
@@ -328,3 +329,10 @@ def render_all(data: ReportData) -> dict[str, bytes]:
         if r.result is not None:
             out[f"response_{r.key}.png"] = response_figure(r, data.timing)
     return dict(sorted(out.items()))
+
+
+def _formatter(fmt: str) -> Any:
+    """A printf-style tick formatter (matplotlib's, imported with the first figure)."""
+    from matplotlib.ticker import FormatStrFormatter
+
+    return FormatStrFormatter(fmt)

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
-from matplotlib.figure import Figure
+from typing import TYPE_CHECKING
 
+from amb_codegen.report import canvas
 from amb_codegen.report.canvas import png, rpm_axis
 from amb_codegen.verify.load import LoadCheck
 from amb_codegen.verify.points import POINTS
 from amb_codegen.verify.unbalance import UnbalanceCheck
+
+if TYPE_CHECKING:
+    pass
 
 #: The team's measurement with the generated C in the loop, shown beside the computed orbit:
 #: 2 um + 20 urad gives orbits of at most 10.2 um in the normal mode over the speed range.
@@ -16,7 +20,7 @@ MEASURED_NORMAL_ORBIT_UM = 10.2
 
 def compliance_figure(lc: LoadCheck) -> bytes:
     """Step response at standstill per mode (um/N at every point) and the peak over speed."""
-    fig = Figure(figsize=(14, 4.5))
+    fig = canvas.figure(figsize=(14, 4.5))
     n = len(lc.modes)
     axes = fig.subplots(1, n + 1)
     for ax, c in zip(axes[:n], lc.modes.values(), strict=True):
@@ -46,7 +50,7 @@ def compliance_figure(lc: LoadCheck) -> bytes:
 
 def unbalance_figure(uc: UnbalanceCheck) -> bytes:
     """Orbit radius (worst point) and synchronous current amplitude per mode over speed."""
-    fig = Figure(figsize=(11, 4.5))
+    fig = canvas.figure(figsize=(11, 4.5))
     ax1, ax2 = fig.subplots(1, 2)
     for r in uc.modes.values():
         ax1.plot(r.speeds, r.orbit.max(axis=1) * 1e6, ".", ms=2, label=r.mode)

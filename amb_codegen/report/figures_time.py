@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 from numpy.typing import NDArray
 
 from amb_codegen.interface import CURRENTS, SENSORS
+from amb_codegen.report import canvas
 from amb_codegen.report.canvas import png
 from amb_codegen.report.responses import Response, peak_text
 from amb_codegen.verify.touchdown import Timing
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 #: Where the radial displacement is measured (the columns of ``Result.radial``).
 PLACES = ("bearing A", "bearing B", "sensor A", "sensor B")
@@ -89,7 +92,7 @@ def response_figure(r: Response, timing: Timing) -> bytes:
     if res is None:
         raise ValueError(f"{r.key}: not simulated ({r.skipped})")
     t_ms = res.t * 1e3
-    fig = Figure(figsize=(11, 9.0), layout="constrained")
+    fig = canvas.figure(figsize=(11, 9.0), layout="constrained")
     ax_r, ax_y, ax_i = fig.subplots(3, 1, sharex=True)
     for j, place in enumerate(PLACES):
         ax_r.plot(t_ms, res.radial[:, j] * 1e6, lw=1.1, label=place)
@@ -119,6 +122,8 @@ def response_figure(r: Response, timing: Timing) -> bytes:
         ax.set_xlim(float(t_ms[0]), float(t_ms[-1]))
     _zoom(ax_i, r, t_ms, res.current, marks)
     # the event lines get their own legend below the figure
+    from matplotlib.lines import Line2D
+
     handles = [Line2D([], [], color=c, ls=ls, lw=1.1) for _, c, ls, _ in marks]
     fig.legend(handles, [m[3] for m in marks], loc="outside lower center", ncol=3, fontsize=8)
     where = PLACES[int(np.argmax(res.radial.max(axis=0)))]

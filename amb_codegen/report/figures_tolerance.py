@@ -9,12 +9,16 @@ poles stay left of the decay and damping limits.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
+from amb_codegen.report import canvas
 from amb_codegen.report.canvas import figure_legend, png
 from amb_codegen.report.data import ReportData
+
+if TYPE_CHECKING:
+    pass
 
 #: Colour of the nominal rotor's poles behind the corner's.
 NOMINAL = "#b0b0b0"
@@ -25,7 +29,7 @@ def corner_loci(data: ReportData) -> bytes:
     cfg = data.cfg
     v = cfg.verify
     modes = list(data.modes.values())
-    fig = Figure(figsize=(12, 4.8), layout="constrained")
+    fig = canvas.figure(figsize=(12, 4.8), layout="constrained")
     axes = fig.subplots(1, len(modes), squeeze=False)[0]
     sc = None
     for ax, m in zip(axes, modes, strict=True):

@@ -4,27 +4,30 @@ Reference and rotor-position noise against speed per mode (:mod:`amb_codegen.ver
 the report's loops), and the trade-off of the derivative's cutoff: for cutoffs around the one
 in force, each mode's worst reference noise, slowest decay rate and highest ISO 14839-3
 sensitivity peak (the plants and gains fixed, only the filter changed,
-:func:`amb_codegen.verify.cutoff.at_cutoff`).
+:func:`amb_codegen.verify.loops.at_cutoff`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.interface import CURRENTS, SENSORS
 from amb_codegen.model import MODES
-from amb_codegen.report import sensitivity as sens
+from amb_codegen.report import canvas
 from amb_codegen.report.canvas import png
 from amb_codegen.verify import pole_metrics
-from amb_codegen.verify.cutoff import at_cutoff
-from amb_codegen.verify.loops import Loops, loop_poles
+from amb_codegen.verify import sensitivity as sens
+from amb_codegen.verify.loops import Loops, at_cutoff, loop_poles
 from amb_codegen.verify.noise import ModeNoise, loops_noise
+
+if TYPE_CHECKING:
+    pass
 
 Array = NDArray[np.float64]
 
@@ -88,7 +91,7 @@ def tradeoff(
 
 def noise_figure(cfg: Config, noise: dict[str, ModeNoise | None]) -> bytes:
     """Reference rms per coil (left) and rotor rms per sensor (right) against speed."""
-    fig = Figure(figsize=(11, 2.6 * len(noise) + 0.8), layout="constrained")
+    fig = canvas.figure(figsize=(11, 2.6 * len(noise) + 0.8), layout="constrained")
     axes = fig.subplots(len(noise), 2, sharex=True, squeeze=False)
     target = cfg.noise.reference_rms_max
     for (ax_r, ax_p), (name, m) in zip(axes, noise.items(), strict=True):
@@ -122,7 +125,7 @@ def noise_figure(cfg: Config, noise: dict[str, ModeNoise | None]) -> bytes:
 
 def tradeoff_figure(cfg: Config, t: Tradeoff) -> bytes:
     """Worst reference noise, slowest decay and highest ISO peak against the cutoff."""
-    fig = Figure(figsize=(9, 8), layout="constrained")
+    fig = canvas.figure(figsize=(9, 8), layout="constrained")
     ax_n, ax_d, ax_s = fig.subplots(3, 1, sharex=True)
     for name in t.ref:
         line = ax_n.semilogx(t.cutoffs_hz, t.ref[name], marker="o", lw=1.2, label=name)[0]

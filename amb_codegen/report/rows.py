@@ -14,9 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from amb_codegen.design import ModeSchedule
-from amb_codegen.emit import cost
+from amb_codegen.emit import cost, cycles
 from amb_codegen.interface import CURRENTS
-from amb_codegen.law import cycles
 from amb_codegen.law.description import describe
 from amb_codegen.quantize import TABLE_WORDS_MAX, Quantized
 from amb_codegen.verify import fmt_bands

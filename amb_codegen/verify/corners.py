@@ -26,7 +26,6 @@ from amb_codegen.config import Config, VerifyConfig
 from amb_codegen.design import ModeSchedule
 from amb_codegen.model import continuous_plant
 from amb_codegen.verify import pole_metrics
-from amb_codegen.verify.cutoff import pinned
 from amb_codegen.verify.loops import Loops, eigvals_stacks, loop_matrices, mode_loops
 
 Array = NDArray[np.float64]
@@ -111,10 +110,10 @@ def corners(cfg: Config, mode: str) -> tuple[Corner, ...]:
     """The nominal point, then every corner of the tolerance box of ``mode`` (2^k)."""
     params = varied(cfg, mode)
     out = [Corner(tuple((n, 0.0) for n, _ in params), cfg)]
-    firmware = pinned(cfg)  # every corner runs the nominal rotor's law (its filter)
+    # every corner runs the nominal rotor's law, its filter: cfg's cutoff is resolved (pinned)
     for signs in itertools.product((-1.0, 1.0), repeat=len(params)):
         errors = tuple((n, s * t) for (n, t), s in zip(params, signs, strict=True))
-        out.append(Corner(errors, perturb(firmware, dict(errors))))
+        out.append(Corner(errors, perturb(cfg, dict(errors))))
     return tuple(out)
 
 

@@ -35,9 +35,10 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.interface import LAW_MODES
-from amb_codegen.law.description import configured, describe
+from amb_codegen.law.description import describe
 from amb_codegen.law.scheduler import Scheduler, fine_grid, lag_periods
 from amb_codegen.model import discretize, loop_plant
+from amb_codegen.quantize.filter import configured
 from amb_codegen.quantize.thresholds import hold_periods
 from amb_codegen.verify import (
     Critical,

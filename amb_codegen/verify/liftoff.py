@@ -31,11 +31,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from amb_codegen.config import Config, rules
+from amb_codegen import admit
+from amb_codegen import design as design_stage
+from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
-from amb_codegen.law.description import Integrator, ModeLaw, Proportional, configured
+from amb_codegen.law.description import Integrator, ModeLaw, Proportional
 from amb_codegen.law.statespace import closed_loop_io, controller
 from amb_codegen.model import discretize, loop_plant
+from amb_codegen.quantize.filter import configured
 from amb_codegen.quantize.recovery import LIFT_RAMP_TIME, LIFT_TIME_MAX
 from amb_codegen.verify.loops import gains_in_force
 
@@ -276,8 +279,6 @@ def _advice(cfg: Config, lc: LiftCheck, des: Design) -> tuple[str, ...]:
     """Checked configuration changes: a larger ``limits.current_max`` (the design and the lift-off
     do not depend on it, so the same lift-off is re-judged with it), a stiffer normal law
     (redesigned and re-verified)."""
-    from amb_codegen import design as design_stage
-
     out: list[str] = []
     if CURRENT_MARGIN * lc.worst_current.peak_current > lc.current_max:
         need = float(np.ceil(CURRENT_MARGIN * lc.worst_current.peak_current * 10.0) / 10.0)
@@ -286,7 +287,7 @@ def _advice(cfg: Config, lc: LiftCheck, des: Design) -> tuple[str, ...]:
         if cfg.board.reference_full_scale < need:  # the PWM must express the new limit
             cfg2 = replace(cfg2, board=replace(cfg2.board, reference_full_scale=need))
             change += f", board.reference_full_scale = {need:g}"
-        if rules.accepts(cfg2) and check(cfg2, des, advise=False).ok:
+        if admit.accepts(cfg2) and check(cfg2, des, advise=False).ok:
             out.append(f"remedy (checked: the lift-off passes): {change}")
     if lc.worst_time.centred_s > lc.time_max or not out:
         for factor in (1.25, 1.5, 2.0):

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
-from amb_codegen.law.description import ModeLaw, configured, describe
+from amb_codegen.law.description import ModeLaw, describe
 from amb_codegen.law.scheduler import Scheduler, fine_grid
 from amb_codegen.law.statespace import (
     ClosedLoop,
@@ -27,6 +27,7 @@ from amb_codegen.law.statespace import (
     controller,
 )
 from amb_codegen.model import discretize, loop_plant
+from amb_codegen.quantize.filter import configured, derivative_term
 from amb_codegen.threads import cores
 
 Array = NDArray[np.float64]
@@ -59,7 +60,7 @@ class Loops:
     finite : ndarray of bool, shape (L,)
         All gains of the loop are finite.
     law : ModeLaw
-        The mode's law (:func:`amb_codegen.law.description.configured`).
+        The mode's law (:func:`amb_codegen.quantize.filter.configured`).
     Gw : ndarray, shape (L, n, nu)
         ZOH input of the noise on the coil currents.
     """
@@ -145,6 +146,13 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
         law=configured(cfg, sched.mode),
         Gw=plants.Gw[idx],
     )
+
+
+def at_cutoff(cfg: Config, loops: Loops, cutoff_hz: float) -> Loops:
+    """``loops`` (plants and gains of one mode) with the law of derivative cutoff
+    ``cutoff_hz`` in place of its own."""
+    term = derivative_term(cutoff_hz, cfg.Ts, cfg.limits.sensor_range)
+    return replace(loops, law=describe(loops.law.mode, derivative=term))
 
 
 def gains_in_force(

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from amb_codegen.emit.cost import IsrCost
-from amb_codegen.law.cycles import cycle_target, period_cycles
+from amb_codegen.emit.cycles import cycle_target, period_cycles
 from amb_codegen.quantize.board import SYSCLK_HZ
 
 #: CPU cycles from the SOCA to the ADC's end-of-sequence interrupt, with margin: the shell

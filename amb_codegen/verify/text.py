@@ -4,6 +4,7 @@ filter, the amplifier and the noise figures ``build`` prints."""
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 from amb_codegen import jsondoc
 from amb_codegen.config import Config
@@ -15,9 +16,11 @@ from amb_codegen.verify import (
     worst_text,
 )
 from amb_codegen.verify.corners import Corner
-from amb_codegen.verify.cutoff import CutoffChoice
 from amb_codegen.verify.noise import ModeNoise
 from amb_codegen.verify.tolerance import CornerVerification
+
+if TYPE_CHECKING:  # the search's result, which this text formats (the search is a floor up)
+    from amb_codegen.search.cutoff import CutoffChoice
 
 
 def _pole(p: Pole | None) -> object:

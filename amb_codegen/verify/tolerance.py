@@ -92,7 +92,7 @@ def verify_mode_corners(
     """Close the implemented loop of one mode at every corner and judge it.
 
     ``prior``: the :func:`screen` of an earlier schedule of the same table and grid (the
-    design's, :mod:`amb_codegen.design.robust`); its loops with equal gains are reused.
+    design's, :mod:`amb_codegen.search.robust`); its loops with equal gains are reused.
     """
     extra = [c.speed_rad_s for c in critical]
     same = prior is not None and prior.delays == delays(cfg)

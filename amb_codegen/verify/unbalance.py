@@ -30,8 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from amb_codegen.config import Config
-from amb_codegen.config.sections import Rotor
 from amb_codegen.design import Design
+from amb_codegen.model import unbalance_load
 from amb_codegen.verify.load import CLEARANCE_SHARE
 from amb_codegen.verify.loops import Loops, loop_io, mode_loops
 from amb_codegen.verify.points import POINTS, plane_outputs
@@ -52,21 +52,6 @@ def forcing(cfg: Config, omega: Array) -> tuple[CArray, CArray]:
     The load is ``Re{D e^(j Omega t)}`` on ``[torque_beta, F_x, torque_alpha, F_y]``.
     """
     return unbalance_load(cfg.rotor, eccentricity(cfg), cfg.unbalance.couple, omega)
-
-
-def unbalance_load(rotor: Rotor, e: float, chi: float, omega: Array) -> tuple[CArray, CArray]:
-    """Phasors of the static (``e`` [m]) and couple (``chi`` [rad]) unbalance load, (S, 4) each.
-
-    At phase 0 the COG's offset and the principal axis's tilt both point along x.
-    """
-    w2 = np.asarray(omega, dtype=float).reshape(-1) ** 2
-    static = np.zeros((w2.size, 4), dtype=np.complex128)
-    static[:, 1] = rotor.mass * e * w2
-    static[:, 3] = -1j * static[:, 1]
-    couple = np.zeros((w2.size, 4), dtype=np.complex128)
-    couple[:, 0] = (rotor.Ie - rotor.Ip) * chi * w2
-    couple[:, 2] = -1j * couple[:, 0]
-    return static, couple
 
 
 def orbit_radius(X: CArray, Y: CArray) -> Array:

@@ -1,4 +1,4 @@
-"""The checks that involve several keys or the target, run on every loaded configuration.
+"""The checks that involve several keys or the target, run on every admitted configuration.
 
 Each :class:`Rule` names the key it reports, describes its condition (for the generated
 documentation) and checks a built :class:`~amb_codegen.config.sections.Config`, raising
@@ -6,9 +6,6 @@ documentation) and checks a built :class:`~amb_codegen.config.sections.Config`, 
 :mod:`amb_codegen.quantize` (clocks and periods, integer formats, table memory): the rules call
 the same functions the quantizer does, so every command refuses, before any design, what
 ``build`` would refuse.
-
-This module imports :mod:`amb_codegen.quantize`, which imports the configuration's types; the
-loader therefore imports it when it first checks a configuration, not at import time.
 """
 
 from __future__ import annotations
@@ -19,11 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from amb_codegen import fixed as arith
 from amb_codegen import quantize
 from amb_codegen.config.sections import Config
 from amb_codegen.errors import ConfigError
 from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S
-from amb_codegen.quantize import arith, board, limits
+from amb_codegen.quantize import board, limits
 
 #: Relative slack of :func:`_within_adc`: a range written in decimal for the ADC's exact span
 #: (e.g. 614.4e-6 m for 2048 x 3e-7 m) may differ from the float product by rounding.

@@ -1,7 +1,8 @@
-"""Integer arithmetic and unit scales of the quantizer (the C: ``amb_fixed.h``).
+"""The C's integer arithmetic and unit scales (the C: ``amb_fixed.h``).
 
-Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion: every
-physical-to-integer conversion and every integer primitive lives in it. This module holds the
+The floor under the law's integer model (:mod:`amb_codegen.law.terms`), the quantizer
+(:mod:`amb_codegen.quantize`, the one package that converts physical numbers to the C's
+integers) and the host's harness: every integer primitive lives here. This module holds the
 int32/uint16 and int64 accumulator limits, the unit scale of a gain, the primitives
 (:func:`asr`, :func:`rshr`, :func:`sat`, :func:`round_half_up`, :func:`raw_limit`) that the C
 helpers implement and :mod:`amb_codegen.law.intmodel` reuses, and the switchover transfer's decay

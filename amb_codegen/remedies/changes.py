@@ -1,8 +1,8 @@
 """Concrete configuration changes that may cure a refused verification, to be checked.
 
-:func:`candidates` lists them for the failing modes of a verification, cheapest first; the
-pipeline (:func:`amb_codegen.pipeline.run`) designs and verifies each modified configuration
-and prints only a change that passes, with the ones it tried.
+:func:`candidates` lists them for the failing modes of a verification, cheapest first;
+:mod:`amb_codegen.remedies.checked` designs and verifies each modified configuration and prints
+only a change that passes, with the ones it tried.
 
 * Lost reachability in a fault mode that anisotropy of a bearing restores (the analysis's
   remedy trials): that bearing made anisotropic by :data:`ANISOTROPY_STEPS` in turn (the
@@ -20,8 +20,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from amb_codegen import admit
 from amb_codegen.analysis import Analysis, kx_step
-from amb_codegen.config import Config, rules
+from amb_codegen.config import Config
 from amb_codegen.model import MODES
 from amb_codegen.verify import Verification
 
@@ -94,7 +95,7 @@ def candidates(cfg: Config, ver: Verification, an: Analysis) -> list[Candidate]:
                 )
             )
         out += _bandwidth_candidates(cfg, normal)
-    return [c for c in out if rules.accepts(c.cfg)]
+    return [c for c in out if admit.accepts(c.cfg)]
 
 
 #: Factors on the normal design's natural frequency tried in turn (a loop too fast for its
@@ -150,4 +151,4 @@ def tolerance_candidates(cfg: Config, modes: list[str]) -> list[Candidate]:
                     c2,
                 )
             )
-    return [c for c in out if rules.accepts(c.cfg)]
+    return [c for c in out if admit.accepts(c.cfg)]

@@ -9,7 +9,7 @@ reference noise (:mod:`amb_codegen.verify.noise`, at ``noise.sensor_rms`` and
 on a log scale to :data:`REL_RESOLUTION` (below the target's cutoff the noise keeps falling
 until the filter's lag destabilizes the loop), and then held to what the raw difference's loop
 has: the ISO 14839-3 zone of every mode's sensitivity peak on the fine grid
-(:func:`amb_codegen.report.sensitivity.iso_zone`); the margins are the verification's.
+(:func:`amb_codegen.verify.sensitivity.iso_zone`); the margins are the verification's.
 
 The plants do not depend on the cutoff: the fine grid's loops are built once and only the law
 is swapped per candidate.
@@ -17,17 +17,17 @@ is swapped per candidate.
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
+from amb_codegen import design
 from amb_codegen.config import Config
-from amb_codegen.design import Design, design
-from amb_codegen.law.description import describe
-from amb_codegen.quantize.filter import derivative_term
-from amb_codegen.verify.loops import Loops, mode_loops
+from amb_codegen.design import Design
+from amb_codegen.quantize.filter import with_cutoff
+from amb_codegen.verify import sensitivity as sens
+from amb_codegen.verify.loops import Loops, at_cutoff, mode_loops
 from amb_codegen.verify.noise import loops_noise
 
 #: Lowest cutoff the search considers [Hz]: far below the loop's bandwidth (100 Hz natural
@@ -39,7 +39,7 @@ REL_RESOLUTION = 0.01
 #: grid may ask for; the noise between table speeds is within a few % of theirs.
 FINE_STEPS = 10
 #: Frequency points of the sensitivity check (with the refinement of
-#: :func:`~amb_codegen.report.sensitivity.sweep`): a third of the report's grid, 4 % apart; a
+#: :func:`~amb_codegen.verify.sensitivity.sweep`): a third of the report's grid, 4 % apart; a
 #: resonance of damping 0.02 or more is 4 % wide at half power, and the refinement finds its
 #: top.
 ISO_POINTS = 200
@@ -61,27 +61,6 @@ class CutoffChoice:
     zones: dict[str, str]
     raw_zones: dict[str, str]
     problem: str = ""
-
-
-def with_cutoff(cfg: Config, cutoff_hz: float) -> Config:
-    """``cfg`` with ``law.derivative_cutoff_hz`` set."""
-    return replace(cfg, law=replace(cfg.law, derivative_cutoff_hz=cutoff_hz))
-
-
-def pinned(cfg: Config) -> Config:
-    """``cfg`` with the cutoff its law uses written in (the chosen one where ``cfg`` says 0):
-    a rotor perturbed from it (a tolerance corner) keeps the firmware's filter instead of
-    having one chosen for it."""
-    if cfg.law.derivative_cutoff_hz != 0.0:
-        return cfg
-    return with_cutoff(cfg, resolve(cfg).cutoff_hz)
-
-
-def at_cutoff(cfg: Config, loops: Loops, cutoff_hz: float) -> Loops:
-    """``loops`` (plants and gains of one mode) with the law of derivative cutoff
-    ``cutoff_hz`` in place of its own."""
-    term = derivative_term(cutoff_hz, cfg.Ts, cfg.limits.sensor_range)
-    return replace(loops, law=describe(loops.law.mode, derivative=term))
 
 
 class _Candidates:
@@ -119,8 +98,6 @@ class _Candidates:
         the fine grid's loops: the peak moves smoothly with the speed between them (the report
         sweeps the whole fine grid), and only the zone is compared, whose limits are 33 % apart.
         """
-        from amb_codegen.report import sensitivity as sens
-
         c, out = self.cfg, {}
         grid = sens.frequency_grid(c.Ts, ISO_POINTS)
         for name, lo in self.at(f).items():
@@ -213,7 +190,26 @@ def choose(cfg: Config, des: Design) -> CutoffChoice:
     return CutoffChoice(f, True, ref, zones, raw_zones, problem)
 
 
-@functools.lru_cache(maxsize=16)
 def resolve(cfg: Config) -> CutoffChoice:
-    """:func:`choose` for ``cfg`` and its design, once per configuration (cached)."""
-    return choose(cfg, design(cfg))
+    """:func:`choose` for ``cfg`` and its design."""
+    return choose(cfg, design.design(cfg))
+
+
+def pin(cfg: Config, choice: CutoffChoice) -> Config:
+    """``cfg`` with the cutoff its law uses written in: ``choice``'s where ``cfg`` says 0.
+
+    What every stage below the search takes (:func:`amb_codegen.quantize.filter.configured`
+    refuses an unresolved cutoff); a rotor perturbed from it (a tolerance corner) keeps the
+    firmware's filter instead of having one chosen for it.
+    """
+    if cfg.law.derivative_cutoff_hz != 0.0:
+        return cfg
+    return with_cutoff(cfg, choice.cutoff_hz)
+
+
+def pinned(cfg: Config) -> Config:
+    """:func:`pin` of :func:`resolve`: ``cfg`` with its cutoff resolved (designs and searches
+    only where ``cfg`` says 0)."""
+    if cfg.law.derivative_cutoff_hz != 0.0:
+        return cfg
+    return pin(cfg, resolve(cfg))
