@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from amb_codegen.host.simulate import MODE_CODES
+from amb_codegen.host.harness import MODE_CODES
 from amb_codegen.report import guide, responses, rows
 from amb_codegen.report.data import ReportData
 from amb_codegen.report.figures_load import MEASURED_NORMAL_ORBIT_UM

@@ -31,17 +31,11 @@ import numpy as np
 
 from amb_codegen.config import Config
 from amb_codegen.files import write_tree
-from amb_codegen.host.harness import CController
+from amb_codegen.host.harness import MODE_CODES, CController
 from amb_codegen.host.library import compile_library
-from amb_codegen.host.simulate import (
-    MODE_CODES,
-    Disturbance,
-    Fault,
-    Plant,
-    Result,
-    Scenario,
-    run,
-)
+from amb_codegen.host.plant import Plant
+from amb_codegen.host.scenario import Disturbance, Fault, Scenario
+from amb_codegen.host.simulate import Result, run
 from amb_codegen.interface import FLAG_MASK
 
 #: 2014 paper, Sec. IV (Fig. 5): a 40 N disturbance-force step at 3000 r/min.

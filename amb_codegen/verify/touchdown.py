@@ -45,7 +45,7 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config, FaultConfig
 from amb_codegen.design import Design
-from amb_codegen.host.simulate import Plant
+from amb_codegen.host.plant import Plant
 from amb_codegen.interface import CUR_PER_A, CURRENTS
 from amb_codegen.quantize.detector import ALPHA_BITS, Detector, detector
 from amb_codegen.verify.load import CLEARANCE_SHARE
