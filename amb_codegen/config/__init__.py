@@ -7,7 +7,9 @@ the rules that involve several keys or the target. Errors are
 :class:`~amb_codegen.errors.ConfigError` naming the file and the dotted key.
 
 The package is split by job: :mod:`.sections` (the frozen dataclasses and ``Config.digest``),
-:mod:`.checks` (value kinds), :mod:`.schema` (:data:`SCHEMA`), :mod:`.rules` (checks across
+:mod:`.checks` (value kinds), :mod:`.schema` (:data:`SCHEMA`, assembled from the groups of
+sections :mod:`.schema_machine`, :mod:`.schema_design`, :mod:`.schema_envelope` and
+:mod:`.schema_signals` in the vocabulary of :mod:`.keys`), :mod:`.rules` (checks across
 keys and against the target, run at load), :mod:`.load` (TOML reading, validation, building
 the dataclasses), :mod:`.text` (the default file) and :mod:`.reference` (the README table).
 Import from here.
@@ -16,8 +18,9 @@ Import from here.
 from __future__ import annotations
 
 from amb_codegen.config.checks import Check
+from amb_codegen.config.keys import Key, Section
 from amb_codegen.config.load import load, parse
-from amb_codegen.config.schema import SCHEMA, Key, Section
+from amb_codegen.config.schema import SCHEMA
 from amb_codegen.config.sections import (
     DEFAULT_NAME,
     Bearing,

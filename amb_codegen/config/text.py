@@ -11,7 +11,8 @@ import json
 import math
 from typing import Any
 
-from amb_codegen.config.schema import HEADER, SCHEMA, Key
+from amb_codegen.config.keys import Key
+from amb_codegen.config.schema import HEADER, SCHEMA
 
 #: Column of the ``#`` of a key's comment.
 COMMENT_COLUMN = 27

@@ -1,0 +1,139 @@
+"""The operating envelope's sections of the schema: the declared signal limits, the fault
+detection and the touchdown budget, the constant radial load and the residual unbalance.
+"""
+
+from __future__ import annotations
+
+from amb_codegen.config.checks import integer, number
+from amb_codegen.config.keys import ANY_NUMBER, NONNEGATIVE, POSITIVE, Key, Section
+from amb_codegen.config.sections import (
+    FaultConfig,
+    LimitsConfig,
+    LoadConfig,
+    UnbalanceConfig,
+)
+
+__all__ = ["ENVELOPE"]
+
+#: The operating envelope's sections: the signal limits, fault detection and touchdown, the
+#: loads; in the file's order.
+ENVELOPE: dict[str, Section] = {
+    "limits": Section(
+        "limits",
+        LimitsConfig,
+        "declared signal ranges: inputs are clamped to them, outputs saturated at them",
+        {
+            "current_max": Key(POSITIVE, "A", "saturation of every coil current reference", 4.0),
+            "sensor_range": Key(
+                POSITIVE,
+                "m",
+                "|position| input range; beyond it the input is clamped and flagged",
+                500e-6,
+            ),
+            "current_sensor_range": Key(
+                POSITIVE, "A", "|measured current| input range, clamped and flagged beyond", 8.0
+            ),
+            "integrator_max": Key(
+                POSITIVE, "A", "clamp of every integrator output (anti-windup)", 2.0
+            ),
+        },
+    ),
+    "fault": Section(
+        "fault",
+        FaultConfig,
+        "fault detection by qualified amplifier flag and current-residual CUSUM; touchdown "
+        "geometry and the operating envelope of the touchdown budget",
+        {
+            "residual_allowance": Key(
+                POSITIVE,
+                "A",
+                "CUSUM allowance of the current-residual detector: each period adds a coil's "
+                "distance from its expected-current band minus this to the coil's evidence "
+                "(above the current noise, noise.current_rms, and the amplifier model's error)",
+                0.1,
+            ),
+            "residual_min_periods": Key(
+                integer(1, 1000),
+                "periods",
+                "fewest periods in which the CUSUM can reach its threshold: a period's residual "
+                "counts at most threshold / N above the allowance, so no single corrupted "
+                "current sample declares a fault",
+                3,
+            ),
+            "false_alarm_periods": Key(
+                integer(1, 10**12),
+                "periods",
+                "healthy periods over which the detector may raise no false alarm, with "
+                "probability fault.false_alarm_probability",
+                1_000_000,
+            ),
+            "false_alarm_probability": Key(
+                number(lambda x: 0.0 < x < 1.0, "in (0, 1)"),
+                "",
+                "largest probability of any false declaration in fault.false_alarm_periods "
+                "healthy periods (white Gaussian current noise of noise.current_rms)",
+                1e-3,
+            ),
+            "amp_fault_periods": Key(
+                integer(1, 1000),
+                "periods",
+                "consecutive periods an amp_fault bit must be set before it counts (a shorter "
+                "glitch is ignored); the default 3 switches within 0.5 ms",
+                3,
+            ),
+            "touchdown_clearance": Key(
+                POSITIVE, "m", "radial clearance of the touchdown (safety) bearings", 250e-6
+            ),
+            "initial_offset": Key(
+                POSITIVE,
+                "m",
+                "rotor deviation (at rest, on every sensor) when a coil dies: the touchdown "
+                "budget's operating envelope",
+                10e-6,
+            ),
+            "transfer_time": Key(
+                number(lambda x: 0.0 <= x <= 1.0, "in [0, 1]"),
+                "s",
+                "switchover: time constant (rounded to Ts 2^n) of the fading difference between "
+                "the working bearing's old and new references",
+                1e-3,
+            ),
+        },
+    ),
+    "load": Section(
+        "load",
+        LoadConfig,
+        "constant radial load at the COG (0: the vertical machine of the papers; the rotor's "
+        "weight m g for a horizontal one); every mode must hold it inside half the clearance",
+        {
+            "force": Key(
+                NONNEGATIVE, "N", "magnitude of the constant radial force at the COG", 0.0
+            ),
+            "direction_deg": Key(ANY_NUMBER, "deg", "its direction, from x towards y", 0.0),
+        },
+    ),
+    "unbalance": Section(
+        "unbalance",
+        UnbalanceConfig,
+        "residual unbalance: every mode's synchronous orbit must stay inside half the "
+        "clearance and its synchronous current below limits.current_max",
+        {
+            "eccentricity": Key(
+                NONNEGATIVE, "m", "static unbalance: COG distance from the axis of rotation", 2e-6
+            ),
+            "couple": Key(
+                NONNEGATIVE,
+                "rad",
+                "couple unbalance: principal axis tilt from the rotation axis",
+                20e-6,
+            ),
+            "grade": Key(
+                NONNEGATIVE,
+                "m/s",
+                "ISO 21940-11 balance grade G (2.5e-3 = G 2.5); > 0 sets the eccentricity to "
+                "G / speed.max (then unbalance.eccentricity must be 0)",
+                0.0,
+            ),
+        },
+    ),
+}

@@ -1,0 +1,139 @@
+"""The signal chain's sections of the schema: the F28335 board (converters, reference PWM,
+speed link), the law's derivative filter, the current amplifiers and the noise.
+"""
+
+from __future__ import annotations
+
+from amb_codegen.config.checks import four, integer, number
+from amb_codegen.config.keys import NONNEGATIVE, POSITIVE, Key, Section
+from amb_codegen.config.sections import (
+    AmplifierConfig,
+    BoardConfig,
+    LawConfig,
+    NoiseConfig,
+)
+from amb_codegen.interface import CURRENTS, SENSORS
+
+__all__ = ["SIGNALS"]
+
+_ADC_ZERO = four(lambda x: 0.0 <= x <= 4095.0, "in [0, 4095]")
+
+
+#: The signal chain's sections: the board, the law's derivative, the amplifiers, the noise; in
+#: the file's order.
+SIGNALS: dict[str, Section] = {
+    "board": Section(
+        "board",
+        BoardConfig,
+        "the F28335 board, for the firmware shell (amb_board.h); list order "
+        f"{', '.join(SENSORS)} / {', '.join(CURRENTS)}",
+        {
+            # +-500 um over the 0..3 V input: 1 mm / 4096 counts, 0 m at mid-scale
+            "position_gain": Key(
+                four(lambda x: x != 0.0 and abs(x) <= 1e-4, "non-zero, |gain| <= 1e-4"),
+                "m/count",
+                "position ADC scale (ADCINA0..A3); negative for an inverted sensor",
+                [1e-3 / 4096] * 4,
+            ),
+            "position_zero": Key(
+                _ADC_ZERO, "count", "ADC count (may be fractional) at position 0", [2048.0] * 4
+            ),
+            # +-8 A over the 0..3 V input: 16 A / 4096 counts
+            "current_gain": Key(
+                four(lambda x: x != 0.0 and abs(x) <= 0.1, "non-zero, |gain| <= 0.1"),
+                "A/count",
+                "amplifier current monitor scale (ADCINB0..B3)",
+                [16.0 / 4096] * 4,
+            ),
+            "current_zero": Key(_ADC_ZERO, "count", "ADC count at 0 A", [2048.0] * 4),
+            "reference_full_scale": Key(
+                POSITIVE,
+                "A",
+                "current reference PWM (ePWM2A/2B/3A/3B): 50 % duty is 0 A, 0 % / 100 % are "
+                "-/+ this current",
+                5.0,
+            ),
+            "reference_pwm_frequency": Key(
+                number(lambda x: 10e3 <= x <= 1e6, "in [10e3, 1e6]"),
+                "Hz",
+                "carrier of the reference PWM (up-down count)",
+                50e3,
+            ),
+            "speed_baud": Key(
+                integer(1200, 2_000_000),
+                "baud",
+                "SCI-B baud rate of the speed frames from the motor controller",
+                115200,
+            ),
+            "speed_timeout": Key(
+                number(lambda x: 0.0 < x <= 5.0, "in (0, 5]"),
+                "s",
+                "a speed older than this is flagged stale (held)",
+                0.1,
+            ),
+            "ready_timeout": Key(
+                number(lambda x: 0.0 < x <= 60.0, "in (0, 60]"),
+                "s",
+                "after start-up the shell waits this long for both amplifiers to report ready, "
+                "then stays off (amplifiers disabled, references at 0 A)",
+                2.0,
+            ),
+        },
+    ),
+    "law": Section(
+        "law",
+        LawConfig,
+        "the law's derivative: a first-order low-pass on each sensor's backward difference",
+        {
+            "derivative_cutoff_hz": Key(
+                number(lambda x: x == 0.0 or 1.0 <= x <= 1e6, "0 or in [1, 1e6]"),
+                "Hz",
+                "cutoff of the derivative's low-pass (at or beyond Nyquist: the raw difference); "
+                "0: the tool chooses the highest that meets noise.reference_rms_max and keeps "
+                "the ISO 14839-3 zone",
+                0.0,
+            ),
+        },
+    ),
+    "amplifier": Section(
+        "amplifier",
+        AmplifierConfig,
+        "the current amplifiers in the verified loop",
+        {
+            "bandwidth_hz": Key(
+                NONNEGATIVE,
+                "Hz",
+                "bandwidth of each coil's current loop, a first-order lag (0: ideal amplifier)",
+                1500.0,
+            ),
+            "slew_rate": Key(
+                number(lambda x: 0.0 <= x <= 1e6, "in [0, 1e6]"),
+                "A/s",
+                "slowest current slew rate a healthy amplifier guarantees; the fault detector "
+                "expects a coil current between the linear lag and this rate limit (0: none)",
+                5000.0,
+            ),
+        },
+    ),
+    "noise": Section(
+        "noise",
+        NoiseConfig,
+        "white noise for the noise propagation through the implemented loop",
+        {
+            "sensor_rms": Key(NONNEGATIVE, "m", "rms noise of each position sensor", 1e-6),
+            "current_rms": Key(
+                NONNEGATIVE,
+                "A",
+                "rms noise of the current each coil carries around what its amplifier delivers",
+                0.02,
+            ),
+            "reference_rms_max": Key(
+                POSITIVE,
+                "A",
+                "largest admissible rms noise of a current reference at these noises (the "
+                "target of the chosen derivative cutoff)",
+                0.5,
+            ),
+        },
+    ),
+}
