@@ -21,7 +21,8 @@ from amb_codegen.law.description import describe
 from amb_codegen.quantize import TABLE_WORDS_MAX, Quantized
 from amb_codegen.verify import fmt_bands
 from amb_codegen.verify.fallback import FallbackCheck
-from amb_codegen.verify.touchdown import TOUCHDOWN_MARGIN, Timing
+from amb_codegen.verify.touchdown import Timing
+from amb_codegen.verify.touchdown_cases import TOUCHDOWN_MARGIN
 
 #: Names of the sensor signals and coil currents (the order of y and i).
 
