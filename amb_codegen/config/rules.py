@@ -23,7 +23,7 @@ from amb_codegen import quantize
 from amb_codegen.config.sections import Config
 from amb_codegen.errors import ConfigError
 from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S
-from amb_codegen.quantize import arith, board, limits
+from amb_codegen.quantize import arith, board, clocks, limits
 
 #: Relative slack of :func:`_within_adc`: a range written in decimal for the ADC's exact span
 #: (e.g. 614.4e-6 m for 2048 x 3e-7 m) may differ from the float product by rounding.
@@ -223,7 +223,7 @@ def _memory(cfg: Config) -> None:
         )
 
 
-_CLOCK_MHZ = board.SYSCLK_HZ / 1e6
+_CLOCK_MHZ = clocks.SYSCLK_HZ / 1e6
 
 #: Every rule, in the order they are checked.
 RULES: tuple[Rule, ...] = (
@@ -240,29 +240,29 @@ RULES: tuple[Rule, ...] = (
     Rule("board.reference_full_scale", ">= limits.current_max", _full_scale),
     Rule(
         "sampling.Ts",
-        f"a whole number of {_CLOCK_MHZ:g} MHz clocks, 2 ... {board.TBPRD_MAX + 1} of them "
+        f"a whole number of {_CLOCK_MHZ:g} MHz clocks, 2 ... {clocks.TBPRD_MAX + 1} of them "
         "with one ePWM period starting the ADC",
-        lambda cfg: _call(board.sample_clocks, cfg.Ts, cfg.source),
+        lambda cfg: _call(clocks.sample_clocks, cfg.Ts, cfg.source),
     ),
     Rule(
         "board.reference_pwm_frequency",
-        f"TBPRD = {_CLOCK_MHZ:g} MHz / (2 f) in {board.REF_TBPRD_MIN} ... {board.TBPRD_MAX}",
-        lambda cfg: _call(board.reference_tbprd, cfg.board.reference_pwm_frequency, cfg.source),
+        f"TBPRD = {_CLOCK_MHZ:g} MHz / (2 f) in {clocks.REF_TBPRD_MIN} ... {clocks.TBPRD_MAX}",
+        lambda cfg: _call(clocks.reference_tbprd, cfg.board.reference_pwm_frequency, cfg.source),
     ),
     Rule(
         "board.speed_baud",
-        f"made from LSPCLK {board.LSPCLK_HZ / 1e6:g} MHz within {board.BAUD_ERROR_MAX * 100:g} %",
-        lambda cfg: _call(board.speed_brr, cfg.board.speed_baud, cfg.source),
+        f"made from LSPCLK {clocks.LSPCLK_HZ / 1e6:g} MHz within {clocks.BAUD_ERROR_MAX * 100:g} %",
+        lambda cfg: _call(clocks.speed_brr, cfg.board.speed_baud, cfg.source),
     ),
     Rule(
         "board.speed_timeout",
         f"at most {arith.UINT16_MAX - 1} periods",
-        lambda cfg: _call(board.timeout_periods, cfg.board.speed_timeout, cfg.Ts, cfg.source),
+        lambda cfg: _call(clocks.timeout_periods, cfg.board.speed_timeout, cfg.Ts, cfg.source),
     ),
     Rule(
         "board.ready_timeout",
         "at most 2^31 periods",
-        lambda cfg: _call(board.ready_periods, cfg.board.ready_timeout, cfg.Ts, cfg.source),
+        lambda cfg: _call(clocks.ready_periods, cfg.board.ready_timeout, cfg.Ts, cfg.source),
     ),
     # before the rate test, which needs speed.max in range
     Rule(
@@ -323,7 +323,7 @@ RULES: tuple[Rule, ...] = (
     Rule(
         "board.reference_pwm_frequency",
         "its carrier period divides sampling.Ts (the carrier restarts every sample period)",
-        lambda cfg: board.carrier_fits(cfg.Ts, cfg.board.reference_pwm_frequency, cfg.source),
+        lambda cfg: clocks.carrier_fits(cfg.Ts, cfg.board.reference_pwm_frequency, cfg.source),
     ),
 )
 

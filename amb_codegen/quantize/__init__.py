@@ -18,7 +18,8 @@ checked here: a configuration whose numbers do not fit is rejected with the boun
 Modules: :mod:`.arith` (integer primitives, limits, unit scales, the transfer's decay),
 :mod:`.gains` (Q formats, gain tables, the stage :func:`quantize` and :func:`dequantize`),
 :mod:`.limits` (raw ranges, the integrators' format, the proven bounds), :mod:`.thresholds`
-(scheduler thresholds), :mod:`.board` (the firmware shell's numbers), :mod:`.storage` (how
+(scheduler thresholds), :mod:`.board` (the firmware shell's numbers, with the integer
+conversions of :mod:`.convert` and the clocks of :mod:`.clocks`), :mod:`.storage` (how
 the gain tables are stored: zero, constant, affine or tabulated entries), :mod:`.memory` (the
 tables' memory budget). The package exports the stage
 (:func:`quantize`, :func:`dequantize` and their results); the primitives, the board's numbers
@@ -27,7 +28,17 @@ and the thresholds are imported from the module that owns them.
 
 from __future__ import annotations
 
-from amb_codegen.quantize import arith, board, gains, limits, memory, storage, thresholds
+from amb_codegen.quantize import (
+    arith,
+    board,
+    clocks,
+    convert,
+    gains,
+    limits,
+    memory,
+    storage,
+    thresholds,
+)
 from amb_codegen.quantize.gains import ModeTable, QFormat, Quantized, dequantize, quantize
 from amb_codegen.quantize.limits import Bound, Limits
 from amb_codegen.quantize.memory import TABLE_WORDS_MAX, points_max, table_words
@@ -41,6 +52,8 @@ __all__ = [
     "Quantized",
     "arith",
     "board",
+    "clocks",
+    "convert",
     "dequantize",
     "gains",
     "limits",

@@ -15,7 +15,7 @@ import math
 
 from amb_codegen.emit.cost import IsrCost
 from amb_codegen.law.cycles import cycle_target, period_cycles
-from amb_codegen.quantize.board import SYSCLK_HZ
+from amb_codegen.quantize.clocks import SYSCLK_HZ
 
 #: CPU cycles from the SOCA to the ADC's end-of-sequence interrupt, with margin: the shell
 #: converts 4 simultaneous pairs (ADCINAn, ADCINBn) at ADCCLK = 25 MHz with a sample window of
