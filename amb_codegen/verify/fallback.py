@@ -19,12 +19,14 @@ amplifiers' lag, the filtered derivative, the integer tables' gains, delays 0 an
   (hold_time + the scheduler's lag)`` (:func:`drift_rad_s`); every gain set the scheduler can
   hold is closed with the plants of the fine grid within ``drift`` of the speeds where it can
   be in force (those speeds themselves are the ordinary verification's). With a valid speed
-  the drift behind the set in force is the lag's share alone, so this check covers it too.
+  the drift behind the set in force is the lag's share alone, so this check covers it too
+  (:mod:`amb_codegen.verify.hold`).
+
+The loops of a chosen set at chosen speeds are :mod:`amb_codegen.verify.set_loops`'s.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -35,20 +37,39 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.interface import LAW_MODES
-from amb_codegen.law.description import configured, describe
-from amb_codegen.law.scheduler import Scheduler, fine_grid, lag_periods
-from amb_codegen.model import discretize, loop_plant
-from amb_codegen.quantize.thresholds import hold_periods
+from amb_codegen.law.description import describe
 from amb_codegen.verify import (
     Critical,
     ModeVerification,
-    bands,
     fmt_bands,
-    pole_metrics,
     verify_mode,
     worst_text,
 )
-from amb_codegen.verify.loops import Loops, loop_poles
+from amb_codegen.verify.hold import (
+    HoldResult,
+    drift_rad_s,
+    hold_advice,
+    hold_check,
+    scheduler_lag,
+)
+from amb_codegen.verify.set_loops import gain_sets, judge, set_loops
+
+__all__ = [
+    "MAX_CANDIDATES",
+    "SCREEN_STRIDE",
+    "FallbackCheck",
+    "HoldResult",
+    "ModeFallback",
+    "check",
+    "check_mode",
+    "constant",
+    "drift_rad_s",
+    "hold_advice",
+    "hold_check",
+    "scheduler_lag",
+    "screen",
+    "screen_points",
+]
 
 Array = NDArray[np.float64]
 
@@ -219,47 +240,6 @@ def constant(ms: ModeSchedule, k: int) -> ModeSchedule:
     return replace(ms, ok=np.repeat(ms.ok[k : k + 1], n, 0), **blocks)
 
 
-def _loops(
-    cfg: Config, ms: ModeSchedule, grid: Array, at: NDArray[np.intp], gains: dict[str, Array]
-) -> Loops:
-    """Loops closing the plants at ``grid[at]`` with the per-loop ``gains``."""
-    plants = discretize(loop_plant(cfg, ms.name), grid[at], cfg.Ts)
-    finite = np.all(
-        np.stack([np.isfinite(g.reshape(g.shape[0], -1)).all(axis=1) for g in gains.values()]),
-        axis=0,
-    )
-    return Loops(
-        grid=grid,
-        rows=at,
-        Phi=plants.Phi,
-        Gamma=plants.Gamma,
-        Gd=plants.Gd,
-        C=plants.C,
-        gains=gains,
-        finite=finite,
-        law=configured(cfg, ms.mode),
-        Gw=plants.Gw,
-    )
-
-
-def _judge(cfg: Config, loops: Loops) -> tuple[NDArray[np.bool_], Array]:
-    """Per loop: misses the margins at some delay, and its largest |z|."""
-    v = cfg.verify
-    bad = ~loops.finite.copy()
-    rho = np.zeros(loops.rows.size)
-    for delay in sorted({0, v.delay_periods}):
-        z = loop_poles(loops, cfg.Ts, delay)
-        decay, damping, _ = pole_metrics(z, cfg.Ts)
-        bad |= ((decay < v.decay_rate_min) | (damping < v.damping_min)).any(axis=1)
-        rho = np.maximum(rho, np.abs(z).max(axis=1))
-    return bad, rho
-
-
-def _sets(ms: ModeSchedule, index: NDArray[np.intp]) -> dict[str, Array]:
-    law = describe(ms.mode)
-    return {str(b.block): np.asarray(getattr(ms, str(b.block)))[index] for b in law.blocks}
-
-
 def screen_points(n: int) -> NDArray[np.intp]:
     """Table indices the screen closes each set at: both ends and every
     :data:`SCREEN_STRIDE`-th point between (the fine-grid verification follows)."""
@@ -273,68 +253,13 @@ def screen(cfg: Config, ms: ModeSchedule) -> tuple[tuple[int, ...], Array]:
     grid = np.asarray(ms.speeds, dtype=np.float64)[screen_points(n)]
     at = np.tile(np.arange(grid.size, dtype=np.intp), n)
     which = np.repeat(np.arange(n, dtype=np.intp), grid.size)
-    bad, rho = _judge(cfg, _loops(cfg, ms, grid, at, _sets(ms, which)))
+    bad, rho = judge(cfg, set_loops(cfg, ms, grid, at, gain_sets(ms, which)))
     fails = np.zeros(n, dtype=bool)
     worst = np.zeros(n)
     np.logical_or.at(fails, which, bad)
     np.maximum.at(worst, which, rho)
     order = [int(k) for k in np.argsort(worst, kind="stable") if not fails[k] and ms.ok[k]]
     return tuple(order), worst
-
-
-@dataclass(frozen=True)
-class HoldResult:
-    """The hold check of one mode: failing speed bands, the largest |z| of its loops, and
-    the smallest drift [rad/s] at which a held set misses its margins (inf: none)."""
-
-    bands: tuple[tuple[float, float], ...]
-    worst: float
-    fail_drift: float
-
-
-def hold_check(
-    cfg: Config, ms: ModeSchedule, drift: float, extra: Sequence[float] = ()
-) -> HoldResult:
-    """Every set the scheduler can hold, closed with the fine-grid plants within ``drift`` of
-    the speeds where it can be in force (beyond those speeds)."""
-    grid = fine_grid(ms.speeds, cfg.verify.grid_factor, tuple(extra))
-    sc = Scheduler(ms.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
-    none = HoldResult((), 0.0, float("inf"))
-    if drift <= 0.0:
-        return none
-    pairs: list[tuple[int, int]] = []
-    dist: list[float] = []
-    if sc.method == "nearest":
-        rows, index = sc.candidate_sets(grid)
-        for k in np.unique(index):
-            held = grid[rows[index == k]]
-            near = (grid >= held.min() - drift) & (grid <= held.max() + drift)
-            near &= (grid < held.min()) | (grid > held.max())
-            for m in np.nonzero(near)[0]:
-                pairs.append((int(k), int(m)))
-                dist.append(float(max(held.min() - grid[m], grid[m] - held.max())))
-        if not pairs:
-            return none
-        sets = _sets(ms, np.array([p[0] for p in pairs], dtype=np.intp))
-    else:
-        j, t = sc.weights_all(grid)
-        for r, w in enumerate(grid):
-            near = np.nonzero((np.abs(grid - w) <= drift) & (np.arange(grid.size) != r))[0]
-            pairs.extend((r, int(m)) for m in near)
-            dist.extend(float(abs(grid[m] - w)) for m in near)
-        if not pairs:
-            return none
-        r_ = np.array([p[0] for p in pairs], dtype=np.intp)
-        lo, hi = _sets(ms, j[r_]), _sets(ms, j[r_] + 1)
-        tt = t[r_]
-        sets = {b: (1.0 - tt).reshape(-1, 1, 1) * lo[b] + tt.reshape(-1, 1, 1) * hi[b] for b in lo}
-    at = np.array([p[1] for p in pairs], dtype=np.intp)
-    bad, rho = _judge(cfg, _loops(cfg, ms, grid, at, sets))
-    fail = np.zeros(grid.size, dtype=bool)
-    np.logical_or.at(fail, at, bad)
-    d = np.asarray(dist)
-    first = float(d[bad].min()) if bad.any() else float("inf")
-    return HoldResult(bands(grid, fail), float(rho.max()), first)
 
 
 def check_mode(cfg: Config, ms: ModeSchedule, critical: Sequence[Critical] = ()) -> ModeFallback:
@@ -364,18 +289,6 @@ def check_mode(cfg: Config, ms: ModeSchedule, critical: Sequence[Critical] = ())
     )
 
 
-def drift_rad_s(cfg: Config) -> float:
-    """How far the speed can move from the one a held set was computed for: ``rate_max x``
-    the hold in whole periods and the scheduler's lag
-    (:func:`amb_codegen.law.scheduler.lag_periods`: the set in force when the speed is lost
-    was computed from a speed up to that many periods older)."""
-    return cfg.speed_validity.rate_max * (hold_periods(cfg) + _lag(cfg)) * cfg.Ts
-
-
-def _lag(cfg: Config) -> int:
-    return lag_periods(cfg.schedule.method, cfg.schedule.update_divider)
-
-
 def check(
     cfg: Config,
     implemented: dict[str, ModeSchedule],
@@ -393,32 +306,6 @@ def check(
     )
     held = [n for n, m in modes.items() if m.hold_bands]
     if held:
-        fb = replace(fb, advice=_hold_advice(cfg, implemented, crit, held, modes))
+        first = min(modes[n].hold_fail_rad_s for n in held)
+        fb = replace(fb, advice=hold_advice(cfg, implemented, crit, held, first))
     return fb
-
-
-def _hold_advice(
-    cfg: Config,
-    implemented: dict[str, ModeSchedule],
-    crit: dict[str, tuple[Critical, ...]],
-    held: list[str],
-    modes: dict[str, ModeFallback],
-) -> tuple[str, ...]:
-    """The longest hold time, in whole periods, whose drift stays below the first failing one;
-    checked by running the hold check of the failing modes again with it."""
-    first = min(modes[n].hold_fail_rad_s for n in held)
-    periods = math.ceil(first / (cfg.speed_validity.rate_max * cfg.Ts)) - 1 - _lag(cfg)
-    if periods < 0:
-        return ()
-    hold = round(periods * cfg.Ts, 9)
-    short = replace(cfg, speed_validity=replace(cfg.speed_validity, hold_time=hold))
-    drift = drift_rad_s(short)
-    for n in held:
-        h = hold_check(short, implemented[n], drift, [c.speed_rad_s for c in crit.get(n, ())])
-        if h.bands:
-            return (f"tried and refused: speed.validity.hold_time = {hold:g} (still misses)",)
-    return (
-        f"remedy (checked: the hold check passes): speed.validity.hold_time = {hold:g} "
-        f"(drift {drift:.3g} rad/s; a held set first misses its margins at {first:.3g} "
-        f"rad/s)",
-    )
