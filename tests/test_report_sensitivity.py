@@ -17,7 +17,7 @@ import pytest
 
 from amb_codegen import config, design, model, verify
 from amb_codegen.design import ModeSchedule
-from amb_codegen.law.description import configured
+from amb_codegen.quantize.filter import configured
 from amb_codegen.verify import sensitivity as sens
 from tests import helpers
 

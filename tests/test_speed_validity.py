@@ -17,11 +17,11 @@ from amb_codegen import admit, config, pipeline
 from amb_codegen.host import simulate
 from amb_codegen.interface import FLAG_MASK, LAW_MODES
 from amb_codegen.law import scheduler
-from amb_codegen.law.description import configured
 from amb_codegen.law.intmodel import IntController
+from amb_codegen.quantize.filter import configured
 from amb_codegen.quantize.thresholds import hold_periods
 from amb_codegen.verify import fallback, pole_metrics
-from tests import reference
+from tests import helpers, reference
 from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
 
 __all__ = ["c_controller", "default_cfg", "default_design", "plant"]
@@ -232,7 +232,7 @@ def test_fallback_verdict_equals_an_independent_loop(
 ) -> None:
     """The fallback set's worst pole (speed, delay, |z|) recomputed independently; the set
     also meets the decay margin at both ends of the range there."""
-    cfg = default_build.cfg
+    cfg = default_build.pinned
     fb = default_build.fallback
     assert fb is not None and default_build.implemented is not None
     mf = fb.modes[mode]
@@ -254,7 +254,7 @@ def test_fallback_verdict_equals_an_independent_loop(
 def test_a_stale_speed_set_is_not_a_fallback(default_build: pipeline.Run) -> None:
     """fault_B's standstill set is unstable at top speed (independently): the check does not
     choose it, nor does its screen pass it."""
-    cfg = default_build.cfg
+    cfg = default_build.pinned
     assert default_build.fallback is not None and default_build.implemented is not None
     ms = default_build.implemented["fault_B"]
     z = _independent_radius(cfg, "fault_B", cfg.speed_max, ms.P[0], ms.D[0], ms.I[0], 1)
@@ -267,12 +267,12 @@ def test_no_whole_range_set_is_refused_with_the_figures(default_build: pipeline.
     """Margins no single set meets over the whole range: a refusal naming the modes, what the
     best set covers, and that no configuration change is claimed to help."""
     assert default_build.implemented is not None
-    cfg = default_build.cfg
+    cfg = default_build.pinned
     strict = admit.parse(
         config.default_text().replace("decay_rate_min = 1.0", "decay_rate_min = 5.0")
     )
     assert strict.verify.decay_rate_min == 5.0
-    fb = fallback.check(strict, {"fault_B": default_build.implemented["fault_B"]})
+    fb = fallback.check(helpers.pinned(strict), {"fault_B": default_build.implemented["fault_B"]})
     lines = fb.refusals()
     assert not fb.passed and lines[0].startswith("speed validity: no gain set of fault_B")
     assert f"0-{cfg.speed_max:g} rad/s" in lines[0]

@@ -8,7 +8,9 @@ import pytest
 
 from amb_codegen import admit, design, model
 from amb_codegen.law import statespace
-from amb_codegen.law.description import configured, describe
+from amb_codegen.law.description import describe
+from amb_codegen.quantize.filter import configured
+from tests import helpers
 
 #: Same arithmetic in another order (matrix powers against a step-by-step loop).
 RTOL = 1e-9
@@ -25,7 +27,7 @@ STEPS = 40
 def test_inputs_and_outputs_are_the_loop_written_out(mode: str, delay: int, firmware: bool) -> None:
     """``firmware``: the loop the verification closes (amplifier lag, filtered derivative),
     else the rigid plant with the raw difference."""
-    cfg = admit.load(None)
+    cfg = helpers.default()
     ms = design.design(cfg).modes[mode]
     k = 7
     plant = model.loop_plant(cfg, mode) if firmware else model.continuous_plant(cfg, mode)

@@ -7,7 +7,9 @@ one floor up (:mod:`amb_codegen.admit`, which loads through this package). Error
 :class:`~amb_codegen.errors.ConfigError` naming the file and the dotted key.
 
 The package is split by job: :mod:`.sections` (the frozen dataclasses and ``Config.digest``),
-:mod:`.checks` (value kinds), :mod:`.schema` (:data:`SCHEMA`), :mod:`.load` (TOML reading,
+:mod:`.checks` (value kinds), :mod:`.schema` (:data:`SCHEMA`, assembled from the groups of
+sections :mod:`.schema_machine`, :mod:`.schema_design`, :mod:`.schema_envelope` and
+:mod:`.schema_signals` in the vocabulary of :mod:`.keys`), :mod:`.load` (TOML reading,
 validation, building the dataclasses) and :mod:`.text` (the default file).
 Import from here.
 """
@@ -15,8 +17,9 @@ Import from here.
 from __future__ import annotations
 
 from amb_codegen.config.checks import Check
+from amb_codegen.config.keys import Key, Section
 from amb_codegen.config.load import load, parse
-from amb_codegen.config.schema import SCHEMA, Key, Section
+from amb_codegen.config.schema import SCHEMA
 from amb_codegen.config.sections import (
     DEFAULT_NAME,
     Bearing,

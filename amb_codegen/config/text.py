@@ -12,7 +12,8 @@ import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from amb_codegen.config.schema import HEADER, SCHEMA, Key
+from amb_codegen.config.keys import Key
+from amb_codegen.config.schema import HEADER, SCHEMA
 
 #: The documented conditions of the checks across keys that report a dotted key
 #: (:func:`amb_codegen.admit.rules.conditions`, one floor up: the rules need the quantizer).

@@ -19,7 +19,8 @@ The integer primitives, limits, unit scales and the transfer's decay are the C's
 one floor below (:mod:`amb_codegen.fixed`), shared with the law's integer model. Modules:
 :mod:`.gains` (Q formats, gain tables, the stage :func:`quantize` and :func:`dequantize`),
 :mod:`.limits` (raw ranges, the integrators' format, the proven bounds), :mod:`.thresholds`
-(scheduler thresholds), :mod:`.board` (the firmware shell's numbers), :mod:`.storage` (how
+(scheduler thresholds), :mod:`.board` (the firmware shell's numbers, with the integer
+conversions of :mod:`.convert` and the clocks of :mod:`.clocks`), :mod:`.storage` (how
 the gain tables are stored: zero, constant, affine or tabulated entries), :mod:`.memory` (the
 tables' memory budget). The package exports the stage
 (:func:`quantize`, :func:`dequantize` and their results); the primitives, the board's numbers
@@ -28,7 +29,16 @@ and the thresholds are imported from the module that owns them.
 
 from __future__ import annotations
 
-from amb_codegen.quantize import board, gains, limits, memory, storage, thresholds
+from amb_codegen.quantize import (
+    board,
+    clocks,
+    convert,
+    gains,
+    limits,
+    memory,
+    storage,
+    thresholds,
+)
 from amb_codegen.quantize.gains import ModeTable, QFormat, Quantized, dequantize, quantize
 from amb_codegen.quantize.limits import Bound, Limits
 from amb_codegen.quantize.memory import TABLE_WORDS_MAX, points_max, table_words
@@ -41,6 +51,8 @@ __all__ = [
     "QFormat",
     "Quantized",
     "board",
+    "clocks",
+    "convert",
     "dequantize",
     "gains",
     "limits",
