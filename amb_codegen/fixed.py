@@ -5,7 +5,7 @@ The floor under the law's integer model (:mod:`amb_codegen.law.terms`), the quan
 integers) and the host's harness: every integer primitive lives here. This module holds the
 int32/uint16 and int64 accumulator limits, the unit scale of a gain, the primitives
 (:func:`asr`, :func:`rshr`, :func:`sat`, :func:`round_half_up`, :func:`raw_limit`) that the C
-helpers implement and :mod:`amb_codegen.law.intmodel` reuses, and the switchover transfer's decay
+helpers implement and :mod:`amb_codegen.host.intmodel` reuses, and the switchover transfer's decay
 (:func:`transfer_shift`, :func:`decay`).
 """
 

@@ -2,7 +2,7 @@
 
 The one description of ``amb_controller.h``'s types and of every list the stages share:
 sensors, coils, bearings, modes, flag bits and the API version. The templates, the
-``manifest.json`` writer and the integer model (:mod:`amb_codegen.law.intmodel`) all read it, so a
+``manifest.json`` writer and the integer model (:mod:`amb_codegen.host.intmodel`) all read it, so a
 field, a scale or a flag exists in exactly one place. Conversions between physical values and
 raw integers live in :mod:`amb_codegen.quantize`.
 """

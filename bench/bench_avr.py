@@ -32,7 +32,7 @@ sys.path.insert(0, str(ROOT))  # the AVR rig lives at the top of the repository
 
 from amb_codegen import admit, config, pipeline  # noqa: E402
 from amb_codegen.files import write_tree  # noqa: E402
-from amb_codegen.law.intmodel import IntController  # noqa: E402
+from amb_codegen.host.intmodel import IntController  # noqa: E402
 from rigs import avr_sim  # noqa: E402
 from rigs.avr_sim import Event  # noqa: E402
 

@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from amb_codegen.host.intmodel import IntOutput
 from amb_codegen.host.library import STRICT
 from amb_codegen.interface import INPUT_FIELDS, OUTPUT_FIELDS
-from amb_codegen.law.intmodel import IntOutput
 
 HERE = Path(__file__).resolve().parent / "avr"
 #: Where Debian's libsimavr-dev puts the simulator's headers.

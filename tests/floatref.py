@@ -26,8 +26,9 @@ switch the new mode's rows keep their coil's integrator and take a transfer term
 references saturated at ``limits.current_max``; the integrators clamped at
 ``limits.integrator_max`` and held while their output is saturated in the direction they push.
 
-It shares no arithmetic with the generated C or its integer model (:mod:`amb_codegen.law.intmodel`):
-the tests compare the two to check that the C implements the design.
+It shares no arithmetic with the generated C or its integer model
+(:mod:`amb_codegen.host.intmodel`): the tests compare the two to check that the C implements
+the design.
 """
 
 from __future__ import annotations

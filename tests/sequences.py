@@ -16,7 +16,7 @@ import numpy as np
 
 from amb_codegen.fixed import INT32_MAX, INT32_MIN
 from amb_codegen.host.harness import CController
-from amb_codegen.law.intmodel import IntController
+from amb_codegen.host.intmodel import IntController
 from amb_codegen.quantize import Quantized
 from rigs.avr_sim import Event, Inputs
 

@@ -19,7 +19,7 @@ import pytest
 
 from amb_codegen import config
 from amb_codegen.host.harness import CController
-from amb_codegen.law.intmodel import IntController
+from amb_codegen.host.intmodel import IntController
 from tests import avr_sim, cbuild, helpers
 from tests.sequences import (
     SEED,

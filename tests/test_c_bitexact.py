@@ -16,8 +16,8 @@ import pytest
 
 from amb_codegen import config, interface
 from amb_codegen.host.harness import CController
+from amb_codegen.host.intmodel import IntController
 from amb_codegen.interface import FLAG_MASK
-from amb_codegen.law.intmodel import IntController
 from tests import cbuild, helpers
 from tests.sequences import (
     RECOVERY_STORIES,

@@ -11,7 +11,7 @@ import pytest
 
 from amb_codegen import config, design, quantize
 from amb_codegen.host.harness import CController
-from amb_codegen.law.intmodel import IntController
+from amb_codegen.host.intmodel import IntController
 from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.quantize.filter import COEF_BITS, derivative_term
 from tests import cbuild, helpers

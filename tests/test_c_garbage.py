@@ -12,7 +12,7 @@ from pathlib import Path
 
 from amb_codegen import config, pipeline, quantize
 from amb_codegen.files import write_tree
-from amb_codegen.law.intmodel import IntController
+from amb_codegen.host.intmodel import IntController
 from tests.cbuild import require
 
 DRIVER = Path(__file__).parent / "c" / "amb_garbage.c"

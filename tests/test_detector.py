@@ -18,7 +18,7 @@ import pytest
 from amb_codegen import config
 from amb_codegen.host import simulate
 from amb_codegen.host.harness import CController
-from amb_codegen.law.intmodel import IntController
+from amb_codegen.host.intmodel import IntController
 from amb_codegen.verify.corners import perturb
 from amb_codegen.verify.load import CLEARANCE_SHARE
 from tests import cbuild

@@ -29,7 +29,7 @@ from amb_codegen import config, interface, pipeline, quantize
 from amb_codegen.emit import cost, csyntax, render
 from amb_codegen.emit.shell import firmware_dir
 from amb_codegen.files import write_tree
-from amb_codegen.law.intmodel import IntController
+from amb_codegen.host.intmodel import IntController
 from tests import cbuild, helpers
 from tests.test_render import rule_violations, tokens
 

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from amb_codegen import admit, config, design, fixed, interface, quantize
+from amb_codegen.host.intmodel import IntController, IntOutput, nearest_index
 from amb_codegen.law import scheduler
-from amb_codegen.law.intmodel import IntController, IntOutput, nearest_index
 from amb_codegen.quantize import thresholds
 from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.filter import COEF_BITS

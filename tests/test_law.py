@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from amb_codegen import config, design, model, quantize
+from amb_codegen.host.intmodel import IntController
 from amb_codegen.interface import CUR_PER_A, LAW_MODES, POS_PER_M
 from amb_codegen.law.description import ModeLaw, describe
-from amb_codegen.law.intmodel import IntController
 from amb_codegen.law.statespace import controller
 from amb_codegen.law.term import BoundContext, Linear, RowEval, Term
 from amb_codegen.law.terms import Difference, Integrator, Proportional, Transfer

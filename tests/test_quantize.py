@@ -11,7 +11,7 @@ import pytest
 
 from amb_codegen import admit, config, design, fixed, pipeline, quantize
 from amb_codegen.errors import ConfigError, DesignRejected
-from amb_codegen.law import intmodel
+from amb_codegen.host import intmodel
 from amb_codegen.law.scheduler import Scheduler
 from tests import helpers
 

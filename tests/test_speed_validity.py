@@ -15,9 +15,9 @@ import scipy.signal
 
 from amb_codegen import admit, config, pipeline
 from amb_codegen.host import simulate
+from amb_codegen.host.intmodel import IntController
 from amb_codegen.interface import FLAG_MASK, LAW_MODES
 from amb_codegen.law import scheduler
-from amb_codegen.law.intmodel import IntController
 from amb_codegen.quantize.filter import configured
 from amb_codegen.quantize.thresholds import hold_periods
 from amb_codegen.verify import fallback, pole_metrics

@@ -15,8 +15,8 @@ import pytest
 from amb_codegen import config, design, pipeline, quantize
 from amb_codegen.emit import render
 from amb_codegen.fixed import T_BITS
+from amb_codegen.host import intmodel
 from amb_codegen.host.harness import CController
-from amb_codegen.law import intmodel
 from amb_codegen.law.scheduler import fine_grid
 from amb_codegen.quantize.storage import (
     AFFINE,

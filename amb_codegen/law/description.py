@@ -15,7 +15,7 @@ element of the law and gives every view of it:
   loops, from which :mod:`amb_codegen.law.statespace` assembles the controller, the closed
   loop the verification judges and the frequency response the report draws;
 * its **integer** view: what it adds to the accumulator and how it updates its state, in the
-  exact arithmetic of the C, which :mod:`amb_codegen.law.intmodel` runs;
+  exact arithmetic of the C, which :mod:`amb_codegen.host.intmodel` runs;
 * its **C**: one template fragment (``templates/_term_<kind>.j2``) with the macros ``acc``,
   ``after`` and ``switch`` of a row, fed by :meth:`Term.row_context`, ``locals`` and
   ``finish`` of a mode's law function (its declarations, its flags tested once), ``prime``

@@ -3,7 +3,7 @@
 All number conversion lives here. It chooses every Q format from proven bounds, rounds the gain
 tables and the scheduler's thresholds, and holds the integer primitives (:func:`asr`,
 :func:`rshr`, :func:`sat`) that the C helpers in ``amb_fixed.h`` implement and
-:mod:`amb_codegen.law.intmodel` reuses.
+:mod:`amb_codegen.host.intmodel` reuses.
 
 Signals (raw units of :mod:`amb_codegen.interface`): positions in nm, currents in uA, speed in
 mrad/s, all ``int32_t``. A gain ``G`` [A/m] becomes ``round(G * CUR_PER_A / POS_PER_M * 2^q)``

@@ -1,7 +1,7 @@
 """The current-residual fault detector's numbers: expected-current model and CUSUM threshold.
 
 Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion. The generated
-C (``templates/amb_fault.c.j2``) and its integer model (:mod:`amb_codegen.law.intmodel`) run,
+C (``templates/amb_fault.c.j2``) and its integer model (:mod:`amb_codegen.host.intmodel`) run,
 per coil, two models of the current the coil should carry, fed with the coil's saturated
 references: the amplifier's first-order lag ``e+ = e + alpha (i_ref - e)`` with
 ``alpha = 1 - exp(-2 pi f_a Ts)`` (``amplifier.bandwidth_hz``), and the same lag with its step

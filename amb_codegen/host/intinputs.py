@@ -1,6 +1,6 @@
 """The integer model's inputs: the C's ``int32_t`` stores and ``amb_step``'s input clamping.
 
-:func:`int32` is every store of the integer model (:mod:`amb_codegen.law.intmodel`) into an
+:func:`int32` is every store of the integer model (:mod:`amb_codegen.host.intmodel`) into an
 ``int32_t``: the value must fit, as the quantizer's bounds prove, so a bound it failed to prove
 shows up as an ``OverflowError`` in the tests instead of silently wrapping.
 :func:`clamp_inputs` clamps the raw inputs to their declared ranges and raises the range flags,

@@ -12,9 +12,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from amb_codegen.fixed import sat
+from amb_codegen.host.intfault import IntFault
+from amb_codegen.host.intinputs import int32
 from amb_codegen.interface import BEARINGS, COMMAND_MASK, MODES, OFF
-from amb_codegen.law.intfault import IntFault
-from amb_codegen.law.intinputs import int32
 from amb_codegen.quantize.recovery import Recovery
 
 __all__ = ["CLEAR", "FAULT_MODES", "IntRecovery"]

@@ -15,8 +15,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from amb_codegen.fixed import T_BITS, asr, rshr
+from amb_codegen.host.intinputs import int32
 from amb_codegen.interface import FLAG_MASK
-from amb_codegen.law.intinputs import int32
 from amb_codegen.law.scheduler import fill_periods, split
 from amb_codegen.quantize import ModeTable
 from amb_codegen.quantize.thresholds import SchedTables

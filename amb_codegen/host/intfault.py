@@ -13,8 +13,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from amb_codegen.fixed import asr, sat
+from amb_codegen.host.intinputs import int32
 from amb_codegen.interface import BEARINGS, FLAG_MASK
-from amb_codegen.law.intinputs import int32
 from amb_codegen.quantize.detector import ALPHA_BITS
 from amb_codegen.quantize.limits import Limits
 

@@ -18,12 +18,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from amb_codegen.fixed import rshr, sat, sum_sat
+from amb_codegen.host.intfault import IntFault
+from amb_codegen.host.intinputs import clamp_inputs, int32
+from amb_codegen.host.intrecover import FAULT_MODES, IntRecovery
+from amb_codegen.host.intsched import IntScheduler, grid_position, nearest_index, select_index
 from amb_codegen.interface import BEARINGS, FLAG_MASK, MODE_CODES, OFF
 from amb_codegen.law.description import state_vars
-from amb_codegen.law.intfault import IntFault
-from amb_codegen.law.intinputs import clamp_inputs, int32
-from amb_codegen.law.intrecover import FAULT_MODES, IntRecovery
-from amb_codegen.law.intsched import IntScheduler, grid_position, nearest_index, select_index
 from amb_codegen.law.term import RowEval, Term
 from amb_codegen.quantize import ModeTable, Quantized
 from amb_codegen.quantize.recovery import recovery
