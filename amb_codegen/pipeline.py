@@ -356,7 +356,8 @@ def _noise(cfg: Config, des: design.Design) -> tuple[NoiseByMode | None, NoiseBy
 
 
 def build(cfg: Config) -> Run:
-    """:func:`run` for a library user: the whole pipeline, a refusal raised.
+    """:func:`run` for a library user: the whole pipeline, a refusal raised (without the
+    checked remedies a floor up, :func:`amb_codegen.remedies.build`).
 
     Raises
     ------

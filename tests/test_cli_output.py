@@ -33,11 +33,12 @@ def runner() -> CliRunner:
 
 @pytest.fixture()
 def stub(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, object]]:
-    """``pipeline.run`` and ``report.build_report`` return ``stub["files"]`` or raise it."""
-    from amb_codegen import report
+    """The commands' runs (``remedies.run``) and ``report.build_report`` return
+    ``stub["files"]`` or raise it."""
+    from amb_codegen import cli, remedies, report
 
     state: dict[str, object] = {"files": FIRST}
-    real_run = pipeline.run
+    real_run = remedies.run
 
     def run(cfg: config.Config, *args: object, **kw: object) -> object:
         if "until" in kw:  # design: the real (fast) pipeline up to the verification
@@ -47,8 +48,8 @@ def stub(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, object]]:
             raise files
         return SimpleNamespace(files=files, summary="summary", rejection=None)
 
-    monkeypatch.setattr(pipeline, "run", run)
-    monkeypatch.setattr(pipeline, "build", run)
+    monkeypatch.setattr(remedies, "run", run)
+    monkeypatch.setattr(cli, "build_summary", lambda r: r.summary)
     monkeypatch.setattr(report, "build_report", run)
     yield state
 

@@ -85,7 +85,7 @@ def test_make_build_installs_the_runtime_only(tmp_path: Path) -> None:
     assert build[-1].endswith("amb-codegen build -o build/amb")
     test = _make_dry_run(tmp_path, "test")
     assert any("pip install" in line and ".[test" in line for line in test), test
-    assert test[-1].endswith("-m pytest")
+    assert "-m pytest" in test[-1]  # run in parallel: -n $(JOBS) --dist worksteal
 
 
 def test_the_package_imports_nothing_from_tests(tmp_path: Path) -> None:

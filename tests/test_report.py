@@ -7,6 +7,7 @@ the CLI test runs the product's defaults once on the refused configuration.
 from __future__ import annotations
 
 import base64
+import dataclasses
 import io
 import re
 from collections import Counter
@@ -20,7 +21,17 @@ import pytest
 from click.testing import CliRunner
 from matplotlib import image as mpimg
 
-from amb_codegen import admit, analysis, config, design, pipeline, quantize, report, verify
+from amb_codegen import (
+    admit,
+    analysis,
+    config,
+    design,
+    pipeline,
+    quantize,
+    remedies,
+    report,
+    verify,
+)
 from amb_codegen.cli import main
 from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
@@ -74,13 +85,17 @@ def counted_report(cfg: config.Config) -> tuple[report.Report, Counter[str]]:
     """The report of ``cfg`` and how often each of :data:`STAGE_FUNCTIONS` ran for ``cfg``.
 
     Calls on another configuration (the modified ones a refusal's remedies are checked on)
-    are not counted; ``isr_costs`` takes the rendered files, not a configuration.
+    are not counted; ``cfg`` with its derivative cutoff resolved (what the stages after the
+    design take) is ``cfg``; ``isr_costs`` takes the rendered files, not a configuration.
     """
     calls: Counter[str] = Counter()
 
+    def ours(c: config.Config) -> bool:
+        return c is cfg or dataclasses.replace(c, law=cfg.law) == cfg
+
     def counting(name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
         def wrapper(*args: Any, **kwargs: Any) -> Any:
-            if not isinstance(args[0], config.Config) or args[0] is cfg:
+            if not isinstance(args[0], config.Config) or ours(args[0]):
                 calls[name] += 1
             return fn(*args, **kwargs)
 
@@ -243,7 +258,7 @@ def test_refused_report_shows_why(refused_report: report.Report) -> None:
     d = refused_report.data
     assert not d.accepted
     with pytest.raises(DesignRejected) as exc:
-        pipeline.build(d.cfg)
+        remedies.build(d.cfg)
     assert d.rejection == str(exc.value)
     fa = d.modes["fault_A"]
     assert not fa.verification.passed and fa.verification.bands

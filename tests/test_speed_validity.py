@@ -284,7 +284,9 @@ def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeli
     """3 s at 100 rad/s^2 lets the speed drift 300 rad/s: fault_A's 811 rad/s set, unstable
     below 622 rad/s (independently, below), is then held there: refused with the remedy."""
     assert default_build.implemented is not None
-    cfg = admit.parse(config.default_text().replace("hold_time = 0.1", "hold_time = 3.0"))
+    cfg = helpers.pinned(
+        admit.parse(config.default_text().replace("hold_time = 0.1", "hold_time = 3.0"))
+    )
     ms = default_build.implemented["fault_A"]
     k = int(np.argmin(np.abs(ms.speeds - 810.7)))
     z = _independent_radius(cfg, "fault_A", 500.0, ms.P[k], ms.D[k], ms.I[k], 1)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from amb_codegen import admit, cli, config, design, pipeline
+from amb_codegen import admit, cli, config, design, pipeline, remedies
 from amb_codegen.law.scheduler import Scheduler
 from amb_codegen.search import robust
 from amb_codegen.verify import corners, tolerance
@@ -261,8 +261,8 @@ def test_no_weights_hold_refuses_naming_band_and_corner() -> None:
 
 def test_tolerance_remedies_are_the_dead_bearing_more_anisotropic() -> None:
     cfg = admit.load(None)
-    cands = pipeline.remedies.tolerance_candidates(cfg, [MODE])
-    assert [c.group for c in cands] == ["anisotropy_A"] * len(pipeline.remedies.ANISOTROPY_STEPS)
+    cands = remedies.tolerance_candidates(cfg, [MODE])
+    assert [c.group for c in cands] == ["anisotropy_A"] * len(remedies.ANISOTROPY_STEPS)
     kx = [c.cfg.bearing_a.kx for c in cands]
     assert all(k[1] == 30500.0 for k in kx)  # the softer direction is kept
     assert all(a[0] < b[0] for a, b in itertools.pairwise(kx))  # least first
@@ -273,7 +273,7 @@ def test_reused_loops_equal_a_fresh_corner_screen(
     hardened: tuple[design.Design, design.Design, dict[str, robust.ModeSearch]],
 ) -> None:
     """The verification reuses the search's loops: the figures equal closing all of them anew."""
-    cfg = admit.load(None)
+    cfg = helpers.default()
     crit = pipeline.critical_speeds(pipeline.analysis.analyze(cfg))
     _, hard, searches = hardened
     fresh = corners.screen(cfg, hard.modes[MODE], [c.speed_rad_s for c in crit[MODE]])

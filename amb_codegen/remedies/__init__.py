@@ -12,6 +12,7 @@ from amb_codegen.remedies.changes import (
 )
 from amb_codegen.remedies.checked import (
     advise,
+    build,
     checked_period,
     checked_remedies,
     run,
@@ -23,6 +24,7 @@ __all__ = [
     "MAX_TRIALS",
     "Candidate",
     "advise",
+    "build",
     "candidates",
     "checked_period",
     "checked_remedies",

@@ -13,6 +13,7 @@ from dataclasses import replace
 from amb_codegen import admit, analysis, pipeline, verify
 from amb_codegen.config import Config
 from amb_codegen.emit.cost import IsrCost
+from amb_codegen.errors import DesignRejected
 from amb_codegen.pipeline import STAGES, Rejection, Run
 from amb_codegen.quantize import board
 from amb_codegen.remedies.changes import (
@@ -150,3 +151,18 @@ def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Ru
     """:func:`amb_codegen.pipeline.run`, then :func:`advise`: what a command that prints a
     refusal shows."""
     return advise(pipeline.run(cfg, until=until, keep_going=keep_going))
+
+
+def build(cfg: Config) -> Run:
+    """:func:`run` for a library user: the whole pipeline, a refusal raised with its checked
+    remedies (what ``amb-codegen build`` prints).
+
+    Raises
+    ------
+    DesignRejected
+        :func:`amb_codegen.pipeline.build`'s refusals, their details with the checked remedies.
+    """
+    r = run(cfg)
+    if r.rejection is not None:
+        raise DesignRejected(r.rejection.text)
+    return r
