@@ -227,7 +227,7 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
     prog, place = cost.program(default_build.files)
 
     def step_products(mode: str, path: str) -> int:
-        w = cost.Walker(prog, place, cost._pins(mode, path))
+        w = cost.Walker(prog, place, cost.path_pins(mode, path))
         ops, _ = w.function(prog.functions["amb_step"], {}, False)
         return ops["mul64"]
 
@@ -276,7 +276,7 @@ def test_isr_makes_no_64bit_comparison(default_build: pipeline.Run) -> None:
             if isinstance(n, c_ast.BinaryOp) and n.op in ("<", ">", "<=", ">=", "==", "!="):
                 t = csyntax.usual(prog.type_of(n.left, scope), prog.type_of(n.right, scope))
                 if t.wide:
-                    found.append(f"{name}: {cost._text(n)}")
+                    found.append(f"{name}: {cost.c_text(n)}")
     assert found == []
     assert default_build.costs is not None and default_build.costs.helpers == ()
 
@@ -370,7 +370,7 @@ def test_scheduler_products_per_path(default_build: pipeline.Run, method: str) -
             ("update", 0, {0} if split else {1}),
             ("switch", 1, {0} if split else {1}),
         ):
-            w = cost.Walker(prog, place, cost._pins(mode, path))
+            w = cost.Walker(prog, place, cost.path_pins(mode, path))
             ops, _ = w.function(f, {"mode": t.code, "changed": changed}, False)
             assert ops["mul64"] in products, (mode, path)
 
@@ -436,7 +436,7 @@ def _sched_share(files: dict[str, bytes], mode: str, path: str) -> int:
     """amb_sched_update with its call in ``path`` of ``mode``, walked on its own (the whole
     ISR's worst branch may be the shell's start-up wait, which does not schedule)."""
     prog, place = cost.program(files)
-    w = cost.Walker(prog, place, cost._pins(mode, path))
+    w = cost.Walker(prog, place, cost.path_pins(mode, path))
     args = {"mode": MODE_CODES[mode], "changed": 1 if path == "switch" else 0}
     ops, _ = w.function(prog.functions["amb_sched_update"], args, False)
     return cost.cycles(ops) + cost.PRICES["call"].cycles

@@ -1,0 +1,215 @@
+"""The walk of a function's statements and calls: its worst-case cost on one path.
+
+:class:`Walker` extends the expression pricer (:class:`~amb_codegen.emit.cost.expressions.
+ExprPricer`) with statements and calls. A condition whose value the path does not fix costs its
+dearer branch (and only that branch's calls count as parts); loops run their constant trip
+counts; ``static inline`` functions are walked inline in their caller, every other function as
+a call in the memory its code runs from; a ``return`` the path reaches ends the walk of its
+function.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from pycparser import c_ast
+
+from amb_codegen.emit import csyntax
+from amb_codegen.emit.cost.expressions import ExprPricer
+from amb_codegen.emit.cost.prices import cycles
+from amb_codegen.emit.cost.results import CostError
+from amb_codegen.emit.cost.values import Env, Ptr, Value, c_text, merge
+from amb_codegen.emit.csyntax import Function
+
+
+def assigned(node: c_ast.Node) -> set[str]:
+    """The C text of every lvalue the statement ``node`` assigns or increments."""
+    out = set()
+    for n in csyntax.walk(node):
+        if isinstance(n, c_ast.Assignment):
+            out.add(c_text(n.lvalue))
+        elif isinstance(n, c_ast.UnaryOp) and n.op in ("++", "--", "p++", "p--"):
+            out.add(c_text(n.expr))
+    return out
+
+
+class Walker(ExprPricer):
+    """Prices functions of a :class:`~amb_codegen.emit.csyntax.Program` with a
+    :class:`~amb_codegen.emit.placement.Placement` under ``pins`` (:class:`ExprPricer`)."""
+
+    # -- calls --------------------------------------------------------------------------
+    def call(self, e: c_ast.FuncCall, env: Env) -> tuple[Counter[str], Value]:
+        """A call: the arguments, then the callee inline or as a call (with its placement)."""
+        name = e.name.name if isinstance(e.name, c_ast.ID) else ""
+        args = list(e.args.exprs) if e.args is not None else []
+        c: Counter[str] = Counter()
+        if name == "__asm":
+            return self.op("asm", env), None
+        if name in csyntax.INTRINSICS:
+            for a in args:
+                ca, _ = self.expr(a, env)
+                c += ca
+            return c + self.op(csyntax.INTRINSICS[name][1], env), None
+        f = self.prog.functions.get(name)
+        if f is None:
+            raise CostError(
+                f"{env.func.name}: calls {name or c_text(e.name)}, which is not defined"
+            )
+        values: dict[str, Value] = {}
+        for (pname, ptype), a in zip(f.params, args, strict=True):
+            ca, av = self.expr(a, env)
+            c += ca
+            if ptype.kind in ("ptr", "array") and not isinstance(av, Ptr):
+                root = self.memory.pointee(a, env)
+                av = Ptr(root) if root else None
+            if av is not None:
+                values[pname] = av
+        if f.inline:
+            cc, rv = self.function(f, values, env.flash)
+            return c + cc, rv
+        flash = self.place.section_kind(self.place.code_section(f.name)) != "ram"
+        cc, rv = self.function(f, values, flash)
+        # a path may fix what a function returns (its verdict), pinned as "return"
+        rv = self.pins.get((f.name, "return"), rv)
+        total = c + self.op("call", env) + cc
+        if env.func.name in self.part_owners:
+            self.parts[f.name] += cycles(total)
+        return total, rv
+
+    def function(
+        self, f: Function, values: dict[str, Value], flash: bool
+    ) -> tuple[Counter[str], Value]:
+        """Cost of one activation of ``f`` with the known argument ``values``."""
+        env = Env(f, self.prog.locals_of(f), dict(values), flash, self.pins)
+        c = self.stmt(f.node.body, env)
+        rets = set(env.ret)
+        return c, next(iter(rets)) if len(rets) == 1 else None
+
+    # -- statements ---------------------------------------------------------------------
+    def stmt(self, s: c_ast.Node | None, env: Env) -> Counter[str]:
+        """Worst-case cost of statement ``s``."""
+        c: Counter[str] = Counter()
+        if s is None:
+            return c
+        if isinstance(s, c_ast.Compound):
+            for item in s.block_items or []:
+                if env.done:
+                    break
+                c += self.stmt(item, env)
+            return c
+        if isinstance(s, c_ast.Decl):
+            if s.init is None:
+                return c
+            t = env.scope.get(s.name or "", csyntax.INT16)
+            ci, v = self.expr(s.init, env)
+            if t.kind in ("ptr",) and not isinstance(v, Ptr):
+                root = self.memory.pointee(s.init, env)
+                v = Ptr(root) if root else None
+            if v is not None and s.name:
+                env.values[s.name] = v
+            return ci
+        if isinstance(s, c_ast.If):
+            cc, cv = self.expr(s.cond, env)
+            if isinstance(cv, int):
+                return cc + self.stmt(s.iftrue if cv else s.iffalse, env)
+            a, b = env.copy(), env.copy()
+            ct, pt = self.apart(lambda: self.stmt(s.iftrue, a))
+            cf, pf = self.apart(lambda: self.stmt(s.iffalse, b))
+            self.parts += pt if cycles(ct) >= cycles(cf) else pf
+            env.values = merge(a.values, b.values)
+            # a branch that returns costs at most the dearer branch and the rest: the rest is
+            # skipped only when both return
+            env.done = a.done and b.done
+            return cc + self.op("branch", env) + (ct if cycles(ct) >= cycles(cf) else cf)
+        if isinstance(s, c_ast.For):
+            return self._for(s, env)
+        if isinstance(s, c_ast.Switch):
+            return self._switch(s, env)
+        if isinstance(s, c_ast.Return):
+            env.done = True
+            if s.expr is None:
+                env.ret.append(None)
+                return c
+            ce, v = self.expr(s.expr, env)
+            if not isinstance(v, Ptr):
+                root = self.memory.pointee(s.expr, env)
+                v = Ptr(root) if root else v
+            env.ret.append(v)
+            return ce
+        if isinstance(s, (c_ast.Break, c_ast.Continue, c_ast.EmptyStatement)):
+            return c
+        if isinstance(s, (c_ast.While, c_ast.DoWhile)):
+            raise CostError(f"{env.func.name}: a while loop has no constant trip count")
+        ce, _ = self.expr(s, env)
+        return ce
+
+    def _for(self, s: c_ast.For, env: Env) -> Counter[str]:
+        c = self.stmt(s.init, env) if s.init is not None else Counter()
+        cond = s.cond
+        if not (
+            isinstance(cond, c_ast.BinaryOp)
+            and cond.op in ("<", "<=")
+            and isinstance(cond.left, c_ast.ID)
+        ):
+            raise CostError(f"{env.func.name}: loop condition {c_text(cond)} is not i < N")
+        var = cond.left.name
+        start = env.values.get(var)
+        _, bound = self.expr(cond.right, env)
+        if not isinstance(start, int) or not isinstance(bound, int):
+            raise CostError(
+                f"{env.func.name}: the bound of the loop over {var} ({c_text(cond)}) is not a "
+                "constant of the generated C"
+            )
+        trips = max(0, bound - start + (1 if cond.op == "<=" else 0))
+        for key in assigned(s.stmt) | {var}:
+            env.values.pop(key, None)
+        body = self.stmt(s.stmt, env.copy())
+        step = self.op("loop", env)
+        for key in assigned(s.stmt):
+            env.values.pop(key, None)
+        env.values[var] = bound if cond.op == "<" else bound + 1
+        total = c + step
+        for k, v in (body + step).items():
+            total[k] += v * trips
+        return total
+
+    def _switch(self, s: c_ast.Switch, env: Env) -> Counter[str]:
+        cc, cv = self.expr(s.cond, env)
+        cc += self.op("alu", env) + self.op("branch", env)
+        items = list(s.stmt.block_items or [])
+        costs: list[Counter[str]] = []
+        case_parts: list[Counter[str]] = []
+        envs: list[Env] = []
+        for i, case in enumerate(items):
+            if isinstance(case, c_ast.Case):
+                _, v = self.expr(case.expr, env)
+                if isinstance(cv, int) and v != cv:
+                    continue
+            elif isinstance(cv, int) and any(
+                isinstance(x, c_ast.Case) and self.expr(x.expr, env)[1] == cv for x in items
+            ):
+                continue
+            e2 = env.copy()
+
+            def case_body(i: int = i, e2: Env = e2) -> Counter[str]:
+                body: Counter[str] = Counter()
+                for follow in items[i:]:
+                    for st in follow.stmts or []:
+                        if isinstance(st, c_ast.Break):
+                            return body
+                        body += self.stmt(st, e2)
+                return body
+
+            body, parts = self.apart(case_body)
+            costs.append(body)
+            case_parts.append(parts)
+            envs.append(e2)
+        if not costs:
+            return cc
+        worst = max(range(len(costs)), key=lambda i: cycles(costs[i]))
+        self.parts += case_parts[worst]
+        merged = envs[0].values
+        for e2 in envs[1:]:
+            merged = merge(merged, e2.values)
+        env.values = merged if len(envs) > 1 else envs[0].values
+        return cc + costs[worst]
