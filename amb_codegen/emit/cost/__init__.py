@@ -22,12 +22,14 @@ the CPU-timer measurement of the ISR).
 The modules, one job each: :mod:`.prices` (the price of each operation class and its manual),
 :mod:`.results` (what the model answers), :mod:`.values` (what the walk knows of a value),
 :mod:`.memory` (where an access goes), :mod:`.expressions` (the price of an expression),
-:mod:`.walker` (statements, calls and function activations), :mod:`.graph` (the call graph)
-and :mod:`.paths` (the ISR's paths and :func:`isr_costs`).
+:mod:`.walker` (statements, calls and function activations), :mod:`.facts` (the call graph
+and the static facts a walk consults), :mod:`.memo` (activations priced once, shared by the
+walks of one program) and :mod:`.paths` (the ISR's paths and :func:`isr_costs`).
 """
 
 from amb_codegen.emit.cost.expressions import ExprPricer
-from amb_codegen.emit.cost.graph import call_graph, isr_name
+from amb_codegen.emit.cost.facts import Facts, call_graph, isr_name
+from amb_codegen.emit.cost.memo import Memo
 from amb_codegen.emit.cost.memory import Memory
 from amb_codegen.emit.cost.paths import PATHS, STATE_MARK, isr_costs, path_pins, program
 from amb_codegen.emit.cost.prices import PRICES, RTS_HELPER, Price, cycles
@@ -43,7 +45,9 @@ __all__ = [
     "CostError",
     "Env",
     "ExprPricer",
+    "Facts",
     "IsrCost",
+    "Memo",
     "Memory",
     "ModeCost",
     "Ones",

@@ -18,7 +18,7 @@ from typing import TypeVar
 from pycparser import c_ast
 
 from amb_codegen.emit import csyntax
-from amb_codegen.emit.cost.memory import Memory
+from amb_codegen.emit.cost.memo import Memo
 from amb_codegen.emit.cost.prices import PRICES, RTS_HELPER, cycles
 from amb_codegen.emit.cost.results import CostError
 from amb_codegen.emit.cost.values import (
@@ -27,7 +27,6 @@ from amb_codegen.emit.cost.values import (
     Ones,
     Ptr,
     Value,
-    c_text,
     is_pow2,
     known_ones,
     wrap,
@@ -48,13 +47,28 @@ class ExprPricer:
     pins
         What the path fixes: ``(function, lvalue text)`` -> value, and ``(function,
         "return")`` -> what a call of the function returns.
+    memo
+        The state shared with other walks of the same program and placement (a new one if
+        None).
     """
 
-    def __init__(self, prog: Program, place: Placement, pins: Mapping[tuple[str, str], int]):
+    def __init__(
+        self,
+        prog: Program,
+        place: Placement,
+        pins: Mapping[tuple[str, str], int],
+        memo: Memo | None = None,
+    ):
+        if memo is None:
+            memo = Memo(prog, place)
+        elif memo.prog is not prog or memo.place is not place:
+            raise ValueError("the memo is of another program or placement")
         self.prog = prog
         self.place = place
         self.pins = pins
-        self.memory = Memory(prog, place)
+        self.memo = memo
+        self.facts = memo.facts
+        self.memory = memo.memory
         #: cycles per call the functions of :attr:`part_owners` make (callees included)
         self.parts: Counter[str] = Counter()
         #: the run-time library helpers of the operations priced
@@ -126,27 +140,27 @@ class ExprPricer:
                 return c, Ptr(e.name)
             if e.name in self.prog.functions:
                 return c, None
-            t = self.prog.type_of(e, env.scope)
+            t = self.facts.type_of(e, env.scope)
             return self.access(self.memory.kind_of_global(e.name), t.words, "load", env), self.pin(
                 e.name, env
             )
         if isinstance(e, (c_ast.ArrayRef, c_ast.StructRef)) or (
             isinstance(e, c_ast.UnaryOp) and e.op == "*"
         ):
-            t = self.prog.type_of(e, env.scope)
+            t = self.facts.type_of(e, env.scope)
             c += self._address(e, env)
             if t.kind in ("array", "struct"):
                 root = self.memory.root(e, env)
                 return c, Ptr(root) if root else None
             c += self.access(self.memory.kind(e, env), t.words, "load", env)
-            known = self.pin(c_text(e), env)
+            known = self.pin(self.facts.text(e), env)
             if known is None and isinstance(e, c_ast.StructRef) and e.type == "->":
                 known = self._const_field(e, env)
             return c, known
         if isinstance(e, c_ast.Cast):
             ci, v = self.expr(e.expr, env)
-            to = self.prog.type_of(e, env.scope)
-            frm = self.prog.type_of(e.expr, env.scope)
+            to = self.facts.type_of(e, env.scope)
+            frm = self.facts.type_of(e.expr, env.scope)
             if isinstance(v, int):
                 return ci, wrap(v, to)
             if to.wide and frm.kind == "int" and not frm.wide and not self._in_product(e, env):
@@ -189,7 +203,7 @@ class ExprPricer:
         """Cost of forming the address of lvalue ``e`` (index arithmetic, pointer loads)."""
         c: Counter[str] = Counter()
         if isinstance(e, c_ast.ArrayRef):
-            base_t = self.prog.type_of(e.name, env.scope)
+            base_t = self.facts.type_of(e.name, env.scope)
             if base_t.kind == "array":
                 c += self._address(e.name, env)
             else:
@@ -222,16 +236,16 @@ class ExprPricer:
             return Counter(), None
         if e.op in ("++", "--", "p++", "p--"):
             c, v = self._lvalue_update(e.expr, env)
-            t = self.prog.type_of(e.expr, env.scope)
+            t = self.facts.type_of(e.expr, env.scope)
             c += self.op("add64" if t.wide else "alu", env)
-            key = c_text(e.expr)
+            key = self.facts.text(e.expr)
             if isinstance(v, int):
                 env.values[key] = v + (1 if "+" in e.op else -1)
             else:
                 env.values.pop(key, None)
             return c, None
         c, v = self.expr(e.expr, env)
-        t = self.prog.type_of(e, env.scope)
+        t = self.facts.type_of(e, env.scope)
         if isinstance(v, int):
             folded = {"-": -v, "+": v, "~": ~v, "!": int(not v)}[e.op]
             return c, wrap(folded, t) if e.op != "!" else folded
@@ -261,9 +275,9 @@ class ExprPricer:
         ca, av = self.expr(e.left, env)
         cb, bv = self.expr(e.right, env)
         c = ca + cb
-        ta = self.prog.type_of(e.left, env.scope)
-        tb = self.prog.type_of(e.right, env.scope)
-        t = self.prog.type_of(e, env.scope)
+        ta = self.facts.type_of(e.left, env.scope)
+        tb = self.facts.type_of(e.right, env.scope)
+        t = self.facts.type_of(e, env.scope)
         if isinstance(av, int) and isinstance(bv, int) and e.op in FOLD:
             return c, wrap(FOLD[e.op](av, bv), t)
         if isinstance(av, int) and isinstance(bv, int) and e.op in ("/", "%") and bv:
@@ -332,11 +346,11 @@ class ExprPricer:
         if isinstance(v, int):
             return -(2**31) <= v < 2**31
         while isinstance(e, c_ast.Cast):
-            inner = self.prog.type_of(e.expr, env.scope)
+            inner = self.facts.type_of(e.expr, env.scope)
             if inner.kind == "int" and inner.bits <= 32:
                 return True
             e = e.expr
-        t = self.prog.type_of(e, env.scope)
+        t = self.facts.type_of(e, env.scope)
         return t.kind == "int" and t.bits <= 32
 
     def _lvalue_update(self, lv: c_ast.Node, env: Env) -> tuple[Counter[str], Value]:
@@ -344,14 +358,14 @@ class ExprPricer:
         if isinstance(lv, c_ast.ID) and lv.name in env.scope:
             return Counter(), self.pin(lv.name, env)
         c, v = self.expr(lv, env)
-        t = self.prog.type_of(lv, env.scope)
+        t = self.facts.type_of(lv, env.scope)
         return c + self.access(self.memory.kind(lv, env), t.words, "store", env), v
 
     def _assign(self, e: c_ast.Assignment, env: Env) -> tuple[Counter[str], Value]:
         cr, rv = self.expr(e.rvalue, env)
         lv = e.lvalue
-        t = self.prog.type_of(lv, env.scope)
-        key = c_text(lv)
+        t = self.facts.type_of(lv, env.scope)
+        key = self.facts.text(lv)
         c = cr
         if e.op != "=":
             cu, old = self._lvalue_update(lv, env)

@@ -11,16 +11,17 @@ from __future__ import annotations
 
 from pycparser import c_ast
 
+from amb_codegen.emit.cost.facts import Facts
 from amb_codegen.emit.cost.values import Env, Ptr
-from amb_codegen.emit.csyntax import Program
 from amb_codegen.emit.placement import WAIT_STATES, Placement
 
 
 class Memory:
-    """The memory kinds of the objects of ``prog`` placed by ``place``."""
+    """The memory kinds of the objects of a program (its ``facts``) placed by ``place``."""
 
-    def __init__(self, prog: Program, place: Placement):
-        self.prog = prog
+    def __init__(self, facts: Facts, place: Placement):
+        self.facts = facts
+        self.prog = prog = facts.prog
         self.place = place
         #: the dearest memory of any object defined in the program: where a pointer whose
         #: target the walk does not follow may point
@@ -48,7 +49,7 @@ class Memory:
                 return None if env.scope[e.name].kind == "ptr" else "stack"
             return str(e.name)
         if isinstance(e, c_ast.ArrayRef):
-            t = self.prog.type_of(e.name, env.scope)
+            t = self.facts.type_of(e.name, env.scope)
             return self.root(e.name, env) if t.kind == "array" else self.pointee(e.name, env)
         if isinstance(e, c_ast.StructRef):
             return self.root(e.name, env) if e.type == "." else self.pointee(e.name, env)
@@ -71,7 +72,7 @@ class Memory:
             return self.pointee(e.expr, env)
         if isinstance(e, c_ast.BinaryOp) and e.op in ("+", "-"):
             return self.pointee(e.left, env)
-        t = self.prog.type_of(e, env.scope)
+        t = self.facts.type_of(e, env.scope)
         if t.kind == "array":
             return self.root(e, env)
         return None

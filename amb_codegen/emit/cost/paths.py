@@ -13,7 +13,8 @@ from collections import Counter
 from collections.abc import Mapping
 
 from amb_codegen.emit import csyntax
-from amb_codegen.emit.cost.graph import call_graph, isr_name
+from amb_codegen.emit.cost.facts import isr_name
+from amb_codegen.emit.cost.memo import Memo
 from amb_codegen.emit.cost.prices import PRICES, cycles
 from amb_codegen.emit.cost.results import IsrCost, ModeCost, PathCost
 from amb_codegen.emit.cost.walker import Walker
@@ -97,12 +98,15 @@ def isr_costs(files: Mapping[str, bytes]) -> IsrCost:
     """The whole control ISR's worst case per mode and path, from the rendered ``files``."""
     prog, place = program(files)
     isr = isr_name(prog)
+    # every path's walk shares the activations priced before (most functions are entered
+    # alike on many paths)
+    memo = Memo(prog, place)
     helpers: set[str] = set()
     modes = []
     for mode in MODE_CODES:
         paths = {}
         for path in PATHS:
-            w = Walker(prog, place, path_pins(mode, path))
+            w = Walker(prog, place, path_pins(mode, path), memo)
             w.part_owners = (isr, "amb_step")
             f = prog.functions[isr]
             flash = place.section_kind(place.code_section(isr)) != "ram"
@@ -114,4 +118,4 @@ def isr_costs(files: Mapping[str, bytes]) -> IsrCost:
             )
             paths[path] = PathCost(ops, cycles(ops), tuple(parts))
         modes.append(ModeCost(mode, paths))
-    return IsrCost(isr, tuple(modes), call_graph(prog, isr), tuple(sorted(helpers)))
+    return IsrCost(isr, tuple(modes), memo.facts.call_graph(isr), tuple(sorted(helpers)))

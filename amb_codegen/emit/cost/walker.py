@@ -11,31 +11,34 @@ function.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Mapping
 
 from pycparser import c_ast
 
 from amb_codegen.emit import csyntax
 from amb_codegen.emit.cost.expressions import ExprPricer
+from amb_codegen.emit.cost.memo import Activation, Context, Memo
 from amb_codegen.emit.cost.prices import cycles
 from amb_codegen.emit.cost.results import CostError
 from amb_codegen.emit.cost.values import Env, Ptr, Value, c_text, merge
-from amb_codegen.emit.csyntax import Function
-
-
-def assigned(node: c_ast.Node) -> set[str]:
-    """The C text of every lvalue the statement ``node`` assigns or increments."""
-    out = set()
-    for n in csyntax.walk(node):
-        if isinstance(n, c_ast.Assignment):
-            out.add(c_text(n.lvalue))
-        elif isinstance(n, c_ast.UnaryOp) and n.op in ("++", "--", "p++", "p--"):
-            out.add(c_text(n.expr))
-    return out
+from amb_codegen.emit.csyntax import Function, Program
+from amb_codegen.emit.placement import Placement
 
 
 class Walker(ExprPricer):
     """Prices functions of a :class:`~amb_codegen.emit.csyntax.Program` with a
     :class:`~amb_codegen.emit.placement.Placement` under ``pins`` (:class:`ExprPricer`)."""
+
+    def __init__(
+        self,
+        prog: Program,
+        place: Placement,
+        pins: Mapping[tuple[str, str], int],
+        memo: Memo | None = None,
+    ):
+        super().__init__(prog, place, pins, memo)
+        #: per (function, part owners): the rest of its activations' memo key in this walk
+        self._contexts: dict[tuple[str, tuple[str, ...]], Context] = {}
 
     # -- calls --------------------------------------------------------------------------
     def call(self, e: c_ast.FuncCall, env: Env) -> tuple[Counter[str], Value]:
@@ -79,11 +82,34 @@ class Walker(ExprPricer):
     def function(
         self, f: Function, values: dict[str, Value], flash: bool
     ) -> tuple[Counter[str], Value]:
-        """Cost of one activation of ``f`` with the known argument ``values``."""
-        env = Env(f, self.prog.locals_of(f), dict(values), flash, self.pins)
-        c = self.stmt(f.node.body, env)
-        rets = set(env.ret)
-        return c, next(iter(rets)) if len(rets) == 1 else None
+        """Cost of one activation of ``f`` with the known argument ``values`` (priced once per
+        :class:`~amb_codegen.emit.cost.memo.Memo`: an activation priced before hands out its
+        result and records its parts and helpers again)."""
+        context = self._contexts.get((f.name, self.part_owners))
+        if context is None:
+            context = self.memo.context(f, self.pins, self.part_owners)
+            self._contexts[(f.name, self.part_owners)] = context
+        key = (f.name, frozenset(values.items()), flash, *context)
+        done = self.memo.get(key)
+        if done is None:
+            done = self._activation(f, values, flash)
+            self.memo.put(key, done)
+        self.parts.update(done.parts)
+        self.helpers |= done.helpers
+        return Counter(done.ops), done.ret
+
+    def _activation(self, f: Function, values: dict[str, Value], flash: bool) -> Activation:
+        """The walk of one activation of ``f``, with the parts and helpers it records."""
+        saved = self.parts, self.helpers
+        self.parts, self.helpers = Counter(), set()
+        try:
+            env = Env(f, self.facts.scope(f), dict(values), flash, self.pins)
+            c = self.stmt(f.node.body, env)
+            rets = set(env.ret)
+            ret = next(iter(rets)) if len(rets) == 1 else None
+            return Activation(c, ret, self.parts, frozenset(self.helpers))
+        finally:
+            self.parts, self.helpers = saved
 
     # -- statements ---------------------------------------------------------------------
     def stmt(self, s: c_ast.Node | None, env: Env) -> Counter[str]:
@@ -161,11 +187,11 @@ class Walker(ExprPricer):
                 "constant of the generated C"
             )
         trips = max(0, bound - start + (1 if cond.op == "<=" else 0))
-        for key in assigned(s.stmt) | {var}:
+        for key in self.facts.assigned(s.stmt) | {var}:
             env.values.pop(key, None)
         body = self.stmt(s.stmt, env.copy())
         step = self.op("loop", env)
-        for key in assigned(s.stmt):
+        for key in self.facts.assigned(s.stmt):
             env.values.pop(key, None)
         env.values[var] = bound if cond.op == "<" else bound + 1
         total = c + step
