@@ -6,10 +6,10 @@ from collections.abc import Mapping
 
 import numpy as np
 import pytest
-from pycparser import c_ast
+from pycparser import c_ast, c_parser
 
 from amb_codegen import config, pipeline, quantize
-from amb_codegen.emit import cost, csyntax, render
+from amb_codegen.emit import cost, cparse, csyntax, render
 from amb_codegen.emit.placement import Placement, placement
 from amb_codegen.interface import BEARINGS, MODE_CODES
 from amb_codegen.law import cycles, scheduler
@@ -262,6 +262,59 @@ def test_products_per_mode_follow_the_law(default_build: pipeline.Run) -> None:
         else:
             assert "amb_step" in names, mc.mode
             assert mc.paths["recover"].ops["mul64"] == step_products(mc.mode, "recover") + 4
+
+
+def _alone(files: Mapping[str, bytes]) -> dict[str, c_ast.FileAST]:
+    """Every ``.c`` file of ``files`` preprocessed and parsed on its own."""
+    return {
+        n: c_parser.CParser().parse(cparse.preprocess(files, n), filename=n)
+        for n in sorted(files)
+        if n.endswith(".c")
+    }
+
+
+def _coords(node: c_ast.Node) -> list[str]:
+    return [str(n.coord) for n in csyntax.walk(node)]
+
+
+def _same_trees(a: dict[str, c_ast.FileAST], b: dict[str, c_ast.FileAST]) -> None:
+    assert list(a) == list(b)
+    for name in a:
+        assert [repr(d) for d in a[name].ext] == [repr(d) for d in b[name].ext], name
+        assert _coords(a[name]) == _coords(b[name]), name
+
+
+def test_each_header_is_parsed_once(default_build: pipeline.Run) -> None:
+    """parse_units gives every file the tree a parse of it alone gives (declarations and their
+    coordinates), and a header's declarations are parsed once: every file that includes
+    amb_fixed.h has the same amb_min32 node."""
+    assert default_build.files is not None
+    once = cparse.parse_units(default_build.files)
+    _same_trees(once, _alone(default_build.files))
+    mins = [
+        d
+        for tree in once.values()
+        for d in tree.ext
+        if isinstance(d, c_ast.FuncDef) and d.decl.name == "amb_min32"
+    ]
+    assert len(mins) >= 7 and all(d is mins[0] for d in mins)
+
+
+def test_files_that_may_parse_otherwise_are_parsed_alone() -> None:
+    """A type name of one file that another declares as a local or a function, a header
+    included inside a function: every file parses as it does alone."""
+    files = {
+        "a.c": b'#include "t.h"\nT x;\n',
+        "t.h": b"typedef int T;\n",
+        "body.h": b"int w = 1;\n",
+    }
+    for name, text in (
+        ("b.c", b"int u(void) { int T = 2; return T * 3; }\n"),
+        ("d.c", b"int T(int y) { return y * 2; }\n"),
+        ("c.c", b'#include "t.h"\nint v(void) {\n#include "body.h"\nreturn w; }\n'),
+    ):
+        both = {**files, name: text}
+        _same_trees(cparse.parse_units(both), _alone(both))
 
 
 def test_isr_makes_no_64bit_comparison(default_build: pipeline.Run) -> None:

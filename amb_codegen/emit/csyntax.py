@@ -1,12 +1,11 @@
 """The rendered C as the C28x compiler sees it: preprocessed, parsed, typed with C28x widths.
 
-:func:`parse` preprocesses the rendered files (the generated controller and the firmware shell)
-with the C preprocessor and ``__TMS320C28XX__`` defined, so the ``#pragma CODE_SECTION`` /
-``DATA_SECTION`` lines are in the tree, against the tiny headers of :data:`FAKE_HEADERS` (the
-integer types of the C28x: ``int`` 16 bit, ``long`` 32, ``long long`` 64, SPRU514 "data types";
-the register files of TI's ``DSP2833x_Device.h`` reduced to what parsing needs), and parses
-them with pycparser into a :class:`Program`: every function, global object, struct and
-``#pragma`` with the file it comes from. :meth:`Program.type_of` gives an expression's type
+:func:`parse` takes the rendered files (the generated controller and the firmware shell) as
+:mod:`amb_codegen.emit.cparse` preprocesses and parses them for the C28x (``__TMS320C28XX__``
+defined, so the ``#pragma CODE_SECTION`` / ``DATA_SECTION`` lines are in the tree; the C28x
+integer types: ``int`` 16 bit, ``long`` 32, ``long long`` 64, SPRU514 "data types") into a
+:class:`Program`: every function, global object, struct and ``#pragma`` with the file it comes
+from. :meth:`Program.type_of` gives an expression's type
 (:class:`CType`) by the C rules with the C28x widths; the cost model
 (:mod:`amb_codegen.emit.cost`) prices every operation by it.
 """
@@ -14,57 +13,15 @@ them with pycparser into a :class:`Program`: every function, global object, stru
 from __future__ import annotations
 
 import re
-import shutil
-import subprocess
-import tempfile
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
-from pycparser import c_ast, c_parser
+from pycparser import c_ast
 
-from amb_codegen.errors import ConfigError
+from amb_codegen.emit import cparse
 
 #: Bits of the C28x's integer types (SPRU514, "data types": char, short and int are 16 bit).
 _BITS = {"char": 16, "short": 16, "int": 16, "long": 32, "long long": 64, "_Bool": 16}
-
-#: The headers the preprocessor reads instead of the host's: the C28x integer types and the
-#: few names of TI's device header the shell uses outside its register files.
-FAKE_HEADERS: dict[str, str] = {
-    "stdint.h": """
-typedef signed int int16_t; typedef unsigned int uint16_t;
-typedef signed long int32_t; typedef unsigned long uint32_t;
-typedef signed long long int64_t; typedef unsigned long long uint64_t;
-#define INT16_MAX 0x7FFF
-#define UINT16_MAX 0xFFFFu
-#define INT32_MAX 0x7FFFFFFF
-#define INT32_MIN (-INT32_MAX - 1)
-#define INT64_MAX 0x7FFFFFFFFFFFFFFF
-#define INT32_C(x) ((int32_t)(x##L))
-#define INT64_C(x) ((int64_t)(x##LL))
-#define UINT32_C(x) ((uint32_t)(x##UL))
-""",
-    "stddef.h": "typedef unsigned long size_t;\n#define NULL ((void *)0)\n",
-    "string.h": '#include "stddef.h"\nvoid *memcpy(void *d, const void *s, size_t n);\n',
-    "limits.h": "#define CHAR_BIT 16\n",
-    "DSP2833x_Device.h": """
-#include <stdint.h>
-#define interrupt
-#define cregister
-typedef int16_t int16; typedef int32_t int32; typedef int64_t int64;
-typedef uint16_t Uint16; typedef uint32_t Uint32; typedef uint64_t Uint64;
-extern volatile unsigned int IFR;
-extern volatile unsigned int IER;
-#define EALLOW __asm(" EALLOW")
-#define EDIS __asm(" EDIS")
-#define DINT __asm(" setc INTM")
-#define EINT __asm(" clrc INTM")
-#define ERTM __asm(" clrc DBGM")
-#define ESTOP0 __asm(" ESTOP0")
-#define M_INT1 0x0001
-#define PIEACK_GROUP1 0x0001
-""",
-}
 
 
 @dataclass(frozen=True)
@@ -277,11 +234,11 @@ class Program:
 
 def walk(node: c_ast.Node | None) -> Iterator[c_ast.Node]:
     """Every node under ``node`` (pre-order), ``node`` included."""
-    if node is None:
-        return
-    yield node
-    for _, child in node.children():
-        yield from walk(child)
+    todo = [] if node is None else [node]
+    while todo:
+        n = todo.pop()
+        yield n
+        todo.extend(child for _, child in reversed(n.children()))
 
 
 def promote(t: CType) -> CType:
@@ -345,53 +302,10 @@ def literal_value(c: c_ast.Constant) -> int | None:
 _PRAGMA = re.compile(r'^\s*(\w+)\s*\(\s*(\w+)\s*,\s*"([^"]*)"\s*\)\s*$')
 
 
-def preprocess(files: Mapping[str, bytes], name: str) -> str:
-    """``name`` preprocessed for the C28x (``__TMS320C28XX__``) against :data:`FAKE_HEADERS`.
-
-    Raises
-    ------
-    ConfigError
-        No C preprocessor (``cpp``) is installed.
-    """
-    cpp = shutil.which("cpp")
-    if cpp is None:
-        raise ConfigError(name, "", "counting the ISR's cost needs the C preprocessor cpp")
-    with tempfile.TemporaryDirectory(prefix="amb-cost-") as tmp:
-        root = Path(tmp)
-        (root / "fake").mkdir()
-        for fname, text in FAKE_HEADERS.items():
-            (root / "fake" / fname).write_text(text, encoding="utf-8")
-        for fname, data in files.items():
-            if fname.endswith((".c", ".h")):
-                (root / fname).write_bytes(data)
-        done = subprocess.run(
-            [
-                cpp,
-                "-std=c99",
-                "-undef",
-                "-nostdinc",
-                "-D__TMS320C28XX__",
-                "-I",
-                str(root / "fake"),
-                "-I",
-                str(root),
-                str(root / name),
-            ],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
-        return done.stdout.replace(str(root / "fake") + "/", "").replace(str(root) + "/", "")
-
-
 def parse(files: Mapping[str, bytes]) -> Program:
     """Every ``.c`` file of ``files`` parsed into one :class:`Program`."""
     prog = Program()
-    for name in sorted(files):
-        if not name.endswith(".c"):
-            continue
-        text = preprocess(files, name)
-        ast = c_parser.CParser().parse(text, filename=name)
+    for name, ast in cparse.parse_units(files).items():
         prog.units[name] = ast
         _collect(prog, ast, name)
     return prog
