@@ -1,0 +1,42 @@
+"""The one dictionary every template renders from, assembled from each file's context."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from amb_codegen.config import Config
+from amb_codegen.emit.render import law, scheduler, tables
+from amb_codegen.emit.render.api import api
+from amb_codegen.emit.render.constants import constants
+from amb_codegen.emit.render.fault import bearings
+from amb_codegen.emit.shell import board_context
+from amb_codegen.quantize import Quantized
+from amb_codegen.quantize.arith import T_BITS
+
+
+def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
+    """The one dictionary every template renders from."""
+    speeds = [float(w) for w in qz.speeds]
+    modes = sorted(qz.modes.values(), key=lambda t: t.code)
+    return {
+        **api(cfg),
+        "constants": constants(qz),
+        "mode_count": len(qz.modes),
+        "tables": [{**tables.mode_tables(t, speeds), **law.mode_law(t)} for t in modes],
+        "state_vars": law.state_vars(qz),
+        "state_loops": law.state_loops(qz),
+        "period_fragments": law.period_fragments(qz),
+        **law.signals(qz),
+        "sched_arrays": scheduler.sched_arrays(qz),
+        "sched_fallback": scheduler.sched_fallback(qz),
+        "interpolate": qz.sched.method == "interpolate",
+        **scheduler.sched_buffers(qz),
+        "t_bits": T_BITS,
+        "sched_doc": (
+            "interpolate: the gains are linear in the speed between two table points"
+            if qz.sched.method == "interpolate"
+            else f"nearest with hysteresis {cfg.schedule.hysteresis:g} of the grid spacing"
+        ),
+        "bearings": bearings(),
+        "board": board_context(cfg, qz.board),
+    }
