@@ -59,6 +59,7 @@ def _affine(
             offset = f"INT64_C({o})"
         channels.append(
             {
+                "index": k,
                 "gain": _entry_c(
                     f"INT32_C({g})", f"{n}: {g / (2.0**s * per):.9g} {unit} per count"
                 ),

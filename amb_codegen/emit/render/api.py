@@ -10,7 +10,8 @@ from amb_codegen.config import Config
 
 
 def api(cfg: Config) -> dict[str, Any]:
-    """The banner's version and digest, the generation every file checks, and the API."""
+    """The banner's version and digest, the generation every file checks, the API and the
+    indices of its sensors and coils."""
     return {
         "tool_version": __version__,
         "api_version": f"{interface.API_VERSION}u",
@@ -29,6 +30,9 @@ def api(cfg: Config) -> dict[str, Any]:
         ],
         "inputs": _fields(interface.INPUT_FIELDS),
         "outputs": _fields(interface.OUTPUT_FIELDS),
+        # the indices of the sensors (positions) and the coils (currents, references)
+        "sensor_indices": list(range(len(interface.SENSORS))),
+        "coil_indices": list(range(len(interface.CURRENTS))),
     }
 
 

@@ -8,7 +8,7 @@ from amb_codegen.config import Config
 from amb_codegen.emit.render import law, scheduler, tables
 from amb_codegen.emit.render.api import api
 from amb_codegen.emit.render.constants import constants
-from amb_codegen.emit.render.fault import bearings
+from amb_codegen.emit.render.fault import fault_context
 from amb_codegen.emit.shell import board_context
 from amb_codegen.quantize import Quantized
 from amb_codegen.quantize.arith import T_BITS
@@ -18,11 +18,16 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
     """The one dictionary every template renders from."""
     speeds = [float(w) for w in qz.speeds]
     modes = sorted(qz.modes.values(), key=lambda t: t.code)
+    mode_tables = [{**tables.mode_tables(t, speeds), **law.mode_law(t)} for t in modes]
     return {
         **api(cfg),
         "constants": constants(qz),
         "mode_count": len(qz.modes),
-        "tables": [{**tables.mode_tables(t, speeds), **law.mode_law(t)} for t in modes],
+        # the law modes' codes are 0 to this
+        "law_code_last": len(qz.modes) - 1,
+        "tables": mode_tables,
+        # the modes amb_resume returns to NORMAL from (entered by a switch)
+        "resume_tables": [t for t in mode_tables if t["entered_by_switch"]],
         "state_vars": law.state_vars(qz),
         "state_loops": law.state_loops(qz),
         "period_fragments": law.period_fragments(qz),
@@ -37,6 +42,6 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
             if qz.sched.method == "interpolate"
             else f"nearest with hysteresis {cfg.schedule.hysteresis:g} of the grid spacing"
         ),
-        "bearings": bearings(),
+        **fault_context(),
         "board": board_context(cfg, qz.board),
     }

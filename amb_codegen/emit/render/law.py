@@ -31,6 +31,8 @@ def mode_law(t: ModeTable) -> dict[str, Any]:
         # a switch into the mode moves integrators (a row that is not its coil's index); the
         # in-place remap needs the rows in ascending coil order
         "remaps": _remaps(t),
+        # each term once (its locals and its finish, whatever the rows)
+        "terms": [{"fragment": term.fragment} for term in t.law.terms],
         "law_rows": [
             {
                 "index": r,
@@ -47,7 +49,12 @@ def mode_law(t: ModeTable) -> dict[str, Any]:
 def _term_context(t: ModeTable, term: Term, r: int) -> dict[str, Any]:
     """What one term's fragment prints for row ``r``: its indices, its block's shift and the
     products of its row (gain expression, input index), the zero entries left out."""
-    ctx = {"fragment": term.fragment, **term.row_context(t.law, r)}
+    ctx = {
+        "fragment": term.fragment,
+        # the row drives another coil than its index: a switch into the mode moves its state
+        "moved": r != t.actuators[r],
+        **term.row_context(t.law, r),
+    }
     if term.block is not None:
         block = str(term.block)
         ctx["shift"] = t.format(block).shift
@@ -106,9 +113,9 @@ def signals(qz: Quantized) -> dict[str, Any]:
         "signal_args": ", ".join(names),
         # the law's arguments with the P and I terms' input yl (the lift-off's error)
         "lift_args": ", ".join(["yl", *own]),
-        # the terms' own signals as amb_inputs writes them (each followed by ", ")
-        "signal_params_own": "".join(f"int32_t {s}[4], " for s in own),
-        "signal_args_own": "".join(f"{s}, " for s in own),
+        # the terms' own signals after amb_signals' y (each preceded by ", ")
+        "prepare_params": "".join(f", int32_t {s}[4]" for s in own),
+        "prepare_args": "".join(f", {s}" for s in own),
     }
 
 

@@ -41,14 +41,19 @@ def sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
 
 
 def sched_buffers(qz: Quantized) -> dict[str, Any]:
-    """``sched_buf``: the entries of each scheduler buffer; ``sched_chunks``: per law mode
-    (by code) the tabulated and affine entries of an interpolated set computed per period and
-    the periods its fill takes; ``sched_diff32``: every step between neighbouring rows of
-    every table fits int32 (the interpolation then takes one product per entry)."""
+    """``sched_buf``: the entries of each scheduler buffer; ``sched_fills``: per law mode whose
+    sets are computed (by code) the tabulated and affine entries of a set computed per period
+    and the periods its fill takes; ``sched_diff32``: every step between neighbouring rows of
+    every table fits int32 (the interpolation then takes one product per entry);
+    ``sched_fill_after``: a fill runs in the periods after its sample's (schedule.update_divider
+    > 1); ``sched_split``: the nearest index found in the period after the sample;
+    ``sched_unfilled``: the periods of AMB_SCHED_DIVIDER that compute no part of a fill (the
+    sample's, and with ``sched_split`` the index's)."""
     tabs = sorted(qz.modes.values(), key=lambda t: t.code)
     sizes = [(t.storage.n_table, len(t.storage.affine)) for t in tabs]
     div = qz.limits.divider
     method = qz.sched.method
+    split = scheduler.split(method, div)
     steps = (
         b - a
         for t in tabs
@@ -58,17 +63,21 @@ def sched_buffers(qz: Quantized) -> dict[str, Any]:
     return {
         "sched_diff32": all(INT32_MIN <= d <= INT32_MAX for d in steps),
         "sched_buf": scheduler.shadow_entries(qz.sched.method, sizes),
-        "sched_chunks": [
+        "sched_fills": [
             {
                 "code": t.code,
-                "table": scheduler.chunk_entries(nt, div, method) if fill else 0,
-                "affine": scheduler.chunk_entries(na, div, method) if fill else 0,
-                "periods": scheduler.fill_periods(nt, na, div, method) if fill else 0,
+                "table": scheduler.chunk_entries(nt, div, method),
+                "affine": scheduler.chunk_entries(na, div, method),
+                "periods": scheduler.fill_periods(nt, na, div, method),
                 **_sched_chunk_consts(t, div, method),
             }
             for t, (nt, na) in zip(tabs, sizes, strict=True)
             for fill in [scheduler.computed(method, nt, na)]
+            if fill
         ],
+        "sched_fill_after": div > 1,
+        "sched_split": split,
+        "sched_unfilled": 2 if split else 1,
         **_sched_fallback_area(qz),
     }
 
@@ -77,7 +86,9 @@ def _sched_chunk_consts(t: ModeTable, div: int, method: str) -> dict[str, Any]:
     """The constants of mode ``t``'s part of ``amb_sched_chunk`` (one ``case`` per mode whose
     sets are computed): its entries of each kind, where the last part of each starts
     (``*_last``: ``n - chunk``) and whether a part's start must be clipped to it (the chunk
-    does not divide the entries), the affine shift and its rounding term."""
+    does not divide the entries), the affine shift and its rounding term; the index of each
+    entry of a part (``table_ks``; ``affine_pairs``: with the indices of its c0 and c1) and
+    whether a part is one entry (its start is the period's index)."""
     st = t.storage
     nt, na = st.n_table, len(st.affine)
     ct, ca = scheduler.chunk_entries(nt, div, method), scheduler.chunk_entries(na, div, method)
@@ -92,6 +103,10 @@ def _sched_chunk_consts(t: ModeTable, div: int, method: str) -> dict[str, Any]:
         "affine_clip": ca > 0 and (periods - 1) * ca > na - ca,
         "shift": sh,
         "half": f"INT64_C({1 << (sh - 1)})",
+        "table_one": ct == 1,
+        "table_ks": list(range(ct)),
+        "affine_one": ca == 1,
+        "affine_pairs": [{"k": k, "c0": 2 * k, "c1": 2 * k + 1} for k in range(ca)],
     }
 
 
@@ -100,8 +115,7 @@ def _sched_fallback_area(qz: Quantized) -> dict[str, Any]:
     ``sched_fb_at``: per law mode (by code) where its set starts there;
     ``sched_fb_modes``: the modes whose fallback set is computed (by ``amb_sched_init``), each
     with its code, table index and start; ``sched_init_set``: the normal mode's fallback set
-    (amb_sched_init puts it in force); ``sched_divider``: schedule.update_divider;
-    ``sched_split``: the nearest index found in the period after the sample."""
+    (amb_sched_init puts it in force)."""
     tabs = sorted(qz.modes.values(), key=lambda t: t.code)
     sizes = [(t.storage.n_table, len(t.storage.affine)) for t in tabs]
     at, total = scheduler.fallback_offsets(sizes)
@@ -122,8 +136,6 @@ def _sched_fallback_area(qz: Quantized) -> dict[str, Any]:
             for t, (nt, na), a in zip(tabs, sizes, at, strict=True)
             if scheduler.fallback_computed(nt, na)
         ],
-        "sched_divider": qz.limits.divider,
-        "sched_split": scheduler.split(qz.sched.method, qz.limits.divider),
     }
 
 
