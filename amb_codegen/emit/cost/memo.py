@@ -56,17 +56,38 @@ class Memo:
         self.facts = Facts(prog)
         self.memory = Memory(self.facts, place)
         self._done: dict[Key, Activation] = {}
+        self._contexts: dict[
+            tuple[str, tuple[str, ...], int], tuple[Mapping[tuple[str, str], int], Context]
+        ] = {}
 
-    def context(
+    def key(
+        self,
+        f: Function,
+        values: Mapping[str, Value],
+        flash: bool,
+        pins: Mapping[tuple[str, str], int],
+        owners: tuple[str, ...],
+    ) -> Key:
+        """The key of an activation of ``f`` with the known argument ``values`` in a walk with
+        ``pins`` and part ``owners``."""
+        return (f.name, frozenset(values.items()), flash, *self._context(f, pins, owners))
+
+    def _context(
         self, f: Function, pins: Mapping[tuple[str, str], int], owners: tuple[str, ...]
     ) -> Context:
-        """The :data:`Context` of an activation of ``f`` in a walk with ``pins`` and part
-        ``owners``: those of the functions its walk may enter."""
-        reach = self.facts.reach(f.name)
-        return (
-            tuple(sorted((k, v) for k, v in pins.items() if k[0] in reach)),
-            tuple(o for o in owners if o in reach),
-        )
+        """The :data:`Context` of an activation of ``f``: the pins and part owners of the
+        functions its walk may enter (once per function and walk: the walk's ``pins`` are kept
+        with it, so that their id is not reused)."""
+        at = (f.name, owners, id(pins))
+        hit = self._contexts.get(at)
+        if hit is None or hit[0] is not pins:
+            reach = self.facts.reach(f.name)
+            context = (
+                tuple(sorted((k, v) for k, v in pins.items() if k[0] in reach)),
+                tuple(o for o in owners if o in reach),
+            )
+            hit = self._contexts[at] = (pins, context)
+        return hit[1]
 
     def get(self, key: Key) -> Activation | None:
         """The activation priced under ``key``, if any."""

@@ -11,34 +11,21 @@ function.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Mapping
 
 from pycparser import c_ast
 
 from amb_codegen.emit import csyntax
 from amb_codegen.emit.cost.expressions import ExprPricer
-from amb_codegen.emit.cost.memo import Activation, Context, Memo
+from amb_codegen.emit.cost.memo import Activation
 from amb_codegen.emit.cost.prices import cycles
 from amb_codegen.emit.cost.results import CostError
 from amb_codegen.emit.cost.values import Env, Ptr, Value, c_text, merge
-from amb_codegen.emit.csyntax import Function, Program
-from amb_codegen.emit.placement import Placement
+from amb_codegen.emit.csyntax import Function
 
 
 class Walker(ExprPricer):
     """Prices functions of a :class:`~amb_codegen.emit.csyntax.Program` with a
     :class:`~amb_codegen.emit.placement.Placement` under ``pins`` (:class:`ExprPricer`)."""
-
-    def __init__(
-        self,
-        prog: Program,
-        place: Placement,
-        pins: Mapping[tuple[str, str], int],
-        memo: Memo | None = None,
-    ):
-        super().__init__(prog, place, pins, memo)
-        #: per (function, part owners): the rest of its activations' memo key in this walk
-        self._contexts: dict[tuple[str, tuple[str, ...]], Context] = {}
 
     # -- calls --------------------------------------------------------------------------
     def call(self, e: c_ast.FuncCall, env: Env) -> tuple[Counter[str], Value]:
@@ -85,11 +72,7 @@ class Walker(ExprPricer):
         """Cost of one activation of ``f`` with the known argument ``values`` (priced once per
         :class:`~amb_codegen.emit.cost.memo.Memo`: an activation priced before hands out its
         result and records its parts and helpers again)."""
-        context = self._contexts.get((f.name, self.part_owners))
-        if context is None:
-            context = self.memo.context(f, self.pins, self.part_owners)
-            self._contexts[(f.name, self.part_owners)] = context
-        key = (f.name, frozenset(values.items()), flash, *context)
+        key = self.memo.key(f, values, flash, self.pins, self.part_owners)
         done = self.memo.get(key)
         if done is None:
             done = self._activation(f, values, flash)
