@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import jinja2
 import pytest
 from click.testing import CliRunner
 
@@ -298,3 +299,36 @@ def test_naming_filters(name: str) -> None:
     ident = render.c_ident(name)
     assert re.fullmatch(r"[a-z_][a-z0-9_]*", ident) and ident not in ("int",)
     assert render.c_macro(name, "AMB_") == "AMB_" + re.sub(r"[^0-9A-Z_]", "_", name.upper())
+
+
+#: A Jinja tag's code: ``{{ ... }}`` or ``{% ... %}``.
+JINJA_TAG = re.compile(r"{{(.*?)}}|{%(.*?)%}", re.S)
+#: A string literal inside a tag (its text is layout).
+JINJA_STRING = re.compile(r'"(?:\\.|[^"\\])*"|\'(?:\\.|[^\'\\])*\'')
+#: What computes inside a tag: arithmetic, comparison, indexing, counting, string surgery.
+JINJA_COMPUTES = re.compile(
+    r"[-+*/%<>\[]|==|!=|\brange\b|\bloop\.(?:index|revindex|length)"
+    r"|\|\s*(?:length|count|sum|selectattr|rejectattr|select|reject|map|first|last|max|min)\b"
+    r"|\.(?:rstrip|lstrip|split|count|index)\("
+)
+#: The most lines of one template (a longer one is split by job into included parts).
+TEMPLATE_LINES_MAX = 300
+
+
+def test_templates_lay_out_only() -> None:
+    """Every index, count and arithmetic is computed in Python: no template tag computes, and
+    no template is longer than TEMPLATE_LINES_MAX lines."""
+    loader = render.environment().loader
+    assert isinstance(loader, jinja2.FileSystemLoader)
+    folder = Path(loader.searchpath[0])
+    templates = sorted(folder.glob("*.j2"))
+    assert {t for t, _, _ in render.TEMPLATES} <= {p.name for p in templates}
+    computing = []
+    for p in templates:
+        text = p.read_text(encoding="utf-8")
+        assert text.count("\n") <= TEMPLATE_LINES_MAX, p.name
+        for m in JINJA_TAG.finditer(text):
+            code = JINJA_STRING.sub('""', (m.group(1) or m.group(2)).strip("-+ \n"))
+            if JINJA_COMPUTES.search(code):
+                computing.append(f"{p.name}: {code}")
+    assert computing == []
