@@ -19,6 +19,29 @@ from dataclasses import dataclass, field
 from pycparser import c_ast
 
 from amb_codegen.emit import cparse
+from amb_codegen.emit.cparse import FAKE_HEADERS, preprocess
+
+__all__ = [
+    "FAKE_HEADERS",
+    "INT16",
+    "INT32",
+    "INT64",
+    "INTRINSICS",
+    "REG",
+    "UINT16",
+    "VOID",
+    "CType",
+    "Function",
+    "Global",
+    "Program",
+    "int_type",
+    "literal_value",
+    "parse",
+    "preprocess",
+    "promote",
+    "usual",
+    "walk",
+]
 
 #: Bits of the C28x's integer types (SPRU514, "data types": char, short and int are 16 bit).
 _BITS = {"char": 16, "short": 16, "int": 16, "long": 32, "long long": 64, "_Bool": 16}
