@@ -51,10 +51,12 @@ class _ByNode(Generic[_V]):
         self._items: dict[tuple[int, ...], tuple[tuple[object, ...], _V]] = {}
 
     def get(self, *objs: object) -> _V | None:
+        """The value kept for ``objs``, if any."""
         hit = self._items.get(tuple(map(id, objs)))
         return hit[1] if hit is not None else None
 
     def put(self, value: _V, *objs: object) -> _V:
+        """Keep ``value`` for ``objs``; returns it."""
         self._items[tuple(map(id, objs))] = (objs, value)
         return value
 

@@ -47,8 +47,8 @@ class Activation:
 
 class Memo:
     """The shared state of every walk of ``prog`` placed by ``place``: the program's
-    :class:`~amb_codegen.emit.cost.facts.Facts`, its :class:`~amb_codegen.emit.cost.memory.
-    Memory` and the activations priced so far."""
+    :class:`~amb_codegen.emit.cost.facts.Facts`, its
+    :class:`~amb_codegen.emit.cost.memory.Memory` and the activations priced so far."""
 
     def __init__(self, prog: Program, place: Placement):
         self.prog = prog

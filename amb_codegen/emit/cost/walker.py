@@ -1,11 +1,11 @@
 """The walk of a function's statements and calls: its worst-case cost on one path.
 
-:class:`Walker` extends the expression pricer (:class:`~amb_codegen.emit.cost.expressions.
-ExprPricer`) with statements and calls. A condition whose value the path does not fix costs its
-dearer branch (and only that branch's calls count as parts); loops run their constant trip
-counts; ``static inline`` functions are walked inline in their caller, every other function as
-a call in the memory its code runs from; a ``return`` the path reaches ends the walk of its
-function.
+:class:`Walker` extends the expression pricer
+(:class:`~amb_codegen.emit.cost.expressions.ExprPricer`) with statements and calls. A condition
+whose value the path does not fix costs its dearer branch (and only that branch's calls count as
+parts); loops run their constant trip counts; ``static inline`` functions are walked inline in
+their caller, every other function as a call in the memory its code runs from; a ``return`` the
+path reaches ends the walk of its function.
 """
 
 from __future__ import annotations

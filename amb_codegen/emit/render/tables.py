@@ -1,9 +1,9 @@
 """The context of ``amb_tables.c`` and ``amb_tables.h``: each mode's gain tables.
 
-Of a mode's full gain set only what varies with the speed is tabulated (:mod:`amb_codegen.
-quantize.storage`): its constant entries form one array, its tabulated entries one row per
-table speed, its affine entries (c0, c1) pairs. :func:`gain_expr` names an entry as the law's C
-reads it.
+Of a mode's full gain set only what varies with the speed is tabulated
+(:mod:`amb_codegen.quantize.storage`): its constant entries form one array, its tabulated
+entries one row per table speed, its affine entries (c0, c1) pairs. :func:`gain_expr` names an
+entry as the law's C reads it.
 """
 
 from __future__ import annotations
