@@ -399,7 +399,7 @@ def test_scheduler_products_per_path(default_build: pipeline.Run, method: str) -
         config.default_text().replace('method = "nearest"', f'method = "{method}"')
     )
     assert default_build.quantized is not None
-    q = quantize.quantize(cfg, default_build.design)
+    q = quantize.quantize(helpers.pinned(cfg), default_build.design)
     files = render.render(cfg, q)
     got = cost.isr_costs(files)
     assert got.helpers == ()
@@ -436,7 +436,7 @@ def test_whole_isr_within_the_cycle_target(default_build: pipeline.Run, method: 
     cfg = helpers.from_text(
         config.default_text().replace('method = "nearest"', f'method = "{method}"')
     )
-    files = render.render(cfg, quantize.quantize(cfg, default_build.design))
+    files = render.render(cfg, quantize.quantize(helpers.pinned(cfg), default_build.design))
     assert cost.isr_costs(files).worst <= cycles.cycle_target(cfg.Ts)
 
 
@@ -502,7 +502,7 @@ def test_scheduler_share_of_every_period(default_build: pipeline.Run, method: st
     cfg = helpers.from_text(
         config.default_text().replace('method = "nearest"', f'method = "{method}"')
     )
-    q = quantize.quantize(cfg, default_build.design)
+    q = quantize.quantize(helpers.pinned(cfg), default_build.design)
     files = render.render(cfg, q)
     got = cost.isr_costs(files)
     bound = cycles.cycle_target(cfg.Ts) // SCHED_SHARE_OF_TARGET
