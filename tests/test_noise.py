@@ -192,7 +192,7 @@ def test_saturating_reference_noise_is_refused(tmp_path: Path) -> None:
     first = res.stderr.splitlines()[0]
     assert "reference noise" in first and "half of limits.current_max" in first
     assert not out.exists()
-    cfg = admit.load(str(f))
+    cfg = helpers.pinned(admit.load(str(f)))
     sat = noise.saturation_refusals(
         cfg, {"x": noise.mode_noise(cfg, design.design(cfg).modes["normal"])}
     )

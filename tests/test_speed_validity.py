@@ -303,7 +303,9 @@ def test_a_hold_longer_than_the_held_sets_allow_is_refused(default_build: pipeli
     # the advice holds: the hold check passes with it, independently of the refusal's text
     hold = float(advice[0].split("hold_time = ")[1].split()[0])
     assert 0.0 < hold < 3.0
-    short = admit.parse(config.default_text().replace("hold_time = 0.1", f"hold_time = {hold}"))
+    short = helpers.pinned(
+        admit.parse(config.default_text().replace("hold_time = 0.1", f"hold_time = {hold}"))
+    )
     assert fallback.check(short, {"fault_A": ms}).passed
 
 

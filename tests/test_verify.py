@@ -213,7 +213,7 @@ def test_gain_sets_equal_the_per_speed_rule(method: str) -> None:
 
 
 def test_mode_loops_close_every_candidate_in_order() -> None:
-    cfg = admit.load(None)
+    cfg = helpers.default()
     sched = design.design(cfg).modes["fault_A"]
     loops = verify.mode_loops(cfg, sched, (333.3,))
     s = Scheduler(sched.speeds, cfg.schedule.method, cfg.schedule.hysteresis)
