@@ -1,14 +1,6 @@
-"""The margins of the loop *as implemented*, closed on a speed grid finer than the table.
-
-For each mode, each speed of the fine grid (both ends, plus every speed where the analysis
-found reachability lost) and each gain set the scheduler can have in force there
-(:mod:`amb_codegen.law.scheduler`), the discrete plant at that speed (with the amplifiers' lag,
-:func:`amb_codegen.model.loop_plant`) is closed with the firmware's control law: the derivative
-on low-passed differences, integrators that integrate after the gain, and a
-computation delay of 0 and of ``verify.delay_periods`` periods (the host harness applies the
-references in the same period, the F28335 at the next PWM period). Every eigenvalue must decay at
-least at ``decay_rate_min`` and every oscillatory one be damped at least ``damping_min``.
-"""
+"""The margins of the loop *as implemented* on the fine grid, and the verdict per mode: every
+eigenvalue of every loop decays at least at ``decay_rate_min`` and every oscillatory one is
+damped at least ``damping_min`` (the method: :mod:`amb_codegen.verify`)."""
 
 from __future__ import annotations
 
