@@ -35,7 +35,7 @@ def checked_remedies(
     (or the ``cands`` given).
 
     In each group the candidates are tried in order until one passes the verification and the
-    tolerance corners, at most :data:`amb_codegen.MAX_TRIALS` in all. Returns the
+    tolerance corners, at most :data:`.changes.MAX_TRIALS` in all. Returns the
     lines that say which change passes (the only ones printed as configuration changes) and
     which were tried and refused.
     """
