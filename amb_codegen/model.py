@@ -14,7 +14,10 @@ sensitivity, noise, simulation).
 
 from __future__ import annotations
 
+import hashlib
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -164,12 +167,80 @@ class DiscretePlants:
     Gw: Array
 
 
-def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlants:
+#: Bytes of zero-order holds :func:`discretize` keeps for a repeated call (least recently used
+#: out first): the nominal plants of every mode on the fine grid, which the verification, the
+#: noise, the loads, the touchdown budget and the re-verification each discretize again.
+ZOH_CACHE_BYTES = 24 * 2**20
+
+_zoh_cache: OrderedDict[bytes, DiscretePlants] = OrderedDict()
+_zoh_bytes = 0
+_zoh_lock = threading.Lock()
+
+
+def _zoh_key(plant: ContinuousPlant, speeds: Array, Ts: float) -> bytes:
+    """A digest of everything :func:`discretize` reads: the arrays by content, the mode, ``Ts``."""
+    h = hashlib.blake2b(digest_size=32)
+    for a in (plant.A0, plant.A1, plant.B, plant.C, plant.E, plant.current_input, speeds):
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    h.update(repr((plant.mode, float(Ts))).encode())
+    return h.digest()
+
+
+def _copy(d: DiscretePlants) -> DiscretePlants:
+    return DiscretePlants(
+        speeds=d.speeds.copy(),
+        Phi=d.Phi.copy(),
+        Gamma=d.Gamma.copy(),
+        C=d.C.copy(),
+        Ts=d.Ts,
+        mode=d.mode,
+        Gd=d.Gd.copy(),
+        Gw=d.Gw.copy(),
+    )
+
+
+def _nbytes(d: DiscretePlants) -> int:
+    return sum(a.nbytes for a in (d.speeds, d.Phi, d.Gamma, d.C, d.Gd, d.Gw))
+
+
+def discretize(
+    plant: ContinuousPlant, speeds: Array, Ts: float, cache: bool = True
+) -> DiscretePlants:
     """ZOH discretization of ``plant`` at every speed, batched in one ``scipy.linalg.expm``.
 
     Uses the augmented-matrix identity ``expm([[A, B], [0, 0]] Ts) = [[Phi, Gamma], [0, I]]``.
+
+    The same plant on the same speeds is discretized by several stages; the last results
+    (:data:`ZOH_CACHE_BYTES`) are kept, keyed by a digest of every input array's content, and
+    returned as copies, equal to the bit to a new computation. ``cache=False`` neither looks
+    up nor keeps (a plant met once, say a tolerance corner's).
     """
+    global _zoh_bytes
     speeds = np.asarray(speeds, dtype=float).reshape(-1)
+    if not cache:
+        return _discretize(plant, speeds, Ts)
+    key = _zoh_key(plant, speeds, Ts)
+    with _zoh_lock:
+        hit = _zoh_cache.get(key)
+        if hit is not None:
+            _zoh_cache.move_to_end(key)
+            return _copy(hit)
+    out = _discretize(plant, speeds, Ts)
+    size = _nbytes(out)
+    if size <= ZOH_CACHE_BYTES:
+        with _zoh_lock:
+            if key not in _zoh_cache:
+                _zoh_cache[key] = _copy(out)
+                _zoh_bytes += size
+            while _zoh_bytes > ZOH_CACHE_BYTES:
+                _, old = _zoh_cache.popitem(last=False)
+                _zoh_bytes -= _nbytes(old)
+    return out
+
+
+def _discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlants:
     n, m = plant.B.shape
     inputs = np.hstack([plant.B, plant.E, plant.current_input])
     w = inputs.shape[1]

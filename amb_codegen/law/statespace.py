@@ -168,6 +168,52 @@ def _padded(Phi: Array, size: int) -> Array:
     return out
 
 
+@dataclass(frozen=True)
+class LoopBlocks:
+    """The part of :func:`closed_loop`'s matrices that the controller and the sensors give: the
+    same for every plant closed with the same law, gains and sensor matrix (say, every corner
+    of the tolerance box); :func:`close` adds the plant.
+
+    ``template`` (L, N, N) is the closed loop with the plant's rows zero, ``Cu`` (L, nu, N) the
+    reference's row (delay 0 adds ``Gamma @ Cu`` to the plant's rows), ``n`` the plant's states.
+    """
+
+    template: Array
+    Cu: Array
+    n: int
+    delay: int
+
+
+def loop_blocks(Cy: Array, ctl: Controller, n: int, nu: int, delay: int) -> LoopBlocks:
+    """The controller's :class:`LoopBlocks` for plants of ``n`` states and ``nu`` inputs with
+    sensor matrix ``Cy`` (the entries of :func:`closed_loop_io`'s ``A``, computed alike)."""
+    L, nc = ctl.A.shape[0], ctl.A.shape[1]
+    size = n + nc + (nu if delay else 0)
+    ic, iu = n, n + nc
+    A = np.zeros((L, size, size))
+    Cu = np.zeros((L, nu, size))
+    Cu[:, :, :n] = -np.einsum("kij,jl->kil", ctl.D, Cy)
+    Cu[:, :, ic:iu] = -ctl.C
+    if delay != 0:
+        A[:, iu:] = Cu
+    A[:, ic:iu, :n] = np.einsum("kij,jl->kil", ctl.B, Cy)
+    A[:, ic:iu, ic:iu] = ctl.A
+    return LoopBlocks(A, Cu, n, delay)
+
+
+def close(Phi: Array, Gamma: Array, blocks: LoopBlocks) -> Array:
+    """:func:`closed_loop` of the plants ``Phi``, ``Gamma`` (L, n, n), (L, n, nu) with the
+    controller's ``blocks`` (equal to the bit)."""
+    A = blocks.template.copy()
+    n = blocks.n
+    if blocks.delay == 0:
+        A[:, :n] = _padded(Phi, A.shape[2]) + Gamma @ blocks.Cu
+    else:
+        A[:, :n, :n] = Phi
+        A[:, :n, A.shape[2] - Gamma.shape[2] :] = Gamma  # u_{k-1}
+    return A
+
+
 def closed_loop(Phi: Array, Gamma: Array, Cy: Array, ctl: Controller, delay: int) -> Array:
     """Closed-loop matrices of the plant with the controller (stacked over the first axis).
 
@@ -178,5 +224,4 @@ def closed_loop(Phi: Array, Gamma: Array, Cy: Array, ctl: Controller, delay: int
     ndarray, shape (L, N, N)
         State ``[z (n), xi (controller), u_{k-1} (nu, delay 1 only)]``.
     """
-    Gd = np.zeros((*Phi.shape[:2], 0))
-    return closed_loop_io(Phi, Gamma, Gd, Cy, ctl, delay).A
+    return close(Phi, Gamma, loop_blocks(Cy, ctl, Phi.shape[1], Gamma.shape[2], delay))

@@ -16,7 +16,7 @@ k_i) is not varied for that mode: its corners would repeat.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -27,7 +27,13 @@ from amb_codegen.design import ModeSchedule
 from amb_codegen.model import continuous_plant
 from amb_codegen.verify import pole_metrics
 from amb_codegen.verify.cutoff import pinned
-from amb_codegen.verify.loops import Loops, eigvals_stacks, loop_matrices, mode_loops
+from amb_codegen.verify.loops import (
+    Loops,
+    eigvals_each,
+    loop_matrix_stacks,
+    mode_loops,
+    same_loops_on,
+)
 
 Array = NDArray[np.float64]
 
@@ -120,10 +126,30 @@ def corners(cfg: Config, mode: str) -> tuple[Corner, ...]:
 
 def corner_loops(
     cfg: Config, sched: ModeSchedule, extra: Sequence[float], box: Sequence[Corner]
-) -> list[Loops]:
+) -> Iterator[Loops]:
     """The loops of :func:`~amb_codegen.verify.loops.mode_loops` at every corner of ``box``:
-    ``sched``'s gain sets in force on the plant of the corner's rotor."""
-    return [mode_loops(c.cfg, sched, extra) for c in box]
+    ``sched``'s gain sets in force on the plant of the corner's rotor, made one corner at a
+    time as they are asked for.
+
+    A corner differs from the configuration only in its rotor and bearings (and the law's
+    cutoff written in, :func:`~amb_codegen.verify.cutoff.pinned`): the grid and the gain sets
+    are the first corner's, the very arrays (one controller closes every corner's plants), and
+    a corner's plants, met once, are not kept by the zero-order hold's cache.
+    """
+    first: Loops | None = None
+    for c in box:
+        if first is None:
+            first = mode_loops(c.cfg, sched, extra)
+            yield first
+        elif _same_grid(c.cfg, box[0].cfg):
+            yield same_loops_on(c.cfg, first, sched, cache=c.cfg == cfg)
+        else:
+            yield mode_loops(c.cfg, sched, extra)
+
+
+def _same_grid(a: Config, b: Config) -> bool:
+    """``a`` and ``b`` put the same gain sets on the same fine grid, sampled alike."""
+    return a.Ts == b.Ts and a.verify == b.verify and a.schedule == b.schedule
 
 
 def margin(decay: Array, damping: Array, v: VerifyConfig) -> Array:
@@ -149,34 +175,31 @@ class Judged:
     z: list[NDArray[np.complex128]]
 
 
-def judge(items: Sequence[tuple[Loops, int]], cfg: Config) -> Judged:
-    """Close every loop of every ``(loops, delay)`` item and judge it. The items of one delay
-    are closed as one stack and all go into one eigenvalue call per matrix size. Loops without
-    finite gains score ``-inf``."""
-    by_delay: dict[int, list[int]] = {}
-    for k, (_, d) in enumerate(items):
-        by_delay.setdefault(d, []).append(k)
-    stacks = [
-        loop_matrices(Loops.concat([items[k][0] for k in ks]), cfg.Ts, d)
-        for d, ks in by_delay.items()
-    ]
-    dec: list[Array] = [np.empty(0)] * len(items)
-    dam, score = list(dec), list(dec)
-    zs: list[NDArray[np.complex128]] = [np.empty((0, 0), dtype=np.complex128)] * len(items)
-    for ks, z in zip(by_delay.values(), eigvals_stacks(stacks), strict=True):
+def judge(items: Iterable[tuple[Loops, int]], cfg: Config) -> Judged:
+    """Close every loop of every ``(loops, delay)`` item and judge it. The items are taken as
+    they come (a generator may make them): each item's loops are closed
+    (:func:`~amb_codegen.verify.loops.loop_matrix_stacks`) and solved in the worker threads
+    (:func:`~amb_codegen.verify.loops.eigvals_each`) while the next item is made. Loops
+    without finite gains score ``-inf``."""
+    taken: list[tuple[Loops, int]] = []
+
+    def take() -> Iterator[tuple[Loops, int]]:
+        for item in items:
+            taken.append(item)
+            yield item
+
+    zs = eigvals_each(loop_matrix_stacks(take(), cfg.Ts))
+    dec: list[Array] = []
+    dam: list[Array] = []
+    score: list[Array] = []
+    for (lp, _), z in zip(taken, zs, strict=True):
         decay, damping, _ = pole_metrics(z, cfg.Ts)
         dmin, mmin = decay.min(axis=1), damping.min(axis=1)
         smin = margin(dmin, mmin, cfg.verify)
-        at = 0
-        for k in ks:
-            lp = items[k][0]
-            part = slice(at, at + lp.rows.size)
-            dec[k] = np.where(lp.finite, dmin[part], -np.inf)
-            dam[k] = np.where(lp.finite, mmin[part], -np.inf)
-            score[k] = np.where(lp.finite, smin[part], -np.inf)
-            zs[k] = z[part]
-            at += lp.rows.size
-    return Judged(dec, dam, score, zs)
+        dec.append(np.where(lp.finite, dmin, -np.inf))
+        dam.append(np.where(lp.finite, mmin, -np.inf))
+        score.append(np.where(lp.finite, smin, -np.inf))
+    return Judged(dec, dam, score, list(zs))
 
 
 @dataclass(frozen=True)
@@ -209,11 +232,22 @@ def delays(cfg: Config) -> tuple[int, ...]:
 
 
 def screen(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) -> Screen:
-    """Judge ``sched`` at the nominal point and every corner of its mode's box."""
+    """Judge ``sched`` at the nominal point and every corner of its mode's box.
+
+    Each corner's plants are made while the last corner's loops are solved
+    (:func:`corner_loops`, :func:`judge`)."""
     box = corners(cfg, sched.name)
-    loops = tuple(corner_loops(cfg, sched, extra, box))
     ds = delays(cfg)
-    return Screen(box, ds, loops, judge([(lp, d) for lp in loops for d in ds], cfg))
+    loops: list[Loops] = []
+
+    def items() -> Iterator[tuple[Loops, int]]:
+        for lp in corner_loops(cfg, sched, extra, box):
+            loops.append(lp)
+            for d in ds:
+                yield lp, d
+
+    judged = judge(items(), cfg)
+    return Screen(box, ds, tuple(loops), judged)
 
 
 def _changed(a: Loops, b: Loops) -> NDArray[np.bool_]:
@@ -249,7 +283,15 @@ def rescreen(
             [x[changed] for x in known.z],
         )
     else:
-        part = judge([(lp.take(changed), d) for lp in loops for d in prior.delays], cfg)
+        sub = loops[0].take(changed)  # the changed gain sets, one stack for every corner
+        part = judge(
+            [
+                (replace(lp.take(changed), gains=sub.gains, finite=sub.finite), d)
+                for lp in loops
+                for d in prior.delays
+            ],
+            cfg,
+        )
     old, merged = prior.judged, []
     for name in ("decay", "damping", "score", "z"):
         rows = []

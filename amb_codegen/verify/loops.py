@@ -7,8 +7,9 @@ same grid, the same gain sets in force and the same law.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
+from collections import deque
+from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -22,9 +23,12 @@ from amb_codegen.law.scheduler import Scheduler, fine_grid
 from amb_codegen.law.statespace import (
     ClosedLoop,
     Controller,
+    LoopBlocks,
+    close,
     closed_loop,
     closed_loop_io,
     controller,
+    loop_blocks,
 )
 from amb_codegen.model import discretize, loop_plant
 from amb_codegen.threads import cores
@@ -34,6 +38,12 @@ CArray = NDArray[np.complex128]
 
 #: Matrices per chunk of :func:`eigvals` below which a thread costs more than it saves.
 MIN_CHUNK = 1024
+#: Matrices per task of :func:`eigvals_each` (a few ms of LAPACK each: the workers stay busy
+#: while the caller makes the next stacks).
+TASK = 256
+#: Tasks of :func:`eigvals_each` under way per worker at most (bounds the memory of the stacks
+#: made ahead).
+AHEAD = 3
 
 
 @dataclass(frozen=True)
@@ -131,8 +141,21 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
     analysis as ``extra``.
     """
     grid = fine_grid(sched.speeds, cfg.verify.grid_factor, tuple(extra))
-    plants = discretize(loop_plant(cfg, sched.name), grid, cfg.Ts)
     idx, gains, finite = gains_in_force(cfg, sched, grid)
+    return _on_plant(cfg, sched.name, grid, idx, gains, finite, configured(cfg, sched.mode))
+
+
+def _on_plant(
+    cfg: Config,
+    name: str,
+    grid: Array,
+    idx: NDArray[np.intp],
+    gains: dict[str, Array],
+    finite: NDArray[np.bool_],
+    law: ModeLaw,
+    cache: bool = True,
+) -> Loops:
+    plants = discretize(loop_plant(cfg, name), grid, cfg.Ts, cache)
     return Loops(
         grid=grid,
         rows=idx,
@@ -142,9 +165,18 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
         C=plants.C,
         gains=gains,
         finite=finite,
-        law=configured(cfg, sched.mode),
+        law=law,
         Gw=plants.Gw[idx],
     )
+
+
+def same_loops_on(cfg: Config, like: Loops, sched: ModeSchedule, cache: bool = True) -> Loops:
+    """:func:`mode_loops` of ``sched`` for ``cfg``, a configuration that differs from the one of
+    ``like`` (that schedule's loops) only in the plant and the law: ``like``'s grid and gain sets
+    (the very arrays, so :func:`loop_matrix_stacks` closes them with one controller) on
+    ``cfg``'s plant. ``cache=False``: a plant met once (a tolerance corner's) is not kept."""
+    law = configured(cfg, sched.mode)
+    return _on_plant(cfg, sched.name, like.grid, like.rows, like.gains, like.finite, law, cache)
 
 
 def gains_in_force(
@@ -188,6 +220,34 @@ def loop_matrices(loops: Loops, Ts: float, delay: int) -> Array:
     return A
 
 
+def loop_matrix_stacks(items: Iterable[tuple[Loops, int]], Ts: float) -> Iterator[Array]:
+    """:func:`loop_matrices` of every ``(loops, delay)`` item, in order, made as they are asked
+    for. Items with the same gains (the same arrays, as :meth:`Loops.take` of one stack or
+    :func:`same_loops_on` give), law and sensor matrix share the controller's blocks
+    (:func:`~amb_codegen.law.statespace.loop_blocks`): only the plants are new."""
+    shared: dict[tuple[int, int], tuple[Loops, LoopBlocks]] = {}
+    for lp, delay in items:
+        key = (id(lp.gains), delay)
+        hit = shared.get(key)
+        if hit is None or not _same_law(hit[0], lp):
+            ctl = lp.controller(Ts)
+            hit = (lp, loop_blocks(lp.C, ctl, lp.Phi.shape[1], lp.Gamma.shape[2], delay))
+            shared[key] = hit
+        A = close(lp.Phi, lp.Gamma, hit[1])
+        A[~lp.finite] = 0.0
+        yield A
+
+
+def _same_law(a: Loops, b: Loops) -> bool:
+    """``a`` and ``b`` close their plants with the same controller."""
+    return (
+        a.gains is b.gains
+        and a.rows.size == b.rows.size
+        and (a.law is b.law or a.law == b.law)
+        and np.array_equal(a.C, b.C)
+    )
+
+
 def loop_io(loops: Loops, Ts: float, delay: int) -> ClosedLoop:
     """:func:`closed_loop_io` of every loop: with its load, noise inputs and outputs."""
     return closed_loop_io(
@@ -216,19 +276,40 @@ def eigvals(A: Array) -> CArray:
 
 
 def eigvals_stacks(stacks: Sequence[Array]) -> list[CArray]:
-    """:func:`eigvals` of several stacks at once: one call per matrix size.
+    """:func:`eigvals` of several stacks at once, the eigenvalues split as given
+    (:func:`eigvals_each`)."""
+    return eigvals_each(stacks)
 
-    The stacks of one size (say every corner's loops of one mode and delay) are concatenated
-    into one :func:`eigvals` call, so the chunks per core are as large as they can be; the
-    eigenvalues come back split as given.
+
+def _eig(A: Array) -> CArray:
+    if A.shape[0] == 0:
+        return np.empty(A.shape[:2], dtype=np.complex128)
+    return np.asarray(np.linalg.eigvals(A), dtype=np.complex128)
+
+
+def eigvals_each(stacks: Iterable[Array]) -> list[CArray]:
+    """``np.linalg.eigvals`` of every stack of ``stacks`` (each shape (L, n, n)), in order.
+
+    The stacks go in tasks of :data:`TASK` matrices to one worker thread per core
+    (:func:`~amb_codegen.threads.cores`; numpy releases the GIL inside LAPACK) as ``stacks``
+    yields them, so that a generator makes the next stacks (their plants, their closed loops)
+    while the workers solve the last ones; at most :data:`AHEAD` tasks per worker wait. Each
+    matrix is solved exactly as ``np.linalg.eigvals`` solves it alone or in any stack, so the
+    eigenvalues are equal to the bit. Returned as complex.
     """
-    out: list[CArray | None] = [None] * len(stacks)
-    for size in sorted({a.shape[1] for a in stacks}):
-        which = [k for k, a in enumerate(stacks) if a.shape[1] == size]
-        z = eigvals(np.concatenate([stacks[k] for k in which]))
-        at = 0
-        for k in which:
-            n = stacks[k].shape[0]
-            out[k] = z[at : at + n]
-            at += n
-    return [z for z in out if z is not None]
+    n = cores()
+    if n <= 1:
+        return [_eig(A) for A in stacks]
+    parts: list[list[Future[CArray]]] = []
+    waiting: deque[Future[CArray]] = deque()
+    with ThreadPoolExecutor(n) as pool:
+        for A in stacks:
+            tasks = [pool.submit(_eig, A[i : i + TASK]) for i in range(0, A.shape[0], TASK)]
+            parts.append(tasks or [pool.submit(_eig, A)])
+            waiting.extend(tasks)
+            while len(waiting) > AHEAD * n:
+                waiting.popleft().result()
+        return [
+            np.concatenate([t.result() for t in tasks]) if len(tasks) > 1 else tasks[0].result()
+            for tasks in parts
+        ]
