@@ -171,6 +171,7 @@ def harden_mode(
         """(worst margin, worst decay, its corner) of candidate ``c`` at failing point ``i``
         for each pair ``(i, c)``, over the corners ``where``; one eigenvalue batch."""
         items: list[tuple[Loops, int]] = []
+        nominal: list[bool] = []  # the nominal point's loops (box[0]): the verification's too
         spans: list[tuple[int, int, Sequence[int]]] = []
         for (i, c), ks in zip(pairs, where, strict=True):
             sel = W[:, failing[i]]
@@ -179,8 +180,9 @@ def harden_mode(
             for k in ks:
                 sub = replace(scr.loops[k].take(sel), gains=g.gains, finite=g.finite)
                 items += [(sub, d) for d in scr.delays]
+                nominal += [k == 0] * len(scr.delays)
             spans.append((start, len(items), ks))
-        J = judge(items, cfg)
+        J = judge(items, cfg, nominal)
         out = []
         for (i, c), (start, end, ks) in zip(pairs, spans, strict=True):
             sc, k = _worst(J.score[start:end], nd)

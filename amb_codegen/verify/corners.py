@@ -175,12 +175,16 @@ class Judged:
     z: list[NDArray[np.complex128]]
 
 
-def judge(items: Iterable[tuple[Loops, int]], cfg: Config) -> Judged:
+def judge(items: Iterable[tuple[Loops, int]], cfg: Config, nominal: Iterable[bool] = ()) -> Judged:
     """Close every loop of every ``(loops, delay)`` item and judge it. The items are taken as
     they come (a generator may make them): each item's loops are closed
     (:func:`~amb_codegen.verify.loops.loop_matrix_stacks`) and solved in the worker threads
     (:func:`~amb_codegen.verify.loops.eigvals_each`) while the next item is made. Loops
-    without finite gains score ``-inf``."""
+    without finite gains score ``-inf``.
+
+    ``nominal``: per item (False past its end), whether its loops are the nominal point's,
+    which the nominal verification and the noise close too: their eigenvalues are kept
+    (:func:`~amb_codegen.verify.loops.eigvals_kept`)."""
     taken: list[tuple[Loops, int]] = []
 
     def take() -> Iterator[tuple[Loops, int]]:
@@ -188,7 +192,7 @@ def judge(items: Iterable[tuple[Loops, int]], cfg: Config) -> Judged:
             taken.append(item)
             yield item
 
-    zs = eigvals_each(loop_matrix_stacks(take(), cfg.Ts))
+    zs = eigvals_each(loop_matrix_stacks(take(), cfg.Ts), nominal)
     dec: list[Array] = []
     dam: list[Array] = []
     score: list[Array] = []
@@ -246,7 +250,7 @@ def screen(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) -> Scr
             for d in ds:
                 yield lp, d
 
-    judged = judge(items(), cfg)
+    judged = judge(items(), cfg, [True] * len(ds))  # box[0] is the nominal point
     return Screen(box, ds, tuple(loops), judged)
 
 
@@ -291,6 +295,7 @@ def rescreen(
                 for d in prior.delays
             ],
             cfg,
+            [True] * len(prior.delays),
         )
     old, merged = prior.judged, []
     for name in ("decay", "damping", "score", "z"):

@@ -7,7 +7,10 @@ same grid, the same gain sets in force and the same law.
 
 from __future__ import annotations
 
-from collections import deque
+import hashlib
+import itertools
+import threading
+from collections import OrderedDict, deque
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, fields, replace
@@ -44,6 +47,10 @@ TASK = 256
 #: Tasks of :func:`eigvals_each` under way per worker at most (bounds the memory of the stacks
 #: made ahead).
 AHEAD = 3
+#: Matrices whose eigenvalues :func:`eigvals_kept` keeps (least recently used out first; ~0.5
+#: kB each at 24 states): the nominal loops, which the verification, the tolerance corners'
+#: nominal point and the noise's stability check close alike.
+KEPT_MATRICES = 32768
 
 
 @dataclass(frozen=True)
@@ -256,8 +263,9 @@ def loop_io(loops: Loops, Ts: float, delay: int) -> ClosedLoop:
 
 
 def loop_poles(loops: Loops, Ts: float, delay: int) -> CArray:
-    """Eigenvalues of every :func:`loop_matrices` of ``loops``, shape (L, size), complex."""
-    return eigvals(loop_matrices(loops, Ts, delay))
+    """Eigenvalues of every :func:`loop_matrices` of ``loops``, shape (L, size), complex
+    (:func:`eigvals_kept`: a loop closed before is not solved again)."""
+    return eigvals_kept(loop_matrices(loops, Ts, delay))
 
 
 def eigvals(A: Array) -> CArray:
@@ -287,7 +295,44 @@ def _eig(A: Array) -> CArray:
     return np.asarray(np.linalg.eigvals(A), dtype=np.complex128)
 
 
-def eigvals_each(stacks: Iterable[Array]) -> list[CArray]:
+_kept: OrderedDict[bytes, CArray] = OrderedDict()
+_kept_lock = threading.Lock()
+
+
+def _digest(a: Array) -> bytes:
+    head = f"{a.dtype.str}{a.shape}".encode()
+    return hashlib.blake2b(head + a.tobytes(), digest_size=20).digest()
+
+
+def eigvals_kept(A: Array) -> CArray:
+    """:func:`eigvals` of the stack ``A`` (L, n, n), each matrix's eigenvalues kept by a digest
+    of its content: a matrix met before (the same loop closed by another stage) is not solved
+    again. The eigenvalues of a matrix are the same alone or in any stack, so the result is
+    equal to the bit to :func:`eigvals`'s. Thread-safe (the workers of :func:`eigvals_each`)."""
+    A = np.ascontiguousarray(A)
+    keys = [_digest(a) for a in A]
+    out = np.empty(A.shape[:2], dtype=np.complex128)
+    todo = []
+    with _kept_lock:
+        for i, k in enumerate(keys):
+            z = _kept.get(k)
+            if z is None:
+                todo.append(i)
+            else:
+                _kept.move_to_end(k)
+                out[i] = z
+    if todo:
+        new = eigvals(A[todo]) if len(todo) < len(keys) else eigvals(A)
+        out[todo] = new
+        with _kept_lock:
+            for i, z in zip(todo, new, strict=True):
+                _kept[keys[i]] = z
+            while len(_kept) > KEPT_MATRICES:
+                _kept.popitem(last=False)
+    return out
+
+
+def eigvals_each(stacks: Iterable[Array], kept: Iterable[bool] = ()) -> list[CArray]:
     """``np.linalg.eigvals`` of every stack of ``stacks`` (each shape (L, n, n)), in order.
 
     The stacks go in tasks of :data:`TASK` matrices to one worker thread per core
@@ -296,15 +341,20 @@ def eigvals_each(stacks: Iterable[Array]) -> list[CArray]:
     while the workers solve the last ones; at most :data:`AHEAD` tasks per worker wait. Each
     matrix is solved exactly as ``np.linalg.eigvals`` solves it alone or in any stack, so the
     eigenvalues are equal to the bit. Returned as complex.
+
+    ``kept``: per stack (False past its end), whether its matrices go through
+    :func:`eigvals_kept` (the loops another stage closes too).
     """
     n = cores()
+    flags = itertools.chain(kept, itertools.repeat(False))
     if n <= 1:
-        return [_eig(A) for A in stacks]
+        return [eigvals_kept(A) if k else _eig(A) for A, k in zip(stacks, flags, strict=False)]
     parts: list[list[Future[CArray]]] = []
     waiting: deque[Future[CArray]] = deque()
     with ThreadPoolExecutor(n) as pool:
-        for A in stacks:
-            tasks = [pool.submit(_eig, A[i : i + TASK]) for i in range(0, A.shape[0], TASK)]
+        for A, k in zip(stacks, flags, strict=False):
+            solve = eigvals_kept if k else _eig
+            tasks = [pool.submit(solve, A[i : i + TASK]) for i in range(0, A.shape[0], TASK)]
             parts.append(tasks or [pool.submit(_eig, A)])
             waiting.extend(tasks)
             while len(waiting) > AHEAD * n:

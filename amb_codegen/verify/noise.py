@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.law.statespace import ClosedLoop
-from amb_codegen.verify.loops import Loops, eigvals, loop_io, mode_loops
+from amb_codegen.verify.loops import Loops, eigvals_kept, loop_io, mode_loops
 
 Array = NDArray[np.float64]
 
@@ -37,12 +37,15 @@ REL_TOL = 1e-13
 def lyapunov(A: Array, Q: Array) -> Array:
     """Solve ``S = A S A^T + Q`` for a stack of stable ``A`` (L, n, n), ``Q`` (L, n, n).
 
+    The stability check's eigenvalues are the verification's when ``A`` are its loops
+    (:func:`~amb_codegen.verify.loops.eigvals_kept`).
+
     Raises
     ------
     ValueError
         A loop whose sum does not converge (an unstable or marginally stable loop).
     """
-    if A.shape[0] and float(np.abs(eigvals(A)).max()) >= 1.0:
+    if A.shape[0] and float(np.abs(eigvals_kept(A)).max()) >= 1.0:
         raise ValueError("the noise of an unstable loop has no stationary variance")
     S = np.array(Q, dtype=float)
     Ak = np.array(A, dtype=float)
