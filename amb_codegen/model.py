@@ -18,7 +18,7 @@ import hashlib
 import math
 import threading
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
@@ -259,3 +259,74 @@ def _discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePla
         Gd=np.ascontiguousarray(E[:, :n, n + m : n + m + nd]),
         Gw=np.ascontiguousarray(E[:, :n, n + m + nd :]),
     )
+
+
+def _coil_split(plant: ContinuousPlant) -> int:
+    """States before the coil currents (:func:`with_amplifier`'s), or all of them without."""
+    return int(plant.A0.shape[0] - (plant.B.shape[1] if plant.W is not None else 0))
+
+
+def current_input(plant: ContinuousPlant) -> Array:
+    """The columns through which the coils' current gains (k_i) enter ``plant``: ``B`` of the
+    rotor, or the rotor's block of ``A0`` once :func:`with_amplifier` made the currents states."""
+    r = _coil_split(plant)
+    return plant.B if plant.W is None else plant.A0[:r, r:]
+
+
+def gain_free_key(plant: ContinuousPlant) -> bytes:
+    """A digest of ``plant`` without its :func:`current_input`: plants equal up to their
+    current gains have the same key (:func:`rescaled`)."""
+    r = _coil_split(plant)
+    h = hashlib.blake2b(digest_size=32)
+    parts = [plant.A1, plant.C, plant.E, plant.A0[:, :r]]
+    if plant.W is not None:
+        parts += [plant.A0[r:, r:], plant.B, plant.W[r:]]
+    for a in parts:
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    h.update(repr(plant.mode).encode())
+    return h.digest()
+
+
+def rescaled(
+    base: ContinuousPlant, zoh: DiscretePlants, other: ContinuousPlant
+) -> DiscretePlants | None:
+    """The ZOH of ``other`` from ``zoh`` (``base``'s), when ``other`` is ``base`` with each
+    working coil's current gain times a factor ``f`` (a tolerance corner's k_i); else None.
+
+    Exact in exact arithmetic: without amplifier states ``Gamma`` is linear in the input's
+    columns (``Gamma F``, ``F = diag(f)``); with them (the currents are the last states) the
+    plant is ``T A T^-1`` with ``T = diag(I, F^-1)`` and the reference input unchanged, so
+    ``Phi' = T Phi T^-1``, ``Gamma' = T Gamma F``, ``Gd' = T Gd`` and ``Gw' = T Gw F``. The
+    entries differ from a new ``expm`` by its round-off (a few units in the last place).
+    """
+    if gain_free_key(base) != gain_free_key(other) or (base.W is None) != (other.W is None):
+        return None
+    b, o = current_input(base), current_input(other)
+    if b.shape != o.shape or not np.all(np.any(b != 0.0, axis=0)):
+        return None
+    f = np.einsum("ij,ij->j", o, b) / np.einsum("ij,ij->j", b, b)
+    if not np.allclose(o, b * f, rtol=1e-14, atol=0.0) or not np.all(f > 0.0):
+        return None
+    bw, ow = base.W, other.W
+    if ow is not None and bw is not None:  # the current noise enters where the current does
+        if not np.allclose(ow[: b.shape[0]], bw[: b.shape[0]] * f, rtol=1e-14, atol=0.0):
+            return None
+    if other.W is None:
+        return replace(zoh, Gamma=zoh.Gamma * f, Gw=zoh.Gw * f)
+    r = b.shape[0]
+    n = zoh.Phi.shape[1]
+    coil = (
+        f[None, :] / f[:, None]
+    )  # (T . F)[i, j] on the coils' rows and columns: 1 on the diagonal
+    S = np.ones((n, n))
+    S[:r, r:] = f[None, :]
+    S[r:, :r] = 1.0 / f[:, None]
+    S[r:, r:] = coil
+    rows = np.ones((n, f.size))  # T (.) F for inputs scaled like the currents
+    rows[:r] = f[None, :]
+    rows[r:] = coil
+    Gd = zoh.Gd.copy()
+    Gd[:, r:] /= f[:, None]
+    return replace(zoh, Phi=zoh.Phi * S, Gamma=zoh.Gamma * rows, Gd=Gd, Gw=zoh.Gw * rows)

@@ -24,7 +24,15 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config, VerifyConfig
 from amb_codegen.design import ModeSchedule
-from amb_codegen.model import continuous_plant
+from amb_codegen.model import (
+    ContinuousPlant,
+    DiscretePlants,
+    continuous_plant,
+    discretize,
+    gain_free_key,
+    loop_plant,
+    rescaled,
+)
 from amb_codegen.verify import pole_metrics
 from amb_codegen.verify.cutoff import pinned
 from amb_codegen.verify.loops import (
@@ -134,15 +142,24 @@ def corner_loops(
     A corner differs from the configuration only in its rotor and bearings (and the law's
     cutoff written in, :func:`~amb_codegen.verify.cutoff.pinned`): the grid and the gain sets
     are the first corner's, the very arrays (one controller closes every corner's plants), and
-    a corner's plants, met once, are not kept by the zero-order hold's cache.
+    a corner's plants, met once, are not kept by the zero-order hold's cache. The corners that
+    differ only in the bearings' k_i share one ``expm`` per speed: the others' zero-order
+    holds are the first's with the coil currents rescaled (:func:`amb_codegen.model.rescaled`).
     """
     first: Loops | None = None
+    held: dict[bytes, list[tuple[ContinuousPlant, DiscretePlants]]] = {}
     for c in box:
         if first is None:
             first = mode_loops(c.cfg, sched, extra)
             yield first
         elif _same_grid(c.cfg, box[0].cfg):
-            yield same_loops_on(c.cfg, first, sched, cache=c.cfg == cfg)
+            plant = loop_plant(c.cfg, sched.name)
+            same = held.setdefault(gain_free_key(plant), [])
+            zoh = next((z for p, h in same if (z := rescaled(p, h, plant)) is not None), None)
+            if zoh is None:
+                zoh = discretize(plant, first.grid, c.cfg.Ts, cache=c.cfg == cfg)
+                same.append((plant, zoh))
+            yield same_loops_on(c.cfg, first, sched, plants=zoh)
         else:
             yield mode_loops(c.cfg, sched, extra)
 

@@ -33,7 +33,7 @@ from amb_codegen.law.statespace import (
     controller,
     loop_blocks,
 )
-from amb_codegen.model import discretize, loop_plant
+from amb_codegen.model import DiscretePlants, discretize, loop_plant
 from amb_codegen.threads import cores
 
 Array = NDArray[np.float64]
@@ -163,6 +163,17 @@ def _on_plant(
     cache: bool = True,
 ) -> Loops:
     plants = discretize(loop_plant(cfg, name), grid, cfg.Ts, cache)
+    return _from_plants(plants, grid, idx, gains, finite, law)
+
+
+def _from_plants(
+    plants: DiscretePlants,
+    grid: Array,
+    idx: NDArray[np.intp],
+    gains: dict[str, Array],
+    finite: NDArray[np.bool_],
+    law: ModeLaw,
+) -> Loops:
     return Loops(
         grid=grid,
         rows=idx,
@@ -177,13 +188,22 @@ def _on_plant(
     )
 
 
-def same_loops_on(cfg: Config, like: Loops, sched: ModeSchedule, cache: bool = True) -> Loops:
+def same_loops_on(
+    cfg: Config,
+    like: Loops,
+    sched: ModeSchedule,
+    cache: bool = True,
+    plants: DiscretePlants | None = None,
+) -> Loops:
     """:func:`mode_loops` of ``sched`` for ``cfg``, a configuration that differs from the one of
     ``like`` (that schedule's loops) only in the plant and the law: ``like``'s grid and gain sets
     (the very arrays, so :func:`loop_matrix_stacks` closes them with one controller) on
-    ``cfg``'s plant. ``cache=False``: a plant met once (a tolerance corner's) is not kept."""
+    ``cfg``'s plant. ``cache=False``: a plant met once (a tolerance corner's) is not kept;
+    ``plants``: its zero-order hold on ``like.grid``, when the caller has it."""
     law = configured(cfg, sched.mode)
-    return _on_plant(cfg, sched.name, like.grid, like.rows, like.gains, like.finite, law, cache)
+    if plants is None:
+        plants = discretize(loop_plant(cfg, sched.name), like.grid, cfg.Ts, cache)
+    return _from_plants(plants, like.grid, like.rows, like.gains, like.finite, law)
 
 
 def gains_in_force(
