@@ -196,8 +196,7 @@ def responses(
     N = round(LIFT_RAMP_TIME / Ts)
     K = round(HORIZON / Ts)
     rho = np.maximum(N - np.arange(K), 0) / N  # the ramp, r_k = rho_k y0
-    # transposed (loop, column, state): one batched product per period for the state and one
-    # for the outputs [u; q]
+    # transposed (loop, column, state): X_{k+1}^T = X_k^T A^T + rho_k (R T)^T, outputs [u; q]
     AT = np.ascontiguousarray(np.swapaxes(cl.A, 1, 2))
     OT = np.ascontiguousarray(
         np.swapaxes(np.concatenate([cl.Cu, np.broadcast_to(Hq, (L, 4, size))], axis=1), 1, 2)
@@ -205,14 +204,63 @@ def responses(
     RT = np.ascontiguousarray(np.swapaxes(R @ T, 1, 2))
     Xt = np.ascontiguousarray(np.swapaxes(X, 1, 2))
     out = np.empty((L, K, 4, nu + 4))
-    for k in range(K):
-        out[:, k] = Xt @ OT
-        Xt = Xt @ AT
-        if rho[k]:
-            Xt += rho[k] * RT
+    # during the ramp (rho_k = 1 - k/N) the state carries rho_k I and I: one linear recurrence
+    ramp = min(N, K)
+    I4 = np.eye(4)
+    M = np.zeros((L, size + 8, size + 8))
+    M[:, :size, :size] = AT
+    M[:, size : size + 4, :size] = RT
+    M[:, size : size + 4, size : size + 4] = I4
+    M[:, size + 4 :, size : size + 4] = -I4 / N
+    M[:, size + 4 :, size + 4 :] = I4
+    O = np.zeros((L, size + 8, nu + 4))
+    O[:, :size] = OT
+    Z = np.zeros((L, 4, size + 8))
+    Z[:, :, :size] = Xt
+    Z[:, :, size : size + 4] = rho[0] * I4
+    Z[:, :, size + 4 :] = I4
+    Z = _run(Z, M, O, out[:, :ramp])
+    _run(np.ascontiguousarray(Z[:, :, :size]), AT, OT, out[:, ramp:])
     out = np.swapaxes(out, 2, 3)  # (loop, period, output, column)
     u = out[:, :, :nu] + rho[None, :, None, None] * (Dr @ T)[:, None]
     return sched.speeds[rows], u, out[:, :, nu:]
+
+
+#: Periods per block of :func:`_run` (a power of two): its outputs come from one batched matrix
+#: product per block instead of two per period.
+BLOCK = 256
+
+
+def _run(Z: Array, M: Array, O: Array, out: Array) -> Array:
+    """``out[:, k] = Z_k O`` for every period ``k`` of ``out`` (L, K, r, c) with
+    ``Z_{k+1} = Z_k M`` (``Z`` (L, r, s), ``M`` (L, s, s), ``O`` (L, s, c)); returns ``Z_K``.
+
+    In blocks of :data:`BLOCK` periods: ``[O, M O, M^2 O, ...]`` once by doubling (the powers
+    by squaring), then per block one product with the block's first ``Z``.
+    """
+    L, K = out.shape[:2]
+    s, c = O.shape[1], O.shape[2]
+    r = Z.shape[1]
+    if K == 0:
+        return Z
+    B = min(BLOCK, 1 << (K - 1).bit_length())
+    G = np.empty((L, s, B, c))  # G[:, :, j] = M^j O
+    G[:, :, 0] = O
+    P = M  # M^filled
+    filled = 1
+    while filled < B:
+        G[:, :, filled : 2 * filled] = (P @ G[:, :, :filled].reshape(L, s, filled * c)).reshape(
+            L, s, filled, c
+        )
+        filled *= 2
+        P = P @ P
+    Gf = G.reshape(L, s, B * c)
+    for k in range(0, K, B):
+        n = min(B, K - k)
+        Y = (Z @ Gf[:, :, : n * c]).reshape(L, r, n, c)
+        out[:, k : k + n] = np.swapaxes(Y, 1, 2)
+        Z = Z @ (P if n == B else np.linalg.matrix_power(M, n))  # P = M^B
+    return Z
 
 
 def _norm2(m: Array) -> Array:
