@@ -39,8 +39,10 @@ from amb_codegen.threads import cores
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
 
-#: Matrices per chunk of :func:`eigvals` below which a thread costs more than it saves.
-MIN_CHUNK = 1024
+#: Matrices per chunk of :func:`eigvals` below which a thread costs more than it saves (192
+#: matrices of 24 states are ~10 ms of LAPACK, a thread's start ~0.1 ms): the verification's
+#: stacks of one mode and delay (466 loops on the default) go to two cores.
+MIN_CHUNK = 192
 #: Matrices per task of :func:`eigvals_each` (a few ms of LAPACK each: the workers stay busy
 #: while the caller makes the next stacks).
 TASK = 256
