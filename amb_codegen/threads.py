@@ -9,7 +9,9 @@ threads to every call; on a busy machine those threads wait for a core. Measured
 
 The coarse grain is worth it: the verification's eigenvalues (one LAPACK ``geev`` per loop, tens
 of thousands of loops at large tables) go in one chunk per core (:func:`cores`), see
-:func:`amb_codegen.verify.loops.eigvals`.
+:func:`amb_codegen.verify.loops.eigvals`; the tolerance corners' go to one worker thread per
+core while the main thread makes the next corner's loops
+(:func:`amb_codegen.verify.loops.eigvals_each`).
 
 This module imports no numpy, so that the entry point can set the variables before numpy loads.
 """
