@@ -14,8 +14,11 @@ sensitivity, noise, simulation).
 
 from __future__ import annotations
 
+import hashlib
 import math
-from dataclasses import dataclass
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
@@ -166,12 +169,80 @@ class DiscretePlants:
     Gw: Array
 
 
-def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlants:
+#: Bytes of zero-order holds :func:`discretize` keeps for a repeated call (least recently used
+#: out first): the nominal plants of every mode on the fine grid, which the verification, the
+#: noise, the loads, the touchdown budget and the re-verification each discretize again.
+ZOH_CACHE_BYTES = 24 * 2**20
+
+_zoh_cache: OrderedDict[bytes, DiscretePlants] = OrderedDict()
+_zoh_bytes = 0
+_zoh_lock = threading.Lock()
+
+
+def _zoh_key(plant: ContinuousPlant, speeds: Array, Ts: float) -> bytes:
+    """A digest of everything :func:`discretize` reads: the arrays by content, the mode, ``Ts``."""
+    h = hashlib.blake2b(digest_size=32)
+    for a in (plant.A0, plant.A1, plant.B, plant.C, plant.E, plant.current_input, speeds):
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    h.update(repr((plant.mode, float(Ts))).encode())
+    return h.digest()
+
+
+def _copy(d: DiscretePlants) -> DiscretePlants:
+    return DiscretePlants(
+        speeds=d.speeds.copy(),
+        Phi=d.Phi.copy(),
+        Gamma=d.Gamma.copy(),
+        C=d.C.copy(),
+        Ts=d.Ts,
+        mode=d.mode,
+        Gd=d.Gd.copy(),
+        Gw=d.Gw.copy(),
+    )
+
+
+def _nbytes(d: DiscretePlants) -> int:
+    return sum(a.nbytes for a in (d.speeds, d.Phi, d.Gamma, d.C, d.Gd, d.Gw))
+
+
+def discretize(
+    plant: ContinuousPlant, speeds: Array, Ts: float, cache: bool = True
+) -> DiscretePlants:
     """ZOH discretization of ``plant`` at every speed, batched in one ``scipy.linalg.expm``.
 
     Uses the augmented-matrix identity ``expm([[A, B], [0, 0]] Ts) = [[Phi, Gamma], [0, I]]``.
+
+    The same plant on the same speeds is discretized by several stages; the last results
+    (:data:`ZOH_CACHE_BYTES`) are kept, keyed by a digest of every input array's content, and
+    returned as copies, equal to the bit to a new computation. ``cache=False`` neither looks
+    up nor keeps (a plant met once, say a tolerance corner's).
     """
+    global _zoh_bytes
     speeds = np.asarray(speeds, dtype=float).reshape(-1)
+    if not cache:
+        return _discretize(plant, speeds, Ts)
+    key = _zoh_key(plant, speeds, Ts)
+    with _zoh_lock:
+        hit = _zoh_cache.get(key)
+        if hit is not None:
+            _zoh_cache.move_to_end(key)
+            return _copy(hit)
+    out = _discretize(plant, speeds, Ts)
+    size = _nbytes(out)
+    if size <= ZOH_CACHE_BYTES:
+        with _zoh_lock:
+            if key not in _zoh_cache:
+                _zoh_cache[key] = _copy(out)
+                _zoh_bytes += size
+            while _zoh_bytes > ZOH_CACHE_BYTES:
+                _, old = _zoh_cache.popitem(last=False)
+                _zoh_bytes -= _nbytes(old)
+    return out
+
+
+def _discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlants:
     n, m = plant.B.shape
     inputs = np.hstack([plant.B, plant.E, plant.current_input])
     w = inputs.shape[1]
@@ -190,6 +261,77 @@ def discretize(plant: ContinuousPlant, speeds: Array, Ts: float) -> DiscretePlan
         Gd=np.ascontiguousarray(E[:, :n, n + m : n + m + nd]),
         Gw=np.ascontiguousarray(E[:, :n, n + m + nd :]),
     )
+
+
+def _coil_split(plant: ContinuousPlant) -> int:
+    """States before the coil currents (:func:`with_amplifier`'s), or all of them without."""
+    return int(plant.A0.shape[0] - (plant.B.shape[1] if plant.W is not None else 0))
+
+
+def current_input(plant: ContinuousPlant) -> Array:
+    """The columns through which the coils' current gains (k_i) enter ``plant``: ``B`` of the
+    rotor, or the rotor's block of ``A0`` once :func:`with_amplifier` made the currents states."""
+    r = _coil_split(plant)
+    return plant.B if plant.W is None else plant.A0[:r, r:]
+
+
+def gain_free_key(plant: ContinuousPlant) -> bytes:
+    """A digest of ``plant`` without its :func:`current_input`: plants equal up to their
+    current gains have the same key (:func:`rescaled`)."""
+    r = _coil_split(plant)
+    h = hashlib.blake2b(digest_size=32)
+    parts = [plant.A1, plant.C, plant.E, plant.A0[:, :r]]
+    if plant.W is not None:
+        parts += [plant.A0[r:, r:], plant.B, plant.W[r:]]
+    for a in parts:
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    h.update(repr(plant.mode).encode())
+    return h.digest()
+
+
+def rescaled(
+    base: ContinuousPlant, zoh: DiscretePlants, other: ContinuousPlant
+) -> DiscretePlants | None:
+    """The ZOH of ``other`` from ``zoh`` (``base``'s), when ``other`` is ``base`` with each
+    working coil's current gain times a factor ``f`` (a tolerance corner's k_i); else None.
+
+    Exact in exact arithmetic: without amplifier states ``Gamma`` is linear in the input's
+    columns (``Gamma F``, ``F = diag(f)``); with them (the currents are the last states) the
+    plant is ``T A T^-1`` with ``T = diag(I, F^-1)`` and the reference input unchanged, so
+    ``Phi' = T Phi T^-1``, ``Gamma' = T Gamma F``, ``Gd' = T Gd`` and ``Gw' = T Gw F``. The
+    entries differ from a new ``expm`` by its round-off (a few units in the last place).
+    """
+    if gain_free_key(base) != gain_free_key(other) or (base.W is None) != (other.W is None):
+        return None
+    b, o = current_input(base), current_input(other)
+    if b.shape != o.shape or not np.all(np.any(b != 0.0, axis=0)):
+        return None
+    f = np.einsum("ij,ij->j", o, b) / np.einsum("ij,ij->j", b, b)
+    if not np.allclose(o, b * f, rtol=1e-14, atol=0.0) or not np.all(f > 0.0):
+        return None
+    bw, ow = base.W, other.W
+    if ow is not None and bw is not None:  # the current noise enters where the current does
+        if not np.allclose(ow[: b.shape[0]], bw[: b.shape[0]] * f, rtol=1e-14, atol=0.0):
+            return None
+    if other.W is None:
+        return replace(zoh, Gamma=zoh.Gamma * f, Gw=zoh.Gw * f)
+    r = b.shape[0]
+    n = zoh.Phi.shape[1]
+    coil = (
+        f[None, :] / f[:, None]
+    )  # (T . F)[i, j] on the coils' rows and columns: 1 on the diagonal
+    S = np.ones((n, n))
+    S[:r, r:] = f[None, :]
+    S[r:, :r] = 1.0 / f[:, None]
+    S[r:, r:] = coil
+    rows = np.ones((n, f.size))  # T (.) F for inputs scaled like the currents
+    rows[:r] = f[None, :]
+    rows[r:] = coil
+    Gd = zoh.Gd.copy()
+    Gd[:, r:] /= f[:, None]
+    return replace(zoh, Phi=zoh.Phi * S, Gamma=zoh.Gamma * rows, Gd=Gd, Gw=zoh.Gw * rows)
 
 
 def unbalance_load(rotor: Rotor, e: float, chi: float, omega: Array) -> tuple[CArray, CArray]:

@@ -16,7 +16,7 @@ k_i) is not varied for that mode: its corners would repeat.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -24,9 +24,23 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config, VerifyConfig
 from amb_codegen.design import ModeSchedule
-from amb_codegen.model import continuous_plant
+from amb_codegen.model import (
+    ContinuousPlant,
+    DiscretePlants,
+    continuous_plant,
+    discretize,
+    gain_free_key,
+    loop_plant,
+    rescaled,
+)
 from amb_codegen.verify import pole_metrics
-from amb_codegen.verify.loops import Loops, eigvals_stacks, loop_matrices, mode_loops
+from amb_codegen.verify.loops import (
+    Loops,
+    eigvals_each,
+    loop_matrix_stacks,
+    mode_loops,
+    same_loops_on,
+)
 
 Array = NDArray[np.float64]
 
@@ -119,10 +133,39 @@ def corners(cfg: Config, mode: str) -> tuple[Corner, ...]:
 
 def corner_loops(
     cfg: Config, sched: ModeSchedule, extra: Sequence[float], box: Sequence[Corner]
-) -> list[Loops]:
+) -> Iterator[Loops]:
     """The loops of :func:`~amb_codegen.verify.loops.mode_loops` at every corner of ``box``:
-    ``sched``'s gain sets in force on the plant of the corner's rotor."""
-    return [mode_loops(c.cfg, sched, extra) for c in box]
+    ``sched``'s gain sets in force on the plant of the corner's rotor, made one corner at a
+    time as they are asked for.
+
+    A corner differs from the configuration only in its rotor and bearings (the law's cutoff
+    is ``cfg``'s, resolved: :func:`~amb_codegen.search.cutoff.pinned`): the grid and the gain sets
+    are the first corner's, the very arrays (one controller closes every corner's plants), and
+    a corner's plants, met once, are not kept by the zero-order hold's cache. The corners that
+    differ only in the bearings' k_i share one ``expm`` per speed: the others' zero-order
+    holds are the first's with the coil currents rescaled (:func:`amb_codegen.model.rescaled`).
+    """
+    first: Loops | None = None
+    held: dict[bytes, list[tuple[ContinuousPlant, DiscretePlants]]] = {}
+    for c in box:
+        if first is None:
+            first = mode_loops(c.cfg, sched, extra)
+            yield first
+        elif _same_grid(c.cfg, box[0].cfg):
+            plant = loop_plant(c.cfg, sched.name)
+            same = held.setdefault(gain_free_key(plant), [])
+            zoh = next((z for p, h in same if (z := rescaled(p, h, plant)) is not None), None)
+            if zoh is None:
+                zoh = discretize(plant, first.grid, c.cfg.Ts, cache=c.cfg == cfg)
+                same.append((plant, zoh))
+            yield same_loops_on(c.cfg, first, sched, plants=zoh)
+        else:
+            yield mode_loops(c.cfg, sched, extra)
+
+
+def _same_grid(a: Config, b: Config) -> bool:
+    """``a`` and ``b`` put the same gain sets on the same fine grid, sampled alike."""
+    return a.Ts == b.Ts and a.verify == b.verify and a.schedule == b.schedule
 
 
 def margin(decay: Array, damping: Array, v: VerifyConfig) -> Array:
@@ -148,34 +191,35 @@ class Judged:
     z: list[NDArray[np.complex128]]
 
 
-def judge(items: Sequence[tuple[Loops, int]], cfg: Config) -> Judged:
-    """Close every loop of every ``(loops, delay)`` item and judge it. The items of one delay
-    are closed as one stack and all go into one eigenvalue call per matrix size. Loops without
-    finite gains score ``-inf``."""
-    by_delay: dict[int, list[int]] = {}
-    for k, (_, d) in enumerate(items):
-        by_delay.setdefault(d, []).append(k)
-    stacks = [
-        loop_matrices(Loops.concat([items[k][0] for k in ks]), cfg.Ts, d)
-        for d, ks in by_delay.items()
-    ]
-    dec: list[Array] = [np.empty(0)] * len(items)
-    dam, score = list(dec), list(dec)
-    zs: list[NDArray[np.complex128]] = [np.empty((0, 0), dtype=np.complex128)] * len(items)
-    for ks, z in zip(by_delay.values(), eigvals_stacks(stacks), strict=True):
+def judge(items: Iterable[tuple[Loops, int]], cfg: Config, nominal: Iterable[bool] = ()) -> Judged:
+    """Close every loop of every ``(loops, delay)`` item and judge it. The items are taken as
+    they come (a generator may make them): each item's loops are closed
+    (:func:`~amb_codegen.verify.loops.loop_matrix_stacks`) and solved in the worker threads
+    (:func:`~amb_codegen.verify.loops.eigvals_each`) while the next item is made. Loops
+    without finite gains score ``-inf``.
+
+    ``nominal``: per item (False past its end), whether its loops are the nominal point's,
+    which the nominal verification and the noise close too: their eigenvalues are kept
+    (:func:`~amb_codegen.verify.loops.eigvals_kept`)."""
+    taken: list[tuple[Loops, int]] = []
+
+    def take() -> Iterator[tuple[Loops, int]]:
+        for item in items:
+            taken.append(item)
+            yield item
+
+    zs = eigvals_each(loop_matrix_stacks(take(), cfg.Ts), nominal)
+    dec: list[Array] = []
+    dam: list[Array] = []
+    score: list[Array] = []
+    for (lp, _), z in zip(taken, zs, strict=True):
         decay, damping, _ = pole_metrics(z, cfg.Ts)
         dmin, mmin = decay.min(axis=1), damping.min(axis=1)
         smin = margin(dmin, mmin, cfg.verify)
-        at = 0
-        for k in ks:
-            lp = items[k][0]
-            part = slice(at, at + lp.rows.size)
-            dec[k] = np.where(lp.finite, dmin[part], -np.inf)
-            dam[k] = np.where(lp.finite, mmin[part], -np.inf)
-            score[k] = np.where(lp.finite, smin[part], -np.inf)
-            zs[k] = z[part]
-            at += lp.rows.size
-    return Judged(dec, dam, score, zs)
+        dec.append(np.where(lp.finite, dmin, -np.inf))
+        dam.append(np.where(lp.finite, mmin, -np.inf))
+        score.append(np.where(lp.finite, smin, -np.inf))
+    return Judged(dec, dam, score, list(zs))
 
 
 @dataclass(frozen=True)
@@ -208,11 +252,22 @@ def delays(cfg: Config) -> tuple[int, ...]:
 
 
 def screen(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) -> Screen:
-    """Judge ``sched`` at the nominal point and every corner of its mode's box."""
+    """Judge ``sched`` at the nominal point and every corner of its mode's box.
+
+    Each corner's plants are made while the last corner's loops are solved
+    (:func:`corner_loops`, :func:`judge`)."""
     box = corners(cfg, sched.name)
-    loops = tuple(corner_loops(cfg, sched, extra, box))
     ds = delays(cfg)
-    return Screen(box, ds, loops, judge([(lp, d) for lp in loops for d in ds], cfg))
+    loops: list[Loops] = []
+
+    def items() -> Iterator[tuple[Loops, int]]:
+        for lp in corner_loops(cfg, sched, extra, box):
+            loops.append(lp)
+            for d in ds:
+                yield lp, d
+
+    judged = judge(items(), cfg, [True] * len(ds))  # box[0] is the nominal point
+    return Screen(box, ds, tuple(loops), judged)
 
 
 def _changed(a: Loops, b: Loops) -> NDArray[np.bool_]:
@@ -248,7 +303,16 @@ def rescreen(
             [x[changed] for x in known.z],
         )
     else:
-        part = judge([(lp.take(changed), d) for lp in loops for d in prior.delays], cfg)
+        sub = loops[0].take(changed)  # the changed gain sets, one stack for every corner
+        part = judge(
+            [
+                (replace(lp.take(changed), gains=sub.gains, finite=sub.finite), d)
+                for lp in loops
+                for d in prior.delays
+            ],
+            cfg,
+            [True] * len(prior.delays),
+        )
     old, merged = prior.judged, []
     for name in ("decay", "damping", "score", "z"):
         rows = []
