@@ -35,6 +35,7 @@ test: $(TEST_STAMP)
 ## instructions (callgrind) and the cycles of one amb_step per mode on simavr (16-bit int);
 ## last, the test suite's wall time and its ten slowest tests
 bench: $(TEST_STAMP)
+	$(BIN)/python bench/bench_floor.py
 	$(BIN)/python bench/bench_design.py
 	$(BIN)/python bench/bench_tolerance.py
 	$(BIN)/python bench/bench_c.py

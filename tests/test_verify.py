@@ -304,7 +304,7 @@ def test_refusal_is_a_short_line_then_details_and_a_checked_remedy() -> None:
     five = table_i(kx="kx = 30500.0 => kx = [32025.0, 30500.0]")
     crit = pipeline.critical_speeds(pipeline.analysis.analyze(five))["fault_A"]
     eq47 = design.design(five).modes["fault_A"]
-    assert not verify.verify_mode(five, eq47, crit).passed
+    assert not verify.verify_mode(helpers.pinned(five), eq47, crit).passed
     assert kx == "[32025.0, 30500.0]" and "(5 %)" in fix
     assert "restore reachability only" in rej.text
 
