@@ -28,7 +28,7 @@ single_threaded_blas()
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from amb_codegen import config, pipeline  # noqa: E402
+from amb_codegen import admit, pipeline  # noqa: E402
 from amb_codegen.verify import corners as corner_box  # noqa: E402
 from amb_codegen.verify.loops import loop_matrices, mode_loops  # noqa: E402
 
@@ -40,7 +40,7 @@ TARGET_RATIO = 0.5
 def judged_matrices(r: pipeline.Run) -> Iterator[NDArray[np.float64]]:
     """The closed-loop matrices the verification of ``r`` judges, one stack per mode, delay and
     corner (nominal grid at both delays, then every corner at the corners' delay)."""
-    cfg = r.cfg
+    cfg = r.pinned  # the cutoff resolved, as the stages took it
     assert r.design is not None and r.critical is not None
     for name, ms in r.design.modes.items():
         extra = [c.speed_rad_s for c in r.critical.get(name, ())]
@@ -60,7 +60,7 @@ def floor(r: pipeline.Run | None = None, repeats: int = REPEATS) -> tuple[float,
     eigenvalue loop is timed; the matrices are made stack by stack to keep the memory small.
     """
     if r is None:
-        r = pipeline.run(config.load(None), until="verification")
+        r = pipeline.run(admit.load(None), until="verification")
     best, loops = float("inf"), 0
     for _ in range(repeats):
         total, loops = 0.0, 0
@@ -99,7 +99,7 @@ def build_process(repeats: int = REPEATS) -> float:
 
 def main() -> None:
     """Print the figures."""
-    r = pipeline.run(config.load(None), until="verification")
+    r = pipeline.run(admit.load(None), until="verification")
     t_floor, n = floor(r)
     assert n == reported_loops(r), (n, reported_loops(r))
     t_build = build_process()

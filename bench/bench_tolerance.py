@@ -27,7 +27,7 @@ from amb_codegen.threads import single_threaded_blas
 single_threaded_blas()
 
 from amb_codegen import admit, analysis, design, pipeline, verify  # noqa: E402
-from amb_codegen.search import robust  # noqa: E402
+from amb_codegen.search import cutoff, robust  # noqa: E402
 from amb_codegen.verify import tolerance  # noqa: E402
 
 REPEATS = 3
@@ -63,7 +63,7 @@ def main() -> None:
     print(
         f"amb-codegen build of the default (fresh process): {build_process():.2f} s (target <= 5 s)"
     )
-    cfg = admit.load(None)
+    cfg = cutoff.pinned(admit.load(None))  # the cutoff resolved, as the pipeline pins it
     t_an, an = best_of(lambda: analysis.analyze(cfg))
     assert isinstance(an, analysis.Analysis)
     crit = pipeline.critical_speeds(an)
