@@ -9,10 +9,26 @@ from amb_codegen import admit, model
 from tests import reference
 from tests.helpers import table_i
 
-#: Matrices built two ways from the same numbers agree to round-off.
+#: Matrices built two ways from the same numbers (M^-1 B K_x B^T and M^-1 G, multiplied in
+#: another order) agree to round-off of their largest entry: A(Omega) holds 1 next to 2e5
+#: 1/s^2, so an entry's error is a few machine epsilons of the largest, not of itself (0 seen
+#: here); 1e-12 of it.
 EXACT = 1e-12
-#: Batched expm vs scipy.signal's ZOH: both Pade-based, agree to ~1e-13 relative.
+#: Batched expm vs scipy.signal's ZOH, relative to the matrix's largest entry: both Pade-based,
+#: 2e-17 of it seen; entry by entry is no measure (Phi at speed holds 1e-16 next to 20).
 ZOH_TOL = 1e-10
+#: Eigenvalues of the 8x8 A(0) (numpy) against the closed form through the 2x2 plane
+#: stiffness, relative to the largest: eig's backward error is eps |A| (|A| ~ 2e5 1/s^2, the
+#: eigenvalues 61 and 178 1/s, each pair semisimple: the planes are uncoupled), 2e-15 seen.
+EIG_RTOL = 1e-9
+
+
+def assert_close_to_scale(got: np.ndarray, ref: np.ndarray, rtol: float) -> None:
+    """``got`` equals ``ref`` within ``rtol`` of the largest entry of ``ref``."""
+    assert np.allclose(got, ref, rtol=0, atol=rtol * float(np.max(np.abs(ref)))), (
+        float(np.max(np.abs(got - ref))),
+        float(np.max(np.abs(ref))),
+    )
 
 
 @pytest.mark.parametrize("mode, working", [("normal", "AB"), ("fault_A", "B"), ("fault_B", "A")])
@@ -21,9 +37,9 @@ def test_continuous_plant_matches_eq_9(mode: str, working: str, omega: float) ->
     cfg = admit.load(None)
     p = model.continuous_plant(cfg, mode)
     A, B, C = reference.plant(cfg, omega, working)
-    assert np.allclose(p.A(omega), A, rtol=EXACT, atol=0)
-    assert np.allclose(p.B, B, rtol=EXACT, atol=0)
-    assert np.allclose(p.C, C, rtol=EXACT, atol=0)
+    assert_close_to_scale(p.A(omega), A, EXACT)
+    assert_close_to_scale(p.B, B, EXACT)
+    assert_close_to_scale(p.C, C, EXACT)
 
 
 def test_dead_bearing_keeps_its_negative_stiffness() -> None:
@@ -47,7 +63,7 @@ def test_standstill_eigenvalues_from_the_stiffness_per_plane() -> None:
     lam2 = np.linalg.eigvals(np.diag([1 / Ie, 1 / m]) @ K2)
     expected = np.sort(np.concatenate([np.sqrt(lam2), -np.sqrt(lam2)] * 2).real)
     got = np.sort(np.linalg.eigvals(model.continuous_plant(cfg, "normal").A(0.0)).real)
-    assert np.allclose(got, expected, rtol=1e-9)
+    assert_close_to_scale(got, expected, EIG_RTOL)
 
 
 def test_gyroscopic_coupling_is_skew_and_linear_in_speed() -> None:
@@ -65,5 +81,5 @@ def test_batched_zoh_matches_scipy_signal(mode: str) -> None:
     for k, w in enumerate(speeds):
         A, B, _ = reference.plant(cfg, float(w), working)
         Phi, Gam = reference.zoh(A, B, cfg.Ts)
-        assert np.allclose(d.Phi[k], Phi, rtol=ZOH_TOL, atol=ZOH_TOL)
-        assert np.allclose(d.Gamma[k], Gam, rtol=ZOH_TOL, atol=ZOH_TOL * np.abs(Gam).max())
+        assert_close_to_scale(d.Phi[k], Phi, ZOH_TOL)
+        assert_close_to_scale(d.Gamma[k], Gam, ZOH_TOL)

@@ -19,10 +19,23 @@ from amb_codegen.host.harness import FieldSpec
 from tests import reference
 from tests.cbuild import require
 
-#: Relative agreement of the simulated trajectory with a closed form: both are matrix
-#: exponentials of an 8x8 with entries up to 2e4 1/s^2 over <= 20 ms (|A t| < 4), accurate to
-#: ~1e-13 relative; the trajectory accumulates that over 200 products.
+#: A simulated trajectory against a closed form, relative to the largest entry compared (the
+#: states and readings span decades and cross zero, so entry by entry is no measure): the
+#: closed form A^-1 (e^{At} - I) B u loses digits to the cancellation in e^{At} - I one period
+#: in (7e-13 of the largest reading seen) and the simulation accumulates the round-off of up
+#: to 200 products; 1e-9 leaves a factor 1000 over that.
 TRAJ_RTOL = 1e-9
+#: The simulation's ZOH against scipy's expm and scipy.signal's ZOH, relative to the matrix's
+#: largest entry: Pade approximants of the same matrix, a few machine epsilons of the largest
+#: entry apart (2e-16 seen). Entry by entry is no measure: at speed Phi holds gyroscopic
+#: couplings of 1e-16 next to entries of 20 (the tilt stiffness times Ts), and those carry
+#: the same absolute error. 1e-12 is 5000 times that.
+ZOH_RTOL = 1e-12
+
+
+def assert_close_to_scale(got: np.ndarray, ref: np.ndarray, rtol: float) -> None:
+    """``got`` equals ``ref`` within ``rtol`` of the largest entry of ``ref``."""
+    np.testing.assert_allclose(got, ref, rtol=0, atol=rtol * float(np.max(np.abs(ref))))
 
 
 class Recorder:
@@ -74,8 +87,7 @@ def test_open_loop_growth_equals_eigenvalue(cfg: config.Config, plant: simulate.
     for _ in range(n):
         z = Phi @ z
     expected = z0 * np.exp(lam * n * cfg.Ts)
-    atol = TRAJ_RTOL * float(np.max(np.abs(expected)))
-    np.testing.assert_allclose(z, expected, rtol=TRAJ_RTOL, atol=atol)
+    assert_close_to_scale(z, expected, TRAJ_RTOL)
     # and run() reproduces the same propagation from rest: y grows at most as fast as exp(lambda t)
     res = simulate.run(plant, Recorder(), simulate.Scenario(duration=n * cfg.Ts, y0=tuple(y0)))
     growth = np.max(np.abs(res.y[-1])) / np.max(np.abs(res.y[0]))
@@ -91,7 +103,7 @@ def test_zoh_current_step_matches_analytic(cfg: config.Config, plant: simulate.P
     A, B, Cs = reference.plant(cfg, 0.0, "AB")
     for k in (1, 10, 75, n - 1):
         z = np.linalg.solve(A, (scipy.linalg.expm(A * k * cfg.Ts) - np.eye(8)) @ B @ u)
-        np.testing.assert_allclose(res.y[k], Cs @ z, rtol=TRAJ_RTOL, atol=1e-18)
+        assert_close_to_scale(res.y[k], Cs @ z, TRAJ_RTOL)
     np.testing.assert_array_equal(res.current, np.broadcast_to(u, (n, 4)))
 
 
@@ -110,7 +122,7 @@ def test_force_step_matches_analytic(cfg: config.Config, plant: simulate.Plant) 
     for k in (k1 + 1, k1 + 30, n - 1):
         dt = (k - k1) * cfg.Ts
         z = np.linalg.solve(A, (scipy.linalg.expm(A * dt) - np.eye(8)) @ Bf @ f)
-        np.testing.assert_allclose(res.y[k], Cs @ z, rtol=TRAJ_RTOL, atol=1e-18)
+        assert_close_to_scale(res.y[k], Cs @ z, TRAJ_RTOL)
 
 
 def test_gyroscopic_plant_at_speed(cfg: config.Config, plant: simulate.Plant) -> None:
@@ -120,8 +132,8 @@ def test_gyroscopic_plant_at_speed(cfg: config.Config, plant: simulate.Plant) ->
         assert abs(w_grid - w) <= simulate.SPEED_RESOLUTION / 2
         A, B, _ = reference.plant(cfg, w_grid, "AB")
         Phi, Gamma = plant.discrete(w)
-        np.testing.assert_allclose(Phi, scipy.linalg.expm(A * cfg.Ts), rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose(Gamma[:, :4], reference.zoh(A, B, cfg.Ts)[1], rtol=1e-9)
+        assert_close_to_scale(Phi, scipy.linalg.expm(A * cfg.Ts), ZOH_RTOL)
+        assert_close_to_scale(Gamma[:, :4], reference.zoh(A, B, cfg.Ts)[1], ZOH_RTOL)
 
 
 def test_host_timing_dead_coil_and_delay(cfg: config.Config, plant: simulate.Plant) -> None:
