@@ -15,8 +15,19 @@ from amb_codegen.errors import ConfigError
 from amb_codegen.host import simulate
 from amb_codegen.host.harness import StepOutput
 
-#: ZOH of the lag by expm against the closed form: round-off of a 12 x 12 matrix exponential.
+#: ZOH of the lag by expm against the closed form (and against the rigid plant's ZOH), relative
+#: to the largest entry compared: round-off of 12 x 12 and 8 x 8 matrix exponentials, a few
+#: machine epsilons of the largest entry (4e-16 seen). The lag's entries are at most 1; the
+#: input matrix's span 13 decades (1e-2 down to 1e-15 at speed), so there entry by entry is
+#: no measure. 1e-12 is 2500 times what is seen.
 ZOH_TOL = 1e-12
+
+
+def assert_close_to_scale(got: np.ndarray, ref: np.ndarray) -> None:
+    """``got`` equals ``ref`` within :data:`ZOH_TOL` of the largest entry of ``ref`` (of 1 for
+    a zero ``ref``: the lag's entries are at most 1)."""
+    scale = float(np.max(np.abs(ref))) or 1.0
+    np.testing.assert_allclose(got, ref, rtol=0, atol=ZOH_TOL * scale)
 
 
 def _with(key: str, value: str) -> str:
@@ -38,12 +49,12 @@ def test_lag_pole_is_exp_of_minus_omega_ts(mode: str) -> None:
     d = model.discretize(plant, np.array([0.0, 800.0]), cfg.Ts)
     pole = math.exp(-2.0 * math.pi * 1500.0 * cfg.Ts)
     for k in range(2):
-        np.testing.assert_allclose(d.Phi[k, n:, n:], pole * np.eye(nu), atol=ZOH_TOL)
-        np.testing.assert_allclose(d.Phi[k, n:, :n], 0.0, atol=ZOH_TOL)
-        np.testing.assert_allclose(d.Gamma[k, n:], (1.0 - pole) * np.eye(nu), atol=ZOH_TOL)
+        assert_close_to_scale(d.Phi[k, n:, n:], pole * np.eye(nu))
+        assert_close_to_scale(d.Phi[k, n:, :n], np.zeros((nu, n)))
+        assert_close_to_scale(d.Gamma[k, n:], (1.0 - pole) * np.eye(nu))
     # the current noise acts where the current acts: on the rotor, as the ideal plant's input
     ideal = model.discretize(rigid, np.array([0.0, 800.0]), cfg.Ts)
-    np.testing.assert_allclose(d.Gw[:, :n], ideal.Gamma, rtol=1e-9, atol=1e-15)
+    assert_close_to_scale(d.Gw[:, :n], ideal.Gamma)
     np.testing.assert_allclose(d.Gw[:, n:], 0.0)
 
 
@@ -77,7 +88,7 @@ def test_simulated_coil_follows_the_lag_and_a_dead_coil_carries_nothing() -> Non
     )
     pole = math.exp(-2.0 * math.pi * 1500.0 * cfg.Ts)
     k = np.arange(res.t.size)
-    np.testing.assert_allclose(res.current[:, 0], 1.0 - pole**k, atol=ZOH_TOL)  # i_xA
+    assert_close_to_scale(res.current[:, 0], 1.0 - pole**k)  # i_xA
     np.testing.assert_allclose(res.current[:, [1, 3]], 0.0)  # bearing B dead
 
 
