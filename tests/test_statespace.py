@@ -12,13 +12,24 @@ from amb_codegen.law.description import describe
 from amb_codegen.quantize.filter import configured
 from tests import helpers
 
-#: Same arithmetic in another order (matrix powers against a step-by-step loop).
+#: Same arithmetic in another order (matrix powers against a step-by-step loop), relative to
+#: each signal's largest value over the run: the signals start at 0 and cross it, and a
+#: state's error follows the states it is summed from, not its own size (2e-14 of that seen,
+#: 5e-13 of the entry itself); 1e-9 leaves four decades.
 RTOL = 1e-9
 #: The negative stiffness accelerates the free rotor by (w Ts)^2 / 6 relative in one period,
 #: w^2 = (k_xA + k_xB) / m = 2.2e4 1/s^2: 4e-5.
 NEG_STIFFNESS_REL = 1e-4
 #: Periods compared.
 STEPS = 40
+
+
+def assert_close_per_signal(got: list[np.ndarray], ref: list[np.ndarray]) -> None:
+    """Each column of the runs ``got`` and ``ref`` (one row a period) agrees within
+    :data:`RTOL` of that signal's largest magnitude in ``ref`` over the run."""
+    g, r = np.asarray(got), np.asarray(ref)
+    err, scale = np.abs(g - r).max(axis=0), np.abs(r).max(axis=0)
+    assert np.all(err <= RTOL * scale), (err / scale).max()
 
 
 @pytest.mark.parametrize("mode", model.MODE_NAMES)
@@ -47,17 +58,27 @@ def test_inputs_and_outputs_are_the_loop_written_out(mode: str, delay: int, firm
     xi = np.zeros(ctl.A.shape[1])
     pending = np.zeros(nu)
     X = np.zeros(cl.A.shape[1])
+    runs: dict[str, tuple[list[np.ndarray], list[np.ndarray]]] = {
+        "u": ([], []),
+        "y": ([], []),
+        "z": ([], []),
+    }
     for j in range(STEPS):
         y = p.C @ z + v[j]
         u = -(ctl.C[0] @ xi + ctl.D[0] @ y)
-        assert np.allclose(cl.Cu[0] @ X + cl.Dv[0] @ v[j], u, rtol=RTOL, atol=1e-12)
-        assert np.allclose(cl.Cy @ X + v[j], y, rtol=RTOL, atol=1e-15)
+        runs["u"][0].append(cl.Cu[0] @ X + cl.Dv[0] @ v[j])
+        runs["u"][1].append(u)
+        runs["y"][0].append(cl.Cy @ X + v[j])
+        runs["y"][1].append(y)
         applied = u if delay == 0 else pending
         z = p.Phi[0] @ z + p.Gamma[0] @ applied + p.Gw[0] @ w[j] + p.Gd[0] @ d[j]
         xi = ctl.A[0] @ xi + ctl.B[0] @ y
         pending = u
         X = cl.A[0] @ X + cl.Bd[0] @ d[j] + cl.Bv[0] @ v[j] + cl.Bi[0] @ w[j]
-        assert np.allclose(X[:n], z, rtol=RTOL, atol=1e-15)
+        runs["z"][0].append(X[:n])
+        runs["z"][1].append(z)
+    for got, ref in runs.values():
+        assert_close_per_signal(got, ref)
 
 
 def test_closed_loop_is_the_io_loop_without_inputs() -> None:
