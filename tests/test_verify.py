@@ -16,7 +16,17 @@ from tests import helpers, reference
 from tests.helpers import SUMMARY_CHARS_MAX, table_i
 
 #: Step-by-step simulation vs powers of the closed-loop matrix: same arithmetic, other order.
+#: Relative to the size of the terms each state is summed from, over the run (|A| |x|): a
+#: state's round-off is that of its terms, not of its own size, and angles, positions and
+#: rates differ by decades and cross zero (normal mode's tilt falls to 1e-3 of the other
+#: states in one period). 3e-13 of the terms seen (the round-off carried over 50 periods),
+#: 5e-10 of an entry near a zero crossing.
 SIM_RTOL = 1e-9
+#: The worst pole of the refused band against eq. 34's whirl [rad/s]: a physical bound, not
+#: round-off. The worst pole may lie anywhere in the band (here at its top, 20 rad/s above
+#: eq. 29's speed), where the closed loop has moved the whirl by a few rad/s (168.1 against
+#: 163.6 seen); 10 rad/s is about twice that.
+WHIRL_TOL = 10.0
 
 
 def _simulate(
@@ -75,9 +85,14 @@ def test_closed_loop_matrix_is_the_firmware_law(mode: str, delay: int) -> None:
         50,
     )
     x = np.concatenate([z0, p.C @ z0, np.zeros(A.shape[0] - 12)])
-    for step in range(50):
+    powers, terms = [], []
+    for _ in range(50):
+        terms.append((np.abs(A) @ np.abs(x))[:8])  # the size of what each state is summed from
         x = A @ x
-        assert np.allclose(x[:8], traj[step + 1], rtol=SIM_RTOL, atol=SIM_RTOL * 1e-5)
+        powers.append(x[:8])
+    err = np.abs(np.asarray(powers) - traj[1:]).max(axis=0)
+    scale = np.asarray(terms).max(axis=0)
+    assert np.all(err <= SIM_RTOL * scale), (err / scale).max()
 
 
 def test_default_design_passes_with_eq47_integrator_slowest(default_build: pipeline.Run) -> None:
@@ -108,7 +123,7 @@ def test_isotropic_table_i_is_refused_in_fault_a_near_611() -> None:
     assert "fault_A" in fa.message and "worst pole" in fa.message
     assert "611" in fa.message and "remedy" in fa.message
     # the worst mode is the 163 rad/s whirl the analysis names
-    assert abs(fa.worst.freq_rad_s - 163.6) < 10.0
+    assert abs(fa.worst.freq_rad_s - reference.eq34(cfg)) < WHIRL_TOL
 
 
 def test_unreachable_speed_is_on_the_grid_even_off_the_fine_grid() -> None:
