@@ -29,8 +29,15 @@ LEAK_SHIFT = 4
 LEAK_GAIN = CUR_PER_A**-1 * POS_PER_M / 2**LEAK_SHIFT
 #: Rounding of the output to whole uA: the two integer models may differ by one count more.
 ROUNDING_UA = 1
-#: Relative tolerance of the matrix comparison (float round-off of the assembly).
+#: The leak's change of the loop matrices, relative to the entries it is the difference of:
+#: the round-off of the assembly and of the subtraction is that of the loop matrices' entries
+#: (up to 2.5e5 in the compared blocks, 7e-17 of them seen), not of the change (38 at most: an
+#: error of 3e-13 of it). 1e-12 of the loop's entries is a 4e-9 part of the largest change.
 MATRIX_RTOL = 1e-12
+#: K(z) assembled against the PID written out, relative to the largest entry: the response
+#: spans 15 decades (2.7e6 of the integrator at 3 Hz next to cross-couplings of 1e-9), whose
+#: round-off is that of the largest (2e-16 seen).
+RESPONSE_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -98,7 +105,9 @@ def test_standard_law_is_pid_in_the_frequency_domain(
     E = np.eye(4)[list(ms.mode.integrator_sensors)]
     zz = z[:, :, None, None]
     hand = ms.P[:, None] + ms.D[:, None] * (1 - 1 / zz) / cfg.Ts - (ms.I @ E)[:, None] / (zz - 1)
-    np.testing.assert_allclose(K, hand, rtol=1e-9, atol=1e-9 * float(np.abs(hand).max()))
+    np.testing.assert_allclose(
+        K, hand, rtol=RESPONSE_RTOL, atol=RESPONSE_RTOL * float(np.abs(hand).max())
+    )
 
 
 def test_a_new_element_changes_every_view_together(
@@ -122,17 +131,20 @@ def test_a_new_element_changes_every_view_together(
     n = loops.Phi.shape[1]
     nc = loops.law.n_states()  # the pending references follow the controller's state
     for delay in (0, 1):
-        dA = loop_matrices(leaky, cfg.Ts, delay) - loop_matrices(loops, cfg.Ts, delay)
+        with_leak, without = (
+            loop_matrices(leaky, cfg.Ts, delay),
+            loop_matrices(loops, cfg.Ts, delay),
+        )
+        dA = with_leak - without
         du = -LEAK_GAIN * np.ones((ms.P.shape[1], 1)) @ loops.C[:1]  # u change per z
         if delay == 0:
-            expect = np.einsum("kij,jl->kil", loops.Gamma, du)
-            np.testing.assert_allclose(
-                dA[:, :n, :n], expect, rtol=MATRIX_RTOL, atol=MATRIX_RTOL * np.abs(expect).max()
-            )
+            rows, expect = slice(None, n), np.einsum("kij,jl->kil", loops.Gamma, du)
         else:
-            np.testing.assert_allclose(
-                dA[:, n + nc :, :n], np.broadcast_to(du, dA[:, n + nc :, :n].shape)
-            )
+            rows, expect = slice(n + nc, None), np.broadcast_to(du, dA[:, n + nc :, :n].shape)
+        # each loop's block within MATRIX_RTOL of the entries it is the difference of
+        scale = np.maximum(np.abs(with_leak[:, rows, :n]), np.abs(without[:, rows, :n]))
+        err = np.abs(dA[:, rows, :n] - expect).max(axis=(1, 2))
+        assert np.all(err <= MATRIX_RTOL * scale.max(axis=(1, 2))), (delay, err.max())
         dA[:, :n, :n] = 0.0
         dA[:, n + nc :, :n] = 0.0
         assert not dA.any()
