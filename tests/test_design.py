@@ -14,11 +14,39 @@ from amb_codegen.design import riccati
 from tests import reference
 from tests.helpers import table_i
 
-#: Gains from the warm-started sequence vs control.dlqr point by point (the bench's promise).
+#: Gains from the warm-started sequence vs control.dlqr (or scipy's DARE) point by point (the
+#: bench's promise), relative to the gain matrix's largest entry (:func:`_rel`): two Riccati
+#: solutions differ by about the condition times eps *of the matrix's norm*; the gains span
+#: 4-5 decades, and a small entry carries the same absolute error (4e-12 of the largest seen,
+#: 3e-9 of a small entry itself). 1e-9 is 250 times what is seen. Also the bound of the gains'
+#: structural zeros: a Riccati solution's zero carries the same error as any entry.
 GAIN_RTOL = 1e-9
+#: The normal mode's per-axis gains vs control.dlqr on the 3-state axis, relative to the
+#: largest gain: a Riccati equation with no velocity weight whose gains span three decades
+#: (1.7e6 A/m down to 2e3), 2e-11 of the largest seen; 1e-8 is 500 times that.
+NORMAL_GAIN_RTOL = 1e-8
+#: The sensor-space gains (P, D: K's blocks through the inverse sensor geometry) against the
+#: state feedback, on random states: relative to the size of the terms summed (|K_x| |x| +
+#: |K_v| |v|), which the round-off of both routes follows, not the sum, which may cancel
+#: (4e-16 of the terms seen); 1e-9.
+SENSOR_RTOL = 1e-9
+#: The normal law's decoupled stiffness and damping matrices vs the axis gains, relative to
+#: the largest entry: products of 4x4 matrices with entries up to 2e6 (1e-17 of it seen); the
+#: damping's gyroscopic entries are 1e-4 of its largest, so entry by entry is no measure.
+DECOUPLE_RTOL = 1e-9
 #: Normal-mode per-axis loop: natural frequency and damping within 10 % of the LQR target
 #: (the integrator and the 100 us discretization move the PD pair slightly).
 TARGET_RTOL = 0.10
+#: The paper's printed Omega_uc (611.4 rad/s) and eq. 34's frequency (163.62 rad/s) to one unit
+#: of their last digit [rad/s] (611.440 and 163.622 here).
+PAPER_SPEED_TOL, PAPER_FREQ_TOL = 0.1, 0.01
+#: Fig. 6's pole pair against eq. 34's frequency, a physical bound: the pair tends to it as the
+#: speed tends to Omega_uc, 0.6 % below it 5 rad/s away (0.06 % at 0.5 rad/s); 1 %.
+WHIRL_FREQ_RTOL = 0.01
+#: Closed-loop eigenvalues (numpy, 10 x 10) against the designed radius: eig's round-off, a
+#: few eps of |Phi_e - Gamma_e K| (entries up to ~20); the radius is met by 2e-4 here, so
+#: 1e-9 only absorbs round-off.
+RADIUS_SLACK = 1e-9
 
 
 def _rel(a: np.ndarray, b: np.ndarray) -> float:
@@ -41,8 +69,8 @@ def test_eq47_layout_and_signs() -> None:
     K0 = ms.K[0]
     assert K0.shape == (2, 10)
     # at rest the x row does not see the y plane (alpha, y_s and their rates, z_I2)
-    assert np.allclose(K0[0, [2, 3, 6, 7, 9]], 0.0, atol=1e-9 * np.abs(K0).max())
-    assert np.allclose(K0[1, [0, 1, 4, 5, 8]], 0.0, atol=1e-9 * np.abs(K0).max())
+    assert np.allclose(K0[0, [2, 3, 6, 7, 9]], 0.0, atol=GAIN_RTOL * np.abs(K0).max())
+    assert np.allclose(K0[1, [0, 1, 4, 5, 8]], 0.0, atol=GAIN_RTOL * np.abs(K0).max())
     # rotation couples the planes
     assert np.abs(ms.K[-1][0, [2, 3]]).max() > 1e-3 * np.abs(ms.K[-1]).max()
 
@@ -58,7 +86,8 @@ def test_sensor_gains_reproduce_the_state_feedback(mode: str) -> None:
         x, v = rng.normal(size=4) * 1e-5, rng.normal(size=4) * 1e-3
         lhs = ms.P[k] @ (C @ x) + ms.D[k] @ (C @ v)
         rhs = ms.K[k][:, :4] @ x + ms.K[k][:, 4:8] @ v
-        assert np.allclose(lhs, rhs, rtol=1e-9, atol=1e-12)
+        terms = np.abs(ms.K[k][:, :4]) @ np.abs(x) + np.abs(ms.K[k][:, 4:8]) @ np.abs(v)
+        assert np.allclose(lhs, rhs, rtol=0, atol=SENSOR_RTOL * terms.max())
         assert np.array_equal(ms.I[k], ms.K[k][:, 8:])
 
 
@@ -74,7 +103,7 @@ def test_normal_axis_gains_equal_control_dlqr() -> None:
         Ge = np.vstack([Gam, [[0.0]]])
         Q = J**2 * np.diag([w**4, 0.0, (wi * Ts) ** 2 * w**4])
         K, _, _ = control.dlqr(Pe, Ge, Q, np.eye(1))
-        assert _rel(got[k], np.asarray(K)[0]) < 1e-8
+        assert _rel(got[k], np.asarray(K)[0]) < NORMAL_GAIN_RTOL
 
 
 def test_normal_axis_loop_meets_its_physical_target() -> None:
@@ -106,9 +135,9 @@ def test_normal_law_decouples_the_rotor(omega: float) -> None:
     stiff = rm.B @ rm.Kx @ rm.B.T - rm.B @ rm.Ki @ ms.K[k][:, :4]
     damp = -rm.G(w) - rm.B @ rm.Ki @ ms.K[k][:, 4:8]
     scale = np.abs(np.diag(g[:, 0])).max()
-    assert np.allclose(stiff, -np.diag(g[:, 0]), atol=1e-9 * scale)
+    assert np.allclose(stiff, -np.diag(g[:, 0]), rtol=0, atol=DECOUPLE_RTOL * scale)
     expected = -np.diag(g[:, 1]) - (1 - cfg.normal_design.c_att) * rm.G(w)
-    assert np.allclose(damp, expected, atol=1e-9 * np.abs(expected).max())
+    assert np.allclose(damp, expected, rtol=0, atol=DECOUPLE_RTOL * np.abs(expected).max())
 
 
 def _ideal_poles(cfg: config.Config, speeds: np.ndarray) -> np.ndarray:
@@ -132,12 +161,12 @@ def test_fig6_isotropic_pole_pair_reaches_unit_circle_at_omega_uc() -> None:
     the speed approaches eq. 29's Omega_uc: its distance to the circle shrinks linearly."""
     cfg = table_i(r="radius = 0.9998=>radius = 1.0")
     w_uc, lam = reference.eq29(cfg), reference.eq34(cfg)
-    assert abs(w_uc - 611.4) < 0.1 and abs(lam - 163.62) < 0.01
+    assert abs(w_uc - 611.4) < PAPER_SPEED_TOL and abs(lam - 163.62) < PAPER_FREQ_TOL
     gaps = []
     for delta in (5.0, 0.5, 0.05):
         p = _pair_near(_ideal_poles(cfg, np.array([w_uc - delta]))[0], lam, cfg.Ts)
         gaps.append(1.0 - abs(p))
-        assert abs(abs(np.angle(p)) / cfg.Ts - lam) < 0.01 * lam
+        assert abs(abs(np.angle(p)) / cfg.Ts - lam) < WHIRL_FREQ_RTOL * lam
     # within 0.05 rad/s of Omega_uc the pair is within 2e-6 of the unit circle
     assert gaps[0] > 5 * gaps[1] > 25 * gaps[2] > 0.0
     assert gaps[2] < 2e-6
@@ -164,7 +193,7 @@ def test_fig8_cog_between_bearings_every_pole_inside() -> None:
     ms, _, _ = design.design_fault_mode(cfg, "fault_A", speeds)
     assert ms.ok.all()
     z = _ideal_poles(cfg, speeds)
-    assert np.abs(z).max() <= cfg.fault_design.radius + 1e-9
+    assert np.abs(z).max() <= cfg.fault_design.radius + RADIUS_SLACK
 
 
 def test_warm_started_sequence_equals_direct_solver() -> None:
