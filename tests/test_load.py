@@ -217,7 +217,8 @@ def test_grade_sets_the_eccentricity() -> None:
     assert unbalance.eccentricity(c) == pytest.approx(2.5e-3 / c.speed_max)
 
 
-#: A 4x4 complex solve of the free rotor: agreement to round-off.
+#: A 4x4 complex solve of the free rotor: agreement to round-off, relative to the largest
+#: entry of the phasor (the expected zeros carry its error: 2e-16 of it seen); 1e-9.
 FREE_RTOL = 1e-9
 
 
@@ -235,8 +236,8 @@ def test_unbalance_forcing_leaves_a_free_rotor_on_its_principal_axis(
     H = -(omega**2) * rm.M + 1j * omega * rm.G(omega)
     xs = np.linalg.solve(H, static[0])
     xc = np.linalg.solve(H, couple[0])
-    np.testing.assert_allclose(xs, [0, -e, 0, 1j * e], rtol=FREE_RTOL, atol=1e-18)
-    np.testing.assert_allclose(xc, [-chi, 0, 1j * chi, 0], rtol=FREE_RTOL, atol=1e-18)
+    np.testing.assert_allclose(xs, [0, -e, 0, 1j * e], rtol=0, atol=FREE_RTOL * e)
+    np.testing.assert_allclose(xc, [-chi, 0, 1j * chi, 0], rtol=0, atol=FREE_RTOL * chi)
 
 
 def _with_force(tmp_path: Path, force: float) -> Path:
