@@ -24,6 +24,10 @@ from tests import helpers
 #: |S| from the two constructions: both are exact to round-off (expm vs c2d's expm, one LU
 #: solve vs python-control's state-space evaluation), ~1e-13 observed; 1e-8 leaves room for a
 #: different LAPACK without hiding a wrong sign or a missing delay (those change |S| by O(1)).
+#: The diagonal of S is compared within this of the largest |S_ij| at its frequency: a solve's
+#: round-off is that of the matrix, and a diagonal entry may lie below the others (to 1/5 of
+#: the largest here; 9e-14 of the largest seen). Per frequency, not over the sweep: |S| falls
+#: to 0.03 in the integral range from 1.8 at the peak.
 FREQ_RESPONSE_RTOL = 1e-8
 #: Closed-loop poles of the two constructions (|z| <= 1): round-off of two eigenvalue problems
 #: of size ~20 with semisimple repeated eigenvalues (0 and 1), ~1e-14 observed.
@@ -34,6 +38,9 @@ PEAK_RTOL = 1e-5
 #: Known-peak loops: a bracket of 0.025 % at 2.5 kHz leaves a relative error of
 #: 2k d^2 / (1-k)^2 < 1e-6 for the largest k used (0.85); the plain grid is ~1e-2 off.
 KNOWN_PEAK_RTOL = 1e-5
+#: The known peak's frequency (fs/4): the refinement brackets the maximum to 0.025 % of its
+#: frequency (1.4e-5 off seen); 1e-3 is four brackets.
+PEAK_HZ_RTOL = 1e-3
 #: The frequencies where the two constructions are compared [Hz]: the integral range, the
 #: rigid-body crossover, the peak region and near Nyquist.
 CHECK_HZ = np.array([1.5, 5.0, 50.0, 150.0, 350.0, 1500.0, 4900.0])
@@ -92,7 +99,9 @@ def test_sensitivity_matches_python_control(
     loop, k = report_loop(cfg, ms, SPEED_INDEX)
     z = sens.unit_circle(CHECK_HZ, cfg.Ts)[None]
     got = np.abs(sens.axis_sensitivity(loop.response(slice(k, k + 1), z)))[0]
-    np.testing.assert_allclose(got, ref_diag, rtol=FREQ_RESPONSE_RTOL)
+    scale = ref.max(axis=(0, 1))[:, None]  # the largest |S_ij| at each frequency
+    err = np.abs(got - ref_diag)
+    assert np.all(err <= FREQ_RESPONSE_RTOL * scale), float((err / scale).max())
 
 
 @pytest.mark.parametrize("mode", ["normal", "fault_A"])
@@ -162,7 +171,7 @@ def test_constructed_loop_peak_and_zone() -> None:
     for a, (k, zone) in enumerate(KNOWN):
         peak = 1.0 / (1.0 - k)
         assert sw.peak[0, a] == pytest.approx(peak, rel=KNOWN_PEAK_RTOL)
-        assert sw.peak_hz[0, a] == pytest.approx(0.25 / Ts, rel=1e-3)
+        assert sw.peak_hz[0, a] == pytest.approx(0.25 / Ts, rel=PEAK_HZ_RTOL)
         assert sens.iso_zone(float(sw.peak[0, a])) == zone
     coarse = sens.sweep(loop, Ts, sens.frequency_grid(Ts), refine_passes=0)
     # without refinement the log grid misses the top by more than the tolerance
