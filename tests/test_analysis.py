@@ -29,6 +29,11 @@ NODE_TOL = 1e-4
 #: (~1e-18 here); one rad/s away it is ~5e-6, elsewhere ~1e-3.
 LEFT_EIG_ZERO = 1e-10
 LEFT_EIG_NONZERO = 1e-7
+#: The node shape's image under the plane stiffness is parallel to the shape: their cross
+#: product relative to the image's norm is round-off (~1e-16; not parallel would be O(1)).
+PARALLEL_RTOL = 1e-9
+#: ``to_json`` rounds the figures to 2 decimals: half a unit of the last one [rad/s].
+JSON_ROUNDING = 0.005
 
 
 # ---------------------------------------------------------------------------------------------
@@ -309,7 +314,7 @@ def test_standstill_condition_eq20() -> None:
     # eigenvector of M^-1 B Kx B^T, and B's force on it, [b, 1] . [1, -b], is zero.
     A, B = state_space(rotor, "fault_A", 0.0)
     image = A[4:6, 0:2] @ np.array([1.0, -rotor.b])
-    assert abs(image[1] + rotor.b * image[0]) < 1e-9 * np.linalg.norm(image)  # parallel
+    assert abs(image[1] + rotor.b * image[0]) < PARALLEL_RTOL * np.linalg.norm(image)
     _, W = scipy.linalg.eig(A, left=True, right=False)
     blind = [np.linalg.norm(W[:, k].conj() @ B) / np.linalg.norm(W[:, k]) for k in range(8)]
     assert min(blind) < LEFT_EIG_ZERO * np.linalg.norm(B, 2)
@@ -402,7 +407,7 @@ def test_to_json_matches_the_contract(table_i: analysis.Analysis) -> None:
     speed, lam = eq29(TABLE_I, "fault_A"), eq34(TABLE_I, "fault_A")
     assert speed is not None
     assert abs(u["speed_rad_s"] - speed) < SPEED_TOL
-    assert abs(u["mode_rad_s"] - lam.imag) < FREQ_TOL + 0.005  # + the 2-decimal rounding
+    assert abs(u["mode_rad_s"] - lam.imag) < FREQ_TOL + JSON_ROUNDING
     assert doc["modes"]["fault_B"]["unreachable"] == []
     assert doc["modes"]["normal"]["unreachable"] == []
 

@@ -15,6 +15,11 @@ from amb_codegen.cli import main
 from amb_codegen.files import STAMP, write_output
 from tests.helpers import SUMMARY_CHARS_MAX, TABLE_I
 
+#: The unreachable speed and its whirl in ``analyze --json`` against the paper's printed
+#: figures (611.44 and 163.62 rad/s) [rad/s]: the contract's 0.1 rad/s on the speed; the
+#: frequency to one unit of its last digit (the JSON's 2-decimal rounding is half of that).
+PAPER_SPEED_TOL, PAPER_FREQ_TOL = 0.1, 0.01
+
 
 @pytest.fixture()
 def runner() -> CliRunner:
@@ -49,8 +54,8 @@ def test_analyze_json_matches_contract(runner: CliRunner, tmp_path: Path) -> Non
     fa = doc["modes"]["fault_A"]
     assert fa["working_bearing"] == "B"
     (u,) = fa["unreachable"]
-    assert abs(u["speed_rad_s"] - 611.44) < 0.1
-    assert abs(u["mode_rad_s"] - 163.62) < 0.01
+    assert abs(u["speed_rad_s"] - 611.44) < PAPER_SPEED_TOL
+    assert abs(u["mode_rad_s"] - 163.62) < PAPER_FREQ_TOL
     assert doc["modes"]["fault_B"]["working_bearing"] == "A"
     assert doc["modes"]["fault_B"]["unreachable"] == []
     assert doc["modes"]["normal"]["unreachable"] == []
