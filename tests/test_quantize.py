@@ -23,6 +23,10 @@ HALF_LSB = 0.5 + 1e-6
 #: one LSB that gives ~3e-8, and 1e-7 still leaves the re-verified poles equal to the design's
 #: to 6 digits (the quantized gains are re-verified in any case).
 REL_GAIN_ERROR_MAX = 1e-7
+#: The worst pole's radius with the quantized gains against the design's: gains within
+#: REL_GAIN_ERROR_MAX move a pole near |z| = 1 by about as much (1.6e-12 seen on the default);
+#: the verdicts' margins are ~1e-4 of the radius.
+RADIUS_TOL = 1e-7
 #: Integer interpolation position vs Scheduler.weights, in grid units: one LSB of the Q16
 #: weight plus the rounding of the reciprocal (relative 2^-31 of a position <= 31).
 POSITION_TOL = 2.0**-16 + 31 * 2.0**-31
@@ -184,7 +188,7 @@ def test_quantized_gains_pass_verification(default_build: pipeline.Run) -> None:
     assert qver.passed
     for name, m in qver.modes.items():
         ref = ref_ver.modes[name]
-        assert abs(m.worst.abs_z - ref.worst.abs_z) < 1e-7, name
+        assert abs(m.worst.abs_z - ref.worst.abs_z) < RADIUS_TOL, name
 
 
 def test_table_words_of_the_default(
