@@ -31,6 +31,10 @@ TRAJ_RTOL = 1e-9
 #: couplings of 1e-16 next to entries of 20 (the tilt stiffness times Ts), and those carry
 #: the same absolute error. 1e-12 is 5000 times that.
 ZOH_RTOL = 1e-12
+#: Sensors -> state -> sensors through the 4x4 sensor geometry (a solve, then the product),
+#: relative to the largest reading: round-off times the geometry's condition (17), 8e-17
+#: of it seen; 1e-12.
+ROUND_TRIP_RTOL = 1e-12
 
 
 def assert_close_to_scale(got: np.ndarray, ref: np.ndarray, rtol: float) -> None:
@@ -184,7 +188,7 @@ def test_radial_displacement(plant: simulate.Plant) -> None:
     z[0] = 1e-3  # beta: x displacement p * beta
     np.testing.assert_allclose(plant.radial(z), 1e-3 * np.abs(plant.axial), rtol=1e-12)
     y = (1e-5, -2e-5, 3e-6, 4e-6)
-    np.testing.assert_allclose(plant.sensors(plant.state_at_rest(y)), y, rtol=1e-12)
+    assert_close_to_scale(plant.sensors(plant.state_at_rest(y)), np.array(y), ROUND_TRIP_RTOL)
 
 
 def test_field_conversions() -> None:
