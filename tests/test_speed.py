@@ -9,9 +9,10 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 
-from amb_codegen import config, design, model
+from amb_codegen import admit, config, design, model
 from amb_codegen.law import statespace
 from amb_codegen.verify import corners, loops
+from tests import helpers
 
 #: Seed of the random matrix stacks.
 SEED = 11
@@ -22,8 +23,8 @@ RESCALED = 1e-13
 @pytest.fixture(scope="module")
 def cfg() -> config.Config:
     """The default with a small table (the loops' count does not matter here)."""
-    c = config.load(None)
-    return replace(c, schedule=replace(c.schedule, points=6))
+    c = admit.load(None)
+    return helpers.pinned(replace(c, schedule=replace(c.schedule, points=6)))
 
 
 @pytest.fixture(scope="module")

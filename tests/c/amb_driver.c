@@ -70,6 +70,7 @@ int main(int argc, char **argv)
         in.omega = (int32_t)rec[9];
         in.amp_fault = (uint16_t)rec[10];
         in.speed_ok = 1u; /* the records carry no speed validity: every speed is valid */
+        in.command = 0u;  /* nor a command: nothing asked (it was left as the stack had it) */
         amb_step(&in, &out);
         for (j = 0; j < 4; ++j) {
             last_ref[j] = (int32_t)out.i_ref[j];
