@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -100,6 +101,16 @@ class FieldSpec:
         lo, hi = self.range
         raw = value if self.scale is None else value / self.scale + self.offset
         return min(max(round_half_up(raw), lo), hi)
+
+    def to_raw_float(self, value: float) -> int:
+        """:meth:`to_raw` of a float (the closed loop's inner loop: the same rounding,
+        :func:`amb_codegen.fixed.round_half_up`'s float path, without its type dispatch)."""
+        raw = value if self.scale is None else value / self.scale + self.offset
+        r = math.floor(raw)
+        if raw - r >= 0.5:
+            r += 1
+        lo, hi = _RANGES[self.ctype]
+        return lo if r < lo else (hi if r > hi else r)
 
     def to_phys(self, raw: int) -> float:
         """Raw integer -> physical value ``(raw - offset) * scale`` (raw itself if unscaled)."""
@@ -204,14 +215,10 @@ class CController:
         :meth:`FieldSpec.to_phys` (this is the closed-loop simulation's inner loop).
         """
         ins, outs = self._in, self._out
-        sp, sc, so = self._pos, self._cur, self._omega
-        arr = ins.pos
-        for j in range(4):
-            arr[j] = sp.to_raw(float(pos[j]))
-        arr = ins.cur
-        for j in range(4):
-            arr[j] = sc.to_raw(float(cur[j]))
-        ins.omega = so.to_raw(float(omega))
+        p, c = self._pos.to_raw_float, self._cur.to_raw_float
+        ins.pos = (p(float(pos[0])), p(float(pos[1])), p(float(pos[2])), p(float(pos[3])))
+        ins.cur = (c(float(cur[0])), c(float(cur[1])), c(float(cur[2])), c(float(cur[3])))
+        ins.omega = self._omega.to_raw_float(float(omega))
         ins.amp_fault = int(amp_fault) & 0xFFFF
         ins.speed_ok = int(speed_ok) & 0xFFFF
         ins.command = int(command) & 0xFFFF

@@ -10,6 +10,7 @@ lag, as the linear lag's equivalent input over one period.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -151,16 +152,19 @@ class SlewLimit:
         return cls(wa=wa, Ts=cfg.Ts, S=rate, a=float(np.exp(-wa * cfg.Ts)))
 
     def effective(self, i0: Array, u: Array) -> Array:
-        """The reference that drives the linear lag from ``i0`` to the slew-limited end."""
-        e0 = u - i0
-        mag = np.abs(e0)
-        knee = self.S / self.wa
-        tr = np.maximum(mag - knee, 0.0) / self.S
-        ramped = np.where(
-            tr >= self.Ts,
-            mag - self.S * self.Ts,
-            knee * np.exp(-self.wa * np.maximum(self.Ts - tr, 0.0)),
-        )
-        end = np.where(mag > knee, ramped, mag * self.a)
-        i1 = u - np.sign(e0) * end
-        return np.asarray((i1 - self.a * i0) / (1.0 - self.a), dtype=float)
+        """The reference that drives the linear lag from ``i0`` to the slew-limited end (per
+        coil, in scalar arithmetic: four coils, once a period in the closed loop)."""
+        S, Ts, wa, a = self.S, self.Ts, self.wa, self.a
+        knee = S / wa
+        out = []
+        for c0, cu in zip(i0.tolist(), u.tolist(), strict=True):
+            e0 = cu - c0
+            mag = abs(e0)
+            if mag > knee:
+                tr = (mag - knee) / S
+                end = mag - S * Ts if tr >= Ts else knee * math.exp(-wa * (Ts - tr))
+            else:
+                end = mag * a
+            i1 = cu - math.copysign(end, e0) if e0 != 0.0 else cu
+            out.append((i1 - a * c0) / (1.0 - a))
+        return np.array(out)
