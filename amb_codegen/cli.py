@@ -16,7 +16,7 @@ import click
 import numpy as np
 from click.exceptions import NoArgsIsHelpError
 
-from amb_codegen import __version__, admit, analysis, design, events, pipeline, remedies, report
+from amb_codegen import __version__, admit, analysis, design, events, fe, pipeline, remedies, report
 from amb_codegen.emit.manifest import law_json
 from amb_codegen.errors import AmbError, ConfigError, DesignRejected
 from amb_codegen.files import check_file, check_output, write_file, write_output
@@ -310,3 +310,77 @@ def log_cmd(capture: str, manifest: str | None, out_dir: str) -> None:
     write_output(Path(out_dir), files, "log")
     click.echo("\n".join(lines))
     click.echo(f"wrote {len(files)} files to {out_dir}: " + ", ".join(sorted(files)))
+
+
+@main.command("bending")
+@click.argument("rotor_file", metavar="ROTOR_FILE")
+@CONFIG_ARG
+@click.option(
+    "--modes",
+    "count",
+    type=click.IntRange(1, 20),
+    default=1,
+    show_default=True,
+    help="Bending modes to write (the lowest first; the rigid-body modes are left out).",
+)
+@click.option(
+    "--modal-mass",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    metavar="KG",
+    help="Modal mass the shapes are normalised to [default: the rotor's mass].",
+)
+@click.option(
+    "--flip",
+    is_flag=True,
+    help="The ROSS rotor's axis points against the configuration's: a plane at `position` "
+    "from the COG is at z = COG - position in ROSS.",
+)
+@click.option(
+    "-o", "--output", "out_file", default="-", metavar="FILE", help="Output file ('-': stdout)."
+)
+@_errors
+def bending_cmd(
+    rotor_file: str,
+    config_file: str | None,
+    count: int,
+    modal_mass: float | None,
+    flip: bool,
+    out_file: str,
+) -> None:
+    """Write the [[bending]] entries of ROTOR_FILE, a rotor saved by ROSS (Rotor.save, .toml
+    or .json), at the planes of CONFIG: its shaft and disks without bearings and seals
+    (free-free), axial positions from the ROSS rotor's own COG.
+
+    Needs ROSS, the optional extra: pip install 'amb-codegen[ross]'. Prints the TOML to paste
+    into CONFIG (or writes FILE); notes on stderr.
+    """
+    cfg = admit.load(config_file)
+    if out_file != "-":
+        check_file(Path(out_file))
+    model, notes = fe.read_ross(Path(rotor_file))
+    planes = fe.Planes(
+        actuator=(cfg.bearing_a.position, cfg.bearing_b.position),
+        sensor=(cfg.sensor_a, cfg.sensor_b),
+        source=cfg.source,
+    )
+    try:
+        conv = fe.convert(model, planes, count, modal_mass, flip)
+    except fe.ModelError as exc:
+        raise ConfigError(rotor_file, "", str(exc)) from None
+    differ = fe.compare(conv.rigid, cfg.rotor.mass, cfg.rotor.Ie, cfg.rotor.Ip)
+    comments = (
+        f"[[bending]] of {Path(rotor_file).name} (amb-codegen bending), at the planes of "
+        f"{cfg.source}",
+        *notes,
+        *fe.describe(conv, planes),
+        *(f"note: {line}" for line in differ),
+    )
+    text = fe.toml_text(conv.entries, comments)
+    for line in differ:
+        click.echo(f"note: {cfg.source}: {line}", err=True)
+    if out_file == "-":
+        click.echo(text, nl=False)
+    else:
+        write_file(Path(out_file), text.encode())
+        click.echo(f"wrote {out_file}", err=True)
