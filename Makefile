@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
 OUT    ?= build/amb
-# two installs: `build` needs the runtime only; test, bench and lint also the test tools
+# two installs: `build` needs the runtime only; test, bench and lint also the test tools and ROSS
 RUN_STAMP  = $(VENV)/.installed-run
 TEST_STAMP = $(VENV)/.installed-test
 
@@ -17,8 +17,9 @@ $(RUN_STAMP): pyproject.toml setup.cfg | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	touch $@
 
+# the tests also install the optional extra `ross` (ROSS, for `amb-codegen bending`'s tests)
 $(TEST_STAMP): $(RUN_STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,ross]'
 	touch $@
 
 ## build: install the runtime if needed, design + verify the embedded default, write $(OUT)

@@ -185,11 +185,11 @@ def test_refusals() -> None:
     n = good.z.size
     supported[0, 0] += 1e3  # a soft bearing at the first node, both planes
     supported[2 * n, 2 * n] += 1e3
-    with pytest.raises(fe.ModelError, match="not rigid-body modes.*not free-free"):
+    with pytest.raises(fe.ModelError, match=r"not rigid-body modes.*not free-free"):
         fe.convert(fe.FreeFree(good.z, good.mass, supported, good.damping, good.gyroscopic), PLANES)
     supported[0, 0] += 1e8  # a stiff one: the rigid motions are strained beyond roundoff
     supported[2 * n, 2 * n] += 1e8
-    with pytest.raises(fe.ModelError, match="strains a rigid motion.*not free-free"):
+    with pytest.raises(fe.ModelError, match=r"strains a rigid motion.*not free-free"):
         fe.convert(fe.FreeFree(good.z, good.mass, supported, good.damping, good.gyroscopic), PLANES)
     skewed = good.stiffness.copy()
     skewed[2 * n :, 2 * n :] *= 1.01

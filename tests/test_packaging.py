@@ -99,6 +99,9 @@ def test_the_package_imports_nothing_from_tests(tmp_path: Path) -> None:
         "for m in pkgutil.walk_packages(amb_codegen.__path__, 'amb_codegen.'):\n"
         "    if m.name.startswith(('amb_codegen.templates', 'amb_codegen.firmware')):\n"
         "        continue\n"
+        # the child process of `amb-codegen bending` imports ROSS (7 s): its own test runs it
+        "    if m.name == 'amb_codegen.fe.ross_rotor':\n"
+        "        continue\n"
         "    importlib.import_module(m.name)\n"
         "import sys\n"
         "assert 'tests' not in sys.modules, 'the package imported the test suite'\n"

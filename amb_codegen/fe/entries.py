@@ -161,8 +161,10 @@ def compare(body: Rigid, mass: float, Ie: float, Ip: float) -> tuple[str, ...]:
     out = []
     for key, fe, cfg in (("mass", body.mass, mass), ("Ie", body.Ie, Ie), ("Ip", body.Ip, Ip)):
         if abs(fe - cfg) > 0.01 * abs(cfg):
-            out.append(f"rotor.{key} = {cfg:g} differs from the FE rotor's {fe:.6g} by "
-                       f"{100 * (fe - cfg) / cfg:+.1f} %")
+            out.append(
+                f"rotor.{key} = {cfg:g} differs from the FE rotor's {fe:.6g} by "
+                f"{100 * (fe - cfg) / cfg:+.1f} %"
+            )
     return tuple(out)
 
 
