@@ -68,11 +68,9 @@ def _need_ross() -> str:
     return importlib.metadata.version("ross-rotordynamics")
 
 
-@pytest.fixture(scope="module")
-def converted(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, str]:
+def _converted(tmp: Path) -> tuple[dict, str]:
     """The command's TOML for the first two modes (one child process: the whole ROSS cost)."""
     version = _need_ross()
-    tmp = tmp_path_factory.mktemp("ross")
     rotor = tmp / "shaft.toml"
     rotor.write_text(_rotor_toml(version))
     out = tmp / "bending.toml"
@@ -97,22 +95,20 @@ def _timoshenko(mode: int) -> float:
     return float(w_eb * np.sqrt(1 - DIAMETER**2 / 16 * (rot + shear)))
 
 
-def test_frequencies_against_the_corrected_closed_form(converted: tuple[dict, str]) -> None:
+def _frequencies(doc: dict) -> None:
     """Mode 1: ROSS's Timoshenko elements lower w by 1.05e-3 of EB's here; the first-order
     correction leaves its square, 4e-6, and the 40 elements' 1e-7: 2e-5. Mode 2 (2.8 times
     the correction, its square 3.4e-5): 1e-4. Free-free: the bearing at node 0 left out."""
-    doc, _ = converted
     for k, tol in ((1, 2e-5), (2, 1e-4)):
         got = doc["bending"][k - 1]["frequency_hz"]
         assert got == pytest.approx(_timoshenko(k) / (2 * np.pi), rel=tol), k
 
 
-def test_shapes_and_g_against_the_closed_form(converted: tuple[dict, str]) -> None:
+def _shapes_and_g(doc: dict) -> None:
     """The shape at the four planes (normalised to the shaft's mass: the closed form's mean
     phi^2 = 1, COMMON's 1.0027, -1.1051, 1.7339, -1.2140), and g = (Ip / L) int phi'^2. The
     Timoshenko shape and rotations differ from EB's by O((r beta)^2 (1 + E / (kappa G))) =
     2.1e-3 here (measured 1.6e-3 on the shape, 2.9e-3 on g): 5e-3."""
-    doc, _ = converted
     first = doc["bending"][0]
     mass = RHO * np.pi * DIAMETER**2 / 4 * LENGTH
     assert first["modal_mass"] == pytest.approx(mass, rel=5e-6)  # six digits written
@@ -124,14 +120,22 @@ def test_shapes_and_g_against_the_closed_form(converted: tuple[dict, str]) -> No
     assert first["gyroscopic"] == pytest.approx(beam.g_uniform(LENGTH, 1, ip), rel=5e-3)
 
 
-def test_the_header_says_what_was_converted(converted: tuple[dict, str]) -> None:
-    _, text = converted
+def _header(text: str) -> None:
     assert f"{ELEMENTS} shaft elements, 0 disks, {ELEMENTS + 1} nodes" in text
     assert "1 bearings, 0 seals and 0 point masses left out (free-free)" in text
     assert f"z = {LENGTH / 2:.6g} m in the model" in text  # the COG: L / 2 from the left end
     # the first mode's nodes, +-0.0696 m from the COG (COMMON's uniform beam)
     (line,) = [ln for ln in text.splitlines() if ln.startswith("# bending mode 1:")]
     assert line.endswith("nodes at -0.06963, 0.06963 m from the COG")
+
+
+def test_uniform_shaft_in_ross_against_the_closed_form(tmp_path: Path) -> None:
+    """One test, so that the ROSS process (7-9 s of CPU) runs once however xdist spreads the
+    tests over its workers."""
+    doc, text = _converted(tmp_path)
+    _frequencies(doc)
+    _shapes_and_g(doc)
+    _header(text)
 
 
 def test_missing_ross_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -161,3 +165,13 @@ def test_bad_rotor_files(tmp_path: Path) -> None:
     assert res.exit_code == 2 and "not a ROSS rotor file" in res.stderr
     res = runner.invoke(main, ["bending", "--help"])
     assert res.exit_code == 0 and "[[bending]]" in res.output
+
+
+def test_without_ross_the_test_skips_and_fails_on_ci(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name: None)
+    monkeypatch.delenv("CI", raising=False)
+    with pytest.raises(pytest.skip.Exception, match=r"pip install 'amb-codegen\[ross\]'"):
+        _need_ross()
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match="CI=true"):
+        _need_ross()
