@@ -163,6 +163,9 @@ def test_bad_rotor_files(tmp_path: Path) -> None:
     other.write_text("")
     res = runner.invoke(main, ["bending", str(other)])
     assert res.exit_code == 2 and "not a ROSS rotor file" in res.stderr
+    # the output is checked before ROSS runs: nothing written, no ROSS process
+    res = runner.invoke(main, ["bending", str(other), "-o", str(tmp_path / "no" / "b.toml")])
+    assert res.exit_code == 2 and "does not exist; nothing written" in res.stderr
     res = runner.invoke(main, ["bending", "--help"])
     assert res.exit_code == 0 and "[[bending]]" in res.output
 
