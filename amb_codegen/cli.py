@@ -339,6 +339,7 @@ def log_cmd(capture: str, manifest: str | None, out_dir: str) -> None:
 @click.option(
     "-o", "--output", "out_file", default="-", metavar="FILE", help="Output file ('-': stdout)."
 )
+@click.option("--force", is_flag=True, help="Overwrite an existing FILE.")
 @_errors
 def bending_cmd(
     rotor_file: str,
@@ -347,6 +348,7 @@ def bending_cmd(
     modal_mass: float | None,
     flip: bool,
     out_file: str,
+    force: bool,
 ) -> None:
     """Write the [[bending]] entries of ROTOR_FILE, a rotor saved by ROSS (Rotor.save, .toml
     or .json), at the planes of CONFIG: its shaft and disks without bearings and seals
@@ -357,6 +359,8 @@ def bending_cmd(
     """
     cfg = admit.load(config_file)
     if out_file != "-":
+        if Path(out_file).is_file() and not force:  # CONFIG itself, say
+            raise ConfigError(out_file, "", "exists; use --force to overwrite")
         check_file(Path(out_file))
     model, notes = fe.read_ross(Path(rotor_file))
     planes = fe.Planes(

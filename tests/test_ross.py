@@ -166,6 +166,11 @@ def test_bad_rotor_files(tmp_path: Path) -> None:
     # the output is checked before ROSS runs: nothing written, no ROSS process
     res = runner.invoke(main, ["bending", str(other), "-o", str(tmp_path / "no" / "b.toml")])
     assert res.exit_code == 2 and "does not exist; nothing written" in res.stderr
+    cfg = tmp_path / "my.toml"
+    cfg.write_text("[rotor]\n")
+    res = runner.invoke(main, ["bending", str(other), "-o", str(cfg)])
+    assert res.exit_code == 2 and res.stderr == f"error: {cfg}: exists; use --force to overwrite\n"
+    assert cfg.read_text() == "[rotor]\n"
     res = runner.invoke(main, ["bending", "--help"])
     assert res.exit_code == 0 and "[[bending]]" in res.output
 
