@@ -151,7 +151,7 @@ def describe(conv: Conversion, planes: Planes) -> tuple[str, ...]:
         else f"damping: {DEFAULT_DAMPING} (the model has none)",
     ]
     for k, (e, zeros) in enumerate(zip(conv.entries, conv.nodes, strict=True), start=1):
-        at = ", ".join(f"{z:.4g}" for z in zeros)
+        at = ", ".join(f"{round(z, 9) + 0.0:.4g}" for z in zeros)  # 1 nm: no -0, no 1e-13
         lines.append(f"bending mode {k}: {e.frequency_hz:.6g} Hz, nodes at {at} m from the COG")
     return tuple(lines)
 
