@@ -12,8 +12,8 @@ TEST_EXTRAS = .[test,ross]
 .PHONY: build test bench lint clean
 
 # The installer: uv (from PyPI) where it can be had — it resolves, downloads and installs in
-# parallel: a fresh clone's installs, the ROSS extra included, in about 30 s against about
-# 4 min with pip on the 2-core machine — else pip.
+# parallel: a fresh clone's installs, the ROSS extra included, took 50 s against about 7 min
+# with pip on the 2-core machine, both under load — else pip.
 INSTALL = if $(BIN)/python -m uv --version >/dev/null 2>&1; \
 	then $(BIN)/python -m uv pip install --quiet --python $(BIN)/python $(1); \
 	else $(BIN)/python -m pip install --quiet $(1); fi
