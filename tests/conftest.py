@@ -26,7 +26,7 @@ from typing import Any  # noqa: E402
 
 import pytest  # noqa: E402
 
-from amb_codegen import config, design, pipeline, quantize  # noqa: E402
+from amb_codegen import config, design, pipeline, quantize, remedies  # noqa: E402
 from amb_codegen.emit import render  # noqa: E402
 from tests import cbuild, helpers  # noqa: E402
 
@@ -72,3 +72,12 @@ def interpolating(
     """:func:`interpolating_build` written to a folder and compiled into a shared library."""
     _, files, q = interpolating_build
     return cbuild.from_files(files, tmp_path_factory.mktemp("interp") / "amb", q)
+
+
+@pytest.fixture()
+def shared_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The commands' runs (``remedies.run``) memoized per ``(configuration, until,
+    keep_going)`` in this test process (:func:`tests.helpers.command_run`): for the tests that
+    invoke a command on a configuration another test also runs and only read its output — never
+    for a test that patches a stage (it would get the unpatched run)."""
+    monkeypatch.setattr(remedies, "run", helpers.command_run)

@@ -58,6 +58,16 @@ def advised(cfg: config.Config, until: str = pipeline.STAGES[-1]) -> pipeline.Ru
 
 
 @functools.lru_cache(maxsize=32)
+def command_run(
+    cfg: config.Config, *, until: str = pipeline.STAGES[-1], keep_going: bool = False
+) -> pipeline.Run:
+    """:func:`amb_codegen.remedies.run` (what a command runs and prints), once per
+    ``(cfg, until, keep_going)`` in a test process: the ``shared_runs`` fixture puts it in
+    place of ``remedies.run`` for the tests that only read what a command prints or writes."""
+    return remedies.advise(run(cfg, until, keep_going))
+
+
+@functools.lru_cache(maxsize=32)
 def pinned(cfg: config.Config) -> config.Config:
     """``cfg`` with its derivative cutoff resolved, as the pipeline's stages take it
     (:func:`amb_codegen.search.cutoff.pinned`, once per configuration)."""

@@ -67,7 +67,9 @@ def test_analyze_text_default(runner: CliRunner) -> None:
     assert "fault_A" in res.output and "fault_B" in res.output
 
 
-def test_design_json_to_file_and_stdout(runner: CliRunner, tmp_path: Path) -> None:
+def test_design_json_to_file_and_stdout(
+    runner: CliRunner, tmp_path: Path, shared_runs: None
+) -> None:
     out = tmp_path / "d.json"
     res = runner.invoke(main, ["design", "--json", str(out)])
     assert res.exit_code == 0, res.output

@@ -19,6 +19,7 @@ from click.testing import CliRunner, Result
 from amb_codegen import config, pipeline
 from amb_codegen.cli import main
 from amb_codegen.errors import DesignRejected
+from tests import helpers
 from tests.helpers import TABLE_I
 
 #: The files of a first and a second stub build (the second drops old.h and adds new.h).
@@ -38,11 +39,10 @@ def stub(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, object]]:
     from amb_codegen import cli, remedies, report
 
     state: dict[str, object] = {"files": FIRST}
-    real_run = remedies.run
 
     def run(cfg: config.Config, *args: object, **kw: object) -> object:
-        if "until" in kw:  # design: the real (fast) pipeline up to the verification
-            return real_run(cfg, *args, **kw)  # type: ignore[arg-type]
+        if "until" in kw:  # design: the real pipeline up to its stage, shared across tests
+            return helpers.command_run(cfg, *args, **kw)  # type: ignore[arg-type]
         files = state["files"]
         if isinstance(files, Exception):
             raise files
@@ -385,7 +385,7 @@ def test_analyze_ends_with_a_verdict_and_documents_exit_0(
 
 
 def test_integral_gain_is_labelled_per_period(
-    runner: CliRunner, default_build: pipeline.Run
+    runner: CliRunner, default_build: pipeline.Run, shared_runs: None
 ) -> None:
     from amb_codegen.report import rows
 

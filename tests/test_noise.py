@@ -169,7 +169,7 @@ def test_adc_step_noise_is_that_of_uniform_steps() -> None:
     assert noise.adc_step_rms(cfg) == pytest.approx(lsb / np.sqrt(3.0), rel=1e-12)
 
 
-def test_design_json_names_the_derivative_filter_in_force() -> None:
+def test_design_json_names_the_derivative_filter_in_force(shared_runs: None) -> None:
     """``design --json``'s ``law``: the cutoff is the one the quantized coefficient implements,
     a = coef / 2^coef_bits = 1 - exp(-2 pi f_c Ts)."""
     res = CliRunner().invoke(main, ["design", "--json", "-"])

@@ -224,7 +224,7 @@ def test_bad_tolerance_is_one_error_line(tmp_path: Path, line: str, key: str) ->
     assert len(err) == 1 and err[0].startswith(f"error: {path}: {key}: ")
 
 
-def test_design_json_records_weights_per_point() -> None:
+def test_design_json_records_weights_per_point(shared_runs: None) -> None:
     res = CliRunner().invoke(cli.main, ["design", "--json", "-"])
     assert res.exit_code == 0, res.output
     doc = json.loads(res.stdout)
