@@ -233,7 +233,9 @@ def verify_implemented(
     return verify.Verification(modes, margins.decay_rate_min, margins.damping_min, margins.delays)
 
 
-def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Run:
+def run(
+    cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False, trial: bool = False
+) -> Run:
     """Run the pipeline on ``cfg`` up to the stage ``until``; never raises on a refusal.
 
     Parameters
@@ -246,6 +248,11 @@ def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Ru
         After a refusal, still run every later stage whose inputs exist (the report shows
         them); by default the run stops at the first refusal, as ``build`` does. The quantized
         gains are re-verified only when the floating-point gains pass.
+    trial : bool, optional
+        A remedy's trial (:mod:`amb_codegen.remedies`), which reads the verification's verdict
+        only: the noise is not computed, and a mode that misses its nominal margins is not
+        judged at the tolerance corners (the trial is refused by it; the corners add to the
+        verdict only for the modes that pass). Only up to ``"verification"``.
 
     Returns
     -------
@@ -253,6 +260,8 @@ def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Ru
         The artifacts and the refusals (:attr:`Run.rejection` is the one ``build`` prints).
     """
     last = STAGES.index(until)
+    if trial and last > STAGES.index("verification"):
+        raise ValueError("a trial runs up to the verification")
     rej: list[Rejection] = []
 
     def go(stage: str) -> bool:
@@ -279,7 +288,7 @@ def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Ru
     if not go("verification"):
         return done(r)
     ver = verify.verify(cfg, des, crit)
-    nz, nz_lsb = _noise(cfg, des)
+    nz, nz_lsb = _noise(cfg, des) if not trial else (None, None)
     r = replace(r, verification=ver, noise=nz, noise_lsb=nz_lsb)
     saturating = loop_noise.saturation_refusals(cfg, nz) if nz is not None else ()
     if saturating:
@@ -287,7 +296,8 @@ def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Ru
     if not ver.passed:
         rej.append(_verification_rejection(cfg, "verification", ver))
     prior = {n: s.screen for n, s in search.items()}
-    cv = verify_corners.verify_corners(cfg, des, crit, prior)
+    judged = [n for n, m in ver.modes.items() if m.passed] if trial else None
+    cv = verify_corners.verify_corners(cfg, des, crit, prior, judged)
     r = replace(r, corners=cv)
     if ver.passed and not all(m.passed for m in cv.values()):
         rej.append(_corner_rejection(cfg, cv))

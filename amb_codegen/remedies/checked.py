@@ -54,7 +54,7 @@ def checked_remedies(
             lines.append(f"stopped after {n} trials; not tried: {', '.join(rest)}")
             break
         n += 1
-        r2 = pipeline.run(c.cfg, until="verification")
+        r2 = pipeline.run(c.cfg, until="verification", trial=True)
         v2, cv2 = r2.verification, r2.corners or {}
         if v2 is None:  # refused before its verification (the design itself)
             why = r2.rejections[0].summary if r2.rejections else "refused"

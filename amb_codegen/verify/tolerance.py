@@ -7,7 +7,7 @@ margins; a failure names the speed band and the corner.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -184,10 +184,13 @@ def verify_corners(
     design: Design,
     critical: Mapping[str, Sequence[Critical]] | None = None,
     prior: Mapping[str, Screen] | None = None,
+    modes: Collection[str] | None = None,
 ) -> dict[str, CornerVerification]:
-    """:func:`verify_mode_corners` of every mode of ``design`` (``prior`` screens by mode)."""
+    """:func:`verify_mode_corners` of every mode of ``design`` (``prior`` screens by mode;
+    ``modes``: only these)."""
     crit, pr = critical or {}, prior or {}
     return {
         n: verify_mode_corners(cfg, ms, crit.get(n, ()), pr.get(n))
         for n, ms in design.modes.items()
+        if modes is None or n in modes
     }
