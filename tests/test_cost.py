@@ -514,10 +514,11 @@ def test_summary_reports_formats_and_costs(default_build: pipeline.Run) -> None:
 SCHED_SHARE_OF_TARGET = 7
 
 
-def _sched_share(files: dict[str, bytes], mode: str, path: str) -> int:
+def _sched_share(program: tuple[csyntax.Program, Placement], mode: str, path: str) -> int:
     """amb_sched_update with its call in ``path`` of ``mode``, walked on its own (the whole
-    ISR's worst branch may be the shell's start-up wait, which does not schedule)."""
-    prog, place = cost.program(files)
+    ISR's worst branch may be the shell's start-up wait, which does not schedule);
+    ``program``: :func:`amb_codegen.emit.cost.program` of the build's files."""
+    prog, place = program
     w = cost.Walker(prog, place, cost.path_pins(mode, path))
     args = {"mode": MODE_CODES[mode], "changed": 1 if path == "switch" else 0}
     ops, _ = w.function(prog.functions["amb_sched_update"], args, False)
@@ -533,13 +534,14 @@ def test_scheduler_share_of_every_period(default_build: pipeline.Run, method: st
     q = quantize.quantize(helpers.pinned(cfg), default_build.design)
     files = render.render(cfg, q)
     got = cost.isr_costs(files)
+    program = cost.program(files)  # parsed once for every walk on its own below
     bound = cycles.cycle_target(cfg.Ts) // SCHED_SHARE_OF_TARGET
     for mc in got.modes:
         for path in cost.PATHS:
             # the call as the whole ISR's path prices it (with its arguments), or walked on
             # its own where the path's dearer branch is the shell's start-up wait (OFF)
             in_isr = dict(mc.paths[path].parts).get("amb_sched_update")
-            share = in_isr if in_isr is not None else _sched_share(files, mc.mode, path)
+            share = in_isr if in_isr is not None else _sched_share(program, mc.mode, path)
             assert share <= bound, (mc.mode, path, share)
 
 
