@@ -145,15 +145,12 @@ def test_speed_validity_interpolating(interp_pair: tuple[CController, IntControl
 # The interpolating scheduler's chunked fill: a set is never half old, half new
 # ---------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
-def interp_default_pair(
-    tmp_path_factory: pytest.TempPathFactory,
-) -> tuple[CController, IntController]:
+def interp_default_pair(interpolating: cbuild.CBuild) -> tuple[CController, IntController]:
     """The default with ``schedule.method = "interpolate"`` (update every 10 periods: the fault
-    modes' 20 tabulated entries take 10 periods, the normal mode's 8 affine ones 8)."""
-    cfg = helpers.from_text(
-        config.default_text().replace('method = "nearest"', 'method = "interpolate"')
-    )
-    b = cbuild.build_variant(cfg, tmp_path_factory.mktemp("interp10") / "amb")
+    modes' 20 tabulated entries take 10 periods, the normal mode's 8 affine ones 8): the
+    session's build of it (``tests/conftest.py``)."""
+    b = interpolating
+    assert b.quantized.limits.divider == 10
     return CController.load(b.lib, b.manifest), IntController(b.quantized)
 
 
