@@ -194,7 +194,12 @@ class Flag:
 
 FLAGS: tuple[Flag, ...] = (
     Flag("SPEED_RANGE", 0x0001, "omega was outside [0, speed.max] and was clamped"),
-    Flag("SENSOR_RANGE", 0x0002, "a position was outside +-limits.sensor_range and was clamped"),
+    Flag(
+        "SENSOR_RANGE",
+        0x0002,
+        "a position was outside +-limits.sensor_range and was clamped (or the bending "
+        "filter's output was, and was saturated there)",
+    ),
     Flag(
         "CURRENT_RANGE",
         0x0004,

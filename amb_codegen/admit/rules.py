@@ -21,7 +21,7 @@ from amb_codegen import quantize
 from amb_codegen.config.sections import Config
 from amb_codegen.errors import ConfigError
 from amb_codegen.interface import CUR_PER_A, OMEGA_PER_RAD_S
-from amb_codegen.quantize import board, clocks, limits
+from amb_codegen.quantize import bending, board, clocks, limits
 
 #: Relative slack of :func:`_within_adc`: a range written in decimal for the ADC's exact span
 #: (e.g. 614.4e-6 m for 2048 x 3e-7 m) may differ from the float product by rounding.
@@ -63,6 +63,24 @@ def _differ(key: str, other: str, why: str) -> Callable[[Config], None]:
         }
         if values[key] == values[other]:
             raise ConfigError(cfg.source, key, f"must differ from {other} ({why})")
+
+    return check
+
+
+#: The bending filter's frequency keys (``[bending_filter]``), each below the Nyquist frequency.
+BENDING_HZ_KEYS = ("lowpass_hz", "numerator_hz", "denominator_hz", "prewarp_hz")
+
+
+def _bending_nyquist(key: str) -> Callable[[Config], None]:
+    def check(cfg: Config) -> None:
+        f, nyquist = getattr(cfg.bending_filter, key), 0.5 / cfg.Ts
+        if f >= nyquist:
+            raise ConfigError(
+                cfg.source,
+                f"bending_filter.{key}",
+                f"must be below the Nyquist frequency 1 / (2 sampling.Ts) = {nyquist:g} Hz, "
+                f"got {f:g}",
+            )
 
     return check
 
@@ -241,6 +259,16 @@ RULES: tuple[Rule, ...] = (
         f"a whole number of {_CLOCK_MHZ:g} MHz clocks, 2 ... {clocks.TBPRD_MAX + 1} of them "
         "with one ePWM period starting the ADC",
         lambda cfg: _call(clocks.sample_clocks, cfg.Ts, cfg.source),
+    ),
+    *(
+        Rule(f"bending_filter.{k}", "< 1 / (2 sampling.Ts) (Nyquist)", _bending_nyquist(k))
+        for k in BENDING_HZ_KEYS
+    ),
+    Rule(
+        "bending_filter.lowpass_hz",
+        "with the other [bending_filter] keys: the enabled filter's coefficients and proven "
+        "bounds fit int32 / int64",
+        lambda cfg: _call(bending.configured_term, cfg),
     ),
     Rule(
         "board.reference_pwm_frequency",

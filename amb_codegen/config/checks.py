@@ -59,6 +59,15 @@ def number(cond: Callable[[float], bool] | None = None, what: str = "") -> Check
     return Check(lambda v: _number_problem(v, cond, what), float, float, what)
 
 
+def boolean() -> Check:
+    """``true`` or ``false``."""
+
+    def check(v: Any) -> str | None:
+        return None if isinstance(v, bool) else f"expected true or false, got {_typename(v)}"
+
+    return Check(check, bool, bool, "true or false")
+
+
 def integer(lo: int, hi: int) -> Check:
     """An integer (not a boolean) in ``[lo, hi]``."""
 

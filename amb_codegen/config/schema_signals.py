@@ -4,10 +4,11 @@ speed link), the law's derivative filter, the current amplifiers and the noise.
 
 from __future__ import annotations
 
-from amb_codegen.config.checks import four, integer, number
+from amb_codegen.config.checks import boolean, four, integer, number
 from amb_codegen.config.keys import NONNEGATIVE, POSITIVE, Key, Section
 from amb_codegen.config.sections import (
     AmplifierConfig,
+    BendingFilterConfig,
     BoardConfig,
     LawConfig,
     NoiseConfig,
@@ -15,6 +16,18 @@ from amb_codegen.config.sections import (
 from amb_codegen.interface import CURRENTS, SENSORS
 
 __all__ = ["SIGNALS"]
+
+#: A frequency of the bending filter (below Nyquist: :data:`amb_codegen.admit.rules.RULES`).
+_FILTER_HZ = number(lambda x: 1.0 <= x <= 1e6, "in [1, 1e6]")
+#: A damping ratio of a pole pair of the bending filter (> 0: a stable filter).
+_DAMPING = number(lambda x: 0.0 < x <= 10.0, "in (0, 10]")
+#: A damping ratio of the lead-lag's zeros (0: zeros on the imaginary axis, a notch).
+_ZERO_DAMPING = number(lambda x: 0.0 <= x <= 10.0, "in [0, 10]")
+#: The default filter (eq. 23's f_f, D, f_n, D_n, f_d, D_d): see the README's bending filter
+#: section for the figures it was chosen by (the default rotor's 840 Hz mode, rigid margins).
+LOWPASS_HZ, LOWPASS_D = 2000.0, 0.5
+NUM_HZ, NUM_D = 800.0, 0.2
+DEN_HZ, DEN_D = 1200.0, 0.5
 
 _ADC_ZERO = four(lambda x: 0.0 <= x <= 4095.0, "in [0, 4095]")
 
@@ -104,6 +117,41 @@ SIGNALS: dict[str, Section] = {
                 "0: the tool chooses the highest that meets noise.reference_rms_max and keeps "
                 "the ISO 14839-3 zone",
                 0.0,
+            ),
+        },
+    ),
+    "bending_filter": Section(
+        "bending_filter",
+        BendingFilterConfig,
+        "the 2014 paper's bending filter (eq. 23) on each sensor signal before the law: a "
+        "second-order low-pass times a second-order lead-lag",
+        {
+            "enabled": Key(
+                boolean(),
+                "",
+                "the law reads the filtered positions (false: the raw ones, no filter)",
+                False,
+            ),
+            "lowpass_hz": Key(_FILTER_HZ, "Hz", "f_f: natural frequency of the low-pass", LOWPASS_HZ),
+            "lowpass_damping": Key(_DAMPING, "", "D: damping ratio of the low-pass", LOWPASS_D),
+            "numerator_hz": Key(
+                _FILTER_HZ, "Hz", "f_n: natural frequency of the lead-lag's numerator", NUM_HZ
+            ),
+            "numerator_damping": Key(
+                _ZERO_DAMPING, "", "D_n: damping ratio of the lead-lag's numerator", NUM_D
+            ),
+            "denominator_hz": Key(
+                _FILTER_HZ, "Hz", "f_d: natural frequency of the lead-lag's denominator", DEN_HZ
+            ),
+            "denominator_damping": Key(
+                _DAMPING, "", "D_d: damping ratio of the lead-lag's denominator", DEN_D
+            ),
+            "prewarp_hz": Key(
+                _FILTER_HZ,
+                "Hz",
+                "the discrete filter (Tustin) matches eq. 23 exactly at this frequency (the "
+                "default rotor's first bending mode)",
+                840.0,
             ),
         },
     ),

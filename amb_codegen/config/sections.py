@@ -107,6 +107,24 @@ class LawConfig:
 
 
 @dataclass(frozen=True)
+class BendingFilterConfig:
+    """The 2014 paper's bending filter (eq. 23) on each sensor signal: a second-order low-pass
+    (``lowpass_hz`` f_f, ``lowpass_damping`` D) times a second-order lead-lag (numerator
+    ``numerator_hz`` f_n, ``numerator_damping`` D_n; denominator ``denominator_hz`` f_d,
+    ``denominator_damping`` D_d), discretized by Tustin's rule prewarped at ``prewarp_hz``;
+    ``enabled`` False: the law reads the raw positions."""
+
+    enabled: bool
+    lowpass_hz: float
+    lowpass_damping: float
+    numerator_hz: float
+    numerator_damping: float
+    denominator_hz: float
+    denominator_damping: float
+    prewarp_hz: float
+
+
+@dataclass(frozen=True)
 class AmplifierConfig:
     """The current amplifiers: first-order lag of each coil current [Hz] (0 = ideal) and
     the slowest slew rate of a healthy one [A/s] (0 = none)."""
@@ -221,6 +239,7 @@ class Config:
     unbalance: UnbalanceConfig
     board: BoardConfig
     law: LawConfig
+    bending_filter: BendingFilterConfig
     amplifier: AmplifierConfig
     noise: NoiseConfig
     source: str = DEFAULT_NAME

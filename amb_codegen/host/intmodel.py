@@ -169,6 +169,9 @@ class IntController:
         flags = inp.flags
         y, c, w = list(inp.y), list(inp.cur), inp.omega
         sig: dict[str, list[int]] = {"y": y}
+        for term in self._period_terms:  # the prefilters first, on y in place (amb_bend)
+            if term.int_filter(self.state, sig, self.first):
+                flags |= _F["SENSOR_RANGE"]
         for term in self._period_terms:
             term.int_prepare(self.state, sig, self.first)
         for values in sig.values():

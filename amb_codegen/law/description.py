@@ -122,17 +122,22 @@ class ModeLaw:
 
 
 def describe(
-    mode: Mode, terms: Sequence[Term] | None = None, derivative: Term | None = None
+    mode: Mode,
+    terms: Sequence[Term] | None = None,
+    derivative: Term | None = None,
+    prefilter: Term | None = None,
 ) -> ModeLaw:
     """The law of ``mode``: P, the derivative, integrators and the fading transfer of the
     switch into it (a fault mode from NORMAL, NORMAL from a recovery).
 
     ``derivative`` is the D term (default: the raw backward difference; the firmware's is
-    :func:`amb_codegen.quantize.filter.configured`'s). ``terms`` replaces the standard terms
-    (tests describe variants of the law this way).
+    :func:`amb_codegen.quantize.filter.configured`'s). ``prefilter`` is a series term on the
+    sensor signals in front of them all (the bending filter, :mod:`.bending`), first.
+    ``terms`` replaces the standard terms (tests describe variants of the law this way).
     """
     if terms is None:
-        std: list[Term] = [Proportional(), derivative or Difference(), Integrator()]
+        std: list[Term] = [] if prefilter is None else [prefilter]
+        std += [Proportional(), derivative or Difference(), Integrator()]
         if mode.switched_into:
             std.append(Transfer())
         terms = std

@@ -1,9 +1,11 @@
 """The law's linear view: the controller as a state-space system, closed with the plant.
 
-Assembled from the terms of :class:`~amb_codegen.law.description.ModeLaw`: each term is a block
-``xi+ = A xi + B y``, ``c = C xi + D y``; the controller's state is the terms' states stacked in
-term order, its output the accumulator ``acc = sum c`` and the law ``u = -acc`` (no saturation:
-the verified loop is the unsaturated one). Every array is batched over L loops (a gain set in
+Assembled from the terms of :class:`~amb_codegen.law.description.ModeLaw`: each additive term
+is a block ``xi+ = A xi + B y``, ``c = C xi + D y``; a series term (the bending filter) is a
+block from ``y`` to the four signals the additive terms read instead (:func:`series`). The
+controller's state is the terms' states stacked in term order, its output the accumulator
+``acc = sum c`` and the law ``u = -acc`` (no saturation: the verified loop is the unsaturated
+one). Every array is batched over L loops (a gain set in
 force at a speed).
 """
 
@@ -61,7 +63,9 @@ def controller(law: ModeLaw, gains: Mapping[str, Array], Ts: float) -> Controlle
     """
     L = next(iter(gains.values())).shape[0] if gains else 1
     parts = [
-        t.linear(law, gains[t.block] if t.block is not None else None, Ts, L) for t in law.terms
+        t.linear(law, gains[t.block] if t.block is not None else None, Ts, L)
+        for t in law.terms
+        if not t.series
     ]
     n = sum(p[0].shape[1] for p in parts)
     nu = law.rows
@@ -77,7 +81,26 @@ def controller(law: ModeLaw, gains: Mapping[str, Array], Ts: float) -> Controlle
         C[:, :, k : k + m] = c
         D += d
         k += m
-    return Controller(A, B, C, D)
+    ctl = Controller(A, B, C, D)
+    # the prefilters, innermost last: each feeds the law so far (its states go first, in
+    # term order, as the terms' states are stacked)
+    for t in reversed([t for t in law.terms if t.series]):
+        ctl = series(t.linear(law, None, Ts, L), ctl)
+    return ctl
+
+
+def series(pre: tuple[Array, Array, Array, Array], ctl: Controller) -> Controller:
+    """``ctl`` reading the outputs of the block ``pre`` (4 in, 4 out) instead of ``y``:
+    ``K(z) F(z)``, state ``[xi_pre, xi_ctl]``."""
+    Af, Bf, Cf, Df = pre
+    L, m, n = Af.shape[0], Af.shape[1], ctl.A.shape[1]
+    A = np.zeros((L, m + n, m + n))
+    A[:, :m, :m] = Af
+    A[:, m:, :m] = ctl.B @ Cf
+    A[:, m:, m:] = ctl.A
+    B = np.concatenate([Bf, ctl.B @ Df], axis=1)
+    C = np.concatenate([ctl.D @ Cf, ctl.C], axis=2)
+    return Controller(A, B, C, ctl.D @ Df)
 
 
 @dataclass(frozen=True)

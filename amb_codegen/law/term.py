@@ -1,7 +1,9 @@
 """One element of the law of ``amb_step`` (:class:`Term`) and what its views share.
 
-A term is an additive contribution to every row's accumulator; :mod:`.terms` defines the
-firmware's terms and :mod:`.description` puts them together per mode (:class:`ModeLaw`).
+A term is an additive contribution to every row's accumulator, or (:attr:`Term.series`) a
+series element on the four sensor signals that the additive terms then read (a prefilter: the
+bending filter, :mod:`.bending`); :mod:`.terms` defines the firmware's additive terms and
+:mod:`.description` puts them together per mode (:class:`ModeLaw`).
 """
 
 from __future__ import annotations
@@ -132,6 +134,11 @@ class Term:
     c_input: ClassVar[str] = "y"
     #: The state arrays it owns.
     state: ClassVar[tuple[StateVar, ...]] = ()
+    #: A series element on the sensor signals (a prefilter) instead of an additive one: its
+    #: linear view maps the four positions to the four signals every additive term reads
+    #: (:func:`amb_codegen.law.statespace.controller` composes it in series), its integer view
+    #: is :meth:`int_filter`, its C the fragment's ``filter`` macro.
+    series: ClassVar[bool] = False
 
     # -- gain block -----------------------------------------------------------------------
     @property
@@ -224,6 +231,13 @@ class Term:
         """Once per period before the law, whatever the mode: add the term's signals to
         ``sig`` (which holds ``y``, the clamped positions) and update the term's history (the
         law reads only the signals)."""
+
+    def int_filter(
+        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool
+    ) -> bool:
+        """A series term: once per period, before every :meth:`int_prepare`, replace
+        ``sig["y"]`` (in place) by the filtered positions; whether an output saturated."""
+        return False
 
     def constants(self) -> tuple[tuple[str, str, str], ...]:
         """The term's ``amb_config.h`` constants: name, C literal, comment (ready-made)."""

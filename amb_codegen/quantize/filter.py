@@ -19,6 +19,7 @@ from amb_codegen.interface import POS_PER_M, Mode
 from amb_codegen.law.description import ModeLaw, describe
 from amb_codegen.law.term import Term
 from amb_codegen.law.terms import Difference, FilteredDifference
+from amb_codegen.quantize.bending import configured_term
 
 #: Fraction bits of the coefficient ``a``: a resolution of 1.5e-5, so the implemented cutoff
 #: is within 0.01 % of the requested one down to 3 Hz at 10 kHz.
@@ -57,7 +58,8 @@ def with_cutoff(cfg: Config, cutoff_hz: float) -> Config:
 
 def configured(cfg: Config, mode: Mode) -> ModeLaw:
     """The firmware's law of ``mode`` for ``cfg``: the derivative low-passed at
-    ``law.derivative_cutoff_hz`` (:func:`derivative_term`).
+    ``law.derivative_cutoff_hz`` (:func:`derivative_term`), behind the bending filter when
+    ``bending_filter.enabled`` (:func:`amb_codegen.quantize.bending.configured_term`).
 
     A description, with no search in it: a cutoff of 0 ("the tool chooses") must have been
     resolved before (:func:`amb_codegen.search.cutoff.pinned`, as the pipeline does once).
@@ -73,4 +75,8 @@ def configured(cfg: Config, mode: Mode) -> ModeLaw:
             f"{cfg.source}: law.derivative_cutoff_hz = 0 is not resolved; "
             "pin the chosen cutoff first (amb_codegen.search.cutoff.pinned)"
         )
-    return describe(mode, derivative=derivative_term(fc, cfg.Ts, cfg.limits.sensor_range))
+    return describe(
+        mode,
+        derivative=derivative_term(fc, cfg.Ts, cfg.limits.sensor_range),
+        prefilter=configured_term(cfg),  # the bending filter ([bending_filter]), if enabled
+    )

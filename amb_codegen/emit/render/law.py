@@ -107,7 +107,10 @@ def signals(qz: Quantized) -> dict[str, Any]:
             for s in term.signals:
                 own.setdefault(s, None)
     names = ["y", *own]
+    laws = [t.law for t in qz.modes.values()]
     return {
+        # a series term (the bending filter) filters y in place first (its amb_bend)
+        "prefilter": any(term.series for law in laws for term in law.terms),
         "signals": list(own),
         "signal_params": ", ".join(f"const int32_t {s}[4]" for s in names),
         "signal_args": ", ".join(names),

@@ -1,0 +1,289 @@
+"""The 2014 paper's bending filter (eq. 23) as a series element of the law (:class:`BendingFilter`).
+
+Eq. 23 is a second-order low-pass times a second-order lead-lag::
+
+    T(s) = 1 / (s^2/w_f^2 + 2 D s/w_f + 1)
+           * (s^2/w_n^2 + 2 D_n s/w_n + 1) / (s^2/w_d^2 + 2 D_d s/w_d + 1)
+
+The firmware runs it on each of the four sensor signals as two biquads in direct form I, each
+discretized by Tustin's rule prewarped at ``prewarp_hz`` (:func:`tustin`: the discrete response
+equals eq. 23's at that frequency, and at 0 Hz: a unit DC gain). Unlike the additive terms of
+:mod:`.terms` it is a *prefilter*: the filtered positions replace the raw ones for every term of
+the law (P, the derivative, the integrator), the lift-off's error and the trips. Its integer
+coefficients, formats and bounds are the quantizer's (:mod:`amb_codegen.quantize.bending`);
+:func:`response` is the closed form the tests hold it to.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from amb_codegen.fixed import ACC_SUM_MAX, INT32_MAX, rshr, sat
+from amb_codegen.law.term import BoundContext, BoundSpec, Linear, StateVar, Term
+
+if TYPE_CHECKING:
+    from amb_codegen.law.description import ModeLaw
+
+Array = NDArray[np.float64]
+CArray = NDArray[np.complex128]
+#: A biquad ``(b0, b1, b2), (a1, a2)`` of ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``.
+Biquad = tuple[tuple[float, float, float], tuple[float, float]]
+
+
+@dataclass(frozen=True)
+class BendingParams:
+    """Eq. 23's parameters [Hz, -] and the prewarping frequency of its discretization [Hz]."""
+
+    lowpass_hz: float
+    lowpass_damping: float
+    numerator_hz: float
+    numerator_damping: float
+    denominator_hz: float
+    denominator_damping: float
+    prewarp_hz: float
+
+    def text(self) -> str:
+        """One line: the parameters as eq. 23 names them."""
+        return (
+            f"f_f {self.lowpass_hz:g} Hz, D {self.lowpass_damping:g}; "
+            f"f_n {self.numerator_hz:g} Hz, D_n {self.numerator_damping:g}; "
+            f"f_d {self.denominator_hz:g} Hz, D_d {self.denominator_damping:g}; "
+            f"Tustin prewarped at {self.prewarp_hz:g} Hz"
+        )
+
+
+def _quadratic(f_hz: float, damping: float) -> tuple[float, float, float]:
+    """``s^2/w^2 + 2 D s/w + 1`` as coefficients of ``s^2, s, 1``."""
+    w = 2.0 * math.pi * f_hz
+    return (1.0 / (w * w), 2.0 * damping / w, 1.0)
+
+
+def sections_s(p: BendingParams) -> tuple[tuple[Sequence[float], Sequence[float]], ...]:
+    """Eq. 23 as two sections (numerator, denominator in ``s^2, s, 1``): low-pass, lead-lag."""
+    return (
+        ((0.0, 0.0, 1.0), _quadratic(p.lowpass_hz, p.lowpass_damping)),
+        (
+            _quadratic(p.numerator_hz, p.numerator_damping),
+            _quadratic(p.denominator_hz, p.denominator_damping),
+        ),
+    )
+
+
+def tustin(num: Sequence[float], den: Sequence[float], Ts: float, prewarp_hz: float) -> Biquad:
+    """The biquad of ``num(s) / den(s)`` (coefficients of ``s^2, s, 1``) by Tustin's rule
+    prewarped at ``prewarp_hz``: ``s = k (1 - z^-1) / (1 + z^-1)``, ``k = w / tan(w Ts / 2)``
+    (``w = 2 pi prewarp_hz``), normalised to ``a0 = 1``."""
+    w = 2.0 * math.pi * prewarp_hz
+    k = w / math.tan(w * Ts / 2.0)
+
+    def poly(c: Sequence[float]) -> tuple[float, float, float]:
+        s2, s1, s0 = (float(x) for x in c)
+        return (s2 * k * k + s1 * k + s0, 2.0 * (s0 - s2 * k * k), s2 * k * k - s1 * k + s0)
+
+    b, a = poly(num), poly(den)
+    return (b[0] / a[0], b[1] / a[0], b[2] / a[0]), (a[1] / a[0], a[2] / a[0])
+
+
+def biquads(p: BendingParams, Ts: float) -> tuple[Biquad, Biquad]:
+    """The two discrete sections of eq. 23 (:func:`tustin` of :func:`sections_s`)."""
+    lp, ll = (tustin(n, d, Ts, p.prewarp_hz) for n, d in sections_s(p))
+    return lp, ll
+
+
+def response(p: BendingParams, f_hz: Array) -> CArray:
+    """Eq. 23's frequency response ``T(j 2 pi f)`` (the continuous closed form)."""
+    s = 2j * np.pi * np.asarray(f_hz, dtype=float)
+
+    def q(c: Sequence[float]) -> CArray:
+        return np.asarray(c[0] * s * s + c[1] * s + c[2], dtype=np.complex128)
+
+    out = np.ones_like(s)
+    for num, den in sections_s(p):
+        out = out * q(num) / q(den)
+    return np.asarray(out, dtype=np.complex128)
+
+
+def biquad_ss(b: Sequence[float], a: Sequence[float]) -> Linear:
+    """One biquad as ``(A, B, C, D)`` (2 states, SISO; controllable canonical form)."""
+    A = np.array([[-a[0], -a[1]], [1.0, 0.0]])
+    B = np.array([[1.0], [0.0]])
+    C = np.array([[b[1] - b[0] * a[0], b[2] - b[0] * a[1]]])
+    D = np.array([[b[0]]])
+    return A, B, C, D
+
+
+@dataclass(frozen=True)
+class IntBiquad:
+    """One section in integers: ``acc = b0 x + b1 x1 + b2 x2 - a1 y1 - a2 y2``, ``y =
+    rshr(acc, q)``; coefficients of ``2^q`` (``a0 = 2^q``), ``b0 + b1 + b2 = 2^q + a1 + a2``
+    exactly (a unit DC gain whatever the rounding of the coefficients)."""
+
+    b: tuple[int, int, int]
+    a: tuple[int, int]
+
+    def real(self, q: int) -> Biquad:
+        """The implemented coefficients (``/ 2^q``)."""
+        s = 2.0**q
+        return (self.b[0] / s, self.b[1] / s, self.b[2] / s), (self.a[0] / s, self.a[1] / s)
+
+    def step(self, x: int, x1: int, x2: int, y1: int, y2: int, q: int) -> int:
+        """One output: the C's ``amb_biquad``."""
+        b, a = self.b, self.a
+        return rshr(b[0] * x + b[1] * x1 + b[2] * x2 - a[0] * y1 - a[1] * y2, q)
+
+
+#: The state arrays of the filter: per sensor the last two inputs (``x``, in ``2^frac`` nm),
+#: the low-pass's and the lead-lag's last two outputs (the same format).
+_STATE = (
+    ("bf_x1", "the bending filter's input one period ago"),
+    ("bf_x2", "... two periods ago"),
+    ("bf_w1", "its low-pass's output one period ago"),
+    ("bf_w2", "... two periods ago"),
+    ("bf_v1", "its lead-lag's output (the filtered position) one period ago"),
+    ("bf_v2", "... two periods ago"),
+)
+
+
+@dataclass(frozen=True)
+class BendingFilter(Term):
+    """Eq. 23 on each sensor signal, in front of every other term (:mod:`.bending`).
+
+    Per sensor ``x = y 2^frac``; ``w`` = the low-pass of ``x``, ``v`` = the lead-lag of ``w``
+    (:class:`IntBiquad`, both in nm with ``frac`` fraction bits); the law reads
+    ``sat(rshr(v, frac), pos_max)`` instead of ``y`` (the saturation raises
+    ``AMB_FLAG_SENSOR_RANGE``). The first period after ``amb_init`` starts every history at
+    the measured position: the filter is then at rest, its output exactly its input (unit DC
+    gain), so it adds no kick. ``bounds`` are the proven bounds of ``|x|, |w|, |v|`` and of the
+    sections' int64 sums (:func:`amb_codegen.quantize.bending.bending_term`).
+    """
+
+    params: BendingParams = BendingParams(2000.0, 0.5, 800.0, 0.2, 1200.0, 0.5, 840.0)
+    lowpass: IntBiquad = IntBiquad((0, 0, 1), (0, 0))
+    leadlag: IntBiquad = IntBiquad((0, 0, 1), (0, 0))
+    coef_bits: int = 0
+    frac_bits: int = 0
+    pos_max: int = 1
+    #: proven bounds: |w|, |v| (int32, 2^frac nm) and the two sections' |acc| (int64)
+    w_max: int = 0
+    v_max: int = 0
+    acc_max: tuple[int, int] = (0, 0)
+
+    kind: ClassVar[str] = "bending"
+    fragment: ClassVar[str] = "_term_bending.j2"
+    series: ClassVar[bool] = True
+    update: ClassVar[str] = "y := T(z) y (eq. 23)"
+    state: ClassVar[tuple[StateVar, ...]] = tuple(
+        StateVar(n, 4, f"{d} [nm, AMB_BF_FRAC fraction bits]") for n, d in _STATE
+    )
+
+    # -- linear view: the four filtered signals from the four positions -------------------
+    def n_states(self, law: ModeLaw) -> int:
+        return 16
+
+    def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
+        """Series block ``y_f = T(z) y`` (16 states: 4 per sensor), with the implemented
+        (quantized) coefficients; its output is the four signals the other terms read."""
+        A1, B1, C1, D1 = biquad_ss(*self.lowpass.real(self.coef_bits))
+        A2, B2, C2, D2 = biquad_ss(*self.leadlag.real(self.coef_bits))
+        A = np.block([[A1, np.zeros((2, 2))], [B2 @ C1, A2]])
+        B = np.vstack([B1, B2 @ D1])
+        C = np.hstack([D2 @ C1, C2])
+        D = D2 @ D1
+        eye = np.eye(4)
+        blocks = (np.kron(eye, A), np.kron(eye, B), np.kron(eye, C), np.kron(eye, D))
+        return (
+            np.broadcast_to(blocks[0], (loops, 16, 16)).copy(),
+            np.broadcast_to(blocks[1], (loops, 16, 4)).copy(),
+            np.broadcast_to(blocks[2], (loops, 4, 16)).copy(),
+            np.broadcast_to(blocks[3], (loops, 4, 4)).copy(),
+        )
+
+    def discrete_response(self, z: CArray) -> CArray:
+        """The implemented filter's ``T(z)`` (both sections, quantized coefficients)."""
+        out = np.ones_like(z)
+        for s in (self.lowpass, self.leadlag):
+            b, a = s.real(self.coef_bits)
+            zi = 1.0 / z
+            out = out * (b[0] + b[1] * zi + b[2] * zi * zi) / (1.0 + a[0] * zi + a[1] * zi * zi)
+        return np.asarray(out, dtype=np.complex128)
+
+    # -- integer view ---------------------------------------------------------------------
+    def int_filter(self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool) -> bool:
+        """Filter ``sig["y"]`` in place (the C's ``amb_bend``); whether an output saturated."""
+        y = sig["y"]
+        x1, x2, w1, w2, v1, v2 = (state[n] for n, _ in _STATE)
+        q, moved = self.coef_bits, False
+        for k in range(4):
+            x = y[k] << self.frac_bits
+            if first:  # at rest at the measured position: no kick
+                x1[k] = x2[k] = w1[k] = w2[k] = v1[k] = v2[k] = x
+            w = self.lowpass.step(x, x1[k], x2[k], w1[k], w2[k], q)
+            v = self.leadlag.step(w, w1[k], w2[k], v1[k], v2[k], q)
+            x2[k], x1[k] = x1[k], x
+            w2[k], w1[k] = w1[k], w
+            v2[k], v1[k] = v1[k], v
+            f = rshr(v, self.frac_bits)
+            y[k] = sat(f, self.pos_max)
+            moved = moved or y[k] != f
+        return moved
+
+    def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
+        return self.bounds()
+
+    def bounds(self) -> tuple[BoundSpec, ...]:
+        """The filter's proven bounds (what, largest value, limit): they hold whatever the
+        mode and the rest of the law."""
+        x_max = self.pos_max << self.frac_bits
+        half = (1 << self.frac_bits) // 2
+        return (
+            ("|x| = |y| 2^frac (int32)", x_max, INT32_MAX),
+            ("|w|, the low-pass's output (int32)", self.w_max, INT32_MAX),
+            ("|v|, the lead-lag's output (int32)", self.v_max, INT32_MAX),
+            ("|v| + 2^(frac-1), v rounded to nm (int32)", self.v_max + half, INT32_MAX),
+            ("|low-pass sum of products| (int64)", self.acc_max[0], ACC_SUM_MAX),
+            ("|lead-lag sum of products| (int64)", self.acc_max[1], ACC_SUM_MAX),
+        )
+
+    def constants(self) -> tuple[tuple[str, str, str], ...]:
+        q = self.coef_bits
+        out = [
+            ("AMB_BF_Q", f"{q}u", "fraction bits of the bending filter's coefficients"),
+            ("AMB_BF_FRAC", f"{self.frac_bits}u", "fraction bits of its signals [nm]"),
+            ("AMB_BF_ONE", f"INT32_C({1 << self.frac_bits})", "1 nm in its signals"),
+        ]
+        for tag, what, s in (("LP", "low-pass", self.lowpass), ("LL", "lead-lag", self.leadlag)):
+            for i, v in enumerate(s.b):
+                out.append((f"AMB_BF_{tag}_B{i}", f"INT32_C({v})", f"{what} b{i} = {v / 2**q:.9g}"))
+            for i, v in enumerate(s.a):
+                out.append(
+                    (f"AMB_BF_{tag}_A{i + 1}", f"INT32_C({v})", f"{what} a{i + 1} = {v / 2**q:.9g}")
+                )
+        return tuple(out)
+
+
+def prefilters(laws: Sequence[ModeLaw]) -> tuple[Term, ...]:
+    """The series terms of ``laws``, once each (by type), first use first."""
+    seen: dict[type, Term] = {}
+    for law in laws:
+        for t in law.terms:
+            if t.series:
+                seen.setdefault(type(t), t)
+    return tuple(seen.values())
+
+
+__all__ = [
+    "BendingFilter",
+    "BendingParams",
+    "IntBiquad",
+    "biquads",
+    "prefilters",
+    "response",
+    "sections_s",
+    "tustin",
+]
