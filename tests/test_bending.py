@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from amb_codegen import config, pipeline, quantize
+from amb_codegen import config, pipeline, quantize, verify
 from amb_codegen.emit import render
 from amb_codegen.errors import ConfigError
 from amb_codegen.host.harness import CController
@@ -23,21 +23,29 @@ from amb_codegen.law import bending
 from amb_codegen.law.description import describe
 from amb_codegen.law.statespace import controller
 from amb_codegen.quantize.bending import bending_term, l1_norm
+from amb_codegen.quantize.filter import configured
 from tests import cbuild, helpers
 from tests.sequences import SEED, compare, full_range_blocks, random_blocks
 
 TS = 100e-6
 #: The default's position range [nm] (limits.sensor_range 500 um).
 POS_MAX = 500_000
-#: The shipped parameters (eq. 23's f_f, D, f_n, D_n, f_d, D_d; prewarped at 840 Hz).
+_KEYS = config.SCHEMA["bending_filter"].keys
+#: The shipped parameters of the normal mode (eq. 23's f_f, D, f_n, D_n, f_d, D_d; prewarped
+#: at 840 Hz).
 P = bending.BendingParams(
-    config.SCHEMA["bending_filter"].keys["lowpass_hz"].default,
-    config.SCHEMA["bending_filter"].keys["lowpass_damping"].default,
-    config.SCHEMA["bending_filter"].keys["numerator_hz"].default,
-    config.SCHEMA["bending_filter"].keys["numerator_damping"].default,
-    config.SCHEMA["bending_filter"].keys["denominator_hz"].default,
-    config.SCHEMA["bending_filter"].keys["denominator_damping"].default,
-    840.0,
+    *(
+        _KEYS[k].default[0]
+        for k in (
+            "lowpass_hz",
+            "lowpass_damping",
+            "numerator_hz",
+            "numerator_damping",
+            "denominator_hz",
+            "denominator_damping",
+        )
+    ),
+    _KEYS["prewarp_hz"].default,
 )
 #: A sharper variant: a lightly damped lead-lag (large coefficients and gain, the bounds'
 #: hard case).
@@ -74,7 +82,7 @@ def _run(term: bending.BendingFilter, ys: np.ndarray) -> tuple[np.ndarray, dict[
 def test_discrete_filter_is_eq23_at_dc_and_the_prewarp_frequency() -> None:
     """Tustin maps s = 0 to z = 1 and, prewarped, j w_p to e^(j w_p Ts): the responses agree
     there to the rounding of the coefficients (2^-29 relative at Q29: 1e-7 allowed)."""
-    term = bending_term(P, TS, POS_MAX)
+    term = bending_term((P,), TS, POS_MAX)
     for f in (0.0, P.prewarp_hz):
         z = np.exp(2j * np.pi * np.array([f]) * TS)
         got = term.discrete_response(z)[0]
@@ -89,7 +97,7 @@ def test_integer_frequency_response_is_the_discretized_eq23(p: bending.BendingPa
     the internal signals to 2^-frac nm; fitted over 2000 periods the rounding moves the fit by
     well under 0.05 nm, so 0.5 nm of 100 um (5e-6) in amplitude and phase is ample; the Q29
     coefficients move the response by < 1e-7."""
-    term = bending_term(p, TS, POS_MAX)
+    term = bending_term((p,), TS, POS_MAX)
     secs = _scipy_biquads(p)
     amp, n, skip = 100_000.0, 3000, 1000
     k = np.arange(n)
@@ -108,19 +116,20 @@ def test_integer_frequency_response_is_the_discretized_eq23(p: bending.BendingPa
 
 @pytest.mark.parametrize("p", [P, SHARP], ids=["default", "sharp"])
 def test_integer_step_response_is_the_discretized_eq23(p: bending.BendingParams) -> None:
-    """A step of 50 um from rest at 0 (inside the range at the sharp variant's overshoot): every period's integer output is scipy's response
-    rounded to the nm, within 0.5 nm + what the internal roundings add: each section's output
-    rounding (< 2^-(frac+1) nm a period) through ``1 / A(z)`` and the next section, well under
-    0.1 nm here (bounded below by the l1 norms), and the coefficients' 2^-29."""
-    term = bending_term(p, TS, POS_MAX)
+    """A step of 50 um from rest at 0 (its overshoot stays inside the range): every period's
+    integer output is scipy's response rounded to the nm, within 0.5 nm + what the internal
+    roundings add: each section's output rounding (< 2^-(frac+1) nm a period) through
+    ``1 / A(z)`` and the next section (bounded by the l1 norms: 0.1 nm for the default, 4 nm
+    for the sharp variant's 5 fraction bits and large gain), and the coefficients' 2^-27."""
+    term = bending_term((p,), TS, POS_MAX)
     step = 50_000
     ys = np.array([0] + [step] * 400, dtype=float)
     out, _ = _run(term, ys)
     want = ys
     for b, a in _scipy_biquads(p):
         want = scipy.signal.lfilter(b, a, want)
-    lp, ll = term.lowpass.real(term.coef_bits), term.leadlag.real(term.coef_bits)
-    internal = (l1_norm((1.0, 0.0, 0.0), lp[1]) * l1_norm(*ll) + l1_norm((1.0, 0.0, 0.0), ll[1]))
+    lp, ll = term.sets[0].lowpass.real(term.coef_bits), term.sets[0].leadlag.real(term.coef_bits)
+    internal = l1_norm((1.0, 0.0, 0.0), lp[1]) * l1_norm(*ll) + l1_norm((1.0, 0.0, 0.0), ll[1])
     tol = 0.5 + internal * 2.0 ** -(term.frac_bits + 1) + step * 1e-7
     assert np.max(np.abs(out - want)) <= tol, (np.max(np.abs(out - want)), tol)
     # settled: the unit DC gain (exact at rest, :func:`test_no_kick_and_exact_rest`) up to
@@ -131,7 +140,7 @@ def test_integer_step_response_is_the_discretized_eq23(p: bending.BendingParams)
 def test_no_kick_and_exact_rest() -> None:
     """Primed at the measured position the filter is at rest: its output is the input in the
     first period and in every period after while the input stays."""
-    term = bending_term(SHARP, TS, POS_MAX)
+    term = bending_term((SHARP,), TS, POS_MAX)
     for y0 in (-POS_MAX, -12345, 0, 7, POS_MAX):
         out, state = _run(term, np.full(50, y0))
         assert np.all(out == y0)
@@ -143,11 +152,11 @@ def test_bounds_hold_the_worst_case_input(p: bending.BendingParams) -> None:
     """The input that maximises each output (full range with the sign of the reversed impulse
     response, then held) stays within the proven bounds, which are not loose by more than the
     product of the two sections' norms over the cascade's norm (and int32)."""
-    term = bending_term(p, TS, POS_MAX)
+    term = bending_term((p,), TS, POS_MAX)
     for bound in term.bounds():
         assert bound[1] <= bound[2], bound
     n = 300
-    secs = [term.lowpass.real(term.coef_bits), term.leadlag.real(term.coef_bits)]
+    secs = [term.sets[0].lowpass.real(term.coef_bits), term.sets[0].leadlag.real(term.coef_bits)]
     imp = np.zeros(n)
     imp[0] = 1.0
     h_lp = scipy.signal.lfilter(list(secs[0][0]), [1.0, *secs[0][1]], imp)
@@ -180,7 +189,11 @@ def test_configuration_checks() -> None:
         ("enabled = false", "enabled = 1", "bending_filter.enabled"),
         ("lowpass_hz = ", "lowpass_hz = 5000.0 #", "bending_filter.lowpass_hz"),
         ("numerator_damping = ", "numerator_damping = -0.1 #", "bending_filter.numerator_damping"),
-        ("denominator_damping = ", "denominator_damping = 0.0 #", "bending_filter.denominator_damping"),
+        (
+            "denominator_damping = ",
+            "denominator_damping = 0.0 #",
+            "bending_filter.denominator_damping",
+        ),
     ):
         with pytest.raises(ConfigError, match=re.escape(f"x.toml: {key}")):
             helpers.from_text(config.default_text().replace(old, new, 1), "x.toml")
@@ -196,11 +209,14 @@ def _text(enabled: bool, cutoff_hz: float = 0.0) -> str:
 def test_linear_view_is_the_law_after_the_filter() -> None:
     """``controller`` of the law with the filter is ``K(z) T(z)`` (the same law without it,
     times the implemented filter's scalar response), at a few frequencies."""
-    term = bending_term(P, TS, POS_MAX)
+    term = bending_term((P,), TS, POS_MAX)
     mode = LAW_MODES["normal"]
     rng = np.random.default_rng(SEED)
-    gains = {"P": rng.normal(size=(1, 4, 4)), "D": rng.normal(size=(1, 4, 4)) * 1e-3,
-             "I": rng.normal(size=(1, 4, 4)) * 1e-2}
+    gains = {
+        "P": rng.normal(size=(1, 4, 4)),
+        "D": rng.normal(size=(1, 4, 4)) * 1e-3,
+        "I": rng.normal(size=(1, 4, 4)) * 1e-2,
+    }
     z = np.exp(2j * np.pi * np.array([[10.0, 300.0, 840.0, 3000.0]]) * TS)
     with_f = controller(describe(mode, prefilter=term), gains, TS).response(z)
     without = controller(describe(mode), gains, TS).response(z)
@@ -234,7 +250,7 @@ def test_c_is_bit_exact(pair: tuple[CController, IntController]) -> None:
 def test_saturation_at_the_range_is_flagged() -> None:
     """From rest at -range a step to +range: the default filter overshoots (its step response
     peaks above 1), so the output saturates at +range and int_filter reports it."""
-    term = bending_term(SHARP, TS, POS_MAX)
+    term = bending_term((SHARP,), TS, POS_MAX)
     state = {n: [0] * 4 for n in STATE}
     sig = {"y": [-POS_MAX, 0, 0, 0]}
     assert not term.int_filter(state, sig, True)
@@ -244,3 +260,14 @@ def test_saturation_at_the_range_is_flagged() -> None:
         hits += term.int_filter(state, sig, False)
         assert abs(sig["y"][0]) <= POS_MAX
     assert hits > 0
+
+
+def test_default_with_the_filter_passes_the_rigid_verification(default_build: pipeline.Run) -> None:
+    """The default's design with ``enabled = true``: every mode meets the verification's
+    margins on the rigid plant (the filter in the verified loop: 16 more controller states)."""
+    assert default_build.design is not None and default_build.cutoff is not None
+    cfg = helpers.from_text(_text(True, default_build.cutoff.cutoff_hz), "bend.toml")
+    law = configured(cfg, LAW_MODES["normal"])
+    assert law.terms[0].series and law.n_states() == 16 + 4 + 4  # filter, derivative, I
+    ver = verify.verify(cfg, default_build.design)
+    assert ver.passed, [m.message for m in ver.modes.values()]

@@ -96,6 +96,17 @@ ADDED_SINCE_HAND_KEPT = {
     "speed_validity": {"hold_time": 0.03, "rate_max": 100.0},
     "board.ready_timeout": 2.0,
     "board.overrun_limit": 3,
+    # the 2014 paper's bending filter (eq. 23), per mode: normal, fault_A, fault_B
+    "bending_filter": {
+        "enabled": False,
+        "lowpass_hz": (600.0, 2000.0, 2000.0),
+        "lowpass_damping": (0.1, 0.5, 0.5),
+        "numerator_hz": (1000.0, 1000.0, 1000.0),
+        "numerator_damping": (1.0, 1.0, 1.0),
+        "denominator_hz": (1000.0, 1000.0, 1000.0),
+        "denominator_damping": (1.0, 1.0, 1.0),
+        "prewarp_hz": 840.0,
+    },
     # the trips and the landing (AMB_CMD_LAND)
     "fault.trip_fraction": 2.0 / 3.0,
     "fault.trip_periods": 5,

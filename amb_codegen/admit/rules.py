@@ -73,7 +73,8 @@ BENDING_HZ_KEYS = ("lowpass_hz", "numerator_hz", "denominator_hz", "prewarp_hz")
 
 def _bending_nyquist(key: str) -> Callable[[Config], None]:
     def check(cfg: Config) -> None:
-        f, nyquist = getattr(cfg.bending_filter, key), 0.5 / cfg.Ts
+        value, nyquist = getattr(cfg.bending_filter, key), 0.5 / cfg.Ts
+        f = max(value) if isinstance(value, tuple) else value
         if f >= nyquist:
             raise ConfigError(
                 cfg.source,

@@ -148,6 +148,28 @@ def four(cond: Callable[[float], bool], what: str) -> Check:
     )
 
 
+def _triple(v: Any) -> tuple[float, float, float]:
+    items = [float(x) for x in v] if isinstance(v, list) else [float(v)] * 3
+    return (items[0], items[1], items[2])
+
+
+def per_mode(cond: Callable[[float], bool], what: str) -> Check:
+    """A number (the same for the three modes with a law) or a list of three: normal,
+    fault_A, fault_B."""
+
+    def check(v: Any) -> str | None:
+        if isinstance(v, list) and len(v) != 3:
+            return f"expected a number or a list of 3 (normal, fault_A, fault_B), got {len(v)}"
+        for item in v if isinstance(v, list) else [v]:
+            msg = _number_problem(item, cond, what)
+            if msg:
+                return msg
+        return None
+
+    text = f"a number or a list of 3 (normal, fault_A, fault_B), each {what}"
+    return Check(check, _triple, tuple[float, float, float], text)
+
+
 def choice(*options: str) -> Check:
     """One of the strings ``options``."""
 

@@ -4,7 +4,7 @@ speed link), the law's derivative filter, the current amplifiers and the noise.
 
 from __future__ import annotations
 
-from amb_codegen.config.checks import boolean, four, integer, number
+from amb_codegen.config.checks import boolean, four, integer, number, per_mode
 from amb_codegen.config.keys import NONNEGATIVE, POSITIVE, Key, Section
 from amb_codegen.config.sections import (
     AmplifierConfig,
@@ -17,17 +17,20 @@ from amb_codegen.interface import CURRENTS, SENSORS
 
 __all__ = ["SIGNALS"]
 
-#: A frequency of the bending filter (below Nyquist: :data:`amb_codegen.admit.rules.RULES`).
-_FILTER_HZ = number(lambda x: 1.0 <= x <= 1e6, "in [1, 1e6]")
-#: A damping ratio of a pole pair of the bending filter (> 0: a stable filter).
-_DAMPING = number(lambda x: 0.0 < x <= 10.0, "in (0, 10]")
-#: A damping ratio of the lead-lag's zeros (0: zeros on the imaginary axis, a notch).
-_ZERO_DAMPING = number(lambda x: 0.0 <= x <= 10.0, "in [0, 10]")
-#: The default filter (eq. 23's f_f, D, f_n, D_n, f_d, D_d): see the README's bending filter
-#: section for the figures it was chosen by (the default rotor's 840 Hz mode, rigid margins).
-LOWPASS_HZ, LOWPASS_D = 2000.0, 0.5
-NUM_HZ, NUM_D = 800.0, 0.2
-DEN_HZ, DEN_D = 1200.0, 0.5
+#: A frequency of the bending filter, per mode (below Nyquist:
+#: :data:`amb_codegen.admit.rules.RULES`).
+_FILTER_HZ = per_mode(lambda x: 1.0 <= x <= 1e6, "in [1, 1e6]")
+#: A damping ratio of a pole pair of the bending filter, per mode (> 0: a stable filter).
+_DAMPING = per_mode(lambda x: 0.0 < x <= 10.0, "in (0, 10]")
+#: A damping ratio of the lead-lag's zeros, per mode (0: zeros on the imaginary axis, a notch).
+_ZERO_DAMPING = per_mode(lambda x: 0.0 <= x <= 10.0, "in [0, 10]")
+#: The default filter per mode (normal, fault_A, fault_B; eq. 23's f_f, D, f_n, D_n, f_d,
+#: D_d): see the README's bending filter section for the figures it was chosen by (the
+#: default rotor's 840 Hz mode, the rigid margins, the noise). The lead-lag is the identity
+#: (f_n = f_d, D_n = D_d) where a low-pass alone places the phase.
+LOWPASS_HZ, LOWPASS_D = [600.0, 2000.0, 2000.0], [0.1, 0.5, 0.5]
+NUM_HZ, NUM_D = [1000.0, 1000.0, 1000.0], [1.0, 1.0, 1.0]
+DEN_HZ, DEN_D = [1000.0, 1000.0, 1000.0], [1.0, 1.0, 1.0]
 
 _ADC_ZERO = four(lambda x: 0.0 <= x <= 4095.0, "in [0, 4095]")
 
@@ -132,7 +135,9 @@ SIGNALS: dict[str, Section] = {
                 "the law reads the filtered positions (false: the raw ones, no filter)",
                 False,
             ),
-            "lowpass_hz": Key(_FILTER_HZ, "Hz", "f_f: natural frequency of the low-pass", LOWPASS_HZ),
+            "lowpass_hz": Key(
+                _FILTER_HZ, "Hz", "f_f: natural frequency of the low-pass", LOWPASS_HZ
+            ),
             "lowpass_damping": Key(_DAMPING, "", "D: damping ratio of the low-pass", LOWPASS_D),
             "numerator_hz": Key(
                 _FILTER_HZ, "Hz", "f_n: natural frequency of the lead-lag's numerator", NUM_HZ
@@ -147,7 +152,7 @@ SIGNALS: dict[str, Section] = {
                 _DAMPING, "", "D_d: damping ratio of the lead-lag's denominator", DEN_D
             ),
             "prewarp_hz": Key(
-                _FILTER_HZ,
+                number(lambda x: 1.0 <= x <= 1e6, "in [1, 1e6]"),
                 "Hz",
                 "the discrete filter (Tustin) matches eq. 23 exactly at this frequency (the "
                 "default rotor's first bending mode)",

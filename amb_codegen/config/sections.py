@@ -111,16 +111,17 @@ class BendingFilterConfig:
     """The 2014 paper's bending filter (eq. 23) on each sensor signal: a second-order low-pass
     (``lowpass_hz`` f_f, ``lowpass_damping`` D) times a second-order lead-lag (numerator
     ``numerator_hz`` f_n, ``numerator_damping`` D_n; denominator ``denominator_hz`` f_d,
-    ``denominator_damping`` D_d), discretized by Tustin's rule prewarped at ``prewarp_hz``;
-    ``enabled`` False: the law reads the raw positions."""
+    ``denominator_damping`` D_d), each per mode (normal, fault_A, fault_B), discretized by
+    Tustin's rule prewarped at ``prewarp_hz``; ``enabled`` False: the law reads the raw
+    positions."""
 
     enabled: bool
-    lowpass_hz: float
-    lowpass_damping: float
-    numerator_hz: float
-    numerator_damping: float
-    denominator_hz: float
-    denominator_damping: float
+    lowpass_hz: tuple[float, float, float]
+    lowpass_damping: tuple[float, float, float]
+    numerator_hz: tuple[float, float, float]
+    numerator_damping: tuple[float, float, float]
+    denominator_hz: tuple[float, float, float]
+    denominator_damping: tuple[float, float, float]
     prewarp_hz: float
 
 

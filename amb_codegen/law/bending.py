@@ -138,6 +138,20 @@ class IntBiquad:
         return rshr(b[0] * x + b[1] * x1 + b[2] * x2 - a[0] * y1 - a[1] * y2, q)
 
 
+@dataclass(frozen=True)
+class FilterSet:
+    """One mode's filter: its parameters and its two sections in integers."""
+
+    params: BendingParams
+    lowpass: IntBiquad
+    leadlag: IntBiquad
+
+    def coefficients(self) -> tuple[int, ...]:
+        """The ten coefficients in ``amb_bf_coef``'s order (low-pass b0 b1 b2 a1 a2, then
+        the lead-lag's)."""
+        return (*self.lowpass.b, *self.lowpass.a, *self.leadlag.b, *self.leadlag.a)
+
+
 #: The state arrays of the filter: per sensor the last two inputs (``x``, in ``2^frac`` nm),
 #: the low-pass's and the lead-lag's last two outputs (the same format).
 _STATE = (
@@ -148,31 +162,37 @@ _STATE = (
     ("bf_v1", "its lead-lag's output (the filtered position) one period ago"),
     ("bf_v2", "... two periods ago"),
 )
+#: Coefficients per mode in ``amb_bf_coef``.
+COEFS_PER_MODE = 10
 
 
 @dataclass(frozen=True)
 class BendingFilter(Term):
-    """Eq. 23 on each sensor signal, in front of every other term (:mod:`.bending`).
+    """Eq. 23 on each sensor signal, in front of every other term (:mod:`.bending`), with one
+    coefficient set per mode (:attr:`sets`, by mode code; OFF runs NORMAL's, so the filter is
+    warm for the lift-off) on one state: the set of the mode in force at the period's start.
 
     Per sensor ``x = y 2^frac``; ``w`` = the low-pass of ``x``, ``v`` = the lead-lag of ``w``
-    (:class:`IntBiquad`, both in nm with ``frac`` fraction bits); the law reads
-    ``sat(rshr(v, frac), pos_max)`` instead of ``y`` (the saturation raises
-    ``AMB_FLAG_SENSOR_RANGE``). The first period after ``amb_init`` starts every history at
-    the measured position: the filter is then at rest, its output exactly its input (unit DC
-    gain), so it adds no kick. ``bounds`` are the proven bounds of ``|x|, |w|, |v|`` and of the
-    sections' int64 sums (:func:`amb_codegen.quantize.bending.bending_term`).
+    (:class:`IntBiquad`, both in nm with ``frac`` fraction bits, stored saturated at
+    ``w_max``, ``v_max``); the law reads ``sat(rshr(v, frac), pos_max)`` instead of ``y``.
+    A saturation raises ``AMB_FLAG_SENSOR_RANGE``. ``w_max``, ``v_max`` are the proven bounds
+    of every set's filter in steady operation (a set in force since its start), so the
+    stores saturate only in the transient of a mode switch, where the sets' histories differ;
+    the sums' bounds hold whatever the histories. The first period after ``amb_init`` starts
+    every history at the measured position: the filter is then at rest, its output exactly
+    its input (unit DC gain), so it adds no kick.
     """
 
-    params: BendingParams = BendingParams(2000.0, 0.5, 800.0, 0.2, 1200.0, 0.5, 840.0)
-    lowpass: IntBiquad = IntBiquad((0, 0, 1), (0, 0))
-    leadlag: IntBiquad = IntBiquad((0, 0, 1), (0, 0))
+    sets: tuple[FilterSet, ...] = ()
     coef_bits: int = 0
     frac_bits: int = 0
     pos_max: int = 1
-    #: proven bounds: |w|, |v| (int32, 2^frac nm) and the two sections' |acc| (int64)
+    #: proven steady bounds (the stores' saturation) of |w| and |v| [2^-frac nm]
     w_max: int = 0
     v_max: int = 0
+    #: bounds of the two sections' int64 sums and of their rounded outputs before the stores
     acc_max: tuple[int, int] = (0, 0)
+    raw_max: tuple[int, int] = (0, 0)
 
     kind: ClassVar[str] = "bending"
     fragment: ClassVar[str] = "_term_bending.j2"
@@ -182,15 +202,21 @@ class BendingFilter(Term):
         StateVar(n, 4, f"{d} [nm, AMB_BF_FRAC fraction bits]") for n, d in _STATE
     )
 
+    def for_mode(self, code: int) -> FilterSet:
+        """The set of mode ``code`` (NORMAL's for OFF)."""
+        return self.sets[code if code < len(self.sets) else 0]
+
     # -- linear view: the four filtered signals from the four positions -------------------
     def n_states(self, law: ModeLaw) -> int:
         return 16
 
     def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
-        """Series block ``y_f = T(z) y`` (16 states: 4 per sensor), with the implemented
-        (quantized) coefficients; its output is the four signals the other terms read."""
-        A1, B1, C1, D1 = biquad_ss(*self.lowpass.real(self.coef_bits))
-        A2, B2, C2, D2 = biquad_ss(*self.leadlag.real(self.coef_bits))
+        """Series block ``y_f = T(z) y`` of the law's mode (16 states: 4 per sensor), with the
+        implemented (quantized) coefficients; its output is the four signals the other terms
+        read."""
+        fs = self.for_mode(law.mode.code)
+        A1, B1, C1, D1 = biquad_ss(*fs.lowpass.real(self.coef_bits))
+        A2, B2, C2, D2 = biquad_ss(*fs.leadlag.real(self.coef_bits))
         A = np.block([[A1, np.zeros((2, 2))], [B2 @ C1, A2]])
         B = np.vstack([B1, B2 @ D1])
         C = np.hstack([D2 @ C1, C2])
@@ -204,33 +230,40 @@ class BendingFilter(Term):
             np.broadcast_to(blocks[3], (loops, 4, 4)).copy(),
         )
 
-    def discrete_response(self, z: CArray) -> CArray:
-        """The implemented filter's ``T(z)`` (both sections, quantized coefficients)."""
+    def discrete_response(self, z: CArray, code: int = 0) -> CArray:
+        """The implemented filter's ``T(z)`` of mode ``code`` (quantized coefficients)."""
         out = np.ones_like(z)
-        for s in (self.lowpass, self.leadlag):
+        fs = self.for_mode(code)
+        for s in (fs.lowpass, fs.leadlag):
             b, a = s.real(self.coef_bits)
             zi = 1.0 / z
             out = out * (b[0] + b[1] * zi + b[2] * zi * zi) / (1.0 + a[0] * zi + a[1] * zi * zi)
         return np.asarray(out, dtype=np.complex128)
 
     # -- integer view ---------------------------------------------------------------------
-    def int_filter(self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool) -> bool:
-        """Filter ``sig["y"]`` in place (the C's ``amb_bend``); whether an output saturated."""
+    def int_filter(
+        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool, mode: int = 0
+    ) -> bool:
+        """Filter ``sig["y"]`` in place with the set of ``mode`` (the mode in force at the
+        period's start; the C's ``amb_bend``); whether a store or an output saturated."""
         y = sig["y"]
         x1, x2, w1, w2, v1, v2 = (state[n] for n, _ in _STATE)
+        fs = self.for_mode(mode)
         q, moved = self.coef_bits, False
         for k in range(4):
             x = y[k] << self.frac_bits
             if first:  # at rest at the measured position: no kick
                 x1[k] = x2[k] = w1[k] = w2[k] = v1[k] = v2[k] = x
-            w = self.lowpass.step(x, x1[k], x2[k], w1[k], w2[k], q)
-            v = self.leadlag.step(w, w1[k], w2[k], v1[k], v2[k], q)
+            wr = fs.lowpass.step(x, x1[k], x2[k], w1[k], w2[k], q)
+            w = sat(wr, self.w_max)
+            vr = fs.leadlag.step(w, w1[k], w2[k], v1[k], v2[k], q)
+            v = sat(vr, self.v_max)
             x2[k], x1[k] = x1[k], x
             w2[k], w1[k] = w1[k], w
             v2[k], v1[k] = v1[k], v
             f = rshr(v, self.frac_bits)
             y[k] = sat(f, self.pos_max)
-            moved = moved or y[k] != f
+            moved = moved or y[k] != f or w != wr or v != vr
         return moved
 
     def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
@@ -238,33 +271,55 @@ class BendingFilter(Term):
 
     def bounds(self) -> tuple[BoundSpec, ...]:
         """The filter's proven bounds (what, largest value, limit): they hold whatever the
-        mode and the rest of the law."""
+        mode, the switches and the rest of the law."""
         x_max = self.pos_max << self.frac_bits
         half = (1 << self.frac_bits) // 2
         return (
             ("|x| = |y| 2^frac (int32)", x_max, INT32_MAX),
-            ("|w|, the low-pass's output (int32)", self.w_max, INT32_MAX),
-            ("|v|, the lead-lag's output (int32)", self.v_max, INT32_MAX),
+            ("|w| before its store's saturation (int32)", self.raw_max[0], INT32_MAX),
+            ("|v| before its store's saturation (int32)", self.raw_max[1], INT32_MAX),
             ("|v| + 2^(frac-1), v rounded to nm (int32)", self.v_max + half, INT32_MAX),
             ("|low-pass sum of products| (int64)", self.acc_max[0], ACC_SUM_MAX),
             ("|lead-lag sum of products| (int64)", self.acc_max[1], ACC_SUM_MAX),
         )
 
     def constants(self) -> tuple[tuple[str, str, str], ...]:
-        q = self.coef_bits
-        out = [
-            ("AMB_BF_Q", f"{q}u", "fraction bits of the bending filter's coefficients"),
+        return (
+            (
+                "AMB_BF_Q",
+                f"{self.coef_bits}u",
+                "fraction bits of the bending filter's coefficients",
+            ),
             ("AMB_BF_FRAC", f"{self.frac_bits}u", "fraction bits of its signals [nm]"),
             ("AMB_BF_ONE", f"INT32_C({1 << self.frac_bits})", "1 nm in its signals"),
-        ]
-        for tag, what, s in (("LP", "low-pass", self.lowpass), ("LL", "lead-lag", self.leadlag)):
-            for i, v in enumerate(s.b):
-                out.append((f"AMB_BF_{tag}_B{i}", f"INT32_C({v})", f"{what} b{i} = {v / 2**q:.9g}"))
-            for i, v in enumerate(s.a):
-                out.append(
-                    (f"AMB_BF_{tag}_A{i + 1}", f"INT32_C({v})", f"{what} a{i + 1} = {v / 2**q:.9g}")
-                )
-        return tuple(out)
+            ("AMB_BF_W_MAX", f"INT32_C({self.w_max})", "saturation of its low-pass's store"),
+            ("AMB_BF_V_MAX", f"INT32_C({self.v_max})", "saturation of its lead-lag's store"),
+            ("AMB_BF_COEFS", f"{COEFS_PER_MODE}u", "coefficients per mode in amb_bf_coef"),
+        )
+
+    def table_rows(self, modes: Sequence[tuple[int, str]]) -> list[dict[str, object]]:
+        """``amb_bf_coef``'s rows for the modes ``(code, macro)`` in code order: the ten
+        coefficients each (C literals) with their values in a comment."""
+        names = ("b0", "b1", "b2", "a1", "a2")
+        rows: list[dict[str, object]] = []
+        for code, macro in modes:
+            fs = self.for_mode(code)
+            vals = fs.coefficients()
+            q = 2.0**self.coef_bits
+            doc = ", ".join(
+                f"{part} {n} {v / q:.9g}"
+                for i, v in enumerate(vals)
+                for part, n in ((("LP", "LL")[i // 5], names[i % 5]),)
+            )
+            src = "normal's" if code >= len(self.sets) else fs.params.text()
+            rows.append(
+                {
+                    "macro": macro,
+                    "values": [f"INT32_C({v})" for v in vals],
+                    "doc": f"{src}: {doc}",
+                }
+            )
+        return rows
 
 
 def prefilters(laws: Sequence[ModeLaw]) -> tuple[Term, ...]:
@@ -280,6 +335,7 @@ def prefilters(laws: Sequence[ModeLaw]) -> tuple[Term, ...]:
 __all__ = [
     "BendingFilter",
     "BendingParams",
+    "FilterSet",
     "IntBiquad",
     "biquads",
     "prefilters",

@@ -233,10 +233,11 @@ class Term:
         law reads only the signals)."""
 
     def int_filter(
-        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool
+        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool, mode: int = 0
     ) -> bool:
         """A series term: once per period, before every :meth:`int_prepare`, replace
-        ``sig["y"]`` (in place) by the filtered positions; whether an output saturated."""
+        ``sig["y"]`` (in place) by the filtered positions (``mode``: the mode in force at the
+        period's start); whether a value saturated."""
         return False
 
     def constants(self) -> tuple[tuple[str, str, str], ...]:

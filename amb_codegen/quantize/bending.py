@@ -4,7 +4,8 @@ Part of :mod:`amb_codegen.quantize`, the one package that owns number conversion
 (:class:`amb_codegen.law.bending.BendingFilter`, the 2014 paper's eq. 23) runs on each sensor
 signal as two direct-form-I biquads: ``x = y 2^F`` (nm with ``F`` fraction bits), the low-pass
 ``w`` of ``x`` and the lead-lag ``v`` of ``w`` in the same format, each output
-``rshr(acc, Q)`` of an int64 sum of five products of 32-bit values. :func:`bending_term` is a
+``rshr(acc, Q)`` of an int64 sum of five products of 32-bit values, with one coefficient set
+per mode on one state. :func:`bending_term` is a
 pure function from the parameters to the term, cheap enough for a search to call per
 candidate (:mod:`amb_codegen.search.bending`).
 
@@ -28,7 +29,14 @@ from amb_codegen.config import Config
 from amb_codegen.errors import ConfigError
 from amb_codegen.fixed import ACC_SUM_MAX, INT32_MAX, raw_limit, round_half_up
 from amb_codegen.interface import POS_PER_M
-from amb_codegen.law.bending import Biquad, BendingFilter, BendingParams, IntBiquad, biquads
+from amb_codegen.law.bending import (
+    BendingFilter,
+    BendingParams,
+    Biquad,
+    FilterSet,
+    IntBiquad,
+    biquads,
+)
 
 #: Most fraction bits of the coefficients (|a1| < 2 and the lead-lag's b up to its
 #: high-frequency gain must fit an int32).
@@ -42,17 +50,21 @@ FRAC_MAX = 16
 L1_PERIODS = 4000
 
 
-def params(cfg: Config) -> BendingParams:
-    """The configured eq. 23 parameters (``[bending_filter]``)."""
+def params(cfg: Config) -> tuple[BendingParams, ...]:
+    """The configured eq. 23 parameters per mode (``[bending_filter]``: normal, fault_A,
+    fault_B)."""
     b = cfg.bending_filter
-    return BendingParams(
-        b.lowpass_hz,
-        b.lowpass_damping,
-        b.numerator_hz,
-        b.numerator_damping,
-        b.denominator_hz,
-        b.denominator_damping,
-        b.prewarp_hz,
+    return tuple(
+        BendingParams(
+            b.lowpass_hz[m],
+            b.lowpass_damping[m],
+            b.numerator_hz[m],
+            b.numerator_damping[m],
+            b.denominator_hz[m],
+            b.denominator_damping[m],
+            b.prewarp_hz,
+        )
+        for m in range(3)
     )
 
 
@@ -93,7 +105,7 @@ def l1_norm(b: tuple[float, float, float], a: tuple[float, float]) -> float:
         P = P @ A
     else:
         raise ValueError("the filter's response decays too slowly")
-    tail = max(abs(h[K]), abs(h[K - 1])) * power_sum / (1.0 - norm)
+    tail = float(max(abs(h[K]), abs(h[K - 1]))) * power_sum / (1.0 - norm)
     return float(np.sum(np.abs(h[:K]))) * (1.0 + 1e-9) + tail
 
 
@@ -115,53 +127,76 @@ def _norms(p: BendingParams, Ts: float, q: int) -> _Norms:
     return lp, ll, (n_lp, n_ll, m_lp, m_ll)
 
 
-def _fit(p: BendingParams, pos_max: int, frac: int, q: int, norms: _Norms) -> BendingFilter | None:
-    """The term with ``frac`` signal and ``q`` coefficient bits, or None if a bound fails."""
-    if norms is None:
-        return None
-    lp, ll, (n_lp, n_ll, m_lp, m_ll) = norms
+def _fit(
+    ps: tuple[BendingParams, ...], pos_max: int, frac: int, q: int, norms: list[_Norms]
+) -> BendingFilter | None:
+    """The term with ``frac`` signal and ``q`` coefficient bits, or None if a bound fails.
+
+    Steady bounds per set (``w``: ``N_lp X + M_lp / 2``, ``v``: ``N_ll |w| + M_ll / 2``);
+    the stores saturate at the largest over the sets, so whatever the switches every stored
+    value is within them, and each sum of products within ``sum |c| x bound`` of its
+    operands."""
     x_max = pos_max << frac
-    w_max = math.ceil(n_lp * x_max + m_lp / 2.0) + 1
-    v_max = math.ceil(n_ll * w_max + m_ll / 2.0) + 1
-    acc_lp = sum(abs(c) for c in lp.b) * x_max + sum(abs(c) for c in lp.a) * w_max
-    acc_ll = sum(abs(c) for c in ll.b) * w_max + sum(abs(c) for c in ll.a) * v_max
-    if max(x_max, w_max, v_max + (1 << frac) // 2) > INT32_MAX:
+    sets: list[FilterSet] = []
+    w_each: list[int] = []
+    v_each: list[int] = []
+    for p, n in zip(ps, norms, strict=True):
+        if n is None:
+            return None
+        lp, ll, (n_lp, n_ll, m_lp, m_ll) = n
+        w = math.ceil(n_lp * x_max + m_lp / 2.0) + 1
+        w_each.append(w)
+        v_each.append(math.ceil(n_ll * w + m_ll / 2.0) + 1)
+        sets.append(FilterSet(p, lp, ll))
+    w_max, v_max = max(w_each), max(v_each)
+    acc_lp = max(
+        sum(abs(c) for c in s.lowpass.b) * x_max + sum(abs(c) for c in s.lowpass.a) * w_max
+        for s in sets
+    )
+    acc_ll = max(
+        sum(abs(c) for c in s.leadlag.b) * w_max + sum(abs(c) for c in s.leadlag.a) * v_max
+        for s in sets
+    )
+    raw = ((acc_lp >> q) + 1, (acc_ll >> q) + 1)
+    if max(x_max, *raw, v_max + (1 << frac) // 2) > INT32_MAX:
         return None
     if max(acc_lp, acc_ll) + (1 << q) > ACC_SUM_MAX:
         return None
     return BendingFilter(
-        params=p,
-        lowpass=lp,
-        leadlag=ll,
+        sets=tuple(sets),
         coef_bits=q,
         frac_bits=frac,
         pos_max=pos_max,
         w_max=w_max,
         v_max=v_max,
         acc_max=(acc_lp, acc_ll),
+        raw_max=raw,
     )
 
 
-def bending_term(p: BendingParams, Ts: float, pos_max: int) -> BendingFilter:
-    """The filter of ``p`` at period ``Ts`` for positions up to ``pos_max`` [nm]: the most
-    signal fraction bits, then the most coefficient bits, whose bounds all fit.
+def bending_term(ps: tuple[BendingParams, ...], Ts: float, pos_max: int) -> BendingFilter:
+    """The filter with the sets ``ps`` (by mode code) at period ``Ts`` for positions up to
+    ``pos_max`` [nm]: the most signal fraction bits, then the most coefficient bits, whose
+    bounds all fit.
 
     Raises
     ------
     ValueError
         No format fits (a filter whose gain or coefficients are too large for int32).
     """
-    cache: dict[int, _Norms] = {}
+    cache: dict[int, list[_Norms]] = {}
     for frac in range(FRAC_MAX, -1, -1):
         for q in range(Q_MAX, Q_MIN - 1, -1):
             if q not in cache:
-                cache[q] = _norms(p, Ts, q)
-            term = _fit(p, pos_max, frac, q, cache[q])
+                cache[q] = [_norms(p, Ts, q) for p in ps]
+            term = _fit(ps, pos_max, frac, q, cache[q])
             if term is not None:
                 return term
     raise ValueError(
-        f"the bending filter ({p.text()}) does not fit the fixed point: its gain or its "
-        f"coefficients are too large for int32 with {Q_MIN} coefficient bits"
+        "the bending filter ("
+        + " / ".join(p.text() for p in ps)
+        + ") does not fit the fixed point: its gain or its coefficients are too large for "
+        f"int32 with {Q_MIN} coefficient bits"
     )
 
 

@@ -14,6 +14,7 @@ from typing import Any
 from amb_codegen import interface
 from amb_codegen.emit.render.tables import gain_expr
 from amb_codegen.interface import CURRENTS, SENSORS
+from amb_codegen.law.bending import BendingFilter
 from amb_codegen.law.description import state_vars as law_state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
@@ -107,10 +108,20 @@ def signals(qz: Quantized) -> dict[str, Any]:
             for s in term.signals:
                 own.setdefault(s, None)
     names = ["y", *own]
-    laws = [t.law for t in qz.modes.values()]
+    laws = [t.law for t in sorted(qz.modes.values(), key=lambda t: t.code)]
+    pre = [term for law in laws for term in law.terms if isinstance(term, BendingFilter)]
+    modes = sorted(interface.MODES, key=lambda m: m.code)  # the rows are indexed by the code
+    assert [m.code for m in modes] == list(range(len(modes)))
+    rows = pre[0].table_rows([(m.code, m.macro) for m in modes]) if pre else []
     return {
-        # a series term (the bending filter) filters y in place first (its amb_bend)
-        "prefilter": any(term.series for law in laws for term in law.terms),
+        # a series term (the bending filter) filters y in place first (its amb_bend), with
+        # its coefficient set of the mode in force (amb_bf_coef, a row per mode)
+        "prefilter": bool(pre),
+        "bend_modes": len(rows),
+        "bend_rows": [
+            {**r, "coefs": ", ".join(r["values"]), "sep": "," if k + 1 < len(rows) else ""}  # type: ignore[arg-type]
+            for k, r in enumerate(rows)
+        ],
         "signals": list(own),
         "signal_params": ", ".join(f"const int32_t {s}[4]" for s in names),
         "signal_args": ", ".join(names),
