@@ -197,8 +197,8 @@ FLAGS: tuple[Flag, ...] = (
     Flag(
         "SENSOR_RANGE",
         0x0002,
-        "a position was outside +-limits.sensor_range and was clamped (or the bending "
-        "filter's output was, and was saturated there)",
+        "a position was outside +-limits.sensor_range and was clamped (or a value of the "
+        "bending filter reached its saturation)",
     ),
     Flag(
         "CURRENT_RANGE",

@@ -187,6 +187,11 @@ def test_a_filter_beyond_the_fixed_point_is_refused() -> None:
 def test_configuration_checks() -> None:
     for old, new, key in (
         ("enabled = false", "enabled = 1", "bending_filter.enabled"),
+        (
+            "lowpass_hz = [600.0, 2000.0, 2000.0]",
+            "lowpass_hz = [600.0, 2000.0]",
+            "bending_filter.lowpass_hz",
+        ),
         ("lowpass_hz = ", "lowpass_hz = 5000.0 #", "bending_filter.lowpass_hz"),
         ("numerator_damping = ", "numerator_damping = -0.1 #", "bending_filter.numerator_damping"),
         (
@@ -206,21 +211,25 @@ def _text(enabled: bool, cutoff_hz: float = 0.0) -> str:
     return re.sub(r"^derivative_cutoff_hz = .*$", line, text, count=1, flags=re.M)
 
 
-def test_linear_view_is_the_law_after_the_filter() -> None:
+@pytest.mark.parametrize("name", ["normal", "fault_A"])
+def test_linear_view_is_the_law_after_the_filter(name: str) -> None:
     """``controller`` of the law with the filter is ``K(z) T(z)`` (the same law without it,
-    times the implemented filter's scalar response), at a few frequencies."""
-    term = bending_term((P,), TS, POS_MAX)
-    mode = LAW_MODES["normal"]
+    times the implemented filter's scalar response of the law's mode), at a few
+    frequencies."""
+    term = bending_term((P, SHARP, SHARP), TS, POS_MAX)
+    mode = LAW_MODES[name]
     rng = np.random.default_rng(SEED)
+    rows = len(mode.actuators)
     gains = {
-        "P": rng.normal(size=(1, 4, 4)),
-        "D": rng.normal(size=(1, 4, 4)) * 1e-3,
-        "I": rng.normal(size=(1, 4, 4)) * 1e-2,
+        "P": rng.normal(size=(1, rows, 4)),
+        "D": rng.normal(size=(1, rows, 4)) * 1e-3,
+        "I": rng.normal(size=(1, rows, len(mode.integrator_sensors))) * 1e-2,
     }
     z = np.exp(2j * np.pi * np.array([[10.0, 300.0, 840.0, 3000.0]]) * TS)
     with_f = controller(describe(mode, prefilter=term), gains, TS).response(z)
     without = controller(describe(mode), gains, TS).response(z)
-    T = term.discrete_response(z[0])
+    T = term.discrete_response(z[0], mode.code)
+    assert not np.allclose(T, term.discrete_response(z[0], 1 - mode.code))  # the sets differ
     assert np.allclose(with_f[0], without[0] * T[:, None, None], rtol=1e-9, atol=0.0)
 
 
