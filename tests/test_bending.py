@@ -188,8 +188,8 @@ def test_configuration_checks() -> None:
     for old, new, key in (
         ("enabled = false", "enabled = 1", "bending_filter.enabled"),
         (
-            "lowpass_hz = [600.0, 2000.0, 2000.0]",
-            "lowpass_hz = [600.0, 2000.0]",
+            "lowpass_hz = [600.0, 0.0, 0.0]",
+            "lowpass_hz = [600.0, 0.0]",
             "bending_filter.lowpass_hz",
         ),
         ("lowpass_hz = ", "lowpass_hz = 5000.0 #", "bending_filter.lowpass_hz"),
@@ -280,3 +280,19 @@ def test_default_with_the_filter_passes_the_rigid_verification(default_build: pi
     assert law.terms[0].series and law.n_states() == 16 + 4 + 4  # filter, derivative, I
     ver = verify.verify(cfg, default_build.design)
     assert ver.passed, [m.message for m in ver.modes.values()]
+
+
+def test_no_lowpass_and_an_identity_lead_lag_is_the_identity() -> None:
+    """The default fault modes' set (``lowpass_hz = 0``, f_n = f_d, D_n = D_d): the output is
+    the input exactly, whatever the input, once the histories agree (from the priming on)."""
+    ident = bending.BendingParams(0.0, 0.5, 1000.0, 1.0, 1000.0, 1.0, 840.0)
+    term = bending_term((P, ident, ident), TS, POS_MAX)
+    ys = np.random.default_rng(SEED).integers(-POS_MAX, POS_MAX, 200)
+    state = {n: [0] * 4 for n in STATE}
+    for k, y in enumerate(ys):
+        sig = {"y": [int(y), -int(y), 0, 1]}
+        term.int_filter(state, sig, k == 0, mode=1)
+        assert sig["y"] == [int(y), -int(y), 0, 1]
+    z = np.exp(2j * np.pi * np.array([10.0, 840.0, 3000.0]) * TS)
+    assert np.allclose(term.discrete_response(z, 2), 1.0, rtol=0, atol=1e-9)
+    assert np.allclose(bending.response(ident, np.array([10.0, 840.0])), 1.0)

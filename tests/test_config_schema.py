@@ -99,7 +99,7 @@ ADDED_SINCE_HAND_KEPT = {
     # the 2014 paper's bending filter (eq. 23), per mode: normal, fault_A, fault_B
     "bending_filter": {
         "enabled": False,
-        "lowpass_hz": (600.0, 2000.0, 2000.0),
+        "lowpass_hz": (600.0, 0.0, 0.0),
         "lowpass_damping": (0.1, 0.5, 0.5),
         "numerator_hz": (1000.0, 1000.0, 1000.0),
         "numerator_damping": (1.0, 1.0, 1.0),

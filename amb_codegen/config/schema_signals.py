@@ -27,8 +27,10 @@ _ZERO_DAMPING = per_mode(lambda x: 0.0 <= x <= 10.0, "in [0, 10]")
 #: The default filter per mode (normal, fault_A, fault_B; eq. 23's f_f, D, f_n, D_n, f_d,
 #: D_d): see the README's bending filter section for the figures it was chosen by (the
 #: default rotor's 840 Hz mode, the rigid margins, the noise). The lead-lag is the identity
-#: (f_n = f_d, D_n = D_d) where a low-pass alone places the phase.
-LOWPASS_HZ, LOWPASS_D = [600.0, 2000.0, 2000.0], [0.1, 0.5, 0.5]
+#: (f_n = f_d, D_n = D_d) and the fault modes have no low-pass: the identity (their modal
+#: phase is already in the stable area at standstill, and a low-pass's lag costs fault_A its
+#: margins at a tolerance corner near its critical speed).
+LOWPASS_HZ, LOWPASS_D = [600.0, 0.0, 0.0], [0.1, 0.5, 0.5]
 NUM_HZ, NUM_D = [1000.0, 1000.0, 1000.0], [1.0, 1.0, 1.0]
 DEN_HZ, DEN_D = [1000.0, 1000.0, 1000.0], [1.0, 1.0, 1.0]
 
@@ -136,7 +138,10 @@ SIGNALS: dict[str, Section] = {
                 False,
             ),
             "lowpass_hz": Key(
-                _FILTER_HZ, "Hz", "f_f: natural frequency of the low-pass", LOWPASS_HZ
+                per_mode(lambda x: x == 0.0 or 1.0 <= x <= 1e6, "0 or in [1, 1e6]"),
+                "Hz",
+                "f_f: natural frequency of the low-pass (0: no low-pass)",
+                LOWPASS_HZ,
             ),
             "lowpass_damping": Key(_DAMPING, "", "D: damping ratio of the low-pass", LOWPASS_D),
             "numerator_hz": Key(

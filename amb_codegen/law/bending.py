@@ -50,8 +50,13 @@ class BendingParams:
 
     def text(self) -> str:
         """One line: the parameters as eq. 23 names them."""
+        lp = (
+            "no low-pass"
+            if self.lowpass_hz == 0.0
+            else f"f_f {self.lowpass_hz:g} Hz, D {self.lowpass_damping:g}"
+        )
         return (
-            f"f_f {self.lowpass_hz:g} Hz, D {self.lowpass_damping:g}; "
+            f"{lp}; "
             f"f_n {self.numerator_hz:g} Hz, D_n {self.numerator_damping:g}; "
             f"f_d {self.denominator_hz:g} Hz, D_d {self.denominator_damping:g}; "
             f"Tustin prewarped at {self.prewarp_hz:g} Hz"
@@ -59,7 +64,9 @@ class BendingParams:
 
 
 def _quadratic(f_hz: float, damping: float) -> tuple[float, float, float]:
-    """``s^2/w^2 + 2 D s/w + 1`` as coefficients of ``s^2, s, 1``."""
+    """``s^2/w^2 + 2 D s/w + 1`` as coefficients of ``s^2, s, 1`` (1 for ``f_hz = 0``)."""
+    if f_hz == 0.0:
+        return (0.0, 0.0, 1.0)
     w = 2.0 * math.pi * f_hz
     return (1.0 / (w * w), 2.0 * damping / w, 1.0)
 
@@ -90,10 +97,15 @@ def tustin(num: Sequence[float], den: Sequence[float], Ts: float, prewarp_hz: fl
     return (b[0] / a[0], b[1] / a[0], b[2] / a[0]), (a[1] / a[0], a[2] / a[0])
 
 
+#: The identity section (``lowpass_hz = 0``: no low-pass).
+IDENTITY: Biquad = ((1.0, 0.0, 0.0), (0.0, 0.0))
+
+
 def biquads(p: BendingParams, Ts: float) -> tuple[Biquad, Biquad]:
-    """The two discrete sections of eq. 23 (:func:`tustin` of :func:`sections_s`)."""
+    """The two discrete sections of eq. 23 (:func:`tustin` of :func:`sections_s`); the
+    low-pass is the identity for ``lowpass_hz = 0``."""
     lp, ll = (tustin(n, d, Ts, p.prewarp_hz) for n, d in sections_s(p))
-    return lp, ll
+    return (IDENTITY if p.lowpass_hz == 0.0 else lp), ll
 
 
 def response(p: BendingParams, f_hz: Array) -> CArray:
@@ -104,8 +116,9 @@ def response(p: BendingParams, f_hz: Array) -> CArray:
         return np.asarray(c[0] * s * s + c[1] * s + c[2], dtype=np.complex128)
 
     out = np.ones_like(s)
-    for num, den in sections_s(p):
-        out = out * q(num) / q(den)
+    for k, (num, den) in enumerate(sections_s(p)):
+        if k > 0 or p.lowpass_hz != 0.0:  # lowpass_hz = 0: no low-pass
+            out = out * q(num) / q(den)
     return np.asarray(out, dtype=np.complex128)
 
 
