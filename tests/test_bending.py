@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import re
+from typing import cast
 
 import numpy as np
 import pytest
@@ -21,9 +22,11 @@ from amb_codegen.host.intmodel import IntController
 from amb_codegen.interface import LAW_MODES
 from amb_codegen.law import bending
 from amb_codegen.law.description import describe
-from amb_codegen.law.statespace import controller
+from amb_codegen.law.statespace import Controller, controller
 from amb_codegen.quantize.bending import bending_term, l1_norm
 from amb_codegen.quantize.filter import configured
+from amb_codegen.verify import detection
+from amb_codegen.verify.loops import Loops
 from tests import cbuild, helpers
 from tests.sequences import SEED, compare, full_range_blocks, random_blocks
 
@@ -296,3 +299,31 @@ def test_no_lowpass_and_an_identity_lead_lag_is_the_identity() -> None:
     z = np.exp(2j * np.pi * np.array([10.0, 840.0, 3000.0]) * TS)
     assert np.allclose(term.discrete_response(z, 2), 1.0, rtol=0, atol=1e-9)
     assert np.allclose(bending.response(ident, np.array([10.0, 840.0])), 1.0)
+
+
+def test_the_law_at_rest_reads_the_position() -> None:
+    """The verification's rest state of the law (``controller_at_rest``: the first period
+    after ``amb_init``) with the filter in front: the filter at rest at ``y0`` outputs ``y0``
+    (its unit DC gain) and the integrators stay 0 although the filter feeds their rows."""
+    term = bending_term((P,), TS, POS_MAX)
+    mode = LAW_MODES["normal"]
+    rng = np.random.default_rng(SEED + 1)
+    gains = {
+        "P": rng.normal(size=(1, 4, 4)),
+        "D": rng.normal(size=(1, 4, 4)) * 1e-3,
+        "I": rng.normal(size=(1, 4, 4)) * 1e-2,
+    }
+    ctl = controller(describe(mode, prefilter=term), gains, TS)
+
+    class _Loops:
+        def controller(self, Ts: float) -> Controller:
+            return ctl
+
+    y0 = np.array([[1e-5, -2e-5, 3e-6, 0.0]])
+    X = detection.controller_at_rest(cast(Loops, _Loops()), TS, y0)[0, :, 0]
+    _, _, C, D = term.linear(describe(mode, prefilter=term), None, TS, 1)
+    assert np.allclose(C[0] @ X[:16] + D[0] @ y0[0], y0[0], rtol=1e-9, atol=1e-18)
+    assert np.all(X[-4:] == 0.0)  # the integrators
+    # every state but the integrators (which integrate -I y0) at its fixed point
+    step = ctl.A[0] @ X + ctl.B[0] @ y0[0]
+    assert np.allclose(step[:-4], X[:-4], rtol=1e-9, atol=1e-18)

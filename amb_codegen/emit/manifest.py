@@ -7,11 +7,14 @@ the mode codes and flag bits, and the build's formats and sizes.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import asdict
 from typing import Any
 
 from amb_codegen import __version__, interface
 from amb_codegen.config import Config
 from amb_codegen.emit.shell import FIRMWARE
+from amb_codegen.interface import LAW_MODES
+from amb_codegen.law.bending import BendingFilter
 from amb_codegen.law.description import ModeLaw
 from amb_codegen.law.terms import FilteredDifference
 from amb_codegen.quantize import Quantized
@@ -25,8 +28,9 @@ def _field_json(f: interface.Field) -> dict[str, Any]:
 
 
 def law_json(cfg: Config, law: ModeLaw) -> dict[str, Any]:
-    """The derivative in force in ``law`` (the cutoff the coefficient implements) and the
-    amplifier the verified loop holds (``manifest.json`` and ``design --json``: ``law``)."""
+    """The derivative in force in ``law`` (the cutoff the coefficient implements), the
+    amplifier the verified loop holds and the bending filter (its parameters per mode and
+    formats; ``manifest.json`` and ``design --json``: ``law``)."""
     term = next(t for t in law.terms if t.block == "D")
     d: dict[str, Any] = {
         "kind": type(term).__name__,
@@ -40,7 +44,19 @@ def law_json(cfg: Config, law: ModeLaw) -> dict[str, Any]:
             coef_bits=term.coef_bits,
             state_frac_bits=term.frac_bits,
         )
-    return {"derivative": d, "amplifier_bandwidth_hz": cfg.amplifier.bandwidth_hz}
+    out: dict[str, Any] = {"derivative": d, "amplifier_bandwidth_hz": cfg.amplifier.bandwidth_hz}
+    bend = next((t for t in law.terms if isinstance(t, BendingFilter)), None)
+    out["bending_filter"] = {"enabled": bend is not None}
+    if bend is not None:
+        out["bending_filter"].update(
+            coef_bits=bend.coef_bits,
+            frac_bits=bend.frac_bits,
+            modes={
+                m.name: asdict(bend.for_mode(m.code).params)
+                for m in sorted(LAW_MODES.values(), key=lambda m: m.code)
+            },
+        )
+    return out
 
 
 def manifest(cfg: Config, qz: Quantized, sources: Sequence[str]) -> dict[str, Any]:

@@ -209,7 +209,9 @@ def controller_at_rest(loops: Loops, Ts: float, y0: Array) -> Array:
     out = np.zeros((L, nc, y0.shape[0]))
     M = np.eye(nc)[None] - ctl.A
     for i in range(L):
-        keep = np.flatnonzero(np.any(M[i] != 0.0, axis=1))  # integrators: rows of I - A = 0
+        # integrators: columns of I - A = 0 (no other state reads them; a prefilter in front
+        # feeds their rows, so their rows need not be 0)
+        keep = np.flatnonzero(np.any(M[i] != 0.0, axis=0))
         if keep.size:
             rhs = ctl.B[i][keep] @ y0.T
             out[i, keep] = np.linalg.solve(M[i][np.ix_(keep, keep)], rhs)
