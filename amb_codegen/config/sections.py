@@ -107,6 +107,25 @@ class LawConfig:
 
 
 @dataclass(frozen=True)
+class BendingFilterConfig:
+    """The 2014 paper's bending filter (eq. 23) on each sensor signal: a second-order low-pass
+    (``lowpass_hz`` f_f, ``lowpass_damping`` D) times a second-order lead-lag (numerator
+    ``numerator_hz`` f_n, ``numerator_damping`` D_n; denominator ``denominator_hz`` f_d,
+    ``denominator_damping`` D_d), each per mode (normal, fault_A, fault_B), discretized by
+    Tustin's rule prewarped at ``prewarp_hz``; ``enabled`` False: the law reads the raw
+    positions."""
+
+    enabled: bool
+    lowpass_hz: tuple[float, float, float]
+    lowpass_damping: tuple[float, float, float]
+    numerator_hz: tuple[float, float, float]
+    numerator_damping: tuple[float, float, float]
+    denominator_hz: tuple[float, float, float]
+    denominator_damping: tuple[float, float, float]
+    prewarp_hz: float
+
+
+@dataclass(frozen=True)
 class AmplifierConfig:
     """The current amplifiers: first-order lag of each coil current [Hz] (0 = ideal) and
     the slowest slew rate of a healthy one [A/s] (0 = none)."""
@@ -221,6 +240,7 @@ class Config:
     unbalance: UnbalanceConfig
     board: BoardConfig
     law: LawConfig
+    bending_filter: BendingFilterConfig
     amplifier: AmplifierConfig
     noise: NoiseConfig
     source: str = DEFAULT_NAME
