@@ -194,6 +194,9 @@ class IntController:
             elif dead != OFF:
                 self._switch(self.tables[dead], lsig)
             if rcv.land:  # a mode change during a landing: the landing again, from here
+                # only into a fault mode (the C tests the mode first: its cost walk counts
+                # no landing's start in a recovery's end or a change into OFF)
+                assert dead not in (0, OFF), "a landing in a change into NORMAL or OFF"
                 rcv.land_start(y, dead)
         if self.mode != OFF:
             flags |= self._law(self.tables[self.mode], lsig, ref)

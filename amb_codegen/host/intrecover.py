@@ -150,7 +150,9 @@ class IntRecovery:
         if land and not self.land and mode != OFF:
             self.land_start(y, mode)
         self.fire = 0
-        if self.probe and (mode != self.probe_mask or amp_fault & self.probe_mask):
+        # a probe ends without effect in another mode, with its bearing's flag, or in a
+        # landing (one starting in this period included)
+        if self.probe and (mode != self.probe_mask or amp_fault & self.probe_mask or self.land):
             self.probe = 0
         if self.probe:
             self.probe += 1

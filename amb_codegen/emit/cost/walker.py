@@ -39,7 +39,13 @@ class Walker(ExprPricer):
             for a in args:
                 ca, _ = self.expr(a, env)
                 c += ca
-            return c + self.op(csyntax.INTRINSICS[name][1], env), None
+            cls = csyntax.INTRINSICS[name][1]
+            if cls == "minmax" and len(args) == 2:
+                # MINL/MAXL ACC,loc32 read one operand in place (SPRU430 6 MINL, MAXL), as
+                # the ?: they stand for (ExprPricer._ternary): the right one, or the left
+                # one, the operation being commutative
+                c -= self.leaf(args[1], env) or self.leaf(args[0], env)
+            return c + self.op(cls, env), None
         f = self.prog.functions.get(name)
         if f is None:
             raise CostError(
@@ -48,10 +54,12 @@ class Walker(ExprPricer):
         values: dict[str, Value] = {}
         for (pname, ptype), a in zip(f.params, args, strict=True):
             ca, av = self.expr(a, env)
+            if f.inline and self._bound(a, env):
+                ca = Counter()
             # the argument into its register (SPRU514 calling conventions: ACC, XAR4, XAR5,
             # the stack), or into the inline body's local
             c += ca + self.imm(a, av, env)
-            if not f.inline:
+            if not f.inline or (self._computed(a, av, ptype) and self._reads(f, pname) > 1):
                 c += self.reg(ptype if ptype.kind == "int" else csyntax.INT32, env)
             if ptype.kind in ("ptr", "array") and not isinstance(av, Ptr):
                 root = self.memory.pointee(a, env)
@@ -71,6 +79,33 @@ class Walker(ExprPricer):
         if env.func.name in self.part_owners:
             self.parts[f.name] += cycles(total)
         return total, rv
+
+    def _bound(self, a: c_ast.Node, env: Env) -> bool:
+        """An inline call's argument that is a local scalar: after inlining, the parameter is
+        a copy of it that copy propagation (SPRU514 "Invoking Optimization": -O1 and above
+        perform local copy propagation; the build compiles at -O2) replaces by the local
+        itself: no move at the call, each read of the parameter is a read of the local."""
+        while isinstance(a, c_ast.Cast):
+            a = a.expr
+        if not isinstance(a, c_ast.ID) or a.name not in env.scope:
+            return False
+        return env.scope[a.name].kind in ("int", "ptr")
+
+    def _computed(self, a: c_ast.Node, av: Value, ptype: csyntax.CType) -> bool:
+        """An inline call's argument that is computed (not a local, not a constant, not an
+        object read): its value is formed in ACC (ACC:P); a body that reads the parameter more
+        than once has it written to the parameter's register or slot first (one move, two for
+        an int64), one that reads it once takes it from ACC or its one move."""
+        while isinstance(a, c_ast.Cast):
+            a = a.expr
+        if isinstance(av, (int, Ptr)) or ptype.kind not in ("int",):
+            return False
+        return not isinstance(a, (c_ast.ID, c_ast.Constant, c_ast.ArrayRef, c_ast.StructRef))
+
+    @staticmethod
+    def _reads(f: Function, name: str) -> int:
+        """How many times the body of ``f`` names its parameter ``name``."""
+        return sum(isinstance(n, c_ast.ID) and n.name == name for n in csyntax.walk(f.node.body))
 
     def function(
         self, f: Function, values: dict[str, Value], flash: bool
