@@ -59,14 +59,13 @@ SUM_MAX = 2**SUM_BITS - 1
 
 
 def sum_sat(v: int) -> int:
-    """``amb_sum``'s narrowing of the rounded sum ``v`` (int64) to int32: ``v`` itself when
-    ``-2^30 <= v < 2^30`` (the high word of ``v + 2^30`` shifted by 31 is 0), else +-SUM_MAX.
+    """``amb_sum``'s narrowing of the rounded sum ``v`` (int64) to int32: ``v`` saturated at
+    +-SUM_MAX (the C forms it from ``v``'s high word and bits 30-31, without a branch).
 
     A value it moves lies beyond +-(2^30 - 1) uA, so the row's reference saturates at
     +-current_max with the same sign either way.
     """
-    h = (v + (1 << SUM_BITS)) >> (SUM_BITS + 1)
-    return v if h == 0 else (SUM_MAX if h > 0 else -SUM_MAX)
+    return sat(v, SUM_MAX)
 
 
 def round_half_up(x: float | Fraction) -> int:

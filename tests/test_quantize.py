@@ -50,7 +50,8 @@ def test_integer_primitives_hand_values() -> None:
 def test_sum_narrowing_hand_values() -> None:
     lim = fixed.SUM_MAX  # 2^30 - 1
     assert fixed.sum_sat(lim) == lim
-    assert fixed.sum_sat(-(2**30)) == -(2**30)  # the test lets -2^30 through
+    assert fixed.sum_sat(-(2**30)) == -lim  # symmetric
+    assert fixed.sum_sat(-lim) == -lim
     assert fixed.sum_sat(2**30) == lim
     assert fixed.sum_sat(-(2**30) - 1) == -lim
     assert fixed.sum_sat(2**61) == lim and fixed.sum_sat(-(2**61)) == -lim
