@@ -167,15 +167,16 @@ static inline uint16_t amb_isr_command(uint16_t pin)
 {
     const uint16_t rising = (uint16_t)(pin & (amb_isr_command_pin ^ 1u));
     amb_isr_command_pin = pin;
-    return (rising != 0u) ? (uint16_t)AMB_CMD_CLEAR_FAULT : 0u;
+    return amb_bit_nz16(rising, AMB_CMD_CLEAR_FAULT); /* no branch (amb_fixed.h) */
 }
 
 /* The overruns in a row, this period's included (seen = 1: it overran), at most
  * AMB_BOARD_OVERRUN_LIMIT. */
 static inline uint16_t amb_isr_late(uint16_t seen)
 {
-    const uint16_t run = (seen != 0u) ? (uint16_t)(amb_isr_overrun_run + 1u) : 0u;
-    amb_isr_overrun_run = (run < AMB_BOARD_OVERRUN_LIMIT) ? run : AMB_BOARD_OVERRUN_LIMIT;
+    /* seen is 0 or 1: the count times seen, at most the limit (MINL; no branch) */
+    const uint16_t run = (uint16_t)(seen * (uint16_t)(amb_isr_overrun_run + 1u));
+    amb_isr_overrun_run = (uint16_t)amb_min32((int32_t)run, (int32_t)AMB_BOARD_OVERRUN_LIMIT);
     return amb_isr_overrun_run;
 }
 
@@ -225,8 +226,8 @@ interrupt void amb_adc_isr(void)
     amb_fw_status.speed_stale = speed.stale;
     amb_fw_status.speed_ok = speed.ok;
     amb_fw_status.isr_clocks = clocks;
-    amb_fw_status.isr_clocks_max =
-        (clocks > amb_fw_status.isr_clocks_max) ? clocks : amb_fw_status.isr_clocks_max;
+    amb_fw_status.isr_clocks_max = (uint16_t)amb_max32((int32_t)clocks,
+                                                       (int32_t)amb_fw_status.isr_clocks_max);
     seen = amb_hal_soc_seen(); /* 1: the next SOCA came before this ISR's end, an overrun */
     amb_fw_status.overruns = (uint16_t)(amb_fw_status.overruns + seen);
     if (amb_isr_late(seen) >= AMB_BOARD_OVERRUN_LIMIT) {

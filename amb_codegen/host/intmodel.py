@@ -178,7 +178,9 @@ class IntController:
         dead, f = self.fault.update(c, amp_fault & 0xFFFF)
         flags |= f
         rcv = self.recovery
-        dead = rcv.recover(self.fault, dead, command & 0xFFFF, amp_fault & 0xFFFF, c, y, self.first)
+        dead = rcv.recover(
+            self.fault, dead, command & 0xFFFF, amp_fault & 0xFFFF, c, y, self.first, self.mode
+        )
         landed = rcv.down
         flags |= rcv.ramp_flags()
         # neither runs in OFF (no ramp there; the latched trip flags shown)
@@ -193,11 +195,12 @@ class IntController:
                 self._resume(was, lsig)
             elif dead != OFF:
                 self._switch(self.tables[dead], lsig)
-            if rcv.land:  # a mode change during a landing: the landing again, from here
-                # only into a fault mode (the C tests the mode first: its cost walk counts
-                # no landing's start in a recovery's end or a change into OFF)
+            if rcv.land:  # a mode change during a landing: the landing again, from the
+                # next period (amb_recover starts it as after a trip); only into a fault mode
+                # (the C tests the mode first: its cost walk counts no landing in a recovery's
+                # end or a change into OFF)
                 assert dead not in (0, OFF), "a landing in a change into NORMAL or OFF"
-                rcv.land_start(y, dead)
+                rcv.land, rcv.fire = 0, 1
         if self.mode != OFF:
             flags |= self._law(self.tables[self.mode], lsig, ref)
         self.recovery.probe_refs(ref)

@@ -112,6 +112,7 @@ class IntRecovery:
         cur: Sequence[int],
         y: Sequence[int],
         first: bool = False,
+        before: int | None = None,
     ) -> int:
         """``amb_recover``: the lift-off at the first period, the landing, the probe of a
         fault mode's dead bearing, the lift-off from OFF.
@@ -128,6 +129,9 @@ class IntRecovery:
             This period's clamped currents [uA] and positions [nm].
         first : bool
             The first period after ``amb_init``.
+        before : int, optional
+            The mode in force before this period (``amb_st.mode``; default ``dead``: no
+            switch).
 
         Returns
         -------
@@ -140,6 +144,7 @@ class IntRecovery:
         # AMB_CMD_LAND (a CLEAR_FAULT in the same period wins) or a trip in the last period
         land = (bool(command & LAND) and not ask) or bool(self.fire)
         mode = dead
+        before = mode if before is None else before
         out = mode
         if first:
             self._lift_start(y)
@@ -147,6 +152,11 @@ class IntRecovery:
             self.lift = 0
         if mode == OFF:
             self.lift = self.land = 0
+        if land and not self.land and mode != OFF and mode != before:
+            # a landing asked in a period whose detection switches the mode starts in the
+            # next one (as after a trip): no period both switches and starts a ramp
+            self.fire = 1
+            return out
         if land and not self.land and mode != OFF:
             self.land_start(y, mode)
         self.fire = 0
@@ -167,7 +177,7 @@ class IntRecovery:
         elif ask and mode in FAULT_MODES and not amp_fault & mode and not self.land:
             self.probe_mask = mode
             self.probe = 1
-        elif ask and mode == OFF and not amp_fault & OFF:
+        elif ask and mode == OFF and before == OFF and not amp_fault & OFF:
             fault.clear(OFF)
             out = 0
             self._lift_start(y)

@@ -127,7 +127,7 @@ class PricerBase:
         another object than the last one, an XARn for an indirect one with another base
         (:func:`~amb_codegen.emit.cost.rules.addressing`); a local array's constant element
         is on the stack (``*-SP[n]``), without either."""
-        ind, key = rules.addressing(e, env.scope, self.facts)
+        ind, key = self._addressing(e, env)
         if ind:
             if env.xar == key:
                 return Counter()
@@ -137,6 +137,21 @@ class PricerBase:
             return Counter()
         env.page = key
         return self.op("dp", env)
+
+    def _addressing(self, e: c_ast.Node, env: Env) -> tuple[bool, str]:
+        """:func:`~amb_codegen.emit.cost.rules.addressing` of ``e`` with what the walk knows:
+        the locals of a constant value (not pinned) and the pointers to a fixed address."""
+        consts = {
+            n
+            for n, v in env.values.items()
+            if isinstance(v, int) and not isinstance(v, bool) and (env.func.name, n) not in env.pins
+        }
+        fixed = {n: v.root for n, v in env.values.items() if isinstance(v, Ptr) and v.fixed}
+        return rules.addressing(e, env.scope, self.facts, consts, fixed)
+
+    def indirect(self, e: c_ast.Node, env: Env) -> bool:
+        """The access of lvalue ``e`` goes through an XARn (:meth:`_addressing`)."""
+        return self._addressing(e, env)[0]
 
     def local(self, name: str, t: csyntax.CType, v: Value, env: Env) -> Counter[str]:
         """A local scalar read or written: a value the walk knows from constants is folded

@@ -46,12 +46,12 @@ class ExprPricer(PricerBase):
             if e.name in env.scope:
                 t = env.scope[e.name]
                 if t.kind == "array":
-                    return c, Ptr("stack")
+                    return c, Ptr("stack", fixed=True)
                 v = self.pin(e.name, env)
                 return self.local(e.name, t, v, env), v
             g = self.prog.globals.get(e.name)
             if g is not None and g.type.kind == "array":
-                return c, Ptr(e.name)
+                return c, Ptr(e.name, fixed=True)
             if e.name in self.prog.functions:
                 return c, None
             t = self.facts.type_of(e, env.scope)
@@ -162,7 +162,9 @@ class ExprPricer(PricerBase):
             if isinstance(e.expr, c_ast.ArrayRef) and isinstance(e.expr.name, c_ast.ID):
                 _, iv = self.expr(e.expr.subscript, env)
                 index = iv if isinstance(iv, int) else None
-            return self._address(e.expr, env), Ptr(root, index) if root else None
+            # the address of an object accessed directly is a constant of the code
+            fixed = not self.indirect(e.expr, env)
+            return self._address(e.expr, env), Ptr(root, index, fixed) if root else None
         if e.op == "sizeof":
             return Counter(), None
         if e.op in ("++", "--", "p++", "p--"):

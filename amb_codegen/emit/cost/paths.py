@@ -68,21 +68,26 @@ def path_pins(mode: str, path: str) -> dict[tuple[str, str], int]:
         ("amb_sched_update", "s->stale"): 0,
         # a state amb_init has written
         ("amb_step", "amb_st.mark"): STATE_MARK,
+        # the mode before, as amb_recover reads it (a landing asked in a switch period starts
+        # in the next one)
+        ("amb_recover", "amb_st.mode"): before,
     }
     if path != "recover":
-        # no recovery: no probe in progress and none asked, no lift-off running
+        # no recovery: no probe in progress, no lift-off running; outside a switch period no
+        # command (a switch period's is counted: its landing waits for the next period, a
+        # CLEAR_FAULT starts a probe or, into OFF, the lift-off)
         pins |= {
             ("amb_recover", "rc->probe"): 0,
-            ("amb_recover", "ask"): 0,
             ("amb_probe_refs", "rc->probe"): 0,
             ("amb_lift_error", "rc->lift"): 0,
         }
+        if path != "switch":
+            pins[("amb_recover", "ask")] = 0
     if path == "switch" and code == MODE_CODES["NORMAL"]:
         # a switch into NORMAL ends a recovery: the detector still has the fault mode before,
         # amb_recover's probe completes in it (its state left to the walk) and returns NORMAL
         del pins[("amb_step", "dead")]
         del pins[("amb_recover", "rc->probe")]
-        del pins[("amb_recover", "ask")]
         pins[("amb_recover", "dead")] = before
         pins[("amb_recover", "return")] = code
     return pins

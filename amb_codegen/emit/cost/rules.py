@@ -11,6 +11,7 @@ a MINL/MAXL (:func:`is_minmax`), how many 32-bit immediates a constant needs
 from __future__ import annotations
 
 from collections.abc import Mapping
+from collections.abc import Set as AbstractSet
 
 from pycparser import c_ast
 
@@ -19,35 +20,57 @@ from amb_codegen.emit.cost.facts import Facts
 from amb_codegen.emit.csyntax import CType
 
 
-def addressing(e: c_ast.Node, scope: dict[str, CType], facts: Facts) -> tuple[bool, str]:
+def addressing(
+    e: c_ast.Node,
+    scope: dict[str, CType],
+    facts: Facts,
+    consts: AbstractSet[str] = frozenset(),
+    fixed: Mapping[str, str] | None = None,
+) -> tuple[bool, str]:
     """How the access of lvalue ``e`` addresses its object: ``(indirect, key)``.
 
     Indirect (an XARn set up, SPRU430 5.4): through a pointer (``->``, ``*``, a pointer's
     ``[]``) or by an index that is not a constant; its key is the base and the variable
     indices (accesses with the same key reuse the XARn: ``p->a`` then ``p->b``). Direct (DP,
     SPRU430 5.2): a global object's member at a constant offset; its key is the object and its
-    first member (a member is taken to lie in one 64-word page).
+    first member (a member is taken to lie in one 64-word page). An index that is a local of a
+    constant value (``consts``: an inline function's constant argument, after cl2000's
+    constant propagation, SPRU514 "Invoking Optimization": -O1 and above) is a constant, and a
+    pointer to a fixed address (``fixed``: the pointer's name and its object, :class:`Ptr`
+    ``fixed``) is that object: a global's member at a constant offset is direct (its page key
+    the pointer's target), a local array's element on the stack (``*-SP[n]``).
     """
+    fixed = fixed or {}
+
+    def through(p: c_ast.Node) -> tuple[bool, str] | None:
+        """A pointer to a fixed address: the direct access of its object."""
+        if isinstance(p, c_ast.ID) and p.name in fixed:
+            return False, p.name if fixed[p.name] == "stack" else f"*{p.name}"
+        return None
+
     if isinstance(e, c_ast.ID):
         return False, str(e.name)
     if isinstance(e, c_ast.StructRef):
         if e.type == "->":
-            return True, facts.text(e.name)
-        ind, key = addressing(e.name, scope, facts)
-        return ind, key if ind or "." in key else f"{key}.{e.field.name}"
+            return through(e.name) or (True, facts.text(e.name))
+        ind, key = addressing(e.name, scope, facts, consts, fixed)
+        return ind, key if ind or "." in key or key.startswith("*") else f"{key}.{e.field.name}"
     if isinstance(e, c_ast.ArrayRef):
         base_t = facts.type_of(e.name, scope)
-        ind, key = addressing(e.name, scope, facts)
-        constant = isinstance(e.subscript, c_ast.Constant)
+        ind, key = addressing(e.name, scope, facts, consts, fixed)
+        sub_ = e.subscript
+        constant = isinstance(sub_, c_ast.Constant) or (
+            isinstance(sub_, c_ast.ID) and sub_.name in consts
+        )
         if not constant:
-            return True, f"{key}[{facts.text(e.subscript)}]"
+            return True, f"{key}[{facts.text(sub_)}]"
         if base_t.kind == "ptr":
-            return True, facts.text(e.name)
+            return through(e.name) or (True, facts.text(e.name))
         return ind, key
     if isinstance(e, c_ast.UnaryOp) and e.op == "*":
-        return True, facts.text(e.expr)
+        return through(e.expr) or (True, facts.text(e.expr))
     if isinstance(e, c_ast.Cast):
-        return addressing(e.expr, scope, facts)
+        return addressing(e.expr, scope, facts, consts, fixed)
     return True, facts.text(e)
 
 

@@ -20,10 +20,15 @@ from amb_codegen.emit.csyntax import CType, Function
 @dataclass(frozen=True)
 class Ptr:
     """A pointer value: the object it points into (``"stack"``: a local array) and, for the
-    address of an element of a const array of structs, the element's index."""
+    address of an element of a const array of structs, the element's index; ``fixed``: the
+    address is a constant of the compiled code (a global's or a local array's, directly or
+    through inline calls and locals), which cl2000's constant propagation (SPRU514, "Invoking
+    Optimization": -O1 and above) folds into a direct access, not one that arrived through
+    a call's argument."""
 
     root: str
     index: int | None = None
+    fixed: bool = False
 
 
 @dataclass(frozen=True)

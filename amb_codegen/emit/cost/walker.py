@@ -64,6 +64,10 @@ class Walker(ExprPricer):
             if ptype.kind in ("ptr", "array") and not isinstance(av, Ptr):
                 root = self.memory.pointee(a, env)
                 av = Ptr(root) if root else None
+            if isinstance(av, Ptr) and not f.inline:
+                # a called function receives the address at run time (XAR4, XAR5 or the
+                # stack, SPRU514 calling conventions): no constant of its code
+                av = Ptr(av.root, av.index)
             if av is not None:
                 values[pname] = av
         if f.inline:
