@@ -88,9 +88,17 @@ def test_min_max_intrinsics_are_one_instruction_each() -> None:
         "int32_t f(int32_t a, int32_t b) { return __lmin(__lmax(a, -b), b); }",
         "f",
     )
-    # the negation: one NEG; each intrinsic's argument and the negated b moved into its
-    # register (a, b, b: the bound's one move per read of a local)
-    assert ops == {"minmax": 2, "alu": 1, "reg": 3} and helpers == set()
+    # by hand (SPRU430 6: MOVL, NEG, MAXL ACC,loc32 and MINL ACC,loc32 one cycle each, MAXL
+    # and MINL reading their second operand in place): MOVL ACC,b; NEG ACC; MAXL ACC,a (a
+    # read in place: the larger is commutative); MINL ACC,b: 4 cycles
+    assert ops == {"minmax": 2, "alu": 1, "reg": 1} and helpers == set()
+    ops, _ = _price(
+        '#pragma CODE_SECTION(f, "ramfuncs")\n'
+        "int32_t f(int32_t a, int32_t b) { return __lmin(a, b); }",
+        "f",
+    )
+    # MOVL ACC,a 1; MINL ACC,b 1 (b read in place): the ?: below, the same two cycles
+    assert ops == {"reg": 1, "minmax": 1}
     ops, _ = _price(
         '#pragma CODE_SECTION(f, "ramfuncs")\n'
         "int32_t f(int32_t a, int32_t b) { return (a < b) ? a : b; }",
@@ -635,6 +643,43 @@ def test_a_call_pays_its_frame_and_arguments() -> None:
         "int32_t f(int32_t a) { return g(a); }"
     )
     assert ops == {"reg": 3, "call": 1} and n == 19
+
+
+def test_an_inline_argument_that_is_a_local_is_the_local() -> None:
+    """An inline function's parameter bound to a local is that local after copy propagation
+    (SPRU514, Invoking Optimization: -O1 and above propagate copies; the build uses -O2):
+    g(a) with g(x) = x + x is MOVL ACC,a 1 and ADDL ACC,a 1 (in place): 2, no move into x. A
+    computed argument that the body reads twice is written to the parameter first, then read
+    as a local: g(a + b) is MOVL ACC,a 1, ADDL ACC,b 1, MOVL x,ACC 1, MOVL ACC,x 1, ADDL
+    ACC,x 1 (in place): 5; one read once is used from ACC: h(a + b) with h(x) = x + 1 is
+    MOVL ACC,a, ADDL ACC,b, ADDB ACC,#1: 3, priced with at most its one move (4)."""
+    g = "static inline int32_t g(int32_t x) { return x + x; }\n"
+    h = "static inline int32_t h(int32_t x) { return x + 1L; }\n"
+    ops, n = _cycles(g + "int32_t f(int32_t a) { return g(a); }")
+    assert ops == {"reg": 1, "alu": 1} and n == 2
+    ops, n = _cycles(g + "int32_t f(int32_t a, int32_t b) { return g(a + b); }")
+    assert ops == {"reg": 3, "alu": 2} and n == 5
+    ops, n = _cycles(h + "int32_t f(int32_t a, int32_t b) { return h(a + b); }")
+    assert 3 <= n <= 4 and ops["alu"] == 2
+
+
+def test_constant_propagation_makes_an_access_direct() -> None:
+    """After inlining, a constant argument used as an index and a pointer to a global or a
+    local array are constants of the code (SPRU514, Invoking Optimization: -O1 and above
+    propagate constants): g(&s, 1u) with g(p, k) = p->v[k] is MOVW DP,#s 1 and MOVL ACC,@s.v+2
+    1: no XARn (4 with its protection stall, SPRU430 4.4). A called function's pointer
+    argument is a run-time value: the same body as a call sets up its XARn."""
+    pre = "typedef struct { int32_t v[4]; } s_t;\ns_t s;\n"
+    g = "static inline int32_t g(const s_t *p, uint16_t k) { return p->v[k]; }\n"
+    ops, n = _cycles(pre + g + "int32_t f(void) { return g(&s, 1u); }")
+    assert ops == {"dp": 1, "load": 1} and n == 2
+    # y[k] of a local array passed to an inline function: on the stack (*-SP[n]), no set-up
+    h = "static inline int32_t h(const int32_t y[4], uint16_t k) { return y[k]; }\n"
+    ops, n = _cycles(h + "int32_t f(void) { int32_t y[4] = {1, 2, 3, 4}; return h(y, 2u); }")
+    assert "xar" not in ops and "dp" not in ops
+    c = '#pragma CODE_SECTION(c, "ramfuncs")\nint32_t c(const s_t *p) { return p->v[1]; }\n'
+    ops, _ = _cycles(pre + c + "int32_t f(void) { return c(&s); }")
+    assert ops["xar"] == 1
 
 
 def test_wide_constants_need_immediates() -> None:

@@ -83,11 +83,14 @@ def path_pins(mode: str, path: str) -> dict[tuple[str, str], int]:
         }
         if path != "switch":
             pins[("amb_recover", "ask")] = 0
+            pins[("amb_recover", "landing")] = 0
     if path == "switch" and code == MODE_CODES["NORMAL"]:
         # a switch into NORMAL ends a recovery: the detector still has the fault mode before,
         # amb_recover's probe completes in it (its state left to the walk) and returns NORMAL
         del pins[("amb_step", "dead")]
         del pins[("amb_recover", "rc->probe")]
+        # the probe completes in the branch of amb_recover that no landing asked takes
+        pins[("amb_recover", "landing")] = 0
         pins[("amb_recover", "dead")] = before
         pins[("amb_recover", "return")] = code
     return pins
