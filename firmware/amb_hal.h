@@ -385,7 +385,7 @@ void amb_hal_wd_key_55(void);
 static inline void amb_hal_wd_key(uint16_t good)
 {
     EALLOW;
-    SysCtrlRegs.WDKEY = (uint16_t)(good * AMB_HAL_WDKEY_2); /* good is 0 or 1: no branch */
+    SysCtrlRegs.WDKEY = (uint16_t)((uint32_t)good * AMB_HAL_WDKEY_2); /* good is 0 or 1: no branch */
     EDIS;
 }
 

@@ -175,7 +175,8 @@ static inline uint16_t amb_isr_command(uint16_t pin)
 static inline uint16_t amb_isr_late(uint16_t seen)
 {
     /* seen is 0 or 1: the count times seen, at most the limit (MINL; no branch) */
-    const uint16_t run = (uint16_t)(seen * (uint16_t)(amb_isr_overrun_run + 1u));
+    const uint16_t next = (uint16_t)(amb_isr_overrun_run + 1u);
+    const uint16_t run = (uint16_t)((uint32_t)seen * next);
     amb_isr_overrun_run = (uint16_t)amb_min32((int32_t)run, (int32_t)AMB_BOARD_OVERRUN_LIMIT);
     return amb_isr_overrun_run;
 }

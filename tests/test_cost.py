@@ -805,9 +805,9 @@ def test_the_narrowed_constants_are_32bit(default_build: pipeline.Run) -> None:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the upper bound of the default ISR is 4304 cycles (NORMAL's switch period) against "
-    "the 2000 asked: the law, the recovery, the trips, the landing's start, the detector and the "
-    "shell need cheaper C within the MISRA rules the C keeps (README, Cost)",
+    reason="the upper bound of the default ISR is 3105 cycles (NORMAL's recover path: a command "
+    "during the lift-off's ramp) against the 2000 asked: the law's 64-bit products and adds, "
+    "the detector, the shell and the landing's start are what is left (README, Cost)",
 )
 def test_default_isr_under_2000_in_every_mode_and_path(default_build: pipeline.Run) -> None:
     """The whole ISR by the upper bound, every mode and path, under 2000 cycles."""

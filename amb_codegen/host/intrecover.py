@@ -1,6 +1,7 @@
 """The integer model's recovery (``AMB_CMD_CLEAR_FAULT``), lift-off, trips and landing
 (``AMB_CMD_LAND``): ``amb_recover_t`` and ``amb_recover``, ``amb_lift_error``,
-``amb_protect`` and ``amb_probe_refs`` of ``templates/_controller_recovery.j2``.
+``amb_probe_refs`` of ``templates/_controller_recovery.j2`` and ``amb_protect`` of
+``templates/_controller_trips.j2``.
 
 In a fault mode the command probes the dead bearing's coils (:attr:`Recovery.probe
 <amb_codegen.quantize.recovery.Recovery.probe>` for ``probe_on`` periods, each coil must
