@@ -805,7 +805,7 @@ def test_the_narrowed_constants_are_32bit(default_build: pipeline.Run) -> None:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the upper bound of the default ISR is 3105 cycles (NORMAL's recover path: a command "
+    reason="the upper bound of the default ISR is 3113 cycles (NORMAL's recover path: a command "
     "during the lift-off's ramp) against the 2000 asked: the law's 64-bit products and adds, "
     "the detector, the shell and the landing's start are what is left (README, Cost)",
 )
