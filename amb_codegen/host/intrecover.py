@@ -1,6 +1,7 @@
 """The integer model's recovery (``AMB_CMD_CLEAR_FAULT``), lift-off, trips and landing
 (``AMB_CMD_LAND``): ``amb_recover_t`` and ``amb_recover``, ``amb_lift_error``,
-``amb_protect`` and ``amb_probe_refs`` of ``templates/_controller_recovery.j2``.
+``amb_probe_refs`` of ``templates/_controller_recovery.j2`` and ``amb_protect`` of
+``templates/_controller_trips.j2``.
 
 In a fault mode the command probes the dead bearing's coils (:attr:`Recovery.probe
 <amb_codegen.quantize.recovery.Recovery.probe>` for ``probe_on`` periods, each coil must
@@ -112,6 +113,7 @@ class IntRecovery:
         cur: Sequence[int],
         y: Sequence[int],
         first: bool = False,
+        before: int | None = None,
     ) -> int:
         """``amb_recover``: the lift-off at the first period, the landing, the probe of a
         fault mode's dead bearing, the lift-off from OFF.
@@ -128,6 +130,9 @@ class IntRecovery:
             This period's clamped currents [uA] and positions [nm].
         first : bool
             The first period after ``amb_init``.
+        before : int, optional
+            The mode in force before this period (``amb_st.mode``; default ``dead``: no
+            switch).
 
         Returns
         -------
@@ -140,6 +145,7 @@ class IntRecovery:
         # AMB_CMD_LAND (a CLEAR_FAULT in the same period wins) or a trip in the last period
         land = (bool(command & LAND) and not ask) or bool(self.fire)
         mode = dead
+        before = mode if before is None else before
         out = mode
         if first:
             self._lift_start(y)
@@ -147,10 +153,17 @@ class IntRecovery:
             self.lift = 0
         if mode == OFF:
             self.lift = self.land = 0
+        if land and not self.land and mode != OFF and mode != before:
+            # a landing asked in a period whose detection switches the mode starts in the
+            # next one (as after a trip): no period both switches and starts a ramp
+            self.fire = 1
+            return out
         if land and not self.land and mode != OFF:
             self.land_start(y, mode)
         self.fire = 0
-        if self.probe and (mode != self.probe_mask or amp_fault & self.probe_mask):
+        # a probe ends without effect in another mode, with its bearing's flag, or in a
+        # landing (one starting in this period included)
+        if self.probe and (mode != self.probe_mask or amp_fault & self.probe_mask or self.land):
             self.probe = 0
         if self.probe:
             self.probe += 1
@@ -165,7 +178,7 @@ class IntRecovery:
         elif ask and mode in FAULT_MODES and not amp_fault & mode and not self.land:
             self.probe_mask = mode
             self.probe = 1
-        elif ask and mode == OFF and not amp_fault & OFF:
+        elif ask and mode == OFF and before == OFF and not amp_fault & OFF:
             fault.clear(OFF)
             out = 0
             self._lift_start(y)
