@@ -6,6 +6,13 @@ plant of every mode is ``z' = A(Omega) z + B_u u`` with ``z = [x, x']`` and ``y 
 mode keeps the columns of the currents whose actuator works, and a dead actuator keeps its
 negative stiffness (hybrid/bias-flux bearings, paper Sec. V).
 
+The rotor of the design is rigid (:func:`continuous_plant`); the rotor of the verification is
+rigid body + bending modes (:func:`flexible_plant`, ``[[bending]]``): per mode an x and a y copy
+of the modal coordinate ``q``, ``m q'' + 2 zeta m w0 q' + m w0^2 q + g Omega J q' = phi_a^T f``,
+driven by the actuator forces through the shape's values at the actuator planes, the negative
+stiffness acting at the actuator planes on the rigid plus flexible displacement, the sensors
+reading rigid plus flexible motion. Without bending modes it is :func:`continuous_plant`.
+
 The loop the firmware closes also holds the current amplifiers: :func:`with_amplifier` extends a
 plant with one first-order lag per working coil (``amplifier.bandwidth_hz``), and
 :func:`loop_plant` is the plant every consumer of the implemented loop uses (verification,
@@ -119,6 +126,81 @@ def continuous_plant(cfg: Config, mode: str) -> ContinuousPlant:
     return ContinuousPlant(A0=A0, A1=A1, B=Bu, C=Cs, mode=spec, E=E)
 
 
+#: States before the first bending mode's: the rigid rotor's ``[x, x']``.
+RIGID_STATES = 8
+#: States per bending mode: ``[q_x, q_y, q_x', q_y']``.
+MODE_STATES = 4
+
+
+def bending_states(k: int) -> slice:
+    """The states of bending mode ``k`` (``[q_x, q_y, q_x', q_y']``) in :func:`flexible_plant`'s
+    state, before any coil current."""
+    start = RIGID_STATES + MODE_STATES * k
+    return slice(start, start + MODE_STATES)
+
+
+def _shape(values: tuple[float, float]) -> Array:
+    """A mode's x and y copies seen at the planes A, B of both directions, (4, 2): the
+    columns ``q_x``, ``q_y``, the rows in the order ``[xA, xB, yA, yB]``."""
+    out = np.zeros((4, 2))
+    out[0:2, 0] = values
+    out[2:4, 1] = values
+    return out
+
+
+def flexible_plant(cfg: Config, mode: str) -> ContinuousPlant:
+    """:func:`continuous_plant` with the bending modes of ``[[bending]]`` appended to the state.
+
+    The state is ``[x, x', (q_x, q_y, q_x', q_y') per mode]`` (:func:`bending_states`). With
+    ``Phi_a`` and ``Phi_s`` the shapes at the actuator and the sensor planes (each mode's x copy
+    in x, its y copy in y), the actuator forces are ``f = K_x (B^T x + Phi_a q) + K_i i`` and
+    drive ``M x'' + G x' = B f`` and ``m_k q_k'' + 2 zeta_k m_k w_k q_k' + m_k w_k^2 q_k +
+    g_k Omega J q_k' = Phi_ak^T f`` (``J = [[0, 1], [-1, 0]]`` as the rigid ``G`` couples beta
+    and alpha); the sensors read ``y = C x + Phi_s q``. The COG load ``f`` of ``E`` does not
+    drive the modes. Without bending modes the result is :func:`continuous_plant`'s.
+    """
+    rigid = continuous_plant(cfg, mode)
+    if not cfg.bending:
+        return rigid
+    spec = MODES[mode]
+    rm = rotor_matrices(cfg)
+    Minv = np.linalg.inv(rm.M)
+    nm = len(cfg.bending)
+    n = RIGID_STATES + MODE_STATES * nm
+    Pa = np.hstack([_shape(b.actuator) for b in cfg.bending])  # (4, 2 nm): [q_x, q_y] per mode
+    Ps = np.hstack([_shape(b.sensor) for b in cfg.bending])
+    disp = np.zeros((4, n))  # displacement at the actuator planes: B^T x + Phi_a q
+    disp[:, :4] = rm.B.T
+    q_at = [RIGID_STATES + MODE_STATES * k + j for k in range(nm) for j in (0, 1)]
+    disp[:, q_at] = Pa
+    force_x = rm.Kx @ disp  # actuator forces of the displacement (negative stiffness)
+    A0 = np.zeros((n, n))
+    A1 = np.zeros((n, n))
+    A0[:8, :8] = rigid.A0
+    A1[:8, :8] = rigid.A1
+    A0[4:8] = Minv @ rm.B @ force_x
+    Bfull = np.zeros((n, 4))
+    Bfull[4:8] = Minv @ rm.B @ rm.Ki
+    J = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    C = np.zeros((4, n))
+    C[:, :4] = rm.C
+    for k, b in enumerate(cfg.bending):
+        s = bending_states(k)
+        q, v = slice(s.start, s.start + 2), slice(s.start + 2, s.stop)
+        w0 = 2.0 * math.pi * b.frequency_hz
+        pa = Pa[:, 2 * k : 2 * k + 2]
+        A0[q, v] = np.eye(2)
+        A0[v] = pa.T @ force_x / b.modal_mass
+        A0[v, q] -= w0**2 * np.eye(2)
+        A0[v, v] -= 2.0 * b.damping * w0 * np.eye(2)
+        A1[v, v] = -b.gyroscopic / b.modal_mass * J
+        Bfull[v] = pa.T @ rm.Ki / b.modal_mass
+        C[:, q] = Ps[:, 2 * k : 2 * k + 2]
+    E = np.zeros((n, 4))
+    E[4:8] = Minv
+    return ContinuousPlant(A0=A0, A1=A1, B=Bfull[:, list(spec.actuators)], C=C, mode=spec, E=E)
+
+
 def with_amplifier(plant: ContinuousPlant, bandwidth_hz: float) -> ContinuousPlant:
     """``plant`` with a first-order current loop per working coil: ``i' = w_a (u - i)``.
 
@@ -144,10 +226,10 @@ def with_amplifier(plant: ContinuousPlant, bandwidth_hz: float) -> ContinuousPla
 
 
 def loop_plant(cfg: Config, mode: str) -> ContinuousPlant:
-    """The plant of the implemented loop of ``mode``: the rotor (:func:`continuous_plant`)
-    with the amplifiers of its working coils (:func:`with_amplifier`,
-    ``amplifier.bandwidth_hz``)."""
-    return with_amplifier(continuous_plant(cfg, mode), cfg.amplifier.bandwidth_hz)
+    """The plant of the implemented loop of ``mode``: the rotor with its bending modes
+    (:func:`flexible_plant`; the rigid :func:`continuous_plant` without ``[[bending]]``) and
+    the amplifiers of its working coils (:func:`with_amplifier`, ``amplifier.bandwidth_hz``)."""
+    return with_amplifier(flexible_plant(cfg, mode), cfg.amplifier.bandwidth_hz)
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from amb_codegen.config.schema import SCHEMA
 from amb_codegen.config.sections import (
     DEFAULT_NAME,
     Bearing,
+    BendingMode,
     BoardConfig,
     Config,
     FaultConfig,
@@ -42,6 +43,7 @@ __all__ = [
     "DEFAULT_NAME",
     "SCHEMA",
     "Bearing",
+    "BendingMode",
     "BoardConfig",
     "Check",
     "Config",

@@ -16,7 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from amb_codegen.config.schema import SCHEMA
-from amb_codegen.config.sections import DEFAULT_NAME, Config
+from amb_codegen.config.schema_bending import BENDING
+from amb_codegen.config.sections import DEFAULT_NAME, BendingMode, Config
 from amb_codegen.config.text import default_text
 from amb_codegen.errors import ConfigError
 
@@ -49,7 +50,37 @@ def parse(text: str, name: str = DEFAULT_NAME) -> Config:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(name, "", f"TOML syntax: {exc}") from None
-    return _build(_validate(_flatten(raw, name), name), name)
+    rest = {k: v for k, v in raw.items() if k != "bending"}
+    modes = _bending(raw.get("bending", []), name)
+    return _build(_validate(_flatten(rest, name), name), name, modes)
+
+
+def _bending(raw: Any, name: str) -> tuple[BendingMode, ...]:
+    """The ``[[bending]]`` entries, each validated against :data:`BENDING` (``bending[k]``,
+    ``k`` from 1, names an entry in the messages)."""
+    if not isinstance(raw, list) or not all(isinstance(e, dict) for e in raw):
+        raise ConfigError(name, "bending", "expected an array of tables ([[bending]])")
+    out = []
+    for k, entry in enumerate(raw, start=1):
+        where = f"bending[{k}]"
+        for key in entry:
+            if key not in BENDING:
+                near = _near(key, list(BENDING))
+                hint = f"; did you mean {where}.{near[0]}?" if near else ""
+                raise ConfigError(name, f"{where}.{key}", f"unknown key{hint}")
+        values = {}
+        for key, spec in BENDING.items():
+            if key not in entry:
+                if spec.required:
+                    raise ConfigError(name, f"{where}.{key}", "missing (required)")
+                values[key] = spec.check.convert(spec.default)
+                continue
+            msg = spec.check(entry[key])
+            if msg:
+                raise ConfigError(name, f"{where}.{key}", msg)
+            values[key] = spec.check.convert(entry[key])
+        out.append(BendingMode(**values))
+    return tuple(out)
 
 
 def _near(word: str, options: list[str]) -> list[str]:
@@ -113,7 +144,9 @@ def _validate(flat: dict[str, dict[str, Any]], name: str) -> dict[str, dict[str,
     return values
 
 
-def _build(values: dict[str, dict[str, Any]], name: str) -> Config:
+def _build(
+    values: dict[str, dict[str, Any]], name: str, bending: tuple[BendingMode, ...] = ()
+) -> Config:
     """The :class:`Config`: each section's dataclass, or its single value, in its field."""
     fields: dict[str, Any] = {}
     for section, sec in SCHEMA.items():
@@ -121,4 +154,4 @@ def _build(values: dict[str, dict[str, Any]], name: str) -> Config:
             fields.update(zip(sec.fields, values[section].values(), strict=True))
         else:
             fields[sec.field] = sec.cls(**values[section])
-    return Config(**fields, source=name)
+    return Config(**fields, bending=bending, source=name)

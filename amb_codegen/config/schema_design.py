@@ -134,6 +134,13 @@ DESIGN: dict[str, Section] = {
                 "sample (0 is always checked too)",
                 1,
             ),
+            "bending_damping_min": Key(
+                number(lambda x: 0.0 <= x < 1.0, "in [0, 1)"),
+                "",
+                "least admissible closed-loop damping ratio of every bending mode's poles "
+                "([[bending]]), at every speed, delay and tolerance corner",
+                0.005,
+            ),
         },
     ),
     "tolerance": Section(
@@ -158,6 +165,13 @@ DESIGN: dict[str, Section] = {
                 "relative error of bearing.A.kx, bearing.B.kx (both directions of a bearing "
                 "alike: its anisotropy ratio is kept)",
                 [0.2, 0.2],
+            ),
+            "bending_frequency": Key(
+                _TOL,
+                "",
+                "relative error of every bending.frequency_hz (all modes alike; unused without "
+                "[[bending]])",
+                0.1,
             ),
         },
     ),

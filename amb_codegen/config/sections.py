@@ -76,12 +76,14 @@ class NormalDesign:
 
 @dataclass(frozen=True)
 class VerifyConfig:
-    """Margins the implemented closed loop must meet on the fine speed grid."""
+    """Margins the implemented closed loop must meet on the fine speed grid; every bending
+    mode's closed-loop poles are held to ``bending_damping_min`` instead of ``damping_min``."""
 
     grid_factor: int
     decay_rate_min: float
     damping_min: float
     delay_periods: int
+    bending_damping_min: float
 
 
 @dataclass(frozen=True)
@@ -97,6 +99,25 @@ class ToleranceConfig:
     Ip: float
     ki: tuple[float, float]
     kx: tuple[float, float]
+    bending_frequency: float
+
+
+@dataclass(frozen=True)
+class BendingMode:
+    """One bending mode of the rotor (an x and a y copy), ``[[bending]]``.
+
+    ``m q'' + 2 zeta m w0 q' + m w0^2 q + g Omega J q' = phi_a^T f`` per direction pair, with
+    ``w0 = 2 pi frequency_hz``, ``m = modal_mass``, ``zeta = damping``, ``g = gyroscopic``; the
+    shape's values ``actuator`` (planes A, B) and ``sensor`` (planes A, B) are normalised to
+    ``modal_mass``.
+    """
+
+    frequency_hz: float
+    damping: float
+    modal_mass: float
+    actuator: tuple[float, float]
+    sensor: tuple[float, float]
+    gyroscopic: float
 
 
 @dataclass(frozen=True)
@@ -200,6 +221,7 @@ class Config:
 
     ``source`` is the file name used in messages; ``digest`` is the SHA-256 of the canonical
     values (not of the text), so comments and key order do not change generated output.
+    ``bending`` holds the ``[[bending]]`` entries (empty: a rigid rotor).
     """
 
     rotor: Rotor
@@ -223,12 +245,19 @@ class Config:
     law: LawConfig
     amplifier: AmplifierConfig
     noise: NoiseConfig
+    bending: tuple[BendingMode, ...] = ()
     source: str = DEFAULT_NAME
 
     @property
     def digest(self) -> str:
-        """SHA-256 (hex) of the canonical JSON of every value except ``source``."""
+        """SHA-256 (hex) of the canonical JSON of every value except ``source`` (and, for a
+        rigid rotor, except the keys that only bending modes read: the digest, and so the
+        generated C, of a configuration without ``[[bending]]`` is that of the rigid tool)."""
         values = asdict(self)
         values.pop("source")
+        if not self.bending:  # a rigid rotor: the keys of bending modes change nothing
+            values.pop("bending")
+            values["verify"].pop("bending_damping_min")
+            values["tolerance"].pop("bending_frequency")
         canon = json.dumps(values, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(canon.encode()).hexdigest()

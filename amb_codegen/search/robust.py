@@ -190,7 +190,9 @@ def harden_mode(
             out.append((sc, dc, ks[k]))
             if len(ks) == len(everywhere):  # every corner, in the screen's item order
                 part = slice(start, end)
-                seen[i, c] = Judged(J.decay[part], J.damping[part], J.score[part], J.z[part])
+                seen[i, c] = Judged(
+                    J.decay[part], J.damping[part], J.score[part], J.z[part], J.bending[part]
+                )
         return out
 
     seen: dict[tuple[int, int], Judged] = {}
@@ -259,6 +261,7 @@ def _known(
     dam = [np.full_like(x, np.nan) for x in old.damping]
     score = [np.full_like(x, np.nan) for x in old.score]
     z = [np.full_like(x, np.nan) for x in old.z]
+    bend = [np.full_like(x, np.nan) for x in old.bending]
     for j, part in zip(points, parts, strict=True):
         sel = W[:, j]
         ok = alone[sel]
@@ -268,7 +271,8 @@ def _known(
             dam[t][rows] = part.damping[t][ok]
             score[t][rows] = part.score[t][ok]
             z[t][rows] = part.z[t][ok]
-    return Judged(dec, dam, score, z)
+            bend[t][rows] = part.bending[t][ok]
+    return Judged(dec, dam, score, z, bend)
 
 
 def harden(

@@ -2,15 +2,17 @@
 
 The gains are designed for the configured (nominal) rotor; the machine's parameters are only
 known to ``[tolerance]``: mass, I_e, I_p, and k_i and k_x of each bearing, each within +- its
-relative error (a bearing's k_x error scales both its directions, keeping its anisotropy).
-Every corner of that box (each nonzero tolerance at + and -, 2^k corners) and the nominal
-point are checked for every mode like the nominal verification (:mod:`amb_codegen.verify`):
-the same gain sets in force on the same fine grid (:func:`~amb_codegen.verify.loops.mode_loops`),
-at the firmware's delay ``verify.delay_periods`` (the nominal verification also closes
-them at delay 0), the same margins. A corner's plant is the configuration with the perturbed values
-(:func:`perturb`) through the plant builders of :mod:`amb_codegen.model`, so anything those
-model is perturbed too. A parameter that does not enter a mode's plant (the dead actuator's
-k_i) is not varied for that mode: its corners would repeat.
+relative error (a bearing's k_x error scales both its directions, keeping its anisotropy);
+with bending modes (``[[bending]]``) their natural frequencies too, all alike, within
+``tolerance.bending_frequency``. Every corner of that box (each nonzero tolerance at + and -,
+2^k corners) and the nominal point are checked for every mode like the nominal verification
+(:mod:`amb_codegen.verify`): the same gain sets in force on the same fine grid
+(:func:`~amb_codegen.verify.loops.mode_loops`), at the firmware's delay
+``verify.delay_periods`` (the nominal verification also closes them at delay 0), the same
+margins. A corner's plant is the configuration with the perturbed values (:func:`perturb`)
+through the plant builders of :mod:`amb_codegen.model`, so anything those model is perturbed
+too. A parameter that does not enter a mode's plant (the dead actuator's k_i) is not varied
+for that mode: its corners would repeat.
 """
 
 from __future__ import annotations
@@ -27,13 +29,13 @@ from amb_codegen.design import ModeSchedule
 from amb_codegen.model import (
     ContinuousPlant,
     DiscretePlants,
-    continuous_plant,
     discretize,
+    flexible_plant,
     gain_free_key,
     loop_plant,
     rescaled,
 )
-from amb_codegen.verify import pole_metrics
+from amb_codegen.verify.bending import bending_poles
 from amb_codegen.verify.loops import (
     Loops,
     eigvals_each,
@@ -41,6 +43,7 @@ from amb_codegen.verify.loops import (
     mode_loops,
     same_loops_on,
 )
+from amb_codegen.verify.poles import pole_metrics
 
 Array = NDArray[np.float64]
 
@@ -65,6 +68,11 @@ def _scale_bearing(which: str, field: str) -> Callable[[Config, float], Config]:
     return apply
 
 
+def _scale_bending(cfg: Config, f: float) -> Config:
+    modes = tuple(replace(b, frequency_hz=b.frequency_hz * f) for b in cfg.bending)
+    return replace(cfg, bending=modes)
+
+
 #: Each toleranced parameter: its tolerance in ``[tolerance]`` and how it perturbs a Config
 #: (the configured value times ``1 + error``).
 PARAMETERS: dict[str, tuple[Callable[[Config], float], Callable[[Config, float], Config]]] = {
@@ -75,6 +83,7 @@ PARAMETERS: dict[str, tuple[Callable[[Config], float], Callable[[Config, float],
     "ki_B": (lambda c: c.tolerance.ki[1], _scale_bearing("B", "ki")),
     "kx_A": (lambda c: c.tolerance.kx[0], _scale_bearing("A", "kx")),
     "kx_B": (lambda c: c.tolerance.kx[1], _scale_bearing("B", "kx")),
+    "bending_frequency": (lambda c: c.tolerance.bending_frequency, _scale_bending),
 }
 
 
@@ -111,11 +120,11 @@ def _same_plant(a: object, b: object) -> bool:
 
 def varied(cfg: Config, mode: str) -> tuple[tuple[str, float], ...]:
     """The parameters varied for ``mode``: nonzero tolerance, and entering the mode's plant."""
-    nominal = continuous_plant(cfg, mode)
+    nominal = flexible_plant(cfg, mode)
     out = []
     for name, (tol, _) in PARAMETERS.items():
         t = tol(cfg)
-        if t > 0.0 and not _same_plant(continuous_plant(perturb(cfg, {name: t}), mode), nominal):
+        if t > 0.0 and not _same_plant(flexible_plant(perturb(cfg, {name: t}), mode), nominal):
             out.append((name, t))
     return tuple(out)
 
@@ -180,15 +189,28 @@ def margin(decay: Array, damping: Array, v: VerifyConfig) -> Array:
     return np.minimum(ratio(decay, v.decay_rate_min), ratio(damping, v.damping_min))
 
 
+def bending_margin(damping: Array, v: VerifyConfig) -> Array:
+    """The bending modes' damping (L, m) on :func:`margin`'s scale: ``min(damping /
+    bending_damping_min)`` over the modes, >= 1 exactly where every mode keeps its minimum
+    (``inf`` without bending modes)."""
+    if damping.shape[1] == 0:
+        return np.full(damping.shape[0], np.inf)
+    if v.bending_damping_min > 0.0:
+        return np.asarray(damping.min(axis=1) / v.bending_damping_min, dtype=np.float64)
+    return np.where(damping.min(axis=1) >= 0.0, np.inf, -np.inf)
+
+
 @dataclass(frozen=True)
 class Judged:
-    """Per loop of each (loops, delay) item: the slowest decay and least damping of its poles,
-    their normalized :func:`margin` and the poles."""
+    """Per loop of each (loops, delay) item: the slowest decay and least damping of its poles
+    but the bending modes', their normalized :func:`margin`, the poles, and the least damping
+    of each bending mode's poles (shape (L, m), :mod:`amb_codegen.verify.bending`)."""
 
     decay: list[Array]
     damping: list[Array]
     score: list[Array]
     z: list[NDArray[np.complex128]]
+    bending: list[Array]
 
 
 def judge(items: Iterable[tuple[Loops, int]], cfg: Config, nominal: Iterable[bool] = ()) -> Judged:
@@ -212,14 +234,18 @@ def judge(items: Iterable[tuple[Loops, int]], cfg: Config, nominal: Iterable[boo
     dec: list[Array] = []
     dam: list[Array] = []
     score: list[Array] = []
-    for (lp, _), z in zip(taken, zs, strict=True):
+    bend: list[Array] = []
+    for (lp, delay), z in zip(taken, zs, strict=True):
         decay, damping, _ = pole_metrics(z, cfg.Ts)
-        dmin, mmin = decay.min(axis=1), damping.min(axis=1)
+        bp = bending_poles(cfg, lp, delay, z)
+        dmin = np.where(bp.mask, np.inf, decay).min(axis=1)
+        mmin = np.where(bp.mask, 1.0, damping).min(axis=1)
         smin = margin(dmin, mmin, cfg.verify)
         dec.append(np.where(lp.finite, dmin, -np.inf))
         dam.append(np.where(lp.finite, mmin, -np.inf))
         score.append(np.where(lp.finite, smin, -np.inf))
-    return Judged(dec, dam, score, list(zs))
+        bend.append(np.where(lp.finite[:, None], bp.damping, -np.inf))
+    return Judged(dec, dam, score, list(zs), bend)
 
 
 @dataclass(frozen=True)
@@ -301,6 +327,7 @@ def rescreen(
             [x[changed] for x in known.damping],
             [x[changed] for x in known.score],
             [x[changed] for x in known.z],
+            [x[changed] for x in known.bending],
         )
     else:
         sub = loops[0].take(changed)  # the changed gain sets, one stack for every corner
@@ -314,7 +341,7 @@ def rescreen(
             [True] * len(prior.delays),
         )
     old, merged = prior.judged, []
-    for name in ("decay", "damping", "score", "z"):
+    for name in ("decay", "damping", "score", "z", "bending"):
         rows = []
         for a, b in zip(getattr(old, name), getattr(part, name), strict=True):
             a = a.copy()

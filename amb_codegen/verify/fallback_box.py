@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.verify import noise
-from amb_codegen.verify.corners import Screen, judge, plants_at
+from amb_codegen.verify.corners import Screen, bending_margin, judge, plants_at
 
 __all__ = ["BoxVerdict", "box_verdict", "set_noise"]
 
@@ -42,7 +42,8 @@ class BoxVerdict:
         Each loop's speed [rad/s].
     decay, score : ndarray, shape (K, L)
         Per point of the box and loop: the slowest decay rate [1/s] and the normalized margin
-        (:func:`amb_codegen.verify.corners.margin`, >= 1 meets both margins) at the delay
+        (:func:`amb_codegen.verify.corners.margin`, >= 1 meets both margins, and every bending
+        mode its :func:`~amb_codegen.verify.corners.bending_margin`) at the delay
         ``verify.delay_periods``.
     """
 
@@ -92,7 +93,10 @@ def box_verdict(
     J = judge(items, cfg, [True] * len(scr.delays))  # box[0]: the nominal point's loops
     nd = len(scr.delays)
     decay = np.stack([np.min(J.decay[i : i + nd], axis=0) for i in range(0, len(items), nd)])
-    score = np.stack([np.min(J.score[i : i + nd], axis=0) for i in range(0, len(items), nd)])
+    # the bending modes' damping on the margins' scale (verify.bending_damping_min)
+    bend = [bending_margin(b, cfg.verify) for b in J.bending]
+    both = [np.minimum(s, b) for s, b in zip(J.score, bend, strict=True)]
+    score = np.stack([np.min(both[i : i + nd], axis=0) for i in range(0, len(items), nd)])
     return BoxVerdict(tuple(c.label for c in scr.box), loops[0].speeds, decay, score)
 
 

@@ -12,17 +12,17 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
+from amb_codegen.verify.bending import REMEDY, BendingVerdict, bending_poles, verdicts
 from amb_codegen.verify.loops import loop_poles, mode_loops
+from amb_codegen.verify.poles import DEADBEAT as DEADBEAT
+from amb_codegen.verify.poles import REAL_POLE as REAL_POLE
+from amb_codegen.verify.poles import alternating as alternating
+from amb_codegen.verify.poles import bands as bands
+from amb_codegen.verify.poles import fmt_bands as fmt_bands
+from amb_codegen.verify.poles import pole_metrics as pole_metrics
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
-
-
-#: |z| below this is a deadbeat pole (the delay and difference states): infinite decay rate.
-DEADBEAT = 1e-9
-#: |Im s| [rad/s] below which a continuous-equivalent pole counts as real (not oscillatory):
-#: far below any rotor mode, above the round-off of log(z)/Ts for real z.
-REAL_POLE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,7 @@ class ModeVerification:
     no_lqr: tuple[tuple[float, float], ...] = ()
     summary: str = ""
     details: tuple[str, ...] = ()
+    bending: tuple[BendingVerdict, ...] = ()
 
     @property
     def message(self) -> str:
@@ -93,62 +94,6 @@ class Verification:
     def passed(self) -> bool:
         """True when every mode meets its margins."""
         return all(m.passed for m in self.modes.values())
-
-
-def alternating(z: CArray, Ts: float) -> NDArray[np.bool_]:
-    """Poles on or near the negative real axis: the state flips sign every period.
-
-    ``ln z / Ts`` puts ``z < 0`` at the Nyquist frequency ``pi / Ts``, but ``z^k = (-1)^k
-    (-z)^k`` is no oscillation of the rotor. A pole counts as alternating when its angle from
-    the negative real axis, the turn of the envelope ``-z`` per period, is at most its decay
-    ``-ln|z|`` per period (the envelope is damped by at least 1/sqrt(2), above any damping
-    margin) or within :data:`REAL_POLE` of the axis (``z`` real up to round-off).
-    """
-    mag = np.abs(z)
-    turn = np.pi - np.abs(np.angle(z))
-    decay = -np.log(np.maximum(mag, DEADBEAT))
-    return np.asarray(
-        (mag >= DEADBEAT) & (z.real < 0.0) & (turn <= np.maximum(decay, REAL_POLE * Ts))
-    )
-
-
-def pole_metrics(z: CArray, Ts: float) -> tuple[Array, Array, Array]:
-    """Decay rate ``-ln|z|/Ts`` [1/s], damping ratio and frequency |Im s| of ``s = ln z / Ts``.
-
-    Deadbeat poles (|z| < :data:`DEADBEAT`) decay infinitely fast; real poles, positive or
-    negative (:func:`alternating`), are not oscillatory: frequency 0, damping 1.
-    """
-    mag = np.abs(z)
-    dead = mag < DEADBEAT
-    s = np.log(np.where(dead, 1.0, z)) / Ts
-    decay = np.where(dead, np.inf, -s.real)
-    real = dead | alternating(z, Ts) | (np.abs(s.imag) < REAL_POLE)
-    freq = np.where(real, 0.0, np.abs(s.imag))
-    damping = np.where(real, 1.0, -s.real / np.maximum(np.abs(s), np.finfo(float).tiny))
-    return decay, damping, freq
-
-
-def bands(speeds: Array, bad: NDArray[np.bool_]) -> tuple[tuple[float, float], ...]:
-    """Maximal runs of ``bad`` over the sorted ``speeds``, as ``(first, last)`` speeds."""
-    out: list[tuple[float, float]] = []
-    start: float | None = None
-    end = 0.0
-    for w, b in zip(speeds, bad, strict=True):
-        if b and start is None:
-            start = float(w)
-        if b:
-            end = float(w)
-        if not b and start is not None:
-            out.append((start, end))
-            start = None
-    if start is not None:
-        out.append((start, end))
-    return tuple(out)
-
-
-def fmt_bands(bs: tuple[tuple[float, float], ...]) -> str:
-    """``"611.4-631.7 rad/s, ..."`` (a single speed as one number)."""
-    return ", ".join(f"{lo:.1f}-{hi:.1f} rad/s" if hi > lo else f"{lo:.1f} rad/s" for lo, hi in bs)
 
 
 def _pole(
@@ -192,26 +137,33 @@ def verify_mode(
     least: Pole | None = None
     bad = np.zeros(grid.size, dtype=bool)
     bad[idx[~finite]] = True
+    flexible = []
     for delay in delays:
         z = loop_poles(loops, cfg.Ts, delay)
         decay, damping, freq = pole_metrics(z, cfg.Ts)
+        bp = bending_poles(cfg, loops, delay, z)
+        flexible.append((loops, delay, z, bp.damping))
+        rigid = finite[:, None] & ~bp.mask  # the bending modes' poles: verify.bending
         fails = (decay < v.decay_rate_min) | (damping < v.damping_min)
-        fails &= finite[:, None]
+        fails &= rigid
         np.logical_or.at(bad, idx, fails.any(axis=1))
 
         # rows without finite gains (no LQR there) are already failures; rank them last
-        mag = np.where(finite[:, None], np.abs(z), -1.0)
+        mag = np.where(rigid, np.abs(z), -1.0)
         metrics = (z, decay, damping, freq)
         cand = _pole(grid[idx], delay, metrics, int(np.argmax(mag)))
         if worst is None or cand.abs_z > worst.abs_z:
             worst = cand
-        osc = np.where((freq >= REAL_POLE) & finite[:, None], damping, np.inf)
+        osc = np.where((freq >= REAL_POLE) & rigid, damping, np.inf)
         if np.isfinite(osc).any():
             cand = _pole(grid[idx], delay, metrics, int(np.argmin(osc)))
             if least is None or cand.damping < least.damping:
                 least = cand
     if not finite.any():
         worst = None  # no loop has gains: its "poles" are those of a zeroed matrix
+    rigid_bad = bad.any()
+    bend, bend_bad = verdicts(cfg, grid, flexible)
+    bad |= bend_bad
     bad_bands = bands(grid, bad)
     no_lqr = bands(sched.speeds, ~sched.ok)
     passed = not bad.any()
@@ -224,10 +176,16 @@ def verify_mode(
         least,
         bad_bands,
         no_lqr,
+        bending=bend,
     )
     if passed:
         return m
-    summary, details = _explain(cfg, m, critical)
+    summary, details = _explain(cfg, m, critical) if rigid_bad else ("", ())
+    failing = [b for b in bend if not b.passed]
+    if failing:  # a bending mode's spillover: named first, the rigid verdict follows
+        head = f"{m.mode}: " + "; ".join(b.text for b in failing)
+        details = (*(f"{b.name}: remedy: {REMEDY}" for b in failing[:1]), summary, *details)
+        summary, details = head, tuple(d for d in details if d)
     return replace(m, summary=summary, details=details)
 
 

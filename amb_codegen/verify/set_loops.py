@@ -22,6 +22,7 @@ from amb_codegen.law.description import describe
 from amb_codegen.model import discretize, loop_plant
 from amb_codegen.quantize.filter import configured
 from amb_codegen.verify import pole_metrics
+from amb_codegen.verify.bending import bending_poles
 from amb_codegen.verify.loops import Loops, loop_poles
 
 __all__ = [
@@ -96,14 +97,18 @@ def set_loops(
 
 
 def judge(cfg: Config, loops: Loops) -> tuple[NDArray[np.bool_], Array]:
-    """Per loop: misses the margins at some delay, and its largest |z|."""
+    """Per loop: misses the margins at some delay (a bending mode's poles
+    ``verify.bending_damping_min``, :mod:`amb_codegen.verify.bending`), and its largest |z|."""
     v = cfg.verify
     bad = ~loops.finite.copy()
     rho = np.zeros(loops.rows.size)
     for delay in sorted({0, v.delay_periods}):
         z = loop_poles(loops, cfg.Ts, delay)
         decay, damping, _ = pole_metrics(z, cfg.Ts)
-        bad |= ((decay < v.decay_rate_min) | (damping < v.damping_min)).any(axis=1)
+        bp = bending_poles(cfg, loops, delay, z)
+        rigid = (decay < v.decay_rate_min) | (damping < v.damping_min)
+        bad |= (rigid & ~bp.mask).any(axis=1)
+        bad |= (bp.damping < v.bending_damping_min).any(axis=1)
         rho = np.maximum(rho, np.abs(z).max(axis=1))
     return bad, rho
 

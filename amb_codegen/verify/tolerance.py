@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.verify import REAL_POLE, Critical, Pole, bands, fmt_bands, pole_metrics, pole_text
+from amb_codegen.verify.bending import REMEDY, BendingVerdict, verdicts
 from amb_codegen.verify.corners import (
     Corner,
     Screen,
@@ -58,6 +59,9 @@ class CornerVerification:
     #: the corners' loops and figures (the speed-validity checks close other gain sets on the
     #: same plants: :func:`amb_codegen.verify.corners.plants_at`)
     screen: Screen | None = field(default=None, compare=False, repr=False)
+    #: every bending mode's least closed-loop damping over the corners
+    #: (:mod:`amb_codegen.verify.bending`)
+    bending: tuple[BendingVerdict, ...] = ()
 
     @property
     def message(self) -> str:
@@ -107,6 +111,10 @@ def verify_mode_corners(
     bad = np.zeros(grid.size, dtype=bool)
     for (lp, _), s in zip(items, J.score, strict=True):
         np.logical_or.at(bad, lp.rows, s < 1.0)
+    rigid_bad = bool(bad.any())
+    flexible = [(lp, d, z, b) for (lp, d), z, b in zip(items, J.z, J.bending, strict=True)]
+    bend, bend_bad = verdicts(cfg, grid, flexible, [box[k // nd].label for k in range(len(items))])
+    bad |= bend_bad
 
     def pick(values: list[Array], by: str) -> tuple[Pole | None, Corner | None]:
         k = int(np.argmin([v.min() for v in values]))
@@ -134,10 +142,17 @@ def verify_mode_corners(
         least_corner=lc,
         bands=bands(grid, bad),
         screen=scr,
+        bending=bend,
     )
     if out.passed:
         return out
-    return replace(out, summary=_summary(cfg, out), details=_details(cfg, out))
+    summary, details = (_summary(cfg, out), _details(cfg, out)) if rigid_bad else ("", ())
+    failing = [b for b in bend if not b.passed]
+    if failing:  # a bending mode's spillover at a corner: named first
+        head = f"{out.mode}: at the tolerance corners, " + "; ".join(b.text for b in failing)
+        details = (f"{failing[0].name}: remedy: {REMEDY}", summary, *details)
+        summary, details = head, tuple(d for d in details if d)
+    return replace(out, summary=summary, details=details)
 
 
 def _summary(cfg: Config, m: CornerVerification) -> str:
