@@ -1,7 +1,9 @@
 """The pipeline as one function: config -> analysis -> design -> verification -> timing ->
 static load and unbalance ->
 quantization -> re-verification -> speed-validity fallback -> C -> cycle costs, returned as
-one frozen :class:`Run`.
+one frozen :class:`Run`. The design and its searches take the rigid rotor; with bending modes
+(``[[bending]]``) every verification closes the loop on the flexible one
+(:mod:`amb_codegen.verify.bending`).
 
 Pure functions only: :func:`run` never raises for a refused design (the refusal is a value,
 :class:`Rejection`); the CLI writes the files or prints the refusal, the report draws the same
@@ -10,6 +12,7 @@ value.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from amb_codegen import analysis, design, quantize, verify
@@ -26,6 +29,7 @@ from amb_codegen.verify import load as static_load
 from amb_codegen.verify import noise as loop_noise
 from amb_codegen.verify import period as isr_period
 from amb_codegen.verify import tolerance as verify_corners
+from amb_codegen.verify.bending import BendingVerdict
 
 #: The stages, in order; :func:`run` stops after the one it is given.
 STAGES: tuple[str, ...] = (
@@ -194,6 +198,31 @@ def critical_speeds(an: analysis.Analysis) -> dict[str, tuple[verify.Critical, .
     return out
 
 
+def _bending_summary(
+    bad: Sequence[verify.ModeVerification | verify_corners.CornerVerification],
+) -> str:
+    """The first line when bending modes miss ``verify.bending_damping_min`` in several modes:
+    each failing bending mode with, per operating mode, its worst damping, speed and corner."""
+    per: dict[int, list[tuple[str, BendingVerdict]]] = {}
+    for m in bad:
+        for b in m.bending:
+            if not b.passed:
+                per.setdefault(b.index, []).append((m.mode, b))
+    parts = []
+    for items in per.values():
+        b0 = items[0][1]
+        where = ", ".join(
+            f"{mode} {b.damping:.4f} at {verify.fmt_bands(b.bands)} (worst "
+            f"{b.speed_rad_s:.1f} rad/s, {b.corner})"
+            for mode, b in items
+        )
+        parts.append(
+            f"{b0.name} misses verify.bending_damping_min {b0.minimum:g}: closed-loop damping "
+            + where
+        )
+    return "; ".join(parts)
+
+
 def _verification_rejection(
     cfg: Config, stage: str, ver: verify.Verification, lead: str = ""
 ) -> Rejection:
@@ -201,6 +230,9 @@ def _verification_rejection(
     if len(bad) == 1:
         return Rejection(cfg.source, stage, lead + bad[0].summary, bad[0].details)
     details = [d for m in bad for d in (m.summary, *(f"  {x}" for x in m.details))]
+    bend = _bending_summary(bad)
+    if bend:
+        return Rejection(cfg.source, stage, lead + bend, tuple(details))
     summary = "; ".join(f"{m.mode} at {verify.fmt_bands(m.bands)}" for m in bad)
     return Rejection(cfg.source, stage, f"{lead}{summary} miss their margins", tuple(details))
 
@@ -210,6 +242,10 @@ def _corner_rejection(cfg: Config, cv: dict[str, verify_corners.CornerVerificati
     if len(bad) == 1:
         return Rejection(cfg.source, "tolerance", bad[0].summary, bad[0].details)
     details = [d for m in bad for d in (m.summary, *(f"  {x}" for x in m.details))]
+    bend = _bending_summary(bad)
+    if bend:
+        lead = f"at the tolerance corners, {bend}"
+        return Rejection(cfg.source, "tolerance", lead, tuple(details))
     summary = "; ".join(f"{m.mode} at {verify.fmt_bands(m.bands)}" for m in bad)
     return Rejection(
         cfg.source,
@@ -266,14 +302,17 @@ def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Ru
     r = Run(cfg=cfg, analysis=an, critical=crit)
     if not go("design"):
         return done(r)
-    base = design.design(cfg)
-    choice = cutoff_choice.choose(cfg, base)
+    # the design and its searches see the rigid rotor; every verification the flexible one
+    rigid = replace(cfg, bending=()) if cfg.bending else cfg
+    base = design.design(rigid)
+    choice = cutoff_choice.choose(rigid, base)
     if choice.problem:
         rej.append(Rejection(cfg.source, "design", choice.problem))
     user, cfg = cfg, cutoff_choice.pin(cfg, choice)  # the cutoff every law uses from here on
-    des, search = robust.harden(cfg, base, crit)
+    rigid = replace(cfg, bending=()) if cfg.bending else cfg
+    des, search = robust.harden(rigid, base, crit)
     des, fb_choice = fallback_search.choose(
-        cfg, des, crit, {n: s.screen for n, s in search.items()}
+        rigid, des, crit, {n: s.screen for n, s in search.items()}
     )
     r = replace(r, design=des, search=search, cutoff=choice, fallback_choice=fb_choice)
     if not go("verification"):
@@ -286,7 +325,8 @@ def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Ru
         rej.append(Rejection(cfg.source, "noise", saturating[0], saturating[1:]))
     if not ver.passed:
         rej.append(_verification_rejection(cfg, "verification", ver))
-    prior = {n: s.screen for n, s in search.items()}
+    # the search's screens are the rigid rotor's: with bending modes the corners close anew
+    prior = {n: s.screen for n, s in search.items()} if not cfg.bending else {}
     cv = verify_corners.verify_corners(cfg, des, crit, prior)
     r = replace(r, corners=cv)
     if ver.passed and not all(m.passed for m in cv.values()):

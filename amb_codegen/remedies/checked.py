@@ -23,6 +23,7 @@ from amb_codegen.remedies.changes import (
     tolerance_candidates,
 )
 from amb_codegen.verify import period as isr_period
+from amb_codegen.verify.tolerance import CornerVerification
 
 
 def checked_remedies(
@@ -130,7 +131,9 @@ def advise(r: Run) -> Run:
     out: list[Rejection] = []
     for rj in r.rejections:
         more: tuple[str, ...] = ()
-        if rj.stage == "verification" and r.verification is not None and r.analysis is not None:
+        if _spillover_only(r, rj.stage):
+            pass  # no change of the rigid design tried here damps a bending mode: the filter does
+        elif rj.stage == "verification" and r.verification is not None and r.analysis is not None:
             more = checked_remedies(r.cfg, r.verification, r.analysis)
         elif rj.stage == "tolerance" and r.verification is not None and r.analysis is not None:
             assert r.corners is not None and r.design is not None
@@ -145,6 +148,18 @@ def advise(r: Run) -> Run:
             more = checked_period(r.cfg, r.costs)
         out.append(replace(rj, details=rj.details + more) if more else rj)
     return replace(r, rejections=tuple(out))
+
+
+def _spillover_only(r: Run, stage: str) -> bool:
+    """The refusal of ``stage`` is the bending modes' alone: the rigid margins hold in every
+    failing mode (the remedy named is the bending filter, :mod:`amb_codegen.verify.bending`)."""
+    modes: list[verify.ModeVerification] | list[CornerVerification] = []
+    if stage == "verification" and r.verification is not None:
+        modes = list(r.verification.modes.values())
+    elif stage == "tolerance" and r.corners is not None:
+        modes = list(r.corners.values())
+    bad = [m for m in modes if not m.passed]
+    return bool(bad) and all(m.rigid_passed for m in bad)
 
 
 def run(cfg: Config, *, until: str = STAGES[-1], keep_going: bool = False) -> Run:

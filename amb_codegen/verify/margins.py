@@ -74,6 +74,7 @@ class ModeVerification:
     summary: str = ""
     details: tuple[str, ...] = ()
     bending: tuple[BendingVerdict, ...] = ()
+    rigid_passed: bool = True
 
     @property
     def message(self) -> str:
@@ -177,6 +178,7 @@ def verify_mode(
         bad_bands,
         no_lqr,
         bending=bend,
+        rigid_passed=not rigid_bad,
     )
     if passed:
         return m

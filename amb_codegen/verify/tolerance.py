@@ -62,6 +62,8 @@ class CornerVerification:
     #: every bending mode's least closed-loop damping over the corners
     #: (:mod:`amb_codegen.verify.bending`)
     bending: tuple[BendingVerdict, ...] = ()
+    #: the rigid margins hold at every corner (a failure is the bending modes' alone)
+    rigid_passed: bool = True
 
     @property
     def message(self) -> str:
@@ -143,6 +145,7 @@ def verify_mode_corners(
         bands=bands(grid, bad),
         screen=scr,
         bending=bend,
+        rigid_passed=not rigid_bad,
     )
     if out.passed:
         return out
