@@ -46,7 +46,8 @@ SEED = 20260101
 def test_dataclass_fields_correspond_to_schema_keys() -> None:
     """One field per key, same names, same order, same types; one Config field per section."""
     hints = typing.get_type_hints(Config)
-    fields = [f.name for f in dataclasses.fields(Config) if f.name != "source"]
+    # ``bending`` is the [[bending]] array of tables (amb_codegen.config.schema_bending)
+    fields = [f.name for f in dataclasses.fields(Config) if f.name not in ("source", "bending")]
     assert fields == [f for sec in config.SCHEMA.values() for f in sec.fields]
     for section, sec in config.SCHEMA.items():
         if sec.cls is None:
