@@ -80,7 +80,7 @@ def test_required_keys_are_the_physical_data() -> None:
 #: Keys added since the hand-kept file, with their defaults: the static load and unbalance the
 #: build checks, the fault modes' integral-weight factor, the tolerance box, the derivative's
 #: filter, the amplifier, the noise, the fault detector's CUSUM and flag qualification, the
-#: speed validity and the amplifiers' ready wait, the trips and the landing.
+#: speed validity and the amplifiers' ready wait, the trips and the landing, the bending modes.
 ADDED_SINCE_HAND_KEPT = {
     "fault.residual_allowance": 0.1,
     "fault.residual_min_periods": 3,
@@ -90,7 +90,17 @@ ADDED_SINCE_HAND_KEPT = {
     "load": {"force": 0.0, "direction_deg": 0.0},
     "unbalance": {"eccentricity": 2e-6, "couple": 20e-6, "grade": 0.0},
     "fault_design.integral_weight_factor": (1.0, 1.0),
-    "tolerance": {"mass": 0.1, "Ie": 0.1, "Ip": 0.0, "ki": (0.1, 0.1), "kx": (0.2, 0.2)},
+    "tolerance": {
+        "mass": 0.1,
+        "Ie": 0.1,
+        "Ip": 0.0,
+        "ki": (0.1, 0.1),
+        "kx": (0.2, 0.2),
+        "bending_frequency": 0.1,
+    },
+    # the bending modes (issue 21): the array and the keys only they read
+    "bending": (),
+    "verify.bending_damping_min": 0.005,
     "law": {"derivative_cutoff_hz": 0.0},
     "amplifier": {"bandwidth_hz": 1500.0, "slew_rate": 5000.0},
     "noise": {"sensor_rms": 1e-6, "current_rms": 0.02, "reference_rms_max": 0.5},
