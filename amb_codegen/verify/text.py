@@ -15,6 +15,7 @@ from amb_codegen.verify import (
     Verification,
     worst_text,
 )
+from amb_codegen.verify.bending import BendingVerdict
 from amb_codegen.verify.corners import Corner
 from amb_codegen.verify.noise import ModeNoise
 from amb_codegen.verify.tolerance import CornerVerification
@@ -58,8 +59,32 @@ def corners_json(cv: Mapping[str, CornerVerification]) -> dict[str, object]:
             "least_damped_corner": _corner(m.least_corner),
             "failing_bands_rad_s": [[jsondoc.number(x) for x in b] for b in m.bands],
             "message": m.message,
+            **_bending(m.bending),
         }
         for n, m in cv.items()
+    }
+
+
+def _bending(verdicts: tuple[BendingVerdict, ...]) -> dict[str, object]:
+    """``{"bending": [...]}``: each bending mode's least closed-loop damping, where, and its
+    failing speeds; nothing for a rigid rotor (its document is the rigid tool's)."""
+    if not verdicts:
+        return {}
+    return {
+        "bending": [
+            {
+                "frequency_hz": jsondoc.number(b.frequency_hz),
+                "passed": b.passed,
+                "damping": jsondoc.number(b.damping),
+                "damping_min": jsondoc.number(b.minimum),
+                "speed_rad_s": jsondoc.number(b.speed_rad_s),
+                "delay": b.delay,
+                "pole_hz": jsondoc.number(b.pole_hz),
+                "corner": b.corner,
+                "failing_bands_rad_s": [[jsondoc.number(x) for x in r] for r in b.bands],
+            }
+            for b in verdicts
+        ]
     }
 
 
@@ -88,6 +113,7 @@ def to_json(
                 "failing_bands_rad_s": [[jsondoc.number(x) for x in b] for b in m.bands],
                 "no_lqr_bands_rad_s": [[jsondoc.number(x) for x in b] for b in m.no_lqr],
                 "message": m.message,
+                **_bending(m.bending),
             }
             for n, m in ver.modes.items()
         },
@@ -115,6 +141,7 @@ def to_text(ver: Verification, corners: Mapping[str, CornerVerification] | None 
                 f"           least damped: zeta = {p.damping:.3f} at {p.speed_rad_s:.1f} rad/s "
                 f"({p.freq_rad_s:.1f} rad/s)"
             )
+        lines += [f"           {b.text}" for b in m.bending]  # none for a rigid rotor
         if m.summary:  # the details (cause, remedy) follow the error line of the refusal
             lines.append(f"           {m.summary}")
     if corners:
