@@ -22,7 +22,7 @@ import scipy.linalg
 from amb_codegen import admit, config, design, model, pipeline, verify
 from amb_codegen.config import BendingMode, ConfigError
 from amb_codegen.host import simulate
-from amb_codegen.verify import bending
+from amb_codegen.verify import bending, corners
 from tests import helpers, reference
 from tests.sim_fixtures import c_controller, default_cfg, default_design
 
@@ -271,3 +271,11 @@ def test_c_in_loop_impulse_on_the_bending_mode(
         assert last > 3.0 * first, (case, first, last)
     else:
         assert last < 0.5 * first, (case, first, last)
+
+
+def test_tolerance_corners_vary_the_bending_frequency() -> None:
+    cfg = admit.load(DATA)
+    assert ("bending_frequency", 0.1) in corners.varied(cfg, "fault_B")
+    assert "bending_frequency" not in dict(corners.varied(admit.load(None), "fault_B"))
+    low = corners.perturb(cfg, {"bending_frequency": -0.1})
+    assert low.bending[0].frequency_hz == pytest.approx(756.0, rel=1e-15)
