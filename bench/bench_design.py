@@ -60,7 +60,7 @@ def with_points(points: int) -> config.Config:
     corners and the weight search are measured by ``bench_tolerance.py``.
     """
     cfg = admit.load(None)
-    zero = config.ToleranceConfig(0.0, 0.0, 0.0, (0.0, 0.0), (0.0, 0.0))
+    zero = config.ToleranceConfig(0.0, 0.0, 0.0, (0.0, 0.0), (0.0, 0.0), 0.0)
     return replace(cfg, schedule=replace(cfg.schedule, points=points), tolerance=zero)
 
 

@@ -39,7 +39,7 @@ WORKING, SENSORS = "B", (1, 3)
 
 def _only(cfg: config.Config, **tol: object) -> config.Config:
     """``cfg`` with every tolerance 0 except ``tol``."""
-    zero = config.ToleranceConfig(0.0, 0.0, 0.0, (0.0, 0.0), (0.0, 0.0))
+    zero = config.ToleranceConfig(0.0, 0.0, 0.0, (0.0, 0.0), (0.0, 0.0), 0.0)
     return replace(cfg, tolerance=replace(zero, **tol))
 
 
