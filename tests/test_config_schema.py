@@ -46,7 +46,8 @@ SEED = 20260101
 def test_dataclass_fields_correspond_to_schema_keys() -> None:
     """One field per key, same names, same order, same types; one Config field per section."""
     hints = typing.get_type_hints(Config)
-    fields = [f.name for f in dataclasses.fields(Config) if f.name != "source"]
+    # ``bending`` is the [[bending]] array of tables (amb_codegen.config.schema_bending)
+    fields = [f.name for f in dataclasses.fields(Config) if f.name not in ("source", "bending")]
     assert fields == [f for sec in config.SCHEMA.values() for f in sec.fields]
     for section, sec in config.SCHEMA.items():
         if sec.cls is None:
@@ -79,7 +80,7 @@ def test_required_keys_are_the_physical_data() -> None:
 #: Keys added since the hand-kept file, with their defaults: the static load and unbalance the
 #: build checks, the fault modes' integral-weight factor, the tolerance box, the derivative's
 #: filter, the amplifier, the noise, the fault detector's CUSUM and flag qualification, the
-#: speed validity and the amplifiers' ready wait, the trips and the landing.
+#: speed validity and the amplifiers' ready wait, the trips and the landing, the bending modes.
 ADDED_SINCE_HAND_KEPT = {
     "fault.residual_allowance": 0.1,
     "fault.residual_min_periods": 3,
@@ -89,7 +90,17 @@ ADDED_SINCE_HAND_KEPT = {
     "load": {"force": 0.0, "direction_deg": 0.0},
     "unbalance": {"eccentricity": 2e-6, "couple": 20e-6, "grade": 0.0},
     "fault_design.integral_weight_factor": (1.0, 1.0),
-    "tolerance": {"mass": 0.1, "Ie": 0.1, "Ip": 0.0, "ki": (0.1, 0.1), "kx": (0.2, 0.2)},
+    "tolerance": {
+        "mass": 0.1,
+        "Ie": 0.1,
+        "Ip": 0.0,
+        "ki": (0.1, 0.1),
+        "kx": (0.2, 0.2),
+        "bending_frequency": 0.1,
+    },
+    # the bending modes (issue 21): the array and the keys only they read
+    "bending": (),
+    "verify.bending_damping_min": 0.005,
     "law": {"derivative_cutoff_hz": 0.0},
     "amplifier": {"bandwidth_hz": 1500.0, "slew_rate": 5000.0},
     "noise": {"sensor_rms": 1e-6, "current_rms": 0.02, "reference_rms_max": 0.5},
