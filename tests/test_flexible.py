@@ -279,3 +279,14 @@ def test_tolerance_corners_vary_the_bending_frequency() -> None:
     assert "bending_frequency" not in dict(corners.varied(admit.load(None), "fault_B"))
     low = corners.perturb(cfg, {"bending_frequency": -0.1})
     assert low.bending[0].frequency_hz == pytest.approx(756.0, rel=1e-15)
+
+
+def test_the_remedy_names_the_filter_only_where_there_is_none() -> None:
+    """Without a bending filter the refusal advises one; with the filter enabled (it is in the
+    verified loop) it advises other filter parameters, not the filter it already has."""
+    text = DATA.read_text(encoding="utf-8")
+    plain = admit.parse(text, "bending.toml")
+    filtered = admit.parse(text + "\n[bending_filter]\nenabled = true\n", "filtered.toml")
+    assert not plain.bending_filter.enabled and filtered.bending_filter.enabled
+    assert bending.remedy(plain).startswith("a bending filter ([bending_filter]")
+    assert bending.remedy(filtered).startswith("other [bending_filter] parameters")

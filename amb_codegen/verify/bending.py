@@ -226,9 +226,21 @@ def verdicts(
     return tuple(out), bad_any
 
 
-#: The remedy of a bending mode below its damping minimum.
+#: The remedy of a bending mode below its damping minimum, without a bending filter.
 REMEDY = (
     "a bending filter ([bending_filter]: the 2014 paper's eq. 23, a low-pass times a lead-lag "
     "on each sensor signal) that puts the controller's phase at the mode into the stable area "
     "(Fig. 3); or relaxed verify.bending_damping_min if the structural damping is known higher"
 )
+#: The remedy with the bending filter enabled (it is in the verified loop and does not do it).
+REMEDY_FILTERED = (
+    "other [bending_filter] parameters for this mode: the enabled filter (in the verified loop) "
+    "leaves the controller's phase at the mode outside the stable area (Fig. 3); or relaxed "
+    "verify.bending_damping_min if the structural damping is known higher"
+)
+
+
+def remedy(cfg: Config) -> str:
+    """What to change for a bending mode below its damping minimum (:data:`REMEDY` or, with
+    the bending filter enabled, :data:`REMEDY_FILTERED`)."""
+    return REMEDY_FILTERED if cfg.bending_filter.enabled else REMEDY

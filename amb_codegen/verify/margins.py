@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
-from amb_codegen.verify.bending import REMEDY, BendingVerdict, bending_poles, verdicts
+from amb_codegen.verify.bending import BendingVerdict, bending_poles, remedy, verdicts
 from amb_codegen.verify.loops import loop_poles, mode_loops
 from amb_codegen.verify.poles import DEADBEAT as DEADBEAT
 from amb_codegen.verify.poles import REAL_POLE as REAL_POLE
@@ -186,7 +186,7 @@ def verify_mode(
     failing = [b for b in bend if not b.passed]
     if failing:  # a bending mode's spillover: named first, the rigid verdict follows
         head = f"{m.mode}: " + "; ".join(b.text for b in failing)
-        details = (*(f"{b.name}: remedy: {REMEDY}" for b in failing[:1]), summary, *details)
+        details = (*(f"{b.name}: remedy: {remedy(cfg)}" for b in failing[:1]), summary, *details)
         summary, details = head, tuple(d for d in details if d)
     return replace(m, summary=summary, details=details)
 

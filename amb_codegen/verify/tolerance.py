@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.verify import REAL_POLE, Critical, Pole, bands, fmt_bands, pole_metrics, pole_text
-from amb_codegen.verify.bending import REMEDY, BendingVerdict, verdicts
+from amb_codegen.verify.bending import BendingVerdict, remedy, verdicts
 from amb_codegen.verify.corners import (
     Corner,
     Screen,
@@ -153,7 +153,7 @@ def verify_mode_corners(
     failing = [b for b in bend if not b.passed]
     if failing:  # a bending mode's spillover at a corner: named first
         head = f"{out.mode}: at the tolerance corners, " + "; ".join(b.text for b in failing)
-        details = (f"{failing[0].name}: remedy: {REMEDY}", summary, *details)
+        details = (f"{failing[0].name}: remedy: {remedy(cfg)}", summary, *details)
         summary, details = head, tuple(d for d in details if d)
     return replace(out, summary=summary, details=details)
 
