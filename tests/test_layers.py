@@ -20,8 +20,8 @@ import amb_codegen
 #: The floors, bottom first; a stage imports only its own modules and stages of lower floors.
 FLOORS: tuple[tuple[str, ...], ...] = (
     ("__init__", "interface", "errors", "jsondoc", "threads"),
-    ("config", "fixed", "files", "events", "fe"),
-    ("model", "law"),
+    ("config", "fixed", "files", "events"),
+    ("model", "law", "fe"),
     ("analysis", "design"),
     ("quantize",),
     ("admit", "host", "emit"),

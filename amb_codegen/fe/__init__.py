@@ -12,7 +12,6 @@ from __future__ import annotations
 from amb_codegen.fe.entries import (
     DEFAULT_DAMPING,
     PLANE_KEYS,
-    BendingEntry,
     Conversion,
     Planes,
     compare,
@@ -26,7 +25,6 @@ from amb_codegen.fe.source import MissingExtra, read_ross
 __all__ = [
     "DEFAULT_DAMPING",
     "PLANE_KEYS",
-    "BendingEntry",
     "Conversion",
     "FreeFree",
     "MissingExtra",

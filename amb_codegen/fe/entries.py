@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from amb_codegen.config import BendingMode
 from amb_codegen.errors import ConfigError
 from amb_codegen.fe.freefree import FreeFree, Rigid, displacement, modes, nodes, plane, rigid
 
@@ -39,23 +40,6 @@ class Planes:
 
 
 @dataclass(frozen=True)
-class BendingEntry:
-    """One ``[[bending]]`` entry (a mode pair x/y); fields named as the TOML keys.
-
-    ``frequency_hz`` at standstill [Hz], ``damping`` ratio [-], ``modal_mass`` [kg] the shape
-    values are normalised to, ``actuator`` / ``sensor`` the shape at planes A, B [-],
-    ``gyroscopic`` the modal gyroscopic coefficient g [kg].
-    """
-
-    frequency_hz: float
-    damping: float
-    modal_mass: float
-    actuator: tuple[float, float]
-    sensor: tuple[float, float]
-    gyroscopic: float
-
-
-@dataclass(frozen=True)
 class Conversion:
     """The entries and what they were derived with.
 
@@ -68,7 +52,7 @@ class Conversion:
     rigid: Rigid
     sense: float
     ends: tuple[float, float]
-    entries: tuple[BendingEntry, ...]
+    entries: tuple[BendingMode, ...]
     nodes: tuple[tuple[float, ...], ...]
     modelled_damping: bool
 
@@ -111,7 +95,7 @@ def convert(
         sign = 1.0 if displacement(p, m.shape, body.cog + sense * ends[0]) >= 0 else -1.0
         at = [sign * displacement(p, m.shape, body.cog + sense * pos) for pos in positions]
         entries.append(
-            BendingEntry(
+            BendingMode(
                 frequency_hz=m.frequency_hz,
                 damping=m.damping if modelled else DEFAULT_DAMPING,
                 modal_mass=mass,
@@ -168,7 +152,7 @@ def compare(body: Rigid, mass: float, Ie: float, Ip: float) -> tuple[str, ...]:
     return tuple(out)
 
 
-def toml_text(entries: Sequence[BendingEntry], comments: Sequence[str]) -> str:
+def toml_text(entries: Sequence[BendingMode], comments: Sequence[str]) -> str:
     """The ``[[bending]]`` tables, ready to paste into a configuration, after ``comments``."""
     out = [f"# {line}" if line else "#" for line in comments]
     for e in entries:
