@@ -81,3 +81,10 @@ def shared_runs(monkeypatch: pytest.MonkeyPatch) -> None:
     invoke a command on a configuration another test also runs and only read its output — never
     for a test that patches a stage (it would get the unpatched run)."""
     monkeypatch.setattr(remedies, "run", helpers.command_run)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The tests marked ``slow`` first, the rest in their order: pytest-xdist's workers then
+    start on the longest runs and share out the short ones at the end (longest first), instead
+    of one worker finishing a long run alone while the other waits."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

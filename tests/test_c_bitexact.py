@@ -154,6 +154,7 @@ def interp_default_pair(interpolating: cbuild.CBuild) -> tuple[CController, IntC
     return CController.load(b.lib, b.manifest), IntController(b.quantized)
 
 
+@pytest.mark.slow
 def test_mode_switch_in_every_period_of_a_fill(
     interp_default_pair: tuple[CController, IntController],
 ) -> None:
@@ -217,6 +218,7 @@ def short_divider_pair(
     return CController.load(b.lib, b.manifest), IntController(b.quantized)
 
 
+@pytest.mark.slow
 def test_short_dividers(short_divider_pair: tuple[CController, IntController]) -> None:
     c, model = short_divider_pair
     stories = (

@@ -129,6 +129,7 @@ def misra(files: list[Path], includes: list[Path]) -> set[tuple[str, str, str]]:
     return found
 
 
+@pytest.mark.slow
 def test_misra_essential_types_and_shifts(variant: cbuild.CBuild) -> None:
     """Only the documented deviation: the one arithmetic right shift of a signed value (10.1)."""
     out = variant.out_dir
@@ -136,6 +137,7 @@ def test_misra_essential_types_and_shifts(variant: cbuild.CBuild) -> None:
     assert misra(srcs, [out]) == {("amb_fixed.h", "10.1", "return x >> n;")}
 
 
+@pytest.mark.slow
 def test_misra_essential_types_and_shifts_in_the_shell(default_c: cbuild.CBuild) -> None:
     out = default_c.out_dir
     shell = [out / n for n in sorted(render.FIRMWARE) if n.endswith(".c")]

@@ -270,6 +270,7 @@ def test_build_prints_the_summary(default_build: pipeline.Run) -> None:
         assert needle in text, needle
 
 
+@pytest.mark.slow
 def test_rejected_build_leaves_the_previous_output(
     default_build: pipeline.Run, tmp_path: Path
 ) -> None:

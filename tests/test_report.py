@@ -129,6 +129,7 @@ def refused_report(refused_counted: tuple[report.Report, Counter[str]]) -> repor
     return refused_counted[0]
 
 
+@pytest.mark.slow
 def test_report_runs_every_stage_once(
     default_counted: tuple[report.Report, Counter[str]],
     refused_counted: tuple[report.Report, Counter[str]],
@@ -295,6 +296,7 @@ def test_refused_report_shows_why(refused_report: report.Report) -> None:
     assert "is skipped too" in refused_report.summary
 
 
+@pytest.mark.slow
 def test_cli_report_of_a_refused_design(tmp_path: Path) -> None:
     """Exit 0 with the report written and the verdict printed (product numerics)."""
     cfg_file = tmp_path / "table_i.toml"

@@ -246,6 +246,7 @@ def test_design_json_records_weights_per_point(shared_runs: None) -> None:
     assert doc["verification"]["passed"]
 
 
+@pytest.mark.slow
 def test_no_weights_hold_refuses_naming_band_and_corner() -> None:
     """I_p +-10 % on top of the defaults: fault A cannot be held (README); the refusal is the
     tolerance stage's, names a band and a corner with I_p in it, and eq. 47 stays there."""
@@ -286,6 +287,7 @@ def test_reused_loops_equal_a_fresh_corner_screen(
         assert np.array_equal(a, b)
 
 
+@pytest.mark.slow
 def test_analyze_recommends_the_checked_least_anisotropy(tmp_path: Path) -> None:
     """The isotropic Table I rotor at the default tolerances: ``analyze --tolerances`` names an
     anisotropy of the dead bearing A as checked, the steps below it as refused, and the

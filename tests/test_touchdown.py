@@ -157,6 +157,7 @@ def _advised_periods_pass(cfg: config.Config, line: str, des: design.Design) -> 
     return value
 
 
+@pytest.mark.slow
 def test_too_slow_detection_is_refused(
     default_cfg: config.Config, default_design: design.Design
 ) -> None:
@@ -177,6 +178,7 @@ def test_too_slow_detection_is_refused(
     _advised_periods_pass(cfg, line, default_design)
 
 
+@pytest.mark.slow
 def test_the_remedy_search_goes_on_until_a_value_passes(
     default_cfg: config.Config, default_design: design.Design
 ) -> None:

@@ -337,6 +337,7 @@ def test_no_lqr_is_said_and_no_inapplicable_remedy() -> None:
     assert "bias flux" in text
 
 
+@pytest.mark.slow
 def test_a_remedy_the_loader_would_refuse_is_not_offered() -> None:
     """Twice the table points of the default (64) exceeds the tables' memory budget."""
     from amb_codegen import remedies
@@ -352,6 +353,7 @@ def test_a_remedy_the_loader_would_refuse_is_not_offered() -> None:
     assert not any("points = 64" in c.toml for c in offered)
 
 
+@pytest.mark.slow
 def test_a_remedy_refused_before_its_verification_is_reported() -> None:
     """A candidate whose design is refused (no derivative cutoff meets the noise target) is
     listed as tried and refused with that reason; it used to stop the remedies with an
