@@ -228,14 +228,17 @@ def verdicts(
 
 #: The remedy of a bending mode below its damping minimum, without a bending filter.
 REMEDY = (
-    "a bending filter ([bending_filter]: the 2014 paper's eq. 23, a low-pass times a lead-lag "
-    "on each sensor signal) that puts the controller's phase at the mode into the stable area "
+    "a bending filter ([bending_filter] enabled = true, with its parameters: the 2014 paper's "
+    "eq. 23, a low-pass times a lead-lag on each sensor signal) that puts the controller's "
+    "phase at the mode into the stable area "
     "(Fig. 3); or relaxed verify.bending_damping_min if the structural damping is known higher"
 )
 #: The remedy with the bending filter enabled (it is in the verified loop and does not do it).
 REMEDY_FILTERED = (
-    "other [bending_filter] parameters for this mode: the enabled filter (in the verified loop) "
-    "leaves the controller's phase at the mode outside the stable area (Fig. 3); or relaxed "
+    "other [bending_filter] parameters for this mode (lowpass_hz, lowpass_damping and the "
+    "lead-lag's numerator_* / denominator_*, per mode): the enabled filter (in the verified "
+    "loop) leaves the controller's phase at the mode outside the stable area (Fig. 3) at delay "
+    "0 or 1; or relaxed "
     "verify.bending_damping_min if the structural damping is known higher"
 )
 
