@@ -10,6 +10,7 @@ raw integers live in :mod:`amb_codegen.quantize`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 #: Value of ``AMB_API_VERSION`` in ``amb_controller.h``; a firmware shell checks it.
 API_VERSION = 1
@@ -122,27 +123,27 @@ class Mode:
     name: str
     doc: str
 
-    @property
+    @cached_property
     def dead(self) -> tuple[Bearing, ...]:
         """The defective bearings."""
         return tuple(b for b in BEARINGS if self.code & b.bit)
 
-    @property
+    @cached_property
     def working_bearings(self) -> tuple[Bearing, ...]:
         """The bearings that still act."""
         return tuple(b for b in BEARINGS if not self.code & b.bit)
 
-    @property
+    @cached_property
     def working(self) -> str:
         """Names of the working bearings: ``"AB"``, ``"B"``, ``"A"`` or ``""``."""
         return "".join(b.name for b in self.working_bearings)
 
-    @property
+    @cached_property
     def actuators(self) -> tuple[int, ...]:
         """Indices into ``i`` of the driven currents, ascending (x before y of one bearing)."""
         return tuple(sorted(c for b in self.working_bearings for c in b.coils))
 
-    @property
+    @cached_property
     def integrator_sensors(self) -> tuple[int, ...]:
         """Indices into ``y`` of the signals the integral action acts on: the working bearings'
         own sensors (2020 paper, eq. 39)."""

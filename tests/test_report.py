@@ -44,6 +44,7 @@ from amb_codegen.report.responses import peak_text
 from amb_codegen.verify import sensitivity as sens
 from amb_codegen.verify import touchdown
 from tests.helpers import TABLE_I
+from tests.shared import across_workers
 
 #: Coarse numerics for the tests: 150 log points (5.6 % apart) and one refinement pass.
 COARSE = Options(freq_points=150, refine_passes=1, tradeoff_points=3)
@@ -110,13 +111,20 @@ def counted_report(cfg: config.Config) -> tuple[report.Report, Counter[str]]:
 
 
 @pytest.fixture(scope="module")
-def default_counted() -> tuple[report.Report, Counter[str]]:
-    return counted_report(admit.load(None))
+def default_counted(tmp_path_factory: pytest.TempPathFactory) -> tuple[report.Report, Counter[str]]:
+    # once per run, not once per worker that runs a test of this module
+    return across_workers(
+        tmp_path_factory, "report-default", lambda: counted_report(admit.load(None))
+    )
 
 
 @pytest.fixture(scope="module")
-def refused_counted() -> tuple[report.Report, Counter[str]]:
-    return counted_report(admit.parse(TABLE_I, "table_i.toml"))
+def refused_counted(tmp_path_factory: pytest.TempPathFactory) -> tuple[report.Report, Counter[str]]:
+    return across_workers(
+        tmp_path_factory,
+        "report-refused",
+        lambda: counted_report(admit.parse(TABLE_I, "table_i.toml")),
+    )
 
 
 @pytest.fixture(scope="module")

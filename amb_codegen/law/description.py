@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 from amb_codegen.interface import SENSORS, Mode
 from amb_codegen.law.term import StateVar, Term
@@ -68,34 +69,42 @@ class ModeLaw:
     mode: Mode
     terms: tuple[Term, ...]
 
-    @property
+    @cached_property
     def rows(self) -> int:
         """Driven currents."""
         return len(self.mode.actuators)
 
-    @property
+    @cached_property
     def blocks(self) -> tuple[Term, ...]:
         """The terms with a gain block, in table order."""
         return tuple(t for t in self.terms if t.block is not None)
 
     def width(self, block: str) -> int:
         """Entries of ``block`` per row."""
-        return len(self._term(block).columns(self))
+        return self._layout[block][1]
 
     def offset(self, block: str, r: int = 0) -> int:
         """Index in a gain set of row ``r``'s first entry of ``block`` (blocks row-major, in
         :attr:`blocks` order)."""
+        first, width = self._layout[block]
+        return first + r * width
+
+    @cached_property
+    def _layout(self) -> dict[str, tuple[int, int]]:
+        """Per block: the index of its first entry in a gain set and its entries per row (the
+        integer model asks for them every row of every period)."""
+        out: dict[str, tuple[int, int]] = {}
         off = 0
         for t in self.blocks:
-            if t.block == block:
-                return off + r * len(t.columns(self))
-            off += self.rows * len(t.columns(self))
-        raise KeyError(block)
+            width = len(t.columns(self))
+            out[str(t.block)] = (off, width)
+            off += self.rows * width
+        return out
 
     @property
     def stride(self) -> int:
         """int32 entries per gain set."""
-        return sum(self.rows * len(t.columns(self)) for t in self.blocks)
+        return sum(self.rows * w for _, w in self._layout.values())
 
     def _term(self, block: str) -> Term:
         return next(t for t in self.blocks if t.block == block)

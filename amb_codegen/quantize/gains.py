@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -120,13 +121,13 @@ class ModeTable:
         """Each gain block's entries, speeds x rows x columns (read from :attr:`sets`)."""
         return _block_ints(self.law, self.sets)
 
-    @property
+    @cached_property
     def shifts(self) -> dict[str, int]:
         """Rounding shift of each block's sum: into uA (P, D), into the integrators' format
         (I)."""
         return {str(t.block): f.shift for t, f in zip(self.law.blocks, self.formats, strict=True)}
 
-    @property
+    @cached_property
     def sum_shift(self) -> int:
         """Rounding shift of the row's one sum of the summed blocks' products (P, D) into uA:
         those blocks share their Q format."""
