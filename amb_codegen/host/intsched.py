@@ -107,6 +107,7 @@ class IntScheduler:
         self.w_sample = 0
         self.stale = sc.hold_periods + 1
         self.shadow: list[int] = self.fallback_set(normal)
+        self._expanded: tuple[ModeTable, list[int], tuple[int, ...]] | None = None
 
     def fallback_set(self, table: ModeTable) -> list[int]:
         """``amb_sched_fallback_set``: the mode's fallback set (its table row, or for a mode with
@@ -119,8 +120,16 @@ class IntScheduler:
         return self.stale > self.sc.hold_periods
 
     def gains(self, table: ModeTable) -> Sequence[int]:
-        """The full set of the law's layout: the shadow with the zeros and constants."""
-        return table.storage.expand(self.shadow)
+        """The full set of the law's layout: the shadow with the zeros and constants.
+
+        Kept while the shadow is the same list (every update assigns a new one; none is
+        changed in place) for the same table: the law asks for it every period."""
+        kept = self._expanded
+        if kept is not None and kept[0] is table and kept[1] is self.shadow:
+            return kept[2]
+        full = tuple(table.storage.expand(self.shadow))
+        self._expanded = (table, self.shadow, full)
+        return full
 
     def validity(self, speed_ok: int) -> tuple[bool, int]:
         """``amb_sched_validity``: count the periods without a valid speed (the fallback in
