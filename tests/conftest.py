@@ -33,8 +33,12 @@ from tests import cbuild, helpers  # noqa: E402
 
 @pytest.fixture(scope="session")
 def default_build() -> pipeline.Run:
-    """The default configuration through the whole build pipeline (in memory)."""
-    return pipeline.build(admit.load(None))
+    """The default configuration through the whole build pipeline (in memory); the tests'
+    memoized runs (:func:`tests.helpers.run`) hand it out for the default."""
+    cfg = admit.load(None)
+    r = pipeline.build(cfg)
+    helpers.made(cfg, r)
+    return r
 
 
 @pytest.fixture(scope="session")

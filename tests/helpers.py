@@ -38,6 +38,17 @@ def from_text(text: str, name: str = "test.toml") -> config.Config:
     return admit.parse(text, name)
 
 
+#: Whole runs made elsewhere in this test process (the session's build of the default,
+#: ``tests.conftest.default_build``), which :func:`run` hands out instead of running again.
+_made: dict[config.Config, pipeline.Run] = {}
+
+
+def made(cfg: config.Config, r: pipeline.Run) -> None:
+    """Record ``r``, the whole pipeline's run of ``cfg``, for :func:`run` (and so
+    :func:`command_run`) to hand out."""
+    _made[cfg] = r
+
+
 @functools.lru_cache(maxsize=64)
 def run(
     cfg: config.Config, until: str = pipeline.STAGES[-1], keep_going: bool = False
@@ -45,8 +56,12 @@ def run(
     """:func:`amb_codegen.pipeline.run`, once per ``(cfg, until, keep_going)`` in a test process.
 
     A run is frozen and the tests only read it, so the tests that ask for the same run share
-    one (a test that counts the stages a run executes calls the pipeline itself).
+    one (a test that counts the stages a run executes calls the pipeline itself). A whole run
+    that passed is the same run with or without ``keep_going``: one :func:`made` is used.
     """
+    r = _made.get(cfg)
+    if r is not None and until == pipeline.STAGES[-1] and r.rejection is None:
+        return r
     return pipeline.run(cfg, until=until, keep_going=keep_going)
 
 

@@ -272,7 +272,7 @@ def test_build_prints_the_summary(default_build: pipeline.Run) -> None:
 
 @pytest.mark.slow
 def test_rejected_build_leaves_the_previous_output(
-    default_build: pipeline.Run, tmp_path: Path
+    default_build: pipeline.Run, tmp_path: Path, shared_runs: None
 ) -> None:
     out = tmp_path / "amb"
     write_output(out, {"stale.txt": b"from an older build"}, "build")
