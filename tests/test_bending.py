@@ -23,7 +23,7 @@ from amb_codegen.interface import LAW_MODES
 from amb_codegen.law import bending
 from amb_codegen.law.description import describe
 from amb_codegen.law.statespace import Controller, controller
-from amb_codegen.quantize.bending import bending_term, l1_norm
+from amb_codegen.quantize.bending import bending_term, impulse_response, l1_norm
 from amb_codegen.quantize.filter import configured
 from amb_codegen.verify import detection
 from amb_codegen.verify.loops import Loops
@@ -327,3 +327,18 @@ def test_the_law_at_rest_reads_the_position() -> None:
     # every state but the integrators (which integrate -I y0) at its fixed point
     step = ctl.A[0] @ X + ctl.B[0] @ y0[0]
     assert np.allclose(step[:-4], X[:-4], rtol=1e-9, atol=1e-18)
+
+
+def test_impulse_response_is_lfilters_to_the_bit() -> None:
+    """The quantizer's own biquad recursion against ``scipy.signal.lfilter`` (the reference it
+    replaces, for the start-up time): 500 random stable biquads, 4001 terms each, equal to the
+    bit (the same operations in the same order)."""
+    rng = np.random.default_rng(20261225)
+    impulse = np.zeros(4001)
+    impulse[0] = 1.0
+    for _ in range(500):
+        r, th = rng.uniform(0.0, 0.999), rng.uniform(0.0, math.pi)
+        a = (-2.0 * r * math.cos(th), r * r)
+        b = (float(rng.normal()), float(rng.normal()), float(rng.normal()))
+        ref = scipy.signal.lfilter(list(b), [1.0, a[0], a[1]], impulse)
+        assert np.array_equal(impulse_response(b, a, impulse.size), ref)

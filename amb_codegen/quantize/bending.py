@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.signal
+from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.errors import ConfigError
@@ -48,6 +48,8 @@ Q_MIN = 20
 FRAC_MAX = 16
 #: Periods of the impulse response summed exactly by :func:`l1_norm` before its tail bound.
 L1_PERIODS = 4000
+
+Array = NDArray[np.float64]
 
 
 def params(cfg: Config) -> tuple[BendingParams, ...]:
@@ -79,6 +81,25 @@ def quantize_biquad(bq: Biquad, q: int) -> IntBiquad:
     return IntBiquad((B0, (1 << q) + A1 + A2 - B0 - B2, B2), (A1, A2))
 
 
+def impulse_response(b: tuple[float, float, float], a: tuple[float, float], n: int) -> Array:
+    """The first ``n`` terms of the impulse response of ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1
+    z^-1 + a2 z^-2)``, by the transposed direct form II recursion ``scipy.signal.lfilter`` runs
+    (the same operations in the same order: equal to the bit). Not through scipy.signal, whose
+    import alone (with scipy.stats) took about a second of every command's start-up."""
+    b0, b1, b2 = (float(x) for x in b)
+    a1, a2 = (float(x) for x in a)
+    h = np.empty(n)
+    z1 = z2 = 0.0
+    x = 1.0
+    for k in range(n):
+        y = b0 * x + z1
+        z1 = b1 * x - a1 * y + z2
+        z2 = b2 * x - a2 * y
+        h[k] = y
+        x = 0.0
+    return h
+
+
 def l1_norm(b: tuple[float, float, float], a: tuple[float, float]) -> float:
     """An upper bound of ``sum |h_k|`` of ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2
     z^-2)``: the first :data:`L1_PERIODS` terms summed (a relative margin of 1e-9 for the
@@ -92,9 +113,7 @@ def l1_norm(b: tuple[float, float, float], a: tuple[float, float]) -> float:
     if float(np.max(np.abs(np.roots([1.0, a[0], a[1]])))) >= 1.0 - 1e-9:
         raise ValueError("a pole on or outside the unit circle")
     K = L1_PERIODS
-    impulse = np.zeros(K + 1)
-    impulse[0] = 1.0
-    h = np.asarray(scipy.signal.lfilter(list(b), [1.0, a[0], a[1]], impulse), dtype=float)
+    h = impulse_response(b, a, K + 1)
     A = np.array([[-a[0], -a[1]], [1.0, 0.0]])
     P, power_sum = np.eye(2), 0.0
     for _ in range(100 * K):
