@@ -29,14 +29,16 @@ import pytest  # noqa: E402
 from amb_codegen import config, design, pipeline, quantize, remedies  # noqa: E402
 from amb_codegen.emit import render  # noqa: E402
 from tests import cbuild, helpers  # noqa: E402
+from tests.shared import across_workers  # noqa: E402
 
 
 @pytest.fixture(scope="session")
-def default_build() -> pipeline.Run:
-    """The default configuration through the whole build pipeline (in memory); the tests'
-    memoized runs (:func:`tests.helpers.run`) hand it out for the default."""
+def default_build(tmp_path_factory: pytest.TempPathFactory) -> pipeline.Run:
+    """The default configuration through the whole build pipeline (in memory), once per test
+    run (:func:`tests.shared.across_workers`); the tests' memoized runs
+    (:func:`tests.helpers.run`) hand it out for the default."""
     cfg = admit.load(None)
-    r = pipeline.build(cfg)
+    r = across_workers(tmp_path_factory, "default-build", lambda: pipeline.build(cfg))
     helpers.made(cfg, r)
     return r
 
