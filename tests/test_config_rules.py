@@ -150,3 +150,16 @@ def test_a_non_integer_is_named_with_its_value() -> None:
         with pytest.raises(config.ConfigError) as exc:
             admit.parse(config.default_text().replace("points = 32", text), "x.toml")
         assert str(exc.value) == f"x.toml: schedule.points: expected an integer, {shown}"
+
+
+def test_an_int32_range_refusal_names_the_keys_largest_value() -> None:
+    """The speed input is an int32 in mrad/s: speed.max at most (2^31 - 1) / 1000 rad/s, which
+    the refusal names in the key's unit; that value itself loads, one mrad/s more does not."""
+    most = (2**31 - 1) / 1000.0  # 2147483.647 rad/s
+    with pytest.raises(ConfigError) as info:
+        admit.parse(_text("max = 1047.2", "max = 1e9"), "bad.toml")
+    assert info.value.key == "speed.max"
+    assert f"(speed.max at most {most:.10g} rad/s)" in str(info.value), str(info.value)
+    admit.parse(_text("max = 1047.2", f"max = {most:.10g}"), "ok.toml")
+    with pytest.raises(ConfigError):
+        admit.parse(_text("max = 1047.2", f"max = {most + 1e-3:.10g}"), "bad.toml")

@@ -129,7 +129,8 @@ def _ranges(*keys: str) -> Callable[[Config], None]:
                 raise ConfigError(
                     cfg.source,
                     b.key,
-                    f"{b.what} would reach {b.value}, more than its integer's {b.limit}",
+                    f"{b.what} would reach {b.value}, more than its integer's {b.limit}"
+                    + (f" ({b.most})" if b.most else ""),
                 )
 
     return check

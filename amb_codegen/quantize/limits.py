@@ -69,11 +69,23 @@ class Bound:
     value: int
     limit: int
     key: str = ""
+    #: For a ``key``'s bound linear in its value: the counts of ``value`` per unit of the key
+    #: (0: not linear), and that unit, so that a refusal can name the key's largest value.
+    per_unit: float = 0.0
+    unit: str = ""
 
     @property
     def ok(self) -> bool:
         """``value <= limit``."""
         return self.value <= self.limit
+
+    @property
+    def most(self) -> str:
+        """``"speed.max at most 2147483.647 rad/s"``: the key's largest value the bound admits
+        (empty when it is not linear in the key)."""
+        if not self.key or self.per_unit <= 0.0:
+            return ""
+        return f"{self.key} at most {self.limit / self.per_unit:.10g} {self.unit}".rstrip()
 
 
 def integrator_format(integrator_max: float, name: str) -> tuple[int, int]:
@@ -129,12 +141,26 @@ def declared_limits(cfg: Config) -> Limits:
 def range_bounds(lim: Limits) -> tuple[Bound, ...]:
     """The bounds that the declared ranges alone set (no gain involved), each with its key."""
     return (
-        Bound("pos range [nm]", lim.pos_max, INT32_MAX, "limits.sensor_range"),
-        Bound("|pos_k - pos_k-1| [nm]", 2 * lim.pos_max, INT32_MAX, "limits.sensor_range"),
+        Bound("pos range [nm]", lim.pos_max, INT32_MAX, "limits.sensor_range", POS_PER_M, "m"),
+        Bound(
+            "|pos_k - pos_k-1| [nm]",
+            2 * lim.pos_max,
+            INT32_MAX,
+            "limits.sensor_range",
+            2 * POS_PER_M,
+            "m",
+        ),
         # the lift-off's error y - r, |r| <= 2 pos_max (the ramp's reciprocal rounds up),
         # narrowed to int32 before its clamp,
         # and the landing's y - target - r (|target| <= pos_max)
-        Bound("lift-off |y - r| [nm]", 4 * lim.pos_max, INT32_MAX, "limits.sensor_range"),
+        Bound(
+            "lift-off |y - r| [nm]",
+            4 * lim.pos_max,
+            INT32_MAX,
+            "limits.sensor_range",
+            4 * POS_PER_M,
+            "m",
+        ),
         # the trips' squared radius, and the low-pass's q - v with its rounding (int32)
         Bound(
             "trip |x|^2 + |y|^2 + rounding",
@@ -142,9 +168,18 @@ def range_bounds(lim: Limits) -> tuple[Bound, ...]:
             INT32_MAX,
             "limits.sensor_range",
         ),
-        Bound("cur range [uA]", lim.cur_max, INT32_MAX, "limits.current_sensor_range"),
+        Bound(
+            "cur range [uA]",
+            lim.cur_max,
+            INT32_MAX,
+            "limits.current_sensor_range",
+            CUR_PER_A,
+            "A",
+        ),
         Bound("|cur - i_ref| [uA]", lim.cur_max + lim.iref_max, INT32_MAX, "limits.current_max"),
-        Bound("omega range [mrad/s]", lim.omega_max, INT32_MAX, "speed.max"),
+        Bound(
+            "omega range [mrad/s]", lim.omega_max, INT32_MAX, "speed.max", OMEGA_PER_RAD_S, "rad/s"
+        ),
         # below INT32_MAX: the C's 32-bit clamps take the negated limit (no INT32_MIN)
         Bound("integrator range (Q)", lim.s_max, INT32_MAX - 1, "limits.integrator_max"),
         Bound("transfer clamp [uA]", lim.transfer_max, INT32_MAX - 1, "limits.current_max"),
