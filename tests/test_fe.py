@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from amb_codegen import fe
+from amb_codegen import config, fe
 from amb_codegen.errors import ConfigError
 from tests import beam
 
@@ -130,11 +130,19 @@ def test_nodes_and_the_rigid_modes_left_out(uniform: fe.Conversion) -> None:
 
 
 def test_rotation_senses_and_origin_do_not_matter(uniform: fe.Conversion) -> None:
-    other = fe.convert(model(z0=-1.0, beta=1.0, alpha=-1.0), PLANES, count=2)
+    moved = model(z0=-1.0, beta=1.0, alpha=-1.0)
+    other = fe.convert(moved, PLANES, count=2)
     for a, b in zip(uniform.entries, other.entries, strict=True):
-        for f in ("frequency_hz", "modal_mass", "gyroscopic"):
-            assert getattr(b, f) == pytest.approx(getattr(a, f), rel=1e-9), f
-        assert (*b.actuator, *b.sensor) == pytest.approx((*a.actuator, *a.sensor), abs=1e-9)
+        # two eigen-solutions: within the bounds of _eigen_errors (ten times them); the
+        # gyroscopic coefficient is quadratic in the shape, the modal mass its normalization
+        shape_err, freq_err = _eigen_errors(moved, b)
+        size = max(abs(v) for v in (*b.actuator, *b.sensor))
+        assert b.frequency_hz == pytest.approx(a.frequency_hz, rel=10 * freq_err)
+        assert b.modal_mass == pytest.approx(a.modal_mass, rel=1e-12)
+        assert b.gyroscopic == pytest.approx(a.gyroscopic, rel=20 * shape_err / size)
+        assert (*b.actuator, *b.sensor) == pytest.approx(
+            (*a.actuator, *a.sensor), abs=10 * shape_err
+        )
 
 
 def test_modal_mass_scales_the_shape(uniform: fe.Conversion) -> None:
@@ -163,11 +171,36 @@ def test_flip_reads_a_mirrored_model_alike() -> None:
     )  # fmt: skip
     a = fe.convert(heavy, PLANES).entries[0]
     b = fe.convert(mirrored, PLANES, flip=True).entries[0]
-    assert (*b.actuator, *b.sensor) == pytest.approx((*a.actuator, *a.sensor), abs=1e-9)
-    assert b.frequency_hz == pytest.approx(a.frequency_hz, rel=1e-9)
+    # two eigen-solutions of mirrored models, each accurate to the bounds of _eigen_errors:
+    # 1.1e-8 of the shape's values and 3.5e-9 of the frequency here (the mass matrix's
+    # condition 4e8 included); seen 1.3e-9 and 1.8e-9 with OpenBLAS's Sandybridge kernels,
+    # 1e-12 with its Haswell ones. Ten times the bounds, on both.
+    shape_err, freq_err = _eigen_errors(heavy, a)
+    shape = (*a.actuator, *a.sensor)
+    assert (*b.actuator, *b.sensor) == pytest.approx(shape, abs=10 * shape_err)
+    assert b.frequency_hz == pytest.approx(a.frequency_hz, rel=10 * freq_err)
     # and the heavy end shifts the nodes: not the uniform beam's symmetric pair
     nodes = fe.convert(heavy, PLANES).nodes[0]
     assert abs(nodes[0] + nodes[1]) > 1e-3
+
+
+def _eigen_errors(m: fe.FreeFree, e: config.BendingMode) -> tuple[float, float]:
+    """The bounds of one computed mode's errors from a backward-stable symmetric solver, for
+    ``A = L^-1 K L^-T`` (``M = L L^T``): the shape's (sin theta <= eps |A|_2 / gap, in the
+    units of its values: times the largest) and the frequency's relative error (Weyl:
+    |d w^2| <= eps |A|_2, so |df| / f <= eps |A|_2 / (2 w^2));
+    gap the distance of the mode's w^2 to the other eigenvalues but its x/y twin."""
+    L = np.linalg.cholesky(m.mass)
+    Li = np.linalg.inv(L)
+    A = Li @ m.stiffness @ Li.T
+    norm = float(np.linalg.norm(A, 2))
+    w2 = (2 * np.pi * e.frequency_hz) ** 2
+    lam = np.linalg.eigvalsh((A + A.T) / 2)
+    others = lam[np.abs(lam - w2) > 1e-6 * w2]  # the mode and its x/y twin left out
+    gap = float(np.min(np.abs(others - w2)))
+    size = max(abs(v) for v in (*e.actuator, *e.sensor))
+    eps = float(np.finfo(float).eps)
+    return eps * norm / gap * size, eps * norm / (2 * w2)
 
 
 def test_rayleigh_damping_is_projected() -> None:
