@@ -14,9 +14,12 @@ verify.decay_rate_min)``: >= 1 passes this screen.
 
 Commands (``python bench/bendsearch.py CMD ...``):
 
-- ``screen MODE``: a grid over the families low-pass x {identity, lag, lead, notch};
+- ``check``: the verification itself (a mode far above the bandwidth, the identification);
+- ``screen MODE``: a grid over the families low-pass x {identity, lag, lead, notch}
+  (``--family soft --corners``: the normal mode's family against the soft-rotor corners);
 - ``random MODE N``: N seeded log-uniform candidates over the whole parameter box;
 - ``refine MODE "[f_f, D, f_n, D_n, f_d, D_d]"``: a pattern search from a start;
+- ``profile MODE "[...]"``: that filter's bending damping at five speeds;
 - ``confirm '{"normal": [...]}'``: the whole pipeline up to the verification and the
   tolerance corners (``keep_going``) with those sets, per mode its figures (the judge).
 """
@@ -24,6 +27,7 @@ Commands (``python bench/bendsearch.py CMD ...``):
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import pickle
 import time
@@ -37,8 +41,9 @@ from amb_codegen import admit, design, pipeline
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.quantize.filter import configured
+from amb_codegen.verify import bending as vb
 from amb_codegen.verify.bending import bending_poles
-from amb_codegen.verify.corners import _scale_bending
+from amb_codegen.verify.corners import _scale_bending, perturb
 from amb_codegen.verify.loops import Loops, eigvals, loop_matrices, mode_loops, same_loops_on
 from amb_codegen.verify.poles import pole_metrics
 
@@ -96,7 +101,13 @@ class Mode:
     corners (``tolerance.bending_frequency``), the rest of the configuration nominal."""
 
     def __init__(
-        self, cfg: Config, name: str, ms: ModeSchedule, extra: tuple[float, ...], step: int
+        self,
+        cfg: Config,
+        name: str,
+        ms: ModeSchedule,
+        extra: tuple[float, ...],
+        step: int,
+        corners: bool = False,
     ):
         self.cfg, self.name, self.ms = cfg, name, ms
         lp = mode_loops(cfg, ms, extra)
@@ -106,6 +117,14 @@ class Mode:
         for sign, f in (("-", 1.0 - tol), ("+", 1.0 + tol)):
             c = _scale_bending(cfg, f)
             self.variants.append((f"f_b {sign}{tol:.0%}", c, same_loops_on(c, lp, ms)))
+        if corners:  # the soft rotor's corners (where the normal mode's rigid margins fail)
+            t = cfg.tolerance
+            for kia, kib, fb in itertools.product((-1.0, 1.0), (-1.0, 1.0), (-1.0, 1.0)):
+                errors = {"mass": -t.mass, "Ie": -t.Ie, "ki_A": kia * t.ki[0]}
+                errors |= {"ki_B": kib * t.ki[1], "kx_A": -t.kx[0], "kx_B": -t.kx[1]}
+                c = perturb(cfg, errors | {"bending_frequency": fb * tol})
+                label = f"soft ki {kia:+.0f}{kib:+.0f} f_b {fb:+.0f}"
+                self.variants.append((label, c, same_loops_on(c, lp, ms, cache=False)))
 
     def judge(self, p: Params | None) -> dict[str, float]:
         """Least bending damping per (variant, delay); ``bend``, ``rigid_damping`` and
@@ -164,6 +183,16 @@ def screen_candidates() -> Iterator[Params]:
                 yield (ff, D, *ll)
 
 
+def soft_candidates() -> Iterator[Params]:
+    """The normal mode's family against the soft-rotor corners (``--corners``): low-pass 350,
+    500, 650 Hz, D 0.4, 0.7, times the identity or a lag of ratio 1.5, 2.5 around 700, 900 Hz
+    (D_n = D_d = 0.7)."""
+    for ff, D in itertools.product((350.0, 500.0, 650.0), (0.4, 0.7)):
+        yield (ff, D, 1000.0, 1.0, 1000.0, 1.0)
+        for fc, r in itertools.product((700.0, 900.0), (1.5, 2.5)):
+            yield (ff, D, fc * r**0.5, 0.7, fc / r**0.5, 0.7)
+
+
 def random_candidates(n: int, seed: int = 21) -> Iterator[Params]:
     """``n`` seeded candidates, log-uniform: f_f none (30 %) or 300 ... 4000 Hz, f_n and f_d
     300 ... 3000 Hz, D and D_d 0.05 ... 1.5, D_n 0.01 ... 1.5."""
@@ -204,6 +233,47 @@ def refine(m: Mode, p: Params, factor: float = 1.25) -> tuple[float, Params, dic
         if not improved:
             factor = factor**0.5
     return best, (q[0], q[1], q[2], q[3], q[4], q[5]), r
+
+
+def profile(
+    m: Mode, p: Params, speeds: tuple[float, ...] = (0.0, 262.0, 524.0, 785.0, 1047.0)
+) -> None:
+    """The bending damping of ``p`` at ``speeds`` (the nearest loop), per variant and delay."""
+    for label, c, lp in m.variants:
+        cc = with_filter(c, m.name, p)
+        lpc = replace(lp, law=configured(cc, m.ms.mode))
+        for delay in (0, 1):
+            z = eigvals(loop_matrices(lpc, cc.Ts, delay))
+            d = bending_poles(cc, lpc, delay, z).damping[:, 0]
+            at = [int(np.argmin(np.abs(lpc.speeds - v))) for v in speeds]
+            row = " ".join(f"{lpc.speeds[i]:.0f}: {d[i]:.4f}" for i in at)
+            print(f"{label} delay {delay}: {row}", flush=True)
+
+
+def check(cfg: Config, sched: dict[str, ModeSchedule], crit: dict[str, tuple[float, ...]]) -> None:
+    """The verification's own check: the mode of ``cfg`` at 840, 2500 and 4000 Hz without a
+    filter, per mode and delay its least damping and how often nearest-first continuity and
+    modal participation disagree (every 4th loop of the fine grid)."""
+    off = replace(cfg, bending_filter=replace(cfg.bending_filter, enabled=False))
+    for f_hz in (840.0, 2500.0, 4000.0):
+        c = replace(off, bending=(replace(off.bending[0], frequency_hz=f_hz),))
+        for name in MODES:
+            ms = sched[name]
+            lp = mode_loops(c, ms, crit.get(name, ()))
+            lp = replace(lp, law=configured(c, ms.mode)).take(np.arange(0, lp.rows.size, 4))
+            for delay in (0, 1):
+                A = loop_matrices(lp, c.Ts, delay)
+                z = eigvals(A)
+                col, ambiguous = vb._assign(vb.reference_poles(c, lp), z)
+                part = vb._participation(c, A, z)
+                differ = ~np.all(np.sort(col, axis=1) == np.sort(part, axis=1), axis=1)
+                d = np.where(lp.finite, bending_poles(c, lp, delay, z).damping[:, 0], np.inf)
+                print(
+                    f"{f_hz:5.0f} Hz {name:8s} delay {delay}: least damping {d.min():+.4f}; "
+                    f"ambiguous {ambiguous.sum()} of {ambiguous.size} loops; continuity and "
+                    f"participation differ at {(differ & ~ambiguous).sum()} unambiguous ones",
+                    flush=True,
+                )
 
 
 def show(s: float, p: Params | list[float], r: dict[str, float]) -> None:
@@ -253,10 +323,12 @@ def confirm(sets: dict[str, Params]) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("cmd", choices=("screen", "random", "refine", "confirm"))
+    ap.add_argument("cmd", choices=("screen", "random", "refine", "profile", "check", "confirm"))
     ap.add_argument("args", nargs="*")
     ap.add_argument("--design", choices=("hardened", "eq47"), default="hardened")
     ap.add_argument("--step", type=int, default=8, help="every step-th loop of the fine grid")
+    ap.add_argument("--corners", action="store_true", help="also 8 soft-rotor corners")
+    ap.add_argument("--family", choices=("broad", "soft"), default="broad", help="screen's")
     ap.add_argument("--cache", type=Path, default=Path("/tmp/bendsearch_design.pkl"))
     a = ap.parse_args()
     if a.cmd == "confirm":
@@ -264,16 +336,28 @@ def main() -> None:
         return
     t = time.process_time()
     cfg0, sched, crit = designed(base_config(), a.cache, a.design)
+    if a.cmd == "check":
+        check(cfg0, sched, crit)
+        return
     name = a.args[0]
-    m = Mode(cfg0, name, sched[name], crit.get(name, ()), a.step)
-    show(*m.score((0.0, 0.5, 1000.0, 1.0, 1000.0, 1.0)), (0.0,) * 6)  # the identity
-    if a.cmd == "refine":
+    m = Mode(cfg0, name, sched[name], crit.get(name, ()), a.step, a.corners)
+    ident: Params = (0.0, 0.5, 1000.0, 1.0, 1000.0, 1.0)  # the identity: no filter's figures
+    s0, r0 = m.score(ident)
+    show(s0, ident, r0)
+    if a.cmd in ("refine", "profile"):
         p = json.loads(a.args[1])
-        best = refine(m, (p[0], p[1], p[2], p[3], p[4], p[5]))
+        start: Params = (p[0], p[1], p[2], p[3], p[4], p[5])
+        if a.cmd == "profile":
+            profile(m, start)
+            return
+        best = refine(m, start)
         print("best:", end=" ")
         show(*best)
     else:
-        cands = screen_candidates() if a.cmd == "screen" else random_candidates(int(a.args[1]))
+        if a.cmd == "random":
+            cands = random_candidates(int(a.args[1]))
+        else:
+            cands = soft_candidates() if a.family == "soft" else screen_candidates()
         res = []
         for p in cands:
             s, r = m.score(p)
