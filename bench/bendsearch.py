@@ -32,7 +32,7 @@ import json
 import pickle
 import time
 from collections.abc import Iterator
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +40,7 @@ import numpy as np
 from amb_codegen import admit, design, pipeline
 from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
+from amb_codegen.law.bending import BendingParams
 from amb_codegen.quantize.filter import configured
 from amb_codegen.verify import bending as vb
 from amb_codegen.verify.bending import bending_poles
@@ -49,14 +50,8 @@ from amb_codegen.verify.poles import pole_metrics
 
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data" / "bending_840.toml"
 MODES = ("normal", "fault_A", "fault_B")
-KEYS = (
-    "lowpass_hz",
-    "lowpass_damping",
-    "numerator_hz",
-    "numerator_damping",
-    "denominator_hz",
-    "denominator_damping",
-)
+#: Eq. 23's six parameters, as the law's filter names them (its prewarping aside).
+KEYS = tuple(f.name for f in fields(BendingParams) if f.name != "prewarp_hz")
 Params = tuple[float, float, float, float, float, float]
 Designed = tuple[Config, dict[str, ModeSchedule], dict[str, tuple[float, ...]]]
 
@@ -88,12 +83,12 @@ def with_filter(cfg: Config, mode: str, p: Params) -> Config:
     D_d), the filter enabled."""
     i = MODES.index(mode)
     bf = cfg.bending_filter
-    new = {}
+    new: dict[str, object] = {}
     for k, v in zip(KEYS, p, strict=True):
         t = list(getattr(bf, k))
         t[i] = float(v)
         new[k] = tuple(t)
-    return replace(cfg, bending_filter=replace(bf, enabled=True, **new))
+    return replace(cfg, bending_filter=replace(bf, enabled=True, **new))  # type: ignore[arg-type]
 
 
 class Mode:
@@ -332,7 +327,7 @@ def main() -> None:
     ap.add_argument("--cache", type=Path, default=Path("/tmp/bendsearch_design.pkl"))
     a = ap.parse_args()
     if a.cmd == "confirm":
-        confirm({k: tuple(v) for k, v in json.loads(a.args[0]).items()})  # type: ignore[misc]
+        confirm({k: tuple(v) for k, v in json.loads(a.args[0]).items()})
         return
     t = time.process_time()
     cfg0, sched, crit = designed(base_config(), a.cache, a.design)
