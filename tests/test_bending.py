@@ -6,6 +6,7 @@ the integer model, the configuration's checks and the linear view in series in t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from typing import cast
@@ -38,15 +39,9 @@ _KEYS = config.SCHEMA["bending_filter"].keys
 #: at 840 Hz).
 P = bending.BendingParams(
     *(
-        _KEYS[k].default[0]
-        for k in (
-            "lowpass_hz",
-            "lowpass_damping",
-            "numerator_hz",
-            "numerator_damping",
-            "denominator_hz",
-            "denominator_damping",
-        )
+        _KEYS[f.name].default[0]
+        for f in dataclasses.fields(bending.BendingParams)
+        if f.name != "prewarp_hz"
     ),
     _KEYS["prewarp_hz"].default,
 )
