@@ -200,8 +200,10 @@ SIGNALS: dict[str, Section] = {
             "reference_rms_max": Key(
                 POSITIVE,
                 "A",
-                "largest admissible rms noise of a current reference at these noises (the "
-                "target of the chosen derivative cutoff)",
+                "target rms noise of a current reference at these noises: the chosen "
+                "derivative cutoff is the highest that meets it on the eq. 47 design; a mode "
+                "over it (the tolerance search's gains) is stated, not refused (refused: a "
+                "reference noise reaching half of limits.current_max)",
                 0.5,
             ),
         },

@@ -197,8 +197,9 @@ def noise_lines(
     n = cfg.noise
     lines = [
         f"noise (exact, delay {cfg.verify.delay_periods}): worst reference rms at "
-        f"{n.sensor_rms * 1e6:g} um + {n.current_rms * 1e3:g} mA rms (max "
-        f"{n.reference_rms_max:g} A) and at +-1 ADC step uniform; worst rotor rms at a sensor"
+        f"{n.sensor_rms * 1e6:g} um + {n.current_rms * 1e3:g} mA rms (target "
+        f"{n.reference_rms_max:g} A, noise.reference_rms_max) and at +-1 ADC step uniform; "
+        "worst rotor rms at a sensor"
     ]
     for name, m in noise.items():
         over = m.speeds[m.ref.max(axis=1) > n.reference_rms_max]
