@@ -19,7 +19,7 @@ from click.exceptions import NoArgsIsHelpError
 from amb_codegen import __version__, admit, analysis, design, events, fe, pipeline, remedies, report
 from amb_codegen.emit.manifest import law_json
 from amb_codegen.errors import AmbError, ConfigError, DesignRejected
-from amb_codegen.files import check_file, check_output, write_file, write_output
+from amb_codegen.files import check_file, check_json_file, check_output, write_file, write_output
 from amb_codegen.quantize.filter import configured
 from amb_codegen.report.capture import capture_figures
 from amb_codegen.search import fallback as fallback_search
@@ -146,7 +146,7 @@ def design_cmd(config_file: str | None, json_file: str | None) -> None:
     """Design the gain schedules and verify the implemented loop."""
     cfg = admit.load(config_file)
     if json_file not in (None, "-"):
-        check_file(Path(str(json_file)))
+        check_json_file(Path(str(json_file)))
     # through the static load and unbalance: what build refuses before quantizing, design
     # refuses too
     run = remedies.run(cfg, until="loads")

@@ -63,6 +63,29 @@ def check_file(path: Path) -> None:
     _probe(parent, path)
 
 
+def check_json_file(path: Path) -> None:
+    """:func:`check_file`, and an existing ``path`` must be a JSON document (an earlier
+    ``--json`` output): ``design --json my.toml``, read as "the design of my.toml as JSON",
+    would otherwise put the JSON over the user's configuration.
+
+    Raises
+    ------
+    OutputError
+        As :func:`check_file`, or ``path`` exists and does not hold a JSON document.
+    """
+    path = Path(path)
+    check_file(path)
+    if path.is_file():
+        try:
+            json.loads(path.read_bytes())
+        except (ValueError, UnicodeDecodeError):
+            raise OutputError(
+                f"{path}: exists and is not a JSON document (a configuration?); nothing "
+                "written: give --json a new file, an earlier --json output, or - for stdout "
+                "(the configuration is the first argument: design CONFIG --json FILE)"
+            ) from None
+
+
 def write_file(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
 

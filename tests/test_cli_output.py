@@ -19,6 +19,7 @@ from click.testing import CliRunner, Result
 from amb_codegen import config, pipeline
 from amb_codegen.cli import main
 from amb_codegen.errors import DesignRejected
+from amb_codegen.files import check_json_file
 from tests import helpers
 from tests.helpers import TABLE_I
 
@@ -132,6 +133,27 @@ def test_json_into_a_missing_folder_is_refused_before_the_design(
     line = one_error_line(runner.invoke(main, ["design", "--json", str(target)]), target)
     assert "does not exist" in line
     assert not (tmp_path / "typo").exists()
+
+
+def test_json_over_a_configuration_is_refused_before_the_design(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``design --json my.toml`` (the configuration given where the JSON goes) wrote the
+    embedded default's design over the user's configuration; an existing file is replaced
+    only if it holds a JSON document (an earlier --json output)."""
+
+    def no_design(*_args: object, **_kw: object) -> None:
+        raise AssertionError("the design ran although the output would replace a configuration")
+
+    monkeypatch.setattr(pipeline, "run", no_design)
+    mine = tmp_path / "my.toml"
+    mine.write_text(config.default_text())
+    line = one_error_line(runner.invoke(main, ["design", "--json", str(mine)]), mine)
+    assert "not a JSON document" in line and "design CONFIG --json FILE" in line
+    assert mine.read_text() == config.default_text()
+    earlier = tmp_path / "d.json"
+    earlier.write_text('{"modes": {}}\n')
+    check_json_file(earlier)  # an earlier output may be replaced
 
 
 def _no_design_and_a_file(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
