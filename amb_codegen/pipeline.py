@@ -27,6 +27,7 @@ from amb_codegen.verify import fallback as speed_fallback
 from amb_codegen.verify import landing, liftoff, touchdown, unbalance
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import noise as loop_noise
+from amb_codegen.verify import notch as notch_check
 from amb_codegen.verify import period as isr_period
 from amb_codegen.verify import tolerance as verify_corners
 from amb_codegen.verify.bending import BendingVerdict
@@ -117,6 +118,9 @@ class Run:
         Every mode's static compliance and the verdict for ``[load]``.
     unbalance : UnbalanceCheck or None
         Every mode's synchronous response to ``[unbalance]`` over the speed range.
+    notch : NotchCheck or None
+        With ``unbalance_rejection.enabled``: every mode's notch table and its verification
+        (:mod:`amb_codegen.verify.notch`).
     liftoff : LiftCheck or None
         The lift-off from the retainer at every start and after ``AMB_CMD_CLEAR_FAULT`` in OFF
         (the normal law's linear loop at the table speeds, :mod:`amb_codegen.verify.liftoff`).
@@ -157,6 +161,7 @@ class Run:
     timing: touchdown.Timing | None = None
     load: static_load.LoadCheck | None = None
     unbalance: unbalance.UnbalanceCheck | None = None
+    notch: notch_check.NotchCheck | None = None
     liftoff: liftoff.LiftCheck | None = None
     landing: landing.LandCheck | None = None
     quantized: quantize.Quantized | None = None
@@ -358,6 +363,13 @@ def run(
             more = sorted({x.split()[0] for x in lines[1:]} - {lines[0].split()[0]})
             also = f" (also {', '.join(more)}: below)" if more else ""
             rej.append(Rejection(cfg.source, "loads", lines[0] + also, lines[1:]))
+    if cfg.unbalance_rejection.enabled:
+        screens = {n: c.screen for n, c in cv.items() if c.screen is not None}
+        nc = notch_check.check(cfg, des, extra, screens)
+        r = replace(r, notch=nc)
+        if not nc.ok:
+            lines = nc.refusals()
+            rej.append(Rejection(cfg.source, "loads", lines[0], lines[1:]))
     lift = liftoff.check(cfg, des)
     r = replace(r, liftoff=lift)
     if not lift.ok:

@@ -118,6 +118,14 @@ ADDED_SINCE_HAND_KEPT = {
         "denominator_damping": (1.0, 1.0, 1.0),
         "prewarp_hz": 840.0,
     },
+    # unbalance rejection (issue 22), off by default
+    "unbalance_rejection": {
+        "enabled": False,
+        "objective": "force",
+        "band": (300.0, 1047.2),
+        "fade": 50.0,
+        "epsilon": 20.0,
+    },
     # the trips and the landing (AMB_CMD_LAND)
     "fault.trip_fraction": 2.0 / 3.0,
     "fault.trip_periods": 5,

@@ -226,6 +226,24 @@ def _grade(cfg: Config) -> None:
         )
 
 
+def _rejection_band(cfg: Config) -> None:
+    r = cfg.unbalance_rejection
+    lo, hi = r.band
+    if hi > cfg.speed_max:
+        raise ConfigError(
+            cfg.source,
+            "unbalance_rejection.band",
+            f"must end at or below speed.max ({cfg.speed_max:g} rad/s), got [{lo:g}, {hi:g}]",
+        )
+    if lo - r.fade <= 0.0:
+        raise ConfigError(
+            cfg.source,
+            "unbalance_rejection.band",
+            f"must start above unbalance_rejection.fade ({r.fade:g} rad/s: the fade-in starts "
+            f"at band[0] - fade > 0), got [{lo:g}, {hi:g}]",
+        )
+
+
 def _memory(cfg: Config) -> None:
     s = cfg.schedule
     words = quantize.table_words(s.points, s.method)
@@ -340,6 +358,11 @@ RULES: tuple[Rule, ...] = (
         _instability,
     ),
     Rule("unbalance.grade", "> 0 only with unbalance.eccentricity = 0", _grade),
+    Rule(
+        "unbalance_rejection.band",
+        "band[1] <= speed.max and band[0] - unbalance_rejection.fade > 0",
+        _rejection_band,
+    ),
     Rule(
         "schedule.points",
         f"the tables fit {quantize.TABLE_WORDS_MAX} 16-bit words: at most "

@@ -34,6 +34,7 @@ from amb_codegen.config.sections import (
     ScheduleConfig,
     SpeedValidity,
     ToleranceConfig,
+    UnbalanceRejectionConfig,
     VerifyConfig,
 )
 from amb_codegen.config.text import default_text
@@ -58,6 +59,7 @@ __all__ = [
     "Section",
     "SpeedValidity",
     "ToleranceConfig",
+    "UnbalanceRejectionConfig",
     "VerifyConfig",
     "default_text",
     "load",

@@ -126,6 +126,19 @@ def vector(n: int, cond: Callable[[float], bool], what: str, sized: bool = True)
     )
 
 
+def interval(cond: Callable[[float], bool], what: str) -> Check:
+    """A list ``[lo, hi]`` of two numbers, each meeting ``cond``, with ``lo < hi``."""
+    pair = vector(2, cond, what)
+
+    def check(v: Any) -> str | None:
+        msg = pair(v)
+        if msg is None and not float(v[0]) < float(v[1]):
+            return f"must be [lo, hi] with lo < hi, got {v}"
+        return msg
+
+    return Check(check, pair.convert, pair.annotation, f"[lo, hi], lo < hi, each {what}")
+
+
 def _quad(v: Any) -> tuple[float, float, float, float]:
     items = [float(x) for x in v] if isinstance(v, list) else [float(v)] * 4
     return (items[0], items[1], items[2], items[3])

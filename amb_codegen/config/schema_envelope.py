@@ -4,13 +4,14 @@ detection and the touchdown budget, the constant radial load and the residual un
 
 from __future__ import annotations
 
-from amb_codegen.config.checks import integer, number
+from amb_codegen.config.checks import boolean, choice, integer, interval, number
 from amb_codegen.config.keys import ANY_NUMBER, NONNEGATIVE, POSITIVE, Key, Section
 from amb_codegen.config.sections import (
     FaultConfig,
     LimitsConfig,
     LoadConfig,
     UnbalanceConfig,
+    UnbalanceRejectionConfig,
 )
 
 __all__ = ["ENVELOPE"]
@@ -172,6 +173,42 @@ ENVELOPE: dict[str, Section] = {
                 "ISO 21940-11 balance grade G (2.5e-3 = G 2.5); > 0 sets the eccentricity to "
                 "G / speed.max (then unbalance.eccentricity must be 0)",
                 0.0,
+            ),
+        },
+    ),
+    "unbalance_rejection": Section(
+        "unbalance_rejection",
+        UnbalanceRejectionConfig,
+        "unbalance rejection: a speed-scheduled generalized notch (Herzog et al. 1996) on the "
+        "four sensor signals in every mode (off by default)",
+        {
+            "enabled": Key(
+                boolean(), "", "run the notch (false: the law as without this section)", False
+            ),
+            "objective": Key(
+                choice("force", "displacement"),
+                "",
+                '"force": the synchronous current -> 0 (the rotor turns about its principal '
+                'axis); "displacement": the synchronous orbit at the sensors -> 0',
+                "force",
+            ),
+            "band": Key(
+                interval(lambda x: 0.0 < x <= 1e5, "in (0, 1e5]"),
+                "rad/s",
+                "speeds of full rejection (within speed.max; faded in/out outside it)",
+                [300.0, 1047.2],
+            ),
+            "fade": Key(
+                number(lambda x: 1.0 <= x <= 1e4, "in [1, 1e4]"),
+                "rad/s",
+                "width of the bumpless fade below and above the band (band[0] - fade > 0)",
+                50.0,
+            ),
+            "epsilon": Key(
+                number(lambda x: 0.1 <= x <= 1000.0, "in [0.1, 1000]"),
+                "1/s",
+                "convergence rate: the notch poles sit at -epsilon/2 (20: 10 % in 0.23 s)",
+                20.0,
             ),
         },
     ),

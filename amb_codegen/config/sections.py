@@ -213,6 +213,20 @@ class UnbalanceConfig:
 
 
 @dataclass(frozen=True)
+class UnbalanceRejectionConfig:
+    """Unbalance rejection by a generalized notch (Herzog et al. 1996) on the sensor signals:
+    ``objective`` "force" (the synchronous current -> 0) or "displacement" (the synchronous
+    orbit -> 0), fully on over ``band`` [rad/s] and faded in/out over ``fade`` [rad/s] outside
+    it, converging at ``epsilon`` [1/s] (notch poles at ``-epsilon / 2``)."""
+
+    enabled: bool
+    objective: str
+    band: tuple[float, float]
+    fade: float
+    epsilon: float
+
+
+@dataclass(frozen=True)
 class BoardConfig:
     """The F28335 board around the controller, for the firmware shell (``amb_board.h``).
 
@@ -260,6 +274,7 @@ class Config:
     fault: FaultConfig
     load: LoadConfig
     unbalance: UnbalanceConfig
+    unbalance_rejection: UnbalanceRejectionConfig
     board: BoardConfig
     law: LawConfig
     bending_filter: BendingFilterConfig
@@ -279,5 +294,7 @@ class Config:
             values.pop("bending")
             values["verify"].pop("bending_damping_min")
             values["tolerance"].pop("bending_frequency")
+        if not self.unbalance_rejection.enabled:  # off: its keys change nothing
+            values.pop("unbalance_rejection")
         canon = json.dumps(values, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(canon.encode()).hexdigest()

@@ -155,6 +155,19 @@ def mode_loops(cfg: Config, sched: ModeSchedule, extra: Sequence[float] = ()) ->
     return _on_plant(cfg, sched.name, grid, idx, gains, finite, configured(cfg, sched.mode))
 
 
+def table_loops(cfg: Config, sched: ModeSchedule) -> Loops:
+    """One loop per table speed of ``sched``, closed with that table point's own gains (the
+    loops a term tabulated with the gains is computed from)."""
+    grid = np.asarray(sched.speeds, dtype=float)
+    law = describe(sched.mode)
+    gains = {str(b.block): np.asarray(getattr(sched, str(b.block))) for b in law.blocks}
+    finite = np.all(
+        [np.isfinite(g).reshape(g.shape[0], -1).all(axis=1) for g in gains.values()], axis=0
+    )
+    idx = np.arange(grid.size)
+    return _on_plant(cfg, sched.name, grid, idx, gains, finite, configured(cfg, sched.mode))
+
+
 def _on_plant(
     cfg: Config,
     name: str,

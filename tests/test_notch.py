@@ -1,0 +1,235 @@
+"""Unbalance rejection (issue 22): the generalized notch of Herzog et al. 1996 as a series
+block (:mod:`amb_codegen.law.notch`) against its recurrence simulated here, its notch at the
+synchronous frequency, its poles at ``-eps/2`` in the default's loop, the synchronous current and
+orbit with it against the physics (the rotor's own eccentricity and tilt), the verification
+refusing a destabilizing gain, and the configuration's checks."""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from amb_codegen import config, pipeline
+from amb_codegen.config import UnbalanceRejectionConfig
+from amb_codegen.errors import ConfigError
+from amb_codegen.law.notch import Notch, channels, fade_weight, gain_matrix
+from amb_codegen.verify import notch as vn
+from amb_codegen.verify import unbalance as vu
+from amb_codegen.verify.loops import loop_matrices, mode_loops, table_loops
+from amb_codegen.verify.points import axial_positions
+from amb_codegen.verify.poles import pole_metrics
+from tests import helpers
+from tests.sequences import SEED
+
+TS = 100e-6
+
+
+def _cfg(run: pipeline.Run, objective: str = "force", **kw: object) -> config.Config:
+    """The default (cutoff pinned) with the notch on."""
+    r = UnbalanceRejectionConfig(True, objective, (300.0, 1047.2), 50.0, 20.0)
+    return replace(run.pinned, unbalance_rejection=replace(r, **kw))
+
+
+def _notch(objective: str, rng: np.random.Generator, L: int = 3, w: float = 1.0) -> Notch:
+    T = rng.normal(size=(L, 4, 4)) + 1j * rng.normal(size=(L, 4, 4))
+    return Notch(
+        objective=objective,
+        mu=20.0 * TS,
+        theta=rng.uniform(0.01, 0.1, L),
+        weight=np.full(L, w),
+        T=T,
+    )
+
+
+@pytest.mark.parametrize("objective", ["force", "displacement"])
+def test_block_is_the_recurrence(objective: str) -> None:
+    """The state-space block against the notch's recurrence (module docstring) run here on
+    complex numbers: ``c+ = e^(j theta) ((1 - lam) c + mu w x)``, ``r = Re{T' c}``, ``n = w (r -
+    r_{k-1})``, ``T' = T / (1 - e^(-j theta))``."""
+    rng = np.random.default_rng(SEED)
+    nt = _notch(objective, rng, L=1, w=0.7)
+    A, B, C, D = (m[0] for m in nt.linear(None, None, TS, 1))  # type: ignore[arg-type]
+    y = rng.normal(size=(200, 4))
+    th, w, mu = float(nt.theta[0]), float(nt.weight[0]), nt.mu
+    lam = (1.0 - w * w) * mu / 2.0
+    Tp = nt.T[0] / (1.0 - np.exp(-1j * th))
+    c = np.zeros(4, dtype=complex)
+    r_prev = np.zeros(4)
+    x_ss = np.zeros(A.shape[0])
+    for yk in y:
+        r = (Tp @ c).real
+        n = w * (r - r_prev)
+        e = yk - n if objective == "force" else yk + n
+        x = e if objective == "force" else yk
+        e_ss = C @ x_ss + D @ yk
+        # double precision of a few hundred operations on O(10) values
+        assert np.allclose(e_ss, e, rtol=1e-9, atol=1e-9)
+        c = np.exp(1j * th) * ((1.0 - lam) * c + mu * w * x)
+        r_prev = r
+        x_ss = A @ x_ss + B @ yk
+
+
+def test_force_notch_zero_at_synchronous_and_unit_at_dc() -> None:
+    """Force rejection is a series filter with a zero at ``e^(j Omega Ts)`` (the law's input
+    has no synchronous component) and, the output being differenced, unit gain at DC (the
+    static stiffness and the integrators untouched); at ``w = 0`` it is the identity."""
+    rng = np.random.default_rng(SEED)
+    nt = _notch("force", rng)
+    z0 = np.exp(1j * nt.theta)[:, None]
+    F0 = nt.response(z0)[:, 0]
+    F1 = nt.response(np.ones((3, 1), dtype=complex))[:, 0]
+    assert np.abs(F0).max() < 1e-9  # a zero, up to the solve's round-off
+    assert np.allclose(F1, np.eye(4), atol=1e-9)
+    off = replace(nt, weight=np.zeros(3))
+    zz = np.exp(1j * np.array([[0.02, 0.05, 0.3]] * 3))
+    assert np.allclose(off.response(zz), np.eye(4), atol=1e-12)
+
+
+def test_fade_weight_and_channels() -> None:
+    w = fade_weight(np.array([200.0, 250.0, 275.0, 300.0, 1047.2, 1100.0]), (300.0, 1047.2), 50.0)
+    assert np.allclose(w, [0.0, 0.0, 0.5, 1.0, 1.0, 0.0])
+    assert channels("force", (1, 3)) == (0, 1, 2, 3)
+    assert channels("displacement", (3, 1)) == (1, 3)  # one bearing: its own sensors
+    assert channels("displacement", (0, 1, 2, 3)) == (0, 1, 2, 3)
+    rng = np.random.default_rng(SEED)
+    S = rng.normal(size=(4, 4)) + 1j * rng.normal(size=(4, 4))
+    T = gain_matrix(S, "displacement", (1, 3))
+    assert np.allclose((np.eye(4) - S)[[1, 3]] @ T, np.eye(2))  # the right inverse
+
+
+def _notch_poles(cfg: config.Config, loops_on: object) -> np.ndarray:
+    """Decay [1/s] of the poles within eps/2 of the designed notch pole, per loop."""
+    z = np.linalg.eigvals(loop_matrices(loops_on, cfg.Ts, cfg.verify.delay_periods))  # type: ignore[arg-type]
+    decay, _, freq = pole_metrics(z, cfg.Ts)
+    eps = cfg.unbalance_rejection.epsilon
+    near = np.hypot(freq - loops_on.speeds[:, None], decay - eps / 2) < eps / 2  # type: ignore[attr-defined]
+    return np.where(near, decay, np.nan)
+
+
+@pytest.mark.parametrize("objective", ["force", "displacement"])
+def test_poles_at_minus_half_epsilon(default_build: pipeline.Run, objective: str) -> None:
+    """Herzog's choice ``T = L^-1`` puts every notch pole at ``-eps/2`` to first order in
+    ``eps``: at the table speeds of the band, where ``T`` is exactly that loop's, every
+    mode's notch poles (8 real ones, 4 with one bearing's displacement rejection) decay at
+    ``eps/2`` within 10 % (the second-order terms: ``eps/2 = 10 1/s`` against the loop's
+    poles, which lie 60 1/s and more from the synchronous frequency)."""
+    cfg = _cfg(default_build, objective)
+    assert default_build.design is not None
+    for ms in default_build.design.modes.values():
+        lp = table_loops(cfg, ms)
+        on = vn.on(cfg, lp, ms, vn.table(cfg, ms))
+        band = on.speeds >= 300.0
+        d = _notch_poles(cfg, on)[band]
+        count = np.isfinite(d).sum(axis=1)
+        assert np.all(count == 2 * len(on.law.terms[0].channels)), ms.name  # type: ignore[attr-defined]
+        ideal = -math.log(1.0 - 20.0 * cfg.Ts / 2.0) / cfg.Ts
+        assert np.nanmin(d) > 0.9 * ideal and np.nanmax(d) < 1.1 * ideal, ms.name
+
+
+@pytest.fixture(scope="module")
+def responses(default_build: pipeline.Run) -> dict[str, tuple[vu.SyncResponse, ...]]:
+    """Per objective and mode: the synchronous response without and with the notch."""
+    assert default_build.design is not None
+    out = {}
+    for objective in ("force", "displacement"):
+        cfg = _cfg(default_build, objective)
+        for name, ms in default_build.design.modes.items():
+            lp = mode_loops(cfg, ms)
+            on = vn.on(cfg, lp, ms, vn.table(cfg, ms))
+            out[f"{objective} {name}"] = (
+                vu.mode_response(cfg, name, lp),
+                vu.mode_response(cfg, name, on),
+            )
+    return out
+
+
+def test_force_rejection_current_and_orbit(
+    default_build: pipeline.Run, responses: dict[str, tuple[vu.SyncResponse, ...]]
+) -> None:
+    """Force rejection: in the band the synchronous current falls by >= 20 dB (the issue's
+    target) in every mode, and the rotor, spinning about its principal axis, orbits within its
+    own unbalance plus 10 %: at a point at axial position ``p`` the geometric axis circles the
+    COG at ``e + chi |p|`` at most (eccentricity plus tilt; the negative stiffness of the
+    bearings only pulls the orbit below that above the rigid modes). Outside band and fade the
+    response is the one without the notch."""
+    cfg = _cfg(default_build)
+    own = cfg.unbalance.eccentricity + cfg.unbalance.couple * np.abs(axial_positions(cfg))
+    for name in ("normal", "fault_A", "fault_B"):
+        base, on = responses[f"force {name}"]
+        idx = np.searchsorted(base.speeds, on.speeds)
+        assert np.allclose(base.speeds[idx], on.speeds)
+        band = on.speeds >= 300.0
+        assert np.all(on.current[band] <= 0.1 * base.current[idx][band]), name
+        assert np.all(on.orbit[band] <= 1.1 * own), name
+        off = base.speeds < 250.0
+        # nothing of the notch there: the same solve of the same loop
+        assert off.any() and not np.any(np.isin(base.speeds[off], on.speeds)), name
+
+
+def test_displacement_rejection_orbit_and_current(
+    default_build: pipeline.Run, responses: dict[str, tuple[vu.SyncResponse, ...]]
+) -> None:
+    """Displacement rejection: the orbit at the sensors the notch reads falls by >= 20 dB in
+    the band (both in the normal mode; the working bearing's with one bearing: two forces
+    null one plane), with the current within ``limits.current_max``."""
+    cfg = _cfg(default_build, "displacement")
+    for name, read in (("normal", (0, 1)), ("fault_A", (1,)), ("fault_B", (0,))):
+        base, on = responses[f"displacement {name}"]
+        idx = np.searchsorted(base.speeds, on.speeds)
+        band = on.speeds >= 300.0
+        for k in read:  # POINTS: sensor A, sensor B
+            assert np.all(on.orbit[band, k] <= 0.1 * base.orbit[idx][band, k]), (name, k)
+        assert on.current_max <= cfg.limits.current_max, name
+
+
+def test_verification_passes_default_and_refuses_a_destabilizing_gain(
+    default_build: pipeline.Run,
+) -> None:
+    """fault_A's force notch passes at every corner of its box; the same notch with ``-T``
+    (its poles pushed out to ``e^(j theta) (1 + mu/2)``) is refused, naming the band."""
+    cfg = _cfg(default_build)
+    assert default_build.design is not None
+    ms = default_build.design.modes["fault_A"]
+    assert default_build.corners is not None
+    ok = vn.check_mode(cfg, ms, screen=default_build.corners["fault_A"].screen)
+    assert ok.passed and len(ok.corner_labels) > 1
+    assert ok.notch_decay_min >= vn.NOTCH_DECAY_SHARE * 10.0
+    tab = vn.table(cfg, ms)
+    bad = vn.check_mode(cfg, ms, tolerance=False, tab=replace(tab, T=-tab.T))
+    assert not bad.passed and bad.judged.margin.min() < 0.0  # unstable poles
+    nc = vn.NotchCheck(cfg.unbalance_rejection.band, {"fault_A": bad})
+    (line,) = nc.refusals()
+    assert "unbalance_rejection.band [300, 1047.2] rad/s" in line and "fault_A" in line
+    assert "fault_A" in vn.text(nc) and "FAIL" in vn.text(nc)
+
+
+def test_configuration_checks_and_digest() -> None:
+    text = config.default_text()
+    assert "[unbalance_rejection]" in text
+    base = helpers.from_text(text, "x.toml")
+    assert base.unbalance_rejection.enabled is False
+    for old, new, key in (
+        ('objective = "force"', 'objective = "orbit"', "objective"),
+        ("band = [300.0, 1047.2]", "band = [900.0, 300.0]", "band"),
+        ("band = [300.0, 1047.2]", "band = [300.0]", "band"),
+        ("band = [300.0, 1047.2]", "band = [300.0, 2000.0]", "band"),  # > speed.max
+        ("band = [300.0, 1047.2]", "band = [40.0, 1000.0]", "band"),  # fade below 0
+        ("fade = 50.0", "fade = 0.0", "fade"),
+        ("epsilon = 20.0", "epsilon = 0.0", "epsilon"),
+        ("epsilon = 20.0", "epsilon = 5000.0", "epsilon"),
+    ):
+        assert old in text
+        with pytest.raises(ConfigError, match=re.escape(f"x.toml: unbalance_rejection.{key}")):
+            helpers.from_text(text.replace(old, new, 1), "x.toml")
+    # off, its keys change nothing (the generated C of the default is the tool's without it)
+    other = helpers.from_text(text.replace("epsilon = 20.0", "epsilon = 30.0"), "x.toml")
+    assert other.digest == base.digest
+    section = text[text.index("[unbalance_rejection]") :]
+    on = helpers.from_text(
+        text.replace(section, section.replace("enabled = false", "enabled = true", 1)), "x.toml"
+    )
+    assert on.unbalance_rejection.enabled and on.digest != base.digest
