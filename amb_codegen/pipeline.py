@@ -47,6 +47,14 @@ STAGES: tuple[str, ...] = (
 )
 
 
+#: Why ``build`` refuses ``unbalance_rejection.enabled = true``: the notch is designed and
+#: verified (the summary and the report show it), its fixed point and C are not written yet.
+NOTCH_NOT_RENDERED = (
+    "unbalance_rejection.enabled = true: the notch is verified (above), but its fixed point "
+    "and C are not generated yet; no files written (set enabled = false to build)"
+)
+
+
 @dataclass(frozen=True)
 class Rejection:
     """Why ``build`` refuses a configuration.
@@ -63,7 +71,8 @@ class Rejection:
         ``quantization`` (a number does not
         fit its format), ``re-verification`` or ``fallback`` (speed validity: no gain set
         stable over the whole speed range, or a held set that misses its margins within the
-        drift of the hold time), ``costs`` (the control ISR's worst case does not fit the
+        drift of the hold time), ``render`` (``unbalance_rejection.enabled``: the notch's C
+        is not generated yet), ``costs`` (the control ISR's worst case does not fit the
         period, :mod:`amb_codegen.verify.period`).
     summary : str
         One short line: what fails, where, the worst figure.
@@ -407,6 +416,9 @@ def run(
         if lines:
             rej.append(Rejection(cfg.source, "fallback", lines[0], lines[1:]))
     if not go("render"):
+        return done(r)
+    if cfg.unbalance_rejection.enabled:
+        rej.append(Rejection(cfg.source, "render", NOTCH_NOT_RENDERED))
         return done(r)
     files = render.render(user, qz)  # the user's configuration: its digest, its keys
     r = replace(r, files=files)

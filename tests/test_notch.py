@@ -16,7 +16,8 @@ import pytest
 from amb_codegen import config, pipeline
 from amb_codegen.config import UnbalanceRejectionConfig
 from amb_codegen.errors import ConfigError
-from amb_codegen.law.notch import Notch, channels, fade_weight, gain_matrix
+from amb_codegen.law.notch import Notch, channels, fade_weight, gain_matrix, output_gain
+from amb_codegen.quantize import notch as qn
 from amb_codegen.verify import notch as vn
 from amb_codegen.verify import unbalance as vu
 from amb_codegen.verify.loops import loop_matrices, mode_loops, table_loops
@@ -48,28 +49,26 @@ def _notch(objective: str, rng: np.random.Generator, L: int = 3, w: float = 1.0)
 @pytest.mark.parametrize("objective", ["force", "displacement"])
 def test_block_is_the_recurrence(objective: str) -> None:
     """The state-space block against the notch's recurrence (module docstring) run here on
-    complex numbers: ``c+ = e^(j theta) ((1 - lam) c + mu w x)``, ``r = Re{T' c}``, ``n = w (r -
-    r_{k-1})``, ``T' = T / (1 - e^(-j theta))``."""
+    complex numbers: ``c+ = e^(j theta) ((1 - lam) c + mu w x)``, ``n = w Re{T' (c -
+    c_{k-1})}`` (the block holds ``T'``)."""
     rng = np.random.default_rng(SEED)
     nt = _notch(objective, rng, L=1, w=0.7)
     A, B, C, D = (m[0] for m in nt.linear(None, None, TS, 1))  # type: ignore[arg-type]
     y = rng.normal(size=(200, 4))
     th, w, mu = float(nt.theta[0]), float(nt.weight[0]), nt.mu
     lam = (1.0 - w * w) * mu / 2.0
-    Tp = nt.T[0] / (1.0 - np.exp(-1j * th))
+    Tp = nt.T[0]
     c = np.zeros(4, dtype=complex)
-    r_prev = np.zeros(4)
+    c_prev = np.zeros(4, dtype=complex)
     x_ss = np.zeros(A.shape[0])
     for yk in y:
-        r = (Tp @ c).real
-        n = w * (r - r_prev)
+        n = w * (Tp @ (c - c_prev)).real
         e = yk - n if objective == "force" else yk + n
         x = e if objective == "force" else yk
         e_ss = C @ x_ss + D @ yk
         # double precision of a few hundred operations on O(10) values
         assert np.allclose(e_ss, e, rtol=1e-9, atol=1e-9)
-        c = np.exp(1j * th) * ((1.0 - lam) * c + mu * w * x)
-        r_prev = r
+        c, c_prev = np.exp(1j * th) * ((1.0 - lam) * c + mu * w * x), c
         x_ss = A @ x_ss + B @ yk
 
 
@@ -233,3 +232,52 @@ def test_configuration_checks_and_digest() -> None:
         text.replace(section, section.replace("enabled = false", "enabled = true", 1)), "x.toml"
     )
     assert on.unbalance_rejection.enabled and on.digest != base.digest
+
+
+def test_integer_notch_follows_the_linear_one(default_build: pipeline.Run) -> None:
+    """The fixed-point period (:func:`amb_codegen.quantize.notch.step`) against the linear
+    block with the same quantized output gain, at three speeds (one in the fade), driven by a
+    synchronous 3 um sine on every channel plus seeded noise: the law's inputs agree within
+    2 nm over 3000 periods (the state's rounding, 2^-8 nm a period, and the rotation's 1.2e-9
+    error grow at most linearly with the 1/(1 - |z|) = 500-period memory of the notch), and
+    the synchronous part of the law's input decays like e^(-eps t / 2) (T = I: the notch alone
+    sees L = I): after 0.3 s below 10 % of its amplitude (e^-3 = 5 %)."""
+    cfg = _cfg(default_build)
+    rng = np.random.default_rng(SEED)
+    for speed in (275.0, 600.0, 1040.0):
+        T = np.eye(4, dtype=complex) * (1.0 + 0.05j)
+        q_t = qn.table_q([T[None]])
+        fmt = qn.notch_format(cfg, q_t)
+        re, im = qn.quantize_gain(T, q_t)
+        omega = round(speed * 1000)
+        w = fmt.weight(omega) / qn.ONE
+        assert abs(w - fade_weight(np.array([speed]), (300.0, 1047.2), 50.0)[0]) < 1e-6
+        nt = Notch(
+            objective="force",
+            mu=fmt.mu / qn.ONE,
+            theta=np.array([fmt.theta(omega) / qn.ONE]),
+            weight=np.array([w]),
+            T=output_gain((re + 1j * im) / 2.0**q_t, np.array(fmt.theta(omega) / qn.ONE))[None],
+        )
+        A, B, C, D = (m[0] for m in nt.linear(None, None, cfg.Ts, 1))  # type: ignore[arg-type]
+        st = qn.NotchState.zero(4)
+        st.w = fmt.weight(omega)  # faded in already, as the linear block
+        x = np.zeros(A.shape[0])
+        k = np.arange(3000)
+        y = 3000.0 * np.cos(speed * cfg.Ts * k[:, None] + np.arange(4) * 0.7)
+        y = np.round(y + rng.normal(0.0, 30.0, y.shape)).astype(int)
+        worst, es = 0.0, []
+        for yk in y:
+            e, _ = qn.step(
+                fmt, st, [int(v) for v in yk], omega, re.tolist(), im.tolist(), (0, 1, 2, 3)
+            )
+            ef = C @ x + D @ yk
+            x = A @ x + B @ yk
+            worst = max(worst, float(np.abs(np.array(e) - ef).max()))
+            es.append(e)
+        assert worst < 2.0, (speed, worst)
+        if w == 1.0:
+            tail = np.array(es[-200:], dtype=float)
+            ph = np.exp(-1j * speed * cfg.Ts * k[-200:])
+            amp = 2.0 * np.abs((tail * ph[:, None]).mean(axis=0))
+            assert amp.max() < 300.0, (speed, amp)  # 10 % of 3 um

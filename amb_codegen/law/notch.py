@@ -11,9 +11,11 @@ sit at ``j Omega - (eps / 2) T L(j Omega)``, so ``T = L(j Omega)^-1`` puts all o
 The firmware runs it discretized per period ``Ts`` at ``theta = Omega Ts`` (the measured
 speed): per channel one complex state ``c`` (two real ones), rotated by ``theta`` each period::
 
-    c+ = e^(j theta) ((1 - lam) c + mu w x),   n = w Re{T c},   mu = eps Ts
+    c+ = e^(j theta) ((1 - lam) c + mu w x),   mu = eps Ts
 
-with ``x`` the notch's input and ``n`` its output (:func:`transfer` gives ``L`` per
+with ``x`` the notch's input and ``n = w Re{T' (c - c_{k-1})}`` its output (the state's
+difference: no DC gain, see :func:`output_gain`; differencing the state, not ``Re{T' c}``, keeps a
+change of ``T'`` at a table speed from kicking the output) (:func:`transfer` gives ``L`` per
 objective):
 
 * **force** rejection: ``x`` is the law's input ``e = y - n``: the law no longer sees the
@@ -76,12 +78,17 @@ def gain_matrix(loop: CArray, objective: str, chans: tuple[int, ...] = (0, 1, 2,
     return np.asarray(LH @ np.linalg.inv(LE @ LH), dtype=np.complex128)
 
 
+def output_factor(theta: Array) -> CArray:
+    """``1 / (1 - e^(-j theta)) = 1/2 - (j/2) cot(theta/2)``: the factor of the differenced
+    output ``n = w Re{T D (c_k - c_{k-1})}``, which makes it ``T`` at ``z0`` (the difference
+    has no DC gain: the notch leaves the static stiffness and the integrators alone). A scalar
+    per speed: the firmware computes it from the measured speed and tabulates ``T`` only."""
+    return np.asarray(1.0 / (1.0 - np.exp(-1j * np.asarray(theta))), dtype=np.complex128)
+
+
 def output_gain(T: CArray, theta: Array) -> CArray:
-    """``T' = T / (1 - e^(-j theta))``: the output gain of the differenced output ``n = w (r_k -
-    r_{k-1})``, ``r = Re{T' c}``, equal to ``T`` at ``z0`` (the difference has no DC gain: the
-    notch leaves the static stiffness and the integrators alone)."""
-    d = 1.0 - np.exp(-1j * np.asarray(theta))
-    return np.asarray(T / d[..., None, None], dtype=np.complex128)
+    """``T' = T / (1 - e^(-j theta))`` (:func:`output_factor`)."""
+    return np.asarray(T * output_factor(theta)[..., None, None], dtype=np.complex128)
 
 
 def leak(mu: float, w: Array) -> Array:
@@ -107,9 +114,10 @@ class Notch(Term):
     """The generalized notch in front of every other term, one set of figures per loop.
 
     ``theta`` (L,) is ``Omega Ts`` of each loop, ``weight`` (L,) its fade ``w``, ``T``
-    (L, 4, m) the gain matrix in force (the table's, as the scheduler holds it), ``mu`` the
+    (L, 4, m) the output gain ``T'`` in force (the table's, :func:`output_gain` of Herzog's
+    ``T`` at the table speed, as the scheduler holds it), ``mu`` the
     gain ``eps Ts``, ``channels`` the m sensor channels it reads (:func:`channels`). State per
-    loop: ``[Re c (m), Im c (m), r_{k-1} (4)]``. Compared by identity (it holds arrays).
+    loop: ``[Re c, Im c, Re c_{k-1}, Im c_{k-1}]`` (m each). Compared by identity (it holds arrays).
     """
 
     objective: str = "force"
@@ -121,11 +129,12 @@ class Notch(Term):
 
     kind: ClassVar[str] = "notch"
     series: ClassVar[bool] = True
-    update: ClassVar[str] = "c := e^(j theta) ((1 - lam) c + mu w x), n = w Re{T c}"
+    update: ClassVar[str] = "c := e^(j theta) ((1 - lam) c + mu w x), n = w Re{T' (c - c_k-1)}"
     state: ClassVar[tuple[StateVar, ...]] = (
         StateVar("nf_re", 4, "the notch's state, real part"),
         StateVar("nf_im", 4, "the notch's state, imaginary part"),
-        StateVar("nf_r", 4, "the notch's undifferenced output one period ago"),
+        StateVar("nf_re1", 4, "... one period ago, real part"),
+        StateVar("nf_im1", 4, "... one period ago, imaginary part"),
     )
 
     @property
@@ -139,11 +148,11 @@ class Notch(Term):
         return len(self.channels)
 
     def n_states(self, law: ModeLaw) -> int:
-        return 2 * self.m + 4
+        return 4 * self.m
 
     def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
-        """Series block from the four positions to the four signals the law reads (``2 m + 4``
-        states per loop: ``[Re c, Im c, r_{k-1}]``)."""
+        """Series block from the four positions to the four signals the law reads (``4 m``
+        states per loop: ``[Re c, Im c, Re c_{k-1}, Im c_{k-1}]``)."""
         if loops != self.loops:
             raise ValueError(f"the notch holds {self.loops} loops, asked for {loops}")
         L, m = loops, self.m
@@ -152,11 +161,10 @@ class Notch(Term):
         w = self.weight[:, None, None]
         g = (self.mu * self.weight)[:, None, None]
         keep = (1.0 - leak(self.mu, self.weight))[:, None, None]
-        Tc = output_gain(self.T, self.theta)
-        # r = Re{T' c} = Tr' a - Ti' b; n = w (r - r_{k-1})
-        R = np.concatenate([Tc.real, -Tc.imag], axis=2)
-        out = np.concatenate([w * R, -w * np.broadcast_to(eye, (L, 4, 4))], axis=2)
-        inner = np.zeros((L, 2 * m, 2 * m + 4))
+        # n = w Re{T' (c - c_{k-1})} = w (Tr' (a - a_p) - Ti' (b - b_p))
+        R = np.concatenate([self.T.real, -self.T.imag], axis=2)
+        out = np.concatenate([w * R, -w * R], axis=2)
+        inner = np.zeros((L, 2 * m, 4 * m))
         inner[:, :m, :m] = keep * im
         inner[:, m:, m : 2 * m] = keep * im
         B_in = np.zeros((L, 2 * m, 4))
@@ -172,10 +180,10 @@ class Notch(Term):
         rot[:, :m, m:] = -s * im
         rot[:, m:, :m] = s * im
         rot[:, m:, m:] = c * im
-        n = 2 * m + 4
+        n = 4 * m
         A = np.zeros((L, n, n))
         A[:, : 2 * m] = rot @ inner
-        A[:, 2 * m :, : 2 * m] = R
+        A[:, 2 * m :, : 2 * m] = np.eye(2 * m)
         B = np.zeros((L, n, 4))
         B[:, : 2 * m] = rot @ B_in
         D = np.broadcast_to(eye, (L, 4, 4)).copy()
@@ -202,6 +210,7 @@ __all__ = [
     "fade_weight",
     "gain_matrix",
     "leak",
+    "output_factor",
     "output_gain",
     "pole_radius",
     "with_notch",

@@ -4,9 +4,10 @@ The generalized notch (:mod:`amb_codegen.law.notch`) needs at every table speed 
 L(z0)^-1``, ``z0 = e^(j Omega Ts)``, from the loop as the notch sees it: the implemented loop
 without the notch, with the firmware's delay (``verify.delay_periods``), its sensitivity at the
 law's input ``S(z) = I + Cy (zI - A)^-1 Bv`` (:func:`sensitivity`; ``Bv`` adds to the signals
-the law reads, the notch's output). The table is held by the scheduler like the gains
-(:func:`~amb_codegen.verify.loops.influence`), the rotation and the fade follow the exact
-speed of each loop.
+the law reads, the notch's output). The table ``T`` is held by the scheduler like the gains
+(:func:`~amb_codegen.verify.loops.influence`: it steps with them, consistently); the output
+factor ``1 / (1 - e^(-j theta))``, the rotation and the fade follow the exact speed of each
+loop.
 
 The verification closes the loop with the notch on every fine-grid speed where it runs (fade
 weight > 0), at delays 0 and ``verify.delay_periods``, nominal and at every tolerance corner
@@ -25,7 +26,14 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
-from amb_codegen.law.notch import Notch, channels, fade_weight, gain_matrix, with_notch
+from amb_codegen.law.notch import (
+    Notch,
+    channels,
+    fade_weight,
+    gain_matrix,
+    output_factor,
+    with_notch,
+)
 from amb_codegen.verify.corners import Screen, corner_loops, corners
 from amb_codegen.verify.loops import (
     Loops,
@@ -48,8 +56,10 @@ NOTCH_DECAY_SHARE = 0.5
 
 @dataclass(frozen=True)
 class NotchTable:
-    """One mode's notch gains: ``T`` (N, 4, m) complex at the table ``speeds`` (N,), for the
-    notch reading the sensor ``channels`` (m of them)."""
+    """One mode's notch gains: Herzog's ``T`` (N, 4, m) complex at the table ``speeds`` (N,),
+    for the notch reading the sensor ``channels`` (m of them), and the output gain the
+    firmware tabulates, ``T' = T / (1 - e^(-j Omega Ts))`` at each table speed (0 at
+    standstill)."""
 
     mode: str
     speeds: Array
@@ -70,26 +80,31 @@ def sensitivity(cfg: Config, loops: Loops, delay: int) -> CArray:
 
 def table(cfg: Config, sched: ModeSchedule) -> NotchTable:
     """Herzog's ``T`` at every table speed of ``sched`` (the loop of the table point's own
-    gains, the firmware's delay)."""
+    gains, the firmware's delay); 0 at the points the scheduler cannot hold where the notch
+    runs (below the fade by more than one spacing: near standstill ``S -> 0``, the
+    integrators', and ``T`` would be huge)."""
     lp = table_loops(cfg, sched)
+    r = cfg.unbalance_rejection
+    speeds = np.asarray(sched.speeds, dtype=float)
+    # a point the scheduler can hold where the notch runs: within one spacing of the fade
+    used = lp.finite & (speeds >= r.band[0] - r.fade - float(np.diff(speeds).max()))
     S = sensitivity(cfg, lp, cfg.verify.delay_periods)
-    S[~lp.finite] = np.eye(4)  # no gains there: the table holds T = 0
-    objective = cfg.unbalance_rejection.objective
-    chans = channels(objective, sched.mode.actuators)
-    T = gain_matrix(S, objective, chans)
-    T[~lp.finite] = 0.0
+    chans = channels(r.objective, sched.mode.actuators)
+    T = np.zeros((speeds.size, 4, len(chans)), dtype=np.complex128)
+    T[used] = gain_matrix(S[used], r.objective, chans)  # elsewhere 0: not used
     return NotchTable(sched.name, np.asarray(sched.speeds, dtype=float), T, chans)
 
 
 def on(cfg: Config, loops: Loops, sched: ModeSchedule, tab: NotchTable) -> Loops:
     """The loops of ``loops`` where the notch runs (weight > 0), with the notch in their law:
-    the table's ``T`` as the scheduler holds it, the exact rotation and fade of each speed."""
+    the table's ``T`` of the gain set in force (the gains' scheduler), times the factor of the
+    exact speed (:func:`~amb_codegen.law.notch.output_factor`), the exact rotation and fade."""
     r = cfg.unbalance_rejection
     w = fade_weight(loops.speeds, r.band, r.fade)
     keep = np.flatnonzero(w > 0.0)
     W = influence(cfg, sched, loops.grid)[keep]
-    T = np.einsum("ln,nij->lij", W, tab.T)
     lp = loops.take(keep)
+    T = np.einsum("ln,nij->lij", W, tab.T) * output_factor(lp.speeds * cfg.Ts)[:, None, None]
     notch = Notch(
         objective=r.objective,
         mu=r.epsilon * cfg.Ts,
