@@ -135,7 +135,7 @@ def test_force_rejection_in_the_loop(
     transient's remainder and the fixed point, as tests/test_load_sim.py); 0.3 s after it
     (fade-in included) within 10 % of that (the issue's convergence), at the end >= 20 dB
     below it; the orbit at every point within the rotor's own e + chi |p| plus 10 %; no store
-    of the notch saturates and the C raises no flag beyond the speed's."""
+    of the notch saturates and the mode stays NORMAL."""
     cfg = notch_cfg
     own = cfg.unbalance.eccentricity + cfg.unbalance.couple * np.abs(axial_positions(cfg))
     for w, (res, scen, ctl) in steady.items():
