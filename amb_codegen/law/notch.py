@@ -13,10 +13,10 @@ speed): per channel one complex state ``c`` (two real ones), rotated by ``theta`
 
     c+ = e^(j theta) ((1 - lam) c + mu w x),   mu = eps Ts
 
-with ``x`` the notch's input and ``n = w Re{T' (c - c_{k-1})}`` its output (the state's
-difference: no DC gain, see :func:`output_gain`; differencing the state, not ``Re{T' c}``, keeps a
-change of ``T'`` at a table speed from kicking the output) (:func:`transfer` gives ``L`` per
-objective):
+with ``x`` the notch's input and ``n = w Re{T D (c - c_{k-1})}`` its output, ``D = 1 / (1 -
+e^(-j theta))`` (:func:`output_factor`: the state's difference has no DC gain, and ``D`` makes
+it ``T`` at the synchronous frequency; the block holds ``T' = T D``, :func:`output_gain`).
+:func:`gain_matrix` gives ``T`` from ``L`` per objective:
 
 * **force** rejection: ``x`` is the law's input ``e = y - n``: the law no longer sees the
   synchronous component, its synchronous current goes to 0 and the rotor spins about its
