@@ -48,10 +48,11 @@ STAGES: tuple[str, ...] = (
 
 
 #: Why ``build`` refuses ``unbalance_rejection.enabled = true``: the notch is designed and
-#: verified (the summary and the report show it), its fixed point and C are not written yet.
+#: verified (``Run.notch``), its fixed point modelled (:mod:`amb_codegen.quantize.notch`), its
+#: C not written yet.
 NOTCH_NOT_RENDERED = (
-    "unbalance_rejection.enabled = true: the notch is verified (above), but its fixed point "
-    "and C are not generated yet; no files written (set enabled = false to build)"
+    "unbalance_rejection.enabled = true: the notch passes its verification, but its C is not "
+    "generated yet; no files written (set enabled = false to build)"
 )
 
 
