@@ -20,6 +20,7 @@ from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
+from amb_codegen.quantize import notch_term
 from amb_codegen.search import cutoff as cutoff_choice
 from amb_codegen.search import fallback as fallback_search
 from amb_codegen.search import robust
@@ -47,12 +48,12 @@ STAGES: tuple[str, ...] = (
 )
 
 
-#: Why ``build`` refuses ``unbalance_rejection.enabled = true``: the notch is designed and
-#: verified (``Run.notch``), its fixed point modelled (:mod:`amb_codegen.quantize.notch`), its
-#: C not written yet.
+#: Why ``build`` refuses an enabled notch it has no C for (:func:`~amb_codegen.quantize
+#: .notch_term.unsupported`: displacement rejection): it is designed and verified
+#: (``Run.notch``), its fixed point modelled (:mod:`amb_codegen.quantize.notch`).
 NOTCH_NOT_RENDERED = (
-    "unbalance_rejection.enabled = true: the notch passes its verification, but its C is not "
-    "generated yet; no files written (set enabled = false to build)"
+    "unbalance_rejection.objective: the notch passes its verification, but the C of {why} is "
+    'not generated yet; no files written (objective = "force" has its C)'
 )
 
 
@@ -72,9 +73,9 @@ class Rejection:
         ``quantization`` (a number does not
         fit its format), ``re-verification`` or ``fallback`` (speed validity: no gain set
         stable over the whole speed range, or a held set that misses its margins within the
-        drift of the hold time), ``render`` (``unbalance_rejection.enabled``: the notch's C
-        is not generated yet), ``costs`` (the control ISR's worst case does not fit the
-        period, :mod:`amb_codegen.verify.period`).
+        drift of the hold time), ``render`` (``unbalance_rejection.objective``: the notch's
+        C of displacement rejection is not generated yet), ``costs`` (the control ISR's
+        worst case does not fit the period, :mod:`amb_codegen.verify.period`).
     summary : str
         One short line: what fails, where, the worst figure.
     details : tuple of str
@@ -418,9 +419,20 @@ def run(
             rej.append(Rejection(cfg.source, "fallback", lines[0], lines[1:]))
     if not go("render"):
         return done(r)
-    if cfg.unbalance_rejection.enabled:
-        rej.append(Rejection(cfg.source, "render", NOTCH_NOT_RENDERED))
-        return done(r)
+    if r.notch is not None:
+        tabs = {n: (m.table.speeds, m.table.T, m.table.channels) for n, m in r.notch.modes.items()}
+        why = notch_term.unsupported(
+            cfg.unbalance_rejection.objective, {n: t[2] for n, t in tabs.items()}
+        )
+        if why is not None:
+            rej.append(Rejection(cfg.source, "render", NOTCH_NOT_RENDERED.format(why=why)))
+            return done(r)
+        try:
+            qz = notch_term.attach(cfg, qz, tabs)
+        except DesignRejected as exc:
+            rej.append(Rejection(cfg.source, "quantization", str(exc)))
+            return done(r)
+        r = replace(r, quantized=qz)
     files = render.render(user, qz)  # the user's configuration: its digest, its keys
     r = replace(r, files=files)
     if not go("costs"):

@@ -170,7 +170,7 @@ class IntController:
         y, c, w = list(inp.y), list(inp.cur), inp.omega
         sig: dict[str, list[int]] = {"y": y}
         for term in self._period_terms:  # the prefilters first, on y in place (amb_bend)
-            if term.int_filter(self.state, sig, self.first, self.mode):
+            if term.int_filter(self.state, sig, self.first, self.mode, w, speed_ok, self.sched.idx):
                 flags |= _F["SENSOR_RANGE"]
         for term in self._period_terms:
             term.int_prepare(self.state, sig, self.first)

@@ -255,7 +255,14 @@ class BendingFilter(Term):
 
     # -- integer view ---------------------------------------------------------------------
     def int_filter(
-        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool, mode: int = 0
+        self,
+        state: dict[str, list[int]],
+        sig: dict[str, list[int]],
+        first: bool,
+        mode: int = 0,
+        omega: int = 0,
+        speed_ok: int = 1,
+        idx: int = 0,
     ) -> bool:
         """Filter ``sig["y"]`` in place with the set of ``mode`` (the mode in force at the
         period's start; the C's ``amb_bend``); whether a store or an output saturated."""

@@ -233,11 +233,19 @@ class Term:
         law reads only the signals)."""
 
     def int_filter(
-        self, state: dict[str, list[int]], sig: dict[str, list[int]], first: bool, mode: int = 0
+        self,
+        state: dict[str, list[int]],
+        sig: dict[str, list[int]],
+        first: bool,
+        mode: int = 0,
+        omega: int = 0,
+        speed_ok: int = 1,
+        idx: int = 0,
     ) -> bool:
         """A series term: once per period, before every :meth:`int_prepare`, replace
         ``sig["y"]`` (in place) by the filtered positions (``mode``: the mode in force at the
-        period's start); whether a value saturated."""
+        period's start; ``omega`` the clamped speed [mrad/s], ``speed_ok`` its validity,
+        ``idx`` the scheduler's table index of the last sample); whether a value saturated."""
         return False
 
     def constants(self) -> tuple[tuple[str, str, str], ...]:

@@ -18,6 +18,7 @@ from amb_codegen.law.bending import BendingFilter
 from amb_codegen.law.description import state_vars as law_state_vars
 from amb_codegen.law.term import Term
 from amb_codegen.quantize import ModeTable, Quantized
+from amb_codegen.quantize.notch_term import STRIDE, IntNotch
 
 
 def mode_law(t: ModeTable) -> dict[str, Any]:
@@ -113,7 +114,18 @@ def signals(qz: Quantized) -> dict[str, Any]:
     modes = sorted(interface.MODES, key=lambda m: m.code)  # the rows are indexed by the code
     assert [m.code for m in modes] == list(range(len(modes)))
     rows = pre[0].table_rows([(m.code, m.macro) for m in modes]) if pre else []
+    notch = [term for law in laws for term in law.terms if isinstance(term, IntNotch)]
+    law_modes = [m for m in modes if m.has_law]
+    tables = notch[0].table_rows([(m.code, m.macro) for m in law_modes]) if notch else []
     return {
+        # the notch (force rejection) runs first on y in place (its amb_notch), with its
+        # gains of the mode in force at the scheduler's index (amb_nf_t: mode, point, row)
+        "notch": bool(notch),
+        "notch_modes": len(tables),
+        "notch_points": len(qz.speeds),
+        "notch_tables": tables,
+        "notch_channels": list(range(4)),
+        "notch_rows": [{"index": i, "offset": i * STRIDE} for i in range(4)],
         # a series term (the bending filter) filters y in place first (its amb_bend), with
         # its coefficient set of the mode in force (amb_bf_coef, a row per mode)
         "prefilter": bool(pre),
