@@ -203,8 +203,10 @@ def test_configuration_checks() -> None:
             "bending_filter.denominator_damping",
         ),
     ):
+        text = config.default_text()
+        at = text.index("[bending_filter]")  # the section's keys (other sections have an enabled)
         with pytest.raises(ConfigError, match=re.escape(f"x.toml: {key}")):
-            helpers.from_text(config.default_text().replace(old, new, 1), "x.toml")
+            helpers.from_text(text[:at] + text[at:].replace(old, new, 1), "x.toml")
 
 
 def _text(enabled: bool, cutoff_hz: float = 0.0) -> str:

@@ -66,12 +66,16 @@ STRIDE = 8
 @dataclass(frozen=True, eq=False)
 class IntNotch(Term):
     """The notch in integers (see the module docstring): its constants ``fmt`` and every law
-    mode's gains ``re``, ``im`` (by mode code: (N, 4, 4) in Q ``fmt.q_t``) at the table speeds
-    (the scheduler's grid). Compared by identity (it holds arrays)."""
+    mode's gains ``re``, ``im`` (by mode code: (R, 4, 4) in Q ``fmt.q_t``): a zero row, then
+    the table points from ``skip + 1`` on (the scheduler's grid). Compared by identity (it
+    holds arrays)."""
 
     fmt: NotchFormat | None = None
     re: tuple[NDArray[np.int64], ...] = ()
     im: tuple[NDArray[np.int64], ...] = ()
+    #: table points below the first one the notch can use (``T = 0`` there in every mode):
+    #: the table's row of index ``idx`` is ``max(idx - skip, 0)``, its row 0 all zeros
+    skip: int = 0
 
     kind: ClassVar[str] = "notch"
     fragment: ClassVar[str] = "_term_notch.j2"
@@ -120,7 +124,8 @@ class IntNotch(Term):
         clamped speed ``omega`` with the gain of ``mode`` at the table index ``idx``."""
         st = NotchState(state["nf_re"], state["nf_im"], state["nf_re1"], state["nf_im1"])
         st.w = state["nf_w"][0]
-        t_re, t_im = self._rows[self.table(mode)][idx]  # type: ignore[attr-defined]
+        row = max(idx - self.skip, 0)
+        t_re, t_im = self._rows[self.table(mode)][row]  # type: ignore[attr-defined]
         e, moved = step(self.f, st, sig["y"], omega, t_re, t_im, (0, 1, 2, 3), speed_ok)
         for name, v in zip(
             ("nf_re", "nf_im", "nf_re1", "nf_im1"), (st.a, st.b, st.a1, st.b1), strict=True
@@ -224,6 +229,12 @@ class IntNotch(Term):
             ("AMB_NF_U_MAX", f"INT32_C({U_MAX})", "saturation of D (c - c_k-1)"),
             ("AMB_NF_R_MAX", f"INT32_C({R_MAX})", "saturation of Re{T u}"),
             (
+                "AMB_NF_SKIP",
+                f"INT32_C({self.skip})",
+                "table points below the notch's first (T = 0): amb_nf_t's row of index idx is "
+                "max(idx - AMB_NF_SKIP, 0), its row 0 zeros",
+            ),
+            (
                 "AMB_NF_ROW",
                 f"{ROW}u",
                 "entries of one amb_nf_t row: per output Re T (4), then Im T (4)",
@@ -282,9 +293,16 @@ def attach(
                 f"unbalance_rejection: {n}'s notch table is not on the gains' grid"
             )
     q_t = table_q([tables[n][1] for n in names])
-    ints = [quantize_gain(tables[n][1], q_t) for n in names]
+    used = np.flatnonzero(
+        np.any([np.abs(tables[n][1]).sum(axis=(1, 2)) > 0 for n in names], axis=0)
+    )
+    first = int(used[0]) if used.size else len(qz.speeds)
+    zero = np.zeros((1, 4, 4), dtype=np.complex128)
+    ints = [quantize_gain(np.concatenate([zero, tables[n][1][first:]]), q_t) for n in names]
     fmt = replace(notch_format(cfg, q_t), pos_max=qz.limits.pos_max)  # the clamp's AMB_POS_MAX
-    term = IntNotch(fmt=fmt, re=tuple(r for r, _ in ints), im=tuple(i for _, i in ints))
+    term = IntNotch(
+        fmt=fmt, re=tuple(r for r, _ in ints), im=tuple(i for _, i in ints), skip=first - 1
+    )
     for what, v, lim in term.bounds():
         if v > lim:
             raise DesignRejected(f"unbalance_rejection: {what} is {v}, beyond {lim}")

@@ -122,7 +122,7 @@ def signals(qz: Quantized) -> dict[str, Any]:
         # gains of the mode in force at the scheduler's index (amb_nf_t: mode, point, row)
         "notch": bool(notch),
         "notch_modes": len(tables),
-        "notch_points": len(qz.speeds),
+        "notch_points": int(notch[0].re[0].shape[0]) if notch else 0,
         "notch_tables": tables,
         "notch_channels": list(range(4)),
         "notch_rows": [{"index": i, "offset": i * STRIDE} for i in range(4)],
