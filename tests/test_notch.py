@@ -215,7 +215,6 @@ def test_configuration_checks_and_digest() -> None:
         ('objective = "force"', 'objective = "orbit"', "objective"),
         ("band = [300.0, 1047.2]", "band = [900.0, 300.0]", "band"),
         ("band = [300.0, 1047.2]", "band = [300.0]", "band"),
-        ("band = [300.0, 1047.2]", "band = [300.0, 2000.0]", "band"),  # > speed.max
         ("band = [300.0, 1047.2]", "band = [40.0, 1000.0]", "band"),  # fade below 0
         ("fade = 50.0", "fade = 0.0", "fade"),
         ("epsilon = 20.0", "epsilon = 0.0", "epsilon"),
@@ -232,6 +231,13 @@ def test_configuration_checks_and_digest() -> None:
         text.replace(section, section.replace("enabled = false", "enabled = true", 1)), "x.toml"
     )
     assert on.unbalance_rejection.enabled and on.digest != base.digest
+    # the band's end beyond speed.max: refused with the notch on, accepted with it off (a
+    # lower speed.max builds without touching the section)
+    beyond = ("band = [300.0, 1047.2]", "band = [300.0, 2000.0]")
+    on_text = text.replace(section, section.replace("enabled = false", "enabled = true", 1))
+    with pytest.raises(ConfigError, match=re.escape("x.toml: unbalance_rejection.band")):
+        helpers.from_text(on_text.replace(*beyond, 1), "x.toml")
+    assert helpers.from_text(text.replace(*beyond, 1), "x.toml").digest == base.digest
 
 
 def test_integer_notch_follows_the_linear_one(default_build: pipeline.Run) -> None:

@@ -230,7 +230,8 @@ def _grade(cfg: Config) -> None:
 def _rejection_band(cfg: Config) -> None:
     r = cfg.unbalance_rejection
     lo, hi = r.band
-    if hi > cfg.speed_max:
+    # against speed.max only when the notch runs: a lower speed.max builds with the section off
+    if r.enabled and hi > cfg.speed_max:
         raise ConfigError(
             cfg.source,
             "unbalance_rejection.band",
