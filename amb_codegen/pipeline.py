@@ -20,6 +20,7 @@ from amb_codegen.config import Config
 from amb_codegen.design import ModeSchedule
 from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
+from amb_codegen.quantize import notch_term
 from amb_codegen.search import cutoff as cutoff_choice
 from amb_codegen.search import fallback as fallback_search
 from amb_codegen.search import robust
@@ -27,6 +28,7 @@ from amb_codegen.verify import fallback as speed_fallback
 from amb_codegen.verify import landing, liftoff, touchdown, unbalance
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import noise as loop_noise
+from amb_codegen.verify import notch as notch_check
 from amb_codegen.verify import period as isr_period
 from amb_codegen.verify import tolerance as verify_corners
 from amb_codegen.verify.bending import BendingVerdict
@@ -46,6 +48,15 @@ STAGES: tuple[str, ...] = (
 )
 
 
+#: Why ``build`` refuses an enabled notch it has no C for (:func:`~amb_codegen.quantize
+#: .notch_term.unsupported`: displacement rejection): it is designed and verified
+#: (``Run.notch``), its fixed point modelled (:mod:`amb_codegen.quantize.notch`).
+NOTCH_NOT_RENDERED = (
+    "unbalance_rejection.objective: the notch passes its verification, but the C of {why} is "
+    'not generated yet; no files written (objective = "force" has its C)'
+)
+
+
 @dataclass(frozen=True)
 class Rejection:
     """Why ``build`` refuses a configuration.
@@ -62,8 +73,9 @@ class Rejection:
         ``quantization`` (a number does not
         fit its format), ``re-verification`` or ``fallback`` (speed validity: no gain set
         stable over the whole speed range, or a held set that misses its margins within the
-        drift of the hold time), ``costs`` (the control ISR's worst case does not fit the
-        period, :mod:`amb_codegen.verify.period`).
+        drift of the hold time), ``render`` (``unbalance_rejection.objective``: the notch's
+        C of displacement rejection is not generated yet), ``costs`` (the control ISR's
+        worst case does not fit the period, :mod:`amb_codegen.verify.period`).
     summary : str
         One short line: what fails, where, the worst figure.
     details : tuple of str
@@ -117,6 +129,9 @@ class Run:
         Every mode's static compliance and the verdict for ``[load]``.
     unbalance : UnbalanceCheck or None
         Every mode's synchronous response to ``[unbalance]`` over the speed range.
+    notch : NotchCheck or None
+        With ``unbalance_rejection.enabled``: every mode's notch table and its verification
+        (:mod:`amb_codegen.verify.notch`).
     liftoff : LiftCheck or None
         The lift-off from the retainer at every start and after ``AMB_CMD_CLEAR_FAULT`` in OFF
         (the normal law's linear loop at the table speeds, :mod:`amb_codegen.verify.liftoff`).
@@ -157,6 +172,7 @@ class Run:
     timing: touchdown.Timing | None = None
     load: static_load.LoadCheck | None = None
     unbalance: unbalance.UnbalanceCheck | None = None
+    notch: notch_check.NotchCheck | None = None
     liftoff: liftoff.LiftCheck | None = None
     landing: landing.LandCheck | None = None
     quantized: quantize.Quantized | None = None
@@ -358,6 +374,13 @@ def run(
             more = sorted({x.split()[0] for x in lines[1:]} - {lines[0].split()[0]})
             also = f" (also {', '.join(more)}: below)" if more else ""
             rej.append(Rejection(cfg.source, "loads", lines[0] + also, lines[1:]))
+    if cfg.unbalance_rejection.enabled:
+        screens = {n: c.screen for n, c in cv.items() if c.screen is not None}
+        nc = notch_check.check(cfg, des, extra, screens)
+        r = replace(r, notch=nc)
+        if not nc.ok:
+            lines = nc.refusals()
+            rej.append(Rejection(cfg.source, "loads", lines[0], lines[1:]))
     lift = liftoff.check(cfg, des)
     r = replace(r, liftoff=lift)
     if not lift.ok:
@@ -396,6 +419,20 @@ def run(
             rej.append(Rejection(cfg.source, "fallback", lines[0], lines[1:]))
     if not go("render"):
         return done(r)
+    if r.notch is not None:
+        tabs = {n: (m.table.speeds, m.table.T, m.table.channels) for n, m in r.notch.modes.items()}
+        why = notch_term.unsupported(
+            cfg.unbalance_rejection.objective, {n: t[2] for n, t in tabs.items()}
+        )
+        if why is not None:
+            rej.append(Rejection(cfg.source, "render", NOTCH_NOT_RENDERED.format(why=why)))
+            return done(r)
+        try:
+            qz = notch_term.attach(cfg, qz, tabs)
+        except DesignRejected as exc:
+            rej.append(Rejection(cfg.source, "quantization", str(exc)))
+            return done(r)
+        r = replace(r, quantized=qz)
     files = render.render(user, qz)  # the user's configuration: its digest, its keys
     r = replace(r, files=files)
     if not go("costs"):
