@@ -199,8 +199,8 @@ class NotchModeCheck:
             f"rad/s fails at {fmt_bands(self.bad_bands)} (worst at {j.speeds[k]:.1f} "
             f"rad/s, delay {j.delay[k]}, {self.corner_labels[j.corner[k]]}: slowest notch pole "
             f"{j.notch_decay[k]:.2f} 1/s (>= {self.required_decay:.2f} needed), other poles' "
-            f"margin {j.margin[k]:.2f} (>= 1 needed)); lower unbalance_rejection.epsilon or "
-            "narrow the band"
+            f"margin {j.margin[k]:.2f} (>= 1 needed)); the keys that set it: "
+            "unbalance_rejection.epsilon and unbalance_rejection.band (no change is tried)"
         )
 
 
