@@ -58,6 +58,31 @@ def built_c(default_c: cbuild.CBuild) -> tuple[Path, Path, dict[str, Any]]:
     return default_c.out_dir, default_c.lib, default_c.manifest
 
 
+def notch_text() -> str:
+    """The default configuration with unbalance rejection enabled at its defaults (force
+    rejection over [300, 1047.2] rad/s, fades of 50 rad/s, epsilon 20 1/s)."""
+    text = config.default_text()
+    on = text.replace("[unbalance_rejection]", "[unbalance_rejection]\nenabled = true", 1)
+    return on.replace("enabled = false            # run the notch", "# run the notch", 1)
+
+
+@pytest.fixture(scope="session")
+def notch_build(tmp_path_factory: pytest.TempPathFactory) -> pipeline.Run:
+    """:func:`notch_text` through the whole build pipeline (its notch verified and its C
+    rendered as ``build`` writes it), once per test run."""
+    cfg = helpers.from_text(notch_text(), "notch.toml")
+    r = across_workers(tmp_path_factory, "notch-build", lambda: pipeline.build(cfg))
+    helpers.made(cfg, r)
+    return r
+
+
+@pytest.fixture(scope="session")
+def notch_c(notch_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory) -> cbuild.CBuild:
+    """:func:`notch_build`'s files written to a folder and compiled into a shared library."""
+    out = tmp_path_factory.mktemp("notch") / "amb"
+    return cbuild.from_files(notch_build.files, out, notch_build.quantized)
+
+
 @pytest.fixture(scope="session")
 def interpolating_build() -> tuple[config.Config, dict[str, bytes], quantize.Quantized]:
     """The default with ``schedule.method = "interpolate"`` (the other scheduler template):

@@ -1,68 +1,56 @@
-"""Unbalance rejection in the loop: the default's generated C with the notch's integer model in
-front (:class:`amb_codegen.host.intnotch.NotchedController`), on the host plant with the
-default's 2 um static + 20 urad couple unbalance, at firmware timing (delay 1).
+"""Unbalance rejection in the loop: the C that ``build`` writes for the default with force
+rejection enabled (``tests/conftest.py::notch_build``: band [300, 1047.2] rad/s, fades of
+50 rad/s, epsilon 20 1/s) alone on the host plant with the default's 2 um static + 20 urad
+couple unbalance, at firmware timing (delay 1); its integer model in lockstep
+(:class:`tests.lockstep.Lockstep`: every period bit for bit, and its fade weight to read).
 
 Figures come from demodulating the coil references at the rotor's angle over whole windows of
-periods (the plant's unbalance turns with that angle): a synchronous amplitude per coil.
+periods (the plant's unbalance turns with that angle): a synchronous amplitude per coil. The
+level without the notch is the linear loop's (:func:`_prediction`), which the C without the
+notch matches to 2 % (``tests/test_load_sim.py``).
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
-from amb_codegen import config, design
-from amb_codegen.config import UnbalanceRejectionConfig
+from amb_codegen import config, design, pipeline
 from amb_codegen.host import simulate
-from amb_codegen.host.intnotch import IntNotchTable, NotchedController
+from amb_codegen.host.intmodel import IntController
 from amb_codegen.interface import MODE_CODES
 from amb_codegen.quantize import notch as qn
-from amb_codegen.verify import notch as vn
 from amb_codegen.verify import unbalance as vu
 from amb_codegen.verify.loops import mode_loops
-from amb_codegen.verify.points import axial_positions
-from tests.sim_fixtures import c_controller, default_cfg, default_design, plant
+from amb_codegen.verify.points import axial_positions, point_map
+from tests import cbuild
+from tests.lockstep import Lockstep
+from tests.sim_fixtures import default_cfg, plant
 
-__all__ = ["c_controller", "default_cfg", "default_design", "plant"]
+__all__ = ["default_cfg", "plant"]
 
 #: Periods of one demodulation window (0.02 s: 1.9 revolutions at 600 rad/s, enough to
 #: separate the synchronous part from the loop's transients of >= 60 rad/s).
 WINDOW = 200
-#: ``Result.radial`` columns (bearing A, bearing B, sensor A, sensor B) in POINTS order.
-SIM_COLUMNS = [2, 3, 0, 1]
 
 
 @pytest.fixture(scope="module")
-def notch_cfg(default_cfg: config.Config) -> config.Config:
-    r = UnbalanceRejectionConfig(True, "force", (300.0, 1047.2), 50.0, 20.0)
-    return replace(default_cfg, unbalance_rejection=r)
+def cfg(notch_build: pipeline.Run) -> config.Config:
+    assert notch_build.pinned is not None
+    return notch_build.pinned
 
 
 @pytest.fixture(scope="module")
-def notch_model(
-    notch_cfg: config.Config, default_design: design.Design
-) -> tuple[qn.NotchFormat, dict[int, IntNotchTable]]:
-    """The notch's constants and every mode's gains T, quantized in one Q format."""
-    tabs = {n: vn.table(notch_cfg, ms) for n, ms in default_design.modes.items()}
-    q_t = qn.table_q([t.T for t in tabs.values()])
-    out = {}
-    for n, t in tabs.items():
-        re, im = qn.quantize_gain(t.T, q_t)
-        out[MODE_CODES[n.upper()]] = IntNotchTable(t.speeds, re, im, t.channels)
-    return qn.notch_format(notch_cfg, q_t), out
+def des(notch_build: pipeline.Run) -> design.Design:
+    assert notch_build.design is not None
+    return notch_build.design
 
 
-def _run(
-    model: tuple[qn.NotchFormat, dict[int, IntNotchTable]],
-    c: simulate.CController,
-    plant: simulate.Plant,
-    scen: simulate.Scenario,
-    start: int = 0,
-) -> tuple[simulate.Result, NotchedController]:
-    ctl = NotchedController(c, model[0], model[1], start)
-    return simulate.run(plant, ctl, scen), ctl
+@pytest.fixture(scope="module")
+def ctl(notch_c: cbuild.CBuild) -> Lockstep:
+    return Lockstep(
+        simulate.CController.load(notch_c.lib, notch_c.manifest), IntController(notch_c.quantized)
+    )
 
 
 def _sync(
@@ -79,6 +67,23 @@ def _sync(
     return np.asarray(2.0 * np.abs(z.mean(axis=1)), dtype=float), win
 
 
+def _orbit(
+    cfg: config.Config, res: simulate.Result, scen: simulate.Scenario, w: float, windows: int
+) -> np.ndarray:
+    """The synchronous orbit's radius [m] (its ellipse's semi-major axis) at each of
+    :data:`~amb_codegen.verify.points.POINTS` over the last ``windows`` windows: the sensors'
+    phasors (x and y at A and B), carried to the bearing planes along the rigid axis
+    (:func:`~amb_codegen.verify.points.point_map`); the radius is the forward circle's plus the
+    backward circle's, ``|X - jY| / 2 + |X + jY| / 2``. The window's mean rejects the loop's
+    own transients (non-synchronous), which the largest radial displacement would include."""
+    rev = 2.0 * np.pi / (w * cfg.Ts)
+    win = round(max(1, round(WINDOW / rev)) * rev) * windows
+    phi = scen.angle_at(res.t[-win:])
+    z = 2.0 * (res.y[-win:] * np.exp(-1j * phi[:, None])).mean(axis=0)  # xA, xB, yA, yB
+    X, Y = point_map(cfg) @ z[:2], point_map(cfg) @ z[2:]
+    return np.asarray(np.abs(X - 1j * Y) / 2.0 + np.abs(X + 1j * Y) / 2.0, dtype=float)
+
+
 def _prediction(cfg: config.Config, ms: design.ModeSchedule, w: float) -> tuple[float, float]:
     """The fine-grid speed nearest ``w`` (whose plants the build's verification discretized
     already) and the linear loop's synchronous current amplitude there without the notch
@@ -92,80 +97,90 @@ def _prediction(cfg: config.Config, ms: design.ModeSchedule, w: float) -> tuple[
     return float(loops.speeds[row]), float(np.abs(U[0]).max())
 
 
-def _scenario(cfg: config.Config, w: float, duration: float, **kw: object) -> simulate.Scenario:
+def _scenario(
+    cfg: config.Config, w: float, duration: float, start: float = 0.0, **kw: object
+) -> simulate.Scenario:
     return simulate.Scenario(
         duration,
         speed=kw.pop("speed", ((0.0, w),)),  # type: ignore[arg-type]
-        unbalance=simulate.Unbalance(cfg.unbalance.eccentricity, cfg.unbalance.couple),
+        unbalance=simulate.Unbalance(cfg.unbalance.eccentricity, cfg.unbalance.couple, start=start),
         delay=cfg.verify.delay_periods,
         **kw,  # type: ignore[arg-type]
     )
 
 
-#: The enabling's period: the loop has settled from rest (normal mode's slowest pole >= 12.6
-#: 1/s: 0.4 s, e^-5) without the notch.
-START = 4000
+def _range_flags(ctl: Lockstep, res: simulate.Result) -> int:
+    """Periods with AMB_FLAG_SENSOR_RANGE (the notch's saturation raises it)."""
+    return int(np.count_nonzero(res.flags & ctl.flags["SENSOR_RANGE"]))
+
+
+#: The unbalance's step [s]: the loop has settled from rest (normal mode's slowest pole
+#: >= 12.6 1/s: 0.4 s, e^-5) and the notch has faded in (qn.FADE_TIME) on a rotor without it.
+STEP = 0.4
+
+
+#: The steady cases: the mode (its other actuator flagged dead from the start) and the
+#: target speed [rad/s] (the fine grid's nearest is run): both ends of the band in the normal
+#: mode, each fault mode inside it.
+CASES = (("normal", 350.0), ("normal", 1000.0), ("fault_A", 600.0), ("fault_B", 800.0))
 
 
 @pytest.fixture(scope="module")
 def steady(
-    notch_cfg: config.Config,
-    default_design: design.Design,
-    notch_model: tuple[qn.NotchFormat, dict[int, IntNotchTable]],
-    c_controller: simulate.CController,
-    plant: simulate.Plant,
-) -> dict[float, tuple[simulate.Result, simulate.Scenario, NotchedController]]:
-    """Normal mode at two speeds of the band (the fine grid's nearest 350 and 1000 rad/s):
-    0.4 s without the notch, then enabled (fade-in over qn.FADE_TIME) for 0.6 s."""
+    cfg: config.Config, des: design.Design, ctl: Lockstep, plant: simulate.Plant
+) -> dict[tuple[str, float], tuple[simulate.Result, simulate.Scenario, float]]:
+    """Each of :data:`CASES`: the unbalance steps on at :data:`STEP` and acts for 0.6 s; the
+    linear loop's synchronous current without the notch."""
     out = {}
-    for target in (350.0, 1000.0):
-        w, _ = _prediction(notch_cfg, default_design.modes["normal"], target)
-        scen = _scenario(notch_cfg, w, 1.0)
-        res, ctl = _run(notch_model, c_controller, plant, scen, START)
-        out[w] = (res, scen, ctl)
+    for mode, target in CASES:
+        w, pred = _prediction(cfg, des.modes[mode], target)
+        dead = () if mode == "normal" else (simulate.Fault(mode[-1], 0.0, flag=True),)
+        scen = _scenario(cfg, w, STEP + 0.6, start=STEP, faults=dead)
+        out[mode, w] = (simulate.run(plant, ctl, scen), scen, pred)
+        assert ctl.weights[round(STEP / cfg.Ts)] == qn.ONE  # faded in before the step
     return out
 
 
 def test_force_rejection_in_the_loop(
-    notch_cfg: config.Config,
-    default_design: design.Design,
-    steady: dict[float, tuple[simulate.Result, simulate.Scenario, NotchedController]],
+    cfg: config.Config,
+    ctl: Lockstep,
+    steady: dict[tuple[str, float], tuple[simulate.Result, simulate.Scenario, float]],
 ) -> None:
-    """Before the enabling the C's synchronous current is the linear loop's (2 %: the start
-    transient's remainder and the fixed point, as tests/test_load_sim.py); 0.3 s after it
-    (fade-in included) within 10 % of that (the issue's convergence), at the end >= 20 dB
-    below it; the orbit at every point within the rotor's own e + chi |p| plus 10 %; no store
-    of the notch saturates and the mode stays NORMAL."""
-    cfg = notch_cfg
+    """In the first window after the step the synchronous current is at least half the level
+    without the notch (the notch converges at ~eps/2 = 10 1/s: it has not yet); from 0.3 s
+    after the step on within 10 % of it (the issue's convergence), at the end >= 20 dB below;
+    the synchronous orbit at every point (:func:`_orbit`) within the rotor's own e + chi |p|
+    plus 10 %; no saturation
+    (SENSOR_RANGE) and the mode held."""
     own = cfg.unbalance.eccentricity + cfg.unbalance.couple * np.abs(axial_positions(cfg))
-    for w, (res, scen, ctl) in steady.items():
+    for (mode, w), (res, scen, pred) in steady.items():
         sync, win = _sync(res, scen, w)
         amp = sync.max(axis=1)
-        before = amp[START // win - 1]
-        _, pred = _prediction(cfg, default_design.modes["normal"], w)
-        assert before == pytest.approx(pred, rel=0.02), w
-        k03 = -(-(START + round(0.3 / cfg.Ts)) // win)  # the first window after 0.3 s
-        assert amp[k03:].max() <= 0.1 * before, (w, amp[k03:].max() / before)
-        assert amp[-1] <= 0.1 * before, w
-        orbit = res.radial[-2 * win :, SIM_COLUMNS].max(axis=0)
-        assert np.all(orbit <= 1.1 * own), (w, orbit, own)
-        assert ctl.saturated == 0
-        assert (res.mode == MODE_CODES["NORMAL"]).all()
+        k0 = -(-round(STEP / cfg.Ts) // win)  # the first whole window after the step
+        assert amp[k0] >= 0.5 * pred, (mode, w, amp[k0] / pred)
+        k03 = -(-(round((STEP + 0.3) / cfg.Ts)) // win)  # the first window after 0.3 s
+        assert amp[k03:].max() <= 0.1 * pred, (mode, w, amp[k03:].max() / pred)
+        assert amp[-1] <= 0.1 * pred, (mode, w)
+        orbit = _orbit(cfg, res, scen, w, 4)
+        print(
+            f"{mode} {w:.1f} rad/s: {pred * 1e3:.1f} mA without the notch, "
+            f"{20 * np.log10(amp[-1] / pred):.1f} dB with it; orbit / own {orbit / own}"
+        )
+        assert np.all(orbit <= 1.1 * own), (mode, w, orbit, own)
+        assert _range_flags(ctl, res) == 0
+        held = res.mode[round(STEP / cfg.Ts) :]
+        assert (held == MODE_CODES[mode.upper()]).all(), mode
 
 
 def test_speed_invalid_fades_the_notch_out(
-    notch_cfg: config.Config,
-    notch_model: tuple[qn.NotchFormat, dict[int, IntNotchTable]],
-    c_controller: simulate.CController,
-    plant: simulate.Plant,
+    cfg: config.Config, ctl: Lockstep, plant: simulate.Plant
 ) -> None:
     """At 600 rad/s with the notch converged, speed_ok = 0 for 0.25 s: the weight falls to 0
     within qn.FADE_TIME and the synchronous current returns to the level without the notch
-    (the C's fallback gains in force then, within 30 %); no reference step larger than the
-    unbalance's own change in a period plus 10 mA (bumpless)."""
-    cfg = notch_cfg
+    (the C's fallback gains in force then: >= 10 x the converged level); no reference step
+    larger than the unbalance's own change in a period plus 10 mA (bumpless)."""
     scen = _scenario(cfg, 600.0, 0.95, speed_invalid=(simulate.SpeedInvalid(0.6, 0.85),))
-    res, ctl = _run(notch_model, c_controller, plant, scen)
+    res = simulate.run(plant, ctl, scen)
     w = np.array(ctl.weights) / qn.ONE
     k = round(0.6 / cfg.Ts)
     fade = round(qn.FADE_TIME / cfg.Ts)
@@ -177,24 +192,20 @@ def test_speed_invalid_fades_the_notch_out(
     steps = np.abs(np.diff(res.i_ref[k - 10 : k + fade + 10], axis=0)).max()
     sync_step = off * 600.0 * cfg.Ts  # the unbalance current's own change in a period
     assert steps <= sync_step + 0.01
+    assert _range_flags(ctl, res) == 0
 
 
 def test_fault_while_the_notch_runs(
-    notch_cfg: config.Config,
-    default_design: design.Design,
-    notch_model: tuple[qn.NotchFormat, dict[int, IntNotchTable]],
-    c_controller: simulate.CController,
-    plant: simulate.Plant,
+    cfg: config.Config, des: design.Design, ctl: Lockstep, plant: simulate.Plant
 ) -> None:
     """At 600 rad/s with the notch converged (0.5 s), amplifier B fails: the C switches to
     FAULT_B with the notch running (its state kept, fault_B's output gain from the switch),
     the rotor stays far from the retainer, and 0.6 s later the synchronous current is >= 20 dB
-    below fault_B's without the notch (the linear loop's, which the C's matches to 2 %)."""
-    cfg = notch_cfg
+    below fault_B's without the notch."""
     t_f = 0.5
-    w, pred = _prediction(cfg, default_design.modes["fault_B"], 600.0)
+    w, pred = _prediction(cfg, des.modes["fault_B"], 600.0)
     scen = _scenario(cfg, w, t_f + 0.6, faults=(simulate.Fault("B", t_f, flag=True),))
-    res, ctl = _run(notch_model, c_controller, plant, scen)
+    res = simulate.run(plant, ctl, scen)
     k = round(t_f / cfg.Ts)
     assert (res.mode[k + cfg.fault.amp_fault_periods :] == MODE_CODES["FAULT_B"]).all()
     assert not res.touched_down
@@ -202,15 +213,11 @@ def test_fault_while_the_notch_runs(
     assert res.radial[k:].max() < 0.1 * cfg.fault.touchdown_clearance
     sync, _ = _sync(res, scen, w)
     assert sync[-1].max() <= 0.1 * pred
-    assert ctl.saturated == 0
+    assert _range_flags(ctl, res) == 0
 
 
 def test_run_up_through_the_fade_in(
-    notch_cfg: config.Config,
-    default_design: design.Design,
-    notch_model: tuple[qn.NotchFormat, dict[int, IntNotchTable]],
-    c_controller: simulate.CController,
-    plant: simulate.Plant,
+    cfg: config.Config, des: design.Design, ctl: Lockstep, plant: simulate.Plant
 ) -> None:
     """A run-up at 100 rad/s^2 (speed.validity.rate_max) from 230 rad/s through the fade
     (250-300 rad/s) and three table points' changes, then 0.3 s at the speed reached (~400):
@@ -220,17 +227,16 @@ def test_run_up_through_the_fade_in(
     neighbours) and so does the notch's output: a reference kick of 0.06-0.12 A (measured;
     without the notch the largest step is 4 mA), bounded here at 0.15 A so that a change
     that makes it worse fails."""
-    cfg = notch_cfg
-    w, pred = _prediction(cfg, default_design.modes["normal"], 400.0)
+    w, pred = _prediction(cfg, des.modes["normal"], 400.0)
     t_up = (w - 230.0) / 100.0
     scen = _scenario(cfg, w, t_up + 0.3, speed=((0.0, 230.0), (t_up, w)))
-    res, ctl = _run(notch_model, c_controller, plant, scen)
+    res = simulate.run(plant, ctl, scen)
     weight = np.array(ctl.weights) / qn.ONE
     speed = scen.speed_at(res.t)
     # the fade's weight, at most FADE_TIME's step behind it (the ramp moves it 0.2 a period)
     assert np.all(np.abs(weight - np.clip((speed - 250.0) / 50.0, 0.0, 1.0)) < 1e-3)
     steps = np.abs(np.diff(res.i_ref, axis=0))[round(0.3 / cfg.Ts) :].max()
     assert steps <= 0.15
-    assert ctl.saturated == 0 and (res.mode == MODE_CODES["NORMAL"]).all()
+    assert _range_flags(ctl, res) == 0 and (res.mode == MODE_CODES["NORMAL"]).all()
     sync, _ = _sync(res, scen, w)
     assert sync[-1].max() <= 0.1 * pred

@@ -102,12 +102,14 @@ class Unbalance:
 
     Its load on the COG (:func:`amb_codegen.model.unbalance_load`) turns with the
     rotor's angle ``phi(t)``, the integral of the speed profile from ``phi(0) = phase``; like
-    every load it is sampled at the start of a period and held over it.
+    every load it is sampled at the start of a period and held over it. It acts from ``start``
+    [s] on (a step of the unbalance: a balancing weight lost, a deposit that breaks off).
     """
 
     eccentricity: float
     couple: float
     phase: float = 0.0
+    start: float = 0.0
 
 
 # -- recovery events: commands, repairs, the touchdown contact --------------------------------

@@ -96,7 +96,8 @@ def timeline(plant: Plant, scenario: Scenario) -> Timeline:
     if scenario.unbalance is not None and n:
         u = scenario.unbalance
         static, couple = unbalance_load(plant.cfg.rotor, u.eccentricity, u.couple, omega)
-        load += np.real((static + couple) * np.exp(1j * scenario.angle_at(t))[:, None])
+        acts = (t >= u.start - eps)[:, None]
+        load += np.real((static + couple) * np.exp(1j * scenario.angle_at(t))[:, None]) * acts
     off = np.zeros(n, dtype=bool)
     if scenario.off is not None:
         off = (t >= scenario.off[0] - eps) & (t < scenario.off[1] - eps)
