@@ -1,4 +1,6 @@
-"""The generated C in a closed loop with its integer model in lockstep (:class:`Lockstep`).
+"""The generated C in a closed loop with its integer model in lockstep (:class:`Lockstep`), and
+the synchronous figures of a closed-loop run (:func:`sync_amplitude`) and of the linear loop
+(:func:`linear_sync_current`).
 
 The C drives the plant alone; every period the integer model
 (:class:`~amb_codegen.host.intmodel.IntController`) gets the same raw inputs, and the two must
@@ -11,8 +13,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
+from amb_codegen import config, design
+from amb_codegen.host import simulate
 from amb_codegen.host.harness import CController, StepOutput
 from amb_codegen.host.intmodel import IntController
+from amb_codegen.verify import unbalance as vu
+from amb_codegen.verify.loops import mode_loops
+
+#: Periods of one demodulation window (0.02 s: 1.9 revolutions at 600 rad/s, enough to
+#: separate the synchronous part from the loop's transients of >= 60 rad/s).
+WINDOW = 200
 
 
 class Lockstep:
@@ -62,4 +74,33 @@ class Lockstep:
         return out
 
 
-__all__ = ["Lockstep"]
+def sync_amplitude(
+    res: simulate.Result, scen: simulate.Scenario, w: float, Ts: float = 100e-6
+) -> tuple[np.ndarray, int]:
+    """Synchronous amplitude [A] of each coil reference per window (rows) of whole
+    revolutions at the constant speed ``w`` (about :data:`WINDOW` periods: a window of whole
+    revolutions leaves no leak of the negative frequency), and the window's periods."""
+    rev = 2.0 * np.pi / (w * Ts)
+    win = round(max(1, round(WINDOW / rev)) * rev)
+    phi = scen.angle_at(res.t)
+    n = res.t.size // win * win
+    z = (res.i_ref[:n] * np.exp(-1j * phi[:n, None])).reshape(-1, win, 4)
+    return np.asarray(2.0 * np.abs(z.mean(axis=1)), dtype=float), win
+
+
+def linear_sync_current(
+    cfg: config.Config, ms: design.ModeSchedule, w: float
+) -> tuple[float, float]:
+    """The fine-grid speed nearest ``w`` (whose plants the build's verification discretized
+    already) and the linear loop's synchronous current amplitude there without the notch
+    (largest coil), static and couple in phase (as the plant's :class:`~simulate.Unbalance`)."""
+    loops = mode_loops(cfg, ms)
+    row = int(np.argmin(np.abs(loops.speeds - w)))
+    static, couple = vu.forcing(cfg, loops.speeds)
+    _, _, U = vu.phasors(
+        cfg, loops.take(np.array([row])), cfg.verify.delay_periods, (static + couple)[[row]]
+    )
+    return float(loops.speeds[row]), float(np.abs(U[0]).max())
+
+
+__all__ = ["WINDOW", "Lockstep", "linear_sync_current", "sync_amplitude"]

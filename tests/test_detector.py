@@ -22,6 +22,7 @@ from amb_codegen.host.intmodel import IntController
 from amb_codegen.verify.corners import perturb
 from amb_codegen.verify.load import CLEARANCE_SHARE
 from tests import cbuild
+from tests.lockstep import linear_sync_current
 from tests.sequences import SEED, Story, compare, random_blocks, story_blocks
 from tests.sim_fixtures import c_controller, default_cfg
 
@@ -116,24 +117,51 @@ def test_single_dead_coil_is_declared_inside_half_the_clearance(
         assert res.radial[k0:].max() < limit
 
 
+#: The false-alarm runs' controllers and speeds: the default build over the three speeds, and
+#: the build with unbalance rejection (``tests/conftest.py::notch_build``) at the two speeds
+#: inside its band, where the notch runs.
+FALSE_ALARM_RUNS = {"default": ("standstill", "600", "top"), "notch": ("600", "top")}
+
+
 @pytest.mark.slow
+@pytest.mark.parametrize("build", list(FALSE_ALARM_RUNS))
 def test_no_false_alarm_in_a_million_healthy_periods(
-    corner_plant: simulate.Plant, c_controller: simulate.CController
+    build: str,
+    corner_plant: simulate.Plant,
+    c_controller: CController,
+    request: pytest.FixtureRequest,
 ) -> None:
-    """10 runs of 10^5 periods over the three speeds, both firmware timings; no declaration,
-    and evidence (a CUSUM above 0) only as rarely as the Gaussian noise explains."""
+    """10 runs of 10^5 periods over the build's speeds, both firmware timings; no declaration,
+    no saturation (SENSOR_RANGE), and evidence (a CUSUM above 0) only as rarely as the
+    Gaussian noise explains. With the notch it runs in every period (the top speed is its
+    band's end) and rejects: the synchronous current of each run's second half is >= 20 dB
+    below the linear loop's without it at the corner (over 5 * 10^4 periods the noise leaves
+    ~2 x 0.3 A rms / sqrt(5e4) = 3 mA in the phasor, against >= 16 mA allowed)."""
     cfg = corner_plant.cfg
+    ctl = c_controller
+    if build == "notch":
+        b: cbuild.CBuild = request.getfixturevalue("notch_c")
+        ctl = CController.load(b.lib, b.manifest)
+        normal = request.getfixturevalue("notch_build").design.modes["normal"]
+    without: dict[float, float] = {}
     per = HEALTHY_PERIODS // CHUNKS
-    residual = c_controller.flags["RESIDUAL_A"] | c_controller.flags["RESIDUAL_B"]
-    names = list(SPEEDS)
+    residual = ctl.flags["RESIDUAL_A"] | ctl.flags["RESIDUAL_B"]
+    names = FALSE_ALARM_RUNS[build]
     periods = evidence = 0
     for j in range(CHUNKS):
         w = _speed(cfg, names[j % len(names)])
         scen = simulate.Scenario(
             per * cfg.Ts, ((0.0, w),), **machine(cfg, seed=1000 + j, delay=j % 2)
         )
-        res = simulate.run(corner_plant, c_controller, scen)
+        res = simulate.run(corner_plant, ctl, scen)
         assert np.all(res.mode == simulate.MODE_CODES["NORMAL"]), (j, w)
+        assert not np.any(res.flags & ctl.flags["SENSOR_RANGE"]), (j, w)
+        if build == "notch":
+            half = res.t.size // 2
+            phasor = (res.i_ref[half:] * np.exp(-1j * scen.angle_at(res.t[half:]))[:, None]).mean(0)
+            if w not in without:
+                without[w] = linear_sync_current(cfg, normal, w)[1]
+            assert 2.0 * np.abs(phasor).max() <= 0.1 * without[w], (j, w)
         periods += res.t.size
         evidence += int(np.count_nonzero(res.flags & residual))
     print(f"false alarms: 0 in {periods} healthy periods; periods with evidence: {evidence}")

@@ -6,8 +6,8 @@ couple unbalance, at firmware timing (delay 1); its integer model in lockstep
 
 Figures come from demodulating the coil references at the rotor's angle over whole windows of
 periods (the plant's unbalance turns with that angle): a synchronous amplitude per coil. The
-level without the notch is the linear loop's (:func:`_prediction`), which the C without the
-notch matches to 2 % (``tests/test_load_sim.py``).
+level without the notch is the linear loop's (:func:`tests.lockstep.linear_sync_current`),
+which the C without the notch matches to 2 % (``tests/test_load_sim.py``).
 """
 
 from __future__ import annotations
@@ -20,18 +20,12 @@ from amb_codegen.host import simulate
 from amb_codegen.host.intmodel import IntController
 from amb_codegen.interface import MODE_CODES
 from amb_codegen.quantize import notch as qn
-from amb_codegen.verify import unbalance as vu
-from amb_codegen.verify.loops import mode_loops
 from amb_codegen.verify.points import axial_positions, point_map
 from tests import cbuild
-from tests.lockstep import Lockstep
+from tests.lockstep import WINDOW, Lockstep, linear_sync_current, sync_amplitude
 from tests.sim_fixtures import default_cfg, plant
 
 __all__ = ["default_cfg", "plant"]
-
-#: Periods of one demodulation window (0.02 s: 1.9 revolutions at 600 rad/s, enough to
-#: separate the synchronous part from the loop's transients of >= 60 rad/s).
-WINDOW = 200
 
 
 @pytest.fixture(scope="module")
@@ -53,20 +47,6 @@ def ctl(notch_c: cbuild.CBuild) -> Lockstep:
     )
 
 
-def _sync(
-    res: simulate.Result, scen: simulate.Scenario, w: float, Ts: float = 100e-6
-) -> tuple[np.ndarray, int]:
-    """Synchronous amplitude [A] of each coil reference per window (rows) of whole
-    revolutions at the constant speed ``w`` (about :data:`WINDOW` periods: a window of whole
-    revolutions leaves no leak of the negative frequency), and the window's periods."""
-    rev = 2.0 * np.pi / (w * Ts)
-    win = round(max(1, round(WINDOW / rev)) * rev)
-    phi = scen.angle_at(res.t)
-    n = res.t.size // win * win
-    z = (res.i_ref[:n] * np.exp(-1j * phi[:n, None])).reshape(-1, win, 4)
-    return np.asarray(2.0 * np.abs(z.mean(axis=1)), dtype=float), win
-
-
 def _orbit(
     cfg: config.Config, res: simulate.Result, scen: simulate.Scenario, w: float, windows: int
 ) -> np.ndarray:
@@ -82,19 +62,6 @@ def _orbit(
     z = 2.0 * (res.y[-win:] * np.exp(-1j * phi[:, None])).mean(axis=0)  # xA, xB, yA, yB
     X, Y = point_map(cfg) @ z[:2], point_map(cfg) @ z[2:]
     return np.asarray(np.abs(X - 1j * Y) / 2.0 + np.abs(X + 1j * Y) / 2.0, dtype=float)
-
-
-def _prediction(cfg: config.Config, ms: design.ModeSchedule, w: float) -> tuple[float, float]:
-    """The fine-grid speed nearest ``w`` (whose plants the build's verification discretized
-    already) and the linear loop's synchronous current amplitude there without the notch
-    (largest coil), static and couple in phase (as the plant's :class:`~simulate.Unbalance`)."""
-    loops = mode_loops(cfg, ms)
-    row = int(np.argmin(np.abs(loops.speeds - w)))
-    static, couple = vu.forcing(cfg, loops.speeds)
-    _, _, U = vu.phasors(
-        cfg, loops.take(np.array([row])), cfg.verify.delay_periods, (static + couple)[[row]]
-    )
-    return float(loops.speeds[row]), float(np.abs(U[0]).max())
 
 
 def _scenario(
@@ -133,7 +100,7 @@ def steady(
     linear loop's synchronous current without the notch."""
     out = {}
     for mode, target in CASES:
-        w, pred = _prediction(cfg, des.modes[mode], target)
+        w, pred = linear_sync_current(cfg, des.modes[mode], target)
         dead = () if mode == "normal" else (simulate.Fault(mode[-1], 0.0, flag=True),)
         scen = _scenario(cfg, w, STEP + 0.6, start=STEP, faults=dead)
         out[mode, w] = (simulate.run(plant, ctl, scen), scen, pred)
@@ -154,7 +121,7 @@ def test_force_rejection_in_the_loop(
     (SENSOR_RANGE) and the mode held."""
     own = cfg.unbalance.eccentricity + cfg.unbalance.couple * np.abs(axial_positions(cfg))
     for (mode, w), (res, scen, pred) in steady.items():
-        sync, win = _sync(res, scen, w)
+        sync, win = sync_amplitude(res, scen, w)
         amp = sync.max(axis=1)
         k0 = -(-round(STEP / cfg.Ts) // win)  # the first whole window after the step
         assert amp[k0] >= 0.5 * pred, (mode, w, amp[k0] / pred)
@@ -185,7 +152,7 @@ def test_speed_invalid_fades_the_notch_out(
     k = round(0.6 / cfg.Ts)
     fade = round(qn.FADE_TIME / cfg.Ts)
     assert w[k - 1] == 1.0 and w[k + fade] == 0.0
-    sync, win = _sync(res, scen, 600.0)
+    sync, win = sync_amplitude(res, scen, 600.0)
     amp = sync.max(axis=1)
     on, off = amp[k // win - 1], amp[(k + round(0.25 / cfg.Ts)) // win]
     assert on <= 0.1 * off
@@ -203,7 +170,7 @@ def test_fault_while_the_notch_runs(
     the rotor stays far from the retainer, and 0.6 s later the synchronous current is >= 20 dB
     below fault_B's without the notch."""
     t_f = 0.5
-    w, pred = _prediction(cfg, des.modes["fault_B"], 600.0)
+    w, pred = linear_sync_current(cfg, des.modes["fault_B"], 600.0)
     scen = _scenario(cfg, w, t_f + 0.6, faults=(simulate.Fault("B", t_f, flag=True),))
     res = simulate.run(plant, ctl, scen)
     k = round(t_f / cfg.Ts)
@@ -211,7 +178,7 @@ def test_fault_while_the_notch_runs(
     assert not res.touched_down
     # the switch's transient: within a tenth of the clearance (the trips sit at 2/3)
     assert res.radial[k:].max() < 0.1 * cfg.fault.touchdown_clearance
-    sync, _ = _sync(res, scen, w)
+    sync, _ = sync_amplitude(res, scen, w)
     assert sync[-1].max() <= 0.1 * pred
     assert _range_flags(ctl, res) == 0
 
@@ -227,7 +194,7 @@ def test_run_up_through_the_fade_in(
     neighbours) and so does the notch's output: a reference kick of 0.06-0.12 A (measured;
     without the notch the largest step is 4 mA), bounded here at 0.15 A so that a change
     that makes it worse fails."""
-    w, pred = _prediction(cfg, des.modes["normal"], 400.0)
+    w, pred = linear_sync_current(cfg, des.modes["normal"], 400.0)
     t_up = (w - 230.0) / 100.0
     scen = _scenario(cfg, w, t_up + 0.3, speed=((0.0, 230.0), (t_up, w)))
     res = simulate.run(plant, ctl, scen)
@@ -238,5 +205,5 @@ def test_run_up_through_the_fade_in(
     steps = np.abs(np.diff(res.i_ref, axis=0))[round(0.3 / cfg.Ts) :].max()
     assert steps <= 0.15
     assert _range_flags(ctl, res) == 0 and (res.mode == MODE_CODES["NORMAL"]).all()
-    sync, _ = _sync(res, scen, w)
+    sync, _ = sync_amplitude(res, scen, w)
     assert sync[-1].max() <= 0.1 * pred
