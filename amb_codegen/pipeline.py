@@ -48,15 +48,6 @@ STAGES: tuple[str, ...] = (
 )
 
 
-#: Why ``build`` refuses an enabled notch it has no C for (:func:`~amb_codegen.quantize
-#: .notch_term.unsupported`: displacement rejection): it is designed and verified
-#: (``Run.notch``), its fixed point modelled (:mod:`amb_codegen.quantize.notch`).
-NOTCH_NOT_RENDERED = (
-    "unbalance_rejection.objective: the notch passes its verification, but the C of {why} is "
-    'not generated yet; no files written (objective = "force" has its C)'
-)
-
-
 @dataclass(frozen=True)
 class Rejection:
     """Why ``build`` refuses a configuration.
@@ -73,8 +64,7 @@ class Rejection:
         ``quantization`` (a number does not
         fit its format), ``re-verification`` or ``fallback`` (speed validity: no gain set
         stable over the whole speed range, or a held set that misses its margins within the
-        drift of the hold time), ``render`` (``unbalance_rejection.objective``: the notch's
-        C of displacement rejection is not generated yet), ``costs`` (the control ISR's
+        drift of the hold time), ``costs`` (the control ISR's
         worst case does not fit the period, :mod:`amb_codegen.verify.period`).
     summary : str
         One short line: what fails, where, the worst figure.
@@ -420,13 +410,7 @@ def run(
     if not go("render"):
         return done(r)
     if r.notch is not None:
-        tabs = {n: (m.table.speeds, m.table.T, m.table.channels) for n, m in r.notch.modes.items()}
-        why = notch_term.unsupported(
-            cfg.unbalance_rejection.objective, {n: t[2] for n, t in tabs.items()}
-        )
-        if why is not None:
-            rej.append(Rejection(cfg.source, "render", NOTCH_NOT_RENDERED.format(why=why)))
-            return done(r)
+        tabs = {n: (m.table.speeds, m.table.T, m.table.reads_y) for n, m in r.notch.modes.items()}
         try:
             qz = notch_term.attach(cfg, qz, tabs)
         except DesignRejected as exc:

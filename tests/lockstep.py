@@ -75,16 +75,22 @@ class Lockstep:
 
 
 def sync_amplitude(
-    res: simulate.Result, scen: simulate.Scenario, w: float, Ts: float = 100e-6
+    res: simulate.Result,
+    scen: simulate.Scenario,
+    w: float,
+    Ts: float = 100e-6,
+    signal: np.ndarray | None = None,
 ) -> tuple[np.ndarray, int]:
-    """Synchronous amplitude [A] of each coil reference per window (rows) of whole
-    revolutions at the constant speed ``w`` (about :data:`WINDOW` periods: a window of whole
-    revolutions leaves no leak of the negative frequency), and the window's periods."""
+    """Synchronous amplitude of each column of ``signal`` (default: the coil references [A])
+    per window (rows) of whole revolutions at the constant speed ``w`` (about :data:`WINDOW`
+    periods: a window of whole revolutions leaves no leak of the negative frequency), and the
+    window's periods."""
+    sig = res.i_ref if signal is None else signal
     rev = 2.0 * np.pi / (w * Ts)
     win = round(max(1, round(WINDOW / rev)) * rev)
     phi = scen.angle_at(res.t)
     n = res.t.size // win * win
-    z = (res.i_ref[:n] * np.exp(-1j * phi[:n, None])).reshape(-1, win, 4)
+    z = (sig[:n] * np.exp(-1j * phi[:n, None])).reshape(-1, win, sig.shape[1])
     return np.asarray(2.0 * np.abs(z.mean(axis=1)), dtype=float), win
 
 
@@ -103,4 +109,22 @@ def linear_sync_current(
     return float(loops.speeds[row]), float(np.abs(U[0]).max())
 
 
-__all__ = ["WINDOW", "Lockstep", "linear_sync_current", "sync_amplitude"]
+def linear_sync_sensors(cfg: config.Config, ms: design.ModeSchedule, w: float) -> np.ndarray:
+    """The linear loop's synchronous amplitude without the notch at the fine-grid speed nearest
+    ``w`` of each sensor signal in the C interface's order (x_A, x_B, y_A, y_B) [m]."""
+    loops = mode_loops(cfg, ms)
+    row = int(np.argmin(np.abs(loops.speeds - w)))
+    static, couple = vu.forcing(cfg, loops.speeds)
+    X, Y, _ = vu.phasors(
+        cfg, loops.take(np.array([row])), cfg.verify.delay_periods, (static + couple)[[row]]
+    )
+    return np.abs(np.array([X[0, 0], X[0, 1], Y[0, 0], Y[0, 1]]))  # POINTS: sensor A, B first
+
+
+__all__ = [
+    "WINDOW",
+    "Lockstep",
+    "linear_sync_current",
+    "linear_sync_sensors",
+    "sync_amplitude",
+]

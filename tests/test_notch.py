@@ -16,7 +16,7 @@ import pytest
 from amb_codegen import config, pipeline
 from amb_codegen.config import UnbalanceRejectionConfig
 from amb_codegen.errors import ConfigError
-from amb_codegen.law.notch import Notch, channels, fade_weight, gain_matrix, output_gain
+from amb_codegen.law.notch import Notch, fade_weight, gain_matrix, reads_position
 from amb_codegen.quantize import notch as qn
 from amb_codegen.verify import notch as vn
 from amb_codegen.verify import unbalance as vu
@@ -35,7 +35,13 @@ def _cfg(run: pipeline.Run, objective: str = "force", **kw: object) -> config.Co
     return replace(run.pinned, unbalance_rejection=replace(r, **kw))
 
 
-def _notch(objective: str, rng: np.random.Generator, L: int = 3, w: float = 1.0) -> Notch:
+def _notch(
+    objective: str,
+    rng: np.random.Generator,
+    L: int = 3,
+    w: float = 1.0,
+    reads_y: tuple[int, ...] = (),
+) -> Notch:
     T = rng.normal(size=(L, 4, 4)) + 1j * rng.normal(size=(L, 4, 4))
     return Notch(
         objective=objective,
@@ -43,32 +49,38 @@ def _notch(objective: str, rng: np.random.Generator, L: int = 3, w: float = 1.0)
         theta=rng.uniform(0.01, 0.1, L),
         weight=np.full(L, w),
         T=T,
+        reads_y=reads_y,
     )
 
 
-@pytest.mark.parametrize("objective", ["force", "displacement"])
-def test_block_is_the_recurrence(objective: str) -> None:
+@pytest.mark.parametrize(
+    ("objective", "reads_y"),
+    [("force", ()), ("displacement", (0, 1, 2, 3)), ("displacement", (1, 3))],
+)
+def test_block_is_the_recurrence(objective: str, reads_y: tuple[int, ...]) -> None:
     """The state-space block against the notch's recurrence (module docstring) run here on
-    complex numbers: ``c+ = e^(j theta) ((1 - lam) c + mu w x)``, ``n = w Re{T' (c -
-    c_{k-1})}`` (the block holds ``T'``)."""
+    complex numbers: ``c+ = e^(j theta) ((1 - lam) c + mu w T x)``, ``n = w Re{D (c -
+    c_{k-1})}``, ``x`` the position on the ``reads_y`` channels and the law's input on the
+    others."""
     rng = np.random.default_rng(SEED)
-    nt = _notch(objective, rng, L=1, w=0.7)
+    nt = _notch(objective, rng, L=1, w=0.7, reads_y=reads_y)
     A, B, C, D = (m[0] for m in nt.linear(None, None, TS, 1))  # type: ignore[arg-type]
     y = rng.normal(size=(200, 4))
     th, w, mu = float(nt.theta[0]), float(nt.weight[0]), nt.mu
     lam = (1.0 - w * w) * mu / 2.0
-    Tp = nt.T[0]
+    T = nt.T[0]
+    d = 1.0 / (1.0 - np.exp(-1j * th))
     c = np.zeros(4, dtype=complex)
     c_prev = np.zeros(4, dtype=complex)
     x_ss = np.zeros(A.shape[0])
     for yk in y:
-        n = w * (Tp @ (c - c_prev)).real
+        n = w * (d * (c - c_prev)).real
         e = yk - n if objective == "force" else yk + n
-        x = e if objective == "force" else yk
+        x = np.array([yk[k] if k in reads_y else e[k] for k in range(4)])
         e_ss = C @ x_ss + D @ yk
         # double precision of a few hundred operations on O(10) values
         assert np.allclose(e_ss, e, rtol=1e-9, atol=1e-9)
-        c, c_prev = np.exp(1j * th) * ((1.0 - lam) * c + mu * w * x), c
+        c, c_prev = np.exp(1j * th) * ((1.0 - lam) * c + mu * w * (T @ x)), c
         x_ss = A @ x_ss + B @ yk
 
 
@@ -89,15 +101,21 @@ def test_force_notch_zero_at_synchronous_and_unit_at_dc() -> None:
 
 
 def test_fade_weight_and_channels() -> None:
+    """The fade; the channels reading the position; Herzog's T the inverse of the loop the
+    notch sees, row by row (force: S; displacement: I - S on the channels reading y, -S on
+    those reading the law's input)."""
     w = fade_weight(np.array([200.0, 250.0, 275.0, 300.0, 1047.2, 1100.0]), (300.0, 1047.2), 50.0)
     assert np.allclose(w, [0.0, 0.0, 0.5, 1.0, 1.0, 0.0])
-    assert channels("force", (1, 3)) == (0, 1, 2, 3)
-    assert channels("displacement", (3, 1)) == (1, 3)  # one bearing: its own sensors
-    assert channels("displacement", (0, 1, 2, 3)) == (0, 1, 2, 3)
+    assert reads_position("force", (1, 3)) == ()
+    assert reads_position("displacement", (3, 1)) == (1, 3)  # one bearing: its own sensors
+    assert reads_position("displacement", (0, 1, 2, 3)) == (0, 1, 2, 3)
     rng = np.random.default_rng(SEED)
     S = rng.normal(size=(4, 4)) + 1j * rng.normal(size=(4, 4))
-    T = gain_matrix(S, "displacement", (1, 3))
-    assert np.allclose((np.eye(4) - S)[[1, 3]] @ T, np.eye(2))  # the right inverse
+    L = np.eye(4) - S
+    L[[0, 2]] = -S[[0, 2]]
+    # a product of two O(1) random 4 x 4 matrices: round-off of a few eps times cond(L)
+    assert np.allclose(L @ gain_matrix(S, "displacement", (1, 3)), np.eye(4), atol=1e-9)
+    assert np.allclose(S @ gain_matrix(S, "force"), np.eye(4), atol=1e-9)
 
 
 def _notch_poles(cfg: config.Config, loops_on: object) -> np.ndarray:
@@ -113,7 +131,7 @@ def _notch_poles(cfg: config.Config, loops_on: object) -> np.ndarray:
 def test_poles_at_minus_half_epsilon(default_build: pipeline.Run, objective: str) -> None:
     """Herzog's choice ``T = L^-1`` puts every notch pole at ``-eps/2`` to first order in
     ``eps``: at the table speeds of the band, where ``T`` is exactly that loop's, every
-    mode's notch poles (8 real ones, 4 with one bearing's displacement rejection) decay at
+    mode's 8 notch poles (real ones: 4 complex pairs) decay at
     ``eps/2`` within 10 % (the second-order terms: ``eps/2 = 10 1/s`` against the loop's
     poles, which lie 60 1/s and more from the synchronous frequency)."""
     cfg = _cfg(default_build, objective)
@@ -124,7 +142,7 @@ def test_poles_at_minus_half_epsilon(default_build: pipeline.Run, objective: str
         band = on.speeds >= 300.0
         d = _notch_poles(cfg, on)[band]
         count = np.isfinite(d).sum(axis=1)
-        assert np.all(count == 2 * len(on.law.terms[0].channels)), ms.name  # type: ignore[attr-defined]
+        assert np.all(count == 8), ms.name
         ideal = -math.log(1.0 - 20.0 * cfg.Ts / 2.0) / cfg.Ts
         assert np.nanmin(d) > 0.9 * ideal and np.nanmax(d) < 1.1 * ideal, ms.name
 
@@ -263,7 +281,7 @@ def test_integer_notch_follows_the_linear_one(default_build: pipeline.Run) -> No
             mu=fmt.mu / qn.ONE,
             theta=np.array([fmt.theta(omega) / qn.ONE]),
             weight=np.array([w]),
-            T=output_gain((re + 1j * im) / 2.0**q_t, np.array(fmt.theta(omega) / qn.ONE))[None],
+            T=((re + 1j * im) / 2.0**q_t)[None],
         )
         A, B, C, D = (m[0] for m in nt.linear(None, None, cfg.Ts, 1))  # type: ignore[arg-type]
         st = qn.NotchState.zero(4)
@@ -274,9 +292,7 @@ def test_integer_notch_follows_the_linear_one(default_build: pipeline.Run) -> No
         y = np.round(y + rng.normal(0.0, 30.0, y.shape)).astype(int)
         worst, es = 0.0, []
         for yk in y:
-            e, _ = qn.step(
-                fmt, st, [int(v) for v in yk], omega, re.tolist(), im.tolist(), (0, 1, 2, 3)
-            )
+            e, _ = qn.step(fmt, st, [int(v) for v in yk], omega, re.tolist(), im.tolist(), ())
             ef = C @ x + D @ yk
             x = A @ x + B @ yk
             worst = max(worst, float(np.abs(np.array(e) - ef).max()))

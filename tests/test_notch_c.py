@@ -3,7 +3,7 @@ the integer model (:class:`amb_codegen.quantize.notch_term.IntNotch` in
 :class:`~amb_codegen.host.intmodel.IntController`): random blocks in every mode, and structured
 runs that engage it (a synchronous orbit at a speed in the band until the fade is whole, speed
 steps out of the band and back into its fades, ``speed_ok = 0`` while it runs, a fault switch
-while it runs), on the default's design with force rejection enabled."""
+while it runs), on the default's design with force and with displacement rejection enabled."""
 
 from __future__ import annotations
 
@@ -30,19 +30,22 @@ from tests.sequences import SEED, Loop, Source, compare, random_blocks
 BAND, FADE = (300.0, 800.0), 50.0
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="module", params=["force", "displacement"])
 def pair(
-    default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory
+    default_build: pipeline.Run,
+    tmp_path_factory: pytest.TempPathFactory,
+    request: pytest.FixtureRequest,
 ) -> tuple[CController, IntController]:
-    """The default (cutoff pinned) with force rejection on, on the default's design: its notch
-    tables, quantized, attached, rendered and compiled."""
+    """The default (cutoff pinned) with each objective's rejection on, on the default's design:
+    its notch tables, quantized, attached, rendered and compiled (displacement: a fault mode's
+    notch reads the working bearing's positions and the law's input at the other two)."""
     assert default_build.design is not None and default_build.pinned is not None
-    r = UnbalanceRejectionConfig(True, "force", BAND, FADE, 20.0)
+    r = UnbalanceRejectionConfig(True, request.param, BAND, FADE, 20.0)
     cfg = replace(default_build.pinned, unbalance_rejection=r)
     des = default_build.design
     q = quantize.quantize(cfg, des)
     tabs = {n: vn.table(cfg, ms) for n, ms in des.modes.items()}
-    q = notch_term.attach(cfg, q, {n: (t.speeds, t.T, t.channels) for n, t in tabs.items()})
+    q = notch_term.attach(cfg, q, {n: (t.speeds, t.T, t.reads_y) for n, t in tabs.items()})
     b = cbuild.from_files(render.render(cfg, q), tmp_path_factory.mktemp("notch") / "amb", q)
     return CController.load(b.lib, b.manifest), IntController(b.quantized)
 

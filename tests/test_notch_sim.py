@@ -12,17 +12,28 @@ which the C without the notch matches to 2 % (``tests/test_load_sim.py``).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from amb_codegen import config, design, pipeline
+from amb_codegen.emit import render
 from amb_codegen.host import simulate
 from amb_codegen.host.intmodel import IntController
 from amb_codegen.interface import MODE_CODES
 from amb_codegen.quantize import notch as qn
+from amb_codegen.quantize import notch_term
+from amb_codegen.verify import notch as vn
 from amb_codegen.verify.points import axial_positions, point_map
 from tests import cbuild
-from tests.lockstep import WINDOW, Lockstep, linear_sync_current, sync_amplitude
+from tests.lockstep import (
+    WINDOW,
+    Lockstep,
+    linear_sync_current,
+    linear_sync_sensors,
+    sync_amplitude,
+)
 from tests.sim_fixtures import default_cfg, plant
 
 __all__ = ["default_cfg", "plant"]
@@ -166,14 +177,20 @@ def test_fault_while_the_notch_runs(
     cfg: config.Config, des: design.Design, ctl: Lockstep, plant: simulate.Plant
 ) -> None:
     """At 600 rad/s with the notch converged (0.5 s), amplifier B fails: the C switches to
-    FAULT_B with the notch running (its state kept, fault_B's output gain from the switch),
-    the rotor stays far from the retainer, and 0.6 s later the synchronous current is >= 20 dB
-    below fault_B's without the notch."""
+    FAULT_B with the notch running (its state and output kept, fault_B's gain from the
+    switch on), bumpless: no reference step above 20 mA (the output needs no change: with no
+    synchronous force the rotor's orbit is the same whatever holds it; measured 2 mA, against
+    0.33 A with T behind the integration and 0.16 A without the notch), the rotor within a
+    tenth of the clearance, and 0.6 s later the synchronous current is >= 20 dB below
+    fault_B's without the notch."""
     t_f = 0.5
     w, pred = linear_sync_current(cfg, des.modes["fault_B"], 600.0)
     scen = _scenario(cfg, w, t_f + 0.6, faults=(simulate.Fault("B", t_f, flag=True),))
     res = simulate.run(plant, ctl, scen)
     k = round(t_f / cfg.Ts)
+    step = np.abs(np.diff(res.i_ref[k - 1 :], axis=0)).max()
+    print(f"fault B: largest reference step {step:.4f} A, radial {res.radial[k:].max():.3g} m")
+    assert step <= 0.02
     assert (res.mode[k + cfg.fault.amp_fault_periods :] == MODE_CODES["FAULT_B"]).all()
     assert not res.touched_down
     # the switch's transient: within a tenth of the clearance (the trips sit at 2/3)
@@ -189,11 +206,11 @@ def test_run_up_through_the_fade_in(
     """A run-up at 100 rad/s^2 (speed.validity.rate_max) from 230 rad/s through the fade
     (250-300 rad/s) and three table points' changes, then 0.3 s at the speed reached (~400):
     the weight follows the speed's fade, no store saturates, no trip, and at the end the
-    synchronous current is >= 20 dB below the linear loop's without the notch. Not bumpless
-    yet: where the scheduler's nearest table point changes, T steps by 12-21 % (the table's
-    neighbours) and so does the notch's output: a reference kick of 0.06-0.12 A (measured;
-    without the notch the largest step is 4 mA), bounded here at 0.15 A so that a change
-    that makes it worse fails."""
+    synchronous current is >= 20 dB below the linear loop's without the notch. Bumpless:
+    where the scheduler's table point changes, T steps by 12-21 %, but it acts before the
+    notch's integration, so its output does not jump: no reference step above 10 mA (the
+    loop without the notch steps by up to 4 mA on this run-up; T behind the integration, as
+    Herzog writes it, kicked by 60-120 mA)."""
     w, pred = linear_sync_current(cfg, des.modes["normal"], 400.0)
     t_up = (w - 230.0) / 100.0
     scen = _scenario(cfg, w, t_up + 0.3, speed=((0.0, 230.0), (t_up, w)))
@@ -203,7 +220,68 @@ def test_run_up_through_the_fade_in(
     # the fade's weight, at most FADE_TIME's step behind it (the ramp moves it 0.2 a period)
     assert np.all(np.abs(weight - np.clip((speed - 250.0) / 50.0, 0.0, 1.0)) < 1e-3)
     steps = np.abs(np.diff(res.i_ref, axis=0))[round(0.3 / cfg.Ts) :].max()
-    assert steps <= 0.15
+    print(f"run-up: largest reference step {steps * 1e3:.2f} mA")
+    assert steps <= 0.01
     assert _range_flags(ctl, res) == 0 and (res.mode == MODE_CODES["NORMAL"]).all()
     sync, _ = sync_amplitude(res, scen, w)
     assert sync[-1].max() <= 0.1 * pred
+
+
+@pytest.fixture(scope="module")
+def displacement(
+    cfg: config.Config,
+    des: design.Design,
+    notch_build: pipeline.Run,
+    tmp_path_factory: pytest.TempPathFactory,
+) -> tuple[config.Config, Lockstep]:
+    """Displacement rejection on band [300, 1000] (its normal mode fails a corner above
+    1020 rad/s, README): the build's integer tables with their notch replaced by this one's,
+    as ``build`` attaches it (:func:`~amb_codegen.quantize.notch_term.attach`), rendered and
+    compiled; its integer model in lockstep."""
+    r = replace(cfg.unbalance_rejection, objective="displacement", band=(300.0, 1000.0))
+    dcfg = replace(cfg, unbalance_rejection=r)
+    assert notch_build.quantized is not None
+    qz = notch_build.quantized
+    bare = {
+        n: replace(t, law=type(t.law)(t.law.mode, t.law.terms[1:])) for n, t in qz.modes.items()
+    }
+    tabs = {n: vn.table(dcfg, ms) for n, ms in des.modes.items()}
+    qz = notch_term.attach(
+        dcfg, replace(qz, modes=bare), {n: (t.speeds, t.T, t.reads_y) for n, t in tabs.items()}
+    )
+    b = cbuild.from_files(render.render(dcfg, qz), tmp_path_factory.mktemp("disp") / "amb", qz)
+    return dcfg, Lockstep(simulate.CController.load(b.lib, b.manifest), IntController(qz))
+
+
+@pytest.mark.parametrize(("mode", "target"), [("normal", 600.0), ("fault_A", 600.0)])
+def test_displacement_rejection_in_the_loop(
+    mode: str,
+    target: float,
+    des: design.Design,
+    displacement: tuple[config.Config, Lockstep],
+    plant: simulate.Plant,
+) -> None:
+    """The unbalance steps on at :data:`STEP`: 0.3 s later the synchronous orbit at the
+    sensors the notch reads (all four; fault_A: bearing B's, x_B and y_B) is within 10 % of
+    the linear loop's without the notch and at the end >= 20 dB below it, with every coil's
+    synchronous current within ``limits.current_max`` (the notch buys the orbit with
+    current); no saturation, the mode held."""
+    dcfg, ctl = displacement
+    w, _ = linear_sync_current(dcfg, des.modes[mode], target)
+    without = linear_sync_sensors(dcfg, des.modes[mode], target)
+    dead = () if mode == "normal" else (simulate.Fault(mode[-1], 0.0, flag=True),)
+    scen = _scenario(dcfg, w, STEP + 0.6, start=STEP, faults=dead)
+    res = simulate.run(plant, ctl, scen)
+    read = [1, 3] if mode == "fault_A" else [0, 1, 2, 3]
+    orbit, win = sync_amplitude(res, scen, w, signal=res.y[:, read])
+    ratio = orbit / without[read]
+    k03 = -(-(round((STEP + 0.3) / dcfg.Ts)) // win)
+    print(f"displacement {mode} {w:.1f} rad/s: orbit ratio at the end {ratio[-1]}")
+    assert ratio[k03:].max() <= 0.1, (mode, ratio[k03:].max(axis=0))
+    assert ratio[-1].max() <= 0.1, mode
+    cur, _ = sync_amplitude(res, scen, w)
+    print(f"  synchronous current {cur[-1]} A")
+    assert cur[-1].max() <= dcfg.limits.current_max
+    assert _range_flags(ctl, res) == 0
+    held = res.mode[round(STEP / dcfg.Ts) :]
+    assert (held == MODE_CODES[mode.upper()]).all(), mode

@@ -9,20 +9,27 @@ sit at ``j Omega - (eps / 2) T L(j Omega)``, so ``T = L(j Omega)^-1`` puts all o
 ``-eps/2`` whatever the loop.
 
 The firmware runs it discretized per period ``Ts`` at ``theta = Omega Ts`` (the measured
-speed): per channel one complex state ``c`` (two real ones), rotated by ``theta`` each period::
+speed), with the gain in front of the integration: per output channel one complex state ``c``
+(two real ones), rotated by ``theta`` each period::
 
-    c+ = e^(j theta) ((1 - lam) c + mu w x),   mu = eps Ts
+    c+ = e^(j theta) ((1 - lam) c + mu w T x)
 
-with ``x`` the notch's input and ``n = w Re{T D (c - c_{k-1})}`` its output, ``D = 1 / (1 -
-e^(-j theta))`` (:func:`output_factor`: the state's difference has no DC gain, and ``D`` makes
-it ``T`` at the synchronous frequency; the block holds ``T' = T D``, :func:`output_gain`).
-:func:`gain_matrix` gives ``T`` from ``L`` per objective:
+with ``x`` the notch's input and ``n = w Re{D (c - c_{k-1})}`` its output (four channels
+each), ``D = 1 / (1 - e^(-j theta))`` (:func:`output_factor`: the state's difference has no DC
+gain, and ``D`` makes it the state itself at the synchronous frequency). For a
+constant ``T`` this is the same filter as ``T`` behind the integration (``c = T c'``), but the
+output is the state: where ``T`` changes (a table point or a mode switch) the output does not
+jump, and the notch moves on from where it was (bumpless). :func:`gain_matrix` gives ``T`` from
+``L`` per objective:
 
 * **force** rejection: ``x`` is the law's input ``e = y - n``: the law no longer sees the
   synchronous component, its synchronous current goes to 0 and the rotor spins about its
   principal axis; ``L = S`` (the sensitivity at the law's input);
-* **displacement** rejection: ``x`` is the measured ``y`` and the law reads ``e = y + n``: the
-  synchronous orbit at the sensors goes to 0; ``L = I - S``.
+* **displacement** rejection: the law reads ``e = y + n`` and ``x`` is the measured ``y``: the
+  synchronous orbit at the sensors goes to 0; ``L = I - S``. With one bearing two forces null
+  one plane: the working bearing's sensors read ``y``, the other two ``e`` (their rows of
+  ``L`` are ``-S``'s: the law stops seeing the synchronous motion there), so ``T`` is square in
+  every mode (:func:`reads_position`).
 
 ``w`` in [0, 1] is the fade (:func:`fade_weight`: 1 inside the band, 0 beyond ``fade`` from
 it), on the input and the output; the leak ``lam = (1 - w^2) mu / 2`` keeps the poles at
@@ -58,24 +65,30 @@ def fade_weight(speed: Array, band: tuple[float, float], fade: float) -> Array:
     return np.asarray(np.clip(w, 0.0, 1.0), dtype=np.float64)
 
 
-def channels(objective: str, actuators: tuple[int, ...]) -> tuple[int, ...]:
-    """The sensor channels the notch reads: all four, except for displacement rejection in a
-    mode with one bearing (``actuators``: its two coils), which can null the orbit at one plane
-    only: that bearing's sensors (the same indices in the C interface's order)."""
-    if objective == "displacement" and len(actuators) < 4:
-        return tuple(sorted(actuators))
-    return (0, 1, 2, 3)
+def reads_position(objective: str, actuators: tuple[int, ...]) -> tuple[int, ...]:
+    """The sensor channels whose measured position ``y`` the notch reads (and so nulls; the
+    others read the law's input ``e``): none for force rejection; all four for displacement
+    rejection, except in a mode with one bearing (``actuators``: its two coils), which can null
+    the orbit at one plane only: that bearing's sensors (the same indices in the C interface's
+    order), the law's input at the other two."""
+    if objective == "force":
+        return ()
+    return tuple(sorted(actuators)) if len(actuators) < 4 else (0, 1, 2, 3)
 
 
-def gain_matrix(loop: CArray, objective: str, chans: tuple[int, ...] = (0, 1, 2, 3)) -> CArray:
-    """Herzog's ``T`` (..., 4, m) from the sensitivity ``S`` (..., 4, 4) at the law's input at
-    ``z = e^(j Omega Ts)``: ``L = S`` (force) or ``I - S`` (displacement), read at the notch's
-    channels (``L_E``, m x 4), and ``T`` its right inverse (``L_E T = I``; ``L^-1`` for m = 4)."""
+def gain_matrix(loop: CArray, objective: str, reads_y: tuple[int, ...] = ()) -> CArray:
+    """Herzog's ``T = L^-1`` (..., 4, 4) from the sensitivity ``S`` (..., 4, 4) at the law's
+    input at ``z = e^(j Omega Ts)``. ``L`` is the loop the notch sees, from its output ``n``
+    back to its input ``x`` with negative feedback, row by row: the law reads ``e = y + sigma
+    n`` (``sigma = -1`` for force, ``+1`` for displacement rejection) and ``e = S sigma n``, so a
+    channel reading ``e`` has ``L_k = -sigma S_k`` and one reading ``y = e - sigma n`` (the
+    ``reads_y`` channels) ``L_k = sigma (I - S)_k``: ``S`` (force), ``I - S`` (displacement)."""
     S = np.asarray(loop, dtype=np.complex128)
-    L = S if objective == "force" else np.eye(4) - S
-    LE = L[..., list(chans), :]
-    LH = np.conj(np.swapaxes(LE, -1, -2))
-    return np.asarray(LH @ np.linalg.inv(LE @ LH), dtype=np.complex128)
+    sigma = -1.0 if objective == "force" else 1.0
+    on_y = np.zeros(4, dtype=bool)
+    on_y[list(reads_y)] = True
+    L = np.where(on_y[:, None], sigma * (np.eye(4) - S), -sigma * S)
+    return np.asarray(np.linalg.inv(L), dtype=np.complex128)
 
 
 def output_factor(theta: Array) -> CArray:
@@ -84,11 +97,6 @@ def output_factor(theta: Array) -> CArray:
     has no DC gain: the notch leaves the static stiffness and the integrators alone). A scalar
     per speed: the firmware computes it from the measured speed and tabulates ``T`` only."""
     return np.asarray(1.0 / (1.0 - np.exp(-1j * np.asarray(theta))), dtype=np.complex128)
-
-
-def output_gain(T: CArray, theta: Array) -> CArray:
-    """``T' = T / (1 - e^(-j theta))`` (:func:`output_factor`)."""
-    return np.asarray(T * output_factor(theta)[..., None, None], dtype=np.complex128)
 
 
 def leak(mu: float, w: Array) -> Array:
@@ -114,10 +122,11 @@ class Notch(Term):
     """The generalized notch in front of every other term, one set of figures per loop.
 
     ``theta`` (L,) is ``Omega Ts`` of each loop, ``weight`` (L,) its fade ``w``, ``T``
-    (L, 4, m) the output gain ``T'`` in force (the table's, :func:`output_gain` of Herzog's
-    ``T`` at the table speed, as the scheduler holds it), ``mu`` the
-    gain ``eps Ts``, ``channels`` the m sensor channels it reads (:func:`channels`). State per
-    loop: ``[Re c, Im c, Re c_{k-1}, Im c_{k-1}]`` (m each). Compared by identity (it holds arrays).
+    (L, 4, m) Herzog's gain in force (the table's at the table speed, as the firmware holds
+    it), ``mu`` the gain ``eps Ts``, ``reads_y`` the sensor channels whose input is the
+    measured position (:func:`reads_position`; the others read the law's input). State per
+    loop: ``[Re c, Im c, Re c_{k-1}, Im c_{k-1}]`` (four each, one per output channel).
+    Compared by identity (it holds arrays).
     """
 
     objective: str = "force"
@@ -125,11 +134,11 @@ class Notch(Term):
     theta: Array = field(default_factory=_empty)
     weight: Array = field(default_factory=_empty)
     T: CArray = field(default_factory=_empty_c)
-    channels: tuple[int, ...] = (0, 1, 2, 3)
+    reads_y: tuple[int, ...] = ()
 
     kind: ClassVar[str] = "notch"
     series: ClassVar[bool] = True
-    update: ClassVar[str] = "c := e^(j theta) ((1 - lam) c + mu w x), n = w Re{T' (c - c_k-1)}"
+    update: ClassVar[str] = "c := e^(j theta) ((1 - lam) c + mu w T x), n = w Re{D (c - c_k-1)}"
     state: ClassVar[tuple[StateVar, ...]] = (
         StateVar("nf_re", 4, "the notch's state, real part"),
         StateVar("nf_im", 4, "the notch's state, imaginary part"),
@@ -142,50 +151,45 @@ class Notch(Term):
         """Loops the figures are given for."""
         return int(self.theta.size)
 
-    @property
-    def m(self) -> int:
-        """Channels the notch reads."""
-        return len(self.channels)
-
     def n_states(self, law: ModeLaw) -> int:
-        return 4 * self.m
+        return 16
 
     def linear(self, law: ModeLaw, gains: Array | None, Ts: float, loops: int) -> Linear:
-        """Series block from the four positions to the four signals the law reads (``4 m``
-        states per loop: ``[Re c, Im c, Re c_{k-1}, Im c_{k-1}]``)."""
+        """Series block from the four positions to the four signals the law reads (16 states
+        per loop: ``[Re c, Im c, Re c_{k-1}, Im c_{k-1}]``, four each)."""
         if loops != self.loops:
             raise ValueError(f"the notch holds {self.loops} loops, asked for {loops}")
-        L, m = loops, self.m
-        eye, im = np.eye(4), np.eye(m)
-        E = eye[list(self.channels)]
+        L = loops
+        eye = np.eye(4)
+        sigma = -1.0 if self.objective == "force" else 1.0
+        on_e = np.ones(4)
+        on_e[list(self.reads_y)] = 0.0
         w = self.weight[:, None, None]
         g = (self.mu * self.weight)[:, None, None]
         keep = (1.0 - leak(self.mu, self.weight))[:, None, None]
-        # n = w Re{T' (c - c_{k-1})} = w (Tr' (a - a_p) - Ti' (b - b_p))
-        R = np.concatenate([self.T.real, -self.T.imag], axis=2)
-        out = np.concatenate([w * R, -w * R], axis=2)
-        inner = np.zeros((L, 2 * m, 4 * m))
-        inner[:, :m, :m] = keep * im
-        inner[:, m:, m : 2 * m] = keep * im
-        B_in = np.zeros((L, 2 * m, 4))
-        B_in[:, :m] = g * E
-        if self.objective == "force":  # x = e = y - n
-            inner[:, :m] -= g * (E @ out)
-            C = -out
-        else:  # x = y, e = y + n
-            C = out
+        d = output_factor(self.theta)[:, None, None]
+        # n = w Re{D (c - c_{k-1})} = w (Re D (a - a_p) - Im D (b - b_p))
+        R = np.concatenate([d.real * eye, -d.imag * eye], axis=2)
+        out = np.concatenate([w * R, -w * R], axis=2)  # (L, 4, 16)
+        # the law reads e = y + sigma n; the notch x = y + sigma M n (M: the channels reading
+        # e), through T: [Re T x; Im T x] = TE x
+        TE = np.concatenate([self.T.real, self.T.imag], axis=1)  # (L, 8, 4)
+        inner = np.zeros((L, 8, 16))
+        inner[:, :, :8] = keep * np.eye(8)
+        inner += g * sigma * (TE @ (on_e[:, None] * out))
+        B_in = g * TE
+        C = sigma * out
         c, s = np.cos(self.theta)[:, None, None], np.sin(self.theta)[:, None, None]
-        rot = np.zeros((L, 2 * m, 2 * m))
-        rot[:, :m, :m] = c * im
-        rot[:, :m, m:] = -s * im
-        rot[:, m:, :m] = s * im
-        rot[:, m:, m:] = c * im
-        n = 4 * m
-        A = np.zeros((L, n, n))
-        A[:, : 2 * m] = rot @ inner
-        A[:, 2 * m :, : 2 * m] = np.eye(2 * m)
-        B = np.zeros((L, n, 4))
-        B[:, : 2 * m] = rot @ B_in
+        rot = np.zeros((L, 8, 8))
+        rot[:, :4, :4] = c * eye
+        rot[:, :4, 4:] = -s * eye
+        rot[:, 4:, :4] = s * eye
+        rot[:, 4:, 4:] = c * eye
+        A = np.zeros((L, 16, 16))
+        A[:, :8] = rot @ inner
+        A[:, 8:, :8] = np.eye(8)
+        B = np.zeros((L, 16, 4))
+        B[:, :8] = rot @ B_in
         D = np.broadcast_to(eye, (L, 4, 4)).copy()
         return A, B, C, D
 
@@ -206,12 +210,11 @@ def with_notch(law: ModeLaw, notch: Notch) -> ModeLaw:
 __all__ = [
     "OBJECTIVES",
     "Notch",
-    "channels",
     "fade_weight",
     "gain_matrix",
     "leak",
     "output_factor",
-    "output_gain",
     "pole_radius",
+    "reads_position",
     "with_notch",
 ]

@@ -17,10 +17,11 @@ from the measured speed ``omega`` [mrad/s, int32, clamped to ``[0, omega_max]``]
   below (where ``w = 0`` anyway);
 
 then per channel the state ``(a, b)`` [nm with ``F`` fraction bits, int32, saturated at
-``C_MAX``] and its last value, ``u = D (c - c_{k-1})`` (saturated at ``U_MAX``), ``d = Re{T u}``
-from the tabulated gain ``T`` (Q ``q_t``, an int64 sum of 32 x 32-bit products, rounded and
-saturated at ``R_MAX``), ``n = rshr(w d, 30)`` and the law's input ``e = sat(y -+ rshr(n, F),
-pos_max)``.
+``C_MAX``] and its last value, the output ``d = Re{D (c - c_{k-1})}`` (saturated at ``R_MAX``),
+``n = rshr(w d, 30)`` and the law's input ``e = sat(y -+ rshr(n, F), pos_max)``; the notch's
+input ``x`` (``y`` or ``e`` per channel) through the tabulated gain ``T`` (Q ``q_t``, int64 sums
+of 32 x 32-bit products), ``v = T x`` in nm with ``F`` fraction bits (saturated at ``V_MAX``),
+and the state turned: ``c := e^(j theta) (keep c + g v)``.
 :func:`step` is that period; every product is of two operands that are int32 values.
 """
 
@@ -52,8 +53,11 @@ FRAC = 8
 C_MAX = 1 << 29
 #: Saturation of the output ``d`` before the fade's product.
 R_MAX = 1 << 30
-#: Saturation of ``u = D (c - c_{k-1})``: ``|u| = |c|`` for a state turning at ``theta``.
-U_MAX = 1 << 30
+#: Saturation of the notch's input through its gain, ``v = T x`` [nm 2^F].
+V_MAX = 1 << 30
+#: Largest ``|x|`` [nm] the gains' format is sized for: the law's input and the clamped
+#: positions are int32 with ``F`` fraction bits to spare (``|e| 2^F`` fits an int32).
+X_MAX = INT32_MAX >> FRAC
 #: Fraction bits of the output factor ``D``.
 QD = 20
 #: Most fraction bits of the output gain's entries.
@@ -144,18 +148,18 @@ def notch_format(cfg: Config, q_t: int) -> NotchFormat:
 
 def table_q(tables: Sequence[CArray]) -> int:
     """The most fraction bits (<= :data:`QT_MAX`) with which every entry of the gains
-    ``tables`` (each (N, 4, m)), real and imaginary parts, fits an int32 and every sum of
-    products ``Re{T u}`` fits :data:`ACC_SUM_MAX` with ``|u|`` at :data:`U_MAX`."""
+    ``tables`` (each (N, 4, 4)), real and imaginary parts, fits an int32 and every sum of
+    products ``T x`` fits :data:`ACC_SUM_MAX` with ``|x|`` at :data:`X_MAX`."""
     big = max(float(np.abs(np.concatenate([t.real.ravel(), t.imag.ravel()])).max()) for t in tables)
     l1 = max(float((np.abs(t.real) + np.abs(t.imag)).sum(axis=2).max()) for t in tables)
     q = QT_MAX
-    while q > 0 and (big * 2.0**q > INT32_MAX or l1 * 2.0**q * U_MAX > ACC_SUM_MAX):
+    while q > 0 and (big * 2.0**q > INT32_MAX or l1 * 2.0**q * X_MAX > ACC_SUM_MAX):
         q -= 1
     return q
 
 
 def quantize_gain(T: CArray, q_t: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """The real and imaginary parts of ``T'`` (.., 4, m) in Q ``q_t``."""
+    """The real and imaginary parts of ``T`` (.., 4, 4) in Q ``q_t``."""
     s = 2.0**q_t
     re = np.vectorize(lambda v: round_half_up(v * s))(T.real).astype(np.int64)
     im = np.vectorize(lambda v: round_half_up(v * s))(T.imag).astype(np.int64)
@@ -164,8 +168,8 @@ def quantize_gain(T: CArray, q_t: int) -> tuple[NDArray[np.int64], NDArray[np.in
 
 @dataclass
 class NotchState:
-    """One notch's state: ``a``, ``b`` and their last values ``a1``, ``b1`` (m channels) and
-    the weight ``w`` (Q30) of the last period, all int32."""
+    """One notch's state: ``a``, ``b`` and their last values ``a1``, ``b1`` (four channels)
+    and the weight ``w`` (Q30) of the last period, all int32."""
 
     a: list[int]
     b: list[int]
@@ -186,13 +190,13 @@ def step(
     omega: int,
     t_re: Sequence[Sequence[int]],
     t_im: Sequence[Sequence[int]],
-    chans: Sequence[int],
+    reads_y: Sequence[int] = (),
     speed_ok: int = 1,
 ) -> tuple[list[int], bool]:
     """One period: the law's input ``e`` (4, nm) from the positions ``y`` (nm) at ``omega``
-    [mrad/s] with the gain ``T`` in force (``t_re``, ``t_im``: 4 x m, Q ``q_t``); whether a
-    store saturated. Advances ``st``; the weight moves towards the speed's (0 while
-    ``speed_ok`` is 0) by at most ``w_step``."""
+    [mrad/s] with the gain ``T`` in force (``t_re``, ``t_im``: 4 x 4, Q ``q_t``), the channels
+    ``reads_y`` reading ``y`` (the others ``e``); whether a store saturated. Advances ``st``;
+    the weight moves towards the speed's (0 while ``speed_ok`` is 0) by at most ``w_step``."""
     target = fmt.weight(omega) if speed_ok else 0
     w = max(st.w - fmt.w_step, min(target, st.w + fmt.w_step))
     st.w = w
@@ -200,37 +204,29 @@ def step(
     theta = fmt.theta(omega)
     c, s = cos_sin(theta)
     d_re, d_im = fmt.factor(theta)
-    m = len(chans)
     sat_any = False
-    ua, ub = [], []
-    for j in range(m):
-        da, db = st.a[j] - st.a1[j], st.b[j] - st.b1[j]
-        ra = rshr(d_re * da - d_im * db, QD)
-        rb = rshr(d_re * db + d_im * da, QD)
-        ua.append(sat(ra, U_MAX))
-        ub.append(sat(rb, U_MAX))
-        sat_any = sat_any or ua[j] != ra or ub[j] != rb
-    n = []
-    for i in range(4):
-        acc = sum(t_re[i][j] * ua[j] - t_im[i][j] * ub[j] for j in range(m))
-        d = sat(rshr(acc, fmt.q_t), R_MAX)
-        sat_any = sat_any or d != rshr(acc, fmt.q_t)
-        n.append(rshr(w * d, Q))
     sign = -1 if fmt.objective == "force" else 1
     e = []
-    for i in range(4):
-        v = y[i] + sign * rshr(n[i], FRAC)
+    for k in range(4):
+        da, db = st.a[k] - st.a1[k], st.b[k] - st.b1[k]
+        r = rshr(d_re * da - d_im * db, QD)
+        d = sat(r, R_MAX)
+        v = y[k] + sign * rshr(rshr(w * d, Q), FRAC)
         e.append(sat(v, fmt.pos_max))
-        sat_any = sat_any or e[i] != v
-    x = e if fmt.objective == "force" else list(y)
+        sat_any = sat_any or d != r or e[k] != v
+    x = [y[k] if k in reads_y else e[k] for k in range(4)]
     st.a1, st.b1 = list(st.a), list(st.b)
-    for j, ch in enumerate(chans):
-        p = rshr(keep * st.a[j] + g * (x[ch] << FRAC), Q)
-        q = rshr(keep * st.b[j], Q)
+    shift = fmt.q_t - FRAC
+    for i in range(4):
+        ra = rshr(sum(t_re[i][j] * x[j] for j in range(4)), shift)
+        rb = rshr(sum(t_im[i][j] * x[j] for j in range(4)), shift)
+        va, vb = sat(ra, V_MAX), sat(rb, V_MAX)
+        p = rshr(keep * st.a1[i] + g * va, Q)
+        q = rshr(keep * st.b1[i] + g * vb, Q)
         a_new = rshr(c * p - s * q, Q)
         b_new = rshr(s * p + c * q, Q)
-        st.a[j], st.b[j] = sat(a_new, C_MAX), sat(b_new, C_MAX)
-        sat_any = sat_any or st.a[j] != a_new or st.b[j] != b_new
+        st.a[i], st.b[i] = sat(a_new, C_MAX), sat(b_new, C_MAX)
+        sat_any = sat_any or va != ra or vb != rb or st.a[i] != a_new or st.b[i] != b_new
     return e, sat_any
 
 
@@ -252,7 +248,8 @@ __all__ = [
     "ONE",
     "QD",
     "R_MAX",
-    "U_MAX",
+    "V_MAX",
+    "X_MAX",
     "NotchFormat",
     "NotchState",
     "Q",

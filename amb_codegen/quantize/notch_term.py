@@ -7,12 +7,12 @@ filter) and every additive one, as :func:`amb_codegen.law.notch.with_notch` comp
 verified loop. Per period it reads the clamped positions, the clamped speed, ``speed_ok`` and
 the gain ``T`` of the mode in force at the period's start (NORMAL's while OFF) at the
 scheduler's table index of the last sample (``amb_st.sched.idx``, before this period's update:
-the index the gains' scheduler holds, hysteresis included); the law, the lift-off and the trips
-read its output. The state is one set for every mode (the four channels in every mode, force
-rejection), so a fault switch leaves it running. A saturation raises ``AMB_FLAG_SENSOR_RANGE``.
-
-Only force rejection has its C: displacement rejection reads two channels in a fault mode
-(:func:`amb_codegen.law.notch.channels`), whose restart at a switch is not written yet.
+the index the gains' scheduler holds, hysteresis included), and that mode's choice of input per
+channel (the measured position or the law's input:
+:func:`amb_codegen.law.notch.reads_position`); the law, the lift-off and the trips read its
+output. The state is one set of four output channels for every mode and the gain acts before
+the integration: a table change or a fault switch changes how the notch moves on, not its
+output (bumpless). A saturation raises ``AMB_FLAG_SENSOR_RANGE``.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from amb_codegen.quantize.notch import (
     QD,
     R_MAX,
     THETA_SHIFT,
-    U_MAX,
+    V_MAX,
     NotchFormat,
     NotchState,
     Q,
@@ -67,12 +67,13 @@ STRIDE = 8
 class IntNotch(Term):
     """The notch in integers (see the module docstring): its constants ``fmt`` and every law
     mode's gains ``re``, ``im`` (by mode code: (R, 4, 4) in Q ``fmt.q_t``): a zero row, then
-    the table points from ``skip + 1`` on (the scheduler's grid). Compared by identity (it
-    holds arrays)."""
+    the table points from ``skip + 1`` on (the scheduler's grid), and the channels reading the
+    measured position ``reads_y`` (by mode code). Compared by identity (it holds arrays)."""
 
     fmt: NotchFormat | None = None
     re: tuple[NDArray[np.int64], ...] = ()
     im: tuple[NDArray[np.int64], ...] = ()
+    reads_y: tuple[tuple[int, ...], ...] = ()
     #: table points below the first one the notch can use (``T = 0`` there in every mode):
     #: the table's row of index ``idx`` is ``max(idx - skip, 0)``, its row 0 all zeros
     skip: int = 0
@@ -125,8 +126,9 @@ class IntNotch(Term):
         st = NotchState(state["nf_re"], state["nf_im"], state["nf_re1"], state["nf_im1"])
         st.w = state["nf_w"][0]
         row = max(idx - self.skip, 0)
-        t_re, t_im = self._rows[self.table(mode)][row]  # type: ignore[attr-defined]
-        e, moved = step(self.f, st, sig["y"], omega, t_re, t_im, (0, 1, 2, 3), speed_ok)
+        m = self.table(mode)
+        t_re, t_im = self._rows[m][row]  # type: ignore[attr-defined]
+        e, moved = step(self.f, st, sig["y"], omega, t_re, t_im, self.reads_y[m], speed_ok)
         for name, v in zip(
             ("nf_re", "nf_im", "nf_re1", "nf_im1"), (st.a, st.b, st.a1, st.b1), strict=True
         ):
@@ -160,15 +162,12 @@ class IntNotch(Term):
                 ACC_SUM_MAX,
             ),
             ("|T| entries (int32)", big, INT32_MAX),
-            ("|Re{T u}| sum of products (int64)", l1 * U_MAX, ACC_SUM_MAX),
+            ("frac bits <= q_t, the shift of T x", FRAC, f.q_t),
+            ("|T x| sum of products (int64)", l1 * f.pos_max, ACC_SUM_MAX),
             ("|omega - fade end| 2^-10 inv_fade (int64)", span * f.inv_fade, ACC_SUM_MAX),
             ("|theta| (int32)", theta_max, INT32_MAX),
             ("|e| 2^frac (int32)", f.pos_max << FRAC, INT32_MAX),
-            (
-                "|keep c + g x 2^frac| (int64)",
-                ONE * C_MAX + f.mu * (f.pos_max << FRAC),
-                ACC_SUM_MAX,
-            ),
+            ("|keep c + g v| (int64)", ONE * C_MAX + f.mu * V_MAX, ACC_SUM_MAX),
             ("|w d| 2^-30 + rounding, n (int32)", R_MAX + 1, INT32_MAX),
         )
 
@@ -226,8 +225,23 @@ class IntNotch(Term):
                 f"largest change of the weight a period, {f.w_step / ONE:.9g}",
             ),
             ("AMB_NF_C_MAX", f"INT32_C({C_MAX})", "saturation of the state's stores"),
-            ("AMB_NF_U_MAX", f"INT32_C({U_MAX})", "saturation of D (c - c_k-1)"),
-            ("AMB_NF_R_MAX", f"INT32_C({R_MAX})", "saturation of Re{T u}"),
+            (
+                "AMB_NF_SIGN",
+                "INT32_C(-1)" if f.objective == "force" else "INT32_C(1)",
+                "the notch's output in the law's input e = y + sign n: "
+                + (
+                    "-1, force rejection"
+                    if f.objective == "force"
+                    else "+1, displacement rejection"
+                ),
+            ),
+            ("AMB_NF_V_MAX", f"INT32_C({V_MAX})", "saturation of T x [nm 2^AMB_NF_FRAC]"),
+            ("AMB_NF_R_MAX", f"INT32_C({R_MAX})", "saturation of Re{D (c - c_k-1)}"),
+            (
+                "AMB_NF_X_SHIFT",
+                f"{f.q_t - FRAC}u",
+                "T x from AMB_NF_QT into nm with AMB_NF_FRAC fraction bits",
+            ),
             (
                 "AMB_NF_SKIP",
                 f"INT32_C({self.skip})",
@@ -260,17 +274,27 @@ class IntNotch(Term):
             out.append({"macro": macro, "points": pts, "sep": "," if n + 1 < len(modes) else ""})
         return out
 
+    def position_rows(self, modes: Sequence[tuple[int, str]]) -> list[dict[str, object]]:
+        """``amb_nf_pos``'s rows for the law modes ``(code, macro)``: per channel ``1u`` where
+        the notch reads the measured position, ``0u`` where the law's input."""
+        out: list[dict[str, object]] = []
+        for n, (code, macro) in enumerate(modes):
+            on = self.reads_y[code]
+            out.append(
+                {
+                    "macro": macro,
+                    "literals": ", ".join("1u" if k in on else "0u" for k in range(4)),
+                    "sep": "," if n + 1 < len(modes) else "",
+                }
+            )
+        return out
+
     @property
     def words(self) -> int:
-        """The table's 16-bit words (int32 entries, two words each)."""
-        return 2 * sum(int(a.size) + int(b.size) for a, b in zip(self.re, self.im, strict=True))
-
-
-def unsupported(objective: str, channels: Mapping[str, tuple[int, ...]]) -> str | None:
-    """Why the notch has no C for this configuration (None: it has)."""
-    if objective != "force" or any(c != (0, 1, 2, 3) for c in channels.values()):
-        return "displacement rejection (two channels in a fault mode)"
-    return None
+        """The tables' 16-bit words: the gains (int32 entries, two words each), and with a
+        channel reading the position ``amb_nf_pos`` (one word per mode and channel)."""
+        gains = 2 * sum(int(a.size) + int(b.size) for a, b in zip(self.re, self.im, strict=True))
+        return gains + (4 * len(self.re) if any(self.reads_y) else 0)
 
 
 def attach(
@@ -279,7 +303,7 @@ def attach(
     tables: Mapping[str, tuple[NDArray[np.float64], CArray, tuple[int, ...]]],
 ) -> Quantized:
     """``qz`` with the notch in front of every mode's law: ``tables`` by mode name, each the
-    table speeds, Herzog's ``T`` (N, 4, 4) and its channels (all four).
+    table speeds, Herzog's ``T`` (N, 4, 4) and the channels reading the measured position.
 
     Raises
     ------
@@ -301,7 +325,11 @@ def attach(
     ints = [quantize_gain(np.concatenate([zero, tables[n][1][first:]]), q_t) for n in names]
     fmt = replace(notch_format(cfg, q_t), pos_max=qz.limits.pos_max)  # the clamp's AMB_POS_MAX
     term = IntNotch(
-        fmt=fmt, re=tuple(r for r, _ in ints), im=tuple(i for _, i in ints), skip=first - 1
+        fmt=fmt,
+        re=tuple(r for r, _ in ints),
+        im=tuple(i for _, i in ints),
+        reads_y=tuple(tuple(tables[n][2]) for n in names),
+        skip=first - 1,
     )
     for what, v, lim in term.bounds():
         if v > lim:
@@ -313,4 +341,4 @@ def attach(
     return replace(qz, modes=modes)
 
 
-__all__ = ["ROW", "STRIDE", "IntNotch", "attach", "unsupported"]
+__all__ = ["ROW", "STRIDE", "IntNotch", "attach"]

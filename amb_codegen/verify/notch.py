@@ -28,10 +28,9 @@ from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.law.notch import (
     Notch,
-    channels,
     fade_weight,
     gain_matrix,
-    output_factor,
+    reads_position,
     with_notch,
 )
 from amb_codegen.verify.corners import Screen, corner_loops, corners
@@ -56,15 +55,15 @@ NOTCH_DECAY_SHARE = 0.5
 
 @dataclass(frozen=True)
 class NotchTable:
-    """One mode's notch gains: Herzog's ``T`` (N, 4, m) complex at the table ``speeds`` (N,),
-    for the notch reading the sensor ``channels`` (m of them), and the output gain the
-    firmware tabulates, ``T' = T / (1 - e^(-j Omega Ts))`` at each table speed (0 at
-    standstill)."""
+    """One mode's notch gains: Herzog's ``T`` (N, 4, 4) complex at the table ``speeds`` (N,),
+    as the firmware tabulates it, for the notch reading the measured position on the channels
+    ``reads_y`` (:func:`~amb_codegen.law.notch.reads_position`) and the law's input on the
+    others."""
 
     mode: str
     speeds: Array
     T: CArray
-    channels: tuple[int, ...]
+    reads_y: tuple[int, ...]
 
 
 def sensitivity(cfg: Config, loops: Loops, delay: int) -> CArray:
@@ -89,29 +88,29 @@ def table(cfg: Config, sched: ModeSchedule) -> NotchTable:
     # a point the scheduler can hold where the notch runs: within one spacing of the fade
     used = lp.finite & (speeds >= r.band[0] - r.fade - float(np.diff(speeds).max()))
     S = sensitivity(cfg, lp, cfg.verify.delay_periods)
-    chans = channels(r.objective, sched.mode.actuators)
-    T = np.zeros((speeds.size, 4, len(chans)), dtype=np.complex128)
-    T[used] = gain_matrix(S[used], r.objective, chans)  # elsewhere 0: not used
-    return NotchTable(sched.name, np.asarray(sched.speeds, dtype=float), T, chans)
+    on_y = reads_position(r.objective, sched.mode.actuators)
+    T = np.zeros((speeds.size, 4, 4), dtype=np.complex128)
+    T[used] = gain_matrix(S[used], r.objective, on_y)  # elsewhere 0: not used
+    return NotchTable(sched.name, np.asarray(sched.speeds, dtype=float), T, on_y)
 
 
 def on(cfg: Config, loops: Loops, sched: ModeSchedule, tab: NotchTable) -> Loops:
     """The loops of ``loops`` where the notch runs (weight > 0), with the notch in their law:
-    the table's ``T`` of the gain set in force (the gains' scheduler), times the factor of the
-    exact speed (:func:`~amb_codegen.law.notch.output_factor`), the exact rotation and fade."""
+    the table's ``T`` of the gain set in force (the gains' scheduler), the exact speed's
+    rotation, output factor and fade."""
     r = cfg.unbalance_rejection
     w = fade_weight(loops.speeds, r.band, r.fade)
     keep = np.flatnonzero(w > 0.0)
     W = influence(cfg, sched, loops.grid)[keep]
     lp = loops.take(keep)
-    T = np.einsum("ln,nij->lij", W, tab.T) * output_factor(lp.speeds * cfg.Ts)[:, None, None]
+    T = np.einsum("ln,nij->lij", W, tab.T)
     notch = Notch(
         objective=r.objective,
         mu=r.epsilon * cfg.Ts,
         theta=lp.speeds * cfg.Ts,
         weight=w[keep],
         T=np.asarray(T, dtype=np.complex128),
-        channels=tab.channels,
+        reads_y=tab.reads_y,
     )
     return replace(lp, law=with_notch(lp.law, notch))
 
@@ -279,6 +278,15 @@ def check(
     )
 
 
+def _reading(reads_y: tuple[int, ...]) -> str:
+    """What the notch nulls: the law's input, or the measured positions of some channels."""
+    if not reads_y:
+        return "nulls the law's input"
+    return "nulls the position of " + (
+        "all channels" if len(reads_y) == 4 else f"channels {reads_y}"
+    )
+
+
 def text(nc: NotchCheck) -> str:
     """The build summary's lines: per mode the notch poles' decay (nominal, every corner) and
     the convergence to 10 % they bound."""
@@ -293,7 +301,7 @@ def text(nc: NotchCheck) -> str:
             f"  {m.mode:8s} {'PASS' if m.passed else 'FAIL'} {nom.min():.2f} 1/s "
             f"({np.log(10.0) / nom.min():.3f} s); {m.notch_decay_min:.2f} 1/s "
             f"({np.log(10.0) / m.notch_decay_min:.3f} s) over {len(m.corner_labels)} points, "
-            f"{m.table.channels.__len__()} channels"
+            f"{_reading(m.table.reads_y)}"
         )
     return "\n".join(lines)
 

@@ -117,15 +117,22 @@ def signals(qz: Quantized) -> dict[str, Any]:
     notch = [term for law in laws for term in law.terms if isinstance(term, IntNotch)]
     law_modes = [m for m in modes if m.has_law]
     tables = notch[0].table_rows([(m.code, m.macro) for m in law_modes]) if notch else []
+    reads = notch[0].position_rows([(m.code, m.macro) for m in law_modes]) if notch else []
+    force = bool(notch) and notch[0].f.objective == "force"
     return {
-        # the notch (force rejection) runs first on y in place (its amb_notch), with its
-        # gains of the mode in force at the scheduler's index (amb_nf_t: mode, point, row)
+        # the notch runs first on y in place, with its gains of the mode in force at the
+        # scheduler's index (amb_nf_t: mode, point, row); its input per channel y or e
+        # (amb_nf_pos, displacement rejection) or e (force rejection)
         "notch": bool(notch),
         "notch_modes": len(tables),
         "notch_points": int(notch[0].re[0].shape[0]) if notch else 0,
         "notch_tables": tables,
         "notch_channels": list(range(4)),
-        "notch_rows": [{"index": i, "offset": i * STRIDE} for i in range(4)],
+        "notch_rows": [{"index": i, "re": i * STRIDE, "im": i * STRIDE + 4} for i in range(4)],
+        "notch_sign": "-" if force else "+",
+        "notch_reads": [] if force else reads,
+        "notch_x": "ne" if force else "nx",
+        "notch_input": "the law's input ne" if force else "nx: y or ne per amb_nf_pos",
         # a series term (the bending filter) filters y in place first (its amb_bend), with
         # its coefficient set of the mode in force (amb_bf_coef, a row per mode)
         "prefilter": bool(pre),
