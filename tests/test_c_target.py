@@ -38,11 +38,13 @@ def clang_target(
     return subprocess.run([*cmd, *incs, *srcs, *extra], capture_output=True, text=True, check=False)
 
 
-@pytest.fixture(params=["default", "interpolating"])
-def variant(
-    request: pytest.FixtureRequest, default_c: cbuild.CBuild, interpolating: cbuild.CBuild
-) -> cbuild.CBuild:
-    return default_c if request.param == "default" else interpolating
+@pytest.fixture(params=["default", "interpolating", "notch"])
+def variant(request: pytest.FixtureRequest) -> cbuild.CBuild:
+    """The default, the other scheduler, and the default with unbalance rejection (the
+    notch's C: ``tests/conftest.py::notch_c``)."""
+    name = {"default": "default_c", "interpolating": "interpolating", "notch": "notch_c"}
+    c: cbuild.CBuild = request.getfixturevalue(name[request.param])
+    return c
 
 
 @pytest.mark.parametrize("target", sorted(TARGETS))
