@@ -288,11 +288,12 @@ def _reading(reads_y: tuple[int, ...]) -> str:
 
 
 def text(nc: NotchCheck) -> str:
-    """The build summary's lines: per mode the notch poles' decay (nominal, every corner) and
-    the convergence to 10 % they bound."""
+    """The build summary's lines: per mode the notch poles' decay (nominal, every corner), the
+    convergence to 10 % they bound, and the other poles' least margin (the verification's
+    decay and damping: 1 is the limit)."""
     lines = [
         f"unbalance rejection, band [{nc.band[0]:g}, {nc.band[1]:g}] rad/s: slowest notch pole "
-        "(nominal; every corner) and the time to 10 % it bounds"
+        "(nominal; every corner), the time to 10 % it bounds, the other poles' least margin"
     ]
     for m in nc.modes.values():
         j = m.judged
@@ -300,8 +301,8 @@ def text(nc: NotchCheck) -> str:
         lines.append(
             f"  {m.mode:8s} {'PASS' if m.passed else 'FAIL'} {nom.min():.2f} 1/s "
             f"({np.log(10.0) / nom.min():.3f} s); {m.notch_decay_min:.2f} 1/s "
-            f"({np.log(10.0) / m.notch_decay_min:.3f} s) over {len(m.corner_labels)} points, "
-            f"{_reading(m.table.reads_y)}"
+            f"({np.log(10.0) / m.notch_decay_min:.3f} s) over {len(m.corner_labels)} points; "
+            f"margin {float(j.margin.min()):.2f}; {_reading(m.table.reads_y)}"
         )
     return "\n".join(lines)
 
