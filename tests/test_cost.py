@@ -614,11 +614,11 @@ def test_a_ternary_that_is_no_min_or_max_is_a_branch() -> None:
 
 
 def test_a_flag_of_a_const_table_in_flash_selects_a_value() -> None:
-    """(rd[tm][1u] != 0u) ? g : 0 with rd a const table in flash (the notch's amb_nf_pos, which
-    selects a channel's input: the position or the law's input): tm (MOV 1) times the row's 4 (LSL 1) into XAR4 (1 + 3
-    of pipeline protection), MOV AL,*+XAR4[1] 1 and the flash's wait states 5 (CMD: .econst
-    in FLASHA), CMPB 1; the true arm B not taken 4 + MOVL ACC,g 1 + B over the false arm 7 =
-    12 against the false arm's B taken 7: 25."""
+    """(rd[tm][1u] != 0u) ? g : 0 with rd a const table in flash (the notch's amb_nf_pos,
+    which selects a channel's input: the position or the law's input): tm (MOV 1) times the
+    row's 4 (LSL 1) into XAR4 (1 + 3 of pipeline protection), MOV AL,*+XAR4[1] 1 and the
+    flash's wait states 5 (CMD: .econst in FLASHA), CMPB 1; the true arm B not taken 4 +
+    MOVL ACC,g 1 + B over the false arm 7 = 12 against the false arm's B taken 7: 25."""
     src = (
         "static const uint16_t rd[3][4] = {{1u, 1u, 1u, 1u}, {0u, 1u, 0u, 1u}, {1u, 0u, 1u, 0u}};"
         "int32_t f(uint16_t tm, int32_t g) { return (rd[tm][1u] != 0u) ? g : 0; }"

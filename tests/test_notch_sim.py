@@ -285,3 +285,24 @@ def test_displacement_rejection_in_the_loop(
     assert _range_flags(ctl, res) == 0
     held = res.mode[round(STEP / dcfg.Ts) :]
     assert (held == MODE_CODES[mode.upper()]).all(), mode
+
+
+def test_displacement_rejection_through_a_run_up(
+    des: design.Design, displacement: tuple[config.Config, Lockstep], plant: simulate.Plant
+) -> None:
+    """The run-up of :func:`test_run_up_through_the_fade_in` (100 rad/s^2 from 230 rad/s,
+    then 0.3 s at ~400) with displacement rejection: no trip, no saturation, no reference step
+    above 10 mA (bumpless across the fade and the table changes, as force rejection), and at
+    the end the synchronous orbit at every sensor >= 20 dB below the linear loop's."""
+    dcfg, ctl = displacement
+    w, _ = linear_sync_current(dcfg, des.modes["normal"], 400.0)
+    without = linear_sync_sensors(dcfg, des.modes["normal"], 400.0)
+    t_up = (w - 230.0) / 100.0
+    scen = _scenario(dcfg, w, t_up + 0.3, speed=((0.0, 230.0), (t_up, w)))
+    res = simulate.run(plant, ctl, scen)
+    steps = np.abs(np.diff(res.i_ref, axis=0))[round(0.3 / dcfg.Ts) :].max()
+    print(f"displacement run-up: largest reference step {steps * 1e3:.2f} mA")
+    assert steps <= 0.01
+    assert _range_flags(ctl, res) == 0 and (res.mode == MODE_CODES["NORMAL"]).all()
+    orbit, _ = sync_amplitude(res, scen, w, signal=res.y)
+    assert (orbit[-1] / without).max() <= 0.1, orbit[-1] / without
