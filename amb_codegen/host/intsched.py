@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from amb_codegen.fixed import T_BITS, asr, rshr
+from amb_codegen.fixed import T_BITS, rshr
 from amb_codegen.host.intinputs import int32
 from amb_codegen.interface import FLAG_MASK
 from amb_codegen.law.scheduler import fill_periods, split
@@ -45,7 +45,7 @@ def nearest_index(sc: SchedTables, w: int) -> int:
     grid position rounded (:func:`grid_position`'s ``x``), then one comparison with the
     midpoint on either side (the rounded position is off by one at most, within a few LSB of
     a midpoint)."""
-    x = int32(rshr(w * sc.recip, sc.recip_shift))
+    x = int32(sc.position(w))
     j = min(rshr(x, T_BITS), sc.points - 1)
     if j > 0 and w <= sc.mid[j - 1]:
         return j - 1
@@ -53,10 +53,10 @@ def nearest_index(sc: SchedTables, w: int) -> int:
 
 
 def grid_position(sc: SchedTables, w: int) -> tuple[int, int]:
-    """``interpolate``: lower index ``j`` and weight ``t`` (Q :data:`T_BITS`) at speed ``w``."""
-    x = int32(rshr(w * sc.recip, sc.recip_shift))
-    j = min(asr(x, T_BITS), sc.points - 2)
-    return j, min(x - j * (1 << T_BITS), 1 << T_BITS)
+    """``interpolate``: lower index ``j`` and weight ``t`` (Q :data:`T_BITS`) at speed ``w``
+    (:meth:`SchedTables.grid_position`, the position's one owner, stored in an int32)."""
+    int32(sc.position(w))
+    return sc.grid_position(w)
 
 
 class IntScheduler:

@@ -22,7 +22,9 @@ from amb_codegen.fixed import (
     INT32_MAX,
     T_BITS,
     WORDS_PER_ENTRY,
+    asr,
     round_half_up,
+    rshr,
 )
 from amb_codegen.interface import OMEGA_PER_RAD_S
 from amb_codegen.law.scheduler import Scheduler
@@ -59,6 +61,22 @@ class SchedTables:
     #: whole speed range by :mod:`amb_codegen.verify.fallback` (empty: not chosen; tables
     #: built outside the build pipeline use index 0, unverified)
     fallback: tuple[int, ...] = ()
+
+    def position(self, w: int) -> int:
+        """The grid position ``x = rshr(w recip, recip_shift)`` of the clamped speed ``w``
+        [mrad/s] with :data:`T_BITS` fraction bits, ``0 <= x <= (points - 1) 2^T_BITS`` (the
+        C's ``amb_sched_nearest`` and ``amb_sched_grid``; ``w recip`` within int64: a proven
+        bound)."""
+        return rshr(w * self.recip, self.recip_shift)
+
+    def grid_position(self, w: int) -> tuple[int, int]:
+        """Lower table index ``j`` (at most ``points - 2``) and weight ``t`` of ``j + 1`` (Q
+        :data:`T_BITS`, in ``[0, 2^T_BITS]``) at the clamped speed ``w`` [mrad/s]: the C's
+        ``amb_sched_grid``, which the ``interpolate`` scheduler samples and the notch reads
+        every period."""
+        x = self.position(w)
+        j = min(asr(x, T_BITS), self.points - 2)
+        return j, min(x - j * (1 << T_BITS), 1 << T_BITS)
 
     def fallback_index(self, code: int) -> int:
         """Table index of mode ``code``'s fallback set (0 when none has been chosen)."""
