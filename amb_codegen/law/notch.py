@@ -91,6 +91,19 @@ def gain_matrix(loop: CArray, objective: str, reads_y: tuple[int, ...] = ()) -> 
     return np.asarray(np.linalg.inv(L), dtype=np.complex128)
 
 
+def interpolates(method: str) -> bool:
+    """Whether the notch's ``T`` is linear in the measured speed between the two table points
+    around it: with the ``interpolate`` scheduler (``method``, ``schedule.method``), whose
+    gains are linear in the speed too (it holds no table index). With ``nearest`` gains ``T``
+    is the table point's of the index in force: each point's ``T`` is made for its own gains,
+    and a ``T`` interpolated while ``nearest`` holds one point's gains mixes in the
+    neighbour's, made for other gains (tried on the default with force rejection: fault_A's
+    notch poles decayed at 4.5 1/s at 483 and 787-790 rad/s, and at the corners the other
+    poles' margin fell to 0.72, where the held point's ``T`` keeps 9.05 1/s and every
+    margin)."""
+    return method == "interpolate"
+
+
 def output_factor(theta: Array) -> CArray:
     """``1 / (1 - e^(-j theta)) = 1/2 - (j/2) cot(theta/2)``: the factor of the differenced
     output ``n = w Re{T D (c_k - c_{k-1})}``, which makes it ``T`` at ``z0`` (the difference
@@ -212,6 +225,7 @@ __all__ = [
     "Notch",
     "fade_weight",
     "gain_matrix",
+    "interpolates",
     "leak",
     "output_factor",
     "pole_radius",

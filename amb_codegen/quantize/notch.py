@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from amb_codegen.config import Config
-from amb_codegen.fixed import ACC_SUM_MAX, INT32_MAX, round_half_up, rshr, sat
+from amb_codegen.fixed import ACC_SUM_MAX, INT32_MAX, T_BITS, round_half_up, rshr, sat
 from amb_codegen.interface import OMEGA_PER_RAD_S, POS_PER_M
 
 CArray = NDArray[np.complex128]
@@ -183,6 +183,16 @@ class NotchState:
         return NotchState([0] * m, [0] * m, [0] * m, [0] * m, 0)
 
 
+def mix(v0: int, v1: int, t: int) -> int:
+    """``(1 - t) v0 + t v1``, ``t`` the upper table point's grid weight (Q ``T_BITS``, in ``[0,
+    2^T_BITS]``): ``rshr(v0 (2^T_BITS - t) + v1 t, T_BITS)``, between ``v0`` and ``v1``."""
+    return rshr(v0 * ((1 << T_BITS) - t) + v1 * t, T_BITS)
+
+
+#: One table point's gains in integers: ``Re T`` and ``Im T`` (4 x 4 each).
+Rows = tuple[Sequence[Sequence[int]], Sequence[Sequence[int]]]
+
+
 def step(
     fmt: NotchFormat,
     st: NotchState,
@@ -192,11 +202,16 @@ def step(
     t_im: Sequence[Sequence[int]],
     reads_y: Sequence[int] = (),
     speed_ok: int = 1,
+    upper: Rows | None = None,
+    t: int = 0,
 ) -> tuple[list[int], bool]:
     """One period: the law's input ``e`` (4, nm) from the positions ``y`` (nm) at ``omega``
     [mrad/s] with the gain ``T`` in force (``t_re``, ``t_im``: 4 x 4, Q ``q_t``), the channels
-    ``reads_y`` reading ``y`` (the others ``e``); whether a store saturated. Advances ``st``;
-    the weight moves towards the speed's (0 while ``speed_ok`` is 0) by at most ``w_step``."""
+    ``reads_y`` reading ``y`` (the others ``e``); ``upper`` (None: none) the gain of the upper
+    table point around the speed and ``t`` its grid weight (Q ``T_BITS``): then ``v`` is
+    :func:`mix` of both points' ``T x`` (the interpolating scheduler's notch); whether a store
+    saturated. Advances ``st``; the weight moves towards the speed's (0 while ``speed_ok`` is
+    0) by at most ``w_step``."""
     target = fmt.weight(omega) if speed_ok else 0
     w = max(st.w - fmt.w_step, min(target, st.w + fmt.w_step))
     st.w = w
@@ -221,6 +236,14 @@ def step(
         ra = rshr(sum(t_re[i][j] * x[j] for j in range(4)), shift)
         rb = rshr(sum(t_im[i][j] * x[j] for j in range(4)), shift)
         va, vb = sat(ra, V_MAX), sat(rb, V_MAX)
+        if upper is not None:
+            sat_any = sat_any or va != ra or vb != rb
+            ra1 = rshr(sum(upper[0][i][j] * x[j] for j in range(4)), shift)
+            rb1 = rshr(sum(upper[1][i][j] * x[j] for j in range(4)), shift)
+            va1, vb1 = sat(ra1, V_MAX), sat(rb1, V_MAX)
+            sat_any = sat_any or va1 != ra1 or vb1 != rb1
+            va, vb = mix(va, va1, t), mix(vb, vb1, t)
+            ra, rb = va, vb  # no saturation of the mix (between its saturated ends)
         p = rshr(keep * st.a1[i] + g * va, Q)
         q = rshr(keep * st.b1[i] + g * vb, Q)
         a_new = rshr(c * p - s * q, Q)
@@ -253,7 +276,9 @@ __all__ = [
     "NotchFormat",
     "NotchState",
     "Q",
+    "Rows",
     "cos_sin",
+    "mix",
     "notch_format",
     "quantize_gain",
     "step",

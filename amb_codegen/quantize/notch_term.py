@@ -26,8 +26,8 @@ from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.errors import DesignRejected
-from amb_codegen.fixed import ACC_SUM_MAX, INT32_MAX
-from amb_codegen.law.notch import Notch
+from amb_codegen.fixed import ACC_SUM_MAX, INT32_MAX, T_BITS
+from amb_codegen.law.notch import Notch, interpolates
 from amb_codegen.law.term import BoundContext, BoundSpec, StateVar, Term
 from amb_codegen.quantize.gains import Quantized
 from amb_codegen.quantize.notch import (
@@ -46,11 +46,13 @@ from amb_codegen.quantize.notch import (
     NotchFormat,
     NotchState,
     Q,
+    Rows,
     notch_format,
     quantize_gain,
     step,
     table_q,
 )
+from amb_codegen.quantize.thresholds import SchedTables
 
 if TYPE_CHECKING:
     from amb_codegen.law.description import ModeLaw
@@ -71,6 +73,8 @@ class IntNotch(Term):
     measured position ``reads_y`` (by mode code). Compared by identity (it holds arrays)."""
 
     fmt: NotchFormat | None = None
+    #: the scheduler in integers: its method, and the grid position of the speed
+    sched: SchedTables | None = None
     re: tuple[NDArray[np.int64], ...] = ()
     im: tuple[NDArray[np.int64], ...] = ()
     reads_y: tuple[tuple[int, ...], ...] = ()
@@ -122,13 +126,22 @@ class IntNotch(Term):
         idx: int = 0,
     ) -> bool:
         """``sig["y"]`` in place by the notch's output ``e`` (the C's ``amb_notch``) at the
-        clamped speed ``omega`` with the gain of ``mode`` at the table index ``idx``."""
+        clamped speed ``omega`` with the gain of ``mode`` at the table index ``idx`` or, with
+        the interpolating scheduler, linear in ``omega`` between the two table points around
+        it (its grid position, the C's ``amb_sched_grid``)."""
         st = NotchState(state["nf_re"], state["nf_im"], state["nf_re1"], state["nf_im1"])
         st.w = state["nf_w"][0]
-        row = max(idx - self.skip, 0)
         m = self.table(mode)
-        t_re, t_im = self._rows[m][row]  # type: ignore[attr-defined]
-        e, moved = step(self.f, st, sig["y"], omega, t_re, t_im, self.reads_y[m], speed_ok)
+        table = self._rows[m]  # type: ignore[attr-defined]
+        upper: Rows | None = None
+        t = 0
+        if self.sched is not None and self.interpolates:
+            idx, t = self.sched.grid_position(omega)
+            upper = table[self.row(idx + 1)]
+        t_re, t_im = table[self.row(idx)]
+        e, moved = step(
+            self.f, st, sig["y"], omega, t_re, t_im, self.reads_y[m], speed_ok, upper, t
+        )
         for name, v in zip(
             ("nf_re", "nf_im", "nf_re1", "nf_im1"), (st.a, st.b, st.a1, st.b1), strict=True
         ):
@@ -136,6 +149,16 @@ class IntNotch(Term):
         state["nf_w"][0] = st.w
         sig["y"][:] = e
         return moved
+
+    def row(self, index: int) -> int:
+        """The table's row of the table point ``index`` (``max(index - skip, 0)``: the zero row
+        below the notch's first point)."""
+        return max(index - self.skip, 0)
+
+    @property
+    def interpolates(self) -> bool:
+        """``T`` linear in the speed between two table points (:func:`interpolates`)."""
+        return self.sched is not None and interpolates(self.sched.method)
 
     def own_bounds(self, law: ModeLaw, c: BoundContext, acc_others: int) -> tuple[BoundSpec, ...]:
         return self.bounds()
@@ -168,6 +191,11 @@ class IntNotch(Term):
             ("|theta| (int32)", theta_max, INT32_MAX),
             ("|e| 2^frac (int32)", f.pos_max << FRAC, INT32_MAX),
             ("|keep c + g v| (int64)", ONE * C_MAX + f.mu * V_MAX, ACC_SUM_MAX),
+            *(
+                (("|v0 (2^T_BITS - t) + v1 t|, the mix (int64)", V_MAX << T_BITS, ACC_SUM_MAX),)
+                if self.interpolates
+                else ()
+            ),
             ("|w d| 2^-30 + rounding, n (int32)", R_MAX + 1, INT32_MAX),
         )
 
@@ -326,6 +354,7 @@ def attach(
     fmt = replace(notch_format(cfg, q_t), pos_max=qz.limits.pos_max)  # the clamp's AMB_POS_MAX
     term = IntNotch(
         fmt=fmt,
+        sched=qz.sched,
         re=tuple(r for r, _ in ints),
         im=tuple(i for _, i in ints),
         reads_y=tuple(tuple(tables[n][2]) for n in names),

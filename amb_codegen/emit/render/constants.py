@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from amb_codegen import interface
 from amb_codegen.emit.render.names import i32
+from amb_codegen.emit.render.scheduler import grid_read
 from amb_codegen.fixed import SUM_BITS, SUM_MAX, T_BITS, describe_raw
 from amb_codegen.quantize import Quantized
 from amb_codegen.quantize.detector import ALPHA_BITS
@@ -94,7 +95,7 @@ def constants(qz: Quantized) -> list[dict[str, str]]:
         ),
         ("AMB_SCHED_RECIP_SHIFT", f"{sc.recip_shift}u", "shift of w * AMB_SCHED_RECIP"),
     ]
-    if sc.method == "interpolate":
+    if grid_read(qz):
         out.append(("AMB_SCHED_LAST_J", i32(sc.points - 2), "last lower index of an interval"))
     out += _recovery_constants(qz)
     seen: dict[str, None] = {}

@@ -35,6 +35,7 @@ def context(cfg: Config, qz: Quantized) -> dict[str, Any]:
         "sched_arrays": scheduler.sched_arrays(qz),
         "sched_fallback": scheduler.sched_fallback(qz),
         "interpolate": qz.sched.method == "interpolate",
+        "sched_grid": scheduler.grid_read(qz),
         **scheduler.sched_buffers(qz),
         "t_bits": T_BITS,
         "sched_doc": (

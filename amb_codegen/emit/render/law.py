@@ -124,6 +124,9 @@ def signals(qz: Quantized) -> dict[str, Any]:
         # scheduler's index (amb_nf_t: mode, point, row); its input per channel y or e
         # (amb_nf_pos, displacement rejection) or e (force rejection)
         "notch": bool(notch),
+        # its gains linear in the speed between two table points (amb_sched_grid's), else
+        # those of the scheduler's index
+        "notch_interpolates": bool(notch) and notch[0].interpolates,
         "notch_modes": len(tables),
         "notch_points": int(notch[0].re[0].shape[0]) if notch else 0,
         "notch_tables": tables,

@@ -15,6 +15,16 @@ from amb_codegen.emit.render.names import entry
 from amb_codegen.fixed import INT32_MAX, INT32_MIN, T_BITS, describe_raw
 from amb_codegen.law import scheduler
 from amb_codegen.quantize import ModeTable, Quantized
+from amb_codegen.quantize.notch_term import IntNotch
+
+
+def grid_read(qz: Quantized) -> bool:
+    """Whether the C forms the grid position of the speed (``amb_sched_grid``): the
+    ``interpolate`` scheduler's sample, and an interpolating notch's gains every period
+    (:attr:`~amb_codegen.quantize.notch_term.IntNotch.interpolates`)."""
+    terms = [term for t in qz.modes.values() for term in t.law.terms]
+    notch = any(isinstance(term, IntNotch) and term.interpolates for term in terms)
+    return qz.sched.method == "interpolate" or notch
 
 
 def sched_arrays(qz: Quantized) -> list[dict[str, Any]]:
