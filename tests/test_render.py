@@ -196,14 +196,18 @@ def test_rule_check_finds_violations() -> None:
     assert rule_violations("volatile struct EPWM_REGS *p; x = 0x1E5u; y = (int64_t)1 << 62;") == []
 
 
-@pytest.mark.parametrize("which", ["default", "interpolating"])
+@pytest.mark.parametrize("which", ["default", "interpolating", "notch"])
 def test_c28x_rules(
     default_build: pipeline.Run,
     interpolating_build: tuple[config.Config, dict[str, bytes], quantize.Quantized],
     which: str,
+    request: pytest.FixtureRequest,
 ) -> None:
-    """Every generated file (both scheduler templates) keeps the mechanical rules."""
+    """Every generated file (both scheduler templates, and with the notch: the default with
+    unbalance rejection, ``tests/conftest.py::notch_build``) keeps the mechanical rules."""
     files = default_build.files if which == "default" else interpolating_build[1]
+    if which == "notch":
+        files = request.getfixturevalue("notch_build").files
     shifts_right = []
     for name, text in c_files(files).items():
         assert rule_violations(text) == [], name
