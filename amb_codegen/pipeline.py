@@ -433,6 +433,10 @@ def run(
             rej.append(Rejection(cfg.source, "quantization", str(exc)))
             return done(r)
         r = replace(r, quantized=qz)
+        full = quantize.memory.refusal(cfg, qz.table_words, qz.gain_words)
+        if full is not None:
+            rej.append(Rejection(cfg.source, "quantization", full))
+            return done(r)
     files = render.render(user, qz)  # the user's configuration: its digest, its keys
     r = replace(r, files=files)
     if not go("costs"):
@@ -472,7 +476,7 @@ def build(cfg: Config) -> Run:
         A mode misses its margins (with the floating-point or the quantized gains), a number
         does not fit its fixed-point format, or detection is slower than the touchdown budget.
         (The tables' memory budget, :data:`~amb_codegen.quantize.TABLE_WORDS_MAX`, is checked
-        when the configuration is loaded.)
+        when the configuration is loaded; with the notch the built tables are checked too.)
     """
     r = run(cfg)
     if r.rejection is not None:

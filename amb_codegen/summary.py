@@ -102,7 +102,9 @@ def build_summary(b: Run) -> str:
         f"scheduler: {qz.sched.method}, {qz.sched.points} points, every {lim.divider} periods"
         + (", index from the grid position" if qz.sched.method == "nearest" else ""),
         f"memory: tables {qz.table_words} words (gains {qz.gain_words}, scheduler "
-        f"{qz.sched.words}; budget {quantize.TABLE_WORDS_MAX}), "
+        f"{qz.sched.words}"
+        + (f", notch {qz.notch_words}" if qz.notch_words else "")
+        + f"; budget {quantize.TABLE_WORDS_MAX}), "
         f"state {cycles.state_words(qz)} words RAM",
         f"control ISR {costs.isr}: an upper bound of its worst case on the C28x (counted from "
         f"the generated C and the shell, memories from F28335_amb.cmd; design target "

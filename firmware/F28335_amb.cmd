@@ -17,8 +17,9 @@
  *               IMPYL/QMPYL, SPRU430). The generated ISR calls none: check the map file for
  *               LL$$ symbols.
  *   amb_tables  the generated gain tables and scheduler thresholds (#pragma DATA_SECTION in
- *               amb_tables.c), loaded into flash B and copied to L4-L7 by main(): up to the
- *               tables' budget of 8192 words (amb-codegen refuses larger tables) beside .ebss,
+ *               amb_tables.c; the notch's gains amb_nf_t in amb_controller.c), loaded into
+ *               flash B and copied to L4-L7 by main(): up to the tables' budget of 8192 words
+ *               (amb-codegen refuses larger tables) beside .ebss,
  *               so that neither shares L2/L3's 8192 words with .econst
  *   .econst     the constants (gain-table descriptors, coil lists, board calibration) and
  *               the compiler's switch jump tables (.switch, should cl2000 build one for a

@@ -21,6 +21,7 @@ threads.single_threaded_blas()
 _workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1") or "1")
 os.environ.setdefault(threads.THREADS_VARIABLE, str(max(1, threads.cores() // max(1, _workers))))
 
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
@@ -28,6 +29,8 @@ import pytest  # noqa: E402
 
 from amb_codegen import config, design, pipeline, quantize, remedies  # noqa: E402
 from amb_codegen.emit import render  # noqa: E402
+from amb_codegen.quantize import notch_term  # noqa: E402
+from amb_codegen.verify import notch as notch_check  # noqa: E402
 from tests import cbuild, helpers  # noqa: E402
 from tests.shared import across_workers  # noqa: E402
 
@@ -41,6 +44,51 @@ def default_build(tmp_path_factory: pytest.TempPathFactory) -> pipeline.Run:
     r = across_workers(tmp_path_factory, "default-build", lambda: pipeline.build(cfg))
     helpers.made(cfg, r)
     return r
+
+
+def _with_notch(base: pipeline.Run) -> pipeline.Run:
+    """``base`` (the default) with force rejection on: the design, its verification and the
+    quantized gains do not depend on the notch, so only the notch's stages are run anew: its
+    verification (at the tolerance corners of :data:`NOTCH_CORNERS` only, on the tolerance
+    screens; nominal elsewhere), its table attached, the C rendered. Its ISR
+    costs are the default's (stale: not computed for the notch)."""
+    assert base.design is not None and base.quantized is not None and base.corners is not None
+    on = replace(base.cfg.unbalance_rejection, enabled=True)
+    run = replace(base, cfg=replace(base.cfg, unbalance_rejection=on))
+    cfg = run.pinned
+    crit = base.critical or {}
+    nc = notch_check.NotchCheck(
+        on.band,
+        {
+            n: notch_check.check_mode(
+                cfg,
+                ms,
+                tuple(c.speed_rad_s for c in crit.get(n, ())),
+                tolerance=n in NOTCH_CORNERS,
+                screen=base.corners[n].screen if n in NOTCH_CORNERS else None,
+            )
+            for n, ms in base.design.modes.items()
+        },
+    )
+    tabs = {n: (m.table.speeds, m.table.T, m.table.channels) for n, m in nc.modes.items()}
+    qz = notch_term.attach(cfg, base.quantized, tabs)
+    return replace(run, notch=nc, quantized=qz, files=render.render(run.cfg, qz))
+
+
+#: The modes whose notch ``notch_build`` verifies at every tolerance corner (on their
+#: screens' loops, made already: cheaper than their nominal loops anew; normal's 64 corners
+#: would cost 5 s of CPU).
+NOTCH_CORNERS = ("fault_A", "fault_B")
+
+
+@pytest.fixture(scope="session")
+def notch_build(
+    default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory
+) -> pipeline.Run:
+    """The default with ``unbalance_rejection.enabled`` (force rejection, the default band) as
+    :func:`amb_codegen.pipeline.build` would run it, made from ``default_build`` once per test
+    run (:func:`_with_notch`)."""
+    return across_workers(tmp_path_factory, "notch-build", lambda: _with_notch(default_build))
 
 
 @pytest.fixture(scope="session")

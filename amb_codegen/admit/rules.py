@@ -258,6 +258,17 @@ def _memory(cfg: Config) -> None:
             f"{quantize.TABLE_WORDS_MAX} budget: at most {quantize.points_max(s.method)} points "
             f'with method "{s.method}", got {s.points}',
         )
+    least = quantize.memory.least_words(cfg)
+    if least > quantize.TABLE_WORDS_MAX:  # with the notch: its table and the thresholds
+        raise ConfigError(
+            cfg.source,
+            "schedule.points",
+            f"with unbalance_rejection.enabled the notch's table needs "
+            f"{quantize.memory.notch_words(cfg)} 16-bit words and the thresholds "
+            f"{least - quantize.memory.notch_words(cfg)} before the gains, more than the "
+            f"{quantize.TABLE_WORDS_MAX} budget: fewer points (got {s.points}) or the section "
+            "off",
+        )
 
 
 _CLOCK_MHZ = clocks.SYSCLK_HZ / 1e6
@@ -369,7 +380,9 @@ RULES: tuple[Rule, ...] = (
         "schedule.points",
         f"the tables fit {quantize.TABLE_WORDS_MAX} 16-bit words: at most "
         f'{quantize.points_max("nearest")} ("nearest") or '
-        f'{quantize.points_max("interpolate")} ("interpolate")',
+        f'{quantize.points_max("interpolate")} ("interpolate"); with '
+        "unbalance_rejection.enabled also the notch's table (3 modes x (1 + the points from "
+        "band[0] - fade - one spacing on) x 32 int32) beside the gains (checked at build)",
         _memory,
     ),
     Rule(

@@ -58,6 +58,15 @@ def fade_weight(speed: Array, band: tuple[float, float], fade: float) -> Array:
     return np.asarray(np.clip(w, 0.0, 1.0), dtype=np.float64)
 
 
+def table_points(speeds: Array, band: tuple[float, float], fade: float) -> NDArray[np.bool_]:
+    """The table points whose notch gains are tabulated: those the scheduler can hold where the
+    notch runs, within one table spacing below the fade-in's start (below, ``T = 0``: near
+    standstill ``S -> 0`` and ``T`` would be huge)."""
+    s = np.asarray(speeds, dtype=np.float64)
+    spacing = float(np.diff(s).max()) if s.size > 1 else 0.0
+    return np.asarray(s >= band[0] - fade - spacing, dtype=np.bool_)
+
+
 def channels(objective: str, actuators: tuple[int, ...]) -> tuple[int, ...]:
     """The sensor channels the notch reads: all four, except for displacement rejection in a
     mode with one bearing (``actuators``: its two coils), which can null the orbit at one plane
@@ -213,5 +222,6 @@ __all__ = [
     "output_factor",
     "output_gain",
     "pole_radius",
+    "table_points",
     "with_notch",
 ]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -171,6 +171,16 @@ class ModeTable:
         return self.storage.words
 
 
+@runtime_checkable
+class TableTerm(Protocol):
+    """A law term that owns a const table of its own (:class:`~amb_codegen.quantize
+    .notch_term.IntNotch`)."""
+
+    @property
+    def words(self) -> int:
+        """The table's 16-bit words."""
+
+
 @dataclass(frozen=True)
 class Quantized:
     """Everything the C needs, as integers, plus the formats and bounds behind them."""
@@ -189,14 +199,22 @@ class Quantized:
         return sum(t.words for t in self.modes.values())
 
     @property
-    def table_words(self) -> int:
-        """16-bit words of all const tables (gains and scheduler thresholds).
+    def notch_words(self) -> int:
+        """16-bit words of the tables of the laws' terms that own one (the notch's
+        ``amb_nf_t``, one table for every mode: counted once), 0 without such a term."""
+        terms = {id(t): t for m in self.modes.values() for t in m.law.terms}
+        return sum(t.words for t in terms.values() if isinstance(t, TableTerm))
 
-        At most :func:`amb_codegen.quantize.memory.table_words` of the configuration (the
-        tables without compression), which is checked against the budget when the
-        configuration is loaded.
+    @property
+    def table_words(self) -> int:
+        """16-bit words of all const tables (gains, scheduler thresholds, the notch's).
+
+        Without the notch at most :func:`amb_codegen.quantize.memory.table_words` of the
+        configuration (the tables without compression), which is checked against the budget
+        when the configuration is loaded; with it the build checks this figure
+        (:func:`amb_codegen.quantize.memory.refusal`).
         """
-        return self.gain_words + self.sched.words
+        return self.gain_words + self.sched.words + self.notch_words
 
 
 # ---------------------------------------------------------------------------------------------

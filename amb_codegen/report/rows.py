@@ -131,6 +131,17 @@ def memory(qz: Quantized) -> Table:
             f"{qz.sched.method}, {qz.sched.points} points",
             f"{qz.sched.words}",
         ),
+        *(
+            [
+                (
+                    "notch gains T (amb_nf_t)",
+                    "per mode and table point 4 x 4 complex int32",
+                    f"{qz.notch_words}",
+                )
+            ]
+            if qz.notch_words
+            else []
+        ),
         ("all const tables", f"budget {TABLE_WORDS_MAX}", f"{qz.table_words}"),
         ("controller state (RAM)", "amb_st, C28x layout", f"{cycles.state_words(qz)}"),
     ]

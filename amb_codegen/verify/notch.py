@@ -32,6 +32,7 @@ from amb_codegen.law.notch import (
     fade_weight,
     gain_matrix,
     output_factor,
+    table_points,
     with_notch,
 )
 from amb_codegen.verify.corners import Screen, corner_loops, corners
@@ -86,8 +87,7 @@ def table(cfg: Config, sched: ModeSchedule) -> NotchTable:
     lp = table_loops(cfg, sched)
     r = cfg.unbalance_rejection
     speeds = np.asarray(sched.speeds, dtype=float)
-    # a point the scheduler can hold where the notch runs: within one spacing of the fade
-    used = lp.finite & (speeds >= r.band[0] - r.fade - float(np.diff(speeds).max()))
+    used = lp.finite & table_points(speeds, r.band, r.fade)
     S = sensitivity(cfg, lp, cfg.verify.delay_periods)
     chans = channels(r.objective, sched.mode.actuators)
     T = np.zeros((speeds.size, 4, len(chans)), dtype=np.complex128)
