@@ -369,14 +369,17 @@ def test_every_section_opens_with_its_guide(any_report: report.Report) -> None:
     page = any_report.files["report.html"].decode()
     parser = GuideText()
     parser.feed(page)
-    assert set(parser.found) == set(guide.PARAGRAPHS) | {""}
-    for key, paragraph in guide.PARAGRAPHS.items():
+    # the notch's section only with unbalance_rejection.enabled (tests/test_notch_report.py)
+    assert any_report.data.notch is None
+    shown = {k: p for k, p in guide.PARAGRAPHS.items() if k != "notch"}
+    assert set(parser.found) == set(shown) | {""}
+    for key, paragraph in shown.items():
         assert parser.found[key] == guide.inline_html(paragraph), key
         top = re.search(rf'<section id="{key}"><h2>[^<]*</h2>\s*<aside class="guide"[^>]*>', page)
         assert top, key
     assert parser.found[""] == guide.inline_html(guide.INTRO)
     md = any_report.files["report.md"].decode()
-    for key, paragraph in guide.PARAGRAPHS.items():
+    for key, paragraph in shown.items():
         title = next(s.title for s in content.sections(any_report.data) if s.key == key)
         assert f"## {title}\n\n> {paragraph}\n" in md, key
     assert f"> {guide.INTRO}\n" in md

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from amb_codegen.host.harness import MODE_CODES
-from amb_codegen.report import guide, responses, rows
+from amb_codegen.report import guide, notch_content, responses, rows
 from amb_codegen.report.data import ReportData
 from amb_codegen.report.figures_load import MEASURED_NORMAL_ORBIT_UM
 from amb_codegen.report.responses import Response
@@ -177,6 +177,8 @@ def _response_row(r: Response, d: ReportData) -> tuple[str, ...]:
             f"; FAULT_A after {det} (budget {d.timing.worst_detection_s * 1e3:.2f} ms, "
             f"worst time to half the clearance {d.timing.time_to_touchdown_s * 1e3:.2f} ms)"
         )
+    if r.key == responses.RUNUP and d.notch is not None and d.notch.runup is not None:
+        note += "; " + notch_content.runup_text(d.notch.runup)
     peak = f"{res.peak_radial * 1e6:.1f}" if res.touchdown_t is None else responses.peak_text(res)
     return (r.title, "simulated", peak, f"{res.clearance * 1e6:g}", note)
 
@@ -289,6 +291,7 @@ def sections(d: ReportData) -> list[Section]:
         )
     )
     out += load_sections(d)
+    out += notch_sections(d)
     out.append(speed_validity_section(d))
     resp: list[Block] = []
     for r in d.responses:
@@ -326,6 +329,23 @@ def sections(d: ReportData) -> list[Section]:
     return [
         Section(s.key, s.title, (Block("guide", text=guide.text(s.key)), *s.blocks)) for s in out
     ]
+
+
+def notch_sections(d: ReportData) -> list[Section]:
+    """The notch's section (with ``unbalance_rejection.enabled`` and its verification run)."""
+    nr = d.notch
+    if nr is None:
+        return []
+    blocks = [
+        Block("figure", image="notch_sync.png", text=notch_content.SYNC_CAPTION),
+        Block("figure", image="notch_poles.png", text=notch_content.POLES_CAPTION),
+    ]
+    if nr.runup is not None:
+        blocks.append(
+            Block("figure", image="notch_runup.png", text=notch_content.runup_caption(nr.runup))
+        )
+    blocks.append(Block("table", table=notch_content.notch_table(nr)))
+    return [Section("notch", "Unbalance rejection (the notch)", tuple(blocks))]
 
 
 def speed_validity_section(d: ReportData) -> Section:

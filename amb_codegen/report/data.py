@@ -26,6 +26,7 @@ from amb_codegen.interface import CURRENTS
 from amb_codegen.report import noise as report_noise
 from amb_codegen.report.loci import ModeLocus, mode_locus
 from amb_codegen.report.noise import Tradeoff
+from amb_codegen.report.notch import NotchReport, notch_report
 from amb_codegen.report.responses import Response, simulate
 from amb_codegen.verify import ModeVerification, Verification, bands, fmt_bands, touchdown
 from amb_codegen.verify import sensitivity as sens
@@ -137,7 +138,8 @@ class ReportData:
     ``accepted`` is True when ``build`` accepts the configuration; otherwise ``rejection`` is
     its message. ``quantized`` / ``costs`` are None when the gains do not quantize
     (``quantize_error``). ``gains_quantized``: the modes' gains are read back from the integer
-    tables (else the floating-point design).
+    tables (else the floating-point design). ``notch``: with ``unbalance_rejection.enabled``
+    and its verification run, the notch's section (:mod:`amb_codegen.report.notch`).
     """
 
     cfg: Config
@@ -159,6 +161,7 @@ class ReportData:
     unbalance: UnbalanceCheck | None = None
     liftoff: LiftCheck | None = None
     fallback: FallbackCheck | None = None
+    notch: NotchReport | None = None
 
 
 def mode_sensitivity(
@@ -294,6 +297,7 @@ def derive(
     }
     why = q_err and f"the gains do not quantize: {q_err}"
     responses = tuple(simulate(cfg, run.files, refused, why)) if opts.simulate else ()
+    notch = None if run.notch is None else notch_report(cfg, run.notch, schedules, loops, responses)
     return ReportData(
         cfg=run.cfg,
         version=__version__,
@@ -314,4 +318,5 @@ def derive(
         unbalance=run.unbalance,
         liftoff=run.liftoff,
         fallback=run.fallback,
+        notch=notch,
     )

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from amb_codegen.report import canvas, figures_load
 from amb_codegen.report.canvas import REFUSED, figure_legend, png, rpm_axis
 from amb_codegen.report.data import ModeReport, ReportData
+from amb_codegen.report.figures_notch import notch_figures
 from amb_codegen.report.figures_time import response_figure
 from amb_codegen.report.figures_tolerance import corner_loci
 from amb_codegen.report.loci import (
@@ -25,6 +26,7 @@ from amb_codegen.report.loci import (
     open_loop_split,
 )
 from amb_codegen.report.noise import noise_figure, tradeoff_figure
+from amb_codegen.report.responses import RUNUP
 from amb_codegen.verify import sensitivity as sens
 
 if TYPE_CHECKING:
@@ -328,6 +330,9 @@ def render_all(data: ReportData) -> dict[str, bytes]:
     for r in data.responses:
         if r.result is not None:
             out[f"response_{r.key}.png"] = response_figure(r, data.timing)
+    if data.notch is not None:
+        up = next((r.title for r in data.responses if r.key == RUNUP), "run-up")
+        out.update(notch_figures(data.notch, up))
     return dict(sorted(out.items()))
 
 

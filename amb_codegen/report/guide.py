@@ -132,6 +132,21 @@ PARAGRAPHS: dict[str, str] = {
         "2 µm + 20 µrad); dashed red: half the touchdown clearance. Right: the largest coil "
         "current amplitude against `limits.current_max`. A mode above either line is refused."
     ),
+    "notch": (
+        "**Unbalance rejection (the notch).** Only with `unbalance_rejection.enabled`. First "
+        "figure: per mode the largest coil's synchronous current (log scale) and the worst "
+        "point's orbit against speed, without and with the notch, from the linear loop; in the "
+        "band force rejection drives the current to 0 (the C's resolution is 1 uA) and the "
+        "orbit to the rotor's own unbalance, in the fades it is partial. Second: the slowest "
+        "notch pole's decay against speed, nominal and at the worst tolerance corner, above the "
+        "dashed line it must keep (the verification refuses the notch below it). Third: a "
+        "run-up with the generated C in the loop from below the fade-in into the band at "
+        "`speed_validity.rate_max`, with the configured unbalance: the synchronous reference "
+        "follows the loop without the notch until the fade starts, then falls; its steps are "
+        "where the scheduler's nearest table point changes (T steps with it). The table gives "
+        "per mode the notch poles' decay, the time to 10 % it bounds and the other poles' "
+        "margin."
+    ),
     "speed-validity": (
         "**Speed validity.** While `speed_ok` is 0 the controller ignores `omega`: it keeps "
         "the gains of the last valid speed for `speed.validity.hold_time`, then runs each "

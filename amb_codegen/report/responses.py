@@ -4,7 +4,7 @@ The rendered sources are written to a temporary folder, compiled with
 :func:`amb_codegen.host.library.compile_library` and loaded with
 :class:`amb_codegen.host.harness.CController`; :func:`amb_codegen.host.simulate.run` closes
 the loop with the ZOH rotor plant at the firmware's timing
-(``verify.delay_periods``). Two scenarios:
+(``verify.delay_periods``). Two scenarios, and a third with ``unbalance_rejection.enabled``:
 
 * a disturbance-force step in normal mode (2014 paper, Fig. 5: 40 N at 3000 r/min), the rotor
   levitated at the centre;
@@ -13,6 +13,8 @@ the loop with the ZOH rotor plant at the firmware's timing
   touchdown budget assumes); no amplifier flag, so the controller must find the fault by its
   current residual (the CUSUM of its distance from the expected-current band,
   :mod:`amb_codegen.quantize.detector`), and switch to FAULT_A.
+* the notch's run-up (:func:`runup`): the configured unbalance, the speed ramped at
+  ``speed_validity.rate_max`` through the notch's fade-in into its band.
 
 A scenario is run only when every mode it passes through is verified; otherwise it is skipped
 with the reason.
@@ -34,9 +36,10 @@ from amb_codegen.files import write_tree
 from amb_codegen.host.harness import MODE_CODES, CController
 from amb_codegen.host.library import compile_library
 from amb_codegen.host.plant import Plant
-from amb_codegen.host.scenario import Disturbance, Fault, Scenario
+from amb_codegen.host.scenario import Disturbance, Fault, Scenario, Unbalance
 from amb_codegen.host.simulate import Result, run
 from amb_codegen.interface import FLAG_MASK
+from amb_codegen.verify.unbalance import eccentricity
 
 #: 2014 paper, Sec. IV (Fig. 5): a 40 N disturbance-force step at 3000 r/min.
 DISTURBANCE_FORCE_N = 40.0
@@ -52,6 +55,15 @@ FAULT_SPEED_RAD_S = 5000.0 * 2.0 * math.pi / 60.0
 #: Run length of the fault scenario [s]: detection and recovery take tens of ms; the fault
 #: mode's fast poles have settled after ~100 ms (its integrators, ~4 1/s, leave a slow tail).
 FAULT_RUN = 0.15
+#: The key of the notch's run-up.
+RUNUP = "runup"
+#: The notch's run-up (``unbalance_rejection.enabled``): from this far below the fade-in's
+#: start [rad/s] to this far into the band, at ``speed_validity.rate_max``.
+RUNUP_BELOW, RUNUP_INTO = 20.0, 100.0
+#: Its holds [s]: before the ramp (the loop settles from the centre onto its unbalance orbit:
+#: the normal mode's slowest pole, >= 12.6 1/s, to e^-4) and after it (the notch poles, at
+#: -epsilon/2 = -10 1/s on the default, to e^-4).
+RUNUP_SETTLE, RUNUP_HOLD = 0.3, 0.4
 
 
 @dataclass(frozen=True)
@@ -134,6 +146,42 @@ def scenarios(cfg: Config) -> list[tuple[str, str, str, tuple[str, ...], float, 
             w_f,
             fault,
         ),
+        *runup(cfg),
+    ]
+
+
+def runup(cfg: Config) -> list[tuple[str, str, str, tuple[str, ...], float, Scenario]]:
+    """The notch's run-up in normal mode with the configured unbalance, when the notch is
+    enabled (else none): :data:`RUNUP_SETTLE` at :data:`RUNUP_BELOW` below the fade-in's
+    start, the ramp at ``speed_validity.rate_max`` to :data:`RUNUP_INTO` into the band (within
+    ``speed.max``), :data:`RUNUP_HOLD` there."""
+    r = cfg.unbalance_rejection
+    if not r.enabled:
+        return []
+    w0 = max(r.band[0] - r.fade - RUNUP_BELOW, 0.0)
+    w1 = min(r.band[0] + RUNUP_INTO, r.band[1], cfg.speed_max)
+    rate = cfg.speed_validity.rate_max
+    t1 = RUNUP_SETTLE + (w1 - w0) / rate
+    u = cfg.unbalance
+    scen = Scenario(
+        t1 + RUNUP_HOLD,
+        ((0.0, w0), (RUNUP_SETTLE, w0), (t1, w1)),
+        unbalance=Unbalance(eccentricity(cfg), u.couple),
+        delay=cfg.verify.delay_periods,
+    )
+    return [
+        (
+            RUNUP,
+            f"Run-up through the notch's fade-in, normal mode, {w0:.0f} to {w1:.0f} rad/s",
+            f"{eccentricity(cfg) * 1e6:g} um static + {u.couple * 1e6:g} urad couple unbalance "
+            f"(in phase), {RUNUP_SETTLE:g} s at {w0:.0f} rad/s, then {rate:g} rad/s^2 through "
+            f"the fade-in ({r.band[0] - r.fade:g} to {r.band[0]:g} rad/s) to {w1:.0f} rad/s, "
+            f"held {RUNUP_HOLD:g} s; the notch (force rejection, epsilon {r.epsilon:g} 1/s) "
+            "fades in with the speed.",
+            ("normal",),
+            w1,
+            scen,
+        )
     ]
 
 
