@@ -8,7 +8,6 @@ second report is computed.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
@@ -27,22 +26,31 @@ from tests.shared import across_workers
 from tests.test_report import check_png, counted_report
 
 
+def _parts(run: pipeline.Run) -> tuple[rn.NotchReport, tuple[rr.Response, ...]]:
+    """The notch's report data from its build ``run``: on the report's loops, with its
+    C-in-the-loop runs (the default's two and the run-up) on the notch's C."""
+    assert run.notch is not None and run.implemented is not None
+    cfg = run.pinned
+    resp = tuple(rr.simulate(cfg, run.files, {}))
+    return rn.notch_report(cfg, run.notch, run.implemented, _loops(run), resp), resp
+
+
+def _loops(run: pipeline.Run) -> dict[str, Loops]:
+    """The report's loops of every mode (the quantized gains, the critical speeds added)."""
+    assert run.implemented is not None
+    crit = run.critical or {}
+    return {
+        n: mode_loops(run.pinned, ms, [c.speed_rad_s for c in crit.get(n, ())])
+        for n, ms in run.implemented.items()
+    }
+
+
 @pytest.fixture(scope="module")
 def parts(
-    notch_build: pipeline.Run,
-) -> tuple[rn.NotchReport, tuple[rr.Response, ...], Mapping[str, Loops]]:
-    """The notch's report data from its build: the report's loops and its C-in-the-loop runs
-    (the default's two and the run-up) on the notch's C."""
-    assert notch_build.notch is not None and notch_build.implemented is not None
-    cfg = notch_build.pinned
-    crit = notch_build.critical or {}
-    loops = {
-        n: mode_loops(cfg, ms, [c.speed_rad_s for c in crit.get(n, ())])
-        for n, ms in notch_build.implemented.items()
-    }
-    resp = tuple(rr.simulate(cfg, notch_build.files, {}))
-    nr = rn.notch_report(cfg, notch_build.notch, notch_build.implemented, loops, resp)
-    return nr, resp, loops
+    notch_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory
+) -> tuple[rn.NotchReport, tuple[rr.Response, ...]]:
+    """:func:`_parts` of ``notch_build``, once per test run."""
+    return across_workers(tmp_path_factory, "notch-report", lambda: _parts(notch_build))
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +61,7 @@ def default_report(tmp_path_factory: pytest.TempPathFactory) -> report.Report:
 
 
 def test_synchronous_response_with_and_without_the_notch(
-    notch_build: pipeline.Run, parts: tuple[rn.NotchReport, tuple[rr.Response, ...], object]
+    notch_build: pipeline.Run, parts: tuple[rn.NotchReport, tuple[rr.Response, ...]]
 ) -> None:
     """Without the notch the curves are the build's unbalance check (computed by the pipeline
     on the same speeds); with it, in the band, the synchronous current is >= 20 dB below (the
@@ -86,7 +94,7 @@ def test_synchronous_response_with_and_without_the_notch(
 
 
 def test_notch_poles_against_speed(
-    notch_build: pipeline.Run, parts: tuple[rn.NotchReport, tuple[rr.Response, ...], object]
+    notch_build: pipeline.Run, parts: tuple[rn.NotchReport, tuple[rr.Response, ...]]
 ) -> None:
     """The poles' curves hold the verification's verdict: every notch pole keeps the
     required decay (half of epsilon/2 = 5 1/s) at every fine-grid speed where the notch runs,
@@ -110,21 +118,21 @@ def test_notch_poles_against_speed(
 
 def test_run_up_with_the_c_in_the_loop(
     notch_build: pipeline.Run,
-    parts: tuple[rn.NotchReport, tuple[rr.Response, ...], Mapping[str, Loops]],
+    parts: tuple[rn.NotchReport, tuple[rr.Response, ...]],
 ) -> None:
     """The run-up (230 -> 400 rad/s at 100 rad/s^2, 2.4 s): before the fade the C's
     synchronous reference is the linear loop's without the notch, computed here for the
     plant's in-phase static + couple load (within 3 %: the demodulation over two whole
     revolutions of a settled orbit; the loop settles e^-4 in the 0.3 s); at the end, the fade
     whole for 1.4 s, it is >= 20 dB below the linear loop's there."""
-    nr, resp, loops = parts
+    nr, resp = parts
     cfg = notch_build.pinned
     up = nr.runup
     assert up is not None
     assert [r.key for r in resp] == ["disturbance", "fault_A", rr.RUNUP]
     res = resp[-1].result
     assert res is not None and not res.touched_down and np.all(res.mode == 0)
-    lp = loops["normal"]
+    lp = _loops(notch_build)["normal"]
 
     def linear(w: float) -> float:
         row = int(np.argmin(np.abs(lp.speeds - w)))
@@ -144,13 +152,13 @@ def test_run_up_with_the_c_in_the_loop(
 
 
 def test_notch_figures_and_section(
-    parts: tuple[rn.NotchReport, tuple[rr.Response, ...], object],
+    parts: tuple[rn.NotchReport, tuple[rr.Response, ...]],
     default_report: report.Report,
 ) -> None:
     """The three figures are drawn (decodable, with ink); the section (after the unbalance
     response) opens with its guide and holds them and the table, one row per mode, in the
     page and the summary; the run-up is a row of the C-in-the-loop table."""
-    nr, resp, _ = parts
+    nr, resp = parts
     up = next(r for r in resp if r.key == rr.RUNUP)
     figs = fn.notch_figures(nr, up.title)
     assert set(figs) == {"notch_sync.png", "notch_poles.png", "notch_runup.png"}

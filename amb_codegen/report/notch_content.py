@@ -10,6 +10,10 @@ import numpy as np
 from amb_codegen.report.notch import NotchMode, NotchReport, RunUp
 from amb_codegen.report.rows import Table
 
+#: The run-up's residual is judged from this long after the fade's end [s] (two time constants
+#: of the default's notch poles, -epsilon/2 = -10 1/s).
+SETTLED_S = 0.2
+
 
 def _at(values: np.ndarray, speeds: np.ndarray) -> str:
     """``min at speed`` of ``values`` over ``speeds`` ("-" without a finite value)."""
@@ -76,12 +80,13 @@ def runup_text(up: RunUp) -> str:
     end = float(up.current[-1])
     ratio = end / max(float(up.without[-1]), 1e-300)
     full = np.flatnonzero(up.weight >= 1.0)
-    after = up.current[full[0] :] if full.size else up.current[-1:]
+    later = up.t >= (up.t[full[0]] if full.size else up.t[-1]) + SETTLED_S
     return (
         f"At the end of the run-up the largest synchronous reference is {end * 1e3:.3f} mA "
         f"against {up.without[-1] * 1e3:.1f} mA for the loop without the notch "
-        f"({20.0 * math.log10(max(ratio, 1e-12)):.0f} dB); from the fade's end on it peaks at "
-        f"{after.max() * 1e3:.1f} mA (the scheduler's table-point changes step T)."
+        f"({20.0 * math.log10(max(ratio, 1e-12)):.0f} dB); from {SETTLED_S:g} s after the "
+        f"fade's end on it rises to {up.current[later].max() * 1e3:.1f} mA at most, where the "
+        "scheduler's nearest table point changes (T steps with it)."
     )
 
 
