@@ -21,6 +21,7 @@ threads.single_threaded_blas()
 _workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1") or "1")
 os.environ.setdefault(threads.THREADS_VARIABLE, str(max(1, threads.cores() // max(1, _workers))))
 
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
@@ -28,6 +29,8 @@ import pytest  # noqa: E402
 
 from amb_codegen import config, design, pipeline, quantize, remedies  # noqa: E402
 from amb_codegen.emit import render  # noqa: E402
+from amb_codegen.quantize import notch_term  # noqa: E402
+from amb_codegen.verify import notch as notch_check  # noqa: E402
 from tests import cbuild, helpers  # noqa: E402
 from tests.shared import across_workers  # noqa: E402
 
@@ -43,6 +46,51 @@ def default_build(tmp_path_factory: pytest.TempPathFactory) -> pipeline.Run:
     return r
 
 
+def _with_notch(base: pipeline.Run) -> pipeline.Run:
+    """``base`` (the default) with force rejection on: the design, its verification and the
+    quantized gains do not depend on the notch, so only the notch's stages are run anew: its
+    verification (at the tolerance corners of :data:`NOTCH_CORNERS` only, on the tolerance
+    screens; nominal elsewhere), its table attached, the C rendered. Its ISR
+    costs are the default's (stale: not computed for the notch)."""
+    assert base.design is not None and base.quantized is not None and base.corners is not None
+    on = replace(base.cfg.unbalance_rejection, enabled=True)
+    run = replace(base, cfg=replace(base.cfg, unbalance_rejection=on))
+    cfg = run.pinned
+    crit = base.critical or {}
+    nc = notch_check.NotchCheck(
+        on.band,
+        {
+            n: notch_check.check_mode(
+                cfg,
+                ms,
+                tuple(c.speed_rad_s for c in crit.get(n, ())),
+                tolerance=n in NOTCH_CORNERS,
+                screen=base.corners[n].screen if n in NOTCH_CORNERS else None,
+            )
+            for n, ms in base.design.modes.items()
+        },
+    )
+    tabs = {n: (m.table.speeds, m.table.T, m.table.reads_y) for n, m in nc.modes.items()}
+    qz = notch_term.attach(cfg, base.quantized, tabs)
+    return replace(run, notch=nc, quantized=qz, files=render.render(run.cfg, qz))
+
+
+#: The modes whose notch ``notch_build`` verifies at every tolerance corner (on their
+#: screens' loops, made already: cheaper than their nominal loops anew; normal's 64 corners
+#: would cost 5 s of CPU).
+NOTCH_CORNERS = ("fault_A", "fault_B")
+
+
+@pytest.fixture(scope="session")
+def notch_build(
+    default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory
+) -> pipeline.Run:
+    """The default with ``unbalance_rejection.enabled`` (force rejection, the default band) as
+    :func:`amb_codegen.pipeline.build` would run it, made from ``default_build`` once per test
+    run (:func:`_with_notch`)."""
+    return across_workers(tmp_path_factory, "notch-build", lambda: _with_notch(default_build))
+
+
 @pytest.fixture(scope="session")
 def default_c(
     default_build: pipeline.Run, tmp_path_factory: pytest.TempPathFactory
@@ -56,24 +104,6 @@ def default_c(
 def built_c(default_c: cbuild.CBuild) -> tuple[Path, Path, dict[str, Any]]:
     """``(out_dir, lib_path, manifest)`` of the compiled default controller."""
     return default_c.out_dir, default_c.lib, default_c.manifest
-
-
-def notch_text() -> str:
-    """The default configuration with unbalance rejection enabled at its defaults (force
-    rejection over [300, 1047.2] rad/s, fades of 50 rad/s, epsilon 20 1/s)."""
-    text = config.default_text()
-    on = text.replace("[unbalance_rejection]", "[unbalance_rejection]\nenabled = true", 1)
-    return on.replace("enabled = false            # run the notch", "# run the notch", 1)
-
-
-@pytest.fixture(scope="session")
-def notch_build(tmp_path_factory: pytest.TempPathFactory) -> pipeline.Run:
-    """:func:`notch_text` through the whole build pipeline (its notch verified and its C
-    rendered as ``build`` writes it), once per test run."""
-    cfg = helpers.from_text(notch_text(), "notch.toml")
-    r = across_workers(tmp_path_factory, "notch-build", lambda: pipeline.build(cfg))
-    helpers.made(cfg, r)
-    return r
 
 
 @pytest.fixture(scope="session")

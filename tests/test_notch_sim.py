@@ -1,4 +1,4 @@
-"""Unbalance rejection in the loop: the C that ``build`` writes for the default with force
+"""Unbalance rejection in the loop: the C of the default with force
 rejection enabled (``tests/conftest.py::notch_build``: band [300, 1047.2] rad/s, fades of
 50 rad/s, epsilon 20 1/s) alone on the host plant with the default's 2 um static + 20 urad
 couple unbalance, at firmware timing (delay 1); its integer model in lockstep
