@@ -85,8 +85,8 @@ def runup_text(up: RunUp) -> str:
         f"At the end of the run-up the largest synchronous reference is {end * 1e3:.3f} mA "
         f"against {up.without[-1] * 1e3:.1f} mA for the loop without the notch "
         f"({20.0 * math.log10(max(ratio, 1e-12)):.0f} dB); from {SETTLED_S:g} s after the "
-        f"fade's end on it rises to {up.current[later].max() * 1e3:.1f} mA at most, where the "
-        "scheduler's nearest table point changes (T steps with it)."
+        f"fade's end on, while the speed still rises through table points, it stays below "
+        f"{up.current[later].max() * 1e3:.1f} mA (the notch tracking the rising frequency)."
     )
 
 
