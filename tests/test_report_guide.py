@@ -20,6 +20,7 @@ SECTION_KEYS = (
     "noise",
     "static-load",
     "unbalance",
+    "notch",
     "speed-validity",
     "responses",
     "tables",
