@@ -12,12 +12,12 @@ value.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 from amb_codegen import analysis, design, quantize, verify
 from amb_codegen.config import Config
-from amb_codegen.design import ModeSchedule
+from amb_codegen.design import Design, ModeSchedule
 from amb_codegen.emit import cost, render
 from amb_codegen.errors import DesignRejected
 from amb_codegen.quantize import notch_term
@@ -32,6 +32,7 @@ from amb_codegen.verify import notch as notch_check
 from amb_codegen.verify import period as isr_period
 from amb_codegen.verify import tolerance as verify_corners
 from amb_codegen.verify.bending import BendingVerdict
+from amb_codegen.verify.corners import Screen
 
 #: The stages, in order; :func:`run` stops after the one it is given.
 STAGES: tuple[str, ...] = (
@@ -46,6 +47,27 @@ STAGES: tuple[str, ...] = (
     "render",
     "costs",
 )
+
+
+def _notch_trial(
+    cfg: Config,
+    nc: notch_check.NotchCheck,
+    des: Design,
+    extra: Mapping[str, Sequence[float]],
+    screens: Mapping[str, Screen],
+) -> str:
+    """The refused notch's remedy, checked: the band narrowed clear of its failing speeds
+    (:func:`~amb_codegen.verify.notch.narrowed_band`) verified like the configured one."""
+    band = notch_check.narrowed_band(cfg, nc)
+    if band is None:
+        return "no narrower unbalance_rejection.band avoids the failing speeds (none tried)"
+    r = replace(cfg.unbalance_rejection, band=band)
+    trial = notch_check.check(replace(cfg, unbalance_rejection=r), des, extra, screens)
+    key = f"unbalance_rejection.band = [{band[0]:g}, {band[1]:g}]"
+    if trial.ok:
+        worst = min(m.notch_decay_min for m in trial.modes.values())
+        return f"checked: {key} passes every mode (slowest notch pole {worst:.2f} 1/s)"
+    return f"tried {key}: it fails too ({trial.refusals()[0]})"
 
 
 @dataclass(frozen=True)
@@ -370,7 +392,14 @@ def run(
         r = replace(r, notch=nc)
         if not nc.ok:
             lines = nc.refusals()
-            rej.append(Rejection(cfg.source, "loads", lines[0], lines[1:]))
+            rej.append(
+                Rejection(
+                    cfg.source,
+                    "loads",
+                    lines[0],
+                    (*lines[1:], _notch_trial(cfg, nc, des, extra, screens)),
+                )
+            )
     lift = liftoff.check(cfg, des)
     r = replace(r, liftoff=lift)
     if not lift.ok:

@@ -69,6 +69,8 @@ def _with_notch(base: pipeline.Run) -> pipeline.Run:
             )
             for n, ms in base.design.modes.items()
         },
+        on.objective,
+        on.epsilon,
     )
     tabs = {n: (m.table.speeds, m.table.T, m.table.reads_y) for n, m in nc.modes.items()}
     qz = notch_term.attach(cfg, base.quantized, tabs)

@@ -303,3 +303,48 @@ def test_integer_notch_follows_the_linear_one(default_build: pipeline.Run) -> No
             ph = np.exp(-1j * speed * cfg.Ts * k[-200:])
             amp = 2.0 * np.abs((tail * ph[:, None]).mean(axis=0))
             assert amp.max() < 300.0, (speed, amp)  # 10 % of 3 um
+
+
+def _judged_at(speeds: np.ndarray) -> vn.NotchJudged:
+    n = speeds.size
+    z = np.zeros(n, dtype=np.intp)
+    return vn.NotchJudged(speeds, np.full(n, 10.0), np.ones(n), z, z, z)
+
+
+def test_narrowed_band_keeps_the_longest_side_clear_of_the_failures() -> None:
+    """A failure at 600-620 rad/s inside [300, 1047.2] with 50 rad/s fades: the notch may run
+    (fades included) up to 600 less a grid step, or from 620 plus one: [300, 548] or
+    [672, 1047.2] on a 2 rad/s grid; the longer is proposed. Failures at both ends leave the
+    middle; a failure over the whole band leaves nothing."""
+    cfg = helpers.from_text(config.default_text(), "x.toml")
+    grid = np.arange(250.0, 1097.3, 2.0)
+    tab = vn.NotchTable("normal", grid, np.zeros((grid.size, 4, 4), dtype=complex), ())
+
+    def with_bad(*bad: tuple[float, float]) -> vn.NotchCheck:
+        m = vn.NotchModeCheck("normal", tab, _judged_at(grid), ("nominal",), 5.0, bad)
+        return vn.NotchCheck((300.0, 1047.2), {"normal": m})
+
+    assert vn.narrowed_band(cfg, with_bad((600.0, 620.0))) == (672.0, 1047.2)
+    assert vn.narrowed_band(cfg, with_bad((250.0, 280.0), (1000.0, 1097.2))) == (332.0, 948.0)
+    assert vn.narrowed_band(cfg, with_bad((250.0, 1097.2))) is None
+    assert vn.narrowed_band(cfg, with_bad()) is None
+
+
+def test_a_refused_notch_comes_with_a_checked_band(default_build: pipeline.Run) -> None:
+    """Displacement rejection on the default band fails normal's corners above 1020 rad/s
+    (README): ``build`` refuses it naming the band and the failing speeds, and its last line
+    is a narrower band clear of them (fades included) that the same verification passed."""
+    cfg = _cfg(default_build, "displacement")
+    r = pipeline.run(cfg)
+    assert r.rejection is not None
+    rej = r.rejection
+    assert "unbalance_rejection.band [300, 1047.2] rad/s fails at 1023.6-1047.2" in rej.summary
+    m = re.fullmatch(
+        r"checked: unbalance_rejection\.band = \[300, ([\d.]+)\] passes every mode "
+        r"\(slowest notch pole ([\d.]+) 1/s\)",
+        rej.details[-1],
+    )
+    assert m is not None, rej.details
+    hi, decay = float(m.group(1)), float(m.group(2))
+    assert 900.0 < hi and hi + cfg.unbalance_rejection.fade < 1023.6
+    assert decay >= vn.NOTCH_DECAY_SHARE * cfg.unbalance_rejection.epsilon / 2.0

@@ -20,12 +20,14 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
+from itertools import pairwise
 
 import numpy as np
 from numpy.typing import NDArray
 
 from amb_codegen.config import Config
 from amb_codegen.design import Design, ModeSchedule
+from amb_codegen.interface import SENSORS
 from amb_codegen.law.notch import (
     Notch,
     fade_weight,
@@ -199,7 +201,7 @@ class NotchModeCheck:
             f"rad/s, delay {j.delay[k]}, {self.corner_labels[j.corner[k]]}: slowest notch pole "
             f"{j.notch_decay[k]:.2f} 1/s (>= {self.required_decay:.2f} needed), other poles' "
             f"margin {j.margin[k]:.2f} (>= 1 needed)); the keys that set it: "
-            "unbalance_rejection.epsilon and unbalance_rejection.band (no change is tried)"
+            "unbalance_rejection.epsilon and unbalance_rejection.band"
         )
 
 
@@ -249,6 +251,8 @@ class NotchCheck:
 
     band: tuple[float, float]
     modes: Mapping[str, NotchModeCheck]
+    objective: str = "force"
+    epsilon: float = 20.0
 
     def refusals(self) -> tuple[str, ...]:
         """One line per mode whose notch the verification refuses."""
@@ -260,6 +264,29 @@ class NotchCheck:
         return not self.refusals()
 
 
+def narrowed_band(cfg: Config, nc: NotchCheck) -> tuple[float, float] | None:
+    """The longest band inside the configured one whose notch, fades included, runs at none of
+    the speeds where ``nc`` failed (one fine-grid step clear of them), or None (none is left,
+    or its fade-in would start at or below 0). Only a candidate: its own fades run at speeds
+    where the notch ran at full weight, so it must be verified anew."""
+    lo, hi = cfg.unbalance_rejection.band
+    fade = cfg.unbalance_rejection.fade
+    bad = sorted(b for m in nc.modes.values() for b in m.bad_bands)
+    if not bad:
+        return None
+    steps = [float(np.diff(np.unique(m.judged.speeds)).max()) for m in nc.modes.values()]
+    d = max(steps)
+    edges = [(-np.inf, bad[0][0])]
+    edges += [(a[1], b[0]) for a, b in pairwise(bad)]
+    edges.append((bad[-1][1], np.inf))
+    best: tuple[float, float] | None = None
+    for g_lo, g_hi in edges:
+        a, b = max(lo, g_lo + fade + d), min(hi, g_hi - fade - d)
+        if a < b and a - fade > 0 and (best is None or b - a > best[1] - best[0]):
+            best = (round(float(a), 1), round(float(b), 1))
+    return best
+
+
 def check(
     cfg: Config,
     design: Design,
@@ -269,22 +296,27 @@ def check(
     """:func:`check_mode` of every mode of ``design`` at every corner (``screens``: the
     tolerance verification's, by mode, when it has them)."""
     got = screens or {}
+    r = cfg.unbalance_rejection
     return NotchCheck(
-        cfg.unbalance_rejection.band,
+        r.band,
         {
             n: check_mode(cfg, ms, tuple(extra.get(n, ())), screen=got.get(n))
             for n, ms in design.modes.items()
         },
+        r.objective,
+        r.epsilon,
     )
 
 
 def _reading(reads_y: tuple[int, ...]) -> str:
-    """What the notch nulls: the law's input, or the measured positions of some channels."""
+    """What the notch nulls: the law's input (the synchronous current), or the measured
+    positions of some sensors (the synchronous orbit there)."""
     if not reads_y:
-        return "nulls the law's input"
-    return "nulls the position of " + (
-        "all channels" if len(reads_y) == 4 else f"channels {reads_y}"
-    )
+        return "nulls the law's input (the synchronous current)"
+    if len(reads_y) == 4:
+        return "nulls the orbit at every sensor"
+    named = ", ".join(SENSORS[k] for k in reads_y)
+    return f"nulls the orbit at {named}, the law's input at the others"
 
 
 def text(nc: NotchCheck) -> str:
@@ -292,8 +324,10 @@ def text(nc: NotchCheck) -> str:
     convergence to 10 % they bound, and the other poles' least margin (the verification's
     decay and damping: 1 is the limit)."""
     lines = [
-        f"unbalance rejection, band [{nc.band[0]:g}, {nc.band[1]:g}] rad/s: slowest notch pole "
-        "(nominal; every corner), the time to 10 % it bounds, the other poles' least margin"
+        f"unbalance rejection ({nc.objective}, epsilon {nc.epsilon:g} 1/s), band "
+        f"[{nc.band[0]:g}, {nc.band[1]:g}] rad/s (the unbalance lines above are the loop "
+        "without it): slowest notch pole (nominal; every corner), the time to 10 % it bounds, "
+        "the other poles' least margin"
     ]
     for m in nc.modes.values():
         j = m.judged
@@ -315,6 +349,7 @@ __all__ = [
     "NotchTable",
     "check",
     "check_mode",
+    "narrowed_band",
     "on",
     "sensitivity",
     "table",
