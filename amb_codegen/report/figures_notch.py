@@ -23,9 +23,10 @@ CURRENT_FLOOR = 1e-6
 
 
 def _band(ax: Axes, nr: NotchReport) -> None:
-    """The band (full rejection) and its fades, shaded."""
+    """The band (full rejection) and its fades, shaded within the speed range."""
     lo, hi = nr.band
-    ax.axvspan(lo - nr.fade, hi + nr.fade, color="tab:green", alpha=0.06, label="fades")
+    top = min(hi + nr.fade, nr.speed_max)
+    ax.axvspan(lo - nr.fade, top, color="tab:green", alpha=0.06, label="fades")
     ax.axvspan(lo, hi, color="tab:green", alpha=0.12, label="band")
 
 

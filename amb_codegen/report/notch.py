@@ -82,7 +82,7 @@ class RunUp:
 @dataclass(frozen=True)
 class NotchReport:
     """The notch's section: its configuration, every mode's :class:`NotchMode` and the
-    run-up (None: not simulated)."""
+    run-up (None: not simulated); ``speed_max`` the top of the speed range [rad/s]."""
 
     objective: str
     band: tuple[float, float]
@@ -90,6 +90,7 @@ class NotchReport:
     epsilon: float
     modes: dict[str, NotchMode]
     runup: RunUp | None
+    speed_max: float = float("inf")
 
 
 def _reduce(
@@ -175,7 +176,7 @@ def notch_report(
     resp = next((x for x in responses if x.key == RUNUP), None)
     r = cfg.unbalance_rejection
     up = None if resp is None or "normal" not in modes else run_up(cfg, resp, modes["normal"].sync)
-    return NotchReport(r.objective, r.band, r.fade, r.epsilon, modes, up)
+    return NotchReport(r.objective, r.band, r.fade, r.epsilon, modes, up, cfg.speed_max)
 
 
 __all__ = [
