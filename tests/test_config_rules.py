@@ -7,6 +7,7 @@ without the key), or not at all.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -144,12 +145,24 @@ def test_every_command_exits_2_before_designing(
 
 def test_a_non_integer_is_named_with_its_value() -> None:
     for text, shown in (
-        ("points = 32.0", "got float 32.0"),
+        ("points = 32.0", "got a number 32.0"),
         ('points = "many"', "got a string 'many'"),
     ):
         with pytest.raises(config.ConfigError) as exc:
             admit.parse(config.default_text().replace("points = 32", text), "x.toml")
         assert str(exc.value) == f"x.toml: schedule.points: expected an integer, {shown}"
+
+
+def test_a_non_boolean_is_named_in_words() -> None:
+    """The type a boolean key got is named in words whatever it is (a trial found "got int"
+    beside "got a string")."""
+    for text, shown in (("enabled = 1", "an integer"), ('enabled = "yes"', "a string")):
+        on = re.sub(r"(?m)^enabled = false .*# run the notch.*$", text, config.default_text())
+        with pytest.raises(config.ConfigError) as exc:
+            admit.parse(on, "x.toml")
+        assert str(exc.value) == (
+            f"x.toml: unbalance_rejection.enabled: expected true or false, got {shown}"
+        )
 
 
 def test_an_int32_range_refusal_names_the_keys_largest_value() -> None:

@@ -195,6 +195,6 @@ def choice(*options: str) -> Check:
 
 
 def _typename(v: Any) -> str:
-    return {str: "a string", bool: "a boolean", list: "a list", dict: "a table"}.get(
-        type(v), type(v).__name__
-    )
+    names = {str: "a string", bool: "a boolean", list: "a list", dict: "a table"}
+    names |= {int: "an integer", float: "a number"}
+    return names.get(type(v), type(v).__name__)
