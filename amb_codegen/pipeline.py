@@ -25,7 +25,7 @@ from amb_codegen.search import cutoff as cutoff_choice
 from amb_codegen.search import fallback as fallback_search
 from amb_codegen.search import robust
 from amb_codegen.verify import fallback as speed_fallback
-from amb_codegen.verify import landing, liftoff, touchdown, unbalance
+from amb_codegen.verify import landing, liftoff, notch_ramp, touchdown, unbalance
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import noise as loop_noise
 from amb_codegen.verify import notch as notch_check
@@ -144,6 +144,9 @@ class Run:
     notch : NotchCheck or None
         With ``unbalance_rejection.enabled``: every mode's notch table and its verification
         (:mod:`amb_codegen.verify.notch`).
+    notch_ramps : RampCheck or None
+        With a verified notch: every mode's run-up and run-down through it at
+        ``speed.validity.rate_max`` (:mod:`amb_codegen.verify.notch_ramp`).
     liftoff : LiftCheck or None
         The lift-off from the retainer at every start and after ``AMB_CMD_CLEAR_FAULT`` in OFF
         (the normal law's linear loop at the table speeds, :mod:`amb_codegen.verify.liftoff`).
@@ -185,6 +188,7 @@ class Run:
     load: static_load.LoadCheck | None = None
     unbalance: unbalance.UnbalanceCheck | None = None
     notch: notch_check.NotchCheck | None = None
+    notch_ramps: notch_ramp.RampCheck | None = None
     liftoff: liftoff.LiftCheck | None = None
     landing: landing.LandCheck | None = None
     quantized: quantize.Quantized | None = None
@@ -400,6 +404,12 @@ def run(
                     (*lines[1:], _notch_trial(cfg, nc, des, extra, screens)),
                 )
             )
+        else:
+            rc = notch_ramp.check(cfg, des, nc, extra)
+            r = replace(r, notch_ramps=rc)
+            if not rc.ok:
+                lines = rc.refusals()
+                rej.append(Rejection(cfg.source, "loads", lines[0], lines[1:]))
     lift = liftoff.check(cfg, des)
     r = replace(r, liftoff=lift)
     if not lift.ok:

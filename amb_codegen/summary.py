@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 from amb_codegen import __version__, interface, quantize, verify
 from amb_codegen.emit import cost, cycles
 from amb_codegen.quantize.recovery import recovery
-from amb_codegen.verify import landing, liftoff, notch, period, unbalance
+from amb_codegen.verify import landing, liftoff, notch, notch_ramp, period, unbalance
 from amb_codegen.verify import load as static_load
 from amb_codegen.verify import text as verify_text
 
@@ -76,6 +76,7 @@ def build_summary(b: Run) -> str:
         static_load.text(b.load),
         unbalance.text(b.unbalance),
         *([notch.text(b.notch)] if b.notch is not None else []),
+        *([notch_ramp.text(b.notch_ramps)] if b.notch_ramps is not None else []),
         *([liftoff.text(b.liftoff), recovery_text(qz)] if b.liftoff is not None else []),
         *([landing.text(b.landing)] if b.landing is not None else []),
         protection_text(qz),

@@ -25,6 +25,7 @@ from amb_codegen.interface import MODE_CODES
 from amb_codegen.quantize import notch as qn
 from amb_codegen.quantize import notch_term
 from amb_codegen.verify import notch as vn
+from amb_codegen.verify import notch_ramp
 from amb_codegen.verify.points import axial_positions, point_map
 from tests import cbuild
 from tests.lockstep import (
@@ -200,8 +201,18 @@ def test_fault_while_the_notch_runs(
     assert _range_flags(ctl, res) == 0
 
 
+@pytest.fixture(scope="module")
+def notch_tab(notch_build: pipeline.Run) -> vn.NotchTable:
+    assert notch_build.notch is not None
+    return notch_build.notch.modes["normal"].table
+
+
 def test_run_up_through_the_fade_in(
-    cfg: config.Config, des: design.Design, ctl: Lockstep, plant: simulate.Plant
+    cfg: config.Config,
+    des: design.Design,
+    ctl: Lockstep,
+    plant: simulate.Plant,
+    notch_tab: vn.NotchTable,
 ) -> None:
     """A run-up at 100 rad/s^2 (speed.validity.rate_max) from 230 rad/s through the fade
     (250-300 rad/s) and three table points' changes, then 0.3 s at the speed reached (~400):
@@ -223,8 +234,34 @@ def test_run_up_through_the_fade_in(
     print(f"run-up: largest reference step {steps * 1e3:.2f} mA")
     assert steps <= 0.01
     assert _range_flags(ctl, res) == 0 and (res.mode == MODE_CODES["NORMAL"]).all()
-    sync, _ = sync_amplitude(res, scen, w)
+    sync, win = sync_amplitude(res, scen, w)
     assert sync[-1].max() <= 0.1 * pred
+    # the build's ramp verification (verify/notch_ramp.py: the linear loop on a staircase of
+    # 0.25 rad/s steps) against this run on the stretch it judges (330 rad/s on) while the
+    # speed still rises: the same largest synchronous reference within 25 % (the C's 0.02 s
+    # demodulation windows of a changing speed; measured 0.49 against 0.49 mA)
+    up, _ = notch_ramp.ramps(cfg, des.modes["normal"], notch_tab, 100.0)
+    mid = (np.arange(sync.shape[0]) + 0.5) * win * cfg.Ts
+    rising = (scen.speed_at(mid) >= 330.0) & (mid < t_up)
+    on_c = float(sync[rising].max())
+    on_linear = float(up.with_notch[up.judged & (up.speeds <= w)].max())
+    print(f"run-up 330-{w:.0f} rad/s: C {on_c * 1e3:.3f} mA, ramp check {on_linear * 1e3:.3f} mA")
+    assert on_c == pytest.approx(on_linear, rel=0.25)
+
+
+def test_the_ramp_check_refuses_a_ramp_too_fast_for_the_notch(
+    cfg: config.Config, des: design.Design, notch_tab: vn.NotchTable
+) -> None:
+    """At 1000 rad/s^2 the run-up is judged from 600 rad/s (0.3 s after full weight) and
+    passes, leaving 4.5 % (the notch converges at ~eps/2 = 10 1/s and lags its target by about
+    (2/eps) |dX/dOmega| rate); at 5000 rad/s^2 it leaves the band before the notch has had
+    0.3 s at full weight: refused."""
+    fast, _ = notch_ramp.ramps(cfg, des.modes["normal"], notch_tab, 1000.0)
+    assert fast.passed and 0.01 < fast.ratio < 0.1
+    too_fast, _ = notch_ramp.ramps(cfg, des.modes["normal"], notch_tab, 5000.0)
+    assert not too_fast.passed and not too_fast.judged.any()
+    rc = notch_ramp.RampCheck(5000.0, {"normal": (too_fast, too_fast)})
+    assert "speed.validity.rate_max" in rc.refusals()[0]
 
 
 @pytest.fixture(scope="module")
