@@ -99,7 +99,9 @@ def table(cfg: Config, sched: ModeSchedule) -> NotchTable:
 def on(cfg: Config, loops: Loops, sched: ModeSchedule, tab: NotchTable) -> Loops:
     """The loops of ``loops`` where the notch runs (weight > 0), with the notch in their law:
     the table's ``T`` of the gain set in force (the gains' scheduler), the exact speed's
-    rotation, output factor and fade."""
+    rotation, output factor and fade. ``loops`` must be a whole stack of its grid (as
+    :func:`~amb_codegen.verify.loops.mode_loops` or a corner makes it): the scheduler's weights
+    are per gain set of the grid, so a subset would take other sets' ``T``."""
     r = cfg.unbalance_rejection
     w = fade_weight(loops.speeds, r.band, r.fade)
     keep = np.flatnonzero(w > 0.0)
