@@ -48,7 +48,7 @@ SUBSTEPS = 16
 #: 0.125 rad/s steps, 0.975 mA with 0.5 rad/s.
 STEP_RAD_S = 0.25
 #: Time after the notch's full weight from which the share is asked [s]: the notch's
-#: convergence to 10 % (the issue's 0.3 s).
+#: convergence to 10 % after a step of the unbalance (0.3 s, its target).
 SETTLE_S = 0.3
 
 
