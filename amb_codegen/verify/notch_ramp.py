@@ -2,20 +2,21 @@
 
 The frozen-speed verification (:mod:`amb_codegen.verify.notch`) judges the loop with the notch
 at every fine-grid speed. Along a run-up or run-down at ``rate_max`` the speed moves on: this
-stage follows the implemented loop (the notch's rotation, output factor, fade and table ``T``
-of each fine-grid speed, the gains the scheduler holds there, the firmware's delay) through
-the notch's whole running region with the configured unbalance, the speed a staircase of
-:data:`STEP_RAD_S` steps (each held for the time the ramp takes over one). At a
-step from speed ``i`` to ``i + 1`` the steady state jumps from ``Re{X_i e^(j phi)}`` to
-``Re{X_i+1 e^(j phi)}`` (``X = (z I - A)^-1 Bd F``, ``F`` the unbalance load, ``phi`` the
-rotor's angle at the step); the deviation ``delta`` from the new steady state is carried
-through the hold exactly, ``A^n delta`` (matrix powers), and the largest coil reference of the
-deviation, sampled at ``k = 0, 1, 2, 4, ...`` periods into the hold, is what the notch has not
-yet rejected. On a continuous ramp the steps become a lag of about ``(2/eps) |dX/dOmega| rate``.
+stage follows the implemented loop through the notch's whole running region with the
+configured unbalance, the speed a staircase of :data:`STEP_RAD_S` steps, each held for the
+time the ramp takes over one; the loops are made anew at every step (the exact plant, the
+notch's rotation, output factor and fade, the table ``T`` and the gain set the scheduler holds
+there on that ramp, the firmware's delay). At a step from speed ``i`` to ``i + 1`` the steady
+state jumps from ``Re{X_i e^(j phi)}`` to ``Re{X_i+1 e^(j phi)}`` (``X = (z I - A)^-1 Bd F``,
+``F`` the unbalance load, ``phi`` the rotor's angle at the step); the deviation ``delta`` from
+the new steady state is carried through the hold exactly, ``A^n delta`` (matrix powers), and
+the largest coil reference of the deviation, sampled at ``k = 0, 1, 2, 4, ...`` periods into
+the hold, is what the notch has not yet rejected. On a continuous ramp the steps become a lag
+of about ``(2/eps) |dX/dOmega| rate``.
 
-A mode passes when, from :data:`SETTLE_S` after the fade-in's end (run-up) or the band's top
-(run-down) on, inside the band, the largest synchronous reference with the notch stays at most
-:data:`RAMP_SHARE` of the loop's without the notch at that speed (20 dB).
+A mode passes when, from :data:`SETTLE_S` after the notch's full weight on, inside the band,
+the largest synchronous reference with the notch stays at most :data:`RAMP_SHARE` of the
+loop's without the notch at that speed (20 dB); a ramp that leaves the band before fails.
 """
 
 from __future__ import annotations
@@ -39,13 +40,10 @@ CArray = NDArray[np.complex128]
 
 #: Share of the synchronous reference without the notch that the ramp may leave (20 dB).
 RAMP_SHARE = 0.1
-#: Steps of the steady state within one fine-grid speed's hold (the staircase's own
-#: transients shrink with the step).
-SUBSTEPS = 16
 #: Step of the staircase [rad/s]: the loops are made anew at every step (exact plant,
-#: rotation and fade), so the staircase's own transients are those of a 0.25 rad/s step: the largest
-#: reference of a 100 rad/s^2 run-up at 330-400 rad/s is 0.490 mA with it, 0.485 mA with
-#: 0.125 rad/s steps, 0.975 mA with 0.5 rad/s.
+#: rotation and fade), so the staircase's own transients are those of a 0.25 rad/s step:
+#: the largest reference of a 100 rad/s^2 run-up at 330-400 rad/s is 0.490 mA with it,
+#: 0.485 mA with 0.125 rad/s steps, 0.975 mA with 0.5 rad/s.
 STEP_RAD_S = 0.25
 #: Time after the notch's full weight from which the share is asked [s]: the notch's
 #: convergence to 10 % after a step of the unbalance (0.3 s, its target).
